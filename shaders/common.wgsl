@@ -1,0 +1,91 @@
+// Shared by every mspp shader: the per-frame uniforms, the volume and TF lookups, the scene model's
+// extinction, and the light-buffer layout. Rust prepends this file to each of the others.
+
+// Mirrors `gpu::uniforms::FrameUniforms`.
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    light_from_world: mat4x4<f32>,
+    // xyz: eye position in world space.
+    eye_pos: vec4<f32>,
+    // xyz: the box extent e (the volume fills [-e/2, e/2]).
+    box_extent: vec4<f32>,
+    // xyz: unit direction the slices advance along; w: slice spacing d.
+    sweep: vec4<f32>,
+    // xyz: unit vector toward the light; w: light segment d / |s.l|.
+    light_dir: vec4<f32>,
+    // x: ambient a, y: 1 / dref, z: TF table entries - 1, w: unused.
+    params: vec4<f32>,
+    // x: shadows on, y: midpoint shadow estimator, z: shadow mode (MODE_*), w: unused.
+    flags: vec4<u32>,
+    // x: slices per pass m, y: light channels per texture layer (1 or 4), z: slice count N.
+    group: vec4<u32>,
+};
+
+const MODE_HALF_ANGLE: u32 = 0u;
+const MODE_PREFIX: u32 = 1u;
+const MODE_PAPER: u32 = 2u;
+const ALPHA_MAX: f32 = 0.999;
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var volume_tex: texture_3d<f32>;
+@group(0) @binding(2) var volume_sampler: sampler;
+@group(0) @binding(3) var tf_table: texture_1d<f32>;
+@group(0) @binding(4) var light_sampler: sampler;
+
+struct SliceVertex {
+    @location(0) pos: vec3<f32>,
+    @location(1) slice: u32,
+};
+
+struct SliceFragment {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) @interpolate(flat) slice: u32,
+};
+
+// The TF at value v: linear between table entries, so alpha is interpolated before it becomes
+// extinction, as the scene model says.
+fn transfer(v: f32) -> vec4<f32> {
+    let x = clamp(v, 0.0, 1.0) * frame.params.z;
+    let i = u32(floor(x));
+    let j = min(i + 1u, u32(frame.params.z));
+    return mix(textureLoad(tf_table, i, 0), textureLoad(tf_table, j, 0), x - f32(i));
+}
+
+// Normalised value at a world point (hardware trilinear filter, clamp to edge).
+fn density(world: vec3<f32>) -> f32 {
+    let t = world / frame.box_extent.xyz + vec3<f32>(0.5);
+    return textureSampleLevel(volume_tex, volume_sampler, t, 0.0).r;
+}
+
+// Extinction per world unit: sigma = -ln(1 - min(alpha, 0.999)) / dref.
+fn extinction(alpha: f32) -> f32 {
+    return -log(1.0 - min(alpha, ALPHA_MAX)) * frame.params.y;
+}
+
+// Where a world point falls in the light buffers.
+fn light_uv(world: vec3<f32>) -> vec2<f32> {
+    let c = frame.light_from_world * vec4<f32>(world, 1.0);
+    return vec2<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5);
+}
+
+// Light channel c of a layered light buffer: layer c / cpa, component c % cpa.
+fn light_channel(t: texture_2d_array<f32>, uv: vec2<f32>, c: u32) -> f32 {
+    let cpa = frame.group.y;
+    let texel = textureSampleLevel(t, light_sampler, uv, i32(c / cpa), 0.0);
+    return texel[c % cpa];
+}
+
+// Same, at an exact texel (full-screen passes over the light buffers).
+fn light_texel(t: texture_2d_array<f32>, p: vec2<i32>, c: u32) -> f32 {
+    let cpa = frame.group.y;
+    return textureLoad(t, p, i32(c / cpa), 0)[c % cpa];
+}
+
+// A triangle that covers the whole target; no vertex buffer.
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let x = f32((i << 1u) & 2u) * 2.0 - 1.0;
+    let y = f32(i & 2u) * 2.0 - 1.0;
+    return vec4<f32>(x, y, 0.0, 1.0);
+}

@@ -1,0 +1,76 @@
+// Eye pass: slices seen from the camera, shaded with the light that reaches them, composited
+// into the eye buffer (front-to-back or back-to-front, chosen by the pipeline's blend state).
+
+// The light buffers this pass reads. half-angle: `cur` is the one light buffer. prefix: `cur`
+// holds this pass's running products, `prev` the previous pass's. paper: `cur` holds this pass's
+// per-slice transmittances, `prev` the attenuation of all earlier passes.
+@group(1) @binding(0) var cur: texture_2d_array<f32>;
+@group(1) @binding(1) var prev: texture_2d_array<f32>;
+
+@vertex
+fn vs_eye(v: SliceVertex) -> SliceFragment {
+    var o: SliceFragment;
+    o.clip = frame.clip_from_world * vec4<f32>(v.pos, 1.0);
+    o.world = v.pos;
+    o.slice = v.slice;
+    return o;
+}
+
+// Light transmittance from the light to the start of slice k's own light segment.
+fn transmittance(world: vec3<f32>, k: u32) -> f32 {
+    let uv = light_uv(world);
+    let mode = frame.flags.z;
+    if mode == MODE_HALF_ANGLE {
+        // Slice 0 sees full light; the buffer is cleared by the first light pass, after it.
+        if k == 0u {
+            return 1.0;
+        }
+        return light_channel(cur, uv, 0u);
+    }
+    let m = frame.group.x;
+    let j = k % m;
+    let first_pass = k < m;
+    if mode == MODE_PREFIX {
+        // Channel c holds the light after slices 0..=c of its pass (and all earlier passes).
+        if j > 0u {
+            return light_channel(cur, uv, j - 1u);
+        }
+        if first_pass {
+            return 1.0;
+        }
+        return light_channel(prev, uv, m - 1u);
+    }
+    // paper: the attenuation of earlier passes times the earlier slices of this pass.
+    var t = 1.0;
+    if !first_pass {
+        t = light_channel(prev, uv, 0u);
+    }
+    for (var i = 0u; i < j; i++) {
+        t *= light_channel(cur, uv, i);
+    }
+    return t;
+}
+
+@fragment
+fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
+    let tf = transfer(density(f.world));
+    if tf.a <= 0.0 {
+        discard;
+    }
+    let sigma = extinction(tf.a);
+    // The eye segment this sample stands for: d / |s.dir|, per pixel.
+    let dir = normalize(f.world - frame.eye_pos.xyz);
+    let seg = frame.sweep.w / max(abs(dot(frame.sweep.xyz, dir)), 1e-4);
+    let alpha = 1.0 - exp(-sigma * seg);
+    var light = 1.0;
+    if frame.flags.x != 0u {
+        var t = transmittance(f.world, f.slice);
+        if frame.flags.y != 0u {
+            // Midpoint estimator: the sample sits half way through its own light segment.
+            t *= exp(-0.5 * sigma * frame.light_dir.w);
+        }
+        let a = frame.params.x;
+        light = a + (1.0 - a) * t;
+    }
+    return vec4<f32>(tf.rgb * (light * alpha), alpha);
+}

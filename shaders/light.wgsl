@@ -1,0 +1,49 @@
+// Light pass: slices seen from the light, multiplied into the light buffers (blend: dst *= src).
+// Every fragment writes 1 to the channels its slice does not touch, which leaves them unchanged.
+// Rust appends the `LightOut` struct and the entry points for the pass's attachment count.
+
+// prefix only: the previous pass's running products, to seed this pass's channels.
+@group(1) @binding(0) var seed_src: texture_2d_array<f32>;
+
+@vertex
+fn vs_light(v: SliceVertex) -> SliceFragment {
+    var o: SliceFragment;
+    o.clip = frame.light_from_world * vec4<f32>(v.pos, 1.0);
+    o.world = v.pos;
+    o.slice = v.slice;
+    return o;
+}
+
+// What channel c receives from slice j of the pass, whose light-segment transmittance is tr.
+fn channel_value(c: u32, j: u32, tr: f32) -> f32 {
+    if frame.flags.z == MODE_PREFIX {
+        return select(1.0, tr, c >= j);
+    }
+    return select(1.0, tr, c == j);
+}
+
+// The four channels of attachment a.
+fn attachment_value(a: u32, j: u32, tr: f32) -> vec4<f32> {
+    let cpa = frame.group.y;
+    let base = a * cpa;
+    if cpa == 1u {
+        return vec4<f32>(channel_value(base, j, tr), 1.0, 1.0, 1.0);
+    }
+    return vec4<f32>(
+        channel_value(base, j, tr),
+        channel_value(base + 1u, j, tr),
+        channel_value(base + 2u, j, tr),
+        channel_value(base + 3u, j, tr),
+    );
+}
+
+// Transmittance of one slice's light segment (1 where it is empty).
+fn slice_transmittance(world: vec3<f32>) -> f32 {
+    let tf = transfer(density(world));
+    return exp(-extinction(tf.a) * frame.light_dir.w);
+}
+
+// The light after every slice of the previous pass, at this texel.
+fn seed_value(p: vec4<f32>) -> f32 {
+    return light_texel(seed_src, vec2<i32>(p.xy), frame.group.x - 1u);
+}

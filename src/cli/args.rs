@@ -1,0 +1,163 @@
+//! Command-line flags shared by `render`, `bench` and `view`: which volume, how to read it, the scene.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use mspp::volume::raw::{embedded_default, load_raw, parse_dims, RawOptions};
+use mspp::volume::synthetic;
+use mspp::{Camera, Light, Scene, TransferFunction, Volume};
+
+/// The volume to load and how.
+#[derive(Args, Clone, Debug)]
+pub struct VolumeArgs {
+    /// A .raw file, `synth:NAME` (blobs, sphere, marschner-lobb, thin, zero), or nothing for the
+    /// embedded MRI head.
+    pub volume: Option<String>,
+    /// Volume dims NXxNYxNZ (default: from a NAME_XxYxZ_TYPE.raw file name).
+    #[arg(long)]
+    pub dims: Option<String>,
+    /// Voxel type: u8|u16|f32 (default: from the file name, else u8).
+    #[arg(long)]
+    pub dtype: Option<String>,
+    /// Voxel spacing SX,SY,SZ.
+    #[arg(long)]
+    pub spacing: Option<String>,
+    /// Raw values mapped to 0..1 (default: u8 0..255, else the data's min..max).
+    #[arg(long)]
+    pub range: Option<String>,
+    #[arg(long)]
+    pub big_endian: bool,
+    /// Average NxNxN blocks (for volumes over the GPU's 3D-texture limit).
+    #[arg(long, default_value_t = 1)]
+    pub downsample: u32,
+    /// Voxels along the longest side of a synthetic volume.
+    #[arg(long, default_value_t = 64)]
+    pub synth_size: u32,
+}
+
+/// Camera, light and TF.
+#[derive(Args, Clone, Debug)]
+pub struct SceneArgs {
+    /// Camera orbit AZ,EL,DIST (degrees, world units).
+    #[arg(long, default_value = "30,20,3.5", allow_hyphen_values = true)]
+    pub camera: String,
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 30.0)]
+    pub fov: f64,
+    /// Light direction AZ,EL (degrees; the vector points toward the light).
+    #[arg(long, default_value = "120,45", allow_hyphen_values = true)]
+    pub light: String,
+    /// Ambient term a in [0, 1].
+    #[arg(long, default_value_t = 0.2)]
+    pub ambient: f64,
+    /// TF preset (synthetic, ct-bone, ct-skin, mri, gray, opaque) or a JSON file.
+    #[arg(long)]
+    pub tf: Option<String>,
+}
+
+fn floats<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{what} '{s}' must be {N} comma-separated numbers"))?;
+    if v.len() != N || v.iter().any(|x| !x.is_finite()) {
+        bail!("{what} '{s}' must be {N} comma-separated finite numbers");
+    }
+    Ok(v.try_into().unwrap())
+}
+
+impl VolumeArgs {
+    pub fn load(&self) -> Result<Volume> {
+        if self.downsample == 0 {
+            return Err(mspp::Error::BadDownsample(0).into());
+        }
+        let vol = match self.volume.as_deref() {
+            None => embedded_default().downsample(self.downsample)?,
+            Some(s) if s.starts_with("synth:") => {
+                let name = &s[6..];
+                if self.synth_size == 0 || self.synth_size > 1024 {
+                    bail!("--synth-size must be in 1..=1024");
+                }
+                synthetic::by_name(name, self.synth_size)
+                    .with_context(|| {
+                        format!("unknown synthetic volume '{name}' (known: {})", synthetic::NAMES.join(", "))
+                    })?
+                    .downsample(self.downsample)?
+            }
+            Some(path) => {
+                let opts = RawOptions {
+                    dims: self.dims.as_deref().map(parse_dims).transpose()?,
+                    dtype: self.dtype.as_deref().map(str::parse).transpose()?,
+                    spacing: self.spacing.as_deref().map(|s| floats::<3>(s, "--spacing")).transpose()?,
+                    range: self
+                        .range
+                        .as_deref()
+                        .map(|s| floats::<2>(s, "--range").map(|r| (r[0], r[1])))
+                        .transpose()?,
+                    big_endian: self.big_endian,
+                    downsample: self.downsample,
+                };
+                load_raw(&PathBuf::from(path), &opts)?
+            }
+        };
+        Ok(vol)
+    }
+}
+
+impl SceneArgs {
+    pub fn scene(&self, shadows: bool) -> Result<Scene> {
+        let c = floats::<3>(&self.camera, "--camera")?;
+        let l = floats::<2>(&self.light, "--light")?;
+        if c[2] <= 0.0 {
+            bail!("--camera distance must be > 0");
+        }
+        if !(self.fov > 0.0 && self.fov < 180.0) {
+            bail!("--fov must be in (0, 180) degrees");
+        }
+        if !(0.0..=1.0).contains(&self.ambient) {
+            bail!("--ambient must be in [0, 1]");
+        }
+        Ok(Scene {
+            camera: Camera {
+                azimuth: c[0],
+                elevation: c[1],
+                distance: c[2],
+                fov_y: self.fov,
+            },
+            light: Light {
+                azimuth: l[0],
+                elevation: l[1],
+            },
+            ambient: self.ambient,
+            shadows,
+            ..Scene::default()
+        })
+    }
+
+    pub fn tf(&self, vol: &Volume) -> Result<TransferFunction> {
+        Ok(match &self.tf {
+            Some(s) => TransferFunction::from_arg(s)?,
+            None => TransferFunction::default_for(&vol.name),
+        })
+    }
+}
+
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size '{s}' must look like WxH"))?;
+    Ok((
+        w.trim().parse().with_context(|| format!("--size '{s}': bad width"))?,
+        h.trim().parse().with_context(|| format!("--size '{s}': bad height"))?,
+    ))
+}
+
+pub fn on_off(s: &str) -> Result<bool> {
+    match s {
+        "on" | "true" | "1" => Ok(true),
+        "off" | "false" | "0" => Ok(false),
+        _ => bail!("expected on|off, got '{s}'"),
+    }
+}

@@ -1,0 +1,4 @@
+//! The `mspp` command line: subcommands over the library's `Renderer`.
+
+pub mod args;
+pub mod render;

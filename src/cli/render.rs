@@ -1,0 +1,135 @@
+//! `mspp render`: one image of a volume with any method (or the CPU ground truth) to PNG.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use mspp::gpu::{AdapterPreference, GpuContext};
+use mspp::{LightPrecision, Method, MsppVariant, RenderSettings, Renderer, ShadowEstimator, SliceCount};
+
+use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub volume: VolumeArgs,
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
+    #[arg(long, default_value = "mspp")]
+    pub method: String,
+    /// Slice count, or `auto` (one slice per voxel along the slicing axis).
+    #[arg(long, default_value = "auto")]
+    pub slices: String,
+    /// MSPP slices per pass.
+    #[arg(long, default_value_t = 4)]
+    pub spp: u32,
+    /// MSPP variant: prefix (default, fastest) or paper (Algorithm 2 as written).
+    #[arg(long, default_value = "prefix")]
+    pub mspp_variant: String,
+    /// on | off.
+    #[arg(long, default_value = "on")]
+    pub shadows: String,
+    /// midpoint (default) | plain (the paper's).
+    #[arg(long, default_value = "midpoint")]
+    pub shadow_estimator: String,
+    /// Longest side of the light buffers in texels (default: one texel per voxel).
+    #[arg(long)]
+    pub light_res: Option<u32>,
+    /// Light-buffer precision: f16 (default), unorm8, f32.
+    #[arg(long, default_value = "f16")]
+    pub light_precision: String,
+    /// Image size WxH.
+    #[arg(long, default_value = "800x600")]
+    pub size: String,
+    /// Print passes, draw calls and GPU memory.
+    #[arg(long)]
+    pub stats: bool,
+    /// Also write the final light attenuation buffer (as seen from the light) here.
+    #[arg(long)]
+    pub attenuation_out: Option<PathBuf>,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+impl RenderArgs {
+    pub fn settings(&self) -> Result<RenderSettings> {
+        Ok(RenderSettings {
+            method: self.method.parse()?,
+            slices: self.slices.parse()?,
+            spp: self.spp,
+            variant: self.mspp_variant.parse::<MsppVariant>()?,
+            estimator: self.shadow_estimator.parse::<ShadowEstimator>()?,
+            light_res: self.light_res,
+            light_precision: self.light_precision.parse::<LightPrecision>()?,
+        })
+    }
+}
+
+pub fn run(a: &RenderArgs) -> Result<()> {
+    let (w, h) = parse_size(&a.size)?;
+    let shadows = on_off(&a.shadows)?;
+    let vol = a.volume.load()?;
+    let tf = a.scene.tf(&vol)?;
+    let scene = a.scene.scene(shadows)?;
+    if a.method == "reference" {
+        if w == 0 || h == 0 || w > 16384 || h > 16384 {
+            bail!("image size {w}x{h} is out of range (1..=16384 per side)");
+        }
+        let t = std::time::Instant::now();
+        let img = mspp::reference::render(&vol, &tf, &scene, w, h).to_rgb8();
+        save(&img, &a.out)?;
+        if a.stats {
+            eprintln!("reference: {w}x{h} in {:.2} s (CPU, float64)", t.elapsed().as_secs_f64());
+        }
+        return Ok(());
+    }
+    let settings = a.settings()?;
+    if settings.method == Method::ViewAligned && shadows {
+        eprintln!("note: view-aligned slicing draws no shadows; rendering without them");
+    }
+    if let SliceCount::Fixed(0) = settings.slices {
+        return Err(mspp::Error::SliceCount(0, mspp::methods::MAX_SLICES).into());
+    }
+    let ctx = GpuContext::headless(AdapterPreference::from_env_or(AdapterPreference::HighPerformance))?;
+    let mut r = Renderer::new(ctx, w, h)?;
+    r.set_volume(&vol)?;
+    r.set_transfer_function(&tf);
+    let stats = r.render(&scene, &settings)?;
+    let img = r.read_rgb8()?;
+    save(&img, &a.out)?;
+    if let Some(p) = &a.attenuation_out {
+        match r.read_attenuation()? {
+            Some(att) => att.save(p).with_context(|| format!("cannot write {}", p.display()))?,
+            None => eprintln!("note: no attenuation buffer without shadows"),
+        }
+    }
+    if a.stats {
+        println!("adapter: {}", r.context().adapter_name());
+        println!(
+            "method: {}  slices: {}  spp: {}  order: {}",
+            stats.method,
+            stats.slices,
+            stats.spp,
+            if stats.front_to_back { "front-to-back" } else { "back-to-front" }
+        );
+        println!("passes: {}  draw calls: {}", stats.passes, stats.draw_calls);
+        if let Some([lw, lh]) = stats.light_size {
+            println!("light buffers: {lw}x{lh}");
+        }
+        for (what, bytes) in &stats.buffers {
+            println!("  {what}: {bytes} bytes");
+        }
+        println!("gpu bytes: {}", stats.gpu_bytes());
+    }
+    Ok(())
+}
+
+pub fn save(img: &image::RgbImage, path: &std::path::Path) -> Result<()> {
+    img.save(path)
+        .map_err(|e| mspp::Error::Image {
+            path: path.to_path_buf(),
+            msg: e.to_string(),
+        })
+        .map_err(Into::into)
+}

@@ -1,0 +1,144 @@
+//! The wgpu device: headless for tests, benches and the CLI, or sharing an adapter with a window.
+
+use std::sync::{Arc, Mutex};
+
+use crate::error::{Error, Result};
+
+/// Which adapter to prefer when several exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdapterPreference {
+    /// A software rasteriser (lavapipe): deterministic, what CI has. Falls back to any adapter.
+    Cpu,
+    /// The fastest hardware adapter. Falls back to any adapter.
+    HighPerformance,
+}
+
+impl AdapterPreference {
+    /// `MSPP_ADAPTER=cpu|gpu` overrides the caller's choice.
+    pub fn from_env_or(default: Self) -> Self {
+        match std::env::var("MSPP_ADAPTER").ok().as_deref() {
+            Some("cpu") => AdapterPreference::Cpu,
+            Some("gpu") => AdapterPreference::HighPerformance,
+            _ => default,
+        }
+    }
+}
+
+/// Device, queue and what the adapter can do, shared by every renderer on it.
+#[derive(Clone)]
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+    pub features: wgpu::Features,
+    /// Errors no scope caught: kept instead of wgpu's default panic, so a bad frame turns
+    /// into an `Error` rather than a crash.
+    uncaptured: Arc<Mutex<Vec<String>>>,
+}
+
+/// Features used when present; none is required.
+const WANTED: wgpu::Features = wgpu::Features::FLOAT32_FILTERABLE
+    .union(wgpu::Features::TIMESTAMP_QUERY)
+    .union(wgpu::Features::FLOAT32_BLENDABLE);
+
+impl GpuContext {
+    /// An instance with Vulkan and GL (`WGPU_BACKEND` and friends may narrow it).
+    pub fn instance() -> wgpu::Instance {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+        wgpu::Instance::new(desc.with_env())
+    }
+
+    /// A device with no window.
+    pub fn headless(pref: AdapterPreference) -> Result<Self> {
+        let instance = Self::instance();
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        let rank = |a: &wgpu::Adapter| {
+            let info = a.get_info();
+            let is_cpu = info.device_type == wgpu::DeviceType::Cpu;
+            let vk = info.backend == wgpu::Backend::Vulkan;
+            let kind = match (pref, info.device_type) {
+                (AdapterPreference::Cpu, _) if is_cpu => 0,
+                (AdapterPreference::HighPerformance, wgpu::DeviceType::DiscreteGpu) => 0,
+                (AdapterPreference::HighPerformance, wgpu::DeviceType::IntegratedGpu) => 1,
+                (AdapterPreference::HighPerformance, _) if !is_cpu => 2,
+                _ => 3,
+            };
+            (kind, if vk { 0 } else { 1 })
+        };
+        let adapter = adapters
+            .into_iter()
+            .min_by_key(rank)
+            .ok_or(Error::NoAdapter)?;
+        Self::from_adapter(instance, adapter)
+    }
+
+    /// Opens the device on a chosen adapter with the adapter's own limits: the defaults allow
+    /// only 32 bytes per sample of colour attachments, too few for MSPP's MRT.
+    pub fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self> {
+        let features = adapter.features() & WANTED;
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("mspp device"),
+            required_features: features,
+            required_limits: limits.clone(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| Error::RequestDevice(e.to_string()))?;
+        let uncaptured = Arc::new(Mutex::new(Vec::new()));
+        let sink = uncaptured.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            sink.lock().unwrap().push(e.to_string());
+        }));
+        let info = adapter.get_info();
+        Ok(GpuContext {
+            instance,
+            adapter,
+            device,
+            queue,
+            info,
+            limits,
+            features,
+            uncaptured,
+        })
+    }
+
+    /// The adapter's name and backend, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)".
+    pub fn adapter_name(&self) -> String {
+        format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    /// Errors that escaped every error scope since the last call.
+    pub fn take_uncaptured(&self) -> Vec<String> {
+        std::mem::take(&mut *self.uncaptured.lock().unwrap())
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes and turns any error into `Err`.
+    pub fn scoped<T>(&self, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let r = f();
+        let v = pollster::block_on(val.pop());
+        let o = pollster::block_on(oom.pop());
+        if let Some(e) = v.or(o) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        if let Some(e) = self.take_uncaptured().into_iter().next() {
+            return Err(Error::Gpu(e));
+        }
+        r
+    }
+
+    /// Blocks until the GPU has finished everything submitted.
+    pub fn wait_idle(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| Error::Gpu(e.to_string()))
+    }
+}

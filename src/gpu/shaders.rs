@@ -1,0 +1,76 @@
+//! WGSL sources: each shader is `common.wgsl` plus its own file; the light pass's output struct is
+//! generated per attachment count, so one template serves every slices-per-pass value.
+
+use std::fmt::Write;
+
+use crate::error::{Error, Result};
+
+pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+pub const EYE: &str = include_str!("../../shaders/eye.wgsl");
+pub const LIGHT: &str = include_str!("../../shaders/light.wgsl");
+pub const FOLD: &str = include_str!("../../shaders/fold.wgsl");
+pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
+
+/// Most colour attachments any light pass uses (the WebGPU limit and lavapipe's).
+pub const MAX_LIGHT_ATTACHMENTS: u32 = 8;
+
+pub fn eye_source() -> String {
+    format!("{COMMON}\n{EYE}")
+}
+
+pub fn fold_source() -> String {
+    format!("{COMMON}\n{FOLD}")
+}
+
+pub fn display_source() -> String {
+    DISPLAY.to_string()
+}
+
+/// The light-pass module for `attachments` render targets: `fs_light` (slices) and `fs_seed`
+/// (copies the previous pass's light into every channel), both writing a `LightOut`.
+pub fn light_source(attachments: u32) -> String {
+    assert!((1..=MAX_LIGHT_ATTACHMENTS).contains(&attachments));
+    let mut s = format!("{COMMON}\n{LIGHT}\n// Generated for {attachments} attachment(s).\nstruct LightOut {{\n");
+    for a in 0..attachments {
+        writeln!(s, "    @location({a}) o{a}: vec4<f32>,").unwrap();
+    }
+    s.push_str("};\n\n@fragment\nfn fs_light(f: SliceFragment) -> LightOut {\n");
+    s.push_str("    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n");
+    s.push_str("    let j = f.slice % frame.group.x;\n    var o: LightOut;\n");
+    for a in 0..attachments {
+        writeln!(s, "    o.o{a} = attachment_value({a}u, j, tr);").unwrap();
+    }
+    s.push_str("    return o;\n}\n\n@fragment\nfn fs_seed(@builtin(position) p: vec4<f32>) -> LightOut {\n");
+    s.push_str("    let t = vec4<f32>(seed_value(p));\n    var o: LightOut;\n");
+    for a in 0..attachments {
+        writeln!(s, "    o.o{a} = t;").unwrap();
+    }
+    s.push_str("    return o;\n}\n");
+    s
+}
+
+/// Every module the renderer can build, by name: what `cargo test` validates with naga.
+pub fn all_sources() -> Vec<(String, String)> {
+    let mut v = vec![
+        ("eye".to_string(), eye_source()),
+        ("fold".to_string(), fold_source()),
+        ("display".to_string(), display_source()),
+    ];
+    for k in 1..=MAX_LIGHT_ATTACHMENTS {
+        v.push((format!("light{k}"), light_source(k)));
+    }
+    v
+}
+
+/// Parses and validates WGSL with naga, as wgpu will; no GPU needed.
+pub fn validate(name: &str, src: &str) -> Result<naga::Module> {
+    let module = naga::front::wgsl::parse_str(src)
+        .map_err(|e| Error::Gpu(format!("{name}.wgsl: {}", e.emit_to_string(src))))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| Error::Gpu(format!("{name}.wgsl: {}", e.emit_to_string(src))))?;
+    Ok(module)
+}

@@ -1,0 +1,37 @@
+//! Uniform blocks shared with WGSL, as `bytemuck::Pod` structs whose layout is checked at compile time.
+
+/// Shadow modes of the eye and light shaders (`MODE_*` in `shaders/common.wgsl`).
+pub const MODE_HALF_ANGLE: u32 = 0;
+pub const MODE_PREFIX: u32 = 1;
+pub const MODE_PAPER: u32 = 2;
+
+/// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniforms {
+    pub clip_from_world: [[f32; 4]; 4],
+    pub light_from_world: [[f32; 4]; 4],
+    /// xyz: eye position.
+    pub eye_pos: [f32; 4],
+    /// xyz: box extent e.
+    pub box_extent: [f32; 4],
+    /// xyz: unit sweep direction of the slices; w: slice spacing d.
+    pub sweep: [f32; 4],
+    /// xyz: unit vector toward the light; w: light segment d / |s.l|.
+    pub light_dir: [f32; 4],
+    /// x: ambient, y: 1/dref, z: TF table entries - 1.
+    pub params: [f32; 4],
+    /// x: shadows, y: midpoint estimator, z: shadow mode.
+    pub flags: [u32; 4],
+    /// x: slices per pass m, y: light channels per layer, z: slice count N.
+    pub group: [u32; 4],
+}
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 7 * 16);
+
+/// Inputs of the display resolve. Mirrors `struct Display` in `shaders/display.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DisplayUniforms {
+    pub background: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<DisplayUniforms>() == 16);

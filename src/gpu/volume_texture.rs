@@ -1,0 +1,158 @@
+//! Volume -> GPU: the 3D texture (linear filter, clamp to edge) and the baked TF table.
+
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+use crate::transfer::{TransferFunction, LUT_SIZE};
+use crate::volume::{Volume, VoxelType};
+
+/// The volume as a filterable 3D texture.
+pub struct VolumeTexture {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub format: wgpu::TextureFormat,
+    pub dims: [u32; 3],
+    pub bytes: u64,
+}
+
+/// Fails with the downsample factor that would fit when a volume exceeds the device's 3D limit.
+pub fn check_fits(dims: [u32; 3], limit: u32) -> Result<()> {
+    let big = dims.iter().copied().max().unwrap_or(0);
+    if big > limit {
+        return Err(Error::OverTextureLimit {
+            nx: dims[0],
+            ny: dims[1],
+            nz: dims[2],
+            limit,
+            suggest: big.div_ceil(limit),
+        });
+    }
+    Ok(())
+}
+
+impl VolumeTexture {
+    pub fn new(ctx: &GpuContext, vol: &Volume) -> Result<Self> {
+        check_fits(vol.dims, ctx.limits.max_texture_dimension_3d)?;
+        // 8-bit data on its native range stays 8 bits, exactly; anything else needs more
+        // precision: f32 where the adapter can filter it, else f16 (11 significant bits).
+        let exact_u8 = vol.source_type == VoxelType::U8 && vol.range == (0.0, 255.0);
+        let (format, data): (wgpu::TextureFormat, Vec<u8>) = if exact_u8 {
+            let d = vol.values.iter().map(|v| (v * 255.0).round() as u8).collect();
+            (wgpu::TextureFormat::R8Unorm, d)
+        } else if ctx.features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
+            (
+                wgpu::TextureFormat::R32Float,
+                bytemuck::cast_slice(&vol.values).to_vec(),
+            )
+        } else {
+            let h: Vec<half::f16> = vol.values.iter().map(|&v| half::f16::from_f32(v)).collect();
+            (
+                wgpu::TextureFormat::R16Float,
+                bytemuck::cast_slice(&h).to_vec(),
+            )
+        };
+        let bpp = format.block_copy_size(None).unwrap_or(1);
+        let [nx, ny, nz] = vol.dims;
+        let size = wgpu::Extent3d {
+            width: nx,
+            height: ny,
+            depth_or_array_layers: nz,
+        };
+        let texture = ctx.scoped(|| {
+            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("volume"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            ctx.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &data,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(nx * bpp),
+                    rows_per_image: Some(ny),
+                },
+                size,
+            );
+            Ok(texture)
+        })?;
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("volume view"),
+            ..Default::default()
+        });
+        Ok(VolumeTexture {
+            texture,
+            view,
+            format,
+            dims: vol.dims,
+            bytes: data.len() as u64,
+        })
+    }
+}
+
+/// The TF as a 1D table of RGBA f32, read with `textureLoad` and interpolated in the shader.
+pub struct TfTexture {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub bytes: u64,
+}
+
+impl TfTexture {
+    pub fn new(ctx: &GpuContext) -> Self {
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("transfer function table"),
+            size: wgpu::Extent3d {
+                width: LUT_SIZE as u32,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D1,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("transfer function view"),
+            ..Default::default()
+        });
+        TfTexture {
+            texture,
+            view,
+            bytes: (LUT_SIZE * 16) as u64,
+        }
+    }
+
+    pub fn upload(&self, ctx: &GpuContext, tf: &TransferFunction) {
+        let table = tf.bake();
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&table),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(LUT_SIZE as u32 * 16),
+                rows_per_image: None,
+            },
+            wgpu::Extent3d {
+                width: LUT_SIZE as u32,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+}

@@ -1,0 +1,23 @@
+//! mspp: slice-based volume rendering with volume shadows, after Luo, Lin and Zhang's multi-slice-per-pass
+//! (MSPP) algorithm. The pipeline reads like the module list: volume -> GPU texture; camera and
+//! light -> slicer -> slice geometry -> method -> targets -> image.
+
+pub mod error;
+pub mod gpu;
+pub mod methods;
+pub mod metrics;
+pub mod reference;
+pub mod renderer;
+pub mod scene;
+pub mod slicer;
+pub mod transfer;
+pub mod volume;
+
+pub use error::{Error, Result};
+pub use methods::{
+    FrameStats, LightPrecision, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
+};
+pub use renderer::Renderer;
+pub use scene::{Camera, Light, Scene};
+pub use transfer::TransferFunction;
+pub use volume::Volume;

@@ -1,0 +1,32 @@
+//! `mspp`: render, view and benchmark volumes with view-aligned, half-angle and MSPP slicing.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "mspp", version, about = "Volume rendering with multi-slice-per-pass volume shadows")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render one image to PNG.
+    Render(Box<cli::render::RenderArgs>),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Render(a)) => cli::render::run(&a),
+        None => Err(anyhow::anyhow!("the viewer is not implemented yet; try `mspp render --out x.png`")),
+    };
+    if let Err(e) = result {
+        // One line: the error and its causes.
+        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        eprintln!("error: {}", chain.join(": "));
+        std::process::exit(1);
+    }
+}

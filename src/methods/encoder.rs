@@ -1,0 +1,188 @@
+//! Records one frame's passes and counts them; every method is a sequence of these calls.
+
+use std::ops::Range;
+
+use crate::gpu::pipelines::{BlendOrder, Pipelines};
+use crate::gpu::targets::{EyeTarget, LightSet};
+use crate::gpu::GpuContext;
+use crate::slicer::SliceStack;
+
+/// One frame under construction: what every pass needs, and the pass and draw counts so far.
+pub struct FrameEncoder<'a> {
+    pub ctx: &'a GpuContext,
+    pub pipelines: &'a mut Pipelines,
+    pub frame_group: &'a wgpu::BindGroup,
+    /// Bound where a pass reads no light buffers.
+    pub no_light_group: &'a wgpu::BindGroup,
+    pub vertices: &'a wgpu::Buffer,
+    pub stack: &'a SliceStack,
+    pub eye: &'a EyeTarget,
+    pub order: BlendOrder,
+    pub encoder: wgpu::CommandEncoder,
+    pub passes: u32,
+    pub draws: u32,
+    eye_cleared: bool,
+}
+
+impl<'a> FrameEncoder<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        ctx: &'a GpuContext,
+        pipelines: &'a mut Pipelines,
+        frame_group: &'a wgpu::BindGroup,
+        no_light_group: &'a wgpu::BindGroup,
+        vertices: &'a wgpu::Buffer,
+        stack: &'a SliceStack,
+        eye: &'a EyeTarget,
+        order: BlendOrder,
+    ) -> Self {
+        let encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame encoder"),
+            });
+        FrameEncoder {
+            ctx,
+            pipelines,
+            frame_group,
+            no_light_group,
+            vertices,
+            stack,
+            eye,
+            order,
+            encoder,
+            passes: 0,
+            draws: 0,
+            eye_cleared: false,
+        }
+    }
+
+    /// Vertices of slices `a..b`.
+    pub fn range(&self, a: u32, b: u32) -> Range<u32> {
+        self.stack.vertex_range(a, b)
+    }
+
+    /// One eye pass drawing slices `a..b` in one draw; the first eye pass of the frame clears.
+    pub fn eye_pass(&mut self, lights: Option<&wgpu::BindGroup>, a: u32, b: u32) {
+        let pipeline = self
+            .pipelines
+            .eye(self.ctx, self.order, self.eye.format)
+            .clone();
+        let load = if self.eye_cleared {
+            wgpu::LoadOp::Load
+        } else {
+            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+        };
+        self.eye_cleared = true;
+        let range = self.range(a, b);
+        let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("eye pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.eye.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            ..Default::default()
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, self.frame_group, &[]);
+        pass.set_bind_group(1, lights.unwrap_or(self.no_light_group), &[]);
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        if !range.is_empty() {
+            pass.draw(range, 0..1);
+            self.draws += 1;
+        }
+        self.passes += 1;
+    }
+
+    /// One light pass into every layer of `target`: optionally cleared to full light, then
+    /// optionally seeded from the bound previous set (one full-screen draw), then slices `a..b`.
+    pub fn light_pass(
+        &mut self,
+        target: &LightSet,
+        format: wgpu::TextureFormat,
+        group: &wgpu::BindGroup,
+        clear: bool,
+        seed: bool,
+        slices: Option<(u32, u32)>,
+    ) {
+        let k = target.layers.len() as u32;
+        let draw_pipe = self.pipelines.light(self.ctx, k, format, false).clone();
+        let seed_pipe = seed.then(|| self.pipelines.light(self.ctx, k, format, true).clone());
+        let load = if clear {
+            wgpu::LoadOp::Clear(wgpu::Color::WHITE)
+        } else {
+            wgpu::LoadOp::Load
+        };
+        let attachments: Vec<_> = target
+            .layers
+            .iter()
+            .map(|view| {
+                Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })
+            })
+            .collect();
+        let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("light pass"),
+            color_attachments: &attachments,
+            ..Default::default()
+        });
+        pass.set_bind_group(0, self.frame_group, &[]);
+        pass.set_bind_group(1, group, &[]);
+        if let Some(p) = seed_pipe {
+            pass.set_pipeline(&p);
+            pass.draw(0..3, 0..1);
+            self.draws += 1;
+        }
+        if let Some((a, b)) = slices {
+            let range = self.stack.vertex_range(a, b);
+            pass.set_pipeline(&draw_pipe);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            if !range.is_empty() {
+                pass.draw(range, 0..1);
+                self.draws += 1;
+            }
+        }
+        self.passes += 1;
+    }
+
+    /// paper variant: fold this pass's light buffers (and the attenuation so far) into `target`.
+    pub fn fold_pass(&mut self, target: &LightSet, group: &wgpu::BindGroup, first: bool) {
+        let format = target.texture.format();
+        let pipe = self.pipelines.fold(self.ctx, first, format).clone();
+        let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("fold pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.layers[0],
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            ..Default::default()
+        });
+        pass.set_pipeline(&pipe);
+        pass.set_bind_group(0, self.frame_group, &[]);
+        pass.set_bind_group(1, group, &[]);
+        pass.draw(0..3, 0..1);
+        self.draws += 1;
+        self.passes += 1;
+    }
+
+    pub fn finish(self) -> (wgpu::CommandBuffer, u32, u32) {
+        (self.encoder.finish(), self.passes, self.draws)
+    }
+}

@@ -1,0 +1,190 @@
+//! The three slicing methods and what a frame is asked to do: settings in, pass and memory counts out.
+
+pub mod encoder;
+pub mod half_angle;
+pub mod mspp;
+pub mod view_aligned;
+
+use crate::error::{Error, Result};
+
+/// Most slices a stack may have: far past where more slices stop paying (see docs/results.md),
+/// and small enough that geometry stays a few MB.
+pub const MAX_SLICES: u32 = 8192;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// View-aligned 3D-texture slicing: one pass, no shadows (Fig. 1 (3)).
+    ViewAligned,
+    /// Half-angle slicing (Kniss 2002): 2N passes with shadows, N without.
+    HalfAngle,
+    /// Multi-slice per pass (the paper's Algorithm 2).
+    Mspp,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::ViewAligned => "view-aligned",
+            Method::HalfAngle => "half-angle",
+            Method::Mspp => "mspp",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "view-aligned" | "view" => Ok(Method::ViewAligned),
+            "half-angle" | "has" => Ok(Method::HalfAngle),
+            "mspp" => Ok(Method::Mspp),
+            _ => Err(Error::Parse(format!(
+                "unknown method '{s}' (view-aligned, half-angle, mspp, reference)"
+            ))),
+        }
+    }
+}
+
+/// How MSPP carries light through a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MsppVariant {
+    /// Running products in the light pass: an eye fragment reads one texel; 2 passes per group.
+    Prefix,
+    /// Algorithm 2 as written: per-slice light buffers, an attenuation buffer and a fold pass;
+    /// 3 passes per group, and slice j's eye fragment reads j + 1 texels.
+    Paper,
+}
+
+impl std::str::FromStr for MsppVariant {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "prefix" => Ok(MsppVariant::Prefix),
+            "paper" => Ok(MsppVariant::Paper),
+            _ => Err(Error::Parse(format!("unknown MSPP variant '{s}' (prefix, paper)"))),
+        }
+    }
+}
+
+/// Light reaching an eye sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ShadowEstimator {
+    /// The light buffer after the earlier slices, as the paper does.
+    Plain,
+    /// Also attenuate by half of the sample's own light segment (it sits in its middle).
+    Midpoint,
+}
+
+impl std::str::FromStr for ShadowEstimator {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "plain" => Ok(ShadowEstimator::Plain),
+            "midpoint" => Ok(ShadowEstimator::Midpoint),
+            _ => Err(Error::Parse(format!("unknown shadow estimator '{s}' (plain, midpoint)"))),
+        }
+    }
+}
+
+/// Storage of the light buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LightPrecision {
+    Unorm8,
+    Float16,
+    Float32,
+}
+
+impl std::str::FromStr for LightPrecision {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "8" | "unorm8" => Ok(LightPrecision::Unorm8),
+            "16" | "f16" | "float16" => Ok(LightPrecision::Float16),
+            "32" | "f32" | "float32" => Ok(LightPrecision::Float32),
+            _ => Err(Error::Parse(format!("unknown light precision '{s}' (unorm8, f16, f32)"))),
+        }
+    }
+}
+
+impl LightPrecision {
+    /// Texture format for 1 or 4 channels per texel.
+    pub fn format(self, channels: u32) -> wgpu::TextureFormat {
+        use wgpu::TextureFormat as F;
+        match (self, channels) {
+            (LightPrecision::Unorm8, 1) => F::R8Unorm,
+            (LightPrecision::Unorm8, _) => F::Rgba8Unorm,
+            (LightPrecision::Float16, 1) => F::R16Float,
+            (LightPrecision::Float16, _) => F::Rgba16Float,
+            (LightPrecision::Float32, 1) => F::R32Float,
+            (LightPrecision::Float32, _) => F::Rgba32Float,
+        }
+    }
+}
+
+/// Slice count: fixed, or derived from the volume's resolution along the slicing axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SliceCount {
+    /// One slice per voxel along the slicing axis.
+    Auto,
+    Fixed(u32),
+}
+
+impl std::str::FromStr for SliceCount {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        if s == "auto" {
+            return Ok(SliceCount::Auto);
+        }
+        s.parse()
+            .map(SliceCount::Fixed)
+            .map_err(|_| Error::Parse(format!("slices '{s}' must be a whole number or 'auto'")))
+    }
+}
+
+/// What one frame is asked to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub method: Method,
+    pub slices: SliceCount,
+    /// Slices per pass m (MSPP only).
+    pub spp: u32,
+    pub variant: MsppVariant,
+    pub estimator: ShadowEstimator,
+    /// Longest side of the light buffers; None = from the volume's resolution.
+    pub light_res: Option<u32>,
+    pub light_precision: LightPrecision,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            method: Method::Mspp,
+            slices: SliceCount::Auto,
+            spp: 4,
+            variant: MsppVariant::Prefix,
+            estimator: ShadowEstimator::Midpoint,
+            light_res: None,
+            light_precision: LightPrecision::Float16,
+        }
+    }
+}
+
+/// What a frame cost: the counts the algorithms predict and every GPU allocation it used.
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    pub method: String,
+    pub slices: u32,
+    pub spp: u32,
+    pub passes: u32,
+    pub draw_calls: u32,
+    pub front_to_back: bool,
+    pub light_size: Option<[u32; 2]>,
+    /// `(what, bytes)` of every texture and buffer the frame touched.
+    pub buffers: Vec<(String, u64)>,
+}
+
+impl FrameStats {
+    pub fn gpu_bytes(&self) -> u64 {
+        self.buffers.iter().map(|b| b.1).sum()
+    }
+}

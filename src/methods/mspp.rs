@@ -1,0 +1,35 @@
+//! MSPP (the paper's Algorithm 2): m slices per pass, light buffers written at once through MRT.
+//!
+//! `prefix`: the light pass keeps running products (channel c = light after slices 0..=c), seeded
+//! from the previous pass's last channel, so each eye fragment reads one texel: 2 passes per group.
+//! `paper`: per-slice light buffers, an eye pass that multiplies them with the attenuation buffer,
+//! and a fold pass into the attenuation ping-pong: 3 passes per group.
+
+use super::encoder::FrameEncoder;
+use super::MsppVariant;
+use crate::gpu::targets::ShadowTargets;
+
+pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Option<&ShadowTargets>) {
+    let groups: Vec<(u32, u32)> = f.stack.groups(m).collect();
+    let Some(t) = shadows else {
+        for (a, b) in groups {
+            f.eye_pass(None, a, b);
+        }
+        return;
+    };
+    let format = t.layout.format;
+    for (g, &(a, b)) in groups.iter().enumerate() {
+        let p = g % 2;
+        match variant {
+            MsppVariant::Prefix => {
+                f.light_pass(&t.sets[p], format, &t.light_groups[p], true, g > 0, Some((a, b)));
+                f.eye_pass(Some(&t.eye_groups[p]), a, b);
+            }
+            MsppVariant::Paper => {
+                f.light_pass(&t.sets[0], format, &t.light_groups[0], true, false, Some((a, b)));
+                f.eye_pass(Some(&t.eye_groups[p]), a, b);
+                f.fold_pass(&t.sets[1 + (1 - p)], &t.eye_groups[p], g == 0);
+            }
+        }
+    }
+}

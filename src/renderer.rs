@@ -1,0 +1,459 @@
+//! The `Renderer`: one volume, one TF, one eye target; draws a scene with any method. Tests, benches,
+//! the CLI and the window all drive this same type.
+
+use glam::{DMat4, DVec3};
+
+use crate::error::{Error, Result};
+use crate::gpu::geometry::GpuGeometry;
+use crate::gpu::pipelines::{BlendOrder, Pipelines};
+use crate::gpu::targets::{
+    self, decode_floats, read_texture, EyeTarget, LightSet, ShadowLayout, ShadowTargets,
+};
+use crate::gpu::uniforms::{FrameUniforms, MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX};
+use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
+use crate::gpu::GpuContext;
+use crate::methods::encoder::FrameEncoder;
+use crate::methods::{
+    half_angle, mspp, view_aligned, FrameStats, LightPrecision, Method, MsppVariant,
+    RenderSettings, ShadowEstimator, SliceCount, MAX_SLICES,
+};
+use crate::scene::{half_angle_axis, light_from_world, Scene};
+use crate::transfer::{TransferFunction, DREF, LUT_SIZE};
+use crate::volume::Volume;
+
+/// What the renderer keeps of the volume besides its texture.
+struct VolumeInfo {
+    extent: DVec3,
+    min_voxel: f64,
+    texture: VolumeTexture,
+}
+
+/// Where the light that left the volume after the last slice sits (for the attenuation inset).
+#[derive(Clone, Copy)]
+struct FinalLight {
+    set: usize,
+    channel: u32,
+}
+
+pub struct Renderer {
+    ctx: GpuContext,
+    pipelines: Pipelines,
+    tf: TfTexture,
+    frame_buffer: wgpu::Buffer,
+    volume_sampler: wgpu::Sampler,
+    light_sampler: wgpu::Sampler,
+    volume: Option<VolumeInfo>,
+    frame_group: Option<wgpu::BindGroup>,
+    no_light_group: wgpu::BindGroup,
+    _dummy: LightSet,
+    geometry: GpuGeometry,
+    eye: EyeTarget,
+    shadows: Option<ShadowTargets>,
+    final_light: Option<FinalLight>,
+    background: [f64; 3],
+}
+
+impl Renderer {
+    pub fn new(ctx: GpuContext, width: u32, height: u32) -> Result<Self> {
+        check_size(&ctx, width, height)?;
+        let pipelines = Pipelines::new(&ctx, true)?;
+        let tf = TfTexture::new(&ctx);
+        tf.upload(&ctx, &TransferFunction::preset("gray")?);
+        let frame_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let linear = |label| {
+            ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some(label),
+                address_mode_u: wgpu::AddressMode::ClampToEdge,
+                address_mode_v: wgpu::AddressMode::ClampToEdge,
+                address_mode_w: wgpu::AddressMode::ClampToEdge,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            })
+        };
+        let volume_sampler = linear("volume sampler");
+        let light_sampler = linear("light sampler");
+        let dummy = LightSet::new(&ctx, "no light", wgpu::TextureFormat::Rgba16Float, [1, 1], 1);
+        let no_light_group = targets::light_bind_group(
+            &ctx,
+            &pipelines.light_layout,
+            "no light buffers",
+            &dummy.array,
+            &dummy.array,
+        );
+        let geometry = GpuGeometry::new(&ctx);
+        let eye = EyeTarget::new(&ctx, width, height);
+        Ok(Renderer {
+            ctx,
+            pipelines,
+            tf,
+            frame_buffer,
+            volume_sampler,
+            light_sampler,
+            volume: None,
+            frame_group: None,
+            no_light_group,
+            _dummy: dummy,
+            geometry,
+            eye,
+            shadows: None,
+            final_light: None,
+            background: [0.0; 3],
+        })
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        (self.eye.width, self.eye.height)
+    }
+
+    /// Rebuilds only the size-dependent eye target.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        check_size(&self.ctx, width, height)?;
+        if (width, height) != self.size() {
+            self.eye = EyeTarget::new(&self.ctx, width, height);
+        }
+        Ok(())
+    }
+
+    pub fn set_volume(&mut self, vol: &Volume) -> Result<()> {
+        let texture = VolumeTexture::new(&self.ctx, vol)?;
+        let frame_group = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame bind group"),
+            layout: &self.pipelines.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&texture.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.volume_sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&self.tf.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(&self.light_sampler),
+                },
+            ],
+        });
+        self.volume = Some(VolumeInfo {
+            extent: DVec3::from_array(vol.extent()),
+            min_voxel: vol.min_voxel_size(),
+            texture,
+        });
+        self.frame_group = Some(frame_group);
+        Ok(())
+    }
+
+    pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
+        self.tf.upload(&self.ctx, tf);
+    }
+
+    /// Most slices per pass this device allows: 4 slices per RGBA attachment, as many
+    /// attachments as the device takes at the light precision's bytes per sample.
+    pub fn max_spp(&self, precision: LightPrecision) -> u32 {
+        max_attachments(&self.ctx, precision.format(4)) * 4
+    }
+
+    /// The slice count a setting resolves to for this volume along `sweep`.
+    pub fn resolve_slices(&self, slices: SliceCount, sweep: DVec3) -> u32 {
+        match (slices, &self.volume) {
+            (SliceCount::Fixed(n), _) => n,
+            (SliceCount::Auto, Some(v)) => {
+                let along = crate::scene::box_corners(v.extent)
+                    .iter()
+                    .map(|c| c.dot(sweep))
+                    .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+                (((along.1 - along.0) / v.min_voxel).ceil() as u32).clamp(1, MAX_SLICES)
+            }
+            (SliceCount::Auto, None) => 1,
+        }
+    }
+
+    /// Light-buffer size: one texel per (smallest) voxel across the box's footprint seen from
+    /// the light, or the footprint scaled so its longest side is `res`.
+    fn light_size(&self, footprint: (f64, f64), res: Option<u32>, min_voxel: f64) -> Result<[u32; 2]> {
+        let max = self.ctx.limits.max_texture_dimension_2d;
+        let (w, h) = footprint;
+        let texel = match res {
+            Some(r) if r == 0 || r > max => return Err(Error::LightRes(r, max)),
+            Some(r) => w.max(h) / r as f64,
+            None => min_voxel,
+        };
+        Ok([
+            ((w / texel).ceil() as u32).clamp(1, max),
+            ((h / texel).ceil() as u32).clamp(1, max),
+        ])
+    }
+
+    fn check(&self, s: &RenderSettings) -> Result<()> {
+        if let SliceCount::Fixed(n) = s.slices {
+            if n == 0 || n > MAX_SLICES {
+                return Err(Error::SliceCount(n, MAX_SLICES));
+            }
+        }
+        let max_spp = self.max_spp(s.light_precision);
+        if s.method == Method::Mspp && (s.spp == 0 || s.spp > max_spp) {
+            return Err(Error::SlicesPerPass(s.spp, max_spp));
+        }
+        if s.light_precision == LightPrecision::Float32 {
+            let need = wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE;
+            if !self.ctx.features.contains(need) {
+                return Err(Error::Gpu(
+                    "f32 light buffers need float32 blending and filtering, which this adapter lacks".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Draws one frame into the eye target; returns what it cost. Any wgpu error becomes `Err`.
+    pub fn render(&mut self, scene: &Scene, settings: &RenderSettings) -> Result<FrameStats> {
+        self.check(settings)?;
+        let ctx = self.ctx.clone();
+        ctx.scoped(|| self.render_inner(scene, settings))
+    }
+
+    fn render_inner(&mut self, scene: &Scene, s: &RenderSettings) -> Result<FrameStats> {
+        let vol = self
+            .volume
+            .as_ref()
+            .ok_or_else(|| Error::Gpu("no volume loaded".into()))?;
+        let (e, min_voxel) = (vol.extent, vol.min_voxel);
+        let cam = scene.camera;
+        let (forward, _, _) = cam.basis();
+        let l = scene.light.dir();
+        let shadows = scene.shadows && s.method != Method::ViewAligned;
+        // View-aligned slices face the eye; the others lie across the half vector, Eq. (1),
+        // and are drawn starting from the light's side.
+        let (sweep, order) = match s.method {
+            Method::ViewAligned => (forward, BlendOrder::FrontToBack),
+            _ => {
+                let (axis, ftb) = half_angle_axis(-forward, l);
+                let order = if ftb { BlendOrder::FrontToBack } else { BlendOrder::BackToFront };
+                (-axis, order)
+            }
+        };
+        let n = self.resolve_slices(s.slices, sweep);
+        self.geometry.update(&self.ctx, e, sweep, n);
+        let spacing = self.geometry.stack.spacing;
+        let m = match s.method {
+            Method::Mspp => s.spp.min(n).max(1),
+            _ => 1,
+        };
+
+        let (light_clip, fw, fh) = light_from_world(l, e);
+        let mut mode = MODE_HALF_ANGLE;
+        let mut channels = 1;
+        if shadows {
+            mode = match (s.method, s.variant) {
+                (Method::HalfAngle, _) => MODE_HALF_ANGLE,
+                (_, MsppVariant::Prefix) => MODE_PREFIX,
+                (_, MsppVariant::Paper) => MODE_PAPER,
+            };
+            // One channel per light buffer while the slices fit the attachments (the paper's
+            // layout), else four slices packed per RGBA texel; prefix always packs (measured faster).
+            let k1 = max_attachments(&self.ctx, s.light_precision.format(1));
+            channels = match mode {
+                MODE_HALF_ANGLE => 1,
+                MODE_PAPER if m <= k1 => 1,
+                _ => 4,
+            };
+            let layout = ShadowLayout {
+                mode,
+                layers: m.div_ceil(channels),
+                channels,
+                format: s.light_precision.format(channels),
+                size: self.light_size((fw, fh), s.light_res, min_voxel)?,
+            };
+            if self.shadows.as_ref().map(|t| t.layout) != Some(layout) {
+                self.shadows = Some(ShadowTargets::new(
+                    &self.ctx,
+                    &self.pipelines.light_layout,
+                    &self.no_light_group,
+                    layout,
+                ));
+            }
+        }
+
+        let light_seg = spacing / sweep.dot(l).abs().max(1e-6);
+        let u = FrameUniforms {
+            clip_from_world: mat(cam.clip_from_world(self.eye.width as f64 / self.eye.height as f64)),
+            light_from_world: mat(light_clip),
+            eye_pos: v4(cam.eye(), 1.0),
+            box_extent: v4(e, 0.0),
+            sweep: v4(sweep, spacing),
+            light_dir: v4(l, light_seg),
+            params: [scene.ambient as f32, (1.0 / DREF) as f32, (LUT_SIZE - 1) as f32, 0.0],
+            flags: [
+                shadows as u32,
+                (s.estimator == ShadowEstimator::Midpoint) as u32,
+                mode,
+                0,
+            ],
+            group: [m, channels, n, 0],
+        };
+        self.ctx
+            .queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&u));
+
+        let frame_group = self.frame_group.as_ref().expect("set with the volume");
+        let shadow_targets = if shadows { self.shadows.as_ref() } else { None };
+        let mut f = FrameEncoder::new(
+            &self.ctx,
+            &mut self.pipelines,
+            frame_group,
+            &self.no_light_group,
+            &self.geometry.buffer,
+            &self.geometry.stack,
+            &self.eye,
+            order,
+        );
+        match s.method {
+            Method::ViewAligned => view_aligned::encode(&mut f),
+            Method::HalfAngle => half_angle::encode(&mut f, shadow_targets),
+            Method::Mspp => mspp::encode(&mut f, m, s.variant, shadow_targets),
+        }
+        let (cmd, passes, draw_calls) = f.finish();
+        self.ctx.queue.submit([cmd]);
+
+        let groups = n.div_ceil(m);
+        self.final_light = shadow_targets.map(|_| match mode {
+            MODE_HALF_ANGLE => FinalLight { set: 0, channel: 0 },
+            MODE_PREFIX => FinalLight {
+                set: ((groups - 1) % 2) as usize,
+                channel: (n - (groups - 1) * m) - 1,
+            },
+            _ => FinalLight {
+                set: 1 + (groups % 2) as usize,
+                channel: 0,
+            },
+        });
+        self.background = scene.background;
+
+        let mut buffers = vec![
+            ("volume texture".to_string(), vol.texture.bytes),
+            ("transfer function".to_string(), self.tf.bytes),
+            ("eye buffer".to_string(), self.eye.bytes()),
+            ("slice vertices".to_string(), self.geometry.bytes()),
+            ("frame uniforms".to_string(), self.frame_buffer.size()),
+        ];
+        if let Some(t) = shadow_targets {
+            buffers.extend(t.bytes());
+        }
+        Ok(FrameStats {
+            method: match (s.method, s.variant) {
+                (Method::Mspp, MsppVariant::Paper) => "mspp-paper".into(),
+                (m, _) => m.name().into(),
+            },
+            slices: n,
+            spp: m,
+            passes,
+            draw_calls,
+            front_to_back: order == BlendOrder::FrontToBack,
+            light_size: shadow_targets.map(|t| t.layout.size),
+            buffers,
+        })
+    }
+
+    /// The eye buffer as the scene model's 8-bit image: `round(255 * clamp(C + (1 - A) bg))`.
+    pub fn read_rgb8(&self) -> Result<image::RgbImage> {
+        let (w, h) = self.size();
+        let bytes = read_texture(&self.ctx, &self.eye.texture, 0, w, h)?;
+        let px = decode_floats(self.eye.format, &bytes);
+        let bg = self.background;
+        let mut img = image::RgbImage::new(w, h);
+        for (i, p) in img.pixels_mut().enumerate() {
+            let c = &px[i * 4..i * 4 + 4];
+            for k in 0..3 {
+                let v = c[k] as f64 + (1.0 - c[3] as f64) * bg[k];
+                p[k] = (255.0 * v.clamp(0.0, 1.0)).round() as u8;
+            }
+        }
+        Ok(img)
+    }
+
+    /// The light left after the last slice, as seen from the light (the paper's Fig. 7 insets).
+    pub fn read_attenuation(&self) -> Result<Option<image::GrayImage>> {
+        let (Some(fl), Some(t)) = (self.final_light, self.shadows.as_ref()) else {
+            return Ok(None);
+        };
+        let set = &t.sets[fl.set];
+        let fmt = set.texture.format();
+        let cpa = if set.texture_label.starts_with("attenuation") { 1 } else { t.layout.channels };
+        let comps = match fmt.components() {
+            1 => 1,
+            _ => 4,
+        };
+        let [w, h] = t.layout.size;
+        let layer = fl.channel / cpa;
+        let bytes = read_texture(&self.ctx, &set.texture, layer, w, h)?;
+        let v = decode_floats(fmt, &bytes);
+        let comp = (fl.channel % cpa) as usize;
+        let img = image::GrayImage::from_fn(w, h, |x, y| {
+            let i = (y * w + x) as usize * comps + comp;
+            image::Luma([(255.0 * v[i].clamp(0.0, 1.0)).round() as u8])
+        });
+        Ok(Some(img))
+    }
+
+    /// The eye buffer, for a window to resolve with [`Renderer::display_pass`].
+    pub fn eye_view(&self) -> &wgpu::TextureView {
+        &self.eye.view
+    }
+
+    pub fn pipelines_mut(&mut self) -> &mut Pipelines {
+        &mut self.pipelines
+    }
+
+    pub fn geometry_rebuilds(&self) -> u64 {
+        self.geometry.rebuilds
+    }
+
+    /// Slice polygons of the current stack (for wireframe debug views).
+    pub fn slice_stack(&self) -> &crate::slicer::SliceStack {
+        &self.geometry.stack
+    }
+}
+
+fn check_size(ctx: &GpuContext, w: u32, h: u32) -> Result<()> {
+    let max = ctx.limits.max_texture_dimension_2d;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(Error::ImageSize(w, h, max));
+    }
+    Ok(())
+}
+
+/// Colour attachments of `format` one light pass may use on this device.
+pub fn max_attachments(ctx: &GpuContext, format: wgpu::TextureFormat) -> u32 {
+    let per = targets::texel_bytes(format).max(1) as u32;
+    ctx.limits
+        .max_color_attachments
+        .min(crate::gpu::shaders::MAX_LIGHT_ATTACHMENTS)
+        .min(ctx.limits.max_color_attachment_bytes_per_sample / per)
+        .max(1)
+}
+
+fn mat(m: DMat4) -> [[f32; 4]; 4] {
+    m.as_mat4().to_cols_array_2d()
+}
+
+fn v4(v: DVec3, w: f64) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w as f32]
+}

@@ -1,0 +1,170 @@
+//! Camera, light and the world box exactly as the scene model defines them, plus the transforms built from them.
+
+use glam::{DMat4, DVec3};
+
+/// Orbit camera around the origin (degrees, world units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub azimuth: f64,
+    pub elevation: f64,
+    pub distance: f64,
+    pub fov_y: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            azimuth: 30.0,
+            elevation: 20.0,
+            distance: 3.5,
+            fov_y: 30.0,
+        }
+    }
+}
+
+/// The scene model's orbit direction: az = 0, el = 0 is +Z; |el| clamped to 89.9.
+pub fn orbit_dir(az_deg: f64, el_deg: f64) -> DVec3 {
+    let az = az_deg.to_radians();
+    let el = el_deg.clamp(-89.9, 89.9).to_radians();
+    DVec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos())
+}
+
+impl Camera {
+    pub fn eye(&self) -> DVec3 {
+        orbit_dir(self.azimuth, self.elevation) * self.distance
+    }
+
+    /// `(forward, right, up)` of the scene model.
+    pub fn basis(&self) -> (DVec3, DVec3, DVec3) {
+        let f = -self.eye().normalize();
+        let r = f.cross(DVec3::Y).normalize();
+        let u = r.cross(f);
+        (f, r, u)
+    }
+
+    /// Direction of the ray through the centre of pixel (x, y), y = 0 the top row.
+    pub fn ray_dir(&self, x: u32, y: u32, w: u32, h: u32) -> DVec3 {
+        let (f, r, u) = self.basis();
+        let t = (self.fov_y.to_radians() / 2.0).tan();
+        let px = (2.0 * (x as f64 + 0.5) / w as f64 - 1.0) * t * w as f64 / h as f64;
+        let py = (1.0 - 2.0 * (y as f64 + 0.5) / h as f64) * t;
+        (f + px * r + py * u).normalize()
+    }
+
+    /// Near and far planes that hold the whole unit-diagonal box (half-diagonal at most sqrt(3)/2).
+    pub fn depth_range(&self) -> (f64, f64) {
+        let r = 0.87;
+        ((self.distance - r).max(0.01), self.distance + r)
+    }
+
+    pub fn view_from_world(&self) -> DMat4 {
+        let (_, _, u) = self.basis();
+        DMat4::look_at_rh(self.eye(), DVec3::ZERO, u)
+    }
+
+    /// Perspective with wgpu's 0..1 depth; pixel centres match [`Camera::ray_dir`].
+    pub fn clip_from_world(&self, aspect: f64) -> DMat4 {
+        let (n, f) = self.depth_range();
+        DMat4::perspective_rh(self.fov_y.to_radians(), aspect, n, f) * self.view_from_world()
+    }
+}
+
+/// One white directional light; `dir()` points TOWARD the light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub azimuth: f64,
+    pub elevation: f64,
+}
+
+impl Default for Light {
+    fn default() -> Self {
+        Light {
+            azimuth: 120.0,
+            elevation: 45.0,
+        }
+    }
+}
+
+impl Light {
+    pub fn dir(&self) -> DVec3 {
+        orbit_dir(self.azimuth, self.elevation)
+    }
+}
+
+/// Everything about a picture except the volume, TF and method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    pub light: Light,
+    /// Ambient term `a` of `L = a + (1 - a) Tl`.
+    pub ambient: f64,
+    pub shadows: bool,
+    /// Background colour behind the volume (linear RGB); black by default.
+    pub background: [f64; 3],
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            camera: Camera::default(),
+            light: Light::default(),
+            ambient: 0.2,
+            shadows: true,
+            background: [0.0; 3],
+        }
+    }
+}
+
+/// The eight corners of the box `[-e/2, e/2]`.
+pub fn box_corners(e: DVec3) -> [DVec3; 8] {
+    let h = e * 0.5;
+    let mut c = [DVec3::ZERO; 8];
+    for (i, p) in c.iter_mut().enumerate() {
+        *p = DVec3::new(
+            if i & 1 == 0 { -h.x } else { h.x },
+            if i & 2 == 0 { -h.y } else { h.y },
+            if i & 4 == 0 { -h.z } else { h.z },
+        );
+    }
+    c
+}
+
+/// Orthographic projection along `-l` fitted tightly around the box; maps world to light clip
+/// space. Also returns the footprint's world width and height (for sizing the light buffer).
+pub fn light_from_world(l: DVec3, e: DVec3) -> (DMat4, f64, f64) {
+    let fwd = -l.normalize();
+    // Any up not parallel to the light works; pick the axis least aligned with it.
+    let up = if fwd.y.abs() < 0.9 { DVec3::Y } else { DVec3::Z };
+    let view = DMat4::look_to_rh(l.normalize() * 2.0, fwd, up);
+    let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+    for c in box_corners(e) {
+        let p = view.transform_point3(c);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    // A small margin keeps bilinear lookups at the footprint's rim inside cleared texels.
+    let m = 0.01;
+    let (w, h) = (hi.x - lo.x + 2.0 * m, hi.y - lo.y + 2.0 * m);
+    let proj = DMat4::orthographic_rh(
+        lo.x - m,
+        hi.x + m,
+        lo.y - m,
+        hi.y + m,
+        -hi.z + 0.0 - 1.0,
+        -lo.z + 1.0,
+    );
+    (proj * view, w, h)
+}
+
+/// The slicing axis of half-angle slicing and MSPP, Eq. (1): with `c` toward the viewer,
+/// `s = normalize(c + l)` when `c.l >= 0` (front-to-back), else `normalize(-c + l)` (back-to-front).
+/// Returns `(s, front_to_back)`.
+pub fn half_angle_axis(c: DVec3, l: DVec3) -> (DVec3, bool) {
+    let c = c.normalize();
+    let l = l.normalize();
+    if c.dot(l) >= 0.0 {
+        ((c + l).normalize(), true)
+    } else {
+        ((-c + l).normalize(), false)
+    }
+}

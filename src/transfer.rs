@@ -1,0 +1,209 @@
+//! Transfer function: control points `(v, r, g, b, alpha)`, JSON files, presets, and the baked table the GPU reads.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Thickness (world units) of the slab whose opacity a control point's alpha is (scene model).
+pub const DREF: f64 = 1.0 / 256.0;
+/// Alphas are capped here before becoming extinction, so a fully opaque TF stays finite.
+pub const ALPHA_MAX: f64 = 0.999;
+/// Entries of the baked table. The shader interpolates linearly between entries, so the table
+/// differs from the exact piecewise-linear alpha only inside the few cells that hold a control
+/// point, by at most |slope change| / (4 * 4095): far below an 8-bit level.
+pub const LUT_SIZE: usize = 4096;
+
+/// Piecewise-linear TF in normalised value, constant beyond the first and last point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TransferFunction {
+    pub points: Vec<[f64; 5]>,
+}
+
+/// Colour and extinction at one value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub rgb: [f64; 3],
+    pub alpha: f64,
+}
+
+impl Sample {
+    /// Extinction `sigma = -ln(1 - min(alpha, 0.999)) / dref` (per world unit).
+    pub fn sigma(&self) -> f64 {
+        -(1.0 - self.alpha.min(ALPHA_MAX)).ln() / DREF
+    }
+}
+
+/// Named presets fitted to the shared data and the synthetic volumes.
+pub const PRESETS: &[&str] = &["synthetic", "ct-bone", "ct-skin", "mri", "gray", "opaque"];
+
+impl TransferFunction {
+    pub fn new(points: Vec<[f64; 5]>) -> Result<Self> {
+        let tf = TransferFunction { points };
+        tf.validate()?;
+        Ok(tf)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::TransferFunction(m));
+        if self.points.is_empty() {
+            return bad("needs at least one control point".into());
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if p.iter().any(|x| !x.is_finite() || *x < 0.0 || *x > 1.0) {
+                return bad(format!("point {i} {p:?}: every entry must lie in [0, 1]"));
+            }
+            if i > 0 && p[0] < self.points[i - 1][0] {
+                return bad(format!("point {i}: values v must ascend"));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn preset(name: &str) -> Result<Self> {
+        let p: Vec<[f64; 5]> = match name {
+            // The floor at 0.5 (grey, a narrow band), blob cores up to 1.0 (orange, dense).
+            "synthetic" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.4, 0.9, 0.9, 0.88, 0.0],
+                [0.5, 0.9, 0.9, 0.88, 0.3],
+                [0.6, 1.0, 0.6, 0.25, 0.0],
+                [1.0, 1.0, 0.5, 0.1, 0.25],
+            ],
+            // Head CT stored as HU + 1024 over the data range 0..4010: bone starts near v = 0.33.
+            "ct-bone" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.31, 0.9, 0.8, 0.7, 0.0],
+                [0.37, 1.0, 0.93, 0.82, 0.12],
+                [0.6, 1.0, 1.0, 0.95, 0.35],
+                [1.0, 1.0, 1.0, 1.0, 0.5],
+            ],
+            // Soft tissue (HU -100..100, v 0.23..0.28) faint and reddish, bone opaque.
+            "ct-skin" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.21, 0.8, 0.5, 0.4, 0.0],
+                [0.245, 0.9, 0.6, 0.5, 0.015],
+                [0.3, 0.9, 0.6, 0.5, 0.015],
+                [0.36, 1.0, 0.95, 0.85, 0.2],
+                [1.0, 1.0, 1.0, 1.0, 0.5],
+            ],
+            // T1 MRI heads (u8): background below 0.1, tissue brighter with value.
+            "mri" => vec![
+                [0.0, 0.0, 0.0, 0.0, 0.0],
+                [0.12, 0.7, 0.45, 0.35, 0.0],
+                [0.25, 0.9, 0.7, 0.6, 0.04],
+                [0.5, 1.0, 0.9, 0.8, 0.12],
+                [1.0, 1.0, 1.0, 1.0, 0.3],
+            ],
+            "gray" => vec![[0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0, 0.1]],
+            // Anything above the noise floor is as opaque as the model allows.
+            "opaque" => vec![
+                [0.0, 1.0, 1.0, 1.0, 0.0],
+                [0.01, 1.0, 1.0, 1.0, 1.0],
+                [1.0, 1.0, 1.0, 1.0, 1.0],
+            ],
+            _ => return Err(Error::UnknownPreset(name.to_string(), PRESETS.join(", "))),
+        };
+        TransferFunction::new(p)
+    }
+
+    /// The preset that suits a volume, judged by its name (synthetic, CT or MRI).
+    pub fn default_for(volume_name: &str) -> Self {
+        let n = volume_name.to_ascii_lowercase();
+        let preset = if n.contains("ct") || n.contains("cranium") {
+            "ct-bone"
+        } else if crate::volume::synthetic::NAMES.contains(&n.as_str()) {
+            "synthetic"
+        } else {
+            "mri"
+        };
+        Self::preset(preset).expect("presets are valid")
+    }
+
+    /// A preset name or a path to a JSON file `{"points": [[v, r, g, b, alpha], ...]}`.
+    pub fn from_arg(arg: &str) -> Result<Self> {
+        if PRESETS.contains(&arg) {
+            return Self::preset(arg);
+        }
+        let path = Path::new(arg);
+        if path.extension().is_some_and(|e| e == "json") || path.exists() {
+            return Self::load(path);
+        }
+        Err(Error::UnknownPreset(arg.to_string(), PRESETS.join(", ")))
+    }
+
+    pub fn load(path: &Path) -> Result<Self> {
+        let s = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&s)
+            .map_err(|e| Error::TransferFunction(format!("{}: {e}", path.display())))
+    }
+
+    pub fn from_json(s: &str) -> Result<Self> {
+        let tf: TransferFunction =
+            serde_json::from_str(s).map_err(|e| Error::TransferFunction(e.to_string()))?;
+        tf.validate()?;
+        Ok(tf)
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a TF always serialises")
+    }
+
+    pub fn save(&self, path: &Path) -> Result<()> {
+        std::fs::write(path, self.to_json()).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Exact evaluation: linear in each channel and in alpha between points.
+    pub fn eval(&self, v: f64) -> Sample {
+        let p = &self.points;
+        let mk = |q: &[f64; 5]| Sample {
+            rgb: [q[1], q[2], q[3]],
+            alpha: q[4],
+        };
+        if v <= p[0][0] {
+            return mk(&p[0]);
+        }
+        let last = p.len() - 1;
+        if v >= p[last][0] {
+            return mk(&p[last]);
+        }
+        let i = p.partition_point(|q| q[0] <= v); // p[i-1].v <= v < p[i].v
+        let (a, b) = (&p[i - 1], &p[i]);
+        let t = if b[0] > a[0] { (v - a[0]) / (b[0] - a[0]) } else { 1.0 };
+        let l = |k: usize| a[k] + (b[k] - a[k]) * t;
+        Sample {
+            rgb: [l(1), l(2), l(3)],
+            alpha: l(4),
+        }
+    }
+
+    /// The table the shaders read: `LUT_SIZE` RGBA entries at `v = i / (LUT_SIZE - 1)`.
+    pub fn bake(&self) -> Vec<[f32; 4]> {
+        (0..LUT_SIZE)
+            .map(|i| {
+                let s = self.eval(i as f64 / (LUT_SIZE - 1) as f64);
+                [s.rgb[0] as f32, s.rgb[1] as f32, s.rgb[2] as f32, s.alpha as f32]
+            })
+            .collect()
+    }
+
+    /// Smallest value with non-zero alpha: below it the volume is empty space.
+    pub fn visible_range(&self) -> Option<(f64, f64)> {
+        let p = &self.points;
+        if p.iter().all(|q| q[4] == 0.0) {
+            return None;
+        }
+        let first = p.iter().position(|q| q[4] > 0.0).unwrap();
+        let last = p.iter().rposition(|q| q[4] > 0.0).unwrap();
+        let lo = if first == 0 { 0.0 } else { p[first - 1][0] };
+        let hi = if last == p.len() - 1 { 1.0 } else { p[last + 1][0] };
+        Some((lo, hi))
+    }
+}

@@ -1,0 +1,299 @@
+//! Volumes in memory: normalised voxel values, spacing and the world box they fill (scene model, "Volume" and "World").
+
+pub mod raw;
+pub mod synthetic;
+
+use crate::error::{Error, Result};
+
+/// Most voxels a volume may have: 2^30 (4 GiB as f32) keeps every index in range and fails early
+/// instead of exhausting memory on a typo in `--dims`.
+pub const MAX_VOXELS: u64 = 1 << 30;
+
+/// Storage type of the voxels in a `.raw` file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VoxelType {
+    U8,
+    U16,
+    F32,
+}
+
+impl VoxelType {
+    pub fn bytes(self) -> usize {
+        match self {
+            VoxelType::U8 => 1,
+            VoxelType::U16 => 2,
+            VoxelType::F32 => 4,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            VoxelType::U8 => "uint8",
+            VoxelType::U16 => "uint16",
+            VoxelType::F32 => "float32",
+        }
+    }
+}
+
+impl std::str::FromStr for VoxelType {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "u8" | "uint8" => Ok(VoxelType::U8),
+            "u16" | "uint16" => Ok(VoxelType::U16),
+            "f32" | "float32" | "float" => Ok(VoxelType::F32),
+            _ => Err(Error::UnknownType(s.to_string())),
+        }
+    }
+}
+
+/// A volume ready to render: values already normalised to `v = clamp((raw - lo)/(hi - lo), 0, 1)`
+/// per voxel, so the GPU texture and the CPU ground truth interpolate the very same numbers.
+#[derive(Clone, Debug)]
+pub struct Volume {
+    pub name: String,
+    pub dims: [u32; 3],
+    pub spacing: [f64; 3],
+    /// The storage type it came from; decides the GPU texture format (8 bits stay 8 bits).
+    pub source_type: VoxelType,
+    /// The raw range `lo..hi` that maps to `0..1`.
+    pub range: (f64, f64),
+    /// Normalised values, x fastest: `index = x + nx*(y + ny*z)`.
+    pub values: Vec<f32>,
+}
+
+/// Checks dims for zero and overflow; returns the voxel count.
+pub fn check_dims(dims: [u32; 3]) -> Result<u64> {
+    let [nx, ny, nz] = dims;
+    if nx == 0 || ny == 0 || nz == 0 {
+        return Err(Error::ZeroDims(nx, ny, nz));
+    }
+    let n = nx as u64 * ny as u64 * nz as u64;
+    if n > MAX_VOXELS {
+        return Err(Error::HugeDims(nx, ny, nz, n, MAX_VOXELS));
+    }
+    Ok(n)
+}
+
+pub fn check_spacing(s: [f64; 3]) -> Result<()> {
+    if s.iter().all(|v| v.is_finite() && *v > 0.0) {
+        Ok(())
+    } else {
+        Err(Error::BadSpacing(s[0], s[1], s[2]))
+    }
+}
+
+impl Volume {
+    /// Builds a volume from already normalised values (synthetic volumes, tests).
+    pub fn from_normalized(
+        name: impl Into<String>,
+        dims: [u32; 3],
+        spacing: [f64; 3],
+        values: Vec<f32>,
+    ) -> Result<Self> {
+        let n = check_dims(dims)?;
+        check_spacing(spacing)?;
+        assert_eq!(n as usize, values.len(), "values must match dims");
+        let v = Volume {
+            name: name.into(),
+            dims,
+            spacing,
+            source_type: VoxelType::F32,
+            range: (0.0, 1.0),
+            values,
+        };
+        v.check_finite()?;
+        Ok(v)
+    }
+
+    /// Builds a volume from raw voxel values (as f32, which holds u8 and u16 exactly),
+    /// applying the scene model's default range rules unless `range` is given.
+    pub fn from_raw(
+        name: impl Into<String>,
+        dims: [u32; 3],
+        spacing: [f64; 3],
+        source_type: VoxelType,
+        raw: Vec<f32>,
+        range: Option<(f64, f64)>,
+    ) -> Result<Self> {
+        let n = check_dims(dims)?;
+        check_spacing(spacing)?;
+        assert_eq!(n as usize, raw.len(), "values must match dims");
+        let mut v = Volume {
+            name: name.into(),
+            dims,
+            spacing,
+            source_type,
+            range: (0.0, 1.0),
+            values: raw,
+        };
+        v.check_finite()?;
+        let (lo, hi) = match range {
+            Some(r) => r,
+            None => match source_type {
+                VoxelType::U8 => (0.0, 255.0),
+                _ => {
+                    let (mn, mx) = v.values.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| {
+                        (a.min(x), b.max(x))
+                    });
+                    // A constant volume has no range of its own: map it to 0 rather than divide by 0.
+                    if mx > mn {
+                        (mn as f64, mx as f64)
+                    } else {
+                        (mn as f64, mn as f64 + 1.0)
+                    }
+                }
+            },
+        };
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(Error::BadRange(lo, hi));
+        }
+        let scale = 1.0 / (hi - lo);
+        for x in v.values.iter_mut() {
+            *x = ((*x as f64 - lo) * scale).clamp(0.0, 1.0) as f32;
+        }
+        v.range = (lo, hi);
+        Ok(v)
+    }
+
+    fn check_finite(&self) -> Result<()> {
+        if let Some(i) = self.values.iter().position(|x| !x.is_finite()) {
+            let [nx, ny, _] = self.dims;
+            let (nx, ny) = (nx as usize, ny as usize);
+            return Err(Error::NonFinite {
+                index: i,
+                x: (i % nx) as u32,
+                y: ((i / nx) % ny) as u32,
+                z: (i / (nx * ny)) as u32,
+                value: self.values[i],
+            });
+        }
+        Ok(())
+    }
+
+    pub fn voxel_count(&self) -> usize {
+        self.values.len()
+    }
+
+    /// The world box is `[-e/2, e/2]`, longest side 1.
+    pub fn extent(&self) -> [f64; 3] {
+        let p = [
+            self.dims[0] as f64 * self.spacing[0],
+            self.dims[1] as f64 * self.spacing[1],
+            self.dims[2] as f64 * self.spacing[2],
+        ];
+        let m = p[0].max(p[1]).max(p[2]);
+        [p[0] / m, p[1] / m, p[2] / m]
+    }
+
+    /// World size of the smallest voxel side: the finest detail the data can hold.
+    pub fn min_voxel_size(&self) -> f64 {
+        let e = self.extent();
+        (0..3)
+            .map(|i| e[i] / self.dims[i] as f64)
+            .fold(f64::MAX, f64::min)
+    }
+
+    #[inline]
+    pub fn at(&self, x: usize, y: usize, z: usize) -> f32 {
+        let [nx, ny, _] = self.dims;
+        self.values[x + nx as usize * (y + ny as usize * z)]
+    }
+
+    /// Trilinear sample at texture coordinate `t` in [0,1]^3, clamped to the edge voxels: what a
+    /// GPU linear filter with clamp-to-edge does.
+    pub fn sample(&self, t: [f64; 3]) -> f64 {
+        let mut i0 = [0usize; 3];
+        let mut i1 = [0usize; 3];
+        let mut f = [0f64; 3];
+        for a in 0..3 {
+            let n = self.dims[a] as usize;
+            let x = (t[a] * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+            let xf = x.floor();
+            i0[a] = xf as usize;
+            i1[a] = (i0[a] + 1).min(n - 1);
+            f[a] = x - xf;
+        }
+        let c = |x: usize, y: usize, z: usize| self.at(x, y, z) as f64;
+        let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+        let c00 = lerp(c(i0[0], i0[1], i0[2]), c(i1[0], i0[1], i0[2]), f[0]);
+        let c10 = lerp(c(i0[0], i1[1], i0[2]), c(i1[0], i1[1], i0[2]), f[0]);
+        let c01 = lerp(c(i0[0], i0[1], i1[2]), c(i1[0], i0[1], i1[2]), f[0]);
+        let c11 = lerp(c(i0[0], i1[1], i1[2]), c(i1[0], i1[1], i1[2]), f[0]);
+        lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2])
+    }
+
+    /// Averages `n x n x n` blocks (partial blocks at the far edges average what they have);
+    /// spacing grows by `n` so the world box stays the same.
+    pub fn downsample(&self, n: u32) -> Result<Volume> {
+        if n == 0 {
+            return Err(Error::BadDownsample(0));
+        }
+        if n == 1 {
+            return Ok(self.clone());
+        }
+        let [nx, ny, nz] = self.dims;
+        let d = [nx.div_ceil(n), ny.div_ceil(n), nz.div_ceil(n)];
+        let mut out = vec![0f32; d[0] as usize * d[1] as usize * d[2] as usize];
+        let n = n as usize;
+        for z in 0..d[2] as usize {
+            for y in 0..d[1] as usize {
+                for x in 0..d[0] as usize {
+                    let mut sum = 0f64;
+                    let mut cnt = 0usize;
+                    for zz in z * n..((z + 1) * n).min(nz as usize) {
+                        for yy in y * n..((y + 1) * n).min(ny as usize) {
+                            for xx in x * n..((x + 1) * n).min(nx as usize) {
+                                sum += self.at(xx, yy, zz) as f64;
+                                cnt += 1;
+                            }
+                        }
+                    }
+                    out[x + d[0] as usize * (y + d[1] as usize * z)] = (sum / cnt as f64) as f32;
+                }
+            }
+        }
+        // Spacing scales by the real block size along each axis so the box keeps its shape.
+        let spacing = [
+            self.spacing[0] * nx as f64 / d[0] as f64,
+            self.spacing[1] * ny as f64 / d[1] as f64,
+            self.spacing[2] * nz as f64 / d[2] as f64,
+        ];
+        Ok(Volume {
+            name: self.name.clone(),
+            dims: d,
+            spacing,
+            source_type: self.source_type,
+            range: self.range,
+            values: out,
+        })
+    }
+
+    /// Mirrors the volume along one index axis (0 = x, 1 = y, 2 = z), e.g. to show a head upright.
+    pub fn flip(&mut self, axis: usize) {
+        let [nx, ny, nz] = self.dims.map(|d| d as usize);
+        let old = self.values.clone();
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let (sx, sy, sz) = match axis {
+                        0 => (nx - 1 - x, y, z),
+                        1 => (x, ny - 1 - y, z),
+                        _ => (x, y, nz - 1 - z),
+                    };
+                    self.values[x + nx * (y + ny * z)] = old[sx + nx * (sy + ny * sz)];
+                }
+            }
+        }
+    }
+
+    /// Histogram of normalised values in `bins` equal bins over [0, 1].
+    pub fn histogram(&self, bins: usize) -> Vec<u64> {
+        let mut h = vec![0u64; bins.max(1)];
+        let (n, last) = (h.len() as f32, h.len() - 1);
+        for &v in &self.values {
+            h[((v * n) as usize).min(last)] += 1;
+        }
+        h
+    }
+}
