@@ -76,6 +76,25 @@ fn light_channel(t: texture_2d_array<f32>, uv: vec2<f32>, c: u32) -> f32 {
     return texel[c % cpa];
 }
 
+// The four texels a bilinear lookup of channel c would blend (textureGather wants a constant
+// component, hence the switch).
+fn light_gather(t: texture_2d_array<f32>, uv: vec2<f32>, c: u32) -> vec4<f32> {
+    let cpa = frame.group.y;
+    let layer = i32(c / cpa);
+    switch c % cpa {
+        case 0u: { return textureGather(0, t, light_sampler, uv, layer); }
+        case 1u: { return textureGather(1, t, light_sampler, uv, layer); }
+        case 2u: { return textureGather(2, t, light_sampler, uv, layer); }
+        default: { return textureGather(3, t, light_sampler, uv, layer); }
+    }
+}
+
+// Bilinear blend of gathered texels (order: (u0,v1), (u1,v1), (u1,v0), (u0,v0)).
+fn bilinear(g: vec4<f32>, uv: vec2<f32>, size: vec2<f32>) -> f32 {
+    let f = fract(uv * size - vec2<f32>(0.5));
+    return mix(mix(g.w, g.z, f.x), mix(g.x, g.y, f.x), f.y);
+}
+
 // Same, at an exact texel (full-screen passes over the light buffers).
 fn light_texel(t: texture_2d_array<f32>, p: vec2<i32>, c: u32) -> f32 {
     let cpa = frame.group.y;

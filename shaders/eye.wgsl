@@ -40,15 +40,17 @@ fn transmittance(world: vec3<f32>, k: u32) -> f32 {
         }
         return light_channel(prev, uv, m - 1u);
     }
-    // paper: the attenuation of earlier passes times the earlier slices of this pass.
-    var t = 1.0;
+    // paper: the attenuation of earlier passes times the earlier slices of this pass. The
+    // product is formed per texel and filtered once, as half-angle filters its one buffer:
+    // filtering each factor first would blur shadow edges differently.
+    var g = vec4<f32>(1.0);
     if !first_pass {
-        t = light_channel(prev, uv, 0u);
+        g = light_gather(prev, uv, 0u);
     }
     for (var i = 0u; i < j; i++) {
-        t *= light_channel(cur, uv, i);
+        g *= light_gather(cur, uv, i);
     }
-    return t;
+    return bilinear(g, uv, vec2<f32>(textureDimensions(cur)));
 }
 
 @fragment

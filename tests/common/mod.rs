@@ -1,0 +1,80 @@
+//! Shared test helpers: the GPU context (never silently skipped in CI), rendering shortcuts, and the
+//! tolerances every rendering test uses, stated and justified once.
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
+
+use image::RgbImage;
+use mspp::gpu::{AdapterPreference, GpuContext};
+use mspp::{RenderSettings, Renderer, Scene, TransferFunction, Volume};
+
+/// View-aligned slicing with enough slices against the ground truth (issue 2): what remains is
+/// the 8-bit GPU filter weights and slice-vs-ray sampling, well under one level on average.
+pub const VIEW_ALIGNED_MIN_PSNR: f64 = 38.0;
+/// Shadowed methods at N = 256 against the ground truth (issue 3): the light buffer is sampled
+/// bilinearly at one texel per voxel and light steps are d/|s.l| long, coarser than the truth's.
+pub const SHADOW_MIN_PSNR: f64 = 30.0;
+/// Half-angle and MSPP compute the same discretisation; they differ only by f16 rounding of the
+/// light products in another order, and 8-bit output rounding (issue 3: "a few levels").
+pub const SAME_MODEL_MAX_DIFF: u8 = 3;
+/// Small images keep CI fast on two cores.
+pub const SIZE: (u32, u32) = (128, 128);
+
+/// A headless context on a CPU adapter (lavapipe) when there is one. Without any adapter the
+/// test is skipped locally, but fails under CI, where a GPU test must never pass unseen.
+pub fn gpu() -> Option<GpuContext> {
+    match GpuContext::headless(AdapterPreference::Cpu) {
+        Ok(c) => Some(c),
+        Err(e) => {
+            if std::env::var_os("CI").is_some() {
+                panic!("CI is set but no GPU adapter is available: {e}");
+            }
+            eprintln!("skipping GPU test: {e}");
+            None
+        }
+    }
+}
+
+/// Renders with the GPU inside validation and out-of-memory error scopes.
+pub fn render(
+    ctx: &GpuContext,
+    vol: &Volume,
+    tf: &TransferFunction,
+    scene: &Scene,
+    s: &RenderSettings,
+) -> (RgbImage, mspp::FrameStats) {
+    let mut r = Renderer::new(ctx.clone(), SIZE.0, SIZE.1).expect("renderer");
+    r.set_volume(vol).expect("volume");
+    r.set_transfer_function(tf);
+    let stats = r.render(scene, s).expect("render");
+    (r.read_rgb8().expect("readback"), stats)
+}
+
+/// The ground truth, computed once per scene per test binary.
+pub fn reference(key: &str, vol: &Volume, tf: &TransferFunction, scene: &Scene) -> RgbImage {
+    static CACHE: OnceLock<Mutex<HashMap<String, RgbImage>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(img) = cache.lock().unwrap().get(key) {
+        return img.clone();
+    }
+    let img = mspp::reference::render(vol, tf, scene, SIZE.0, SIZE.1).to_rgb8();
+    cache.lock().unwrap().insert(key.to_string(), img.clone());
+    img
+}
+
+/// The embedded MRI head, halved (64x64x42) so its shadowed ground truth takes seconds.
+pub fn small_mri() -> Volume {
+    mspp::volume::raw::embedded_default().downsample(2).unwrap()
+}
+
+pub fn blobs() -> Volume {
+    mspp::volume::synthetic::blobs_over_floor(64)
+}
+
+pub fn assert_finite_image(img: &RgbImage) {
+    // 8-bit images cannot hold NaN; a NaN in the float eye buffer reads back as 0 or 255
+    // everywhere it spreads, so also insist the picture is not uniformly saturated.
+    let all_white = img.as_raw().iter().all(|&v| v == 255);
+    assert!(!all_white, "image is saturated everywhere");
+}

@@ -1,0 +1,225 @@
+//! Half-angle slicing and MSPP with volume shadows (issue 3): agreement with each other, accuracy
+//! against the ground truth, pass counts, and the cases where slicing methods break.
+
+mod common;
+
+use common::*;
+use mspp::metrics::{max_diff, psnr};
+use mspp::volume::synthetic;
+use mspp::{
+    Camera, Light, Method, MsppVariant, RenderSettings, Scene, ShadowEstimator, SliceCount,
+    TransferFunction,
+};
+
+fn has(n: u32) -> RenderSettings {
+    RenderSettings {
+        method: Method::HalfAngle,
+        slices: SliceCount::Fixed(n),
+        ..Default::default()
+    }
+}
+
+fn mspp(n: u32, m: u32, variant: MsppVariant) -> RenderSettings {
+    RenderSettings {
+        method: Method::Mspp,
+        slices: SliceCount::Fixed(n),
+        spp: m,
+        variant,
+        ..Default::default()
+    }
+}
+
+fn scene(shadows: bool) -> Scene {
+    Scene {
+        shadows,
+        ..Scene::default()
+    }
+}
+
+#[test]
+fn mspp_agrees_with_half_angle_for_every_m() {
+    let Some(ctx) = gpu() else { return };
+    let vol = blobs();
+    let tf = TransferFunction::default_for(&vol.name);
+    // 100 slices: not a multiple of 3, 6, 7, 8, 16 or 32, so most m end on a short pass.
+    let n = 100;
+    for shadows in [true, false] {
+        let sc = scene(shadows);
+        let (base, _) = render(&ctx, &vol, &tf, &sc, &has(n));
+        for m in (1..=8).chain([16, 32]) {
+            for variant in [MsppVariant::Prefix, MsppVariant::Paper] {
+                let (img, _) = render(&ctx, &vol, &tf, &sc, &mspp(n, m, variant));
+                let d = max_diff(&img, &base);
+                assert!(
+                    d <= SAME_MODEL_MAX_DIFF,
+                    "shadows {shadows}, m={m}, {variant:?}: {d} levels from half-angle"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn shadowed_methods_match_ground_truth_and_improve_with_slices() {
+    let Some(ctx) = gpu() else { return };
+    for (name, vol) in [("blobs", blobs()), ("mri/2", small_mri())] {
+        let tf = TransferFunction::default_for(&vol.name);
+        let sc = scene(true);
+        let truth = reference(name, &vol, &tf, &sc);
+        for method in ["half-angle", "mspp", "mspp-paper"] {
+            let mut last = 0.0;
+            for n in [64, 128, 256] {
+                let s = match method {
+                    "half-angle" => has(n),
+                    "mspp" => mspp(n, 8, MsppVariant::Prefix),
+                    _ => mspp(n, 4, MsppVariant::Paper),
+                };
+                let (img, _) = render(&ctx, &vol, &tf, &sc, &s);
+                let p = psnr(&img, &truth);
+                eprintln!("{name} {method} N={n}: {p:.2} dB (max diff {})", max_diff(&img, &truth));
+                assert!(p > last, "{name} {method}: PSNR fell from {last:.2} to {p:.2} at N={n}");
+                last = p;
+            }
+            assert!(last >= SHADOW_MIN_PSNR, "{name} {method}: {last:.2} dB at N=256");
+        }
+    }
+}
+
+#[test]
+fn midpoint_estimator_beats_plain() {
+    let Some(ctx) = gpu() else { return };
+    for (name, vol) in [("blobs", blobs()), ("mri/2", small_mri())] {
+        let tf = TransferFunction::default_for(&vol.name);
+        let sc = scene(true);
+        let truth = reference(name, &vol, &tf, &sc);
+        for method in [Method::HalfAngle, Method::Mspp] {
+            let mut s = RenderSettings {
+                method,
+                slices: SliceCount::Fixed(128),
+                ..Default::default()
+            };
+            let (mid, _) = render(&ctx, &vol, &tf, &sc, &s);
+            s.estimator = ShadowEstimator::Plain;
+            let (plain, _) = render(&ctx, &vol, &tf, &sc, &s);
+            let (pm, pp) = (psnr(&mid, &truth), psnr(&plain, &truth));
+            eprintln!("{name} {method:?}: midpoint {pm:.2} dB, plain {pp:.2} dB");
+            assert!(pm > pp + 0.5, "{name} {method:?}: midpoint {pm:.2} vs plain {pp:.2}");
+        }
+    }
+}
+
+#[test]
+fn pass_and_draw_counts_follow_the_algorithms() {
+    let Some(ctx) = gpu() else { return };
+    let vol = synthetic::sphere(32);
+    let tf = TransferFunction::default_for("synthetic");
+    let n = 50;
+    let on = scene(true);
+    let off = scene(false);
+    let (_, s) = render(&ctx, &vol, &tf, &on, &has(n));
+    assert_eq!((s.passes, s.draw_calls), (2 * n, 2 * n));
+    let (_, s) = render(&ctx, &vol, &tf, &off, &has(n));
+    assert_eq!((s.passes, s.draw_calls), (n, n));
+    for m in [1, 3, 4, 8, 16, 32] {
+        let g = n.div_ceil(m);
+        let (_, s) = render(&ctx, &vol, &tf, &on, &mspp(n, m, MsppVariant::Paper));
+        assert_eq!(s.passes, 3 * g, "paper m={m}");
+        assert_eq!(s.draw_calls, 3 * g, "paper m={m}");
+        let (_, s) = render(&ctx, &vol, &tf, &on, &mspp(n, m, MsppVariant::Prefix));
+        assert!(s.passes <= 2 * g, "prefix m={m}: {} passes", s.passes);
+        // One slice draw per light and eye pass, plus one seed draw per light pass but the first.
+        assert_eq!(s.draw_calls, 2 * g + (g - 1), "prefix m={m}");
+        let (_, s) = render(&ctx, &vol, &tf, &off, &mspp(n, m, MsppVariant::Prefix));
+        assert_eq!((s.passes, s.draw_calls), (g, g), "no shadows m={m}");
+    }
+}
+
+/// The default camera and a light 60 degrees up, turned in azimuth until `c.l = cl`.
+fn flip_scene(cl: f64) -> Scene {
+    let cam = Camera::default();
+    let (ce, le) = (cam.elevation.to_radians(), 60f64.to_radians());
+    let cos_daz = (cl - ce.sin() * le.sin()) / (ce.cos() * le.cos());
+    let scene = Scene {
+        camera: cam,
+        light: Light {
+            azimuth: cam.azimuth + cos_daz.acos().to_degrees(),
+            elevation: 60.0,
+        },
+        ..Scene::default()
+    };
+    let c = scene.camera.eye().normalize();
+    assert!((c.dot(scene.light.dir()) - cl).abs() < 1e-9);
+    scene
+}
+
+#[test]
+fn stable_across_the_half_angle_axis_flip() {
+    let Some(ctx) = gpu() else { return };
+    let vol = blobs();
+    let tf = TransferFunction::default_for(&vol.name);
+    let (before, after) = (flip_scene(0.02), flip_scene(-0.02));
+    let tb = reference("flip+", &vol, &tf, &before);
+    let ta = reference("flip-", &vol, &tf, &after);
+    for s in [has(512), mspp(512, 8, MsppVariant::Prefix), mspp(512, 4, MsppVariant::Paper)] {
+        let (ib, sb) = render(&ctx, &vol, &tf, &before, &s);
+        let (ia, sa) = render(&ctx, &vol, &tf, &after, &s);
+        assert!(sb.front_to_back && !sa.front_to_back, "the blend order must flip");
+        let (pb, pa, pab) = (psnr(&ib, &tb), psnr(&ia, &ta), psnr(&ia, &ib));
+        eprintln!("{:?} flip: +0.02 {pb:.2} dB, -0.02 {pa:.2} dB, between {pab:.2} dB", s.method);
+        assert!(pb >= SHADOW_MIN_PSNR && pa >= SHADOW_MIN_PSNR);
+        // The two scenes differ by a 2.3 degree light move: the images must too, only a little.
+        assert!(pab >= SHADOW_MIN_PSNR, "images either side of the flip differ: {pab:.2} dB");
+    }
+}
+
+#[test]
+fn survives_degenerate_scenes() {
+    let Some(ctx) = gpu() else { return };
+    let blob = blobs();
+    let syn = TransferFunction::default_for("synthetic");
+    let opaque = TransferFunction::preset("opaque").unwrap();
+    let opposite = Scene {
+        light: Light {
+            azimuth: 30.0 + 180.0,
+            elevation: -20.0,
+        },
+        ..Scene::default()
+    };
+    let along = Scene {
+        light: Light {
+            azimuth: 30.0,
+            elevation: 20.0,
+        },
+        ..Scene::default()
+    };
+    // (what, volume, TF, scene, N, m, least PSNR against the truth). N = 1, m > N and a fully
+    // opaque TF are far from the integral by construction (one slice; a hard surface sliced
+    // into wood grain): there the methods must still agree with each other and stay finite.
+    let thin = synthetic::thin_slab(64);
+    let zero = synthetic::zero(16);
+    let cases: Vec<(&str, &mspp::Volume, &TransferFunction, Scene, u32, u32, Option<f64>)> = vec![
+        ("light opposite the camera", &blob, &syn, opposite, 256, 4, Some(SHADOW_MIN_PSNR)),
+        ("light along the camera", &blob, &syn, along, 256, 4, Some(SHADOW_MIN_PSNR)),
+        ("one slice", &blob, &syn, Scene::default(), 1, 4, None),
+        ("m > N", &blob, &syn, Scene::default(), 5, 16, None),
+        // 1/64 thick: the slices must be closer than the slab is thin.
+        ("1-voxel-thin volume", &thin, &syn, Scene::default(), 512, 8, Some(SHADOW_MIN_PSNR)),
+        ("opaque TF", &blob, &opaque, Scene::default(), 128, 8, None),
+        ("all-zero volume", &zero, &syn, Scene::default(), 64, 8, Some(f64::INFINITY)),
+    ];
+    for (what, vol, tf, sc, n, m, min_psnr) in cases {
+        let truth = reference(what, vol, tf, &sc);
+        let (base, _) = render(&ctx, vol, tf, &sc, &has(n));
+        assert_finite_image(&base);
+        for s in [mspp(n, m, MsppVariant::Prefix), mspp(n, m, MsppVariant::Paper)] {
+            let (img, _) = render(&ctx, vol, tf, &sc, &s);
+            let d = max_diff(&img, &base);
+            assert!(d <= SAME_MODEL_MAX_DIFF, "{what} {:?}: {d} levels from half-angle", s.variant);
+        }
+        let p = psnr(&base, &truth);
+        eprintln!("{what}: {p:.2} dB against the ground truth");
+        if let Some(min) = min_psnr {
+            assert!(p >= min, "{what}: {p:.2} dB, need {min}");
+        }
+    }
+}
