@@ -17,14 +17,14 @@ use crate::methods::{
     half_angle, mspp, view_aligned, FrameStats, LightPrecision, Method, MsppVariant,
     RenderSettings, ShadowEstimator, SliceCount, MAX_SLICES,
 };
-use crate::scene::{half_angle_axis, light_from_world, Scene};
+use crate::scene::{half_angle_axis, light_projection, voxels_along, LightProjection, Scene};
 use crate::transfer::{TransferFunction, DREF, LUT_SIZE};
 use crate::volume::Volume;
 
 /// What the renderer keeps of the volume besides its texture.
 struct VolumeInfo {
     extent: DVec3,
-    min_voxel: f64,
+    dims: [u32; 3],
     texture: VolumeTexture,
 }
 
@@ -154,7 +154,7 @@ impl Renderer {
         });
         self.volume = Some(VolumeInfo {
             extent: DVec3::from_array(vol.extent()),
-            min_voxel: vol.min_voxel_size(),
+            dims: vol.dims,
             texture,
         });
         self.frame_group = Some(frame_group);
@@ -171,34 +171,33 @@ impl Renderer {
         max_attachments(&self.ctx, precision.format(4)) * 4
     }
 
-    /// The slice count a setting resolves to for this volume along `sweep`.
+    /// The slice count a setting resolves to: `auto` is one slice per voxel crossed along the
+    /// slicing direction (the volume's own resolution; no more slices than it can show).
     pub fn resolve_slices(&self, slices: SliceCount, sweep: DVec3) -> u32 {
         match (slices, &self.volume) {
             (SliceCount::Fixed(n), _) => n,
             (SliceCount::Auto, Some(v)) => {
-                let along = crate::scene::box_corners(v.extent)
-                    .iter()
-                    .map(|c| c.dot(sweep))
-                    .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
-                (((along.1 - along.0) / v.min_voxel).ceil() as u32).clamp(1, MAX_SLICES)
+                (voxels_along(sweep, v.dims).ceil() as u32).clamp(1, MAX_SLICES)
             }
             (SliceCount::Auto, None) => 1,
         }
     }
 
-    /// Light-buffer size: one texel per (smallest) voxel across the box's footprint seen from
-    /// the light, or the footprint scaled so its longest side is `res`.
-    fn light_size(&self, footprint: (f64, f64), res: Option<u32>, min_voxel: f64) -> Result<[u32; 2]> {
+    /// Light-buffer size: one texel per voxel the footprint spans as seen from the light, or that
+    /// shape scaled so its longest side is `res`.
+    fn light_size(&self, proj: &LightProjection, dims: [u32; 3], res: Option<u32>) -> Result<[u32; 2]> {
         let max = self.ctx.limits.max_texture_dimension_2d;
-        let (w, h) = footprint;
-        let texel = match res {
+        let (w, h) = proj.voxels_across(dims);
+        // The projection adds a rim; one texel more per side keeps a texel per voxel.
+        let (w, h) = (w + 2.0, h + 2.0);
+        let scale = match res {
             Some(r) if r == 0 || r > max => return Err(Error::LightRes(r, max)),
-            Some(r) => w.max(h) / r as f64,
-            None => min_voxel,
+            Some(r) => r as f64 / w.max(h),
+            None => 1.0,
         };
         Ok([
-            ((w / texel).ceil() as u32).clamp(1, max),
-            ((h / texel).ceil() as u32).clamp(1, max),
+            ((w * scale).ceil() as u32).clamp(1, max),
+            ((h * scale).ceil() as u32).clamp(1, max),
         ])
     }
 
@@ -235,7 +234,7 @@ impl Renderer {
             .volume
             .as_ref()
             .ok_or_else(|| Error::Gpu("no volume loaded".into()))?;
-        let (e, min_voxel) = (vol.extent, vol.min_voxel);
+        let (e, dims) = (vol.extent, vol.dims);
         let cam = scene.camera;
         let (forward, _, _) = cam.basis();
         let l = scene.light.dir();
@@ -258,7 +257,7 @@ impl Renderer {
             _ => 1,
         };
 
-        let (light_clip, fw, fh) = light_from_world(l, e);
+        let light = light_projection(l, e);
         let mut mode = MODE_HALF_ANGLE;
         let mut channels = 1;
         if shadows {
@@ -280,7 +279,7 @@ impl Renderer {
                 layers: m.div_ceil(channels),
                 channels,
                 format: s.light_precision.format(channels),
-                size: self.light_size((fw, fh), s.light_res, min_voxel)?,
+                size: self.light_size(&light, dims, s.light_res)?,
             };
             if self.shadows.as_ref().map(|t| t.layout) != Some(layout) {
                 self.shadows = Some(ShadowTargets::new(
@@ -295,7 +294,7 @@ impl Renderer {
         let light_seg = spacing / sweep.dot(l).abs().max(1e-6);
         let u = FrameUniforms {
             clip_from_world: mat(cam.clip_from_world(self.eye.width as f64 / self.eye.height as f64)),
-            light_from_world: mat(light_clip),
+            light_from_world: mat(light.light_from_world),
             eye_pos: v4(cam.eye(), 1.0),
             box_extent: v4(e, 0.0),
             sweep: v4(sweep, spacing),

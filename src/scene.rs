@@ -129,9 +129,32 @@ pub fn box_corners(e: DVec3) -> [DVec3; 8] {
     c
 }
 
-/// Orthographic projection along `-l` fitted tightly around the box; maps world to light clip
-/// space. Also returns the footprint's world width and height (for sizing the light buffer).
-pub fn light_from_world(l: DVec3, e: DVec3) -> (DMat4, f64, f64) {
+/// The light's orthographic view of the box.
+#[derive(Clone, Copy, Debug)]
+pub struct LightProjection {
+    /// World to light clip space: orthographic along `-l`, fitted tightly around the box.
+    pub light_from_world: DMat4,
+    /// World directions of the light buffer's x and y axes.
+    pub right: DVec3,
+    pub up: DVec3,
+}
+
+impl LightProjection {
+    /// Voxels the box's footprint spans along the light buffer's x and y: for an axis u,
+    /// `sum_i |u_i| n_i` (each world axis contributes its voxel count, foreshortened).
+    pub fn voxels_across(&self, dims: [u32; 3]) -> (f64, f64) {
+        let span = |u: DVec3| (0..3).map(|i| u[i].abs() * dims[i] as f64).sum::<f64>();
+        (span(self.right), span(self.up))
+    }
+}
+
+/// Voxels a line along unit direction `s` crosses through the box: `sum_i |s_i| n_i`.
+pub fn voxels_along(s: DVec3, dims: [u32; 3]) -> f64 {
+    (0..3).map(|i| s[i].abs() * dims[i] as f64).sum()
+}
+
+/// Orthographic projection along `-l` fitted tightly around the box (see [`LightProjection`]).
+pub fn light_projection(l: DVec3, e: DVec3) -> LightProjection {
     let fwd = -l.normalize();
     // Any up not parallel to the light works; pick the axis least aligned with it.
     let up = if fwd.y.abs() < 0.9 { DVec3::Y } else { DVec3::Z };
@@ -144,7 +167,6 @@ pub fn light_from_world(l: DVec3, e: DVec3) -> (DMat4, f64, f64) {
     }
     // A small margin keeps bilinear lookups at the footprint's rim inside cleared texels.
     let m = 0.01;
-    let (w, h) = (hi.x - lo.x + 2.0 * m, hi.y - lo.y + 2.0 * m);
     let proj = DMat4::orthographic_rh(
         lo.x - m,
         hi.x + m,
@@ -153,7 +175,11 @@ pub fn light_from_world(l: DVec3, e: DVec3) -> (DMat4, f64, f64) {
         -hi.z + 0.0 - 1.0,
         -lo.z + 1.0,
     );
-    (proj * view, w, h)
+    LightProjection {
+        light_from_world: proj * view,
+        right: view.row(0).truncate(),
+        up: view.row(1).truncate(),
+    }
 }
 
 /// The slicing axis of half-angle slicing and MSPP, Eq. (1): with `c` toward the viewer,

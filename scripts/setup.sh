@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs what mspp needs to run on a machine with no GPU: a Vulkan driver (Mesa's lavapipe, a
+# software rasteriser) when none is present, and Xvfb/xdotool for the window tests when asked
+# (`scripts/setup.sh --window`). Safe to run again: it installs only what is missing.
+set -euo pipefail
+want_window=0
+[ "${1:-}" = "--window" ] && want_window=1
+
+sudo_() { if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
+  echo "error: need root (or sudo) to install $*" >&2; exit 1; fi; }
+
+pkgs=()
+if ! ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1; then
+  pkgs+=(mesa-vulkan-drivers libvulkan1)
+fi
+if [ "$want_window" = 1 ]; then
+  command -v Xvfb >/dev/null || pkgs+=(xvfb)
+  command -v xdotool >/dev/null || pkgs+=(xdotool)
+  command -v xwd >/dev/null || pkgs+=(x11-apps)
+  # winit loads these at run time.
+  pkgs+=(libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2)
+fi
+if [ "${#pkgs[@]}" -gt 0 ]; then
+  if ! command -v apt-get >/dev/null; then
+    echo "error: no Vulkan driver found; install Mesa's Vulkan drivers (lavapipe) with your package manager" >&2
+    exit 1
+  fi
+  echo "setup: installing ${pkgs[*]}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  sudo_ apt-get update -qq
+  sudo_ apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null
+fi

@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The test command of the README: sets up a Vulkan driver if none exists, then runs every test
+# (release build: the CPU ground truth is float64 work). GPU tests prefer a CPU adapter.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh --window
+# lavapipe warns on every start without a runtime dir.
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp/xdg-$(id -u)}"
+mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
+exec cargo test --release "$@"

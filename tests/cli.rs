@@ -1,0 +1,117 @@
+//! `mspp render` end to end: the flags later checks rely on, and one clear error line for bad input.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn mspp(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
+        .args(args)
+        .env("MSPP_ADAPTER", "cpu")
+        .output()
+        .expect("run mspp");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mspp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// The `error:` line of stderr (drivers may print unrelated warnings around it).
+fn error_line(stderr: &str) -> String {
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error: ") && !l.contains("XDG_RUNTIME_DIR")).collect();
+    assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
+    lines[0].to_string()
+}
+
+fn has_gpu() -> bool {
+    let ok = mspp::gpu::GpuContext::headless(mspp::gpu::AdapterPreference::Cpu).is_ok();
+    if !ok && std::env::var_os("CI").is_some() {
+        panic!("CI is set but no GPU adapter is available");
+    }
+    ok
+}
+
+#[test]
+fn renders_every_method_to_png() {
+    if !has_gpu() {
+        return;
+    }
+    for method in ["view-aligned", "half-angle", "mspp", "reference"] {
+        let out = tmp(&format!("{method}.png"));
+        let (ok, stdout, stderr) = mspp(&[
+            "render", "synth:sphere", "--synth-size", "24", "--size", "48x32", "--slices", "32",
+            "--method", method, "--stats", "--out", out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{method}: {stderr}");
+        let img = image::open(&out).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (48, 32));
+        assert!(img.pixels().any(|p| p.0 != [0, 0, 0]), "{method}: blank image");
+        if method != "reference" {
+            assert!(stdout.contains("passes:"), "{stdout}");
+        }
+    }
+    // The embedded default, and a shared file named in the open-scivis convention.
+    let out = tmp("default.png");
+    let (ok, _, stderr) = mspp(&["render", "--size", "40x30", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+}
+
+#[test]
+fn bad_input_gets_one_error_line_and_nonzero_exit() {
+    let gpu = has_gpu();
+    let wrong_size = tmp("w_4x4x4_uint8.raw");
+    std::fs::write(&wrong_size, [0u8; 10]).unwrap();
+    let nan = tmp("n_2x1x1_float32.raw");
+    std::fs::write(&nan, [1.0f32, f32::NAN].iter().flat_map(|f| f.to_le_bytes()).collect::<Vec<u8>>()).unwrap();
+    let wide = tmp("wide_4200x1x1_uint8.raw");
+    std::fs::write(&wide, vec![7u8; 4200]).unwrap();
+    let out = tmp("x.png");
+    let o = out.to_str().unwrap();
+    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec![wrong_size.to_str().unwrap()], "has 10 bytes but 4x4x4 uint8 voxels need 64 bytes"),
+        (vec![nan.to_str().unwrap()], "is NaN"),
+        (vec![wrong_size.to_str().unwrap(), "--dims", "0x4x4"], "at least 1"),
+        (vec![wrong_size.to_str().unwrap(), "--dtype", "int7"], "unknown voxel type"),
+        (vec!["synth:nope"], "unknown synthetic volume"),
+        (vec!["synth:sphere", "--downsample", "0"], "--downsample must be at least 1"),
+        (vec!["synth:sphere", "--tf", "nope"], "unknown transfer-function preset"),
+        (vec!["synth:sphere", "--size", "0x10"], "image size 0x10"),
+    ];
+    if gpu {
+        cases.extend([
+            (vec!["synth:sphere", "--slices", "0"], "slice count 0 is out of range"),
+            (vec!["synth:sphere", "--slices", "100000"], "slice count 100000 is out of range"),
+            (vec!["synth:sphere", "--spp", "0"], "slices per pass 0 is out of range"),
+            (vec!["synth:sphere", "--spp", "33"], "slices per pass 33 is out of range"),
+            (vec!["synth:sphere", "--light-res", "0"], "light-buffer size 0"),
+            (vec![wide.to_str().unwrap()], "try --downsample"),
+        ]);
+    }
+    for (args, want) in cases {
+        let mut a = vec!["render"];
+        a.extend(args.iter());
+        a.extend(["--size", "32x32", "--out", o]);
+        if let Some(i) = a.iter().rposition(|x| *x == "--size") {
+            // keep a case's own --size (it comes first)
+            if a.iter().filter(|x| **x == "--size").count() > 1 {
+                a.drain(i..i + 2);
+            }
+        }
+        let (ok, _, stderr) = mspp(&a);
+        assert!(!ok, "{args:?} must fail");
+        let line = error_line(&stderr);
+        assert!(line.contains(want), "{args:?}: got '{line}', want '{want}'");
+        assert!(!stderr.contains("panicked"), "{args:?} panicked: {stderr}");
+    }
+    if gpu {
+        // The suggested fix works: 4200 voxels wide, halved, fits lavapipe's 4096 limit.
+        let (ok, _, stderr) = mspp(&["render", wide.to_str().unwrap(), "--downsample", "2", "--slices", "64", "--size", "16x16", "--out", o]);
+        assert!(ok, "{stderr}");
+    }
+}

@@ -1,0 +1,425 @@
+//! Tests that need no GPU: WGSL validation, volume loading and its errors, the TF, the slicer and the
+//! ground truth's basic physics.
+
+use std::io::Write;
+
+use glam::DVec3;
+use mspp::gpu::shaders;
+use mspp::scene::{half_angle_axis, orbit_dir};
+use mspp::slicer::{cut_box, SliceStack};
+use mspp::transfer::{TransferFunction, DREF};
+use mspp::volume::raw::{load_raw, parse_scivis_name, RawOptions};
+use mspp::volume::{synthetic, Volume, VoxelType};
+use mspp::{Error, Scene};
+
+// ---------------------------------------------------------------- shaders
+
+#[test]
+fn every_wgsl_module_validates_with_naga() {
+    let all = shaders::all_sources();
+    assert!(all.len() >= 3 + shaders::MAX_LIGHT_ATTACHMENTS as usize);
+    for (name, src) in all {
+        if let Err(e) = shaders::validate(&name, &src) {
+            panic!("{e}");
+        }
+    }
+}
+
+#[test]
+fn light_module_has_one_output_per_attachment() {
+    for k in 1..=shaders::MAX_LIGHT_ATTACHMENTS {
+        let m = shaders::validate("light", &shaders::light_source(k)).unwrap();
+        let out = m
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some("LightOut"))
+            .expect("LightOut");
+        match &out.1.inner {
+            naga::TypeInner::Struct { members, .. } => assert_eq!(members.len() as u32, k),
+            _ => panic!("LightOut must be a struct"),
+        }
+    }
+}
+
+// ---------------------------------------------------------------- volumes
+
+fn temp_file(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("mspp-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::File::create(&p).unwrap().write_all(bytes).unwrap();
+    p
+}
+
+#[test]
+fn scivis_names_carry_dims_and_type() {
+    let p = std::path::Path::new("engine_256x256x128_uint8.raw");
+    assert_eq!(parse_scivis_name(p), Some(([256, 256, 128], VoxelType::U8)));
+    let p = std::path::Path::new("/x/my_ct_scan_512x512x100_uint16.raw");
+    assert_eq!(parse_scivis_name(p), Some(([512, 512, 100], VoxelType::U16)));
+    let p = std::path::Path::new("fluid_64x32x16_float32.raw");
+    assert_eq!(parse_scivis_name(p), Some(([64, 32, 16], VoxelType::F32)));
+    assert_eq!(parse_scivis_name(std::path::Path::new("head.raw")), None);
+    assert_eq!(parse_scivis_name(std::path::Path::new("a_2x2x2_int7.raw")), None);
+}
+
+#[test]
+fn loads_u8_u16_f32_in_both_endiannesses() {
+    // u8: default range 0..255.
+    let p = temp_file("a_2x1x1_uint8.raw", &[0, 255]);
+    let v = load_raw(&p, &RawOptions::default()).unwrap();
+    assert_eq!((v.dims, v.values.clone()), ([2, 1, 1], vec![0.0, 1.0]));
+    // u16 little- and big-endian: the data's own min..max.
+    let p = temp_file("b_3x1x1_uint16.raw", &[0, 0, 0x10, 0, 0x20, 0]);
+    let v = load_raw(&p, &RawOptions::default()).unwrap();
+    assert_eq!(v.values, vec![0.0, 0.5, 1.0]);
+    assert_eq!(v.range, (0.0, 32.0));
+    let p = temp_file("c_3x1x1_uint16.raw", &[0, 0, 0, 0x10, 0, 0x20]);
+    let be = RawOptions {
+        big_endian: true,
+        ..RawOptions::default()
+    };
+    assert_eq!(load_raw(&p, &be).unwrap().values, vec![0.0, 0.5, 1.0]);
+    // f32 with an explicit range that clamps.
+    let bytes: Vec<u8> = [-1.0f32, 0.25, 2.0].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let p = temp_file("d_3x1x1_float32.raw", &bytes);
+    let r = RawOptions {
+        range: Some((0.0, 1.0)),
+        ..RawOptions::default()
+    };
+    assert_eq!(load_raw(&p, &r).unwrap().values, vec![0.0, 0.25, 1.0]);
+    // Flags override the name.
+    let p = temp_file("e_9x9x9_uint8.raw", &[1, 2, 3, 4]);
+    let o = RawOptions {
+        dims: Some([2, 2, 1]),
+        ..RawOptions::default()
+    };
+    assert_eq!(load_raw(&p, &o).unwrap().dims, [2, 2, 1]);
+}
+
+#[test]
+fn spacing_shapes_the_world_box() {
+    let v = Volume::from_normalized("s", [10, 20, 5], [1.0, 1.0, 4.0], vec![0.0; 1000]).unwrap();
+    assert_eq!(v.extent(), [0.5, 1.0, 1.0]);
+    assert!((v.min_voxel_size() - 0.05).abs() < 1e-12);
+}
+
+#[test]
+fn bad_inputs_get_one_clear_error() {
+    let msg = |e: Error| {
+        let s = e.to_string();
+        assert!(!s.contains('\n'), "one line: {s}");
+        s
+    };
+    let p = temp_file("f_4x4x4_uint8.raw", &[0; 10]);
+    let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
+    assert!(e.contains("has 10 bytes") && e.contains("need 64 bytes"), "{e}");
+
+    let p = temp_file("g_0x4x4_uint8.raw", &[]);
+    let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
+    assert!(e.contains("at least 1"), "{e}");
+
+    let o = RawOptions {
+        dims: Some([100000, 100000, 100000]),
+        ..RawOptions::default()
+    };
+    let e = msg(load_raw(&p, &o).unwrap_err());
+    assert!(e.contains("too large"), "{e}");
+
+    let e = msg("int7".parse::<VoxelType>().unwrap_err());
+    assert!(e.contains("unknown voxel type 'int7'"), "{e}");
+
+    let bytes: Vec<u8> = [1.0f32, f32::NAN].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let p = temp_file("h_2x1x1_float32.raw", &bytes);
+    let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
+    assert!(e.contains("voxel 1 (x=1, y=0, z=0) is NaN"), "{e}");
+
+    let p = temp_file("noname.raw", &[0; 8]);
+    let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
+    assert!(e.contains("--dims"), "{e}");
+
+    let e = msg(
+        load_raw(
+            std::path::Path::new("/nonexistent/x_2x2x2_uint8.raw"),
+            &RawOptions::default(),
+        )
+        .unwrap_err(),
+    );
+    assert!(e.contains("cannot read"), "{e}");
+
+    let e = msg(mspp::gpu::volume_texture::check_fits([5000, 10, 10], 2048).unwrap_err());
+    assert!(e.contains("3D-texture limit of 2048") && e.contains("--downsample 3"), "{e}");
+}
+
+#[test]
+fn downsample_averages_blocks_and_keeps_the_box() {
+    let vals: Vec<f32> = (0..4 * 4 * 2).map(|i| (i % 2) as f32).collect();
+    let v = Volume::from_normalized("d", [4, 4, 2], [1.0; 3], vals).unwrap();
+    let d = v.downsample(2).unwrap();
+    assert_eq!(d.dims, [2, 2, 1]);
+    assert!(d.values.iter().all(|&x| (x - 0.5).abs() < 1e-6));
+    assert_eq!(d.extent(), v.extent());
+    // Odd sizes: partial blocks, box unchanged.
+    let v = synthetic::sphere(9);
+    let d = v.downsample(4).unwrap();
+    assert_eq!(d.dims, [3, 3, 3]);
+    assert_eq!(d.extent(), v.extent());
+    assert!(v.downsample(0).is_err());
+}
+
+#[test]
+fn trilinear_sampling_clamps_to_edge_voxels() {
+    let v = Volume::from_normalized("t", [2, 1, 1], [1.0; 3], vec![0.0, 1.0]).unwrap();
+    assert_eq!(v.sample([0.0, 0.5, 0.5]), 0.0); // before the first centre: clamped
+    assert_eq!(v.sample([0.25, 0.5, 0.5]), 0.0); // first centre
+    assert_eq!(v.sample([0.5, 0.5, 0.5]), 0.5);
+    assert_eq!(v.sample([1.0, 0.5, 0.5]), 1.0);
+}
+
+#[test]
+fn embedded_default_is_upright_mri() {
+    let v = mspp::volume::raw::embedded_default();
+    assert_eq!(v.dims, [128, 128, 84]);
+    // Stored head-down; after the flip the top of the head (empty air above it) is at high y.
+    let row_mean = |y: usize| {
+        let mut s = 0.0;
+        for z in 0..84 {
+            for x in 0..128 {
+                s += v.at(x, y, z) as f64;
+            }
+        }
+        s
+    };
+    assert!(row_mean(120) < row_mean(64));
+}
+
+// ---------------------------------------------------------------- transfer function
+
+#[test]
+fn tf_is_piecewise_linear_in_alpha_and_constant_outside() {
+    let tf = TransferFunction::new(vec![[0.2, 1.0, 0.0, 0.0, 0.0], [0.6, 0.0, 1.0, 0.0, 0.4]]).unwrap();
+    assert_eq!(tf.eval(0.0).alpha, 0.0);
+    assert_eq!(tf.eval(1.0).alpha, 0.4);
+    let m = tf.eval(0.4);
+    assert!((m.alpha - 0.2).abs() < 1e-12 && (m.rgb[0] - 0.5).abs() < 1e-12);
+    // sigma is derived after interpolating alpha.
+    assert!((m.sigma() - (-(0.8f64).ln() / DREF)).abs() < 1e-9);
+    // Opacity correction: two half slabs make one slab.
+    let a = 0.3f64;
+    let half = 1.0 - (1.0 - a).powf(0.5);
+    assert!((1.0 - (1.0 - half) * (1.0 - half) - a).abs() < 1e-12);
+    // Alpha 1 stays finite.
+    let opaque = TransferFunction::preset("opaque").unwrap();
+    assert!(opaque.eval(0.5).sigma().is_finite());
+}
+
+#[test]
+fn tf_table_matches_exact_evaluation() {
+    for name in mspp::transfer::PRESETS {
+        let tf = TransferFunction::preset(name).unwrap();
+        let lut = tf.bake();
+        let n = lut.len() - 1;
+        // Interpolating the table as the shader does errs only in the cells holding a kink, by at
+        // most (slope change) * cell / 4: bounded here by the steepest segment's slope.
+        let steepest = tf
+            .points
+            .windows(2)
+            .filter(|w| w[1][0] > w[0][0])
+            .map(|w| ((w[1][4] - w[0][4]) / (w[1][0] - w[0][0])).abs())
+            .fold(0.0, f64::max);
+        let bound = 2.0 * steepest / (4.0 * n as f64) + 1e-6;
+        for k in 0..=10000 {
+            let v = k as f64 / 10000.0;
+            let x = v * n as f64;
+            let i = (x.floor() as usize).min(n);
+            let j = (i + 1).min(n);
+            let f = x - i as f64;
+            let a = lut[i][3] as f64 * (1.0 - f) + lut[j][3] as f64 * f;
+            assert!((a - tf.eval(v).alpha).abs() <= bound, "{name} at {v}");
+        }
+    }
+}
+
+#[test]
+fn tf_json_roundtrip_and_errors() {
+    let tf = TransferFunction::preset("mri").unwrap();
+    let back = TransferFunction::from_json(&tf.to_json()).unwrap();
+    assert_eq!(tf, back);
+    let j = r#"{"points": [[0.0, 1, 1, 1, 0.1], [0.5, 1, 1, 1, 0.2]]}"#;
+    assert_eq!(TransferFunction::from_json(j).unwrap().points.len(), 2);
+    for bad in [
+        r#"{"points": []}"#,
+        r#"{"points": [[0.5, 1, 1, 1, 0.1], [0.2, 1, 1, 1, 0.1]]}"#,
+        r#"{"points": [[0.5, 1, 1, 1, 1.5]]}"#,
+        r#"{"points": [[0.5, 1, 1]]}"#,
+        "not json",
+    ] {
+        let e = TransferFunction::from_json(bad).unwrap_err().to_string();
+        assert!(e.starts_with("transfer function:"), "{e}");
+    }
+    assert!(TransferFunction::from_arg("nope")
+        .unwrap_err()
+        .to_string()
+        .contains("known: synthetic"));
+}
+
+// ---------------------------------------------------------------- slicer
+
+/// Exact area of the section of the box [-e/2, e/2] by the plane n.p = t (all n_i != 0),
+/// by inclusion-exclusion over the box's corners: an independent formula, not the slicer's.
+fn exact_area(e: DVec3, n: DVec3, t: f64) -> f64 {
+    // Work in the box [0, e] with positive normal components.
+    let m = DVec3::new(n.x.abs(), n.y.abs(), n.z.abs());
+    let t0 = t + m.dot(e * 0.5);
+    let mut a = 0.0;
+    for c in 0..8 {
+        let v = DVec3::new(
+            if c & 1 != 0 { e.x } else { 0.0 },
+            if c & 2 != 0 { e.y } else { 0.0 },
+            if c & 4 != 0 { e.z } else { 0.0 },
+        );
+        let sign = if (c as u32).count_ones() % 2 == 0 { 1.0 } else { -1.0 };
+        a += sign * (t0 - m.dot(v)).max(0.0).powi(2);
+    }
+    a / (2.0 * m.x * m.y * m.z)
+}
+
+fn check_stack(e: DVec3, axis: DVec3, n: u32) {
+    let s = SliceStack::new(e, axis, n);
+    assert_eq!(s.count, n);
+    let h = e * 0.5;
+    for i in 0..n as usize {
+        let poly = &s.polygons[i];
+        assert!((3..=6).contains(&poly.len()), "slice {i}: {} corners", poly.len());
+        let t = s.first + i as f64 * s.spacing;
+        for p in poly {
+            // On the plane, on the surface of the box.
+            assert!((p.dot(s.sweep) - t).abs() < 1e-9);
+            let on_face = (0..3).any(|a| (p[a].abs() - h[a]).abs() < 1e-9);
+            let inside = (0..3).all(|a| p[a].abs() <= h[a] + 1e-9);
+            assert!(on_face && inside, "{p} not on the box surface");
+        }
+        // Convex and consistently wound around the sweep axis.
+        for k in 0..poly.len() {
+            let (a, b, c) = (poly[k], poly[(k + 1) % poly.len()], poly[(k + 2) % poly.len()]);
+            assert!((b - a).cross(c - b).dot(s.sweep) > -1e-12, "slice {i} not convex");
+        }
+        // Triangles cover the polygon: their vertex count is 3 (corners - 2).
+        let r = s.vertex_range(i as u32, i as u32 + 1);
+        assert_eq!(r.len(), 3 * (poly.len() - 2));
+        assert!(s.vertices[r.start as usize..r.end as usize].iter().all(|v| v.slice == i as u32));
+    }
+    // Evenly spaced, centred in equal slabs that exactly span the box along the axis.
+    let corners = mspp::scene::box_corners(e);
+    let lo = corners.iter().map(|c| c.dot(s.sweep)).fold(f64::MAX, f64::min);
+    let hi = corners.iter().map(|c| c.dot(s.sweep)).fold(f64::MIN, f64::max);
+    assert!((s.spacing * n as f64 - (hi - lo)).abs() < 1e-12);
+    assert!((s.first - (lo + 0.5 * s.spacing)).abs() < 1e-12);
+}
+
+#[test]
+fn slices_lie_on_the_box_and_are_convex_and_even() {
+    let e = DVec3::new(1.0, 0.6, 0.3);
+    for axis in [
+        DVec3::X,
+        -DVec3::Y,
+        DVec3::Z,
+        DVec3::ONE,
+        DVec3::new(0.3, -0.8, 0.5),
+        orbit_dir(30.0, 20.0),
+    ] {
+        for n in [1, 2, 7, 64] {
+            check_stack(e, axis.normalize(), n);
+        }
+    }
+}
+
+#[test]
+fn slice_areas_are_exact_cross_sections() {
+    // Axis-aligned: every slice is the full face.
+    let e = DVec3::new(1.0, 0.5, 0.25);
+    let s = SliceStack::new(e, DVec3::Z, 10);
+    for i in 0..10 {
+        assert!((s.area(i) - 0.5).abs() < 1e-12);
+    }
+    // Diagonal axes against the inclusion-exclusion formula.
+    for axis in [DVec3::ONE, DVec3::new(1.0, -2.0, 0.5), orbit_dir(120.0, 45.0)] {
+        let n = axis.normalize();
+        let s = SliceStack::new(e, n, 33);
+        for i in 0..33 {
+            let t = s.first + i as f64 * s.spacing;
+            let want = exact_area(e, n, t);
+            assert!((s.area(i) - want).abs() < 1e-9 * want.max(1.0), "slice {i}: {} vs {want}", s.area(i));
+        }
+    }
+    // The regular hexagon through a unit cube's centre perpendicular to its diagonal.
+    let hex = cut_box(DVec3::ONE, DVec3::ONE.normalize(), 0.0);
+    assert_eq!(hex.len(), 6);
+    let s = SliceStack::new(DVec3::ONE, DVec3::ONE, 1);
+    assert!((s.area(0) - 3.0 * 3f64.sqrt() / 4.0).abs() < 1e-12);
+}
+
+#[test]
+fn groups_cover_all_slices_with_a_short_last_pass() {
+    let s = SliceStack::new(DVec3::ONE, DVec3::X, 10);
+    let g: Vec<_> = s.groups(4).collect();
+    assert_eq!(g, vec![(0, 4), (4, 8), (8, 10)]);
+    assert_eq!(s.groups(16).collect::<Vec<_>>(), vec![(0, 10)]);
+}
+
+#[test]
+fn half_angle_axis_follows_eq_1() {
+    let c = DVec3::Z;
+    let (s, ftb) = half_angle_axis(c, DVec3::X);
+    assert!(ftb && (s - DVec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-12);
+    let (s, ftb) = half_angle_axis(c, DVec3::new(1.0, 0.0, -1.0).normalize());
+    assert!(!ftb);
+    assert!((s - (-c + DVec3::new(1.0, 0.0, -1.0).normalize()).normalize()).length() < 1e-12);
+}
+
+// ---------------------------------------------------------------- scene model and ground truth
+
+#[test]
+fn camera_follows_the_scene_model() {
+    let cam = mspp::Camera {
+        azimuth: 0.0,
+        elevation: 0.0,
+        distance: 2.0,
+        fov_y: 90.0,
+    };
+    assert!((cam.eye() - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-12);
+    let (f, r, u) = cam.basis();
+    assert!((f + DVec3::Z).length() < 1e-12 && (r - DVec3::X).length() < 1e-12 && (u - DVec3::Y).length() < 1e-12);
+    // Top-left pixel of a 2x2 image at 90 degrees: half a pixel in from the corner.
+    let d = cam.ray_dir(0, 0, 2, 2);
+    assert!((d - DVec3::new(-0.5, 0.5, -1.0).normalize()).length() < 1e-12);
+    // clip_from_world puts the pixel's ray through the same pixel.
+    let m = cam.clip_from_world(1.0);
+    let p = m.project_point3(cam.eye() + d * 1.5);
+    assert!((p.x + 0.5).abs() < 1e-9 && (p.y - 0.5).abs() < 1e-9);
+}
+
+#[test]
+fn ground_truth_of_a_uniform_slab_is_beer_lambert() {
+    // A constant volume filling a 1 x 1 x 1 box seen head-on through its centre pixel:
+    // colour = rgb * (1 - exp(-sigma * 1)) with no shadows.
+    let vol = Volume::from_normalized("u", [4, 4, 4], [1.0; 3], vec![1.0; 64]).unwrap();
+    let tf = TransferFunction::new(vec![[0.0, 1.0, 1.0, 1.0, 0.01]]).unwrap();
+    let scene = Scene {
+        camera: mspp::Camera {
+            azimuth: 0.0,
+            elevation: 0.0,
+            distance: 3.0,
+            fov_y: 1.0,
+        },
+        shadows: false,
+        ..Scene::default()
+    };
+    let img = mspp::reference::render(&vol, &tf, &scene, 1, 1);
+    let sigma = tf.eval(1.0).sigma();
+    let want = 1.0 - (-sigma).exp();
+    assert!((img.rgb[0][0] - want).abs() < 1e-3, "{} vs {want}", img.rgb[0][0]);
+    // With shadows, a sample deep in the slab receives less light, so the pixel is darker.
+    let lit = mspp::reference::render(&vol, &tf, &Scene { shadows: true, ..scene }, 1, 1);
+    assert!(lit.rgb[0][0] < img.rgb[0][0]);
+}
