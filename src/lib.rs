@@ -2,6 +2,7 @@
 //! (MSPP) algorithm. The pipeline reads like the module list: volume -> GPU texture; camera and
 //! light -> slicer -> slice geometry -> method -> targets -> image.
 
+pub mod app;
 pub mod error;
 pub mod gpu;
 pub mod methods;

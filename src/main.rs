@@ -5,7 +5,11 @@ mod cli;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "mspp", version, about = "Volume rendering with multi-slice-per-pass volume shadows")]
+#[command(
+    name = "mspp",
+    version,
+    about = "Volume rendering with multi-slice-per-pass volume shadows"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -15,13 +19,19 @@ struct Cli {
 enum Command {
     /// Render one image to PNG.
     Render(Box<cli::render::RenderArgs>),
+    /// Open the interactive viewer (the default with no subcommand).
+    View(Box<cli::view::ViewArgs>),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Render(a)) => cli::render::run(&a),
-        None => Err(anyhow::anyhow!("the viewer is not implemented yet; try `mspp render --out x.png`")),
+        Some(Command::View(a)) => cli::view::run(&a),
+        None => {
+            let a = cli::view::ViewArgs::parse_from_defaults();
+            cli::view::run(&a)
+        }
     };
     if let Err(e) = result {
         // One line: the error and its causes.

@@ -4,7 +4,11 @@ use image::RgbImage;
 
 /// PSNR in dB over all RGB channels; infinite for identical images.
 pub fn psnr(a: &RgbImage, b: &RgbImage) -> f64 {
-    assert_eq!(a.dimensions(), b.dimensions(), "images must have the same size");
+    assert_eq!(
+        a.dimensions(),
+        b.dimensions(),
+        "images must have the same size"
+    );
     let se: f64 = a
         .as_raw()
         .iter()
@@ -21,7 +25,11 @@ pub fn psnr(a: &RgbImage, b: &RgbImage) -> f64 {
 
 /// Largest difference of any channel of any pixel, in 8-bit levels.
 pub fn max_diff(a: &RgbImage, b: &RgbImage) -> u8 {
-    assert_eq!(a.dimensions(), b.dimensions(), "images must have the same size");
+    assert_eq!(
+        a.dimensions(),
+        b.dimensions(),
+        "images must have the same size"
+    );
     a.as_raw()
         .iter()
         .zip(b.as_raw())

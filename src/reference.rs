@@ -60,7 +60,11 @@ struct Field<'a> {
 
 impl Field<'_> {
     fn tex(&self, p: DVec3) -> [f64; 3] {
-        [p.x / self.e.x + 0.5, p.y / self.e.y + 0.5, p.z / self.e.z + 0.5]
+        [
+            p.x / self.e.x + 0.5,
+            p.y / self.e.y + 0.5,
+            p.z / self.e.z + 0.5,
+        ]
     }
 
     /// `(rgb, sigma)` at world point p.

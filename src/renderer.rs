@@ -9,7 +9,9 @@ use crate::gpu::pipelines::{BlendOrder, Pipelines};
 use crate::gpu::targets::{
     self, decode_floats, read_texture, EyeTarget, LightSet, ShadowLayout, ShadowTargets,
 };
-use crate::gpu::uniforms::{FrameUniforms, MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX};
+use crate::gpu::uniforms::{
+    DisplayUniforms, FrameUniforms, MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX,
+};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
 use crate::methods::encoder::FrameEncoder;
@@ -78,7 +80,13 @@ impl Renderer {
         };
         let volume_sampler = linear("volume sampler");
         let light_sampler = linear("light sampler");
-        let dummy = LightSet::new(&ctx, "no light", wgpu::TextureFormat::Rgba16Float, [1, 1], 1);
+        let dummy = LightSet::new(
+            &ctx,
+            "no light",
+            wgpu::TextureFormat::Rgba16Float,
+            [1, 1],
+            1,
+        );
         let no_light_group = targets::light_bind_group(
             &ctx,
             &pipelines.light_layout,
@@ -126,32 +134,35 @@ impl Renderer {
 
     pub fn set_volume(&mut self, vol: &Volume) -> Result<()> {
         let texture = VolumeTexture::new(&self.ctx, vol)?;
-        let frame_group = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame bind group"),
-            layout: &self.pipelines.frame_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.frame_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&texture.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&self.volume_sampler),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&self.tf.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::Sampler(&self.light_sampler),
-                },
-            ],
-        });
+        let frame_group = self
+            .ctx
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame bind group"),
+                layout: &self.pipelines.frame_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: self.frame_buffer.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(&texture.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Sampler(&self.volume_sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::TextureView(&self.tf.view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::Sampler(&self.light_sampler),
+                    },
+                ],
+            });
         self.volume = Some(VolumeInfo {
             extent: DVec3::from_array(vol.extent()),
             dims: vol.dims,
@@ -185,7 +196,12 @@ impl Renderer {
 
     /// Light-buffer size: one texel per voxel the footprint spans as seen from the light, or that
     /// shape scaled so its longest side is `res`.
-    fn light_size(&self, proj: &LightProjection, dims: [u32; 3], res: Option<u32>) -> Result<[u32; 2]> {
+    fn light_size(
+        &self,
+        proj: &LightProjection,
+        dims: [u32; 3],
+        res: Option<u32>,
+    ) -> Result<[u32; 2]> {
         let max = self.ctx.limits.max_texture_dimension_2d;
         let (w, h) = proj.voxels_across(dims);
         // The projection adds a rim; one texel more per side keeps a texel per voxel.
@@ -245,7 +261,11 @@ impl Renderer {
             Method::ViewAligned => (forward, BlendOrder::FrontToBack),
             _ => {
                 let (axis, ftb) = half_angle_axis(-forward, l);
-                let order = if ftb { BlendOrder::FrontToBack } else { BlendOrder::BackToFront };
+                let order = if ftb {
+                    BlendOrder::FrontToBack
+                } else {
+                    BlendOrder::BackToFront
+                };
                 (-axis, order)
             }
         };
@@ -293,13 +313,20 @@ impl Renderer {
 
         let light_seg = spacing / sweep.dot(l).abs().max(1e-6);
         let u = FrameUniforms {
-            clip_from_world: mat(cam.clip_from_world(self.eye.width as f64 / self.eye.height as f64)),
+            clip_from_world: mat(
+                cam.clip_from_world(self.eye.width as f64 / self.eye.height as f64)
+            ),
             light_from_world: mat(light.light_from_world),
             eye_pos: v4(cam.eye(), 1.0),
             box_extent: v4(e, 0.0),
             sweep: v4(sweep, spacing),
             light_dir: v4(l, light_seg),
-            params: [scene.ambient as f32, (1.0 / DREF) as f32, (LUT_SIZE - 1) as f32, 0.0],
+            params: [
+                scene.ambient as f32,
+                (1.0 / DREF) as f32,
+                (LUT_SIZE - 1) as f32,
+                0.0,
+            ],
             flags: [
                 shadows as u32,
                 (s.estimator == ShadowEstimator::Midpoint) as u32,
@@ -395,7 +422,11 @@ impl Renderer {
         };
         let set = &t.sets[fl.set];
         let fmt = set.texture.format();
-        let cpa = if set.texture_label.starts_with("attenuation") { 1 } else { t.layout.channels };
+        let cpa = if set.texture_label.starts_with("attenuation") {
+            1
+        } else {
+            t.layout.channels
+        };
         let comps = match fmt.components() {
             1 => 1,
             _ => 4,
@@ -417,8 +448,73 @@ impl Renderer {
         &self.eye.view
     }
 
-    pub fn pipelines_mut(&mut self) -> &mut Pipelines {
-        &mut self.pipelines
+    /// Resolves the eye buffer (`C + (1 - A) background`) into a displayable unorm target of the
+    /// same size, e.g. a texture a GUI shows.
+    pub fn resolve(
+        &mut self,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+    ) -> Result<()> {
+        let ctx = self.ctx.clone();
+        ctx.scoped(|| {
+            let bg = self.background;
+            let u = DisplayUniforms {
+                background: [bg[0] as f32, bg[1] as f32, bg[2] as f32, 1.0],
+            };
+            let ubuf = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("display uniforms"),
+                size: std::mem::size_of::<DisplayUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.ctx
+                .queue
+                .write_buffer(&ubuf, 0, bytemuck::bytes_of(&u));
+            let group = self
+                .ctx
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("display bind group"),
+                    layout: &self.pipelines.display_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(&self.eye.view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: ubuf.as_entire_binding(),
+                        },
+                    ],
+                });
+            let pipe = self.pipelines.display(&self.ctx, format).clone();
+            let mut enc = self
+                .ctx
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("display encoder"),
+                });
+            {
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("display pass"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    ..Default::default()
+                });
+                pass.set_pipeline(&pipe);
+                pass.set_bind_group(0, &group, &[]);
+                pass.draw(0..3, 0..1);
+            }
+            self.ctx.queue.submit([enc.finish()]);
+            Ok(())
+        })
     }
 
     pub fn geometry_rebuilds(&self) -> u64 {

@@ -157,7 +157,11 @@ pub fn voxels_along(s: DVec3, dims: [u32; 3]) -> f64 {
 pub fn light_projection(l: DVec3, e: DVec3) -> LightProjection {
     let fwd = -l.normalize();
     // Any up not parallel to the light works; pick the axis least aligned with it.
-    let up = if fwd.y.abs() < 0.9 { DVec3::Y } else { DVec3::Z };
+    let up = if fwd.y.abs() < 0.9 {
+        DVec3::Y
+    } else {
+        DVec3::Z
+    };
     let view = DMat4::look_to_rh(l.normalize() * 2.0, fwd, up);
     let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
     for c in box_corners(e) {

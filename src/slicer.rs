@@ -36,9 +36,18 @@ pub struct SliceStack {
 
 /// Box edges as pairs of corner indices (corners as in [`box_corners`]).
 const EDGES: [(usize, usize); 12] = [
-    (0, 1), (2, 3), (4, 5), (6, 7), // along x
-    (0, 2), (1, 3), (4, 6), (5, 7), // along y
-    (0, 4), (1, 5), (2, 6), (3, 7), // along z
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7), // along x
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7), // along y
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7), // along z
 ];
 
 /// The polygon where the plane `n . p = t` cuts the box `[-e/2, e/2]`, corners ordered
@@ -97,7 +106,9 @@ impl SliceStack {
         let count = count.max(1);
         let (lo, hi) = box_corners(e)
             .iter()
-            .fold((f64::MAX, f64::MIN), |(lo, hi), c| (lo.min(s.dot(*c)), hi.max(s.dot(*c))));
+            .fold((f64::MAX, f64::MIN), |(lo, hi), c| {
+                (lo.min(s.dot(*c)), hi.max(s.dot(*c)))
+            });
         let d = (hi - lo) / count as f64;
         self.sweep = s;
         self.count = count;

@@ -138,8 +138,7 @@ impl TransferFunction {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_json(&s)
-            .map_err(|e| Error::TransferFunction(format!("{}: {e}", path.display())))
+        Self::from_json(&s).map_err(|e| Error::TransferFunction(format!("{}: {e}", path.display())))
     }
 
     pub fn from_json(s: &str) -> Result<Self> {
@@ -176,7 +175,11 @@ impl TransferFunction {
         }
         let i = p.partition_point(|q| q[0] <= v); // p[i-1].v <= v < p[i].v
         let (a, b) = (&p[i - 1], &p[i]);
-        let t = if b[0] > a[0] { (v - a[0]) / (b[0] - a[0]) } else { 1.0 };
+        let t = if b[0] > a[0] {
+            (v - a[0]) / (b[0] - a[0])
+        } else {
+            1.0
+        };
         let l = |k: usize| a[k] + (b[k] - a[k]) * t;
         Sample {
             rgb: [l(1), l(2), l(3)],
@@ -189,7 +192,12 @@ impl TransferFunction {
         (0..LUT_SIZE)
             .map(|i| {
                 let s = self.eval(i as f64 / (LUT_SIZE - 1) as f64);
-                [s.rgb[0] as f32, s.rgb[1] as f32, s.rgb[2] as f32, s.alpha as f32]
+                [
+                    s.rgb[0] as f32,
+                    s.rgb[1] as f32,
+                    s.rgb[2] as f32,
+                    s.alpha as f32,
+                ]
             })
             .collect()
     }
@@ -203,7 +211,11 @@ impl TransferFunction {
         let first = p.iter().position(|q| q[4] > 0.0).unwrap();
         let last = p.iter().rposition(|q| q[4] > 0.0).unwrap();
         let lo = if first == 0 { 0.0 } else { p[first - 1][0] };
-        let hi = if last == p.len() - 1 { 1.0 } else { p[last + 1][0] };
+        let hi = if last == p.len() - 1 {
+            1.0
+        } else {
+            p[last + 1][0]
+        };
         Some((lo, hi))
     }
 }

@@ -24,7 +24,10 @@ fn tmp(name: &str) -> PathBuf {
 
 /// The `error:` line of stderr (drivers may print unrelated warnings around it).
 fn error_line(stderr: &str) -> String {
-    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error: ") && !l.contains("XDG_RUNTIME_DIR")).collect();
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("error: ") && !l.contains("XDG_RUNTIME_DIR"))
+        .collect();
     assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
     lines[0].to_string()
 }
@@ -45,13 +48,27 @@ fn renders_every_method_to_png() {
     for method in ["view-aligned", "half-angle", "mspp", "reference"] {
         let out = tmp(&format!("{method}.png"));
         let (ok, stdout, stderr) = mspp(&[
-            "render", "synth:sphere", "--synth-size", "24", "--size", "48x32", "--slices", "32",
-            "--method", method, "--stats", "--out", out.to_str().unwrap(),
+            "render",
+            "synth:sphere",
+            "--synth-size",
+            "24",
+            "--size",
+            "48x32",
+            "--slices",
+            "32",
+            "--method",
+            method,
+            "--stats",
+            "--out",
+            out.to_str().unwrap(),
         ]);
         assert!(ok, "{method}: {stderr}");
         let img = image::open(&out).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (48, 32));
-        assert!(img.pixels().any(|p| p.0 != [0, 0, 0]), "{method}: blank image");
+        assert!(
+            img.pixels().any(|p| p.0 != [0, 0, 0]),
+            "{method}: blank image"
+        );
         if method != "reference" {
             assert!(stdout.contains("passes:"), "{stdout}");
         }
@@ -68,28 +85,65 @@ fn bad_input_gets_one_error_line_and_nonzero_exit() {
     let wrong_size = tmp("w_4x4x4_uint8.raw");
     std::fs::write(&wrong_size, [0u8; 10]).unwrap();
     let nan = tmp("n_2x1x1_float32.raw");
-    std::fs::write(&nan, [1.0f32, f32::NAN].iter().flat_map(|f| f.to_le_bytes()).collect::<Vec<u8>>()).unwrap();
+    std::fs::write(
+        &nan,
+        [1.0f32, f32::NAN]
+            .iter()
+            .flat_map(|f| f.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
     let wide = tmp("wide_4200x1x1_uint8.raw");
     std::fs::write(&wide, vec![7u8; 4200]).unwrap();
     let out = tmp("x.png");
     let o = out.to_str().unwrap();
     let mut cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec![wrong_size.to_str().unwrap()], "has 10 bytes but 4x4x4 uint8 voxels need 64 bytes"),
+        (
+            vec![wrong_size.to_str().unwrap()],
+            "has 10 bytes but 4x4x4 uint8 voxels need 64 bytes",
+        ),
         (vec![nan.to_str().unwrap()], "is NaN"),
-        (vec![wrong_size.to_str().unwrap(), "--dims", "0x4x4"], "at least 1"),
-        (vec![wrong_size.to_str().unwrap(), "--dtype", "int7"], "unknown voxel type"),
+        (
+            vec![wrong_size.to_str().unwrap(), "--dims", "0x4x4"],
+            "at least 1",
+        ),
+        (
+            vec![wrong_size.to_str().unwrap(), "--dtype", "int7"],
+            "unknown voxel type",
+        ),
         (vec!["synth:nope"], "unknown synthetic volume"),
-        (vec!["synth:sphere", "--downsample", "0"], "--downsample must be at least 1"),
-        (vec!["synth:sphere", "--tf", "nope"], "unknown transfer-function preset"),
+        (
+            vec!["synth:sphere", "--downsample", "0"],
+            "--downsample must be at least 1",
+        ),
+        (
+            vec!["synth:sphere", "--tf", "nope"],
+            "unknown transfer-function preset",
+        ),
         (vec!["synth:sphere", "--size", "0x10"], "image size 0x10"),
     ];
     if gpu {
         cases.extend([
-            (vec!["synth:sphere", "--slices", "0"], "slice count 0 is out of range"),
-            (vec!["synth:sphere", "--slices", "100000"], "slice count 100000 is out of range"),
-            (vec!["synth:sphere", "--spp", "0"], "slices per pass 0 is out of range"),
-            (vec!["synth:sphere", "--spp", "33"], "slices per pass 33 is out of range"),
-            (vec!["synth:sphere", "--light-res", "0"], "light-buffer size 0"),
+            (
+                vec!["synth:sphere", "--slices", "0"],
+                "slice count 0 is out of range",
+            ),
+            (
+                vec!["synth:sphere", "--slices", "100000"],
+                "slice count 100000 is out of range",
+            ),
+            (
+                vec!["synth:sphere", "--spp", "0"],
+                "slices per pass 0 is out of range",
+            ),
+            (
+                vec!["synth:sphere", "--spp", "33"],
+                "slices per pass 33 is out of range",
+            ),
+            (
+                vec!["synth:sphere", "--light-res", "0"],
+                "light-buffer size 0",
+            ),
             (vec![wide.to_str().unwrap()], "try --downsample"),
         ]);
     }
@@ -111,7 +165,18 @@ fn bad_input_gets_one_error_line_and_nonzero_exit() {
     }
     if gpu {
         // The suggested fix works: 4200 voxels wide, halved, fits lavapipe's 4096 limit.
-        let (ok, _, stderr) = mspp(&["render", wide.to_str().unwrap(), "--downsample", "2", "--slices", "64", "--size", "16x16", "--out", o]);
+        let (ok, _, stderr) = mspp(&[
+            "render",
+            wide.to_str().unwrap(),
+            "--downsample",
+            "2",
+            "--slices",
+            "64",
+            "--size",
+            "16x16",
+            "--out",
+            o,
+        ]);
         assert!(ok, "{stderr}");
     }
 }

@@ -56,11 +56,17 @@ fn scivis_names_carry_dims_and_type() {
     let p = std::path::Path::new("engine_256x256x128_uint8.raw");
     assert_eq!(parse_scivis_name(p), Some(([256, 256, 128], VoxelType::U8)));
     let p = std::path::Path::new("/x/my_ct_scan_512x512x100_uint16.raw");
-    assert_eq!(parse_scivis_name(p), Some(([512, 512, 100], VoxelType::U16)));
+    assert_eq!(
+        parse_scivis_name(p),
+        Some(([512, 512, 100], VoxelType::U16))
+    );
     let p = std::path::Path::new("fluid_64x32x16_float32.raw");
     assert_eq!(parse_scivis_name(p), Some(([64, 32, 16], VoxelType::F32)));
     assert_eq!(parse_scivis_name(std::path::Path::new("head.raw")), None);
-    assert_eq!(parse_scivis_name(std::path::Path::new("a_2x2x2_int7.raw")), None);
+    assert_eq!(
+        parse_scivis_name(std::path::Path::new("a_2x2x2_int7.raw")),
+        None
+    );
 }
 
 #[test]
@@ -81,7 +87,10 @@ fn loads_u8_u16_f32_in_both_endiannesses() {
     };
     assert_eq!(load_raw(&p, &be).unwrap().values, vec![0.0, 0.5, 1.0]);
     // f32 with an explicit range that clamps.
-    let bytes: Vec<u8> = [-1.0f32, 0.25, 2.0].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let bytes: Vec<u8> = [-1.0f32, 0.25, 2.0]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
     let p = temp_file("d_3x1x1_float32.raw", &bytes);
     let r = RawOptions {
         range: Some((0.0, 1.0)),
@@ -113,7 +122,10 @@ fn bad_inputs_get_one_clear_error() {
     };
     let p = temp_file("f_4x4x4_uint8.raw", &[0; 10]);
     let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
-    assert!(e.contains("has 10 bytes") && e.contains("need 64 bytes"), "{e}");
+    assert!(
+        e.contains("has 10 bytes") && e.contains("need 64 bytes"),
+        "{e}"
+    );
 
     let p = temp_file("g_0x4x4_uint8.raw", &[]);
     let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
@@ -129,7 +141,10 @@ fn bad_inputs_get_one_clear_error() {
     let e = msg("int7".parse::<VoxelType>().unwrap_err());
     assert!(e.contains("unknown voxel type 'int7'"), "{e}");
 
-    let bytes: Vec<u8> = [1.0f32, f32::NAN].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let bytes: Vec<u8> = [1.0f32, f32::NAN]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
     let p = temp_file("h_2x1x1_float32.raw", &bytes);
     let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
     assert!(e.contains("voxel 1 (x=1, y=0, z=0) is NaN"), "{e}");
@@ -138,17 +153,18 @@ fn bad_inputs_get_one_clear_error() {
     let e = msg(load_raw(&p, &RawOptions::default()).unwrap_err());
     assert!(e.contains("--dims"), "{e}");
 
-    let e = msg(
-        load_raw(
-            std::path::Path::new("/nonexistent/x_2x2x2_uint8.raw"),
-            &RawOptions::default(),
-        )
-        .unwrap_err(),
-    );
+    let e = msg(load_raw(
+        std::path::Path::new("/nonexistent/x_2x2x2_uint8.raw"),
+        &RawOptions::default(),
+    )
+    .unwrap_err());
     assert!(e.contains("cannot read"), "{e}");
 
     let e = msg(mspp::gpu::volume_texture::check_fits([5000, 10, 10], 2048).unwrap_err());
-    assert!(e.contains("3D-texture limit of 2048") && e.contains("--downsample 3"), "{e}");
+    assert!(
+        e.contains("3D-texture limit of 2048") && e.contains("--downsample 3"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -197,7 +213,8 @@ fn embedded_default_is_upright_mri() {
 
 #[test]
 fn tf_is_piecewise_linear_in_alpha_and_constant_outside() {
-    let tf = TransferFunction::new(vec![[0.2, 1.0, 0.0, 0.0, 0.0], [0.6, 0.0, 1.0, 0.0, 0.4]]).unwrap();
+    let tf =
+        TransferFunction::new(vec![[0.2, 1.0, 0.0, 0.0, 0.0], [0.6, 0.0, 1.0, 0.0, 0.4]]).unwrap();
     assert_eq!(tf.eval(0.0).alpha, 0.0);
     assert_eq!(tf.eval(1.0).alpha, 0.4);
     let m = tf.eval(0.4);
@@ -278,7 +295,11 @@ fn exact_area(e: DVec3, n: DVec3, t: f64) -> f64 {
             if c & 2 != 0 { e.y } else { 0.0 },
             if c & 4 != 0 { e.z } else { 0.0 },
         );
-        let sign = if (c as u32).count_ones() % 2 == 0 { 1.0 } else { -1.0 };
+        let sign = if (c as u32).count_ones().is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        };
         a += sign * (t0 - m.dot(v)).max(0.0).powi(2);
     }
     a / (2.0 * m.x * m.y * m.z)
@@ -290,7 +311,11 @@ fn check_stack(e: DVec3, axis: DVec3, n: u32) {
     let h = e * 0.5;
     for i in 0..n as usize {
         let poly = &s.polygons[i];
-        assert!((3..=6).contains(&poly.len()), "slice {i}: {} corners", poly.len());
+        assert!(
+            (3..=6).contains(&poly.len()),
+            "slice {i}: {} corners",
+            poly.len()
+        );
         let t = s.first + i as f64 * s.spacing;
         for p in poly {
             // On the plane, on the surface of the box.
@@ -301,18 +326,33 @@ fn check_stack(e: DVec3, axis: DVec3, n: u32) {
         }
         // Convex and consistently wound around the sweep axis.
         for k in 0..poly.len() {
-            let (a, b, c) = (poly[k], poly[(k + 1) % poly.len()], poly[(k + 2) % poly.len()]);
-            assert!((b - a).cross(c - b).dot(s.sweep) > -1e-12, "slice {i} not convex");
+            let (a, b, c) = (
+                poly[k],
+                poly[(k + 1) % poly.len()],
+                poly[(k + 2) % poly.len()],
+            );
+            assert!(
+                (b - a).cross(c - b).dot(s.sweep) > -1e-12,
+                "slice {i} not convex"
+            );
         }
         // Triangles cover the polygon: their vertex count is 3 (corners - 2).
         let r = s.vertex_range(i as u32, i as u32 + 1);
         assert_eq!(r.len(), 3 * (poly.len() - 2));
-        assert!(s.vertices[r.start as usize..r.end as usize].iter().all(|v| v.slice == i as u32));
+        assert!(s.vertices[r.start as usize..r.end as usize]
+            .iter()
+            .all(|v| v.slice == i as u32));
     }
     // Evenly spaced, centred in equal slabs that exactly span the box along the axis.
     let corners = mspp::scene::box_corners(e);
-    let lo = corners.iter().map(|c| c.dot(s.sweep)).fold(f64::MAX, f64::min);
-    let hi = corners.iter().map(|c| c.dot(s.sweep)).fold(f64::MIN, f64::max);
+    let lo = corners
+        .iter()
+        .map(|c| c.dot(s.sweep))
+        .fold(f64::MAX, f64::min);
+    let hi = corners
+        .iter()
+        .map(|c| c.dot(s.sweep))
+        .fold(f64::MIN, f64::max);
     assert!((s.spacing * n as f64 - (hi - lo)).abs() < 1e-12);
     assert!((s.first - (lo + 0.5 * s.spacing)).abs() < 1e-12);
 }
@@ -343,13 +383,21 @@ fn slice_areas_are_exact_cross_sections() {
         assert!((s.area(i) - 0.5).abs() < 1e-12);
     }
     // Diagonal axes against the inclusion-exclusion formula.
-    for axis in [DVec3::ONE, DVec3::new(1.0, -2.0, 0.5), orbit_dir(120.0, 45.0)] {
+    for axis in [
+        DVec3::ONE,
+        DVec3::new(1.0, -2.0, 0.5),
+        orbit_dir(120.0, 45.0),
+    ] {
         let n = axis.normalize();
         let s = SliceStack::new(e, n, 33);
         for i in 0..33 {
             let t = s.first + i as f64 * s.spacing;
             let want = exact_area(e, n, t);
-            assert!((s.area(i) - want).abs() < 1e-9 * want.max(1.0), "slice {i}: {} vs {want}", s.area(i));
+            assert!(
+                (s.area(i) - want).abs() < 1e-9 * want.max(1.0),
+                "slice {i}: {} vs {want}",
+                s.area(i)
+            );
         }
     }
     // The regular hexagon through a unit cube's centre perpendicular to its diagonal.
@@ -389,7 +437,11 @@ fn camera_follows_the_scene_model() {
     };
     assert!((cam.eye() - DVec3::new(0.0, 0.0, 2.0)).length() < 1e-12);
     let (f, r, u) = cam.basis();
-    assert!((f + DVec3::Z).length() < 1e-12 && (r - DVec3::X).length() < 1e-12 && (u - DVec3::Y).length() < 1e-12);
+    assert!(
+        (f + DVec3::Z).length() < 1e-12
+            && (r - DVec3::X).length() < 1e-12
+            && (u - DVec3::Y).length() < 1e-12
+    );
     // Top-left pixel of a 2x2 image at 90 degrees: half a pixel in from the corner.
     let d = cam.ray_dir(0, 0, 2, 2);
     assert!((d - DVec3::new(-0.5, 0.5, -1.0).normalize()).length() < 1e-12);
@@ -418,8 +470,21 @@ fn ground_truth_of_a_uniform_slab_is_beer_lambert() {
     let img = mspp::reference::render(&vol, &tf, &scene, 1, 1);
     let sigma = tf.eval(1.0).sigma();
     let want = 1.0 - (-sigma).exp();
-    assert!((img.rgb[0][0] - want).abs() < 1e-3, "{} vs {want}", img.rgb[0][0]);
+    assert!(
+        (img.rgb[0][0] - want).abs() < 1e-3,
+        "{} vs {want}",
+        img.rgb[0][0]
+    );
     // With shadows, a sample deep in the slab receives less light, so the pixel is darker.
-    let lit = mspp::reference::render(&vol, &tf, &Scene { shadows: true, ..scene }, 1, 1);
+    let lit = mspp::reference::render(
+        &vol,
+        &tf,
+        &Scene {
+            shadows: true,
+            ..scene
+        },
+        1,
+        1,
+    );
     assert!(lit.rgb[0][0] < img.rgb[0][0]);
 }

@@ -76,11 +76,20 @@ fn shadowed_methods_match_ground_truth_and_improve_with_slices() {
                 };
                 let (img, _) = render(&ctx, &vol, &tf, &sc, &s);
                 let p = psnr(&img, &truth);
-                eprintln!("{name} {method} N={n}: {p:.2} dB (max diff {})", max_diff(&img, &truth));
-                assert!(p > last, "{name} {method}: PSNR fell from {last:.2} to {p:.2} at N={n}");
+                eprintln!(
+                    "{name} {method} N={n}: {p:.2} dB (max diff {})",
+                    max_diff(&img, &truth)
+                );
+                assert!(
+                    p > last,
+                    "{name} {method}: PSNR fell from {last:.2} to {p:.2} at N={n}"
+                );
                 last = p;
             }
-            assert!(last >= SHADOW_MIN_PSNR, "{name} {method}: {last:.2} dB at N=256");
+            assert!(
+                last >= SHADOW_MIN_PSNR,
+                "{name} {method}: {last:.2} dB at N=256"
+            );
         }
     }
 }
@@ -103,7 +112,10 @@ fn midpoint_estimator_beats_plain() {
             let (plain, _) = render(&ctx, &vol, &tf, &sc, &s);
             let (pm, pp) = (psnr(&mid, &truth), psnr(&plain, &truth));
             eprintln!("{name} {method:?}: midpoint {pm:.2} dB, plain {pp:.2} dB");
-            assert!(pm > pp + 0.5, "{name} {method:?}: midpoint {pm:.2} vs plain {pp:.2}");
+            assert!(
+                pm > pp + 0.5,
+                "{name} {method:?}: midpoint {pm:.2} vs plain {pp:.2}"
+            );
         }
     }
 }
@@ -160,17 +172,41 @@ fn stable_across_the_half_angle_axis_flip() {
     let (before, after) = (flip_scene(0.02), flip_scene(-0.02));
     let tb = reference("flip+", &vol, &tf, &before);
     let ta = reference("flip-", &vol, &tf, &after);
-    for s in [has(512), mspp(512, 8, MsppVariant::Prefix), mspp(512, 4, MsppVariant::Paper)] {
+    for s in [
+        has(512),
+        mspp(512, 8, MsppVariant::Prefix),
+        mspp(512, 4, MsppVariant::Paper),
+    ] {
         let (ib, sb) = render(&ctx, &vol, &tf, &before, &s);
         let (ia, sa) = render(&ctx, &vol, &tf, &after, &s);
-        assert!(sb.front_to_back && !sa.front_to_back, "the blend order must flip");
+        assert!(
+            sb.front_to_back && !sa.front_to_back,
+            "the blend order must flip"
+        );
         let (pb, pa, pab) = (psnr(&ib, &tb), psnr(&ia, &ta), psnr(&ia, &ib));
-        eprintln!("{:?} flip: +0.02 {pb:.2} dB, -0.02 {pa:.2} dB, between {pab:.2} dB", s.method);
+        eprintln!(
+            "{:?} flip: +0.02 {pb:.2} dB, -0.02 {pa:.2} dB, between {pab:.2} dB",
+            s.method
+        );
         assert!(pb >= SHADOW_MIN_PSNR && pa >= SHADOW_MIN_PSNR);
         // The two scenes differ by a 2.3 degree light move: the images must too, only a little.
-        assert!(pab >= SHADOW_MIN_PSNR, "images either side of the flip differ: {pab:.2} dB");
+        assert!(
+            pab >= SHADOW_MIN_PSNR,
+            "images either side of the flip differ: {pab:.2} dB"
+        );
     }
 }
+
+/// (what, volume, TF, scene, N, m, least PSNR against the truth).
+type Case<'a> = (
+    &'a str,
+    &'a mspp::Volume,
+    &'a TransferFunction,
+    Scene,
+    u32,
+    u32,
+    Option<f64>,
+);
 
 #[test]
 fn survives_degenerate_scenes() {
@@ -197,24 +233,63 @@ fn survives_degenerate_scenes() {
     // into wood grain): there the methods must still agree with each other and stay finite.
     let thin = synthetic::thin_slab(64);
     let zero = synthetic::zero(16);
-    let cases: Vec<(&str, &mspp::Volume, &TransferFunction, Scene, u32, u32, Option<f64>)> = vec![
-        ("light opposite the camera", &blob, &syn, opposite, 256, 4, Some(SHADOW_MIN_PSNR)),
-        ("light along the camera", &blob, &syn, along, 256, 4, Some(SHADOW_MIN_PSNR)),
+    let cases: Vec<Case> = vec![
+        (
+            "light opposite the camera",
+            &blob,
+            &syn,
+            opposite,
+            256,
+            4,
+            Some(SHADOW_MIN_PSNR),
+        ),
+        (
+            "light along the camera",
+            &blob,
+            &syn,
+            along,
+            256,
+            4,
+            Some(SHADOW_MIN_PSNR),
+        ),
         ("one slice", &blob, &syn, Scene::default(), 1, 4, None),
         ("m > N", &blob, &syn, Scene::default(), 5, 16, None),
         // 1/64 thick: the slices must be closer than the slab is thin.
-        ("1-voxel-thin volume", &thin, &syn, Scene::default(), 512, 8, Some(SHADOW_MIN_PSNR)),
+        (
+            "1-voxel-thin volume",
+            &thin,
+            &syn,
+            Scene::default(),
+            512,
+            8,
+            Some(SHADOW_MIN_PSNR),
+        ),
         ("opaque TF", &blob, &opaque, Scene::default(), 128, 8, None),
-        ("all-zero volume", &zero, &syn, Scene::default(), 64, 8, Some(f64::INFINITY)),
+        (
+            "all-zero volume",
+            &zero,
+            &syn,
+            Scene::default(),
+            64,
+            8,
+            Some(f64::INFINITY),
+        ),
     ];
     for (what, vol, tf, sc, n, m, min_psnr) in cases {
         let truth = reference(what, vol, tf, &sc);
         let (base, _) = render(&ctx, vol, tf, &sc, &has(n));
         assert_finite_image(&base);
-        for s in [mspp(n, m, MsppVariant::Prefix), mspp(n, m, MsppVariant::Paper)] {
+        for s in [
+            mspp(n, m, MsppVariant::Prefix),
+            mspp(n, m, MsppVariant::Paper),
+        ] {
             let (img, _) = render(&ctx, vol, tf, &sc, &s);
             let d = max_diff(&img, &base);
-            assert!(d <= SAME_MODEL_MAX_DIFF, "{what} {:?}: {d} levels from half-angle", s.variant);
+            assert!(
+                d <= SAME_MODEL_MAX_DIFF,
+                "{what} {:?}: {d} levels from half-angle",
+                s.variant
+            );
         }
         let p = psnr(&base, &truth);
         eprintln!("{what}: {p:.2} dB against the ground truth");

@@ -21,7 +21,10 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
         shadows: false,
         ..Scene::default()
     };
-    for (name, vol) in [("blobs", blobs()), ("mri", mspp::volume::raw::embedded_default())] {
+    for (name, vol) in [
+        ("blobs", blobs()),
+        ("mri", mspp::volume::raw::embedded_default()),
+    ] {
         let tf = TransferFunction::default_for(&vol.name);
         let truth = reference(&format!("{name}-noshadow"), &vol, &tf, &scene);
         let mut last = 0.0;
@@ -29,8 +32,14 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
             let (img, stats) = render(&ctx, &vol, &tf, &scene, &settings(n));
             assert_eq!((stats.passes, stats.draw_calls), (1, 1));
             let p = psnr(&img, &truth);
-            eprintln!("{name} N={n}: PSNR {p:.2} dB, max diff {}", max_diff(&img, &truth));
-            assert!(p > last, "{name}: PSNR must grow with N ({last:.2} -> {p:.2} at N={n})");
+            eprintln!(
+                "{name} N={n}: PSNR {p:.2} dB, max diff {}",
+                max_diff(&img, &truth)
+            );
+            assert!(
+                p > last,
+                "{name}: PSNR must grow with N ({last:.2} -> {p:.2} at N={n})"
+            );
             last = p;
         }
         assert!(

@@ -82,7 +82,10 @@ impl VolumeArgs {
                 }
                 synthetic::by_name(name, self.synth_size)
                     .with_context(|| {
-                        format!("unknown synthetic volume '{name}' (known: {})", synthetic::NAMES.join(", "))
+                        format!(
+                            "unknown synthetic volume '{name}' (known: {})",
+                            synthetic::NAMES.join(", ")
+                        )
                     })?
                     .downsample(self.downsample)?
             }
@@ -90,7 +93,11 @@ impl VolumeArgs {
                 let opts = RawOptions {
                     dims: self.dims.as_deref().map(parse_dims).transpose()?,
                     dtype: self.dtype.as_deref().map(str::parse).transpose()?,
-                    spacing: self.spacing.as_deref().map(|s| floats::<3>(s, "--spacing")).transpose()?,
+                    spacing: self
+                        .spacing
+                        .as_deref()
+                        .map(|s| floats::<3>(s, "--spacing"))
+                        .transpose()?,
                     range: self
                         .range
                         .as_deref()
@@ -149,8 +156,12 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
         .split_once(['x', 'X'])
         .with_context(|| format!("--size '{s}' must look like WxH"))?;
     Ok((
-        w.trim().parse().with_context(|| format!("--size '{s}': bad width"))?,
-        h.trim().parse().with_context(|| format!("--size '{s}': bad height"))?,
+        w.trim()
+            .parse()
+            .with_context(|| format!("--size '{s}': bad width"))?,
+        h.trim()
+            .parse()
+            .with_context(|| format!("--size '{s}': bad height"))?,
     ))
 }
 

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{LightPrecision, Method, MsppVariant, RenderSettings, Renderer, ShadowEstimator, SliceCount};
+use mspp::{
+    LightPrecision, Method, MsppVariant, RenderSettings, Renderer, ShadowEstimator, SliceCount,
+};
 
 use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
 
@@ -80,7 +82,10 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         let img = mspp::reference::render(&vol, &tf, &scene, w, h).to_rgb8();
         save(&img, &a.out)?;
         if a.stats {
-            eprintln!("reference: {w}x{h} in {:.2} s (CPU, float64)", t.elapsed().as_secs_f64());
+            eprintln!(
+                "reference: {w}x{h} in {:.2} s (CPU, float64)",
+                t.elapsed().as_secs_f64()
+            );
         }
         return Ok(());
     }
@@ -91,7 +96,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     if let SliceCount::Fixed(0) = settings.slices {
         return Err(mspp::Error::SliceCount(0, mspp::methods::MAX_SLICES).into());
     }
-    let ctx = GpuContext::headless(AdapterPreference::from_env_or(AdapterPreference::HighPerformance))?;
+    let ctx = GpuContext::headless(AdapterPreference::from_env_or(
+        AdapterPreference::HighPerformance,
+    ))?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);
@@ -100,7 +107,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     save(&img, &a.out)?;
     if let Some(p) = &a.attenuation_out {
         match r.read_attenuation()? {
-            Some(att) => att.save(p).with_context(|| format!("cannot write {}", p.display()))?,
+            Some(att) => att
+                .save(p)
+                .with_context(|| format!("cannot write {}", p.display()))?,
             None => eprintln!("note: no attenuation buffer without shadows"),
         }
     }
@@ -111,7 +120,11 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             stats.method,
             stats.slices,
             stats.spp,
-            if stats.front_to_back { "front-to-back" } else { "back-to-front" }
+            if stats.front_to_back {
+                "front-to-back"
+            } else {
+                "back-to-front"
+            }
         );
         println!("passes: {}  draw calls: {}", stats.passes, stats.draw_calls);
         if let Some([lw, lh]) = stats.light_size {

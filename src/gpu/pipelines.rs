@@ -31,7 +31,11 @@ pub struct Pipelines {
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
 
-fn tex_entry(binding: u32, dim: wgpu::TextureViewDimension, filterable: bool) -> wgpu::BindGroupLayoutEntry {
+fn tex_entry(
+    binding: u32,
+    dim: wgpu::TextureViewDimension,
+    filterable: bool,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
@@ -67,10 +71,11 @@ fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 }
 
 fn module(ctx: &GpuContext, label: &str, src: String) -> wgpu::ShaderModule {
-    ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(src.into()),
-    })
+    ctx.device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        })
 }
 
 /// `dst = src * (1 - dst.a) + dst` (front to back, Eq. 4) or `dst = src + (1 - src.a) dst` (Eq. 5).
@@ -167,8 +172,7 @@ impl Pipelines {
         label: &str,
         layout: &wgpu::PipelineLayout,
         module: &wgpu::ShaderModule,
-        vs: &str,
-        fs: &str,
+        (vs, fs): (&str, &str),
         targets: &[Option<wgpu::ColorTargetState>],
         with_vertices: bool,
     ) -> wgpu::RenderPipeline {
@@ -201,7 +205,12 @@ impl Pipelines {
             })
     }
 
-    pub fn eye(&mut self, ctx: &GpuContext, order: BlendOrder, format: wgpu::TextureFormat) -> &wgpu::RenderPipeline {
+    pub fn eye(
+        &mut self,
+        ctx: &GpuContext,
+        order: BlendOrder,
+        format: wgpu::TextureFormat,
+    ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.volume_layout, &self.eye_module);
         self.eye.entry((order, format)).or_insert_with(|| {
             let t = [Some(wgpu::ColorTargetState {
@@ -209,38 +218,66 @@ impl Pipelines {
                 blend: Some(eye_blend(order)),
                 write_mask: wgpu::ColorWrites::ALL,
             })];
-            Self::slice_pipeline(ctx, &format!("eye pass {order:?}"), layout, module, "vs_eye", "fs_eye", &t, true)
+            Self::slice_pipeline(
+                ctx,
+                &format!("eye pass {order:?}"),
+                layout,
+                module,
+                ("vs_eye", "fs_eye"),
+                &t,
+                true,
+            )
         })
     }
 
     /// The light pass for `attachments` targets; `seed` picks the full-screen seeding entry point.
-    pub fn light(&mut self, ctx: &GpuContext, attachments: u32, format: wgpu::TextureFormat, seed: bool) -> &wgpu::RenderPipeline {
-        let module = self
-            .light_modules
-            .entry(attachments)
-            .or_insert_with(|| module(ctx, &format!("light{attachments}.wgsl"), shaders::light_source(attachments)));
+    pub fn light(
+        &mut self,
+        ctx: &GpuContext,
+        attachments: u32,
+        format: wgpu::TextureFormat,
+        seed: bool,
+    ) -> &wgpu::RenderPipeline {
+        let module = self.light_modules.entry(attachments).or_insert_with(|| {
+            module(
+                ctx,
+                &format!("light{attachments}.wgsl"),
+                shaders::light_source(attachments),
+            )
+        });
         let layout = &self.volume_layout;
-        self.light.entry((attachments, format, seed)).or_insert_with(|| {
-            let t: Vec<_> = (0..attachments)
-                .map(|_| {
-                    Some(wgpu::ColorTargetState {
-                        format,
-                        blend: Some(MULTIPLY),
-                        write_mask: wgpu::ColorWrites::ALL,
+        self.light
+            .entry((attachments, format, seed))
+            .or_insert_with(|| {
+                let t: Vec<_> = (0..attachments)
+                    .map(|_| {
+                        Some(wgpu::ColorTargetState {
+                            format,
+                            blend: Some(MULTIPLY),
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })
                     })
-                })
-                .collect();
-            let (vs, fs, label) = if seed {
-                ("vs_fullscreen", "fs_seed", format!("light seed x{attachments}"))
-            } else {
-                ("vs_light", "fs_light", format!("light pass x{attachments}"))
-            };
-            Self::slice_pipeline(ctx, &label, layout, module, vs, fs, &t, !seed)
-        })
+                    .collect();
+                let (vs, fs, label) = if seed {
+                    (
+                        "vs_fullscreen",
+                        "fs_seed",
+                        format!("light seed x{attachments}"),
+                    )
+                } else {
+                    ("vs_light", "fs_light", format!("light pass x{attachments}"))
+                };
+                Self::slice_pipeline(ctx, &label, layout, module, (vs, fs), &t, !seed)
+            })
     }
 
     /// paper variant's fold; `first` folds without an earlier attenuation to carry.
-    pub fn fold(&mut self, ctx: &GpuContext, first: bool, format: wgpu::TextureFormat) -> &wgpu::RenderPipeline {
+    pub fn fold(
+        &mut self,
+        ctx: &GpuContext,
+        first: bool,
+        format: wgpu::TextureFormat,
+    ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.volume_layout, &self.fold_module);
         self.fold.entry((first, format)).or_insert_with(|| {
             let t = [Some(wgpu::ColorTargetState {
@@ -249,11 +286,23 @@ impl Pipelines {
                 write_mask: wgpu::ColorWrites::ALL,
             })];
             let fs = if first { "fs_fold" } else { "fs_fold_carry" };
-            Self::slice_pipeline(ctx, "fold pass", layout, module, "vs_fullscreen", fs, &t, false)
+            Self::slice_pipeline(
+                ctx,
+                "fold pass",
+                layout,
+                module,
+                ("vs_fullscreen", fs),
+                &t,
+                false,
+            )
         })
     }
 
-    pub fn display(&mut self, ctx: &GpuContext, format: wgpu::TextureFormat) -> &wgpu::RenderPipeline {
+    pub fn display(
+        &mut self,
+        ctx: &GpuContext,
+        format: wgpu::TextureFormat,
+    ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.display_pipeline_layout, &self.display_module);
         self.display.entry(format).or_insert_with(|| {
             let t = [Some(wgpu::ColorTargetState {
@@ -261,7 +310,15 @@ impl Pipelines {
                 blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             })];
-            Self::slice_pipeline(ctx, "display resolve", layout, module, "vs_display", "fs_display", &t, false)
+            Self::slice_pipeline(
+                ctx,
+                "display resolve",
+                layout,
+                module,
+                ("vs_display", "fs_display"),
+                &t,
+                false,
+            )
         })
     }
 }

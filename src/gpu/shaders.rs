@@ -30,12 +30,16 @@ pub fn display_source() -> String {
 /// (copies the previous pass's light into every channel), both writing a `LightOut`.
 pub fn light_source(attachments: u32) -> String {
     assert!((1..=MAX_LIGHT_ATTACHMENTS).contains(&attachments));
-    let mut s = format!("{COMMON}\n{LIGHT}\n// Generated for {attachments} attachment(s).\nstruct LightOut {{\n");
+    let mut s = format!(
+        "{COMMON}\n{LIGHT}\n// Generated for {attachments} attachment(s).\nstruct LightOut {{\n"
+    );
     for a in 0..attachments {
         writeln!(s, "    @location({a}) o{a}: vec4<f32>,").unwrap();
     }
     s.push_str("};\n\n@fragment\nfn fs_light(f: SliceFragment) -> LightOut {\n");
-    s.push_str("    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n");
+    s.push_str(
+        "    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n",
+    );
     s.push_str("    let j = f.slice % frame.group.x;\n    var o: LightOut;\n");
     for a in 0..attachments {
         writeln!(s, "    o.o{a} = attachment_value({a}u, j, tr);").unwrap();

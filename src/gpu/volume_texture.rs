@@ -36,7 +36,11 @@ impl VolumeTexture {
         // precision: f32 where the adapter can filter it, else f16 (11 significant bits).
         let exact_u8 = vol.source_type == VoxelType::U8 && vol.range == (0.0, 255.0);
         let (format, data): (wgpu::TextureFormat, Vec<u8>) = if exact_u8 {
-            let d = vol.values.iter().map(|v| (v * 255.0).round() as u8).collect();
+            let d = vol
+                .values
+                .iter()
+                .map(|v| (v * 255.0).round() as u8)
+                .collect();
             (wgpu::TextureFormat::R8Unorm, d)
         } else if ctx.features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
             (

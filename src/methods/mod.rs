@@ -61,7 +61,9 @@ impl std::str::FromStr for MsppVariant {
         match s {
             "prefix" => Ok(MsppVariant::Prefix),
             "paper" => Ok(MsppVariant::Paper),
-            _ => Err(Error::Parse(format!("unknown MSPP variant '{s}' (prefix, paper)"))),
+            _ => Err(Error::Parse(format!(
+                "unknown MSPP variant '{s}' (prefix, paper)"
+            ))),
         }
     }
 }
@@ -81,7 +83,9 @@ impl std::str::FromStr for ShadowEstimator {
         match s {
             "plain" => Ok(ShadowEstimator::Plain),
             "midpoint" => Ok(ShadowEstimator::Midpoint),
-            _ => Err(Error::Parse(format!("unknown shadow estimator '{s}' (plain, midpoint)"))),
+            _ => Err(Error::Parse(format!(
+                "unknown shadow estimator '{s}' (plain, midpoint)"
+            ))),
         }
     }
 }
@@ -101,7 +105,9 @@ impl std::str::FromStr for LightPrecision {
             "8" | "unorm8" => Ok(LightPrecision::Unorm8),
             "16" | "f16" | "float16" => Ok(LightPrecision::Float16),
             "32" | "f32" | "float32" => Ok(LightPrecision::Float32),
-            _ => Err(Error::Parse(format!("unknown light precision '{s}' (unorm8, f16, f32)"))),
+            _ => Err(Error::Parse(format!(
+                "unknown light precision '{s}' (unorm8, f16, f32)"
+            ))),
         }
     }
 }

@@ -22,11 +22,25 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
         let p = g % 2;
         match variant {
             MsppVariant::Prefix => {
-                f.light_pass(&t.sets[p], format, &t.light_groups[p], true, g > 0, Some((a, b)));
+                f.light_pass(
+                    &t.sets[p],
+                    format,
+                    &t.light_groups[p],
+                    true,
+                    g > 0,
+                    Some((a, b)),
+                );
                 f.eye_pass(Some(&t.eye_groups[p]), a, b);
             }
             MsppVariant::Paper => {
-                f.light_pass(&t.sets[0], format, &t.light_groups[0], true, false, Some((a, b)));
+                f.light_pass(
+                    &t.sets[0],
+                    format,
+                    &t.light_groups[0],
+                    true,
+                    false,
+                    Some((a, b)),
+                );
                 f.eye_pass(Some(&t.eye_groups[p]), a, b);
                 f.fold_pass(&t.sets[1 + (1 - p)], &t.eye_groups[p], g == 0);
             }

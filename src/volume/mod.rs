@@ -133,9 +133,10 @@ impl Volume {
             None => match source_type {
                 VoxelType::U8 => (0.0, 255.0),
                 _ => {
-                    let (mn, mx) = v.values.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| {
-                        (a.min(x), b.max(x))
-                    });
+                    let (mn, mx) = v
+                        .values
+                        .iter()
+                        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
                     // A constant volume has no range of its own: map it to 0 rather than divide by 0.
                     if mx > mn {
                         (mn as f64, mx as f64)

@@ -59,7 +59,10 @@ pub fn parse_scivis_name(path: &Path) -> Option<([u32; 3], VoxelType)> {
 
 /// The name a volume is shown under: the file stem without its dims and type.
 fn display_name(path: &Path) -> String {
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("volume");
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("volume");
     match parse_scivis_name(path) {
         Some(_) => stem.rsplitn(3, '_').nth(2).unwrap_or(stem).to_string(),
         None => stem.to_string(),
@@ -131,7 +134,11 @@ pub fn from_bytes(name: String, path: PathBuf, bytes: &[u8], opts: &RawOptions) 
             .chunks_exact(2)
             .map(|c| {
                 let a = [c[0], c[1]];
-                (if be { u16::from_be_bytes(a) } else { u16::from_le_bytes(a) }) as f32
+                (if be {
+                    u16::from_be_bytes(a)
+                } else {
+                    u16::from_le_bytes(a)
+                }) as f32
             })
             .collect(),
         VoxelType::F32 => bytes
@@ -158,8 +165,13 @@ pub fn embedded_default() -> Volume {
         dtype: Some(VoxelType::U8),
         ..RawOptions::default()
     };
-    let mut v = from_bytes("volpack_mrbrain".into(), PathBuf::from("(embedded)"), BYTES, &opts)
-        .expect("embedded volume is valid");
+    let mut v = from_bytes(
+        "volpack_mrbrain".into(),
+        PathBuf::from("(embedded)"),
+        BYTES,
+        &opts,
+    )
+    .expect("embedded volume is valid");
     // Stored head-down (y = 0 is the top of the head): +Y is up in the world.
     v.flip(1);
     v
