@@ -179,7 +179,8 @@ impl Renderer {
     /// Most slices per pass this device allows: 4 slices per RGBA attachment, as many
     /// attachments as the device takes at the light precision's bytes per sample.
     pub fn max_spp(&self, precision: LightPrecision) -> u32 {
-        max_attachments(&self.ctx, precision.format(4)) * 4
+        let p = precision.resolve(self.ctx.features);
+        max_attachments(&self.ctx, p.format(4)) * 4
     }
 
     /// The slice count a setting resolves to: `auto` is one slice per voxel crossed along the
@@ -288,7 +289,8 @@ impl Renderer {
             };
             // One channel per light buffer while the slices fit the attachments (the paper's
             // layout), else four slices packed per RGBA texel; prefix always packs (measured faster).
-            let k1 = max_attachments(&self.ctx, s.light_precision.format(1));
+            let precision = s.light_precision.resolve(self.ctx.features);
+            let k1 = max_attachments(&self.ctx, precision.format(1));
             channels = match mode {
                 MODE_HALF_ANGLE => 1,
                 MODE_PAPER if m <= k1 => 1,
@@ -298,7 +300,7 @@ impl Renderer {
                 mode,
                 layers: m.div_ceil(channels),
                 channels,
-                format: s.light_precision.format(channels),
+                format: precision.format(channels),
                 size: self.light_size(&light, dims, s.light_res)?,
             };
             if self.shadows.as_ref().map(|t| t.layout) != Some(layout) {

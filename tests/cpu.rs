@@ -488,3 +488,20 @@ fn ground_truth_of_a_uniform_slab_is_beer_lambert() {
     );
     assert!(lit.rgb[0][0] < img.rgb[0][0]);
 }
+
+// ---------------------------------------------------------------- docs
+
+#[test]
+fn scene_model_doc_is_in_sync_with_the_shared_one() {
+    let ours = include_str!("../docs/scene-model.md");
+    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/docs/scene-model.md");
+    match std::fs::read_to_string(&shared) {
+        Ok(theirs) => assert_eq!(ours, theirs, "docs/scene-model.md differs from {}", shared.display()),
+        Err(_) => eprintln!("no {} here; nothing to compare", shared.display()),
+    }
+    // The constants the code uses are the ones the model states.
+    assert!(ours.contains("dref = 1/256") && mspp::transfer::DREF == 1.0 / 256.0);
+    assert!(ours.contains("min(alpha(v), 0.999)") && mspp::transfer::ALPHA_MAX == 0.999);
+    assert!(ours.contains("at most\n  1/4 voxel") || ours.contains("at most 1/4 voxel"));
+    assert!(mspp::reference::STEP_FRACTION <= 0.25);
+}

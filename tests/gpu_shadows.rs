@@ -7,7 +7,7 @@ use common::*;
 use mspp::metrics::{max_diff, psnr};
 use mspp::volume::synthetic;
 use mspp::{
-    Camera, Light, Method, MsppVariant, RenderSettings, Scene, ShadowEstimator, SliceCount,
+    Camera, Light, LightPrecision, Method, MsppVariant, RenderSettings, Scene, ShadowEstimator, SliceCount,
     TransferFunction,
 };
 
@@ -297,4 +297,37 @@ fn survives_degenerate_scenes() {
             assert!(p >= min, "{what}: {p:.2} dB, need {min}");
         }
     }
+}
+
+#[test]
+fn light_precision_is_chosen_by_measured_error() {
+    let Some(ctx) = gpu() else { return };
+    let f32_ok = ctx
+        .features
+        .contains(wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE);
+    assert_eq!(
+        LightPrecision::Auto.resolve(ctx.features),
+        if f32_ok { LightPrecision::Float32 } else { LightPrecision::Float16 }
+    );
+    if !f32_ok {
+        return;
+    }
+    // Many slices through a translucent medium: each slice's light transmittance is within
+    // 1/2000 of 1, which 8 bits round to 1 and f16 to 1 or 1 - 2^-11.
+    let vol = blobs();
+    let tf = TransferFunction::preset("gray").unwrap();
+    let sc = scene(true);
+    let truth = reference("blobs gray", &vol, &tf, &sc);
+    let q = |prec| {
+        let s = RenderSettings {
+            light_precision: prec,
+            ..mspp(1024, 8, MsppVariant::Prefix)
+        };
+        let (img, _) = render(&ctx, &vol, &tf, &sc, &s);
+        let q = psnr(&img, &truth);
+        eprintln!("light precision {prec:?}: {q:.2} dB");
+        q
+    };
+    let (p8, p16, p32) = (q(LightPrecision::Unorm8), q(LightPrecision::Float16), q(LightPrecision::Float32));
+    assert!(p32 > p16 + 3.0 && p32 > p8 + 3.0, "f32 {p32:.2}, f16 {p16:.2}, unorm8 {p8:.2}");
 }

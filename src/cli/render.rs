@@ -38,8 +38,8 @@ pub struct RenderArgs {
     /// Longest side of the light buffers in texels (default: one texel per voxel).
     #[arg(long)]
     pub light_res: Option<u32>,
-    /// Light-buffer precision: f16 (default), unorm8, f32.
-    #[arg(long, default_value = "f16")]
+    /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
+    #[arg(long, default_value = "auto")]
     pub light_precision: String,
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]

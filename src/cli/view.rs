@@ -133,7 +133,7 @@ impl Viewer {
         let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, Default::default());
         let mut app = AppState::new(
             &vol.name,
-            renderer.max_spp(LightPrecision::Float16),
+            renderer.max_spp(LightPrecision::Auto),
             ctx.adapter_name(),
         );
         app.scene = scene;

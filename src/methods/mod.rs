@@ -90,9 +90,14 @@ impl std::str::FromStr for ShadowEstimator {
     }
 }
 
-/// Storage of the light buffers.
+/// Storage of the light buffers. Measured (tests/gpu_shadows.rs, docs/results.md): through a
+/// faint medium at 1024 slices each slice's transmittance is within 1/2000 of 1, which f16
+/// rounds to 1 or to 1 - 2^-11 and 8 bits to 1: both bias the shadow (45 and 52 dB against the
+/// truth where f32 reaches 64 dB). So `Auto` is f32 where the adapter can blend and filter it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LightPrecision {
+    /// f32 where the adapter blends and filters it, else f16.
+    Auto,
     Unorm8,
     Float16,
     Float32,
@@ -113,7 +118,18 @@ impl std::str::FromStr for LightPrecision {
 }
 
 impl LightPrecision {
-    /// Texture format for 1 or 4 channels per texel.
+    /// `Auto` made concrete for an adapter with these features.
+    pub fn resolve(self, features: wgpu::Features) -> LightPrecision {
+        let f32_ok = features
+            .contains(wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE);
+        match self {
+            LightPrecision::Auto if f32_ok => LightPrecision::Float32,
+            LightPrecision::Auto => LightPrecision::Float16,
+            p => p,
+        }
+    }
+
+    /// Texture format for 1 or 4 channels per texel (`Auto` must be resolved first).
     pub fn format(self, channels: u32) -> wgpu::TextureFormat {
         use wgpu::TextureFormat as F;
         match (self, channels) {
@@ -123,6 +139,7 @@ impl LightPrecision {
             (LightPrecision::Float16, _) => F::Rgba16Float,
             (LightPrecision::Float32, 1) => F::R32Float,
             (LightPrecision::Float32, _) => F::Rgba32Float,
+            (LightPrecision::Auto, _) => panic!("resolve LightPrecision::Auto first"),
         }
     }
 }
@@ -170,7 +187,7 @@ impl Default for RenderSettings {
             variant: MsppVariant::Prefix,
             estimator: ShadowEstimator::Midpoint,
             light_res: None,
-            light_precision: LightPrecision::Float16,
+            light_precision: LightPrecision::Auto,
         }
     }
 }
