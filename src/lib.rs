@@ -3,6 +3,7 @@
 //! light -> slicer -> slice geometry -> method -> targets -> image.
 
 pub mod app;
+pub mod bench;
 pub mod error;
 pub mod gpu;
 pub mod methods;

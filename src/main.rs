@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Render one image to PNG.
     Render(Box<cli::render::RenderArgs>),
+    /// Time methods against each other (and against the ground truth with --accuracy).
+    Bench(Box<cli::bench::BenchArgs>),
     /// Open the interactive viewer (the default with no subcommand).
     View(Box<cli::view::ViewArgs>),
 }
@@ -28,6 +30,7 @@ fn main() {
     let result = match cli.command {
         Some(Command::Render(a)) => cli::render::run(&a),
         Some(Command::View(a)) => cli::view::run(&a),
+        Some(Command::Bench(a)) => cli::bench::run(&a),
         None => {
             let a = cli::view::ViewArgs::parse_from_defaults();
             cli::view::run(&a)

@@ -225,7 +225,7 @@ impl Renderer {
             }
         }
         let max_spp = self.max_spp(s.light_precision);
-        if s.method == Method::Mspp && (s.spp == 0 || s.spp > max_spp) {
+        if matches!(s.method, Method::Mspp | Method::Floor) && (s.spp == 0 || s.spp > max_spp) {
             return Err(Error::SlicesPerPass(s.spp, max_spp));
         }
         if s.light_precision == LightPrecision::Float32 {
@@ -274,7 +274,7 @@ impl Renderer {
         self.geometry.update(&self.ctx, e, sweep, n);
         let spacing = self.geometry.stack.spacing;
         let m = match s.method {
-            Method::Mspp => s.spp.min(n).max(1),
+            Method::Mspp | Method::Floor => s.spp.min(n).max(1),
             _ => 1,
         };
 
@@ -284,6 +284,7 @@ impl Renderer {
         if shadows {
             mode = match (s.method, s.variant) {
                 (Method::HalfAngle, _) => MODE_HALF_ANGLE,
+                (Method::Floor, _) => MODE_PREFIX,
                 (_, MsppVariant::Prefix) => MODE_PREFIX,
                 (_, MsppVariant::Paper) => MODE_PAPER,
             };
@@ -357,6 +358,7 @@ impl Renderer {
             Method::ViewAligned => view_aligned::encode(&mut f),
             Method::HalfAngle => half_angle::encode(&mut f, shadow_targets),
             Method::Mspp => mspp::encode(&mut f, m, s.variant, shadow_targets),
+            Method::Floor => mspp::encode_floor(&mut f, shadow_targets),
         }
         let (cmd, passes, draw_calls) = f.finish();
         self.ctx.queue.submit([cmd]);

@@ -1,5 +1,6 @@
 //! The `mspp` command line: subcommands over the library's `Renderer`.
 
 pub mod args;
+pub mod bench;
 pub mod render;
 pub mod view;

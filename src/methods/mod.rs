@@ -19,6 +19,9 @@ pub enum Method {
     HalfAngle,
     /// Multi-slice per pass (the paper's Algorithm 2).
     Mspp,
+    /// Benchmark only: MSPP's fragments with no pass overhead, all slices in one light pass and
+    /// one eye pass. Its shadows are wrong; its time bounds what saving passes can win.
+    Floor,
 }
 
 impl Method {
@@ -27,6 +30,7 @@ impl Method {
             Method::ViewAligned => "view-aligned",
             Method::HalfAngle => "half-angle",
             Method::Mspp => "mspp",
+            Method::Floor => "floor",
         }
     }
 }
@@ -38,6 +42,7 @@ impl std::str::FromStr for Method {
             "view-aligned" | "view" => Ok(Method::ViewAligned),
             "half-angle" | "has" => Ok(Method::HalfAngle),
             "mspp" => Ok(Method::Mspp),
+            "floor" => Ok(Method::Floor),
             _ => Err(Error::Parse(format!(
                 "unknown method '{s}' (view-aligned, half-angle, mspp, reference)"
             ))),

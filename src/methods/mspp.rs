@@ -47,3 +47,16 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
         }
     }
 }
+
+/// The no-overhead floor: the same light and eye fragments as `prefix`, all slices in one light
+/// pass and one eye pass (one pass without shadows).
+pub fn encode_floor(f: &mut FrameEncoder, shadows: Option<&ShadowTargets>) {
+    let n = f.stack.count;
+    match shadows {
+        None => f.eye_pass(None, 0, n),
+        Some(t) => {
+            f.light_pass(&t.sets[0], t.layout.format, &t.light_groups[0], true, false, Some((0, n)));
+            f.eye_pass(Some(&t.eye_groups[0]), 0, n);
+        }
+    }
+}

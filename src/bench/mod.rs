@@ -1,0 +1,320 @@
+//! Speed against accuracy: timed frames per configuration, PSNR against a cached ground truth, the
+//! CSV every chart and table is made from. `mspp bench` and `cargo bench` both run this.
+
+pub mod chart;
+pub mod tables;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::methods::{Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount};
+use crate::renderer::Renderer;
+use crate::scene::Scene;
+use crate::transfer::TransferFunction;
+use crate::volume::Volume;
+
+/// The CSV header, exactly as issue 5 fixes it.
+pub const CSV_HEADER: &str = "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db";
+
+/// One configuration to time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BenchConfig {
+    pub method: Method,
+    pub variant: MsppVariant,
+    pub shadows: bool,
+    pub slices: u32,
+    pub spp: u32,
+    pub estimator: ShadowEstimator,
+}
+
+impl BenchConfig {
+    /// The CSV's `method` column.
+    pub fn label(&self) -> &'static str {
+        match (self.method, self.variant) {
+            (Method::Mspp, MsppVariant::Paper) => "mspp-paper",
+            (m, _) => m.name(),
+        }
+    }
+
+    pub fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            method: self.method,
+            slices: SliceCount::Fixed(self.slices),
+            spp: self.spp,
+            variant: self.variant,
+            estimator: self.estimator,
+            ..RenderSettings::default()
+        }
+    }
+}
+
+/// One timed configuration: a CSV row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchRow {
+    pub method: String,
+    pub shadows: bool,
+    pub slices: u32,
+    pub spp: u32,
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub median_ms: f64,
+    pub p10_ms: f64,
+    pub p90_ms: f64,
+    pub passes: u32,
+    pub draw_calls: u32,
+    pub gpu_bytes: u64,
+    pub psnr_db: Option<f64>,
+}
+
+impl BenchRow {
+    pub fn to_csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{}",
+            self.method,
+            if self.shadows { "on" } else { "off" },
+            self.slices,
+            self.spp,
+            self.width,
+            self.height,
+            self.frames,
+            self.median_ms,
+            self.p10_ms,
+            self.p90_ms,
+            self.passes,
+            self.draw_calls,
+            self.gpu_bytes,
+            self.psnr_db.map(|p| if p.is_finite() { format!("{p:.3}") } else { "inf".into() }).unwrap_or_default()
+        )
+    }
+
+    pub fn from_csv(line: &str) -> Result<Self> {
+        let f: Vec<&str> = line.trim().split(',').collect();
+        let bad = || Error::Parse(format!("bad bench CSV line: {line}"));
+        if f.len() != 14 {
+            return Err(bad());
+        }
+        let n = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
+        Ok(BenchRow {
+            method: f[0].to_string(),
+            shadows: f[1] == "on",
+            slices: n(2)? as u32,
+            spp: n(3)? as u32,
+            width: n(4)? as u32,
+            height: n(5)? as u32,
+            frames: n(6)? as u32,
+            median_ms: n(7)?,
+            p10_ms: n(8)?,
+            p90_ms: n(9)?,
+            passes: n(10)? as u32,
+            draw_calls: n(11)? as u32,
+            gpu_bytes: n(12)? as u64,
+            psnr_db: if f[13].is_empty() { None } else { Some(n(13)?) },
+        })
+    }
+
+    /// The series a row belongs to in charts: method and slices per pass.
+    pub fn series(&self) -> String {
+        match self.method.as_str() {
+            "mspp" | "mspp-paper" | "floor" => format!("{} m={}", self.method, self.spp),
+            m => m.to_string(),
+        }
+    }
+}
+
+pub fn write_csv(path: &Path, rows: &[BenchRow]) -> Result<()> {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&r.to_csv());
+        s.push('\n');
+    }
+    std::fs::write(path, s).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+pub fn read_csv(path: &Path) -> Result<Vec<BenchRow>> {
+    let s = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut lines = s.lines();
+    if lines.next() != Some(CSV_HEADER) {
+        return Err(Error::Parse(format!("{}: not a bench CSV", path.display())));
+    }
+    lines.filter(|l| !l.trim().is_empty()).map(BenchRow::from_csv).collect()
+}
+
+/// The cross product of the lists, less what cannot run: view-aligned has no shadows, slices
+/// per pass apply to MSPP and the floor only, the MSPP variants to MSPP only.
+pub fn configs(
+    methods: &[Method],
+    variants: &[MsppVariant],
+    shadows: &[bool],
+    slices: &[u32],
+    spps: &[u32],
+    estimator: ShadowEstimator,
+) -> Vec<BenchConfig> {
+    let mut out = Vec::new();
+    for &sh in shadows {
+        for &n in slices {
+            for &method in methods {
+                if method == Method::ViewAligned && sh {
+                    continue;
+                }
+                let (vs, ms): (&[MsppVariant], &[u32]) = match method {
+                    Method::Mspp => (variants, spps),
+                    Method::Floor => (&[MsppVariant::Prefix], spps),
+                    _ => (&[MsppVariant::Prefix], &[1]),
+                };
+                for &variant in vs {
+                    for &spp in ms {
+                        out.push(BenchConfig {
+                            method,
+                            variant,
+                            shadows: sh,
+                            slices: n,
+                            spp,
+                            estimator,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// How many frames and whether to measure accuracy.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub frames: u32,
+    pub warmup: u32,
+    pub accuracy: bool,
+    /// Where ground truths are cached (one PNG per scene).
+    pub cache_dir: PathBuf,
+}
+
+/// The `p`-quantile of sorted samples (nearest rank).
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i]
+}
+
+/// The ground truth for a scene at the renderer's size, from the disk cache when there.
+pub fn cached_truth(
+    vol: &Volume,
+    tf: &TransferFunction,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    cache_dir: &Path,
+) -> Result<image::RgbImage> {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for v in &vol.values {
+        v.to_bits().hash(&mut h);
+    }
+    let key = format!(
+        "v1|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}",
+        vol.name,
+        vol.dims,
+        vol.spacing,
+        tf.to_json(),
+        scene,
+        h.finish()
+    );
+    let mut h2 = std::collections::hash_map::DefaultHasher::new();
+    key.hash(&mut h2);
+    let stem = cache_dir.join(format!("truth-{:016x}", h2.finish()));
+    let (png, keyfile) = (stem.with_extension("png"), stem.with_extension("key"));
+    if std::fs::read_to_string(&keyfile).ok().as_deref() == Some(key.as_str()) {
+        if let Ok(img) = image::open(&png) {
+            return Ok(img.to_rgb8());
+        }
+    }
+    let img = crate::reference::render(vol, tf, scene, width, height).to_rgb8();
+    std::fs::create_dir_all(cache_dir).map_err(|source| Error::Io {
+        path: cache_dir.to_path_buf(),
+        source,
+    })?;
+    img.save(&png).map_err(|e| Error::Image {
+        path: png.clone(),
+        msg: e.to_string(),
+    })?;
+    std::fs::write(&keyfile, &key).map_err(|source| Error::Io {
+        path: keyfile,
+        source,
+    })?;
+    Ok(img)
+}
+
+/// Times every configuration: `warmup` frames, then `frames` frames, each a full frame with the
+/// queue drained (wall clock), so pass and submission overhead count as a user sees them.
+pub fn run(
+    r: &mut Renderer,
+    vol: &Volume,
+    tf: &TransferFunction,
+    scene: &Scene,
+    configs: &[BenchConfig],
+    opts: &BenchOptions,
+    mut progress: impl FnMut(usize, &BenchConfig),
+) -> Result<Vec<BenchRow>> {
+    let (w, h) = r.size();
+    let mut truths: [Option<image::RgbImage>; 2] = [None, None];
+    let mut rows = Vec::with_capacity(configs.len());
+    for (i, c) in configs.iter().enumerate() {
+        progress(i, c);
+        let sc = Scene {
+            shadows: c.shadows,
+            ..*scene
+        };
+        let s = c.settings();
+        let mut stats = None;
+        for _ in 0..opts.warmup {
+            stats = Some(r.render(&sc, &s)?);
+            r.context().wait_idle()?;
+        }
+        let mut times = Vec::with_capacity(opts.frames as usize);
+        for _ in 0..opts.frames.max(1) {
+            let t = Instant::now();
+            stats = Some(r.render(&sc, &s)?);
+            r.context().wait_idle()?;
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        let stats = stats.expect("at least one frame");
+        let psnr_db = if opts.accuracy && c.method != Method::Floor {
+            let k = c.shadows as usize;
+            if truths[k].is_none() {
+                truths[k] = Some(cached_truth(vol, tf, &sc, w, h, &opts.cache_dir)?);
+            }
+            Some(crate::metrics::psnr(&r.read_rgb8()?, truths[k].as_ref().unwrap()))
+        } else {
+            None
+        };
+        rows.push(BenchRow {
+            method: c.label().to_string(),
+            shadows: c.shadows,
+            slices: stats.slices,
+            spp: c.spp,
+            width: w,
+            height: h,
+            frames: times.len() as u32,
+            median_ms: quantile(&times, 0.5),
+            p10_ms: quantile(&times, 0.1),
+            p90_ms: quantile(&times, 0.9),
+            passes: stats.passes,
+            draw_calls: stats.draw_calls,
+            gpu_bytes: stats.gpu_bytes(),
+            psnr_db,
+        });
+    }
+    Ok(rows)
+}

@@ -1,0 +1,137 @@
+//! The paper's Tables 1 and 2 beside ours, as markdown: times, and speed-ups over half-angle.
+
+use std::fmt::Write;
+
+use super::BenchRow;
+
+/// Table 1 of the paper (no shadows, Engine 256^3, 800x600, RTX 2070 Max-Q), ms, slices 16..512.
+pub const PAPER_TABLE1: &[(&str, &str, u32, [f64; 6])] = &[
+    ("A", "view-aligned", 1, [1.00, 1.04, 1.05, 1.06, 1.15, 1.61]),
+    ("B", "half-angle", 1, [1.25, 1.77, 2.78, 4.81, 9.58, 19.34]),
+    ("C", "mspp", 4, [1.05, 1.06, 1.34, 1.85, 2.87, 5.28]),
+    ("D", "mspp", 8, [1.06, 1.06, 1.10, 1.33, 1.85, 2.93]),
+    ("E", "mspp", 16, [1.08, 1.07, 1.15, 1.33, 1.69, 2.30]),
+];
+pub const TABLE1_SLICES: [u32; 6] = [16, 32, 64, 128, 256, 512];
+
+/// Table 2 of the paper (shadows), ms, slices 32..512.
+pub const PAPER_TABLE2: &[(&str, &str, u32, [f64; 5])] = &[
+    ("A", "half-angle", 1, [2.84, 4.69, 8.93, 19.13, 41.70]),
+    ("B", "mspp", 2, [1.87, 3.04, 5.25, 10.24, 19.52]),
+    ("C", "mspp", 3, [1.54, 2.29, 3.45, 7.01, 12.22]),
+    ("D", "mspp", 4, [1.47, 2.08, 3.34, 5.81, 10.62]),
+    ("E", "mspp", 5, [1.62, 2.42, 3.91, 6.95, 14.71]),
+    ("F", "mspp", 6, [1.80, 2.72, 4.41, 7.77, 13.86]),
+];
+pub const TABLE2_SLICES: [u32; 5] = [32, 64, 128, 256, 512];
+
+fn find<'a>(rows: &'a [BenchRow], method: &str, spp: u32, shadows: bool, n: u32) -> Option<&'a BenchRow> {
+    rows.iter().find(|r| {
+        r.method == method && r.shadows == shadows && r.slices == n && (spp == 1 || r.spp == spp)
+    })
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "—".into())
+}
+
+fn table<const K: usize>(
+    rows: &[BenchRow],
+    paper: &[(&str, &str, u32, [f64; K])],
+    slices: [u32; K],
+    shadows: bool,
+    extra: &[(&str, &str)],
+) -> String {
+    let mut s = String::new();
+    let head: Vec<String> = slices.iter().map(|n| n.to_string()).collect();
+    writeln!(s, "Median frame time, ms: ours / the paper's.\n").unwrap();
+    writeln!(s, "| case | method | m | {} |", head.join(" | ")).unwrap();
+    writeln!(s, "|---|---|---|{}", "---|".repeat(K)).unwrap();
+    for (case, method, m, times) in paper {
+        let cells: Vec<String> = (0..K)
+            .map(|i| format!("{} / {:.2}", cell(find(rows, method, *m, shadows, slices[i]).map(|r| r.median_ms)), times[i]))
+            .collect();
+        writeln!(s, "| {case} | {method} | {m} | {} |", cells.join(" | ")).unwrap();
+    }
+    for (method, label) in extra {
+        for m in rows.iter().filter(|r| r.method == *method && r.shadows == shadows).map(|r| r.spp).collect::<std::collections::BTreeSet<_>>() {
+            let cells: Vec<String> = (0..K)
+                .map(|i| cell(find(rows, method, m, shadows, slices[i]).map(|r| r.median_ms)))
+                .collect();
+            writeln!(s, "| | {label} | {m} | {} |", cells.join(" | ")).unwrap();
+        }
+    }
+    writeln!(s, "\nSpeed-up over half-angle in the same run: ours / the paper's.\n").unwrap();
+    writeln!(s, "| case | method | m | {} |", head.join(" | ")).unwrap();
+    writeln!(s, "|---|---|---|{}", "---|".repeat(K)).unwrap();
+    let base = paper.iter().find(|p| p.1 == "half-angle").map(|p| p.3);
+    for (case, method, m, times) in paper.iter().filter(|p| p.1 != "half-angle") {
+        let cells: Vec<String> = (0..K)
+            .map(|i| {
+                let ours = find(rows, "half-angle", 1, shadows, slices[i])
+                    .zip(find(rows, method, *m, shadows, slices[i]))
+                    .map(|(h, x)| h.median_ms / x.median_ms);
+                let theirs = base.map(|b| b[i] / times[i]);
+                format!("{} / {}", cell(ours), cell(theirs))
+            })
+            .collect();
+        writeln!(s, "| {case} | {method} | {m} | {} |", cells.join(" | ")).unwrap();
+    }
+    s
+}
+
+/// Table 1 (no shadows), with the no-overhead floor.
+pub fn table1(rows: &[BenchRow]) -> String {
+    table(rows, PAPER_TABLE1, TABLE1_SLICES, false, &[("floor", "floor (no pass overhead)")])
+}
+
+/// Table 2 (shadows), both MSPP variants and the floor.
+pub fn table2(rows: &[BenchRow]) -> String {
+    let mut s = table(rows, PAPER_TABLE2, TABLE2_SLICES, true, &[("mspp-paper", "mspp-paper"), ("floor", "floor (no pass overhead)")]);
+    writeln!(s, "\nmspp-paper's speed-up over half-angle (ours):\n").unwrap();
+    writeln!(s, "| m | {} |", TABLE2_SLICES.map(|n| n.to_string()).join(" | ")).unwrap();
+    writeln!(s, "|---|{}", "---|".repeat(5)).unwrap();
+    for m in 2..=6 {
+        let cells: Vec<String> = TABLE2_SLICES
+            .iter()
+            .map(|&n| {
+                cell(
+                    find(rows, "half-angle", 1, true, n)
+                        .zip(find(rows, "mspp-paper", m, true, n))
+                        .map(|(h, x)| h.median_ms / x.median_ms),
+                )
+            })
+            .collect();
+        writeln!(s, "| {m} | {} |", cells.join(" | ")).unwrap();
+    }
+    s
+}
+
+/// Per method, the slice count after which doubling the slices gains under 0.5 dB (error flat,
+/// time rising): past it, more slices stop paying.
+pub fn saturation(rows: &[BenchRow]) -> String {
+    let mut s = String::from("| method | shadows | PSNR (dB) by slices | stops paying at |\n|---|---|---|---|\n");
+    let mut keys: Vec<(String, bool)> = rows
+        .iter()
+        .filter(|r| r.psnr_db.is_some())
+        .map(|r| (r.series(), r.shadows))
+        .collect();
+    keys.sort();
+    keys.dedup();
+    for (series, sh) in keys {
+        let mut pts: Vec<(u32, f64, f64)> = rows
+            .iter()
+            .filter(|r| r.series() == series && r.shadows == sh)
+            .filter_map(|r| r.psnr_db.map(|p| (r.slices, p, r.median_ms)))
+            .collect();
+        pts.sort_by_key(|p| p.0);
+        let at = pts
+            .windows(2)
+            .find(|w| w[1].1 - w[0].1 < 0.5)
+            .map(|w| w[0].0.to_string())
+            .unwrap_or_else(|| "not within the range".into());
+        let list: Vec<String> = pts.iter().map(|p| format!("{}: {:.1}", p.0, p.1)).collect();
+        writeln!(s, "| {series} | {} | {} | {at} |", if sh { "on" } else { "off" }, list.join(", ")).unwrap();
+    }
+    s
+}

@@ -1,0 +1,256 @@
+//! `mspp bench`: timed frames over methods, slice counts and slices per pass; CSV, charts, the paper's
+//! tables, the half-angle flip sweep and an image grid like the paper's Figs. 6-7.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use mspp::bench::{self, chart, tables, BenchOptions};
+use mspp::gpu::{AdapterPreference, GpuContext};
+use mspp::metrics::psnr;
+use mspp::{Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator, SliceCount};
+
+use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub volume: VolumeArgs,
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Image size WxH (128x128: pass overhead dominates on lavapipe; 800x600: the paper's).
+    #[arg(long, default_value = "128x128")]
+    pub size: String,
+    #[arg(long, default_value = "16,32,64,128,256,512")]
+    pub slices: String,
+    /// Slices per pass for MSPP (and the floor).
+    #[arg(long, default_value = "2,3,4,5,6,8,16")]
+    pub spp: String,
+    #[arg(long, default_value = "view-aligned,half-angle,mspp,floor")]
+    pub methods: String,
+    #[arg(long, default_value = "prefix,paper")]
+    pub mspp_variant: String,
+    #[arg(long, default_value = "on,off")]
+    pub shadows: String,
+    #[arg(long, default_value = "midpoint")]
+    pub shadow_estimator: String,
+    #[arg(long, default_value_t = 10)]
+    pub frames: u32,
+    #[arg(long, default_value_t = 3)]
+    pub warmup: u32,
+    /// Also measure PSNR against the ground truth (cached on disk per scene).
+    #[arg(long)]
+    pub accuracy: bool,
+    /// Where ground truths are cached.
+    #[arg(long, default_value = "target/mspp-truth-cache")]
+    pub cache_dir: PathBuf,
+    #[arg(long)]
+    pub csv: PathBuf,
+    /// Speed-vs-accuracy chart (needs --accuracy); time and memory charts are written beside it.
+    #[arg(long)]
+    pub chart: Option<PathBuf>,
+    /// The paper's Tables 1 and 2 beside ours, as markdown.
+    #[arg(long)]
+    pub tables: Option<PathBuf>,
+    /// Sweep the camera through the half-angle axis flip; CSV here, chart beside it.
+    #[arg(long)]
+    pub flip_sweep: Option<PathBuf>,
+    /// An image grid (rows: methods, columns: slice counts) with attenuation insets.
+    #[arg(long)]
+    pub grid: Option<PathBuf>,
+}
+
+fn list<T>(s: &str, f: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
+    s.split(',').map(|x| f(x.trim())).collect()
+}
+
+fn sibling(p: &Path, suffix: &str) -> PathBuf {
+    let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("chart");
+    p.with_file_name(format!("{stem}-{suffix}.png"))
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    let (w, h) = parse_size(&a.size)?;
+    let methods = list(&a.methods, |s| Ok(s.parse::<Method>()?))?;
+    let variants = list(&a.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?;
+    let shadows = list(&a.shadows, on_off)?;
+    let slices = list(&a.slices, |s| s.parse::<u32>().with_context(|| format!("bad slice count '{s}'")))?;
+    let spps = list(&a.spp, |s| s.parse::<u32>().with_context(|| format!("bad --spp '{s}'")))?;
+    let estimator: ShadowEstimator = a.shadow_estimator.parse()?;
+    if a.chart.is_some() && !a.accuracy {
+        bail!("--chart plots PSNR: add --accuracy");
+    }
+    let vol = a.volume.load()?;
+    let tf = a.scene.tf(&vol)?;
+    let scene = a.scene.scene(true)?;
+    let ctx = GpuContext::headless(AdapterPreference::from_env_or(AdapterPreference::HighPerformance))?;
+    let device = ctx.adapter_name();
+    let mut r = Renderer::new(ctx, w, h)?;
+    r.set_volume(&vol)?;
+    r.set_transfer_function(&tf);
+    let configs = bench::configs(&methods, &variants, &shadows, &slices, &spps, estimator);
+    eprintln!("{} configurations on {device}, {w}x{h}, volume {} {:?}", configs.len(), vol.name, vol.dims);
+    let bar = indicatif::ProgressBar::new(configs.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed} / ~{eta}]")
+            .expect("valid template"),
+    );
+    let opts = BenchOptions {
+        frames: a.frames,
+        warmup: a.warmup,
+        accuracy: a.accuracy,
+        cache_dir: a.cache_dir.clone(),
+    };
+    let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
+        bar.set_position(i as u64);
+        bar.set_message(format!("{} m={} N={} shadows {}", c.label(), c.spp, c.slices, c.shadows));
+    })?;
+    bar.finish_and_clear();
+    bench::write_csv(&a.csv, &rows)?;
+    eprintln!("wrote {}", a.csv.display());
+    if let Some(p) = &a.chart {
+        for sh in shadows.iter().copied() {
+            let tag = if sh { "shadows" } else { "noshadows" };
+            chart::speed_vs_accuracy(&rows, sh, &sibling(p, tag), &device)?;
+            chart::time_vs_slices(&rows, sh, &sibling(p, &format!("time-{tag}")), &device)?;
+            chart::memory_vs_slices(&rows, sh, &sibling(p, &format!("memory-{tag}")), &device)?;
+        }
+        chart::speed_vs_accuracy(&rows, shadows[0], p, &device)?;
+        eprintln!("wrote {} and its siblings", p.display());
+    }
+    if let Some(p) = &a.tables {
+        let md = format!(
+            "<!-- generated by mspp bench on {device}, {w}x{h} -->\n\n### Table 1 (no shadows)\n\n{}\n### Table 2 (shadows)\n\n{}\n### Where more slices stop paying\n\n{}",
+            tables::table1(&rows),
+            tables::table2(&rows),
+            tables::saturation(&rows)
+        );
+        std::fs::write(p, md).with_context(|| format!("cannot write {}", p.display()))?;
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some(p) = &a.flip_sweep {
+        flip_sweep(&mut r, &vol, &tf, &scene, p, &a.cache_dir, &device)?;
+    }
+    if let Some(p) = &a.grid {
+        grid(&mut r, &scene, p)?;
+    }
+    Ok(())
+}
+
+/// Camera azimuths where `c.l` changes sign for a fixed light (the half-angle axis flips there).
+fn flip_azimuths(scene: &Scene) -> Vec<f64> {
+    let l = scene.light.dir();
+    let cl = |az: f64| {
+        let c = Scene {
+            camera: mspp::Camera { azimuth: az, ..scene.camera },
+            ..*scene
+        };
+        c.camera.eye().normalize().dot(l)
+    };
+    let mut out = Vec::new();
+    let mut prev = cl(0.0);
+    for i in 1..=3600 {
+        let az = i as f64 * 0.1;
+        let v = cl(az);
+        if (prev >= 0.0) != (v >= 0.0) {
+            out.push(az);
+        }
+        prev = v;
+    }
+    out
+}
+
+fn flip_sweep(
+    r: &mut Renderer,
+    vol: &mspp::Volume,
+    tf: &mspp::TransferFunction,
+    scene: &Scene,
+    path: &Path,
+    cache: &Path,
+    device: &str,
+) -> Result<()> {
+    let Some(&az0) = flip_azimuths(scene).first() else {
+        bail!("the camera orbit never crosses c.l = 0 for this light");
+    };
+    let (w, h) = r.size();
+    let settings = [
+        ("half-angle", RenderSettings { method: Method::HalfAngle, slices: SliceCount::Fixed(256), ..Default::default() }),
+        ("mspp m=8", RenderSettings { method: Method::Mspp, spp: 8, slices: SliceCount::Fixed(256), ..Default::default() }),
+    ];
+    let mut csv = String::from("azimuth,c_dot_l,method,front_to_back,psnr_db,psnr_to_previous_db\n");
+    let mut psnr_series: Vec<chart::Series> = Vec::new();
+    let mut step_series: Vec<chart::Series> = Vec::new();
+    let azs: Vec<f64> = (-10..=10).map(|i| az0 + i as f64).collect();
+    eprintln!("flip sweep: c.l = 0 at camera azimuth {az0:.1}; {} frames", azs.len());
+    for (name, s) in settings {
+        let mut prev: Option<image::RgbImage> = None;
+        let mut ps = Vec::new();
+        let mut steps = Vec::new();
+        for &az in &azs {
+            let sc = Scene { camera: mspp::Camera { azimuth: az, ..scene.camera }, ..*scene };
+            let cl = sc.camera.eye().normalize().dot(sc.light.dir());
+            let stats = r.render(&sc, &s)?;
+            let img = r.read_rgb8()?;
+            let truth = bench::cached_truth(vol, tf, &sc, w, h, cache)?;
+            let p = psnr(&img, &truth);
+            let step = prev.as_ref().map(|q| psnr(&img, q));
+            csv.push_str(&format!(
+                "{az:.2},{cl:.4},{name},{},{p:.3},{}\n",
+                stats.front_to_back,
+                step.map(|x| format!("{x:.3}")).unwrap_or_default()
+            ));
+            ps.push((cl, p));
+            if let Some(x) = step {
+                steps.push((cl, x.min(80.0)));
+            }
+            prev = Some(img);
+        }
+        psnr_series.push(chart::Series { name: format!("{name}: vs ground truth"), points: ps });
+        step_series.push(chart::Series { name: format!("{name}: vs previous frame"), points: steps });
+    }
+    std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut all = psnr_series;
+    all.extend(step_series);
+    chart::line_chart(
+        &path.with_extension("png"),
+        &format!("half-angle flip sweep, camera az {:.0}..{:.0} ({device})", azs[0], azs[azs.len() - 1]),
+        ("c . l (camera direction . light)", "PSNR, dB"),
+        &all,
+        false,
+        None,
+    )?;
+    eprintln!("wrote {} and {}", path.display(), path.with_extension("png").display());
+    Ok(())
+}
+
+/// Rows: view-aligned (no shadows), half-angle, MSPP prefix m=4, MSPP paper m=4; columns: 32, 64,
+/// 128, 256 slices; each shadowed tile with its final attenuation buffer as an inset.
+fn grid(r: &mut Renderer, scene: &Scene, path: &Path) -> Result<()> {
+    let (w, h) = r.size();
+    let rows: [(Method, MsppVariant); 4] = [
+        (Method::ViewAligned, MsppVariant::Prefix),
+        (Method::HalfAngle, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Paper),
+    ];
+    let cols = [32u32, 64, 128, 256];
+    let mut out = image::RgbImage::from_pixel(w * cols.len() as u32, h * rows.len() as u32, image::Rgb([40, 40, 40]));
+    for (i, (method, variant)) in rows.iter().enumerate() {
+        for (j, &n) in cols.iter().enumerate() {
+            let s = RenderSettings { method: *method, variant: *variant, spp: 4, slices: SliceCount::Fixed(n), ..Default::default() };
+            r.render(scene, &s)?;
+            let mut tile = r.read_rgb8()?;
+            if let Some(att) = r.read_attenuation()? {
+                let iw = (w / 3).max(1);
+                let ih = ((att.height() as f64 / att.width() as f64) * iw as f64).round().max(1.0) as u32;
+                let small = image::imageops::resize(&att, iw, ih.min(h / 2), image::imageops::FilterType::Triangle);
+                let rgb = image::DynamicImage::ImageLuma8(small).to_rgb8();
+                image::imageops::overlay(&mut tile, &rgb, 2, (h - rgb.height() - 2) as i64);
+            }
+            image::imageops::overlay(&mut out, &tile, (j as u32 * w) as i64, (i as u32 * h) as i64);
+        }
+    }
+    out.save(path).with_context(|| format!("cannot write {}", path.display()))?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
+}
