@@ -19,7 +19,7 @@ use crate::methods::{
     half_angle, mspp, view_aligned, FrameStats, LightPrecision, Method, MsppVariant,
     RenderSettings, ShadowEstimator, SliceCount, MAX_SLICES,
 };
-use crate::scene::{half_angle_axis, light_projection, voxels_along, LightProjection, Scene};
+use crate::scene::{half_angle_axis, light_projection_aabb, voxels_along, LightProjection, Scene};
 use crate::transfer::{TransferFunction, DREF, LUT_SIZE};
 use crate::volume::Volume;
 
@@ -28,6 +28,10 @@ struct VolumeInfo {
     extent: DVec3,
     dims: [u32; 3],
     texture: VolumeTexture,
+    /// Kept to find the TF's visible bounds again whenever the TF changes.
+    volume: Volume,
+    /// What the TF makes visible (None: nothing), slices and light buffers fit around it.
+    visible: Option<(DVec3, DVec3)>,
 }
 
 /// Where the light that left the volume after the last slice sits (for the attenuation inset).
@@ -41,6 +45,7 @@ pub struct Renderer {
     ctx: GpuContext,
     pipelines: Pipelines,
     tf: TfTexture,
+    tf_cpu: TransferFunction,
     frame_buffer: wgpu::Buffer,
     volume_sampler: wgpu::Sampler,
     light_sampler: wgpu::Sampler,
@@ -60,7 +65,8 @@ impl Renderer {
         check_size(&ctx, width, height)?;
         let pipelines = Pipelines::new(&ctx, true)?;
         let tf = TfTexture::new(&ctx);
-        tf.upload(&ctx, &TransferFunction::preset("gray")?);
+        let tf_cpu = TransferFunction::preset("gray")?;
+        tf.upload(&ctx, &tf_cpu);
         let frame_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<FrameUniforms>() as u64,
@@ -100,6 +106,7 @@ impl Renderer {
             ctx,
             pipelines,
             tf,
+            tf_cpu,
             frame_buffer,
             volume_sampler,
             light_sampler,
@@ -163,10 +170,13 @@ impl Renderer {
                     },
                 ],
             });
+        let visible = crate::volume::occupancy::visible_bounds(vol, &self.tf_cpu);
         self.volume = Some(VolumeInfo {
             extent: DVec3::from_array(vol.extent()),
             dims: vol.dims,
             texture,
+            volume: vol.clone(),
+            visible,
         });
         self.frame_group = Some(frame_group);
         Ok(())
@@ -174,6 +184,15 @@ impl Renderer {
 
     pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
         self.tf.upload(&self.ctx, tf);
+        self.tf_cpu = tf.clone();
+        if let Some(v) = self.volume.as_mut() {
+            v.visible = crate::volume::occupancy::visible_bounds(&v.volume, tf);
+        }
+    }
+
+    /// The world box the TF makes visible (slices and light buffers are fitted to it).
+    pub fn visible_bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.volume.as_ref().and_then(|v| v.visible)
     }
 
     /// Most slices per pass this device allows: 4 slices per RGBA attachment, as many
@@ -200,11 +219,11 @@ impl Renderer {
     fn light_size(
         &self,
         proj: &LightProjection,
-        dims: [u32; 3],
+        voxels: [f64; 3],
         res: Option<u32>,
     ) -> Result<[u32; 2]> {
         let max = self.ctx.limits.max_texture_dimension_2d;
-        let (w, h) = proj.voxels_across(dims);
+        let (w, h) = proj.voxels_across(voxels);
         // The projection adds a rim; one texel more per side keeps a texel per voxel.
         let (w, h) = (w + 2.0, h + 2.0);
         let scale = match res {
@@ -252,6 +271,10 @@ impl Renderer {
             .as_ref()
             .ok_or_else(|| Error::Gpu("no volume loaded".into()))?;
         let (e, dims) = (vol.extent, vol.dims);
+        // Nothing visible: an empty clip box gives no slices and the frame is just cleared.
+        let clip = vol.visible.unwrap_or((DVec3::ZERO, DVec3::ZERO));
+        let frac = (clip.1 - clip.0) / e;
+        let voxels = [0, 1, 2].map(|i| dims[i] as f64 * frac[i]);
         let cam = scene.camera;
         let (forward, _, _) = cam.basis();
         let l = scene.light.dir();
@@ -270,15 +293,17 @@ impl Renderer {
                 (-axis, order)
             }
         };
-        let n = self.resolve_slices(s.slices, sweep);
-        self.geometry.update(&self.ctx, e, sweep, n);
+        let requested = self.resolve_slices(s.slices, sweep);
+        self.geometry.update(&self.ctx, e, clip, sweep, requested);
         let spacing = self.geometry.stack.spacing;
+        // Slices left after dropping the empty ones; the methods see only these.
+        let n = self.geometry.stack.count;
         let m = match s.method {
-            Method::Mspp | Method::Floor => s.spp.min(n).max(1),
+            Method::Mspp | Method::Floor => s.spp.min(n.max(1)),
             _ => 1,
         };
 
-        let light = light_projection(l, e);
+        let light = light_projection_aabb(l, clip.0, clip.1);
         let mut mode = MODE_HALF_ANGLE;
         let mut channels = 1;
         if shadows {
@@ -302,7 +327,7 @@ impl Renderer {
                 layers: m.div_ceil(channels),
                 channels,
                 format: precision.format(channels),
-                size: self.light_size(&light, dims, s.light_res)?,
+                size: self.light_size(&light, voxels, s.light_res)?,
             };
             if self.shadows.as_ref().map(|t| t.layout) != Some(layout) {
                 self.shadows = Some(ShadowTargets::new(
@@ -364,7 +389,7 @@ impl Renderer {
         self.ctx.queue.submit([cmd]);
 
         let groups = n.div_ceil(m);
-        self.final_light = shadow_targets.map(|_| match mode {
+        self.final_light = shadow_targets.filter(|_| n > 0).map(|_| match mode {
             MODE_HALF_ANGLE => FinalLight { set: 0, channel: 0 },
             MODE_PREFIX => FinalLight {
                 set: ((groups - 1) % 2) as usize,
@@ -392,7 +417,8 @@ impl Renderer {
                 (Method::Mspp, MsppVariant::Paper) => "mspp-paper".into(),
                 (m, _) => m.name().into(),
             },
-            slices: n,
+            slices: requested,
+            drawn_slices: n,
             spp: m,
             passes,
             draw_calls,

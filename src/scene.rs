@@ -140,10 +140,11 @@ pub struct LightProjection {
 }
 
 impl LightProjection {
-    /// Voxels the box's footprint spans along the light buffer's x and y: for an axis u,
-    /// `sum_i |u_i| n_i` (each world axis contributes its voxel count, foreshortened).
-    pub fn voxels_across(&self, dims: [u32; 3]) -> (f64, f64) {
-        let span = |u: DVec3| (0..3).map(|i| u[i].abs() * dims[i] as f64).sum::<f64>();
+    /// Voxels a footprint spans along the light buffer's x and y: for an axis u,
+    /// `sum_i |u_i| n_i` (each world axis contributes its voxel count, foreshortened), with
+    /// `voxels[i]` the voxels the projected box holds along world axis i.
+    pub fn voxels_across(&self, voxels: [f64; 3]) -> (f64, f64) {
+        let span = |u: DVec3| (0..3).map(|i| u[i].abs() * voxels[i]).sum::<f64>();
         (span(self.right), span(self.up))
     }
 }
@@ -155,6 +156,12 @@ pub fn voxels_along(s: DVec3, dims: [u32; 3]) -> f64 {
 
 /// Orthographic projection along `-l` fitted tightly around the box (see [`LightProjection`]).
 pub fn light_projection(l: DVec3, e: DVec3) -> LightProjection {
+    light_projection_aabb(l, -0.5 * e, 0.5 * e)
+}
+
+/// [`light_projection`] fitted around any axis-aligned box `[lo, hi]` (the visible part).
+pub fn light_projection_aabb(l: DVec3, blo: DVec3, bhi: DVec3) -> LightProjection {
+    let centre = 0.5 * (blo + bhi);
     let fwd = -l.normalize();
     // Any up not parallel to the light works; pick the axis least aligned with it.
     let up = if fwd.y.abs() < 0.9 {
@@ -164,8 +171,8 @@ pub fn light_projection(l: DVec3, e: DVec3) -> LightProjection {
     };
     let view = DMat4::look_to_rh(l.normalize() * 2.0, fwd, up);
     let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
-    for c in box_corners(e) {
-        let p = view.transform_point3(c);
+    for c in box_corners(bhi - blo) {
+        let p = view.transform_point3(c + centre);
         lo = lo.min(p);
         hi = hi.max(p);
     }

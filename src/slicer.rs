@@ -21,7 +21,11 @@ const _: () = assert!(std::mem::size_of::<SliceVertex>() == 16);
 pub struct SliceStack {
     /// Unit direction the slices advance along.
     pub sweep: DVec3,
+    /// Slices kept (non-empty), tagged `0..count` in the vertices.
     pub count: u32,
+    /// Slices asked for across the whole box, and how many leading ones were empty and dropped.
+    pub requested: u32,
+    pub skipped: u32,
     /// Distance between consecutive slices along `sweep`.
     pub spacing: f64,
     /// Position (`sweep . p`) of the first slice.
@@ -53,7 +57,12 @@ const EDGES: [(usize, usize); 12] = [
 /// The polygon where the plane `n . p = t` cuts the box `[-e/2, e/2]`, corners ordered
 /// counter-clockwise seen from `+n`. Empty when the plane misses the box.
 pub fn cut_box(e: DVec3, n: DVec3, t: f64) -> Vec<DVec3> {
-    let c = box_corners(e);
+    cut_aabb(-0.5 * e, 0.5 * e, n, t)
+}
+
+/// [`cut_box`] for any axis-aligned box `[lo, hi]`.
+pub fn cut_aabb(lo: DVec3, hi: DVec3, n: DVec3, t: f64) -> Vec<DVec3> {
+    let c: [DVec3; 8] = box_corners(hi - lo).map(|p| p + 0.5 * (lo + hi));
     let mut pts: Vec<DVec3> = Vec::with_capacity(6);
     for (a, b) in EDGES {
         let (da, db) = (n.dot(c[a]) - t, n.dot(c[b]) - t);
@@ -90,6 +99,8 @@ impl SliceStack {
         let mut stack = SliceStack {
             sweep: sweep.normalize(),
             count: 0,
+            requested: 0,
+            skipped: 0,
             spacing: 0.0,
             first: 0.0,
             vertices: Vec::new(),
@@ -102,6 +113,14 @@ impl SliceStack {
 
     /// Recomputes in place, reusing the allocations (the viewer rebuilds whenever the axis moves).
     pub fn rebuild(&mut self, e: DVec3, sweep: DVec3, count: u32) {
+        self.rebuild_clipped(e, (-0.5 * e, 0.5 * e), sweep, count);
+    }
+
+    /// Like [`SliceStack::rebuild`], but each slice is cut from the sub-box `clip` only, and the
+    /// empty slices before and after it are dropped: the planes stay where the whole box puts
+    /// them (same spacing, same picture), and empty space costs nothing. `skipped` tells how
+    /// many leading slices were dropped; `count` is then the slices left.
+    pub fn rebuild_clipped(&mut self, e: DVec3, clip: (DVec3, DVec3), sweep: DVec3, count: u32) {
         let s = sweep.normalize();
         let count = count.max(1);
         let (lo, hi) = box_corners(e)
@@ -117,20 +136,33 @@ impl SliceStack {
         self.vertices.clear();
         self.slice_start.clear();
         self.slice_start.push(0);
-        self.polygons.resize(count as usize, Vec::new());
+        self.polygons.clear();
+        self.requested = count;
+        self.skipped = 0;
+        let mut kept = 0u32;
         for i in 0..count {
-            let poly = cut_box(e, s, self.first + i as f64 * d);
-            for k in 1..poly.len().saturating_sub(1) {
+            let poly = cut_aabb(clip.0, clip.1, s, lo + (i as f64 + 0.5) * d);
+            if poly.is_empty() {
+                if kept == 0 {
+                    self.skipped += 1;
+                    continue;
+                }
+                break; // a convex box: once slices stop hitting it, the rest miss it too
+            }
+            for k in 1..poly.len() - 1 {
                 for p in [poly[0], poly[k], poly[k + 1]] {
                     self.vertices.push(SliceVertex {
                         pos: p.as_vec3().to_array(),
-                        slice: i,
+                        slice: kept,
                     });
                 }
             }
-            self.polygons[i as usize] = poly;
+            self.polygons.push(poly);
             self.slice_start.push(self.vertices.len() as u32);
+            kept += 1;
         }
+        self.count = kept;
+        self.first = lo + (self.skipped as f64 + 0.5) * d;
     }
 
     /// Vertex range of slices `a..b` (a geometry node).

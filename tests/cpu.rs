@@ -494,9 +494,15 @@ fn ground_truth_of_a_uniform_slab_is_beer_lambert() {
 #[test]
 fn scene_model_doc_is_in_sync_with_the_shared_one() {
     let ours = include_str!("../docs/scene-model.md");
-    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/docs/scene-model.md");
+    let shared =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/docs/scene-model.md");
     match std::fs::read_to_string(&shared) {
-        Ok(theirs) => assert_eq!(ours, theirs, "docs/scene-model.md differs from {}", shared.display()),
+        Ok(theirs) => assert_eq!(
+            ours,
+            theirs,
+            "docs/scene-model.md differs from {}",
+            shared.display()
+        ),
         Err(_) => eprintln!("no {} here; nothing to compare", shared.display()),
     }
     // The constants the code uses are the ones the model states.
@@ -504,4 +510,30 @@ fn scene_model_doc_is_in_sync_with_the_shared_one() {
     assert!(ours.contains("min(alpha(v), 0.999)") && mspp::transfer::ALPHA_MAX == 0.999);
     assert!(ours.contains("at most\n  1/4 voxel") || ours.contains("at most 1/4 voxel"));
     assert!(mspp::reference::STEP_FRACTION <= 0.25);
+}
+
+#[test]
+fn visible_bounds_hold_every_visible_point() {
+    use mspp::volume::occupancy::visible_bounds;
+    let vol = synthetic::blobs_over_floor(32);
+    let tf = TransferFunction::preset("synthetic").unwrap();
+    let (lo, hi) = visible_bounds(&vol, &tf).expect("blobs are visible");
+    let e = DVec3::from_array(vol.extent());
+    assert!(lo.cmpge(-0.5 * e - 1e-12).all() && hi.cmple(0.5 * e + 1e-12).all());
+    // The TF hides values below 0.4: the empty air above the blobs is cut away.
+    assert!(hi.y < 0.5 * e.y);
+    // Every sample point the TF can see lies inside the bounds (a dense sweep of the box).
+    let n = 60;
+    for k in 0..n * n * n {
+        let t = [(k % n) as f64, ((k / n) % n) as f64, (k / (n * n)) as f64]
+            .map(|x| (x + 0.5) / n as f64);
+        if tf.eval(vol.sample(t)).alpha > 0.0 {
+            let p = (DVec3::from_array(t) - 0.5) * e;
+            assert!(
+                p.cmpge(lo - 1e-9).all() && p.cmple(hi + 1e-9).all(),
+                "{p} outside {lo}..{hi}"
+            );
+        }
+    }
+    assert!(visible_bounds(&synthetic::zero(8), &tf).is_none());
 }

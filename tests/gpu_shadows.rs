@@ -7,8 +7,8 @@ use common::*;
 use mspp::metrics::{max_diff, psnr};
 use mspp::volume::synthetic;
 use mspp::{
-    Camera, Light, LightPrecision, Method, MsppVariant, RenderSettings, Scene, ShadowEstimator, SliceCount,
-    TransferFunction,
+    Camera, Light, LightPrecision, Method, MsppVariant, RenderSettings, Scene, ShadowEstimator,
+    SliceCount, TransferFunction,
 };
 
 fn has(n: u32) -> RenderSettings {
@@ -129,11 +129,17 @@ fn pass_and_draw_counts_follow_the_algorithms() {
     let on = scene(true);
     let off = scene(false);
     let (_, s) = render(&ctx, &vol, &tf, &on, &has(n));
-    assert_eq!((s.passes, s.draw_calls), (2 * n, 2 * n));
+    // Slices that miss what the TF shows are dropped; the counts hold for those drawn.
+    let d = s.drawn_slices;
+    assert!(
+        d > 0 && d < n,
+        "the sphere leaves empty slices at both ends: {d} of {n} drawn"
+    );
+    assert_eq!((s.passes, s.draw_calls), (2 * d, 2 * d));
     let (_, s) = render(&ctx, &vol, &tf, &off, &has(n));
-    assert_eq!((s.passes, s.draw_calls), (n, n));
+    assert_eq!((s.passes, s.draw_calls), (d, d));
     for m in [1, 3, 4, 8, 16, 32] {
-        let g = n.div_ceil(m);
+        let g = d.div_ceil(m);
         let (_, s) = render(&ctx, &vol, &tf, &on, &mspp(n, m, MsppVariant::Paper));
         assert_eq!(s.passes, 3 * g, "paper m={m}");
         assert_eq!(s.draw_calls, 3 * g, "paper m={m}");
@@ -144,6 +150,16 @@ fn pass_and_draw_counts_follow_the_algorithms() {
         let (_, s) = render(&ctx, &vol, &tf, &off, &mspp(n, m, MsppVariant::Prefix));
         assert_eq!((s.passes, s.draw_calls), (g, g), "no shadows m={m}");
     }
+    // Nothing visible: one clearing pass, no draws.
+    let (img, s) = render(
+        &ctx,
+        &synthetic::zero(8),
+        &tf,
+        &on,
+        &mspp(n, 4, MsppVariant::Prefix),
+    );
+    assert_eq!((s.drawn_slices, s.passes, s.draw_calls), (0, 1, 0));
+    assert!(img.as_raw().iter().all(|&v| v == 0));
 }
 
 /// The default camera and a light 60 degrees up, turned in azimuth until `c.l = cl`.
@@ -307,7 +323,11 @@ fn light_precision_is_chosen_by_measured_error() {
         .contains(wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE);
     assert_eq!(
         LightPrecision::Auto.resolve(ctx.features),
-        if f32_ok { LightPrecision::Float32 } else { LightPrecision::Float16 }
+        if f32_ok {
+            LightPrecision::Float32
+        } else {
+            LightPrecision::Float16
+        }
     );
     if !f32_ok {
         return;
@@ -328,6 +348,13 @@ fn light_precision_is_chosen_by_measured_error() {
         eprintln!("light precision {prec:?}: {q:.2} dB");
         q
     };
-    let (p8, p16, p32) = (q(LightPrecision::Unorm8), q(LightPrecision::Float16), q(LightPrecision::Float32));
-    assert!(p32 > p16 + 3.0 && p32 > p8 + 3.0, "f32 {p32:.2}, f16 {p16:.2}, unorm8 {p8:.2}");
+    let (p8, p16, p32) = (
+        q(LightPrecision::Unorm8),
+        q(LightPrecision::Float16),
+        q(LightPrecision::Float32),
+    );
+    assert!(
+        p32 > p16 + 3.0 && p32 > p8 + 3.0,
+        "f32 {p32:.2}, f16 {p16:.2}, unorm8 {p8:.2}"
+    );
 }

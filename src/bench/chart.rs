@@ -46,7 +46,10 @@ pub fn line_chart(
     front: Option<&[(f64, f64)]>,
 ) -> Result<()> {
     register_font();
-    let pts = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in pts {
         x0 = x0.min(x);
@@ -61,7 +64,10 @@ pub fn line_chart(
     let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let mut b = ChartBuilder::on(&root);
-    b.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(45).y_label_area_size(60);
+    b.caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60);
     let colour = |i: usize| Palette99::pick(i).to_rgba();
     macro_rules! draw {
         ($chart:expr) => {{
@@ -75,12 +81,19 @@ pub fn line_chart(
                 .map_err(|e| err(path, e))?;
             for (i, s) in series.iter().enumerate() {
                 let c = colour(i);
-                let p: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+                let p: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .collect();
                 chart
                     .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))
                     .map_err(|e| err(path, e))?
                     .label(s.name.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3))
+                    });
                 chart
                     .draw_series(p.iter().map(|&q| Circle::new(q, 3, c.filled())))
                     .map_err(|e| err(path, e))?;
@@ -90,7 +103,9 @@ pub fn line_chart(
                     .draw_series(LineSeries::new(f.to_vec(), BLACK.stroke_width(4)))
                     .map_err(|e| err(path, e))?
                     .label("Pareto front")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(4)));
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(4))
+                    });
             }
             chart
                 .configure_series_labels()
@@ -117,7 +132,11 @@ pub fn line_chart(
 
 /// Points no other point beats in both time (lower) and PSNR (higher), by time.
 pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut p: Vec<(f64, f64)> = points.iter().copied().filter(|q| q.0.is_finite() && q.1.is_finite()).collect();
+    let mut p: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|q| q.0.is_finite() && q.1.is_finite())
+        .collect();
     p.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
     let mut front: Vec<(f64, f64)> = Vec::new();
     for q in p {
@@ -128,7 +147,11 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     front
 }
 
-fn by_series(rows: &[BenchRow], shadows: bool, f: impl Fn(&BenchRow) -> Option<(f64, f64)>) -> Vec<Series> {
+fn by_series(
+    rows: &[BenchRow],
+    shadows: bool,
+    f: impl Fn(&BenchRow) -> Option<(f64, f64)>,
+) -> Vec<Series> {
     let mut m: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.shadows == shadows) {
         if let Some(p) = f(r) {
@@ -145,24 +168,58 @@ fn by_series(rows: &[BenchRow], shadows: bool, f: impl Fn(&BenchRow) -> Option<(
 
 /// x = median frame time, y = PSNR against the ground truth, one line per method (and m)
 /// through its slice counts, with the Pareto front.
-pub fn speed_vs_accuracy(rows: &[BenchRow], shadows: bool, path: &Path, device: &str) -> Result<()> {
-    let s = by_series(rows, shadows, |r| r.psnr_db.filter(|p| p.is_finite()).map(|p| (r.median_ms, p)));
+pub fn speed_vs_accuracy(
+    rows: &[BenchRow],
+    shadows: bool,
+    path: &Path,
+    device: &str,
+) -> Result<()> {
+    let s = by_series(rows, shadows, |r| {
+        r.psnr_db
+            .filter(|p| p.is_finite())
+            .map(|p| (r.median_ms, p))
+    });
     let all: Vec<(f64, f64)> = s.iter().flat_map(|s| s.points.iter().copied()).collect();
     let front = pareto_front(&all);
-    let title = format!("speed vs accuracy, shadows {} ({device})", if shadows { "on" } else { "off" });
-    line_chart(path, &title, ("median frame time, ms (log)", "PSNR vs ground truth, dB"), &s, true, Some(&front))
+    let title = format!(
+        "speed vs accuracy, shadows {} ({device})",
+        if shadows { "on" } else { "off" }
+    );
+    line_chart(
+        path,
+        &title,
+        ("median frame time, ms (log)", "PSNR vs ground truth, dB"),
+        &s,
+        true,
+        Some(&front),
+    )
 }
 
 /// Median frame time against slice count.
 pub fn time_vs_slices(rows: &[BenchRow], shadows: bool, path: &Path, device: &str) -> Result<()> {
     let s = by_series(rows, shadows, |r| Some((r.slices as f64, r.median_ms)));
-    let title = format!("frame time vs slices, shadows {} ({device})", if shadows { "on" } else { "off" });
-    line_chart(path, &title, ("slices", "median frame time, ms"), &s, true, None)
+    let title = format!(
+        "frame time vs slices, shadows {} ({device})",
+        if shadows { "on" } else { "off" }
+    );
+    line_chart(
+        path,
+        &title,
+        ("slices", "median frame time, ms"),
+        &s,
+        true,
+        None,
+    )
 }
 
 /// GPU memory of all targets and buffers against slice count (the paper's Fig. 8).
 pub fn memory_vs_slices(rows: &[BenchRow], shadows: bool, path: &Path, device: &str) -> Result<()> {
-    let s = by_series(rows, shadows, |r| Some((r.slices as f64, r.gpu_bytes as f64 / (1 << 20) as f64)));
-    let title = format!("GPU memory vs slices, shadows {} ({device})", if shadows { "on" } else { "off" });
+    let s = by_series(rows, shadows, |r| {
+        Some((r.slices as f64, r.gpu_bytes as f64 / (1 << 20) as f64))
+    });
+    let title = format!(
+        "GPU memory vs slices, shadows {} ({device})",
+        if shadows { "on" } else { "off" }
+    );
     line_chart(path, &title, ("slices", "GPU memory, MiB"), &s, true, None)
 }

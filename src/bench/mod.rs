@@ -85,7 +85,13 @@ impl BenchRow {
             self.passes,
             self.draw_calls,
             self.gpu_bytes,
-            self.psnr_db.map(|p| if p.is_finite() { format!("{p:.3}") } else { "inf".into() }).unwrap_or_default()
+            self.psnr_db
+                .map(|p| if p.is_finite() {
+                    format!("{p:.3}")
+                } else {
+                    "inf".into()
+                })
+                .unwrap_or_default()
         )
     }
 
@@ -145,7 +151,10 @@ pub fn read_csv(path: &Path) -> Result<Vec<BenchRow>> {
     if lines.next() != Some(CSV_HEADER) {
         return Err(Error::Parse(format!("{}: not a bench CSV", path.display())));
     }
-    lines.filter(|l| !l.trim().is_empty()).map(BenchRow::from_csv).collect()
+    lines
+        .filter(|l| !l.trim().is_empty())
+        .map(BenchRow::from_csv)
+        .collect()
 }
 
 /// The cross product of the lists, less what cannot run: view-aligned has no shadows, slices
@@ -295,7 +304,10 @@ pub fn run(
             if truths[k].is_none() {
                 truths[k] = Some(cached_truth(vol, tf, &sc, w, h, &opts.cache_dir)?);
             }
-            Some(crate::metrics::psnr(&r.read_rgb8()?, truths[k].as_ref().unwrap()))
+            Some(crate::metrics::psnr(
+                &r.read_rgb8()?,
+                truths[k].as_ref().unwrap(),
+            ))
         } else {
             None
         };

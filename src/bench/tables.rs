@@ -25,7 +25,13 @@ pub const PAPER_TABLE2: &[(&str, &str, u32, [f64; 5])] = &[
 ];
 pub const TABLE2_SLICES: [u32; 5] = [32, 64, 128, 256, 512];
 
-fn find<'a>(rows: &'a [BenchRow], method: &str, spp: u32, shadows: bool, n: u32) -> Option<&'a BenchRow> {
+fn find<'a>(
+    rows: &'a [BenchRow],
+    method: &str,
+    spp: u32,
+    shadows: bool,
+    n: u32,
+) -> Option<&'a BenchRow> {
     rows.iter().find(|r| {
         r.method == method && r.shadows == shadows && r.slices == n && (spp == 1 || r.spp == spp)
     })
@@ -49,19 +55,34 @@ fn table<const K: usize>(
     writeln!(s, "|---|---|---|{}", "---|".repeat(K)).unwrap();
     for (case, method, m, times) in paper {
         let cells: Vec<String> = (0..K)
-            .map(|i| format!("{} / {:.2}", cell(find(rows, method, *m, shadows, slices[i]).map(|r| r.median_ms)), times[i]))
+            .map(|i| {
+                format!(
+                    "{} / {:.2}",
+                    cell(find(rows, method, *m, shadows, slices[i]).map(|r| r.median_ms)),
+                    times[i]
+                )
+            })
             .collect();
         writeln!(s, "| {case} | {method} | {m} | {} |", cells.join(" | ")).unwrap();
     }
     for (method, label) in extra {
-        for m in rows.iter().filter(|r| r.method == *method && r.shadows == shadows).map(|r| r.spp).collect::<std::collections::BTreeSet<_>>() {
+        for m in rows
+            .iter()
+            .filter(|r| r.method == *method && r.shadows == shadows)
+            .map(|r| r.spp)
+            .collect::<std::collections::BTreeSet<_>>()
+        {
             let cells: Vec<String> = (0..K)
                 .map(|i| cell(find(rows, method, m, shadows, slices[i]).map(|r| r.median_ms)))
                 .collect();
             writeln!(s, "| | {label} | {m} | {} |", cells.join(" | ")).unwrap();
         }
     }
-    writeln!(s, "\nSpeed-up over half-angle in the same run: ours / the paper's.\n").unwrap();
+    writeln!(
+        s,
+        "\nSpeed-up over half-angle in the same run: ours / the paper's.\n"
+    )
+    .unwrap();
     writeln!(s, "| case | method | m | {} |", head.join(" | ")).unwrap();
     writeln!(s, "|---|---|---|{}", "---|".repeat(K)).unwrap();
     let base = paper.iter().find(|p| p.1 == "half-angle").map(|p| p.3);
@@ -82,14 +103,34 @@ fn table<const K: usize>(
 
 /// Table 1 (no shadows), with the no-overhead floor.
 pub fn table1(rows: &[BenchRow]) -> String {
-    table(rows, PAPER_TABLE1, TABLE1_SLICES, false, &[("floor", "floor (no pass overhead)")])
+    table(
+        rows,
+        PAPER_TABLE1,
+        TABLE1_SLICES,
+        false,
+        &[("floor", "floor (no pass overhead)")],
+    )
 }
 
 /// Table 2 (shadows), both MSPP variants and the floor.
 pub fn table2(rows: &[BenchRow]) -> String {
-    let mut s = table(rows, PAPER_TABLE2, TABLE2_SLICES, true, &[("mspp-paper", "mspp-paper"), ("floor", "floor (no pass overhead)")]);
+    let mut s = table(
+        rows,
+        PAPER_TABLE2,
+        TABLE2_SLICES,
+        true,
+        &[
+            ("mspp-paper", "mspp-paper"),
+            ("floor", "floor (no pass overhead)"),
+        ],
+    );
     writeln!(s, "\nmspp-paper's speed-up over half-angle (ours):\n").unwrap();
-    writeln!(s, "| m | {} |", TABLE2_SLICES.map(|n| n.to_string()).join(" | ")).unwrap();
+    writeln!(
+        s,
+        "| m | {} |",
+        TABLE2_SLICES.map(|n| n.to_string()).join(" | ")
+    )
+    .unwrap();
     writeln!(s, "|---|{}", "---|".repeat(5)).unwrap();
     for m in 2..=6 {
         let cells: Vec<String> = TABLE2_SLICES
@@ -110,7 +151,9 @@ pub fn table2(rows: &[BenchRow]) -> String {
 /// Per method, the slice count after which doubling the slices gains under 0.5 dB (error flat,
 /// time rising): past it, more slices stop paying.
 pub fn saturation(rows: &[BenchRow]) -> String {
-    let mut s = String::from("| method | shadows | PSNR (dB) by slices | stops paying at |\n|---|---|---|---|\n");
+    let mut s = String::from(
+        "| method | shadows | PSNR (dB) by slices | stops paying at |\n|---|---|---|---|\n",
+    );
     let mut keys: Vec<(String, bool)> = rows
         .iter()
         .filter(|r| r.psnr_db.is_some())
@@ -131,7 +174,13 @@ pub fn saturation(rows: &[BenchRow]) -> String {
             .map(|w| w[0].0.to_string())
             .unwrap_or_else(|| "not within the range".into());
         let list: Vec<String> = pts.iter().map(|p| format!("{}: {:.1}", p.0, p.1)).collect();
-        writeln!(s, "| {series} | {} | {} | {at} |", if sh { "on" } else { "off" }, list.join(", ")).unwrap();
+        writeln!(
+            s,
+            "| {series} | {} | {} | {at} |",
+            if sh { "on" } else { "off" },
+            list.join(", ")
+        )
+        .unwrap();
     }
     s
 }

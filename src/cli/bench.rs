@@ -74,8 +74,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let methods = list(&a.methods, |s| Ok(s.parse::<Method>()?))?;
     let variants = list(&a.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?;
     let shadows = list(&a.shadows, on_off)?;
-    let slices = list(&a.slices, |s| s.parse::<u32>().with_context(|| format!("bad slice count '{s}'")))?;
-    let spps = list(&a.spp, |s| s.parse::<u32>().with_context(|| format!("bad --spp '{s}'")))?;
+    let slices = list(&a.slices, |s| {
+        s.parse::<u32>()
+            .with_context(|| format!("bad slice count '{s}'"))
+    })?;
+    let spps = list(&a.spp, |s| {
+        s.parse::<u32>().with_context(|| format!("bad --spp '{s}'"))
+    })?;
     let estimator: ShadowEstimator = a.shadow_estimator.parse()?;
     if a.chart.is_some() && !a.accuracy {
         bail!("--chart plots PSNR: add --accuracy");
@@ -83,13 +88,20 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let vol = a.volume.load()?;
     let tf = a.scene.tf(&vol)?;
     let scene = a.scene.scene(true)?;
-    let ctx = GpuContext::headless(AdapterPreference::from_env_or(AdapterPreference::HighPerformance))?;
+    let ctx = GpuContext::headless(AdapterPreference::from_env_or(
+        AdapterPreference::HighPerformance,
+    ))?;
     let device = ctx.adapter_name();
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);
     let configs = bench::configs(&methods, &variants, &shadows, &slices, &spps, estimator);
-    eprintln!("{} configurations on {device}, {w}x{h}, volume {} {:?}", configs.len(), vol.name, vol.dims);
+    eprintln!(
+        "{} configurations on {device}, {w}x{h}, volume {} {:?}",
+        configs.len(),
+        vol.name,
+        vol.dims
+    );
     let bar = indicatif::ProgressBar::new(configs.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed} / ~{eta}]")
@@ -103,7 +115,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     };
     let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
         bar.set_position(i as u64);
-        bar.set_message(format!("{} m={} N={} shadows {}", c.label(), c.spp, c.slices, c.shadows));
+        bar.set_message(format!(
+            "{} m={} N={} shadows {}",
+            c.label(),
+            c.spp,
+            c.slices,
+            c.shadows
+        ));
     })?;
     bar.finish_and_clear();
     bench::write_csv(&a.csv, &rows)?;
@@ -142,7 +160,10 @@ fn flip_azimuths(scene: &Scene) -> Vec<f64> {
     let l = scene.light.dir();
     let cl = |az: f64| {
         let c = Scene {
-            camera: mspp::Camera { azimuth: az, ..scene.camera },
+            camera: mspp::Camera {
+                azimuth: az,
+                ..scene.camera
+            },
             ..*scene
         };
         c.camera.eye().normalize().dot(l)
@@ -174,20 +195,45 @@ fn flip_sweep(
     };
     let (w, h) = r.size();
     let settings = [
-        ("half-angle", RenderSettings { method: Method::HalfAngle, slices: SliceCount::Fixed(256), ..Default::default() }),
-        ("mspp m=8", RenderSettings { method: Method::Mspp, spp: 8, slices: SliceCount::Fixed(256), ..Default::default() }),
+        (
+            "half-angle",
+            RenderSettings {
+                method: Method::HalfAngle,
+                slices: SliceCount::Fixed(256),
+                ..Default::default()
+            },
+        ),
+        (
+            "mspp m=8",
+            RenderSettings {
+                method: Method::Mspp,
+                spp: 8,
+                slices: SliceCount::Fixed(256),
+                ..Default::default()
+            },
+        ),
     ];
-    let mut csv = String::from("azimuth,c_dot_l,method,front_to_back,psnr_db,psnr_to_previous_db\n");
+    let mut csv =
+        String::from("azimuth,c_dot_l,method,front_to_back,psnr_db,psnr_to_previous_db\n");
     let mut psnr_series: Vec<chart::Series> = Vec::new();
     let mut step_series: Vec<chart::Series> = Vec::new();
     let azs: Vec<f64> = (-10..=10).map(|i| az0 + i as f64).collect();
-    eprintln!("flip sweep: c.l = 0 at camera azimuth {az0:.1}; {} frames", azs.len());
+    eprintln!(
+        "flip sweep: c.l = 0 at camera azimuth {az0:.1}; {} frames",
+        azs.len()
+    );
     for (name, s) in settings {
         let mut prev: Option<image::RgbImage> = None;
         let mut ps = Vec::new();
         let mut steps = Vec::new();
         for &az in &azs {
-            let sc = Scene { camera: mspp::Camera { azimuth: az, ..scene.camera }, ..*scene };
+            let sc = Scene {
+                camera: mspp::Camera {
+                    azimuth: az,
+                    ..scene.camera
+                },
+                ..*scene
+            };
             let cl = sc.camera.eye().normalize().dot(sc.light.dir());
             let stats = r.render(&sc, &s)?;
             let img = r.read_rgb8()?;
@@ -205,21 +251,35 @@ fn flip_sweep(
             }
             prev = Some(img);
         }
-        psnr_series.push(chart::Series { name: format!("{name}: vs ground truth"), points: ps });
-        step_series.push(chart::Series { name: format!("{name}: vs previous frame"), points: steps });
+        psnr_series.push(chart::Series {
+            name: format!("{name}: vs ground truth"),
+            points: ps,
+        });
+        step_series.push(chart::Series {
+            name: format!("{name}: vs previous frame"),
+            points: steps,
+        });
     }
     std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
     let mut all = psnr_series;
     all.extend(step_series);
     chart::line_chart(
         &path.with_extension("png"),
-        &format!("half-angle flip sweep, camera az {:.0}..{:.0} ({device})", azs[0], azs[azs.len() - 1]),
+        &format!(
+            "half-angle flip sweep, camera az {:.0}..{:.0} ({device})",
+            azs[0],
+            azs[azs.len() - 1]
+        ),
         ("c . l (camera direction . light)", "PSNR, dB"),
         &all,
         false,
         None,
     )?;
-    eprintln!("wrote {} and {}", path.display(), path.with_extension("png").display());
+    eprintln!(
+        "wrote {} and {}",
+        path.display(),
+        path.with_extension("png").display()
+    );
     Ok(())
 }
 
@@ -234,23 +294,46 @@ fn grid(r: &mut Renderer, scene: &Scene, path: &Path) -> Result<()> {
         (Method::Mspp, MsppVariant::Paper),
     ];
     let cols = [32u32, 64, 128, 256];
-    let mut out = image::RgbImage::from_pixel(w * cols.len() as u32, h * rows.len() as u32, image::Rgb([40, 40, 40]));
+    let mut out = image::RgbImage::from_pixel(
+        w * cols.len() as u32,
+        h * rows.len() as u32,
+        image::Rgb([40, 40, 40]),
+    );
     for (i, (method, variant)) in rows.iter().enumerate() {
         for (j, &n) in cols.iter().enumerate() {
-            let s = RenderSettings { method: *method, variant: *variant, spp: 4, slices: SliceCount::Fixed(n), ..Default::default() };
+            let s = RenderSettings {
+                method: *method,
+                variant: *variant,
+                spp: 4,
+                slices: SliceCount::Fixed(n),
+                ..Default::default()
+            };
             r.render(scene, &s)?;
             let mut tile = r.read_rgb8()?;
             if let Some(att) = r.read_attenuation()? {
                 let iw = (w / 3).max(1);
-                let ih = ((att.height() as f64 / att.width() as f64) * iw as f64).round().max(1.0) as u32;
-                let small = image::imageops::resize(&att, iw, ih.min(h / 2), image::imageops::FilterType::Triangle);
+                let ih = ((att.height() as f64 / att.width() as f64) * iw as f64)
+                    .round()
+                    .max(1.0) as u32;
+                let small = image::imageops::resize(
+                    &att,
+                    iw,
+                    ih.min(h / 2),
+                    image::imageops::FilterType::Triangle,
+                );
                 let rgb = image::DynamicImage::ImageLuma8(small).to_rgb8();
                 image::imageops::overlay(&mut tile, &rgb, 2, (h - rgb.height() - 2) as i64);
             }
-            image::imageops::overlay(&mut out, &tile, (j as u32 * w) as i64, (i as u32 * h) as i64);
+            image::imageops::overlay(
+                &mut out,
+                &tile,
+                (j as u32 * w) as i64,
+                (i as u32 * h) as i64,
+            );
         }
     }
-    out.save(path).with_context(|| format!("cannot write {}", path.display()))?;
+    out.save(path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
     eprintln!("wrote {}", path.display());
     Ok(())
 }

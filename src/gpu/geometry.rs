@@ -10,7 +10,7 @@ pub struct GpuGeometry {
     pub stack: SliceStack,
     pub buffer: wgpu::Buffer,
     /// What the stack was built for; equal keys mean the buffer is already right.
-    key: Option<([u64; 3], [u64; 3], u32)>,
+    key: Option<([u64; 3], [u64; 3], u32, [u64; 6])>,
     pub rebuilds: u64,
 }
 
@@ -37,14 +37,28 @@ impl GpuGeometry {
         })
     }
 
-    /// Makes the buffer hold `count` slices of the box `e` along `sweep`; a no-op when nothing
-    /// changed. The buffer only ever grows (doubling), so a moving camera allocates nothing.
-    pub fn update(&mut self, ctx: &GpuContext, e: DVec3, sweep: DVec3, count: u32) {
-        let key = (bits(e), bits(sweep), count);
+    /// Makes the buffer hold `count` slices of the box `e` along `sweep`, cut to the visible
+    /// sub-box `clip`; a no-op when nothing changed. The buffer only ever grows (doubling), so a
+    /// moving camera allocates nothing.
+    pub fn update(
+        &mut self,
+        ctx: &GpuContext,
+        e: DVec3,
+        clip: (DVec3, DVec3),
+        sweep: DVec3,
+        count: u32,
+    ) {
+        let (a, b) = (bits(clip.0), bits(clip.1));
+        let key = (
+            bits(e),
+            bits(sweep),
+            count,
+            [a[0], a[1], a[2], b[0], b[1], b[2]],
+        );
         if self.key == Some(key) {
             return;
         }
-        self.stack.rebuild(e, sweep, count);
+        self.stack.rebuild_clipped(e, clip, sweep, count);
         let bytes = std::mem::size_of_val(self.stack.vertices.as_slice()) as u64;
         if bytes > self.buffer.size() {
             self.buffer = Self::alloc(ctx, bytes.next_power_of_two());

@@ -182,7 +182,24 @@ impl<'a> FrameEncoder<'a> {
         self.passes += 1;
     }
 
-    pub fn finish(self) -> (wgpu::CommandBuffer, u32, u32) {
+    /// Ends the frame; a frame with nothing to draw still clears the eye buffer (one pass).
+    pub fn finish(mut self) -> (wgpu::CommandBuffer, u32, u32) {
+        if !self.eye_cleared {
+            let _ = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("clear eye buffer"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.eye.view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+            self.passes += 1;
+        }
         (self.encoder.finish(), self.passes, self.draws)
     }
 }

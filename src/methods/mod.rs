@@ -115,8 +115,9 @@ impl std::str::FromStr for LightPrecision {
             "8" | "unorm8" => Ok(LightPrecision::Unorm8),
             "16" | "f16" | "float16" => Ok(LightPrecision::Float16),
             "32" | "f32" | "float32" => Ok(LightPrecision::Float32),
+            "auto" => Ok(LightPrecision::Auto),
             _ => Err(Error::Parse(format!(
-                "unknown light precision '{s}' (unorm8, f16, f32)"
+                "unknown light precision '{s}' (auto, unorm8, f16, f32)"
             ))),
         }
     }
@@ -201,7 +202,10 @@ impl Default for RenderSettings {
 #[derive(Clone, Debug, Default)]
 pub struct FrameStats {
     pub method: String,
+    /// Slices asked for across the whole box.
     pub slices: u32,
+    /// Slices drawn: those that cut what the TF makes visible.
+    pub drawn_slices: u32,
     pub spp: u32,
     pub passes: u32,
     pub draw_calls: u32,

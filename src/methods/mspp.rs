@@ -55,7 +55,14 @@ pub fn encode_floor(f: &mut FrameEncoder, shadows: Option<&ShadowTargets>) {
     match shadows {
         None => f.eye_pass(None, 0, n),
         Some(t) => {
-            f.light_pass(&t.sets[0], t.layout.format, &t.light_groups[0], true, false, Some((0, n)));
+            f.light_pass(
+                &t.sets[0],
+                t.layout.format,
+                &t.light_groups[0],
+                true,
+                false,
+                Some((0, n)),
+            );
             f.eye_pass(Some(&t.eye_groups[0]), 0, n);
         }
     }
