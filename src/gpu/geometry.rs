@@ -10,9 +10,12 @@ pub struct GpuGeometry {
     pub stack: SliceStack,
     pub buffer: wgpu::Buffer,
     /// What the stack was built for; equal keys mean the buffer is already right.
-    key: Option<([u64; 3], [u64; 3], u32, [u64; 6])>,
+    key: Option<GeometryKey>,
     pub rebuilds: u64,
 }
+
+/// Bit patterns of (box, sweep, count, clip box): equal keys, equal geometry.
+type GeometryKey = ([u64; 3], [u64; 3], u32, [u64; 6]);
 
 fn bits(v: DVec3) -> [u64; 3] {
     [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
