@@ -16,7 +16,7 @@ fi
 if [ "$want_window" = 1 ]; then
   command -v Xvfb >/dev/null || pkgs+=(xvfb)
   command -v xdotool >/dev/null || pkgs+=(xdotool)
-  command -v xwd >/dev/null || pkgs+=(x11-apps)
+  command -v import >/dev/null || pkgs+=(imagemagick)
   # winit loads these at run time.
   pkgs+=(libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2)
 fi

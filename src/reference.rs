@@ -142,6 +142,18 @@ pub fn render(
     width: u32,
     height: u32,
 ) -> FloatImage {
+    render_with_progress(vol, tf, scene, width, height, None)
+}
+
+/// [`render`], counting finished pixels into `progress` (for a progress bar elsewhere).
+pub fn render_with_progress(
+    vol: &Volume,
+    tf: &TransferFunction,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    progress: Option<&std::sync::atomic::AtomicUsize>,
+) -> FloatImage {
     let f = Field {
         vol,
         tf,
@@ -182,6 +194,9 @@ pub fn render(
                         break; // what is left cannot move an 8-bit level
                     }
                 }
+            }
+            if let Some(p) = progress {
+                p.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             }
             (c + bg * te).to_array()
         })

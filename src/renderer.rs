@@ -202,13 +202,14 @@ impl Renderer {
         max_attachments(&self.ctx, p.format(4)) * 4
     }
 
-    /// The slice count a setting resolves to: `auto` is one slice per voxel crossed along the
-    /// slicing direction (the volume's own resolution; no more slices than it can show).
+    /// The slice count a setting resolves to: `auto` is two slices per voxel crossed along the
+    /// slicing direction (Nyquist for trilinearly reconstructed data: one per voxel leaves
+    /// visible wood grain on dense TFs, 21 vs 32 dB on the blobs at 64 vs 256 slices).
     pub fn resolve_slices(&self, slices: SliceCount, sweep: DVec3) -> u32 {
         match (slices, &self.volume) {
             (SliceCount::Fixed(n), _) => n,
             (SliceCount::Auto, Some(v)) => {
-                (voxels_along(sweep, v.dims).ceil() as u32).clamp(1, MAX_SLICES)
+                ((2.0 * voxels_along(sweep, v.dims)).ceil() as u32).clamp(1, MAX_SLICES)
             }
             (SliceCount::Auto, None) => 1,
         }
@@ -314,13 +315,14 @@ impl Renderer {
                 (_, MsppVariant::Paper) => MODE_PAPER,
             };
             // One channel per light buffer while the slices fit the attachments (the paper's
-            // layout), else four slices packed per RGBA texel; prefix always packs (measured faster).
+            // layout; prefix then seeds by copying a layer), else four slices packed per RGBA
+            // texel.
             let precision = s.light_precision.resolve(self.ctx.features);
             let k1 = max_attachments(&self.ctx, precision.format(1));
-            channels = match mode {
-                MODE_HALF_ANGLE => 1,
-                MODE_PAPER if m <= k1 => 1,
-                _ => 4,
+            channels = if mode == MODE_HALF_ANGLE || m <= k1 {
+                1
+            } else {
+                4
             };
             let layout = ShadowLayout {
                 mode,

@@ -509,7 +509,7 @@ fn scene_model_doc_is_in_sync_with_the_shared_one() {
     assert!(ours.contains("dref = 1/256") && mspp::transfer::DREF == 1.0 / 256.0);
     assert!(ours.contains("min(alpha(v), 0.999)") && mspp::transfer::ALPHA_MAX == 0.999);
     assert!(ours.contains("at most\n  1/4 voxel") || ours.contains("at most 1/4 voxel"));
-    assert!(mspp::reference::STEP_FRACTION <= 0.25);
+    const { assert!(mspp::reference::STEP_FRACTION <= 0.25) };
 }
 
 #[test]

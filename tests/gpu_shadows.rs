@@ -144,9 +144,11 @@ fn pass_and_draw_counts_follow_the_algorithms() {
         assert_eq!(s.passes, 3 * g, "paper m={m}");
         assert_eq!(s.draw_calls, 3 * g, "paper m={m}");
         let (_, s) = render(&ctx, &vol, &tf, &on, &mspp(n, m, MsppVariant::Prefix));
-        assert!(s.passes <= 2 * g, "prefix m={m}: {} passes", s.passes);
-        // One slice draw per light and eye pass, plus one seed draw per light pass but the first.
-        assert_eq!(s.draw_calls, 2 * g + (g - 1), "prefix m={m}");
+        assert_eq!(s.passes, 2 * g, "prefix m={m}");
+        // One slice draw per light and eye pass; packed layouts (m > 8) add a seed draw per
+        // light pass but the first, unpacked ones seed by copying a layer.
+        let seeds = if m > 8 { g - 1 } else { 0 };
+        assert_eq!(s.draw_calls, 2 * g + seeds, "prefix m={m}");
         let (_, s) = render(&ctx, &vol, &tf, &off, &mspp(n, m, MsppVariant::Prefix));
         assert_eq!((s.passes, s.draw_calls), (g, g), "no shadows m={m}");
     }

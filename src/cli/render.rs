@@ -20,7 +20,7 @@ pub struct RenderArgs {
     /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
     #[arg(long, default_value = "mspp")]
     pub method: String,
-    /// Slice count, or `auto` (one slice per voxel along the slicing axis).
+    /// Slice count, or `auto` (two slices per voxel crossed along the slicing axis).
     #[arg(long, default_value = "auto")]
     pub slices: String,
     /// MSPP slices per pass.

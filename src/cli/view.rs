@@ -1,18 +1,21 @@
 //! `mspp view`: the winit + egui window around the same `Renderer` the tests drive. The volume renders
 //! offscreen (its passes cannot live inside egui's pass), is resolved to a texture, and shown in the
-//! central panel; nothing is drawn while nothing changes.
+//! central panel; nothing is redrawn while nothing changes. Loading files and computing the ground
+//! truth run on worker threads, so the window never freezes.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use mspp::app::AppState;
+use mspp::app::{AppState, Compare, PREVIEW_SCALE};
 use mspp::gpu::GpuContext;
-use mspp::{LightPrecision, Renderer};
+use mspp::{LightPrecision, RenderSettings, Renderer, Volume};
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
@@ -24,14 +27,26 @@ pub struct ViewArgs {
     pub volume: VolumeArgs,
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Write a screenshot of the 3D view here after the first frame and exit (for tests).
+    /// Write a screenshot of the 3D view here after the first frames and exit (for tests).
     #[arg(long)]
     pub screenshot_and_exit: Option<std::path::PathBuf>,
 }
 
+impl ViewArgs {
+    /// The viewer's defaults, for `mspp` with no subcommand: the embedded volume.
+    pub fn parse_from_defaults() -> Self {
+        #[derive(clap::Parser)]
+        struct Only {
+            #[command(flatten)]
+            v: ViewArgs,
+        }
+        <Only as clap::Parser>::parse_from(["mspp"]).v
+    }
+}
+
 const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
-/// The offscreen picture egui shows.
+/// An offscreen picture egui shows.
 struct Display {
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
@@ -39,34 +54,54 @@ struct Display {
     size: [u32; 2],
 }
 
+/// The ground truth being computed for the current view.
+struct TruthJob {
+    progress: Arc<AtomicUsize>,
+    total: usize,
+    rx: Receiver<image::RgbImage>,
+}
+
 struct Running {
     window: Arc<Window>,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
     renderer: Renderer,
+    /// Draws the compared method, on the same device.
+    second: Option<Renderer>,
+    volume: Volume,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
     app: AppState,
     display: Option<Display>,
-    /// Physical pixels the central panel asked for last frame.
+    display2: Option<Display>,
+    /// Physical pixels one view may use, as laid out last frame.
     want: [u32; 2],
     frames: u64,
+    loader: Option<Receiver<mspp::Result<Volume>>>,
+    truth: Option<TruthJob>,
+    diff: Option<egui::TextureHandle>,
+    attenuation: Option<egui::TextureHandle>,
+    proxy: EventLoopProxy<()>,
 }
 
 struct Viewer {
     args: ViewArgs,
     running: Option<Running>,
     error: Option<anyhow::Error>,
+    proxy: EventLoopProxy<()>,
 }
 
 pub fn run(args: &ViewArgs) -> Result<()> {
-    let event_loop = EventLoop::new().context("cannot open a window (no display?)")?;
+    let event_loop = EventLoop::<()>::with_user_event()
+        .build()
+        .context("cannot open a window (no display?)")?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let mut v = Viewer {
         args: args.clone(),
         running: None,
         error: None,
+        proxy: event_loop.create_proxy(),
     };
     event_loop.run_app(&mut v)?;
     match v.error {
@@ -84,7 +119,7 @@ impl Viewer {
             el.create_window(
                 Window::default_attributes()
                     .with_title(format!("mspp — {}", vol.name))
-                    .with_inner_size(winit::dpi::LogicalSize::new(1100.0, 640.0)),
+                    .with_inner_size(winit::dpi::LogicalSize::new(1180.0, 720.0)),
             )?,
         );
         let instance = GpuContext::instance();
@@ -132,7 +167,7 @@ impl Viewer {
         );
         let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, Default::default());
         let mut app = AppState::new(
-            &vol.name,
+            &vol,
             renderer.max_spp(LightPrecision::Auto),
             ctx.adapter_name(),
         );
@@ -143,18 +178,26 @@ impl Viewer {
             surface,
             config,
             renderer,
+            second: None,
+            volume: vol,
             egui_ctx,
             egui_state,
             egui_renderer,
             app,
             display: None,
+            display2: None,
             want: [640, 480],
             frames: 0,
+            loader: None,
+            truth: None,
+            diff: None,
+            attenuation: None,
+            proxy: self.proxy.clone(),
         })
     }
 }
 
-impl ApplicationHandler for Viewer {
+impl ApplicationHandler<()> for Viewer {
     fn resumed(&mut self, el: &ActiveEventLoop) {
         if self.running.is_some() {
             return;
@@ -168,6 +211,26 @@ impl ApplicationHandler for Viewer {
                 self.error = Some(e);
                 el.exit();
             }
+        }
+    }
+
+    /// A worker finished: draw again to pick its result up.
+    fn user_event(&mut self, _el: &ActiveEventLoop, _e: ()) {
+        if let Some(r) = &self.running {
+            r.window.request_redraw();
+        }
+    }
+
+    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        // While the ground truth computes, wake now and then to move its progress bar.
+        match self.running.as_ref().map(|r| r.truth.is_some()) {
+            Some(true) => el.set_control_flow(ControlFlow::WaitUntil(
+                Instant::now() + Duration::from_millis(200),
+            )),
+            _ => el.set_control_flow(ControlFlow::Wait),
+        }
+        if let Some(r) = self.running.as_ref().filter(|r| r.truth.is_some()) {
+            r.window.request_redraw();
         }
     }
 
@@ -187,6 +250,10 @@ impl ApplicationHandler for Viewer {
                 }
                 r.window.request_redraw();
             }
+            WindowEvent::DroppedFile(path) => {
+                r.app.open(&path.to_string_lossy());
+                r.window.request_redraw();
+            }
             WindowEvent::KeyboardInput { event, .. }
                 if event.state == ElementState::Pressed
                     && !r.egui_ctx.egui_wants_keyboard_input() =>
@@ -204,7 +271,7 @@ impl ApplicationHandler for Viewer {
                 if let Err(e) = frame(r) {
                     r.app.status = format!("error: {e:#}");
                 }
-                if let (Some(path), true) = (&self.args.screenshot_and_exit, r.frames >= 2) {
+                if let (Some(path), true) = (&self.args.screenshot_and_exit, r.frames >= 3) {
                     screenshot(r, Some(path.clone()));
                     el.exit();
                     return;
@@ -231,142 +298,357 @@ fn screenshot(r: &mut Running, path: Option<std::path::PathBuf>) {
     });
     r.app.status = match r.renderer.read_rgb8().map(|img| img.save(&path)) {
         Ok(Ok(())) => format!("saved {}", path.display()),
-        Ok(Err(e)) => format!("screenshot failed: {e}"),
-        Err(e) => format!("screenshot failed: {e}"),
+        Ok(Err(e)) => format!("error: screenshot: {e}"),
+        Err(e) => format!("error: screenshot: {e}"),
     };
+}
+
+/// Makes `slot` a display texture of `size`, registered with egui.
+fn ensure_display(
+    slot: &mut Option<Display>,
+    size: [u32; 2],
+    ctx: &GpuContext,
+    egui_renderer: &mut egui_wgpu::Renderer,
+) -> bool {
+    if slot.as_ref().map(|d| d.size) == Some(size) {
+        return false;
+    }
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("viewer display"),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: DISPLAY_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    let id = match slot.take() {
+        Some(d) => {
+            egui_renderer.update_egui_texture_from_wgpu_texture(
+                &ctx.device,
+                &view,
+                wgpu::FilterMode::Linear,
+                d.id,
+            );
+            d.id
+        }
+        None => egui_renderer.register_native_texture(&ctx.device, &view, wgpu::FilterMode::Linear),
+    };
+    *slot = Some(Display {
+        _texture: texture,
+        view,
+        id,
+        size,
+    });
+    true
+}
+
+/// Picks up finished background work: a loaded volume, a ground truth.
+fn poll_workers(r: &mut Running) -> Result<()> {
+    if let Some((path, opts)) = r.app.load_request.take() {
+        let (tx, rx) = channel();
+        let proxy = r.proxy.clone();
+        std::thread::spawn(move || {
+            let _ = tx.send(mspp::volume::raw::load_raw(&path, &opts));
+            let _ = proxy.send_event(());
+        });
+        r.loader = Some(rx);
+    }
+    if let Some(rx) = &r.loader {
+        if let Ok(res) = rx.try_recv() {
+            r.loader = None;
+            // The old volume stays until the new one is on the GPU.
+            let res = res.and_then(|v| r.renderer.set_volume(&v).map(|_| v));
+            if let Some(v) = r.app.finish_load(res) {
+                if let Some(s) = r.second.as_mut() {
+                    s.set_volume(&v)?;
+                }
+                r.window.set_title(&format!("mspp — {}", v.name));
+                r.volume = v;
+                r.truth = None;
+            }
+        }
+    }
+    if let Some(job) = &r.truth {
+        r.app.truth_progress =
+            Some(job.progress.load(Ordering::Relaxed) as f32 / job.total.max(1) as f32);
+        if let Ok(truth) = job.rx.try_recv() {
+            r.truth = None;
+            r.app.truth_progress = None;
+            let img = r.renderer.read_rgb8()?;
+            if img.dimensions() == truth.dimensions() {
+                r.app.truth_psnr = Some(mspp::metrics::psnr(&img, &truth));
+                let d = mspp::metrics::diff_image(&img, &truth, 8.0);
+                let ci = egui::ColorImage::from_rgb(
+                    [d.width() as usize, d.height() as usize],
+                    d.as_raw(),
+                );
+                r.diff = Some(r.egui_ctx.load_texture(
+                    "difference",
+                    ci,
+                    egui::TextureOptions::NEAREST,
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn start_truth(r: &mut Running) {
+    let (w, h) = r.renderer.size();
+    let (vol, tf, scene) = (r.volume.clone(), r.app.tf.clone(), r.app.scene);
+    let progress = Arc::new(AtomicUsize::new(0));
+    let (tx, rx) = channel();
+    let p = progress.clone();
+    let proxy = r.proxy.clone();
+    std::thread::spawn(move || {
+        let img =
+            mspp::reference::render_with_progress(&vol, &tf, &scene, w, h, Some(&p)).to_rgb8();
+        let _ = tx.send(img);
+        let _ = proxy.send_event(());
+    });
+    r.truth = Some(TruthJob {
+        progress,
+        total: (w * h) as usize,
+        rx,
+    });
+    r.app.truth_progress = Some(0.0);
 }
 
 fn frame(r: &mut Running) -> Result<()> {
     if r.config.width == 0 || r.config.height == 0 || r.window.is_minimized() == Some(true) {
         return Ok(());
     }
+    poll_workers(r)?;
     // Draw the volume first at the size egui laid out last frame, so this frame shows it.
     let ppp = r.window.scale_factor() as f32;
-    let want = [r.want[0].max(1), r.want[1].max(1)];
-    let need_display = r.display.as_ref().map(|d| d.size) != Some(want);
-    if need_display {
+    let scale = if r.app.interacting {
+        PREVIEW_SCALE
+    } else {
+        1.0
+    };
+    let want = [
+        ((r.want[0] as f64 * scale) as u32).max(1),
+        ((r.want[1] as f64 * scale) as u32).max(1),
+    ];
+    let ctx = r.renderer.context().clone();
+    if ensure_display(&mut r.display, want, &ctx, &mut r.egui_renderer) {
         r.renderer.resize(want[0], want[1])?;
-        let ctx = r.renderer.context().clone();
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("viewer display"),
-            size: wgpu::Extent3d {
-                width: want[0],
-                height: want[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DISPLAY_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&Default::default());
-        let id = match r.display.take() {
-            Some(d) => {
-                r.egui_renderer.update_egui_texture_from_wgpu_texture(
-                    &ctx.device,
-                    &view,
-                    wgpu::FilterMode::Linear,
-                    d.id,
-                );
-                d.id
-            }
-            None => r.egui_renderer.register_native_texture(
-                &ctx.device,
-                &view,
-                wgpu::FilterMode::Linear,
-            ),
-        };
-        r.display = Some(Display {
-            _texture: texture,
-            view,
-            id,
-            size: want,
-        });
         r.app.dirty = true;
     }
     if r.app.tf_dirty {
         r.renderer.set_transfer_function(&r.app.tf);
+        if let Some(s) = r.second.as_mut() {
+            s.set_transfer_function(&r.app.tf);
+        }
         r.app.tf_dirty = false;
     }
     if r.app.dirty {
         r.app.dirty = false;
+        r.diff = None;
         let t = Instant::now();
         match r.renderer.render(&r.app.scene, &r.app.frame_settings()) {
             Ok(stats) => {
-                r.renderer.context().wait_idle()?;
+                ctx.wait_idle()?;
                 r.app.last_frame_ms = t.elapsed().as_secs_f64() * 1e3;
                 r.app.last_stats = Some(stats);
-                let d = r.display.as_ref().unwrap();
-                r.renderer.resolve(&d.view, DISPLAY_FORMAT)?;
+                r.renderer
+                    .resolve(&r.display.as_ref().unwrap().view, DISPLAY_FORMAT)?;
             }
             Err(e) => r.app.status = format!("error: {e}"),
+        }
+        if let Compare::SideBySide(m) = r.app.compare {
+            if r.second.is_none() {
+                let mut s = Renderer::new(ctx.clone(), want[0], want[1])?;
+                s.set_volume(&r.volume)?;
+                s.set_transfer_function(&r.app.tf);
+                r.second = Some(s);
+            }
+            let s = r.second.as_mut().unwrap();
+            s.resize(want[0], want[1])?;
+            ensure_display(&mut r.display2, want, &ctx, &mut r.egui_renderer);
+            let settings = RenderSettings {
+                method: m,
+                ..r.app.frame_settings()
+            };
+            s.render(&r.app.scene, &settings)?;
+            s.resolve(&r.display2.as_ref().unwrap().view, DISPLAY_FORMAT)?;
+        }
+        if r.app.compare == Compare::GroundTruth && !r.app.interacting {
+            start_truth(r);
+        } else {
+            r.truth = None;
+            r.app.truth_progress = None;
+        }
+        r.attenuation = None;
+        if r.app.show_attenuation {
+            if let Some(att) = r.renderer.read_attenuation()? {
+                let ci = egui::ColorImage::from_gray(
+                    [att.width() as usize, att.height() as usize],
+                    att.as_raw(),
+                );
+                r.attenuation = Some(r.egui_ctx.load_texture(
+                    "attenuation",
+                    ci,
+                    egui::TextureOptions::LINEAR,
+                ));
+            }
         }
     }
 
     let raw = r.egui_state.take_egui_input(&r.window);
-    let tex = r.display.as_ref().map(|d| (d.id, d.size));
+    let tex = r.display.as_ref().map(|d| d.id);
+    let tex2 = r.display2.as_ref().map(|d| d.id);
+    let wire = r.app.show_wireframe.then(|| wireframe(r));
+    let (diff, att) = (r.diff.clone(), r.attenuation.clone());
     let app = &mut r.app;
     let mut want_px = r.want;
     let out = r.egui_ctx.run_ui(raw, |ui| {
-        egui::Panel::left("controls").show(ui, |ui| app.controls(ui));
+        egui::Panel::left("controls").show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| app.controls(ui));
+        });
         egui::CentralPanel::default().show(ui, |ui| {
             let avail = ui.available_size();
-            want_px = [(avail.x * ppp) as u32, (avail.y * ppp) as u32];
-            if let Some((id, size)) = tex {
-                let img =
-                    egui::Image::new((id, egui::vec2(size[0] as f32 / ppp, size[1] as f32 / ppp)))
-                        .sense(egui::Sense::click_and_drag());
-                let resp = ui.add(img);
-                let d = resp.drag_delta();
-                let shift = ui.input(|i| i.modifiers.shift);
-                if resp.dragged_by(egui::PointerButton::Secondary) || (shift && resp.dragged()) {
-                    app.orbit_light(d.x as f64, d.y as f64);
-                } else if resp.dragged_by(egui::PointerButton::Primary) {
-                    app.orbit_camera(d.x as f64, d.y as f64);
-                }
-                let was = app.interacting;
-                app.interacting = resp.dragged();
-                if was != app.interacting {
-                    app.dirty = true;
-                }
-                if resp.double_clicked() {
-                    app.reset_view();
-                }
-                if resp.hovered() {
-                    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-                    if scroll != 0.0 {
-                        app.zoom(scroll as f64 / 50.0);
+            let side = app.compare != Compare::Off;
+            let w = if side { avail.x / 2.0 - 4.0 } else { avail.x };
+            want_px = [(w * ppp) as u32, (avail.y * ppp) as u32];
+            let size = egui::vec2(w, avail.y);
+            ui.horizontal(|ui| {
+                if let Some(id) = tex {
+                    let resp =
+                        ui.add(egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()));
+                    interact(ui, app, &resp);
+                    if let Some(lines) = &wire {
+                        let p = ui.painter_at(resp.rect);
+                        for (a, b) in lines {
+                            let map = |q: [f32; 2]| {
+                                resp.rect.min
+                                    + egui::vec2(
+                                        q[0] * resp.rect.width(),
+                                        q[1] * resp.rect.height(),
+                                    )
+                            };
+                            p.line_segment(
+                                [map(*a), map(*b)],
+                                egui::Stroke::new(1.0, egui::Color32::GREEN),
+                            );
+                        }
+                    }
+                    if app.interacting {
+                        ui.painter().text(
+                            resp.rect.left_top() + egui::vec2(8.0, 8.0),
+                            egui::Align2::LEFT_TOP,
+                            format!(
+                                "preview: {} slices, half size, while dragging",
+                                mspp::app::PREVIEW_SLICES
+                            ),
+                            egui::FontId::proportional(14.0),
+                            egui::Color32::YELLOW,
+                        );
                     }
                 }
-                if app.interacting {
-                    ui.painter().text(
-                        resp.rect.left_top() + egui::vec2(8.0, 8.0),
-                        egui::Align2::LEFT_TOP,
-                        format!(
-                            "preview: {} slices while dragging",
-                            mspp::app::PREVIEW_SLICES
-                        ),
-                        egui::FontId::proportional(14.0),
-                        egui::Color32::YELLOW,
-                    );
+                match app.compare {
+                    Compare::SideBySide(_) => {
+                        if let Some(id) = tex2 {
+                            let resp = ui.add(
+                                egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()),
+                            );
+                            interact(ui, app, &resp);
+                        }
+                    }
+                    Compare::GroundTruth => {
+                        if let Some(d) = &diff {
+                            ui.add(egui::Image::new((d.id(), size)));
+                        } else {
+                            ui.label("computing the ground truth…");
+                        }
+                    }
+                    Compare::Off => {}
                 }
-            }
+            });
         });
+        if let Some(a) = &att {
+            egui::Window::new("attenuation after the last slice (from the light)").show(
+                ui.ctx(),
+                |ui| {
+                    ui.add(egui::Image::new((
+                        a.id(),
+                        egui::vec2(256.0, 256.0 * a.size()[1] as f32 / a.size()[0] as f32),
+                    )));
+                },
+            );
+        }
     });
     r.want = want_px;
-    if r.want != want {
+    let full = [r.want[0].max(1), r.want[1].max(1)];
+    if r.display.as_ref().map(|d| d.size) != Some(want) || (!r.app.interacting && want != full) {
         r.app.dirty = true;
     }
-    r.egui_state
-        .handle_platform_output(&r.window, out.platform_output);
+    let mut out = out;
+    let platform = std::mem::take(&mut out.platform_output);
+    r.egui_state.handle_platform_output(&r.window, platform);
+    present(r, out)?;
+    r.frames += 1;
+    Ok(())
+}
 
+/// Drags orbit the camera (left) or the light (right or shift); wheel zooms; double-click resets.
+fn interact(ui: &egui::Ui, app: &mut AppState, resp: &egui::Response) {
+    let d = resp.drag_delta();
+    let shift = ui.input(|i| i.modifiers.shift);
+    if resp.dragged_by(egui::PointerButton::Secondary) || (shift && resp.dragged()) {
+        app.orbit_light(d.x as f64, d.y as f64);
+    } else if resp.dragged_by(egui::PointerButton::Primary) {
+        app.orbit_camera(d.x as f64, d.y as f64);
+    }
+    if resp.drag_started() {
+        app.interacting = true;
+    }
+    if resp.drag_stopped() {
+        app.interacting = false;
+        app.dirty = true;
+    }
+    if resp.double_clicked() {
+        app.reset_view();
+    }
+    if resp.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            app.zoom(scroll as f64 / 50.0);
+        }
+    }
+}
+
+/// The first pass's slice polygons in view coordinates (0..1), for the wireframe overlay.
+fn wireframe(r: &Running) -> Vec<([f32; 2], [f32; 2])> {
+    let (w, h) = r.renderer.size();
+    let m = r.app.last_stats.as_ref().map(|s| s.spp).unwrap_or(1).max(1) as usize;
+    let clip = r.app.scene.camera.clip_from_world(w as f64 / h as f64);
+    let to = |p: glam::DVec3| {
+        let q = clip.project_point3(p);
+        [(q.x * 0.5 + 0.5) as f32, (0.5 - q.y * 0.5) as f32]
+    };
+    let mut out = Vec::new();
+    for poly in r.renderer.slice_stack().polygons.iter().take(m) {
+        for k in 0..poly.len() {
+            out.push((to(poly[k]), to(poly[(k + 1) % poly.len()])));
+        }
+    }
+    out
+}
+
+fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
     let ctx = r.renderer.context().clone();
     let frame = match r.surface.get_current_texture() {
         wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
         _ => {
-            // Lost or outdated (e.g. mid-resize): configure again and try next frame.
+            // Lost or outdated (e.g. mid-resize): configure again and draw next time.
             r.surface.configure(&ctx.device, &r.config);
             r.window.request_redraw();
             return Ok(());
@@ -414,18 +696,5 @@ fn frame(r: &mut Running) -> Result<()> {
     for id in &out.textures_delta.free {
         r.egui_renderer.free_texture(id);
     }
-    r.frames += 1;
     Ok(())
-}
-
-impl ViewArgs {
-    /// The viewer's defaults, for `mspp` with no subcommand: the embedded volume.
-    pub fn parse_from_defaults() -> Self {
-        #[derive(clap::Parser)]
-        struct Only {
-            #[command(flatten)]
-            v: ViewArgs,
-        }
-        <Only as clap::Parser>::parse_from(["mspp"]).v
-    }
 }

@@ -21,6 +21,8 @@ pub struct FrameEncoder<'a> {
     pub encoder: wgpu::CommandEncoder,
     pub passes: u32,
     pub draws: u32,
+    /// Texture-to-texture copies (no pass, no draw).
+    pub copies: u32,
     eye_cleared: bool,
 }
 
@@ -53,6 +55,7 @@ impl<'a> FrameEncoder<'a> {
             encoder,
             passes: 0,
             draws: 0,
+            copies: 0,
             eye_cleared: false,
         }
     }
@@ -155,6 +158,39 @@ impl<'a> FrameEncoder<'a> {
             }
         }
         self.passes += 1;
+    }
+
+    /// Copies one layer of a light set into a layer of another (seeding a pass without a draw).
+    pub fn copy_layer(&mut self, from: &LightSet, from_layer: u32, to: &LightSet, to_layer: u32) {
+        let size = from.texture.size();
+        self.encoder.copy_texture_to_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &from.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d {
+                    x: 0,
+                    y: 0,
+                    z: from_layer,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyTextureInfo {
+                texture: &to.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d {
+                    x: 0,
+                    y: 0,
+                    z: to_layer,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::Extent3d {
+                width: size.width,
+                height: size.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.copies += 1;
     }
 
     /// paper variant: fold this pass's light buffers (and the attenuation so far) into `target`.

@@ -153,7 +153,7 @@ impl LightPrecision {
 /// Slice count: fixed, or derived from the volume's resolution along the slicing axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SliceCount {
-    /// One slice per voxel along the slicing axis.
+    /// Two slices per voxel crossed along the slicing axis.
     Auto,
     Fixed(u32),
 }

@@ -1,7 +1,8 @@
 //! MSPP (the paper's Algorithm 2): m slices per pass, light buffers written at once through MRT.
 //!
 //! `prefix`: the light pass keeps running products (channel c = light after slices 0..=c), seeded
-//! from the previous pass's last channel, so each eye fragment reads one texel: 2 passes per group.
+//! from the previous pass's last channel (a layer copy, or a full-screen draw when 4 slices share a
+//! texel), so each eye fragment reads one texel: 2 passes per group.
 //! `paper`: per-slice light buffers, an eye pass that multiplies them with the attenuation buffer,
 //! and a fold pass into the attenuation ping-pong: 3 passes per group.
 
@@ -22,12 +23,22 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
         let p = g % 2;
         match variant {
             MsppVariant::Prefix => {
+                // With one slice per layer, the previous pass's light is one layer: copying it
+                // into every layer seeds the pass without a full-screen draw. Packed layers need
+                // the draw (a channel cannot be copied alone).
+                let copy = g > 0 && t.layout.channels == 1;
+                if copy {
+                    for l in 0..t.layout.layers {
+                        f.copy_layer(&t.sets[1 - p], m - 1, &t.sets[p], l);
+                    }
+                }
+                let seed_draw = g > 0 && !copy;
                 f.light_pass(
                     &t.sets[p],
                     format,
                     &t.light_groups[p],
-                    true,
-                    g > 0,
+                    !copy,
+                    seed_draw,
                     Some((a, b)),
                 );
                 f.eye_pass(Some(&t.eye_groups[p]), a, b);
