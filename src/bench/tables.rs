@@ -148,12 +148,21 @@ pub fn table2(rows: &[BenchRow]) -> String {
     s
 }
 
-/// Per method, the slice count after which doubling the slices gains under 0.5 dB (error flat,
-/// time rising): past it, more slices stop paying.
+/// PSNR at which the image is within one 8-bit level (RMS) of the truth: 20 log10(255).
+pub const ONE_LEVEL_PSNR: f64 = 48.13;
+
+/// One row of the saturation table: series with the same errors share it.
+struct SatRow {
+    names: Vec<String>,
+    shadows: bool,
+    psnr: Vec<(u32, f64)>,
+    times: Vec<(u32, f64)>,
+}
+
+/// Per method, the slice count past which more slices stop paying: the image is within one 8-bit
+/// level RMS of the truth, or doubling the slices gains under 0.5 dB (error flat, time rising).
+/// Series with the same errors (MSPP at every m draws half-angle's discretisation) share a row.
 pub fn saturation(rows: &[BenchRow]) -> String {
-    let mut s = String::from(
-        "| method | shadows | PSNR (dB) by slices | stops paying at |\n|---|---|---|---|\n",
-    );
     let mut keys: Vec<(String, bool)> = rows
         .iter()
         .filter(|r| r.psnr_db.is_some())
@@ -161,24 +170,48 @@ pub fn saturation(rows: &[BenchRow]) -> String {
         .collect();
     keys.sort();
     keys.dedup();
+    let mut table: Vec<SatRow> = Vec::new();
     for (series, sh) in keys {
-        let mut pts: Vec<(u32, f64, f64)> = rows
+        let mut pts: Vec<&BenchRow> = rows
             .iter()
-            .filter(|r| r.series() == series && r.shadows == sh)
-            .filter_map(|r| r.psnr_db.map(|p| (r.slices, p, r.median_ms)))
+            .filter(|r| r.series() == series && r.shadows == sh && r.psnr_db.is_some())
             .collect();
-        pts.sort_by_key(|p| p.0);
-        let at = pts
-            .windows(2)
-            .find(|w| w[1].1 - w[0].1 < 0.5)
-            .map(|w| w[0].0.to_string())
-            .unwrap_or_else(|| "not within the range".into());
-        let list: Vec<String> = pts.iter().map(|p| format!("{}: {:.1}", p.0, p.1)).collect();
+        pts.sort_by_key(|r| r.slices);
+        let psnr: Vec<(u32, f64)> = pts.iter().map(|r| (r.slices, r.psnr_db.unwrap())).collect();
+        let same = |t: &&mut SatRow| {
+            t.shadows == sh
+                && t.psnr.len() == psnr.len()
+                && t.psnr.iter().zip(&psnr).all(|(a, b)| a.0 == b.0 && (a.1 - b.1).abs() < 0.05)
+        };
+        match table.iter_mut().find(same) {
+            Some(t) => t.names.push(series),
+            None => table.push(SatRow {
+                names: vec![series],
+                shadows: sh,
+                times: pts.iter().map(|r| (r.slices, r.median_ms)).collect(),
+                psnr,
+            }),
+        }
+    }
+    let fmt = |v: &[(u32, f64)]| v.iter().map(|p| format!("{}: {:.1}", p.0, p.1)).collect::<Vec<_>>().join(", ");
+    let mut s = String::from(
+        "| method | shadows | PSNR (dB) by slices | median ms by slices (first of the row) | stops paying at |\n|---|---|---|---|---|\n",
+    );
+    for t in table {
+        let at = t
+            .psnr
+            .iter()
+            .enumerate()
+            .find(|(i, p)| p.1 >= ONE_LEVEL_PSNR || t.psnr.get(i + 1).is_some_and(|n| n.1 - p.1 < 0.5))
+            .map(|(_, p)| p.0.to_string())
+            .unwrap_or_else(|| "beyond the range".into());
         writeln!(
             s,
-            "| {series} | {} | {} | {at} |",
-            if sh { "on" } else { "off" },
-            list.join(", ")
+            "| {} | {} | {} | {} | {at} |",
+            t.names.join(", "),
+            if t.shadows { "on" } else { "off" },
+            fmt(&t.psnr),
+            fmt(&t.times)
         )
         .unwrap();
     }

@@ -58,6 +58,9 @@ pub struct BenchArgs {
     /// An image grid (rows: methods, columns: slice counts) with attenuation insets.
     #[arg(long)]
     pub grid: Option<PathBuf>,
+    /// Make the charts and tables from this CSV of an earlier run instead of timing again.
+    #[arg(long)]
+    pub from_csv: Option<PathBuf>,
 }
 
 fn list<T>(s: &str, f: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
@@ -113,17 +116,18 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         accuracy: a.accuracy,
         cache_dir: a.cache_dir.clone(),
     };
-    let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
-        bar.set_position(i as u64);
-        bar.set_message(format!(
-            "{} m={} N={} shadows {}",
-            c.label(),
-            c.spp,
-            c.slices,
-            c.shadows
-        ));
-    })?;
-    bar.finish_and_clear();
+    let rows = match &a.from_csv {
+        Some(p) => bench::read_csv(p)?,
+        None => {
+            let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
+                bar.set_position(i as u64);
+                let what = format!("{} m={} N={} shadows {}", c.label(), c.spp, c.slices, c.shadows);
+                bar.set_message(what);
+            })?;
+            bar.finish_and_clear();
+            rows
+        }
+    };
     bench::write_csv(&a.csv, &rows)?;
     eprintln!("wrote {}", a.csv.display());
     if let Some(p) = &a.chart {
