@@ -38,6 +38,7 @@ fn main() {
         warmup: if quick { 0 } else { 2 },
         accuracy: false,
         cache_dir: "target/mspp-truth-cache".into(),
+        gpu_timer: false,
     };
     let rows = bench::run(
         &mut r,

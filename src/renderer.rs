@@ -58,6 +58,35 @@ pub struct Renderer {
     shadows: Option<ShadowTargets>,
     final_light: Option<FinalLight>,
     background: [f64; 3],
+    display_uniforms: wgpu::Buffer,
+    display_group: Option<wgpu::BindGroup>,
+    /// GPU timestamps of each frame's first and last pass, when asked for and supported.
+    timer: Option<GpuTimer>,
+}
+
+/// Two timestamps per frame and the buffers that bring them back.
+struct GpuTimer {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+}
+
+/// Passes a frame of this method will have (for stamping its last pass).
+fn expected_passes(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) -> u32 {
+    if n == 0 {
+        return 1; // the clearing pass
+    }
+    let g = n.div_ceil(m.max(1));
+    match (method, shadows, variant) {
+        (Method::ViewAligned, _, _) => 1,
+        (Method::HalfAngle, false, _) => n,
+        (Method::HalfAngle, true, _) => 2 * n,
+        (Method::Mspp, false, _) => g,
+        (Method::Mspp, true, MsppVariant::Prefix) => 2 * g,
+        (Method::Mspp, true, MsppVariant::Paper) => 3 * g,
+        (Method::Floor, false, _) => 1,
+        (Method::Floor, true, _) => 2,
+    }
 }
 
 impl Renderer {
@@ -102,6 +131,12 @@ impl Renderer {
         );
         let geometry = GpuGeometry::new(&ctx);
         let eye = EyeTarget::new(&ctx, width, height);
+        let display_uniforms = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("display uniforms"),
+            size: std::mem::size_of::<DisplayUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         Ok(Renderer {
             ctx,
             pipelines,
@@ -119,6 +154,9 @@ impl Renderer {
             shadows: None,
             final_light: None,
             background: [0.0; 3],
+            display_uniforms,
+            display_group: None,
+            timer: None,
         })
     }
 
@@ -135,6 +173,7 @@ impl Renderer {
         check_size(&self.ctx, width, height)?;
         if (width, height) != self.size() {
             self.eye = EyeTarget::new(&self.ctx, width, height);
+            self.display_group = None;
         }
         Ok(())
     }
@@ -180,6 +219,56 @@ impl Renderer {
         });
         self.frame_group = Some(frame_group);
         Ok(())
+    }
+
+    /// Whether frames measure their GPU time with timestamp queries (`FrameStats::gpu_ms`); this
+    /// waits for each frame to finish. Returns false where the adapter has no timestamps.
+    pub fn set_gpu_timing(&mut self, on: bool) -> bool {
+        if !on || !self.ctx.features.contains(wgpu::Features::TIMESTAMP_QUERY) {
+            self.timer = None;
+            return false;
+        }
+        if self.timer.is_none() {
+            let d = &self.ctx.device;
+            let buffer = |label, usage| {
+                d.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: 16,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            self.timer = Some(GpuTimer {
+                queries: d.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("frame timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: 2,
+                }),
+                resolve: buffer("timestamp resolve", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+                read: buffer("timestamp readback", wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+            });
+        }
+        true
+    }
+
+    fn read_gpu_ms(&self) -> Result<Option<f64>> {
+        let Some(t) = &self.timer else { return Ok(None) };
+        let slice = t.read.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx.wait_idle()?;
+        rx.recv()
+            .map_err(|e| Error::Gpu(e.to_string()))?
+            .map_err(|e| Error::Gpu(e.to_string()))?;
+        let stamps: [u64; 2] = {
+            let data = slice.get_mapped_range().map_err(|e| Error::Gpu(e.to_string()))?;
+            bytemuck::pod_read_unaligned(&data[..16])
+        };
+        t.read.unmap();
+        let period = self.ctx.queue.get_timestamp_period() as f64;
+        Ok(Some(stamps[1].wrapping_sub(stamps[0]) as f64 * period / 1e6))
     }
 
     pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
@@ -381,14 +470,23 @@ impl Renderer {
             &self.eye,
             order,
         );
+        let expected = expected_passes(s.method, s.variant, shadows, n, m);
+        f.timestamps = self.timer.as_ref().map(|t| (&t.queries, expected));
         match s.method {
             Method::ViewAligned => view_aligned::encode(&mut f),
             Method::HalfAngle => half_angle::encode(&mut f, shadow_targets),
             Method::Mspp => mspp::encode(&mut f, m, s.variant, shadow_targets),
             Method::Floor => mspp::encode_floor(&mut f, shadow_targets),
         }
-        let (cmd, passes, draw_calls) = f.finish();
-        self.ctx.queue.submit([cmd]);
+        let timed = f.timestamps.is_some();
+        let (mut enc, passes, draw_calls) = f.finish_encoder();
+        let timed = timed && passes == expected;
+        if let (true, Some(t)) = (timed, &self.timer) {
+            enc.resolve_query_set(&t.queries, 0..2, &t.resolve, 0);
+            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        let gpu_ms = if timed { self.read_gpu_ms()? } else { None };
 
         let groups = n.div_ceil(m);
         self.final_light = shadow_targets.filter(|_| n > 0).map(|_| match mode {
@@ -425,6 +523,7 @@ impl Renderer {
             passes,
             draw_calls,
             front_to_back: order == BlendOrder::FrontToBack,
+            gpu_ms,
             light_size: shadow_targets.map(|t| t.layout.size),
             buffers,
         })
@@ -493,19 +592,12 @@ impl Renderer {
             let u = DisplayUniforms {
                 background: [bg[0] as f32, bg[1] as f32, bg[2] as f32, 1.0],
             };
-            let ubuf = self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("display uniforms"),
-                size: std::mem::size_of::<DisplayUniforms>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
             self.ctx
                 .queue
-                .write_buffer(&ubuf, 0, bytemuck::bytes_of(&u));
-            let group = self
-                .ctx
-                .device
-                .create_bind_group(&wgpu::BindGroupDescriptor {
+                .write_buffer(&self.display_uniforms, 0, bytemuck::bytes_of(&u));
+            // The bind group reads the eye buffer: made again only after a resize.
+            if self.display_group.is_none() {
+                self.display_group = Some(self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("display bind group"),
                     layout: &self.pipelines.display_layout,
                     entries: &[
@@ -515,10 +607,12 @@ impl Renderer {
                         },
                         wgpu::BindGroupEntry {
                             binding: 1,
-                            resource: ubuf.as_entire_binding(),
+                            resource: self.display_uniforms.as_entire_binding(),
                         },
                     ],
-                });
+                }));
+            }
+            let group = self.display_group.as_ref().expect("made above");
             let pipe = self.pipelines.display(&self.ctx, format).clone();
             let mut enc = self
                 .ctx
@@ -541,7 +635,7 @@ impl Renderer {
                     ..Default::default()
                 });
                 pass.set_pipeline(&pipe);
-                pass.set_bind_group(0, &group, &[]);
+                pass.set_bind_group(0, group, &[]);
                 pass.draw(0..3, 0..1);
             }
             self.ctx.queue.submit([enc.finish()]);

@@ -75,6 +75,12 @@ pub struct AppState {
     /// A load the window should start (it runs it off the UI thread).
     pub load_request: Option<(PathBuf, RawOptions)>,
     pub loading: bool,
+    /// The screenshot button was pressed; the window saves the 3D view.
+    pub screenshot_request: bool,
+    /// Side by side: show the difference of the two methods instead of the second picture.
+    pub show_difference: bool,
+    /// PSNR of the second method against the first, when shown.
+    pub compare_psnr: Option<f64>,
 }
 
 impl AppState {
@@ -105,6 +111,9 @@ impl AppState {
             raw_form: None,
             load_request: None,
             loading: false,
+            screenshot_request: false,
+            show_difference: false,
+            compare_psnr: None,
         };
         s.volume_loaded(vol);
         s
@@ -342,6 +351,14 @@ impl AppState {
                 }
                 ui.selectable_value(&mut self.compare, Compare::GroundTruth, "vs ground truth");
             });
+        if matches!(self.compare, Compare::SideBySide(_)) {
+            if ui.checkbox(&mut self.show_difference, "show the difference (x8)").changed() {
+                self.dirty = true;
+            }
+            if let Some(p) = self.compare_psnr {
+                ui.label(format!("PSNR between the two: {p:.2} dB"));
+            }
+        }
         if let Some(p) = self.truth_progress {
             ui.add(egui::ProgressBar::new(p).text("ground truth (CPU)"));
         }
@@ -353,6 +370,9 @@ impl AppState {
             &mut self.show_attenuation,
             "attenuation buffer after the last slice",
         );
+        if ui.button("screenshot").clicked() {
+            self.screenshot_request = true;
+        }
         ui.separator();
         ui.label("left-drag: camera · right/shift-drag: light");
         ui.label("wheel: zoom · double-click or R: reset · S: screenshot");

@@ -205,6 +205,9 @@ pub struct BenchOptions {
     pub accuracy: bool,
     /// Where ground truths are cached (one PNG per scene).
     pub cache_dir: PathBuf,
+    /// Time with GPU timestamps (first pass's start to last pass's end) instead of the wall
+    /// clock; falls back to the wall clock where the adapter has no timestamps.
+    pub gpu_timer: bool,
 }
 
 /// The `p`-quantile of sorted samples (nearest rank).
@@ -265,7 +268,8 @@ pub fn cached_truth(
 }
 
 /// Times every configuration: `warmup` frames, then `frames` frames, each a full frame with the
-/// queue drained (wall clock), so pass and submission overhead count as a user sees them.
+/// queue drained. The wall clock (default) counts pass and submission overhead as a user sees it;
+/// GPU timestamps count only the GPU's share.
 pub fn run(
     r: &mut Renderer,
     vol: &Volume,
@@ -276,6 +280,7 @@ pub fn run(
     mut progress: impl FnMut(usize, &BenchConfig),
 ) -> Result<Vec<BenchRow>> {
     let (w, h) = r.size();
+    let gpu_timer = r.set_gpu_timing(opts.gpu_timer);
     let mut truths: [Option<image::RgbImage>; 2] = [None, None];
     let mut rows = Vec::with_capacity(configs.len());
     for (i, c) in configs.iter().enumerate() {
@@ -293,9 +298,11 @@ pub fn run(
         let mut times = Vec::with_capacity(opts.frames as usize);
         for _ in 0..opts.frames.max(1) {
             let t = Instant::now();
-            stats = Some(r.render(&sc, &s)?);
+            let st = r.render(&sc, &s)?;
             r.context().wait_idle()?;
-            times.push(t.elapsed().as_secs_f64() * 1e3);
+            let wall = t.elapsed().as_secs_f64() * 1e3;
+            times.push(st.gpu_ms.filter(|_| gpu_timer).unwrap_or(wall));
+            stats = Some(st);
         }
         times.sort_by(f64::total_cmp);
         let stats = stats.expect("at least one frame");
@@ -328,5 +335,6 @@ pub fn run(
             psnr_db,
         });
     }
+    r.set_gpu_timing(false);
     Ok(rows)
 }

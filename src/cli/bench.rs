@@ -38,6 +38,10 @@ pub struct BenchArgs {
     pub frames: u32,
     #[arg(long, default_value_t = 3)]
     pub warmup: u32,
+    /// wall: frame time on the wall clock with the queue drained (counts CPU-side pass cost);
+    /// gpu: GPU timestamps of the first and last pass, where the adapter has them.
+    #[arg(long, default_value = "wall")]
+    pub timer: String,
     /// Also measure PSNR against the ground truth (cached on disk per scene).
     #[arg(long)]
     pub accuracy: bool,
@@ -115,6 +119,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         warmup: a.warmup,
         accuracy: a.accuracy,
         cache_dir: a.cache_dir.clone(),
+        gpu_timer: match a.timer.as_str() {
+            "wall" => false,
+            "gpu" => true,
+            t => bail!("--timer must be wall or gpu, got '{t}'"),
+        },
     };
     let rows = match &a.from_csv {
         Some(p) => bench::read_csv(p)?,

@@ -102,6 +102,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);
+    if a.stats {
+        r.set_gpu_timing(true);
+    }
     let stats = r.render(&scene, &settings)?;
     let img = r.read_rgb8()?;
     save(&img, &a.out)?;
@@ -127,6 +130,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             }
         );
         println!("passes: {}  draw calls: {}", stats.passes, stats.draw_calls);
+        if let Some(ms) = stats.gpu_ms {
+            println!("gpu time: {ms:.2} ms (timestamps, first pass to last)");
+        }
         if let Some([lw, lh]) = stats.light_size {
             println!("light buffers: {lw}x{lh}");
         }

@@ -156,6 +156,7 @@ impl Viewer {
         surface.configure(&ctx.device, &config);
         let mut renderer = Renderer::new(ctx.clone(), 640, 480)?;
         renderer.set_volume(&vol)?;
+        renderer.set_gpu_timing(true);
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
@@ -426,6 +427,9 @@ fn frame(r: &mut Running) -> Result<()> {
         return Ok(());
     }
     poll_workers(r)?;
+    if std::mem::take(&mut r.app.screenshot_request) {
+        screenshot(r, None);
+    }
     // Draw the volume first at the size egui laid out last frame, so this frame shows it.
     let ppp = r.window.scale_factor() as f32;
     let scale = if r.app.interacting {
@@ -479,6 +483,14 @@ fn frame(r: &mut Running) -> Result<()> {
             };
             s.render(&r.app.scene, &settings)?;
             s.resolve(&r.display2.as_ref().unwrap().view, DISPLAY_FORMAT)?;
+            r.app.compare_psnr = None;
+            if r.app.show_difference && !r.app.interacting {
+                let (a, b) = (r.renderer.read_rgb8()?, s.read_rgb8()?);
+                r.app.compare_psnr = Some(mspp::metrics::psnr(&a, &b));
+                let d = mspp::metrics::diff_image(&a, &b, 8.0);
+                let ci = egui::ColorImage::from_rgb([d.width() as usize, d.height() as usize], d.as_raw());
+                r.diff = Some(r.egui_ctx.load_texture("method difference", ci, egui::TextureOptions::NEAREST));
+            }
         }
         if r.app.compare == Compare::GroundTruth && !r.app.interacting {
             start_truth(r);
@@ -524,6 +536,7 @@ fn frame(r: &mut Running) -> Result<()> {
                     let resp =
                         ui.add(egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()));
                     interact(ui, app, &resp);
+                    light_gizmo(ui, &resp.rect, &app.scene);
                     if let Some(lines) = &wire {
                         let p = ui.painter_at(resp.rect);
                         for (a, b) in lines {
@@ -554,6 +567,9 @@ fn frame(r: &mut Running) -> Result<()> {
                     }
                 }
                 match app.compare {
+                    Compare::SideBySide(_) if app.show_difference && diff.is_some() => {
+                        ui.add(egui::Image::new((diff.as_ref().unwrap().id(), size)));
+                    }
                     Compare::SideBySide(_) => {
                         if let Some(id) = tex2 {
                             let resp = ui.add(
@@ -623,6 +639,25 @@ fn interact(ui: &egui::Ui, app: &mut AppState, resp: &egui::Response) {
             app.zoom(scroll as f64 / 50.0);
         }
     }
+}
+
+/// A small dial in the view's corner: the arrow points where the light comes from, as seen
+/// from the camera; hollow when the light is behind the volume (facing the camera).
+fn light_gizmo(ui: &egui::Ui, rect: &egui::Rect, scene: &mspp::Scene) {
+    let (f, right, up) = scene.camera.basis();
+    let l = scene.light.dir();
+    let c = rect.right_bottom() - egui::vec2(40.0, 40.0);
+    let p = ui.painter_at(*rect);
+    p.circle_stroke(c, 28.0, egui::Stroke::new(1.0, egui::Color32::GRAY));
+    let tip = c + 26.0 * egui::vec2(l.dot(right) as f32, -l.dot(up) as f32);
+    let colour = egui::Color32::from_rgb(255, 220, 80);
+    p.line_segment([c, tip], egui::Stroke::new(2.0, colour));
+    if l.dot(f) > 0.0 {
+        p.circle_stroke(tip, 5.0, egui::Stroke::new(2.0, colour));
+    } else {
+        p.circle_filled(tip, 5.0, colour);
+    }
+    p.text(c + egui::vec2(0.0, 32.0), egui::Align2::CENTER_TOP, "light", egui::FontId::proportional(11.0), egui::Color32::GRAY);
 }
 
 /// The first pass's slice polygons in view coordinates (0..1), for the wireframe overlay.

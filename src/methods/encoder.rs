@@ -23,6 +23,9 @@ pub struct FrameEncoder<'a> {
     pub draws: u32,
     /// Texture-to-texture copies (no pass, no draw).
     pub copies: u32,
+    /// Where the frame's first pass writes its start time (index 0) and its last pass its end
+    /// (index 1), and how many passes the frame will have.
+    pub timestamps: Option<(&'a wgpu::QuerySet, u32)>,
     eye_cleared: bool,
 }
 
@@ -56,8 +59,21 @@ impl<'a> FrameEncoder<'a> {
             passes: 0,
             draws: 0,
             copies: 0,
+            timestamps: None,
             eye_cleared: false,
         }
+    }
+
+    /// Timestamp writes for the pass about to begin: start on the first, end on the last.
+    fn stamp(&self) -> Option<wgpu::RenderPassTimestampWrites<'a>> {
+        let (qs, expected) = self.timestamps?;
+        let first = (self.passes == 0).then_some(0);
+        let last = (self.passes + 1 == expected).then_some(1);
+        (first.is_some() || last.is_some()).then_some(wgpu::RenderPassTimestampWrites {
+            query_set: qs,
+            beginning_of_pass_write_index: first,
+            end_of_pass_write_index: last,
+        })
     }
 
     /// Vertices of slices `a..b`.
@@ -78,7 +94,9 @@ impl<'a> FrameEncoder<'a> {
         };
         self.eye_cleared = true;
         let range = self.range(a, b);
+        let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
             label: Some("eye pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: &self.eye.view,
@@ -136,7 +154,9 @@ impl<'a> FrameEncoder<'a> {
                 })
             })
             .collect();
+        let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
             label: Some("light pass"),
             color_attachments: &attachments,
             ..Default::default()
@@ -197,7 +217,9 @@ impl<'a> FrameEncoder<'a> {
     pub fn fold_pass(&mut self, target: &LightSet, group: &wgpu::BindGroup, first: bool) {
         let format = target.texture.format();
         let pipe = self.pipelines.fold(self.ctx, first, format).clone();
+        let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
             label: Some("fold pass"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: &target.layers[0],
@@ -219,9 +241,17 @@ impl<'a> FrameEncoder<'a> {
     }
 
     /// Ends the frame; a frame with nothing to draw still clears the eye buffer (one pass).
-    pub fn finish(mut self) -> (wgpu::CommandBuffer, u32, u32) {
+    pub fn finish(self) -> (wgpu::CommandBuffer, u32, u32) {
+        let (e, p, d) = self.finish_encoder();
+        (e.finish(), p, d)
+    }
+
+    /// [`FrameEncoder::finish`], leaving the encoder open for more commands.
+    pub fn finish_encoder(mut self) -> (wgpu::CommandEncoder, u32, u32) {
         if !self.eye_cleared {
+            let stamp = self.stamp();
             let _ = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                timestamp_writes: stamp,
                 label: Some("clear eye buffer"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                     view: &self.eye.view,
@@ -236,6 +266,6 @@ impl<'a> FrameEncoder<'a> {
             });
             self.passes += 1;
         }
-        (self.encoder.finish(), self.passes, self.draws)
+        (self.encoder, self.passes, self.draws)
     }
 }

@@ -210,6 +210,8 @@ pub struct FrameStats {
     pub passes: u32,
     pub draw_calls: u32,
     pub front_to_back: bool,
+    /// GPU time from the first pass's start to the last pass's end, when timing is on.
+    pub gpu_ms: Option<f64>,
     pub light_size: Option<[u32; 2]>,
     /// `(what, bytes)` of every texture and buffer the frame touched.
     pub buffers: Vec<(String, u64)>,

@@ -1,0 +1,165 @@
+//! The bench plumbing (not its timings): CSV shape, PSNR against the cached ground truth, counts.
+
+use mspp::bench::{self, BenchOptions, BenchRow, CSV_HEADER};
+use mspp::gpu::{AdapterPreference, GpuContext};
+use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, TransferFunction};
+
+fn gpu() -> Option<GpuContext> {
+    match GpuContext::headless(AdapterPreference::Cpu) {
+        Ok(c) => Some(c),
+        Err(e) => {
+            assert!(std::env::var_os("CI").is_none(), "CI needs a GPU adapter: {e}");
+            None
+        }
+    }
+}
+
+#[test]
+fn configs_are_the_cross_product_less_what_cannot_run() {
+    let c = bench::configs(
+        &[Method::ViewAligned, Method::HalfAngle, Method::Mspp, Method::Floor],
+        &[MsppVariant::Prefix, MsppVariant::Paper],
+        &[true, false],
+        &[16, 32],
+        &[2, 4],
+        ShadowEstimator::Midpoint,
+    );
+    // Per slice count: shadows on: half-angle 1 + mspp 2x2 + floor 2 = 7; off: + view-aligned = 8.
+    assert_eq!(c.len(), 2 * (7 + 8));
+    assert!(!c.iter().any(|x| x.method == Method::ViewAligned && x.shadows));
+    assert_eq!(c.iter().filter(|x| x.label() == "mspp-paper").count(), 2 * 2 * 2);
+}
+
+#[test]
+fn csv_rows_round_trip_with_the_exact_header() {
+    assert_eq!(
+        CSV_HEADER,
+        "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db"
+    );
+    let row = BenchRow {
+        method: "mspp-paper".into(),
+        shadows: true,
+        slices: 64,
+        spp: 4,
+        width: 128,
+        height: 96,
+        frames: 5,
+        median_ms: 1.5,
+        p10_ms: 1.25,
+        p90_ms: 2.0,
+        passes: 48,
+        draw_calls: 48,
+        gpu_bytes: 123456,
+        psnr_db: Some(33.25),
+    };
+    let line = row.to_csv();
+    assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
+    assert_eq!(BenchRow::from_csv(&line).unwrap(), row);
+    let none = BenchRow { psnr_db: None, ..row.clone() };
+    assert!(none.to_csv().ends_with(','), "psnr_db is empty without --accuracy");
+    assert_eq!(BenchRow::from_csv(&none.to_csv()).unwrap(), none);
+    let dir = std::env::temp_dir().join(format!("mspp-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("b.csv");
+    bench::write_csv(&p, &[row.clone(), none.clone()]).unwrap();
+    assert_eq!(std::fs::read_to_string(&p).unwrap().lines().next(), Some(CSV_HEADER));
+    assert_eq!(bench::read_csv(&p).unwrap(), vec![row, none]);
+}
+
+#[test]
+fn a_run_counts_passes_and_scores_against_the_cached_truth() {
+    let Some(ctx) = gpu() else { return };
+    let vol = mspp::volume::synthetic::sphere(24);
+    let tf = TransferFunction::default_for("synthetic");
+    let mut r = Renderer::new(ctx, 48, 40).unwrap();
+    r.set_volume(&vol).unwrap();
+    r.set_transfer_function(&tf);
+    let configs = bench::configs(
+        &[Method::HalfAngle, Method::Mspp, Method::Floor],
+        &[MsppVariant::Prefix, MsppVariant::Paper],
+        &[true],
+        &[40],
+        &[4],
+        ShadowEstimator::Midpoint,
+    );
+    let dir = std::env::temp_dir().join(format!("mspp-truth-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = BenchOptions {
+        frames: 2,
+        warmup: 1,
+        accuracy: true,
+        cache_dir: dir.clone(),
+        gpu_timer: true,
+    };
+    let mut seen = 0;
+    let rows = bench::run(&mut r, &vol, &tf, &Scene::default(), &configs, &opts, |_, _| seen += 1).unwrap();
+    assert_eq!((rows.len(), seen), (configs.len(), configs.len()));
+    // The ground truth was cached on disk, once for the scene.
+    let cached: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).collect();
+    assert_eq!(cached.iter().filter(|e| e.path().extension().is_some_and(|x| x == "png")).count(), 1);
+    let truth = bench::cached_truth(&vol, &tf, &Scene::default(), 48, 40, &dir).unwrap();
+    let fresh = mspp::reference::render(&vol, &tf, &Scene::default(), 48, 40).to_rgb8();
+    assert_eq!(truth, fresh, "the cache returns the ground truth itself");
+    for row in &rows {
+        assert_eq!((row.width, row.height, row.frames, row.slices), (48, 40, 2, 40));
+        assert!(row.p10_ms <= row.median_ms && row.median_ms <= row.p90_ms);
+        assert!(row.gpu_bytes > 0);
+        match row.method.as_str() {
+            "floor" => assert_eq!((row.passes, row.psnr_db), (2, None)),
+            m => {
+                let p = row.psnr_db.expect("PSNR with --accuracy");
+                assert!(p > 20.0 && p.is_finite(), "{m}: {p}");
+            }
+        }
+    }
+    // The PSNR is that of the frame against the cached truth: recompute one.
+    let has = rows.iter().find(|x| x.method == "half-angle").unwrap();
+    r.render(&Scene::default(), &configs[0].settings()).unwrap();
+    let again = mspp::metrics::psnr(&r.read_rgb8().unwrap(), &truth);
+    assert!((again - has.psnr_db.unwrap()).abs() < 1e-9);
+    // Passes follow the algorithms for the slices drawn.
+    let drawn = r.render(&Scene::default(), &configs[0].settings()).unwrap().drawn_slices;
+    let g = drawn.div_ceil(4);
+    let find = |m: &str| rows.iter().find(|x| x.method == m).unwrap().passes;
+    assert_eq!(find("half-angle"), 2 * drawn);
+    assert_eq!(find("mspp"), 2 * g);
+    assert_eq!(find("mspp-paper"), 3 * g);
+}
+
+#[test]
+fn tables_and_charts_come_out_of_rows() {
+    let mut rows = Vec::new();
+    for (method, spp, ms) in [("half-angle", 1, 40.0), ("mspp", 4, 20.0), ("floor", 4, 10.0)] {
+        for &n in &[32u32, 64, 128, 256, 512] {
+            rows.push(BenchRow {
+                method: method.into(),
+                shadows: true,
+                slices: n,
+                spp,
+                width: 128,
+                height: 128,
+                frames: 3,
+                median_ms: ms * n as f64 / 512.0,
+                p10_ms: 0.0,
+                p90_ms: 0.0,
+                passes: 1,
+                draw_calls: 1,
+                gpu_bytes: 1,
+                psnr_db: (method != "floor").then_some(20.0 + n as f64 / 16.0),
+            });
+        }
+    }
+    let t2 = mspp::bench::tables::table2(&rows);
+    // MSPP m=4 at 512 slices: 40 / 20 = 2x here, against the paper's 41.70 / 10.62.
+    assert!(t2.contains("| D | mspp | 4 |") && t2.contains("2.00 / 3.93"), "{t2}");
+    let sat = mspp::bench::tables::saturation(&rows);
+    assert!(sat.contains("half-angle, mspp m=4"), "same errors share a row: {sat}");
+    let dir = std::env::temp_dir().join(format!("mspp-chart-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("c.png");
+    mspp::bench::chart::speed_vs_accuracy(&rows, true, &p, "test").unwrap();
+    let img = image::open(&p).unwrap();
+    assert_eq!((img.width(), img.height()), (1000, 650));
+    let front = mspp::bench::chart::pareto_front(&[(1.0, 10.0), (2.0, 5.0), (3.0, 20.0), (0.5, 1.0)]);
+    assert_eq!(front, vec![(0.5, 1.0), (1.0, 10.0), (3.0, 20.0)]);
+}
