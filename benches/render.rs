@@ -39,6 +39,7 @@ fn main() {
         accuracy: false,
         cache_dir: "target/mspp-truth-cache".into(),
         gpu_timer: false,
+        rounds: 3,
     };
     let rows = bench::run(
         &mut r,

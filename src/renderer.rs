@@ -244,15 +244,23 @@ impl Renderer {
                     ty: wgpu::QueryType::Timestamp,
                     count: 2,
                 }),
-                resolve: buffer("timestamp resolve", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
-                read: buffer("timestamp readback", wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+                resolve: buffer(
+                    "timestamp resolve",
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                ),
+                read: buffer(
+                    "timestamp readback",
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                ),
             });
         }
         true
     }
 
     fn read_gpu_ms(&self) -> Result<Option<f64>> {
-        let Some(t) = &self.timer else { return Ok(None) };
+        let Some(t) = &self.timer else {
+            return Ok(None);
+        };
         let slice = t.read.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -263,12 +271,16 @@ impl Renderer {
             .map_err(|e| Error::Gpu(e.to_string()))?
             .map_err(|e| Error::Gpu(e.to_string()))?;
         let stamps: [u64; 2] = {
-            let data = slice.get_mapped_range().map_err(|e| Error::Gpu(e.to_string()))?;
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(e.to_string()))?;
             bytemuck::pod_read_unaligned(&data[..16])
         };
         t.read.unmap();
         let period = self.ctx.queue.get_timestamp_period() as f64;
-        Ok(Some(stamps[1].wrapping_sub(stamps[0]) as f64 * period / 1e6))
+        Ok(Some(
+            stamps[1].wrapping_sub(stamps[0]) as f64 * period / 1e6,
+        ))
     }
 
     pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
@@ -597,20 +609,22 @@ impl Renderer {
                 .write_buffer(&self.display_uniforms, 0, bytemuck::bytes_of(&u));
             // The bind group reads the eye buffer: made again only after a resize.
             if self.display_group.is_none() {
-                self.display_group = Some(self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("display bind group"),
-                    layout: &self.pipelines.display_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::TextureView(&self.eye.view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: self.display_uniforms.as_entire_binding(),
-                        },
-                    ],
-                }));
+                self.display_group = Some(self.ctx.device.create_bind_group(
+                    &wgpu::BindGroupDescriptor {
+                        label: Some("display bind group"),
+                        layout: &self.pipelines.display_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry {
+                                binding: 0,
+                                resource: wgpu::BindingResource::TextureView(&self.eye.view),
+                            },
+                            wgpu::BindGroupEntry {
+                                binding: 1,
+                                resource: self.display_uniforms.as_entire_binding(),
+                            },
+                        ],
+                    },
+                ));
             }
             let group = self.display_group.as_ref().expect("made above");
             let pipe = self.pipelines.display(&self.ctx, format).clone();

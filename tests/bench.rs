@@ -8,7 +8,10 @@ fn gpu() -> Option<GpuContext> {
     match GpuContext::headless(AdapterPreference::Cpu) {
         Ok(c) => Some(c),
         Err(e) => {
-            assert!(std::env::var_os("CI").is_none(), "CI needs a GPU adapter: {e}");
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI needs a GPU adapter: {e}"
+            );
             None
         }
     }
@@ -17,7 +20,12 @@ fn gpu() -> Option<GpuContext> {
 #[test]
 fn configs_are_the_cross_product_less_what_cannot_run() {
     let c = bench::configs(
-        &[Method::ViewAligned, Method::HalfAngle, Method::Mspp, Method::Floor],
+        &[
+            Method::ViewAligned,
+            Method::HalfAngle,
+            Method::Mspp,
+            Method::Floor,
+        ],
         &[MsppVariant::Prefix, MsppVariant::Paper],
         &[true, false],
         &[16, 32],
@@ -26,8 +34,13 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
     );
     // Per slice count: shadows on: half-angle 1 + mspp 2x2 + floor 2 = 7; off: + view-aligned = 8.
     assert_eq!(c.len(), 2 * (7 + 8));
-    assert!(!c.iter().any(|x| x.method == Method::ViewAligned && x.shadows));
-    assert_eq!(c.iter().filter(|x| x.label() == "mspp-paper").count(), 2 * 2 * 2);
+    assert!(!c
+        .iter()
+        .any(|x| x.method == Method::ViewAligned && x.shadows));
+    assert_eq!(
+        c.iter().filter(|x| x.label() == "mspp-paper").count(),
+        2 * 2 * 2
+    );
 }
 
 #[test]
@@ -55,14 +68,23 @@ fn csv_rows_round_trip_with_the_exact_header() {
     let line = row.to_csv();
     assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
     assert_eq!(BenchRow::from_csv(&line).unwrap(), row);
-    let none = BenchRow { psnr_db: None, ..row.clone() };
-    assert!(none.to_csv().ends_with(','), "psnr_db is empty without --accuracy");
+    let none = BenchRow {
+        psnr_db: None,
+        ..row.clone()
+    };
+    assert!(
+        none.to_csv().ends_with(','),
+        "psnr_db is empty without --accuracy"
+    );
     assert_eq!(BenchRow::from_csv(&none.to_csv()).unwrap(), none);
     let dir = std::env::temp_dir().join(format!("mspp-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("b.csv");
     bench::write_csv(&p, &[row.clone(), none.clone()]).unwrap();
-    assert_eq!(std::fs::read_to_string(&p).unwrap().lines().next(), Some(CSV_HEADER));
+    assert_eq!(
+        std::fs::read_to_string(&p).unwrap().lines().next(),
+        Some(CSV_HEADER)
+    );
     assert_eq!(bench::read_csv(&p).unwrap(), vec![row, none]);
 }
 
@@ -90,18 +112,44 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
         accuracy: true,
         cache_dir: dir.clone(),
         gpu_timer: true,
+        rounds: 2,
     };
     let mut seen = 0;
-    let rows = bench::run(&mut r, &vol, &tf, &Scene::default(), &configs, &opts, |_, _| seen += 1).unwrap();
-    assert_eq!((rows.len(), seen), (configs.len(), configs.len()));
+    let rows = bench::run(
+        &mut r,
+        &vol,
+        &tf,
+        &Scene::default(),
+        &configs,
+        &opts,
+        |_, _| seen += 1,
+    )
+    .unwrap();
+    assert_eq!(
+        (rows.len(), seen),
+        (configs.len(), 2 * configs.len()),
+        "two rounds"
+    );
     // The ground truth was cached on disk, once for the scene.
-    let cached: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).collect();
-    assert_eq!(cached.iter().filter(|e| e.path().extension().is_some_and(|x| x == "png")).count(), 1);
+    let cached: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .collect();
+    assert_eq!(
+        cached
+            .iter()
+            .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+            .count(),
+        1
+    );
     let truth = bench::cached_truth(&vol, &tf, &Scene::default(), 48, 40, &dir).unwrap();
     let fresh = mspp::reference::render(&vol, &tf, &Scene::default(), 48, 40).to_rgb8();
     assert_eq!(truth, fresh, "the cache returns the ground truth itself");
     for row in &rows {
-        assert_eq!((row.width, row.height, row.frames, row.slices), (48, 40, 2, 40));
+        assert_eq!(
+            (row.width, row.height, row.frames, row.slices),
+            (48, 40, 2, 40)
+        );
         assert!(row.p10_ms <= row.median_ms && row.median_ms <= row.p90_ms);
         assert!(row.gpu_bytes > 0);
         match row.method.as_str() {
@@ -118,7 +166,10 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
     let again = mspp::metrics::psnr(&r.read_rgb8().unwrap(), &truth);
     assert!((again - has.psnr_db.unwrap()).abs() < 1e-9);
     // Passes follow the algorithms for the slices drawn.
-    let drawn = r.render(&Scene::default(), &configs[0].settings()).unwrap().drawn_slices;
+    let drawn = r
+        .render(&Scene::default(), &configs[0].settings())
+        .unwrap()
+        .drawn_slices;
     let g = drawn.div_ceil(4);
     let find = |m: &str| rows.iter().find(|x| x.method == m).unwrap().passes;
     assert_eq!(find("half-angle"), 2 * drawn);
@@ -129,7 +180,11 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
 #[test]
 fn tables_and_charts_come_out_of_rows() {
     let mut rows = Vec::new();
-    for (method, spp, ms) in [("half-angle", 1, 40.0), ("mspp", 4, 20.0), ("floor", 4, 10.0)] {
+    for (method, spp, ms) in [
+        ("half-angle", 1, 40.0),
+        ("mspp", 4, 20.0),
+        ("floor", 4, 10.0),
+    ] {
         for &n in &[32u32, 64, 128, 256, 512] {
             rows.push(BenchRow {
                 method: method.into(),
@@ -151,15 +206,22 @@ fn tables_and_charts_come_out_of_rows() {
     }
     let t2 = mspp::bench::tables::table2(&rows);
     // MSPP m=4 at 512 slices: 40 / 20 = 2x here, against the paper's 41.70 / 10.62.
-    assert!(t2.contains("| D | mspp | 4 |") && t2.contains("2.00 / 3.93"), "{t2}");
+    assert!(
+        t2.contains("| D | mspp | 4 |") && t2.contains("2.00 / 3.93"),
+        "{t2}"
+    );
     let sat = mspp::bench::tables::saturation(&rows);
-    assert!(sat.contains("half-angle, mspp m=4"), "same errors share a row: {sat}");
+    assert!(
+        sat.contains("half-angle, mspp m=4"),
+        "same errors share a row: {sat}"
+    );
     let dir = std::env::temp_dir().join(format!("mspp-chart-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("c.png");
     mspp::bench::chart::speed_vs_accuracy(&rows, true, &p, "test").unwrap();
     let img = image::open(&p).unwrap();
     assert_eq!((img.width(), img.height()), (1000, 650));
-    let front = mspp::bench::chart::pareto_front(&[(1.0, 10.0), (2.0, 5.0), (3.0, 20.0), (0.5, 1.0)]);
+    let front =
+        mspp::bench::chart::pareto_front(&[(1.0, 10.0), (2.0, 5.0), (3.0, 20.0), (0.5, 1.0)]);
     assert_eq!(front, vec![(0.5, 1.0), (1.0, 10.0), (3.0, 20.0)]);
 }

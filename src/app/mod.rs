@@ -352,7 +352,10 @@ impl AppState {
                 ui.selectable_value(&mut self.compare, Compare::GroundTruth, "vs ground truth");
             });
         if matches!(self.compare, Compare::SideBySide(_)) {
-            if ui.checkbox(&mut self.show_difference, "show the difference (x8)").changed() {
+            if ui
+                .checkbox(&mut self.show_difference, "show the difference (x8)")
+                .changed()
+            {
                 self.dirty = true;
             }
             if let Some(p) = self.compare_psnr {

@@ -208,6 +208,8 @@ pub struct BenchOptions {
     /// Time with GPU timestamps (first pass's start to last pass's end) instead of the wall
     /// clock; falls back to the wall clock where the adapter has no timestamps.
     pub gpu_timer: bool,
+    /// Sweeps through all configurations the frames are spread over (see [`run`]).
+    pub rounds: u32,
 }
 
 /// The `p`-quantile of sorted samples (nearest rank).
@@ -267,9 +269,11 @@ pub fn cached_truth(
     Ok(img)
 }
 
-/// Times every configuration: `warmup` frames, then `frames` frames, each a full frame with the
-/// queue drained. The wall clock (default) counts pass and submission overhead as a user sees it;
-/// GPU timestamps count only the GPU's share.
+/// Times every configuration with the queue drained after each frame. The wall clock (default)
+/// counts pass and submission overhead as a user sees it; GPU timestamps count only the GPU's
+/// share. The frames are spread over `rounds` sweeps through all configurations, each sweep
+/// starting a configuration with one untimed frame (it may rebuild targets): on a shared, noisy
+/// machine, drift then falls on every configuration alike instead of on whichever ran during it.
 pub fn run(
     r: &mut Renderer,
     vol: &Volume,
@@ -281,36 +285,49 @@ pub fn run(
 ) -> Result<Vec<BenchRow>> {
     let (w, h) = r.size();
     let gpu_timer = r.set_gpu_timing(opts.gpu_timer);
+    let rounds = opts.rounds.clamp(1, opts.frames.max(1));
+    let frames = opts.frames.max(1);
+    let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(frames as usize); configs.len()];
+    let mut stats: Vec<Option<crate::methods::FrameStats>> = vec![None; configs.len()];
+    let scene_for = |c: &BenchConfig| Scene {
+        shadows: c.shadows,
+        ..*scene
+    };
+    for round in 0..rounds {
+        // Frames of this round: an even share, the remainder in the first rounds.
+        let share = frames / rounds + u32::from(round < frames % rounds);
+        for (i, c) in configs.iter().enumerate() {
+            progress(i + round as usize * configs.len(), c);
+            let (sc, s) = (scene_for(c), c.settings());
+            let warm = if round == 0 { opts.warmup.max(1) } else { 1 };
+            for _ in 0..warm {
+                r.render(&sc, &s)?;
+                r.context().wait_idle()?;
+            }
+            for _ in 0..share {
+                let t = Instant::now();
+                let st = r.render(&sc, &s)?;
+                r.context().wait_idle()?;
+                let wall = t.elapsed().as_secs_f64() * 1e3;
+                times[i].push(st.gpu_ms.filter(|_| gpu_timer).unwrap_or(wall));
+                stats[i] = Some(st);
+            }
+        }
+    }
+    r.set_gpu_timing(false);
     let mut truths: [Option<image::RgbImage>; 2] = [None, None];
     let mut rows = Vec::with_capacity(configs.len());
     for (i, c) in configs.iter().enumerate() {
-        progress(i, c);
-        let sc = Scene {
-            shadows: c.shadows,
-            ..*scene
-        };
-        let s = c.settings();
-        let mut stats = None;
-        for _ in 0..opts.warmup {
-            stats = Some(r.render(&sc, &s)?);
-            r.context().wait_idle()?;
-        }
-        let mut times = Vec::with_capacity(opts.frames as usize);
-        for _ in 0..opts.frames.max(1) {
-            let t = Instant::now();
-            let st = r.render(&sc, &s)?;
-            r.context().wait_idle()?;
-            let wall = t.elapsed().as_secs_f64() * 1e3;
-            times.push(st.gpu_ms.filter(|_| gpu_timer).unwrap_or(wall));
-            stats = Some(st);
-        }
-        times.sort_by(f64::total_cmp);
-        let stats = stats.expect("at least one frame");
+        let t = &mut times[i];
+        t.sort_by(f64::total_cmp);
+        let st = stats[i].take().expect("at least one frame");
         let psnr_db = if opts.accuracy && c.method != Method::Floor {
+            let sc = scene_for(c);
             let k = c.shadows as usize;
             if truths[k].is_none() {
                 truths[k] = Some(cached_truth(vol, tf, &sc, w, h, &opts.cache_dir)?);
             }
+            r.render(&sc, &c.settings())?;
             Some(crate::metrics::psnr(
                 &r.read_rgb8()?,
                 truths[k].as_ref().unwrap(),
@@ -321,20 +338,19 @@ pub fn run(
         rows.push(BenchRow {
             method: c.label().to_string(),
             shadows: c.shadows,
-            slices: stats.slices,
+            slices: st.slices,
             spp: c.spp,
             width: w,
             height: h,
-            frames: times.len() as u32,
-            median_ms: quantile(&times, 0.5),
-            p10_ms: quantile(&times, 0.1),
-            p90_ms: quantile(&times, 0.9),
-            passes: stats.passes,
-            draw_calls: stats.draw_calls,
-            gpu_bytes: stats.gpu_bytes(),
+            frames: t.len() as u32,
+            median_ms: quantile(t, 0.5),
+            p10_ms: quantile(t, 0.1),
+            p90_ms: quantile(t, 0.9),
+            passes: st.passes,
+            draw_calls: st.draw_calls,
+            gpu_bytes: st.gpu_bytes(),
             psnr_db,
         });
     }
-    r.set_gpu_timing(false);
     Ok(rows)
 }

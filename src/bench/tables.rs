@@ -181,7 +181,10 @@ pub fn saturation(rows: &[BenchRow]) -> String {
         let same = |t: &&mut SatRow| {
             t.shadows == sh
                 && t.psnr.len() == psnr.len()
-                && t.psnr.iter().zip(&psnr).all(|(a, b)| a.0 == b.0 && (a.1 - b.1).abs() < 0.05)
+                && t.psnr
+                    .iter()
+                    .zip(&psnr)
+                    .all(|(a, b)| a.0 == b.0 && (a.1 - b.1).abs() < 0.05)
         };
         match table.iter_mut().find(same) {
             Some(t) => t.names.push(series),
@@ -193,7 +196,12 @@ pub fn saturation(rows: &[BenchRow]) -> String {
             }),
         }
     }
-    let fmt = |v: &[(u32, f64)]| v.iter().map(|p| format!("{}: {:.1}", p.0, p.1)).collect::<Vec<_>>().join(", ");
+    let fmt = |v: &[(u32, f64)]| {
+        v.iter()
+            .map(|p| format!("{}: {:.1}", p.0, p.1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let mut s = String::from(
         "| method | shadows | PSNR (dB) by slices | median ms by slices (first of the row) | stops paying at |\n|---|---|---|---|---|\n",
     );
@@ -202,7 +210,9 @@ pub fn saturation(rows: &[BenchRow]) -> String {
             .psnr
             .iter()
             .enumerate()
-            .find(|(i, p)| p.1 >= ONE_LEVEL_PSNR || t.psnr.get(i + 1).is_some_and(|n| n.1 - p.1 < 0.5))
+            .find(|(i, p)| {
+                p.1 >= ONE_LEVEL_PSNR || t.psnr.get(i + 1).is_some_and(|n| n.1 - p.1 < 0.5)
+            })
             .map(|(_, p)| p.0.to_string())
             .unwrap_or_else(|| "beyond the range".into());
         writeln!(

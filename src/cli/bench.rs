@@ -38,6 +38,10 @@ pub struct BenchArgs {
     pub frames: u32,
     #[arg(long, default_value_t = 3)]
     pub warmup: u32,
+    /// Sweeps through all configurations the timed frames are spread over, so the machine's
+    /// drift falls on all of them alike.
+    #[arg(long, default_value_t = 3)]
+    pub rounds: u32,
     /// wall: frame time on the wall clock with the queue drained (counts CPU-side pass cost);
     /// gpu: GPU timestamps of the first and last pass, where the adapter has them.
     #[arg(long, default_value = "wall")]
@@ -109,7 +113,9 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         vol.name,
         vol.dims
     );
-    let bar = indicatif::ProgressBar::new(configs.len() as u64);
+    let bar = indicatif::ProgressBar::new(
+        configs.len() as u64 * a.rounds.clamp(1, a.frames.max(1)) as u64,
+    );
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed} / ~{eta}]")
             .expect("valid template"),
@@ -124,13 +130,20 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             "gpu" => true,
             t => bail!("--timer must be wall or gpu, got '{t}'"),
         },
+        rounds: a.rounds,
     };
     let rows = match &a.from_csv {
         Some(p) => bench::read_csv(p)?,
         None => {
             let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
                 bar.set_position(i as u64);
-                let what = format!("{} m={} N={} shadows {}", c.label(), c.spp, c.slices, c.shadows);
+                let what = format!(
+                    "{} m={} N={} shadows {}",
+                    c.label(),
+                    c.spp,
+                    c.slices,
+                    c.shadows
+                );
                 bar.set_message(what);
             })?;
             bar.finish_and_clear();

@@ -488,8 +488,15 @@ fn frame(r: &mut Running) -> Result<()> {
                 let (a, b) = (r.renderer.read_rgb8()?, s.read_rgb8()?);
                 r.app.compare_psnr = Some(mspp::metrics::psnr(&a, &b));
                 let d = mspp::metrics::diff_image(&a, &b, 8.0);
-                let ci = egui::ColorImage::from_rgb([d.width() as usize, d.height() as usize], d.as_raw());
-                r.diff = Some(r.egui_ctx.load_texture("method difference", ci, egui::TextureOptions::NEAREST));
+                let ci = egui::ColorImage::from_rgb(
+                    [d.width() as usize, d.height() as usize],
+                    d.as_raw(),
+                );
+                r.diff = Some(r.egui_ctx.load_texture(
+                    "method difference",
+                    ci,
+                    egui::TextureOptions::NEAREST,
+                ));
             }
         }
         if r.app.compare == Compare::GroundTruth && !r.app.interacting {
@@ -657,7 +664,13 @@ fn light_gizmo(ui: &egui::Ui, rect: &egui::Rect, scene: &mspp::Scene) {
     } else {
         p.circle_filled(tip, 5.0, colour);
     }
-    p.text(c + egui::vec2(0.0, 32.0), egui::Align2::CENTER_TOP, "light", egui::FontId::proportional(11.0), egui::Color32::GRAY);
+    p.text(
+        c + egui::vec2(0.0, 32.0),
+        egui::Align2::CENTER_TOP,
+        "light",
+        egui::FontId::proportional(11.0),
+        egui::Color32::GRAY,
+    );
 }
 
 /// The first pass's slice polygons in view coordinates (0..1), for the wireframe overlay.
