@@ -43,6 +43,15 @@ struct SliceFragment {
     @location(1) @interpolate(flat) slice: u32,
 };
 
+// A slice vertex seen through `clip` (the camera's or the light's projection).
+fn slice_fragment(v: SliceVertex, clip: mat4x4<f32>) -> SliceFragment {
+    var o: SliceFragment;
+    o.clip = clip * vec4<f32>(v.pos, 1.0);
+    o.world = v.pos;
+    o.slice = v.slice;
+    return o;
+}
+
 // The TF at value v: linear between table entries, so alpha is interpolated before it becomes
 // extinction, as the scene model says.
 fn transfer(v: f32) -> vec4<f32> {

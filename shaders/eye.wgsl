@@ -9,11 +9,7 @@
 
 @vertex
 fn vs_eye(v: SliceVertex) -> SliceFragment {
-    var o: SliceFragment;
-    o.clip = frame.clip_from_world * vec4<f32>(v.pos, 1.0);
-    o.world = v.pos;
-    o.slice = v.slice;
-    return o;
+    return slice_fragment(v, frame.clip_from_world);
 }
 
 // Light transmittance from the light to the start of slice k's own light segment.

@@ -7,11 +7,7 @@
 
 @vertex
 fn vs_light(v: SliceVertex) -> SliceFragment {
-    var o: SliceFragment;
-    o.clip = frame.light_from_world * vec4<f32>(v.pos, 1.0);
-    o.world = v.pos;
-    o.slice = v.slice;
-    return o;
+    return slice_fragment(v, frame.light_from_world);
 }
 
 // What channel c receives from slice j of the pass, whose light-segment transmittance is tr.

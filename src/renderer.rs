@@ -637,15 +637,10 @@ impl Renderer {
             {
                 let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("display pass"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: target,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
+                    color_attachments: &[Some(targets::attachment(
+                        target,
+                        wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    ))],
                     ..Default::default()
                 });
                 pass.set_pipeline(&pipe);

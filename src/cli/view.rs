@@ -384,21 +384,29 @@ fn poll_workers(r: &mut Running) -> Result<()> {
             r.app.truth_progress = None;
             let img = r.renderer.read_rgb8()?;
             if img.dimensions() == truth.dimensions() {
-                r.app.truth_psnr = Some(mspp::metrics::psnr(&img, &truth));
-                let d = mspp::metrics::diff_image(&img, &truth, 8.0);
-                let ci = egui::ColorImage::from_rgb(
-                    [d.width() as usize, d.height() as usize],
-                    d.as_raw(),
-                );
-                r.diff = Some(r.egui_ctx.load_texture(
-                    "difference",
-                    ci,
-                    egui::TextureOptions::NEAREST,
-                ));
+                let (p, tex) =
+                    difference(&r.egui_ctx, "difference to the ground truth", &img, &truth);
+                r.app.truth_psnr = Some(p);
+                r.diff = Some(tex);
             }
         }
     }
     Ok(())
+}
+
+/// PSNR of two pictures and their difference (x8) as a texture to show.
+fn difference(
+    ctx: &egui::Context,
+    name: &str,
+    a: &image::RgbImage,
+    b: &image::RgbImage,
+) -> (f64, egui::TextureHandle) {
+    let d = mspp::metrics::diff_image(a, b, 8.0);
+    let ci = egui::ColorImage::from_rgb([d.width() as usize, d.height() as usize], d.as_raw());
+    (
+        mspp::metrics::psnr(a, b),
+        ctx.load_texture(name, ci, egui::TextureOptions::NEAREST),
+    )
 }
 
 fn start_truth(r: &mut Running) {
@@ -486,17 +494,9 @@ fn frame(r: &mut Running) -> Result<()> {
             r.app.compare_psnr = None;
             if r.app.show_difference && !r.app.interacting {
                 let (a, b) = (r.renderer.read_rgb8()?, s.read_rgb8()?);
-                r.app.compare_psnr = Some(mspp::metrics::psnr(&a, &b));
-                let d = mspp::metrics::diff_image(&a, &b, 8.0);
-                let ci = egui::ColorImage::from_rgb(
-                    [d.width() as usize, d.height() as usize],
-                    d.as_raw(),
-                );
-                r.diff = Some(r.egui_ctx.load_texture(
-                    "method difference",
-                    ci,
-                    egui::TextureOptions::NEAREST,
-                ));
+                let (p, tex) = difference(&r.egui_ctx, "difference of the methods", &a, &b);
+                r.app.compare_psnr = Some(p);
+                r.diff = Some(tex);
             }
         }
         if r.app.compare == Compare::GroundTruth && !r.app.interacting {
@@ -725,15 +725,10 @@ fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
     {
         let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("egui pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: &[Some(mspp::gpu::targets::attachment(
+                &view,
+                wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+            ))],
             ..Default::default()
         });
         r.egui_renderer

@@ -59,6 +59,22 @@ impl EyeTarget {
     }
 }
 
+/// A colour attachment that stores what the pass draws, loading or clearing first.
+pub fn attachment(
+    view: &wgpu::TextureView,
+    load: wgpu::LoadOp<wgpu::Color>,
+) -> wgpu::RenderPassColorAttachment<'_> {
+    wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load,
+            store: wgpu::StoreOp::Store,
+        },
+    }
+}
+
 pub fn texel_bytes(f: wgpu::TextureFormat) -> u64 {
     f.block_copy_size(None).unwrap_or(4) as u64
 }

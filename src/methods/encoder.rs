@@ -98,15 +98,7 @@ impl<'a> FrameEncoder<'a> {
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             timestamp_writes: stamp,
             label: Some("eye pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &self.eye.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: &[Some(crate::gpu::targets::attachment(&self.eye.view, load))],
             ..Default::default()
         });
         pass.set_pipeline(&pipeline);
@@ -142,17 +134,7 @@ impl<'a> FrameEncoder<'a> {
         let attachments: Vec<_> = target
             .layers
             .iter()
-            .map(|view| {
-                Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })
-            })
+            .map(|view| Some(crate::gpu::targets::attachment(view, load)))
             .collect();
         let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -221,15 +203,10 @@ impl<'a> FrameEncoder<'a> {
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             timestamp_writes: stamp,
             label: Some("fold pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &target.layers[0],
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
+            color_attachments: &[Some(crate::gpu::targets::attachment(
+                &target.layers[0],
+                wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+            ))],
             ..Default::default()
         });
         pass.set_pipeline(&pipe);
@@ -253,15 +230,10 @@ impl<'a> FrameEncoder<'a> {
             let _ = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 timestamp_writes: stamp,
                 label: Some("clear eye buffer"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.eye.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[Some(crate::gpu::targets::attachment(
+                    &self.eye.view,
+                    wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                ))],
                 ..Default::default()
             });
             self.passes += 1;
