@@ -173,3 +173,28 @@ fn dragging_a_tf_point_edits_the_tf() {
     assert!(h.state().tf_dirty);
     assert_eq!(h.state().tf_preset, "custom");
 }
+
+#[test]
+fn the_file_browser_walks_folders_and_opens_a_raw_file() {
+    let dir = std::env::temp_dir().join(format!("mspp-browse-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("inner")).unwrap();
+    std::fs::write(dir.join("inner").join("cube_4x4x4_uint8.raw"), [9u8; 64]).unwrap();
+    std::fs::write(dir.join("notes.txt"), "not a volume").unwrap();
+    let mut h = harness(app());
+    h.state_mut().browser = Some(mspp::app::browser::Browser::new(&dir));
+    h.run();
+    assert!(
+        h.query_by_label("notes.txt").is_none(),
+        "only folders and .raw files are listed"
+    );
+    h.get_by_label("inner/").click();
+    h.run();
+    h.get_by_label("cube_4x4x4_uint8.raw").click();
+    h.run_steps(2);
+    assert!(h.state().browser.is_none());
+    let v = h
+        .state_mut()
+        .load_blocking()
+        .expect("opens the picked file");
+    assert_eq!(v.dims, [4, 4, 4]);
+}

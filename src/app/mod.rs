@@ -2,6 +2,7 @@
 //! the camera and light, and how files load. The window (`mspp view`) and the UI tests drive this
 //! same type.
 
+pub mod browser;
 pub mod tf_editor;
 
 use std::path::PathBuf;
@@ -81,6 +82,8 @@ pub struct AppState {
     pub show_difference: bool,
     /// PSNR of the second method against the first, when shown.
     pub compare_psnr: Option<f64>,
+    /// The file browser, while open.
+    pub browser: Option<browser::Browser>,
 }
 
 impl AppState {
@@ -114,6 +117,7 @@ impl AppState {
             screenshot_request: false,
             show_difference: false,
             compare_psnr: None,
+            browser: None,
         };
         s.volume_loaded(vol);
         s
@@ -380,10 +384,17 @@ impl AppState {
         ui.label("left-drag: camera · right/shift-drag: light");
         ui.label("wheel: zoom · double-click or R: reset · S: screenshot");
         if let Some(s) = &self.last_stats {
-            ui.label(format!(
-                "frame: {:.1} ms (CPU wall clock, queue drained)",
-                self.last_frame_ms
-            ));
+            // GPU timestamps where the adapter has them, else the CPU wall clock.
+            match s.gpu_ms {
+                Some(g) => ui.label(format!(
+                    "frame: {g:.1} ms GPU (timestamps), {:.1} ms wall clock",
+                    self.last_frame_ms
+                )),
+                None => ui.label(format!(
+                    "frame: {:.1} ms (CPU wall clock, queue drained)",
+                    self.last_frame_ms
+                )),
+            };
             ui.label(format!(
                 "slices {} ({} drawn) · spp {} · passes {} · draws {}",
                 s.slices, s.drawn_slices, s.spp, s.passes, s.draw_calls
@@ -428,7 +439,21 @@ impl AppState {
                 let p = self.open_path.clone();
                 self.open(&p);
             }
+            if ui.button("browse…").clicked() {
+                let start = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("/"));
+                self.browser = Some(browser::Browser::new(&start));
+            }
         });
+        if let Some(b) = self.browser.as_mut() {
+            let picked = b.ui(ui);
+            let close = ui.button("close the browser").clicked();
+            if let Some(p) = picked {
+                self.browser = None;
+                self.open(&p.to_string_lossy());
+            } else if close {
+                self.browser = None;
+            }
+        }
         if let Some(mut form) = self.raw_form.take() {
             let mut submit = false;
             let mut keep = true;
