@@ -355,12 +355,15 @@ impl AppState {
                 }
                 ui.selectable_value(&mut self.compare, Compare::GroundTruth, "vs ground truth");
             });
-        if matches!(self.compare, Compare::SideBySide(_)) {
+        if self.compare != Compare::Off {
             if ui
                 .checkbox(&mut self.show_difference, "show the difference (x8)")
                 .changed()
             {
-                self.dirty = true;
+                // Side by side recomputes the difference; the ground truth view only swaps pictures.
+                if matches!(self.compare, Compare::SideBySide(_)) {
+                    self.dirty = true;
+                }
             }
             if let Some(p) = self.compare_psnr {
                 ui.label(format!("PSNR between the two: {p:.2} dB"));

@@ -81,6 +81,8 @@ struct Running {
     loader: Option<Receiver<mspp::Result<Volume>>>,
     truth: Option<TruthJob>,
     diff: Option<egui::TextureHandle>,
+    /// The ground truth picture itself, once computed.
+    truth_image: Option<egui::TextureHandle>,
     attenuation: Option<egui::TextureHandle>,
     proxy: EventLoopProxy<()>,
 }
@@ -192,6 +194,7 @@ impl Viewer {
             loader: None,
             truth: None,
             diff: None,
+            truth_image: None,
             attenuation: None,
             proxy: self.proxy.clone(),
         })
@@ -388,6 +391,15 @@ fn poll_workers(r: &mut Running) -> Result<()> {
                     difference(&r.egui_ctx, "difference to the ground truth", &img, &truth);
                 r.app.truth_psnr = Some(p);
                 r.diff = Some(tex);
+                let ci = egui::ColorImage::from_rgb(
+                    [truth.width() as usize, truth.height() as usize],
+                    truth.as_raw(),
+                );
+                r.truth_image = Some(r.egui_ctx.load_texture(
+                    "ground truth",
+                    ci,
+                    egui::TextureOptions::LINEAR,
+                ));
             }
         }
     }
@@ -464,6 +476,7 @@ fn frame(r: &mut Running) -> Result<()> {
     if r.app.dirty {
         r.app.dirty = false;
         r.diff = None;
+        r.truth_image = None;
         let t = Instant::now();
         match r.renderer.render(&r.app.scene, &r.app.frame_settings()) {
             Ok(stats) => {
@@ -526,6 +539,7 @@ fn frame(r: &mut Running) -> Result<()> {
     let tex2 = r.display2.as_ref().map(|d| d.id);
     let wire = r.app.show_wireframe.then(|| wireframe(r));
     let (diff, att) = (r.diff.clone(), r.attenuation.clone());
+    let truth_image = r.truth_image.clone();
     let app = &mut r.app;
     let mut want_px = r.want;
     let out = r.egui_ctx.run_ui(raw, |ui| {
@@ -586,7 +600,12 @@ fn frame(r: &mut Running) -> Result<()> {
                         }
                     }
                     Compare::GroundTruth => {
-                        if let Some(d) = &diff {
+                        let shown = if app.show_difference {
+                            &diff
+                        } else {
+                            &truth_image
+                        };
+                        if let Some(d) = shown {
                             ui.add(egui::Image::new((d.id(), size)));
                         } else {
                             ui.label("computing the ground truth…");
