@@ -78,9 +78,11 @@ fn viewer_draws_follows_a_drag_and_quits() {
     std::thread::sleep(Duration::from_secs(1));
     let xdg = std::env::temp_dir().join(format!("mspp-xdg-{}", std::process::id()));
     std::fs::create_dir_all(&xdg).unwrap();
+    let frame_log = std::env::temp_dir().join(format!("mspp-frames-{}.log", std::process::id()));
     let mut app = Kill(
         Command::new(env!("CARGO_BIN_EXE_mspp"))
-            .args(["view", "synth:blobs", "--synth-size", "48"])
+            .args(["view", "synth:blobs", "--synth-size", "48", "--log-frames"])
+            .stderr(std::fs::File::create(&frame_log).unwrap())
             .env("DISPLAY", &display)
             .env_remove("WAYLAND_DISPLAY")
             .env("XDG_RUNTIME_DIR", &xdg)
@@ -101,6 +103,19 @@ fn viewer_draws_follows_a_drag_and_quits() {
         "no picture in the window"
     );
     let first = first.unwrap();
+    // Still, the window draws nothing: no busy loop (a loop would draw ~10 frames a second here).
+    let frames = || {
+        std::fs::read_to_string(&frame_log)
+            .unwrap_or_default()
+            .lines()
+            .filter(|l| l.starts_with("frame "))
+            .count()
+    };
+    std::thread::sleep(Duration::from_secs(1));
+    let before = frames();
+    std::thread::sleep(Duration::from_secs(3));
+    let idle = frames() - before;
+    assert!(idle <= 2, "{idle} frames drawn in 3 idle seconds");
     // Drag across the 3D view: the camera orbits.
     let drag = Command::new("xdotool")
         .args([

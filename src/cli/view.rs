@@ -30,6 +30,12 @@ pub struct ViewArgs {
     /// Write a screenshot of the 3D view here after the first frames and exit (for tests).
     #[arg(long)]
     pub screenshot_and_exit: Option<std::path::PathBuf>,
+    /// Print each presented frame's interval and render time to stderr (to measure frame rates).
+    #[arg(long)]
+    pub log_frames: bool,
+    /// Window size WxH in logical pixels.
+    #[arg(long, default_value = "1180x720")]
+    pub window: String,
 }
 
 impl ViewArgs {
@@ -78,6 +84,10 @@ struct Running {
     /// Physical pixels one view may use, as laid out last frame.
     want: [u32; 2],
     frames: u64,
+    last_present: Option<Instant>,
+    log_frames: bool,
+    /// When egui wants to be drawn again (None: not until an event).
+    repaint_at: Option<Instant>,
     loader: Option<Receiver<mspp::Result<Volume>>>,
     truth: Option<TruthJob>,
     diff: Option<egui::TextureHandle>,
@@ -117,11 +127,15 @@ impl Viewer {
         let vol = self.args.volume.load()?;
         let tf = self.args.scene.tf(&vol)?;
         let scene = self.args.scene.scene(true)?;
+        let (ww, wh) = super::args::parse_size(&self.args.window)?;
+        if ww == 0 || wh == 0 {
+            anyhow::bail!("--window {}x{} must be at least 1x1", ww, wh);
+        }
         let window = Arc::new(
             el.create_window(
                 Window::default_attributes()
                     .with_title(format!("mspp — {}", vol.name))
-                    .with_inner_size(winit::dpi::LogicalSize::new(1180.0, 720.0)),
+                    .with_inner_size(winit::dpi::LogicalSize::new(ww as f64, wh as f64)),
             )?,
         );
         let instance = GpuContext::instance();
@@ -191,6 +205,9 @@ impl Viewer {
             display2: None,
             want: [640, 480],
             frames: 0,
+            last_present: None,
+            log_frames: self.args.log_frames,
+            repaint_at: None,
             loader: None,
             truth: None,
             diff: None,
@@ -225,15 +242,29 @@ impl ApplicationHandler<()> for Viewer {
         }
     }
 
+    /// Sleeps until the next event, or until egui asked to be drawn again (an animation, a
+    /// blinking cursor), or, while the ground truth computes, the next progress-bar tick.
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {
-        // While the ground truth computes, wake now and then to move its progress bar.
-        match self.running.as_ref().map(|r| r.truth.is_some()) {
-            Some(true) => el.set_control_flow(ControlFlow::WaitUntil(
-                Instant::now() + Duration::from_millis(200),
-            )),
-            _ => el.set_control_flow(ControlFlow::Wait),
+        let Some(r) = self.running.as_mut() else {
+            el.set_control_flow(ControlFlow::Wait);
+            return;
+        };
+        let now = Instant::now();
+        let tick = r.truth.as_ref().map(|_| now + Duration::from_millis(200));
+        let wake = match (r.repaint_at, tick) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        match wake {
+            Some(t) if t <= now => {
+                r.repaint_at = None;
+                r.window.request_redraw();
+                el.set_control_flow(ControlFlow::Wait);
+            }
+            Some(t) => el.set_control_flow(ControlFlow::WaitUntil(t)),
+            None => el.set_control_flow(ControlFlow::Wait),
         }
-        if let Some(r) = self.running.as_ref().filter(|r| r.truth.is_some()) {
+        if r.truth.is_some() {
             r.window.request_redraw();
         }
     }
@@ -286,7 +317,9 @@ impl ApplicationHandler<()> for Viewer {
             }
             _ => {}
         }
-        if resp.repaint {
+        // egui asks for a repaint after every redraw too; what it really wants next comes from
+        // its output's repaint delay (see `about_to_wait`), so a still window draws nothing.
+        if resp.repaint && !matches!(event, WindowEvent::RedrawRequested) {
             r.window.request_redraw();
         }
     }
@@ -628,6 +661,12 @@ fn frame(r: &mut Running) -> Result<()> {
         }
     });
     r.want = want_px;
+    let delay = out
+        .viewport_output
+        .get(&egui::ViewportId::ROOT)
+        .map(|v| v.repaint_delay)
+        .unwrap_or(Duration::MAX);
+    r.repaint_at = (delay < Duration::from_secs(3600)).then(|| Instant::now() + delay);
     let full = [r.want[0].max(1), r.want[1].max(1)];
     if r.display.as_ref().map(|d| d.size) != Some(want) || (!r.app.interacting && want != full) {
         r.app.dirty = true;
@@ -637,6 +676,20 @@ fn frame(r: &mut Running) -> Result<()> {
     r.egui_state.handle_platform_output(&r.window, platform);
     present(r, out)?;
     r.frames += 1;
+    let now = Instant::now();
+    if r.log_frames {
+        let gap = r
+            .last_present
+            .map(|t| (now - t).as_secs_f64() * 1e3)
+            .unwrap_or(0.0);
+        eprintln!(
+            "frame {}: {gap:.1} ms since the last, render {:.1} ms{}",
+            r.frames,
+            r.app.last_frame_ms,
+            if r.app.interacting { " (preview)" } else { "" }
+        );
+    }
+    r.last_present = Some(now);
     Ok(())
 }
 
