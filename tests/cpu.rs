@@ -537,3 +537,16 @@ fn visible_bounds_hold_every_visible_point() {
     }
     assert!(visible_bounds(&synthetic::zero(8), &tf).is_none());
 }
+
+#[test]
+fn loading_reports_its_progress_in_bytes() {
+    let p = temp_file("p_64x64x64_uint8.raw", &vec![3u8; 64 * 64 * 64]);
+    let read = std::sync::atomic::AtomicU64::new(0);
+    let v =
+        mspp::volume::raw::load_raw_with_progress(&p, &RawOptions::default(), Some(&read)).unwrap();
+    assert_eq!(v.dims, [64, 64, 64]);
+    assert_eq!(
+        read.load(std::sync::atomic::Ordering::Relaxed),
+        64 * 64 * 64
+    );
+}

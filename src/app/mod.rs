@@ -76,6 +76,8 @@ pub struct AppState {
     /// A load the window should start (it runs it off the UI thread).
     pub load_request: Option<(PathBuf, RawOptions)>,
     pub loading: bool,
+    /// 0..1 of the file read so far, while loading.
+    pub load_progress: Option<f32>,
     /// The screenshot button was pressed; the window saves the 3D view.
     pub screenshot_request: bool,
     /// Side by side: show the difference of the two methods instead of the second picture.
@@ -114,6 +116,7 @@ impl AppState {
             raw_form: None,
             load_request: None,
             loading: false,
+            load_progress: None,
             screenshot_request: false,
             show_difference: false,
             compare_psnr: None,
@@ -143,6 +146,7 @@ impl AppState {
     /// A load finished: the new volume, or its error shown while the old volume stays.
     pub fn finish_load(&mut self, result: Result<Volume>) -> Option<Volume> {
         self.loading = false;
+        self.load_progress = None;
         match result {
             Ok(v) => {
                 self.status = format!("loaded {} {:?}", v.name, v.dims);
@@ -490,7 +494,14 @@ impl AppState {
             }
         }
         if self.loading {
-            ui.add(egui::Spinner::new());
+            match self.load_progress {
+                Some(p) => {
+                    ui.add(egui::ProgressBar::new(p).text("loading"));
+                }
+                None => {
+                    ui.add(egui::Spinner::new());
+                }
+            }
         }
     }
 }

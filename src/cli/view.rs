@@ -88,7 +88,11 @@ struct Running {
     log_frames: bool,
     /// When egui wants to be drawn again (None: not until an event).
     repaint_at: Option<Instant>,
+    /// The next progress-bar tick while background work runs.
+    tick_at: Option<Instant>,
     loader: Option<Receiver<mspp::Result<Volume>>>,
+    /// Bytes read so far and the file's size, while a volume loads.
+    load_bytes: Option<(Arc<std::sync::atomic::AtomicU64>, u64)>,
     truth: Option<TruthJob>,
     diff: Option<egui::TextureHandle>,
     /// The ground truth picture itself, once computed.
@@ -208,7 +212,9 @@ impl Viewer {
             last_present: None,
             log_frames: self.args.log_frames,
             repaint_at: None,
+            tick_at: None,
             loader: None,
+            load_bytes: None,
             truth: None,
             diff: None,
             truth_image: None,
@@ -250,23 +256,26 @@ impl ApplicationHandler<()> for Viewer {
             return;
         };
         let now = Instant::now();
-        let tick = r.truth.as_ref().map(|_| now + Duration::from_millis(200));
-        let wake = match (r.repaint_at, tick) {
+        // Background work (loading, the ground truth) moves a progress bar: a tick every 200 ms.
+        let busy = r.truth.is_some() || r.loader.is_some();
+        if !busy {
+            r.tick_at = None;
+        } else if r.tick_at.is_none_or(|t| t <= now) {
+            r.window.request_redraw();
+            r.tick_at = Some(now + Duration::from_millis(200));
+        }
+        if r.repaint_at.is_some_and(|t| t <= now) {
+            r.repaint_at = None;
+            r.window.request_redraw();
+        }
+        let wake = match (r.repaint_at, r.tick_at) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
-        match wake {
-            Some(t) if t <= now => {
-                r.repaint_at = None;
-                r.window.request_redraw();
-                el.set_control_flow(ControlFlow::Wait);
-            }
-            Some(t) => el.set_control_flow(ControlFlow::WaitUntil(t)),
-            None => el.set_control_flow(ControlFlow::Wait),
-        }
-        if r.truth.is_some() {
-            r.window.request_redraw();
-        }
+        el.set_control_flow(match wake {
+            Some(t) => ControlFlow::WaitUntil(t),
+            None => ControlFlow::Wait,
+        });
     }
 
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
@@ -391,15 +400,24 @@ fn poll_workers(r: &mut Running) -> Result<()> {
     if let Some((path, opts)) = r.app.load_request.take() {
         let (tx, rx) = channel();
         let proxy = r.proxy.clone();
+        let read = Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let total = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        let counter = read.clone();
         std::thread::spawn(move || {
-            let _ = tx.send(mspp::volume::raw::load_raw(&path, &opts));
+            let v = mspp::volume::raw::load_raw_with_progress(&path, &opts, Some(&counter));
+            let _ = tx.send(v);
             let _ = proxy.send_event(());
         });
         r.loader = Some(rx);
+        r.load_bytes = Some((read, total));
+    }
+    if let Some((read, total)) = &r.load_bytes {
+        r.app.load_progress = Some(read.load(Ordering::Relaxed) as f32 / (*total).max(1) as f32);
     }
     if let Some(rx) = &r.loader {
         if let Ok(res) = rx.try_recv() {
             r.loader = None;
+            r.load_bytes = None;
             // The old volume stays until the new one is on the GPU.
             let res = res.and_then(|v| r.renderer.set_volume(&v).map(|_| v));
             if let Some(v) = r.app.finish_load(res) {

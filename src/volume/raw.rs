@@ -71,6 +71,15 @@ fn display_name(path: &Path) -> String {
 
 /// Loads a `.raw` file from disk.
 pub fn load_raw(path: &Path, opts: &RawOptions) -> Result<Volume> {
+    load_raw_with_progress(path, opts, None)
+}
+
+/// [`load_raw`], counting the bytes read so far into `progress` (out of the file's size).
+pub fn load_raw_with_progress(
+    path: &Path,
+    opts: &RawOptions,
+    progress: Option<&std::sync::atomic::AtomicU64>,
+) -> Result<Volume> {
     let named = parse_scivis_name(path);
     let dims = opts
         .dims
@@ -96,7 +105,7 @@ pub fn load_raw(path: &Path, opts: &RawOptions) -> Result<Volume> {
             dtype: dtype.name(),
         });
     }
-    let bytes = std::fs::read(path).map_err(io)?;
+    let bytes = read_counting(path, actual, progress).map_err(io)?;
     let opts = RawOptions {
         dims: Some(dims),
         dtype: Some(dtype),
@@ -175,4 +184,26 @@ pub fn embedded_default() -> Volume {
     // Stored head-down (y = 0 is the top of the head): +Y is up in the world.
     v.flip(1);
     v
+}
+
+/// Reads a whole file in 4 MiB pieces, adding each piece's size to `progress`.
+fn read_counting(
+    path: &Path,
+    size: u64,
+    progress: Option<&std::sync::atomic::AtomicU64>,
+) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path)?;
+    let mut out = Vec::with_capacity(size as usize);
+    let mut buf = vec![0u8; 4 << 20];
+    loop {
+        let n = f.read(&mut buf)?;
+        if n == 0 {
+            return Ok(out);
+        }
+        out.extend_from_slice(&buf[..n]);
+        if let Some(p) = progress {
+            p.fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
 }
