@@ -10,15 +10,23 @@ sudo_() { if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; the
   echo "error: need root (or sudo) to install $*" >&2; exit 1; fi; }
 
 pkgs=()
-if ! ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1; then
+have_icd=0
+for f in /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json; do
+  [ -e "$f" ] && have_icd=1
+done
+if [ "$have_icd" = 0 ] || ! ldconfig -p 2>/dev/null | grep -q libvulkan.so.1; then
   pkgs+=(mesa-vulkan-drivers libvulkan1)
 fi
+# Debian packages not yet installed, from a list.
+missing() { for p in "$@"; do dpkg -s "$p" >/dev/null 2>&1 || echo "$p"; done; }
 if [ "$want_window" = 1 ]; then
   command -v Xvfb >/dev/null || pkgs+=(xvfb)
   command -v xdotool >/dev/null || pkgs+=(xdotool)
   command -v import >/dev/null || pkgs+=(imagemagick)
   # winit loads these at run time.
-  pkgs+=(libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2)
+  if command -v dpkg >/dev/null; then
+    pkgs+=($(missing libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2))
+  fi
 fi
 if [ "${#pkgs[@]}" -gt 0 ]; then
   if ! command -v apt-get >/dev/null; then
