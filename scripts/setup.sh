@@ -14,7 +14,7 @@ have_icd=0
 for f in /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json; do
   [ -e "$f" ] && have_icd=1
 done
-if [ "$have_icd" = 0 ] || ! ldconfig -p 2>/dev/null | grep -q libvulkan.so.1; then
+if [ "$have_icd" = 0 ] || ! ldconfig -p 2>/dev/null | grep libvulkan.so.1 >/dev/null; then
   pkgs+=(mesa-vulkan-drivers libvulkan1)
 fi
 # Debian packages not yet installed, from a list.
