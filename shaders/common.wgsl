@@ -17,8 +17,12 @@ struct Frame {
     params: vec4<f32>,
     // x: shadows on, y: midpoint shadow estimator, z: shadow mode (MODE_*), w: unused.
     flags: vec4<u32>,
-    // x: slices per pass m, y: light channels per texture layer (1 or 4), z: slice count N.
+    // x: slices per pass m, y: light channels per texture layer (1 or 4), z: slice count N,
+    // w: 1 when layer 0 holds the light entering the pass.
     group: vec4<u32>,
+    // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
+    // when the light buffers share a render pass with the larger eye buffer.
+    light_rect: vec4<f32>,
 };
 
 const MODE_HALF_ANGLE: u32 = 0u;
@@ -72,10 +76,13 @@ fn extinction(alpha: f32) -> f32 {
     return -log(1.0 - min(alpha, ALPHA_MAX)) * frame.params.y;
 }
 
-// Where a world point falls in the light buffers.
+// Where a world point falls in the light textures. Clamping to the centres of the edge texels of
+// the part in use is clamp-to-edge addressing of that part (the rest of the texture is not light).
 fn light_uv(world: vec3<f32>) -> vec2<f32> {
     let c = frame.light_from_world * vec4<f32>(world, 1.0);
-    return vec2<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5);
+    let uv = vec2<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5);
+    let used = frame.light_rect.xy;
+    return clamp(uv * used, vec2<f32>(0.5), used - vec2<f32>(0.5)) / frame.light_rect.zw;
 }
 
 // Light channel c of a layered light buffer: layer c / cpa, component c % cpa.

@@ -27,12 +27,16 @@ fn transmittance(world: vec3<f32>, k: u32) -> f32 {
     let j = k % m;
     let first_pass = k < m;
     if mode == MODE_PREFIX {
-        // Channel c holds the light after slices 0..=c of its pass (and all earlier passes).
+        if k == 0u {
+            return 1.0;
+        }
+        // One slice per layer: layer c holds the light reaching slice c of the pass.
+        if frame.group.w == 1u {
+            return light_channel(cur, uv, j);
+        }
+        // Packed: channel c holds the light after slices 0..=c of its pass.
         if j > 0u {
             return light_channel(cur, uv, j - 1u);
-        }
-        if first_pass {
-            return 1.0;
         }
         return light_channel(prev, uv, m - 1u);
     }

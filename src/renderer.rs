@@ -6,6 +6,7 @@ use glam::{DMat4, DVec3};
 use crate::error::{Error, Result};
 use crate::gpu::geometry::GpuGeometry;
 use crate::gpu::pipelines::{BlendOrder, Pipelines};
+use crate::gpu::shaders::MAX_LIGHT_ATTACHMENTS;
 use crate::gpu::targets::{
     self, decode_floats, read_texture, EyeTarget, LightSet, ShadowLayout, ShadowTargets,
 };
@@ -72,7 +73,14 @@ struct GpuTimer {
 }
 
 /// Passes a frame of this method will have (for stamping its last pass).
-fn expected_passes(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) -> u32 {
+fn expected_passes(
+    method: Method,
+    variant: MsppVariant,
+    shadows: bool,
+    fused: bool,
+    n: u32,
+    m: u32,
+) -> u32 {
     if n == 0 {
         return 1; // the clearing pass
     }
@@ -82,6 +90,7 @@ fn expected_passes(method: Method, variant: MsppVariant, shadows: bool, n: u32, 
         (Method::HalfAngle, false, _) => n,
         (Method::HalfAngle, true, _) => 2 * n,
         (Method::Mspp, false, _) => g,
+        (Method::Mspp, true, MsppVariant::Prefix) if fused => g + 1,
         (Method::Mspp, true, MsppVariant::Prefix) => 2 * g,
         (Method::Mspp, true, MsppVariant::Paper) => 3 * g,
         (Method::Floor, false, _) => 1,
@@ -121,6 +130,7 @@ impl Renderer {
             wgpu::TextureFormat::Rgba16Float,
             [1, 1],
             1,
+            0,
         );
         let no_light_group = targets::light_bind_group(
             &ctx,
@@ -408,6 +418,8 @@ impl Renderer {
         let light = light_projection_aabb(l, clip.0, clip.1);
         let mut mode = MODE_HALF_ANGLE;
         let mut channels = 1;
+        let mut seed_layer = false;
+        let mut fused = false;
         if shadows {
             mode = match (s.method, s.variant) {
                 (Method::HalfAngle, _) => MODE_HALF_ANGLE,
@@ -425,12 +437,45 @@ impl Renderer {
             } else {
                 4
             };
+            seed_layer = mode == MODE_PREFIX && channels == 1;
+            let format = precision.format(channels);
+            let size = self.light_size(&light, voxels, s.light_res)?;
+            let image = [self.eye.width, self.eye.height];
+            // The eye buffer and m light buffers must fit one render pass's attachments.
+            let fits = m < self
+                .ctx
+                .limits
+                .max_color_attachments
+                .min(MAX_LIGHT_ATTACHMENTS)
+                && targets::texel_bytes(self.eye.format) + m as u64 * targets::texel_bytes(format)
+                    <= self.ctx.limits.max_color_attachment_bytes_per_sample as u64;
+            fused = s.method == Method::Mspp
+                && seed_layer
+                && targets::fuse_passes(image, size, m, fits);
+            let mut canvas = size;
+            if fused {
+                // The eye buffer only grows here (back to the image size on resize), so a light
+                // orbit does not reallocate it frame after frame.
+                canvas = [0, 1].map(|i| self.eye.canvas[i].max(size[i]));
+                if canvas != self.eye.canvas {
+                    self.eye = EyeTarget::with_canvas(&self.ctx, image[0], image[1], canvas);
+                    self.display_group = None;
+                }
+            }
             let layout = ShadowLayout {
                 mode,
-                layers: m.div_ceil(channels),
+                // A seed layer adds layer 0, the light entering the pass.
+                layers: if seed_layer {
+                    m + 1
+                } else {
+                    m.div_ceil(channels)
+                },
                 channels,
-                format: precision.format(channels),
-                size: self.light_size(&light, voxels, s.light_res)?,
+                seed_layer,
+                fused,
+                format,
+                size,
+                canvas,
             };
             if self.shadows.as_ref().map(|t| t.layout) != Some(layout) {
                 self.shadows = Some(ShadowTargets::new(
@@ -464,7 +509,14 @@ impl Renderer {
                 mode,
                 0,
             ],
-            group: [m, channels, n, 0],
+            group: [m, channels, n, seed_layer as u32],
+            light_rect: match (shadows, self.shadows.as_ref()) {
+                (true, Some(t)) => {
+                    let ([w, h], [cw, ch]) = (t.layout.size, t.layout.canvas);
+                    [w as f32, h as f32, cw as f32, ch as f32]
+                }
+                _ => [1.0; 4],
+            },
         };
         self.ctx
             .queue
@@ -482,8 +534,11 @@ impl Renderer {
             &self.eye,
             order,
         );
-        let expected = expected_passes(s.method, s.variant, shadows, n, m);
+        let expected = expected_passes(s.method, s.variant, shadows, fused, n, m);
         f.timestamps = self.timer.as_ref().map(|t| (&t.queries, expected));
+        if let Some(t) = shadow_targets {
+            f.light_size = t.layout.size;
+        }
         match s.method {
             Method::ViewAligned => view_aligned::encode(&mut f),
             Method::HalfAngle => half_angle::encode(&mut f, shadow_targets),
@@ -503,9 +558,10 @@ impl Renderer {
         let groups = n.div_ceil(m);
         self.final_light = shadow_targets.filter(|_| n > 0).map(|_| match mode {
             MODE_HALF_ANGLE => FinalLight { set: 0, channel: 0 },
+            // Layer r of a seed-layer set is the light after the pass's r slices.
             MODE_PREFIX => FinalLight {
                 set: ((groups - 1) % 2) as usize,
-                channel: (n - (groups - 1) * m) - 1,
+                channel: (n - (groups - 1) * m) - (!seed_layer) as u32,
             },
             _ => FinalLight {
                 set: 1 + (groups % 2) as usize,
@@ -534,6 +590,7 @@ impl Renderer {
             spp: m,
             passes,
             draw_calls,
+            fused,
             front_to_back: order == BlendOrder::FrontToBack,
             gpu_ms,
             light_size: shadow_targets.map(|t| t.layout.size),

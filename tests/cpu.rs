@@ -27,18 +27,44 @@ fn every_wgsl_module_validates_with_naga() {
 
 #[test]
 fn light_module_has_one_output_per_attachment() {
-    for k in 1..=shaders::MAX_LIGHT_ATTACHMENTS {
-        let m = shaders::validate("light", &shaders::light_source(k)).unwrap();
-        let out = m
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some("LightOut"))
-            .expect("LightOut");
-        match &out.1.inner {
-            naga::TypeInner::Struct { members, .. } => assert_eq!(members.len() as u32, k),
-            _ => panic!("LightOut must be a struct"),
+    for fused in [false, true] {
+        for k in 1..=shaders::MAX_LIGHT_ATTACHMENTS - fused as u32 {
+            let m = shaders::validate("light", &shaders::light_source(k, fused)).unwrap();
+            let out = m
+                .types
+                .iter()
+                .find(|(_, t)| t.name.as_deref() == Some("LightOut"))
+                .expect("LightOut");
+            let naga::TypeInner::Struct { members, .. } = &out.1.inner else {
+                panic!("LightOut must be a struct");
+            };
+            // Fused modules leave location 0 to the eye buffer that shares the render pass.
+            let locations: Vec<u32> = members
+                .iter()
+                .map(|mb| match mb.binding {
+                    Some(naga::Binding::Location { location, .. }) => location,
+                    _ => panic!("LightOut member without a location"),
+                })
+                .collect();
+            let want: Vec<u32> = (0..k).map(|a| a + fused as u32).collect();
+            assert_eq!(locations, want, "k={k} fused={fused}");
         }
     }
+}
+
+#[test]
+fn eye_and_light_passes_fuse_only_where_the_shared_size_stays_small() {
+    use mspp::gpu::targets::fuse_passes;
+    // The bench's scene: 128x128 image, 121x150 light buffer.
+    assert!(fuse_passes([128, 128], [121, 150], 6, true));
+    // A small volume in a large window: the light textures would grow 21-fold.
+    assert!(!fuse_passes([800, 600], [150, 150], 6, true));
+    // A large volume in a small image: the eye buffer grows instead, at most 4-fold.
+    assert!(fuse_passes([128, 128], [250, 250], 6, true));
+    assert!(!fuse_passes([400, 32], [32, 400], 6, true));
+    // No room for the eye buffer beside the light attachments, or nothing to attach.
+    assert!(!fuse_passes([128, 128], [121, 150], 6, false));
+    assert!(!fuse_passes([128, 128], [121, 150], 0, true));
 }
 
 // ---------------------------------------------------------------- volumes

@@ -48,12 +48,16 @@ fn mspp_agrees_with_half_angle_for_every_m() {
         let (base, _) = render(&ctx, &vol, &tf, &sc, &has(n));
         for m in (1..=8).chain([16, 32]) {
             for variant in [MsppVariant::Prefix, MsppVariant::Paper] {
-                let (img, _) = render(&ctx, &vol, &tf, &sc, &mspp(n, m, variant));
+                let (img, st) = render(&ctx, &vol, &tf, &sc, &mspp(n, m, variant));
                 let d = max_diff(&img, &base);
                 assert!(
                     d <= SAME_MODEL_MAX_DIFF,
                     "shadows {shadows}, m={m}, {variant:?}: {d} levels from half-angle"
                 );
+                // The blobs' light buffer is about the image's size: prefix shares render
+                // passes wherever the eye buffer fits beside the m light attachments.
+                let shares = shadows && variant == MsppVariant::Prefix && m <= 7;
+                assert_eq!(st.fused, shares, "m={m} {variant:?} shadows {shadows}");
             }
         }
     }
@@ -162,6 +166,71 @@ fn pass_and_draw_counts_follow_the_algorithms() {
     );
     assert_eq!((s.drawn_slices, s.passes, s.draw_calls), (0, 1, 0));
     assert!(img.as_raw().iter().all(|&v| v == 0));
+    // Shared render passes (the blobs fill the image): group 0's light pass, each group's eye
+    // pass with the next group's light pass, the last eye pass.
+    let vol = blobs();
+    for m in [1, 3, 4, 7] {
+        let (_, s) = render(&ctx, &vol, &tf, &on, &mspp(n, m, MsppVariant::Prefix));
+        let g = s.drawn_slices.div_ceil(m);
+        assert!(s.fused, "m={m}");
+        assert_eq!((s.passes, s.draw_calls), (g + 1, 2 * g), "shared m={m}");
+    }
+}
+
+/// A light buffer taller and wider than the image: the shared render passes grow the eye buffer
+/// to the light buffer's size, and everything must still land where half-angle puts it: the
+/// picture, and the light left after the last slice (the attenuation inset).
+#[test]
+fn shared_passes_with_a_light_buffer_larger_than_the_image() {
+    let Some(ctx) = gpu() else { return };
+    let vol = blobs();
+    let tf = TransferFunction::default_for(&vol.name);
+    let sc = scene(true);
+    let draw = |s: &RenderSettings| {
+        let mut r = mspp::Renderer::new(ctx.clone(), 96, 80).unwrap();
+        r.set_volume(&vol).unwrap();
+        r.set_transfer_function(&tf);
+        let st = r.render(&sc, s).unwrap();
+        (
+            r.read_rgb8().unwrap(),
+            r.read_attenuation().unwrap().unwrap(),
+            st,
+        )
+    };
+    let res = |mut s: RenderSettings| {
+        s.light_res = Some(150);
+        s
+    };
+    let (base, base_att, _) = draw(&res(has(90)));
+    for m in [2, 5] {
+        let (img, att, st) = draw(&res(mspp(90, m, MsppVariant::Prefix)));
+        assert!(st.fused, "m={m}");
+        let [lw, lh] = st.light_size.unwrap();
+        assert!(lw.max(lh) == 150 && (lw > 96 || lh > 80), "light {lw}x{lh}");
+        let eye = st.buffers.iter().find(|b| b.0 == "eye buffer").unwrap().1;
+        assert!(
+            eye > 96 * 80 * 8,
+            "eye buffer grown to the light's size: {eye} bytes"
+        );
+        let d = max_diff(&img, &base);
+        assert!(
+            d <= SAME_MODEL_MAX_DIFF,
+            "m={m}: {d} levels from half-angle"
+        );
+        assert_eq!(att.dimensions(), base_att.dimensions());
+        let da = att
+            .as_raw()
+            .iter()
+            .zip(base_att.as_raw())
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(da <= 1, "m={m}: final light {da} levels from half-angle's");
+        assert!(
+            att.as_raw().iter().any(|&v| v < 128),
+            "the blobs cast a shadow"
+        );
+    }
 }
 
 /// The default camera and a light 60 degrees up, turned in azimuth until `c.l = cl`.

@@ -14,6 +14,19 @@ pub enum BlendOrder {
     BackToFront,
 }
 
+/// The light attachments (count, format) that follow the eye buffer in a render pass shared by an
+/// eye pass and a light pass.
+pub type Fused = (u32, wgpu::TextureFormat);
+
+/// A target the pipeline leaves as it is (the other pass's, in a shared render pass).
+fn untouched(format: wgpu::TextureFormat) -> Option<wgpu::ColorTargetState> {
+    Some(wgpu::ColorTargetState {
+        format,
+        blend: None,
+        write_mask: wgpu::ColorWrites::empty(),
+    })
+}
+
 /// Every pipeline the renderer draws with, created lazily and kept.
 pub struct Pipelines {
     pub frame_layout: wgpu::BindGroupLayout,
@@ -24,9 +37,12 @@ pub struct Pipelines {
     eye_module: wgpu::ShaderModule,
     fold_module: wgpu::ShaderModule,
     display_module: wgpu::ShaderModule,
-    light_modules: HashMap<u32, wgpu::ShaderModule>,
-    eye: HashMap<(BlendOrder, wgpu::TextureFormat), wgpu::RenderPipeline>,
-    light: HashMap<(u32, wgpu::TextureFormat, bool), wgpu::RenderPipeline>,
+    light_modules: HashMap<(u32, bool), wgpu::ShaderModule>,
+    eye: HashMap<(BlendOrder, wgpu::TextureFormat, Option<Fused>), wgpu::RenderPipeline>,
+    light: HashMap<
+        (u32, wgpu::TextureFormat, bool, Option<wgpu::TextureFormat>),
+        wgpu::RenderPipeline,
+    >,
     fold: HashMap<(bool, wgpu::TextureFormat), wgpu::RenderPipeline>,
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
@@ -205,22 +221,28 @@ impl Pipelines {
             })
     }
 
+    /// The eye pass; `fused`: in a render pass shared with the next group's light pass.
     pub fn eye(
         &mut self,
         ctx: &GpuContext,
         order: BlendOrder,
         format: wgpu::TextureFormat,
+        fused: Option<Fused>,
     ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.volume_layout, &self.eye_module);
-        self.eye.entry((order, format)).or_insert_with(|| {
-            let t = [Some(wgpu::ColorTargetState {
+        self.eye.entry((order, format, fused)).or_insert_with(|| {
+            let mut t = vec![Some(wgpu::ColorTargetState {
                 format,
                 blend: Some(eye_blend(order)),
                 write_mask: wgpu::ColorWrites::ALL,
             })];
+            if let Some((k, light_format)) = fused {
+                t.extend((0..k).map(|_| untouched(light_format)));
+            }
+            let shared = if fused.is_some() { " (shared)" } else { "" };
             Self::slice_pipeline(
                 ctx,
-                &format!("eye pass {order:?}"),
+                &format!("eye pass {order:?}{shared}"),
                 layout,
                 module,
                 ("vs_eye", "fs_eye"),
@@ -230,33 +252,44 @@ impl Pipelines {
         })
     }
 
-    /// The light pass for `attachments` targets; `seed` picks the full-screen seeding entry point.
+    /// The light pass for `attachments` targets; `seed` picks the full-screen seeding entry point;
+    /// `eye`: the eye buffer (of this format) comes first, in a render pass shared with an eye pass.
     pub fn light(
         &mut self,
         ctx: &GpuContext,
         attachments: u32,
         format: wgpu::TextureFormat,
         seed: bool,
+        eye: Option<wgpu::TextureFormat>,
     ) -> &wgpu::RenderPipeline {
-        let module = self.light_modules.entry(attachments).or_insert_with(|| {
-            module(
-                ctx,
-                &format!("light{attachments}.wgsl"),
-                shaders::light_source(attachments),
-            )
-        });
+        let fused = eye.is_some();
+        let module = self
+            .light_modules
+            .entry((attachments, fused))
+            .or_insert_with(|| {
+                module(
+                    ctx,
+                    &format!(
+                        "light{attachments}{}.wgsl",
+                        if fused { "-fused" } else { "" }
+                    ),
+                    shaders::light_source(attachments, fused),
+                )
+            });
         let layout = &self.volume_layout;
         self.light
-            .entry((attachments, format, seed))
+            .entry((attachments, format, seed, eye))
             .or_insert_with(|| {
-                let t: Vec<_> = (0..attachments)
-                    .map(|_| {
+                let t: Vec<_> = eye
+                    .map(untouched)
+                    .into_iter()
+                    .chain((0..attachments).map(|_| {
                         Some(wgpu::ColorTargetState {
                             format,
                             blend: Some(MULTIPLY),
                             write_mask: wgpu::ColorWrites::ALL,
                         })
-                    })
+                    }))
                     .collect();
                 let (vs, fs, label) = if seed {
                     (
@@ -267,6 +300,7 @@ impl Pipelines {
                 } else {
                     ("vs_light", "fs_light", format!("light pass x{attachments}"))
                 };
+                let label = if fused { label + " (shared)" } else { label };
                 Self::slice_pipeline(ctx, &label, layout, module, (vs, fs), &t, !seed)
             })
     }

@@ -27,14 +27,18 @@ pub fn display_source() -> String {
 }
 
 /// The light-pass module for `attachments` render targets: `fs_light` (slices) and `fs_seed`
-/// (copies the previous pass's light into every channel), both writing a `LightOut`.
-pub fn light_source(attachments: u32) -> String {
-    assert!((1..=MAX_LIGHT_ATTACHMENTS).contains(&attachments));
+/// (copies the previous pass's light into every channel), both writing a `LightOut`. `fused`
+/// leaves location 0 to the eye buffer (a render pass shared with an eye pass), the light
+/// buffers at 1..=attachments.
+pub fn light_source(attachments: u32, fused: bool) -> String {
+    let first = fused as u32;
+    assert!((1..=MAX_LIGHT_ATTACHMENTS - first).contains(&attachments));
     let mut s = format!(
-        "{COMMON}\n{LIGHT}\n// Generated for {attachments} attachment(s).\nstruct LightOut {{\n"
+        "{COMMON}\n{LIGHT}\n// Generated for {attachments} attachment(s) from location {first}.\nstruct LightOut {{\n"
     );
     for a in 0..attachments {
-        writeln!(s, "    @location({a}) o{a}: vec4<f32>,").unwrap();
+        let loc = a + first;
+        writeln!(s, "    @location({loc}) o{a}: vec4<f32>,").unwrap();
     }
     s.push_str("};\n\n@fragment\nfn fs_light(f: SliceFragment) -> LightOut {\n");
     s.push_str(
@@ -61,7 +65,10 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("display".to_string(), display_source()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
-        v.push((format!("light{k}"), light_source(k)));
+        v.push((format!("light{k}"), light_source(k, false)));
+        if k < MAX_LIGHT_ATTACHMENTS {
+            v.push((format!("light{k}-fused"), light_source(k, true)));
+        }
     }
     v
 }

@@ -4,13 +4,16 @@
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 
-/// The eye buffer: premultiplied colour C and opacity A, blended in float, never sRGB.
+/// The eye buffer: premultiplied colour C and opacity A, blended in float, never sRGB. The image
+/// is its `width x height` corner; the texture is larger (`canvas`) only when it shares render
+/// passes with light buffers that are taller or wider than the image.
 pub struct EyeTarget {
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     pub format: wgpu::TextureFormat,
     pub width: u32,
     pub height: u32,
+    pub canvas: [u32; 2],
 }
 
 impl EyeTarget {
@@ -24,12 +27,16 @@ impl EyeTarget {
     }
 
     pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Self {
+        Self::with_canvas(ctx, width, height, [width, height])
+    }
+
+    pub fn with_canvas(ctx: &GpuContext, width: u32, height: u32, canvas: [u32; 2]) -> Self {
         let format = Self::format_for(ctx);
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("eye buffer"),
             size: wgpu::Extent3d {
-                width,
-                height,
+                width: canvas[0],
+                height: canvas[1],
                 depth_or_array_layers: 1,
             },
             mip_level_count: 1,
@@ -51,11 +58,12 @@ impl EyeTarget {
             format,
             width,
             height,
+            canvas,
         }
     }
 
     pub fn bytes(&self) -> u64 {
-        texel_bytes(self.format) * self.width as u64 * self.height as u64
+        texel_bytes(self.format) * self.canvas[0] as u64 * self.canvas[1] as u64
     }
 }
 
@@ -79,11 +87,11 @@ pub fn texel_bytes(f: wgpu::TextureFormat) -> u64 {
     f.block_copy_size(None).unwrap_or(4) as u64
 }
 
-/// A stack of light buffers: one 2D-array texture, each layer an attachment of the light pass
-/// and all of them one binding of the eye pass.
+/// A stack of light buffers: one 2D-array texture, its layers from `first_attached` on the
+/// attachments of the light pass, and all of them one binding of the eye pass.
 pub struct LightSet {
     pub texture: wgpu::Texture,
-    pub layers: Vec<wgpu::TextureView>,
+    pub attachments: Vec<wgpu::TextureView>,
     pub array: wgpu::TextureView,
     pub bytes: u64,
     pub texture_label: String,
@@ -96,6 +104,7 @@ impl LightSet {
         format: wgpu::TextureFormat,
         size: [u32; 2],
         layers: u32,
+        first_attached: u32,
     ) -> Self {
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some(label),
@@ -114,7 +123,7 @@ impl LightSet {
                 | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        let layer_views = (0..layers)
+        let layer_views = (first_attached..layers)
             .map(|i| {
                 texture.create_view(&wgpu::TextureViewDescriptor {
                     label: Some(&format!("{label} layer {i}")),
@@ -132,7 +141,7 @@ impl LightSet {
         });
         LightSet {
             texture,
-            layers: layer_views,
+            attachments: layer_views,
             array,
             bytes: texel_bytes(format) * size[0] as u64 * size[1] as u64 * layers as u64,
             texture_label: label.to_string(),
@@ -235,12 +244,31 @@ pub fn decode_floats(format: wgpu::TextureFormat, bytes: &[u8]) -> Vec<f32> {
 pub struct ShadowLayout {
     /// `uniforms::MODE_*`.
     pub mode: u32,
-    /// Texture layers per light set (attachments of one light pass).
+    /// Texture layers per light set.
     pub layers: u32,
     /// Light channels per texel: 1, or 4 when slices are packed into RGBA channels.
     pub channels: u32,
+    /// prefix with one slice per layer: layer c holds the light reaching slice c of the pass,
+    /// so layer 0 (the light entering it, filled by a copy) is no attachment, and an eye pass
+    /// reads only this pass's set.
+    pub seed_layer: bool,
+    /// The eye pass of one group and the light pass of the next share a render pass.
+    pub fused: bool,
     pub format: wgpu::TextureFormat,
+    /// Light-buffer texels in use, from the origin.
     pub size: [u32; 2],
+    /// The light textures' size: `size`, or the eye canvas when `fused`.
+    pub canvas: [u32; 2],
+}
+
+/// Whether prefix MSPP puts a group's eye pass and the next group's light pass in one render pass
+/// (half the passes). They must then share a size, so the light textures grow to the eye
+/// buffer's and the eye buffer to theirs: worth it while neither grows more than 4-fold (more
+/// memory to clear and hold than the passes saved are worth where the image is much larger).
+pub fn fuse_passes(image: [u32; 2], light: [u32; 2], light_attachments: u32, fits: bool) -> bool {
+    let area = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
+    let canvas = [image[0].max(light[0]), image[1].max(light[1])];
+    fits && light_attachments >= 1 && area(canvas) <= 4 * area(image).min(area(light))
 }
 
 /// The light-side targets of one layout and the bind groups that read them.
@@ -287,24 +315,30 @@ impl ShadowTargets {
         layout: ShadowLayout,
     ) -> Self {
         use crate::gpu::uniforms::{MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX};
-        let set = |label: &str, fmt, layers| LightSet::new(ctx, label, fmt, layout.size, layers);
+        let first = layout.seed_layer as u32;
+        let set = |label: &str, fmt, layers, first| {
+            LightSet::new(ctx, label, fmt, layout.canvas, layers, first)
+        };
         let bg = |label: &str, a: &LightSet, b: &LightSet| {
             light_bind_group(ctx, bgl, label, &a.array, &b.array)
         };
         let (sets, eye_groups, light_groups) = match layout.mode {
             MODE_HALF_ANGLE => {
-                let s = vec![set("light buffer", layout.format, 1)];
+                let s = vec![set("light buffer", layout.format, 1, 0)];
                 let e = vec![bg("half-angle eye", &s[0], &s[0])];
                 (s, e, vec![dummy.clone()])
             }
             MODE_PREFIX => {
                 let s = vec![
-                    set("light prefix A", layout.format, layout.layers),
-                    set("light prefix B", layout.format, layout.layers),
+                    set("light prefix A", layout.format, layout.layers, first),
+                    set("light prefix B", layout.format, layout.layers, first),
                 ];
+                // With a seed layer the eye reads its own pass's set only, which leaves the
+                // other free to be the next light pass's attachments in the same render pass.
+                let prev = |p: usize| if layout.seed_layer { p } else { 1 - p };
                 let e = vec![
-                    bg("prefix eye even", &s[0], &s[1]),
-                    bg("prefix eye odd", &s[1], &s[0]),
+                    bg("prefix eye even", &s[0], &s[prev(0)]),
+                    bg("prefix eye odd", &s[1], &s[prev(1)]),
                 ];
                 let l = vec![
                     bg("prefix seed even", &s[1], &s[1]),
@@ -324,9 +358,9 @@ impl ShadowTargets {
                     _ => wgpu::TextureFormat::R16Float,
                 };
                 let s = vec![
-                    set("light buffers", layout.format, layout.layers),
-                    set("attenuation 0", att, 1),
-                    set("attenuation 1", att, 1),
+                    set("light buffers", layout.format, layout.layers, 0),
+                    set("attenuation 0", att, 1, 0),
+                    set("attenuation 1", att, 1, 0),
                 ];
                 let e = vec![
                     bg("paper eye even", &s[0], &s[1]),

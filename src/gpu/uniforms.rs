@@ -23,10 +23,13 @@ pub struct FrameUniforms {
     pub params: [f32; 4],
     /// x: shadows, y: midpoint estimator, z: shadow mode.
     pub flags: [u32; 4],
-    /// x: slices per pass m, y: light channels per layer, z: slice count N.
+    /// x: slices per pass m, y: light channels per layer, z: slice count N, w: 1 when layer 0
+    /// holds the light entering the pass (`ShadowLayout::seed_layer`).
     pub group: [u32; 4],
+    /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
+    pub light_rect: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 7 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 8 * 16);
 
 /// Inputs of the display resolve. Mirrors `struct Display` in `shaders/display.wgsl`.
 #[repr(C)]

@@ -26,7 +26,15 @@ pub struct FrameEncoder<'a> {
     /// Where the frame's first pass writes its start time (index 0) and its last pass its end
     /// (index 1), and how many passes the frame will have.
     pub timestamps: Option<(&'a wgpu::QuerySet, u32)>,
+    /// Light-buffer texels in use (light passes draw and copy only these).
+    pub light_size: [u32; 2],
     eye_cleared: bool,
+}
+
+/// Draws confined to the `size` corner of a larger target.
+fn confine(pass: &mut wgpu::RenderPass<'_>, size: [u32; 2]) {
+    pass.set_viewport(0.0, 0.0, size[0] as f32, size[1] as f32, 0.0, 1.0);
+    pass.set_scissor_rect(0, 0, size[0], size[1]);
 }
 
 impl<'a> FrameEncoder<'a> {
@@ -60,6 +68,7 @@ impl<'a> FrameEncoder<'a> {
             draws: 0,
             copies: 0,
             timestamps: None,
+            light_size: [1, 1],
             eye_cleared: false,
         }
     }
@@ -81,19 +90,30 @@ impl<'a> FrameEncoder<'a> {
         self.stack.vertex_range(a, b)
     }
 
+    /// The eye buffer's load op: the frame's first eye pass clears.
+    fn eye_load(&mut self) -> wgpu::LoadOp<wgpu::Color> {
+        let first = !self.eye_cleared;
+        self.eye_cleared = true;
+        if first {
+            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+        } else {
+            wgpu::LoadOp::Load
+        }
+    }
+
+    fn eye_size(&self) -> [u32; 2] {
+        [self.eye.width, self.eye.height]
+    }
+
     /// One eye pass drawing slices `a..b` in one draw; the first eye pass of the frame clears.
     pub fn eye_pass(&mut self, lights: Option<&wgpu::BindGroup>, a: u32, b: u32) {
         let pipeline = self
             .pipelines
-            .eye(self.ctx, self.order, self.eye.format)
+            .eye(self.ctx, self.order, self.eye.format, None)
             .clone();
-        let load = if self.eye_cleared {
-            wgpu::LoadOp::Load
-        } else {
-            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
-        };
-        self.eye_cleared = true;
+        let load = self.eye_load();
         let range = self.range(a, b);
+        let size = self.eye_size();
         let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             timestamp_writes: stamp,
@@ -101,6 +121,7 @@ impl<'a> FrameEncoder<'a> {
             color_attachments: &[Some(crate::gpu::targets::attachment(&self.eye.view, load))],
             ..Default::default()
         });
+        confine(&mut pass, size);
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, self.frame_group, &[]);
         pass.set_bind_group(1, lights.unwrap_or(self.no_light_group), &[]);
@@ -123,19 +144,27 @@ impl<'a> FrameEncoder<'a> {
         seed: bool,
         slices: Option<(u32, u32)>,
     ) {
-        let k = target.layers.len() as u32;
-        let draw_pipe = self.pipelines.light(self.ctx, k, format, false).clone();
-        let seed_pipe = seed.then(|| self.pipelines.light(self.ctx, k, format, true).clone());
+        let k = target.attachments.len() as u32;
+        let draw_pipe = self
+            .pipelines
+            .light(self.ctx, k, format, false, None)
+            .clone();
+        let seed_pipe = seed.then(|| {
+            self.pipelines
+                .light(self.ctx, k, format, true, None)
+                .clone()
+        });
         let load = if clear {
             wgpu::LoadOp::Clear(wgpu::Color::WHITE)
         } else {
             wgpu::LoadOp::Load
         };
         let attachments: Vec<_> = target
-            .layers
+            .attachments
             .iter()
             .map(|view| Some(crate::gpu::targets::attachment(view, load)))
             .collect();
+        let light_size = self.light_size;
         let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             timestamp_writes: stamp,
@@ -143,6 +172,7 @@ impl<'a> FrameEncoder<'a> {
             color_attachments: &attachments,
             ..Default::default()
         });
+        confine(&mut pass, light_size);
         pass.set_bind_group(0, self.frame_group, &[]);
         pass.set_bind_group(1, group, &[]);
         if let Some(p) = seed_pipe {
@@ -162,9 +192,66 @@ impl<'a> FrameEncoder<'a> {
         self.passes += 1;
     }
 
-    /// Copies one layer of a light set into a layer of another (seeding a pass without a draw).
+    /// One render pass for the eye pass of slices `eye.0..eye.1`, reading `eye_group`, and the
+    /// light pass of slices `light.0..light.1` into every attachment of `target` (seeded before),
+    /// which the eye pass does not read: half the passes of a light pass and an eye pass each.
+    pub fn fused_pass(
+        &mut self,
+        eye_group: &wgpu::BindGroup,
+        eye: (u32, u32),
+        target: &LightSet,
+        format: wgpu::TextureFormat,
+        light_group: &wgpu::BindGroup,
+        light: (u32, u32),
+    ) {
+        let k = target.attachments.len() as u32;
+        let eye_format = self.eye.format;
+        let eye_pipe = self
+            .pipelines
+            .eye(self.ctx, self.order, eye_format, Some((k, format)))
+            .clone();
+        let light_pipe = self
+            .pipelines
+            .light(self.ctx, k, format, false, Some(eye_format))
+            .clone();
+        let load = self.eye_load();
+        let mut attachments = vec![Some(crate::gpu::targets::attachment(&self.eye.view, load))];
+        attachments.extend(
+            target
+                .attachments
+                .iter()
+                .map(|v| Some(crate::gpu::targets::attachment(v, wgpu::LoadOp::Load))),
+        );
+        let (eye_range, light_range) = (self.range(eye.0, eye.1), self.range(light.0, light.1));
+        let (eye_size, light_size) = (self.eye_size(), self.light_size);
+        let stamp = self.stamp();
+        let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("eye + light pass"),
+            color_attachments: &attachments,
+            ..Default::default()
+        });
+        pass.set_bind_group(0, self.frame_group, &[]);
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        for (pipe, group, range, size) in [
+            (&eye_pipe, eye_group, eye_range, eye_size),
+            (&light_pipe, light_group, light_range, light_size),
+        ] {
+            if !range.is_empty() {
+                confine(&mut pass, size);
+                pass.set_pipeline(pipe);
+                pass.set_bind_group(1, group, &[]);
+                pass.draw(range, 0..1);
+                self.draws += 1;
+            }
+        }
+        self.passes += 1;
+    }
+
+    /// Copies the used part of one layer of a light set into a layer of another (seeding a pass
+    /// without a draw).
     pub fn copy_layer(&mut self, from: &LightSet, from_layer: u32, to: &LightSet, to_layer: u32) {
-        let size = from.texture.size();
+        let size = self.light_size;
         self.encoder.copy_texture_to_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &from.texture,
@@ -187,8 +274,8 @@ impl<'a> FrameEncoder<'a> {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::Extent3d {
-                width: size.width,
-                height: size.height,
+                width: size[0],
+                height: size[1],
                 depth_or_array_layers: 1,
             },
         );
@@ -199,16 +286,18 @@ impl<'a> FrameEncoder<'a> {
     pub fn fold_pass(&mut self, target: &LightSet, group: &wgpu::BindGroup, first: bool) {
         let format = target.texture.format();
         let pipe = self.pipelines.fold(self.ctx, first, format).clone();
+        let light_size = self.light_size;
         let stamp = self.stamp();
         let mut pass = self.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             timestamp_writes: stamp,
             label: Some("fold pass"),
             color_attachments: &[Some(crate::gpu::targets::attachment(
-                &target.layers[0],
+                &target.attachments[0],
                 wgpu::LoadOp::Clear(wgpu::Color::WHITE),
             ))],
             ..Default::default()
         });
+        confine(&mut pass, light_size);
         pass.set_pipeline(&pipe);
         pass.set_bind_group(0, self.frame_group, &[]);
         pass.set_bind_group(1, group, &[]);

@@ -209,6 +209,8 @@ pub struct FrameStats {
     pub spp: u32,
     pub passes: u32,
     pub draw_calls: u32,
+    /// prefix MSPP drew each group's eye pass and the next group's light pass in one render pass.
+    pub fused: bool,
     pub front_to_back: bool,
     /// GPU time from the first pass's start to the last pass's end, when timing is on.
     pub gpu_ms: Option<f64>,

@@ -1,8 +1,9 @@
 //! MSPP (the paper's Algorithm 2): m slices per pass, light buffers written at once through MRT.
 //!
-//! `prefix`: the light pass keeps running products (channel c = light after slices 0..=c), seeded
-//! from the previous pass's last channel (a layer copy, or a full-screen draw when 4 slices share a
-//! texel), so each eye fragment reads one texel: 2 passes per group.
+//! `prefix`: the light pass keeps running products, seeded from the previous pass's light (layer
+//! copies, or a full-screen draw when 4 slices share a texel), so each eye fragment reads one
+//! texel: 2 passes per group, or 1 when a group's eye pass shares its render pass with the next
+//! group's light pass (`ShadowLayout::fused`).
 //! `paper`: per-slice light buffers, an eye pass that multiplies them with the attenuation buffer,
 //! and a fold pass into the attenuation ping-pong: 3 passes per group.
 
@@ -19,6 +20,9 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
         return;
     };
     let format = t.layout.format;
+    if variant == MsppVariant::Prefix && t.layout.fused {
+        return encode_fused(f, m, &groups, t);
+    }
     for (g, &(a, b)) in groups.iter().enumerate() {
         let p = g % 2;
         match variant {
@@ -26,11 +30,9 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
                 // With one slice per layer, the previous pass's light is one layer: copying it
                 // into every layer seeds the pass without a full-screen draw. Packed layers need
                 // the draw (a channel cannot be copied alone).
-                let copy = g > 0 && t.layout.channels == 1;
+                let copy = g > 0 && t.layout.seed_layer;
                 if copy {
-                    for l in 0..t.layout.layers {
-                        f.copy_layer(&t.sets[1 - p], m - 1, &t.sets[p], l);
-                    }
+                    seed_by_copies(f, m, &t.sets[1 - p], &t.sets[p], t.layout.layers);
                 }
                 let seed_draw = g > 0 && !copy;
                 f.light_pass(
@@ -55,6 +57,56 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
                 f.eye_pass(Some(&t.eye_groups[p]), a, b);
                 f.fold_pass(&t.sets[1 + (1 - p)], &t.eye_groups[p], g == 0);
             }
+        }
+    }
+}
+
+/// Layer c of a seed-layer set holds the light reaching slice c of its pass; the light leaving a
+/// full pass (layer m) reaches every slice of the next one until its own slices multiply in.
+fn seed_by_copies(
+    f: &mut FrameEncoder,
+    m: u32,
+    from: &crate::gpu::targets::LightSet,
+    to: &crate::gpu::targets::LightSet,
+    layers: u32,
+) {
+    for l in 0..layers {
+        f.copy_layer(from, m, to, l);
+    }
+}
+
+/// prefix, one slice per layer, G groups in G + 1 render passes: group 0's light pass, then group
+/// g's eye pass together with group g + 1's light pass into the other set (which group g's eye
+/// pass does not read), then the last group's eye pass.
+fn encode_fused(f: &mut FrameEncoder, m: u32, groups: &[(u32, u32)], t: &ShadowTargets) {
+    let format = t.layout.format;
+    let Some(&first) = groups.first() else {
+        return;
+    };
+    f.light_pass(
+        &t.sets[0],
+        format,
+        &t.light_groups[0],
+        true,
+        false,
+        Some(first),
+    );
+    for (g, &eye) in groups.iter().enumerate() {
+        let p = g % 2;
+        match groups.get(g + 1) {
+            Some(&light) => {
+                seed_by_copies(f, m, &t.sets[p], &t.sets[1 - p], t.layout.layers);
+                // Both draws bind set p alone: light_groups[1 - p] and eye_groups[p] read it.
+                f.fused_pass(
+                    &t.eye_groups[p],
+                    eye,
+                    &t.sets[1 - p],
+                    format,
+                    &t.light_groups[1 - p],
+                    light,
+                );
+            }
+            None => f.eye_pass(Some(&t.eye_groups[p]), eye.0, eye.1),
         }
     }
 }
