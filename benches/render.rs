@@ -31,7 +31,7 @@ fn main() {
         &[true],
         slices,
         &[4, 8, 16],
-        ShadowEstimator::Midpoint,
+        &[ShadowEstimator::Midpoint],
     );
     let opts = BenchOptions {
         frames: if quick { 1 } else { 7 },

@@ -30,10 +30,26 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
         &[true, false],
         &[16, 32],
         &[2, 4],
-        ShadowEstimator::Midpoint,
+        &[ShadowEstimator::Midpoint],
     );
     // Per slice count: shadows on: half-angle 1 + mspp 2x2 + floor 2 = 7; off: + view-aligned = 8.
     assert_eq!(c.len(), 2 * (7 + 8));
+    // A second estimator adds a line per shadowed MSPP series only.
+    let two = bench::configs(
+        &[Method::HalfAngle, Method::Mspp, Method::Floor],
+        &[MsppVariant::Prefix],
+        &[true, false],
+        &[16],
+        &[2, 4],
+        &[ShadowEstimator::Midpoint, ShadowEstimator::Plain],
+    );
+    let plain: Vec<_> = two
+        .iter()
+        .filter(|x| x.estimator == ShadowEstimator::Plain)
+        .collect();
+    assert_eq!(plain.len(), 2);
+    assert!(plain.iter().all(|x| x.method == Method::Mspp && x.shadows));
+    assert_eq!(two.len(), (1 + 2 + 2 + 2) + (1 + 2 + 2));
     assert!(!c
         .iter()
         .any(|x| x.method == Method::ViewAligned && x.shadows));
@@ -50,6 +66,7 @@ fn csv_rows_round_trip_with_the_exact_header() {
         "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db"
     );
     let row = BenchRow {
+        estimator: ShadowEstimator::Midpoint,
         method: "mspp-paper".into(),
         shadows: true,
         slices: 64,
@@ -85,7 +102,22 @@ fn csv_rows_round_trip_with_the_exact_header() {
         std::fs::read_to_string(&p).unwrap().lines().next(),
         Some(CSV_HEADER)
     );
-    assert_eq!(bench::read_csv(&p).unwrap(), vec![row, none]);
+    assert_eq!(
+        bench::read_csv(&p).unwrap(),
+        vec![row.clone(), none.clone()]
+    );
+    // A second estimator's rows go beside, under the same header, and come back as its own.
+    let plain = BenchRow {
+        estimator: ShadowEstimator::Plain,
+        ..row.clone()
+    };
+    let both = [row.clone(), plain.clone()];
+    let written = bench::write_csvs(&p, &both, ShadowEstimator::Midpoint).unwrap();
+    assert_eq!(written, vec![p.clone(), dir.join("b-plain.csv")]);
+    assert_eq!(bench::read_csv(&p).unwrap(), vec![row.clone()]);
+    let est = [ShadowEstimator::Midpoint, ShadowEstimator::Plain];
+    assert_eq!(bench::read_csvs(&p, &est).unwrap(), both.to_vec());
+    assert_ne!(row.series(), plain.series(), "one chart line per estimator");
 }
 
 #[test]
@@ -102,7 +134,7 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
         &[true],
         &[40],
         &[4],
-        ShadowEstimator::Midpoint,
+        &[ShadowEstimator::Midpoint],
     );
     let dir = std::env::temp_dir().join(format!("mspp-truth-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -173,7 +205,14 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
     let g = drawn.div_ceil(4);
     let find = |m: &str| rows.iter().find(|x| x.method == m).unwrap().passes;
     assert_eq!(find("half-angle"), 2 * drawn);
-    assert_eq!(find("mspp"), 2 * g);
+    // The sphere's light buffer is about the image's size: eye and light passes share.
+    let prefix = configs.iter().find(|c| c.label() == "mspp").unwrap();
+    assert!(
+        r.render(&Scene::default(), &prefix.settings())
+            .unwrap()
+            .fused
+    );
+    assert_eq!(find("mspp"), g + 1);
     assert_eq!(find("mspp-paper"), 3 * g);
 }
 
@@ -187,6 +226,7 @@ fn tables_and_charts_come_out_of_rows() {
     ] {
         for &n in &[32u32, 64, 128, 256, 512] {
             rows.push(BenchRow {
+                estimator: ShadowEstimator::Midpoint,
                 method: method.into(),
                 shadows: true,
                 slices: n,

@@ -49,9 +49,11 @@ impl BenchConfig {
     }
 }
 
-/// One timed configuration: a CSV row.
+/// One timed configuration: a CSV row. The shadow estimator is no column of the fixed
+/// header: rows of a second estimator go to a CSV of their own ([`write_csvs`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchRow {
+    pub estimator: ShadowEstimator,
     pub method: String,
     pub shadows: bool,
     pub slices: u32,
@@ -103,6 +105,7 @@ impl BenchRow {
         }
         let n = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
         Ok(BenchRow {
+            estimator: ShadowEstimator::Midpoint,
             method: f[0].to_string(),
             shadows: f[1] == "on",
             slices: n(2)? as u32,
@@ -120,13 +123,75 @@ impl BenchRow {
         })
     }
 
-    /// The series a row belongs to in charts: method and slices per pass.
+    /// The series a row belongs to in charts: method and slices per pass, and the shadow
+    /// estimator where it is not the default.
     pub fn series(&self) -> String {
-        match self.method.as_str() {
+        let s = match self.method.as_str() {
             "mspp" | "mspp-paper" | "floor" => format!("{} m={}", self.method, self.spp),
             m => m.to_string(),
+        };
+        if self.shadows && self.estimator != ShadowEstimator::Midpoint {
+            format!("{s} ({})", self.estimator.name())
+        } else {
+            s
         }
     }
+}
+
+/// Where the rows of a further shadow estimator go: `NAME-ESTIMATOR.csv` beside `path`.
+pub fn estimator_csv(path: &Path, e: ShadowEstimator) -> PathBuf {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bench");
+    path.with_file_name(format!("{stem}-{}.csv", e.name()))
+}
+
+/// Writes the rows of `primary` (and every unshadowed row) to `path`, those of each other
+/// estimator to [`estimator_csv`]; returns the files written.
+pub fn write_csvs(
+    path: &Path,
+    rows: &[BenchRow],
+    primary: ShadowEstimator,
+) -> Result<Vec<PathBuf>> {
+    let mut by: Vec<(ShadowEstimator, Vec<BenchRow>)> = vec![(primary, Vec::new())];
+    for r in rows {
+        let e = if r.shadows { r.estimator } else { primary };
+        match by.iter_mut().find(|(k, _)| *k == e) {
+            Some((_, v)) => v.push(r.clone()),
+            None => by.push((e, vec![r.clone()])),
+        }
+    }
+    let mut out = Vec::new();
+    for (e, rs) in by {
+        let p = if e == primary {
+            path.to_path_buf()
+        } else {
+            estimator_csv(path, e)
+        };
+        write_csv(&p, &rs)?;
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// [`read_csv`] of `path` (rows of `estimators[0]`) and of the CSVs of the other estimators
+/// beside it, where they exist.
+pub fn read_csvs(path: &Path, estimators: &[ShadowEstimator]) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    for (i, &e) in estimators.iter().enumerate() {
+        let p = if i == 0 {
+            path.to_path_buf()
+        } else {
+            estimator_csv(path, e)
+        };
+        if i > 0 && !p.exists() {
+            continue;
+        }
+        rows.extend(
+            read_csv(&p)?
+                .into_iter()
+                .map(|r| BenchRow { estimator: e, ..r }),
+        );
+    }
+    Ok(rows)
 }
 
 pub fn write_csv(path: &Path, rows: &[BenchRow]) -> Result<()> {
@@ -158,15 +223,20 @@ pub fn read_csv(path: &Path) -> Result<Vec<BenchRow>> {
 }
 
 /// The cross product of the lists, less what cannot run: view-aligned has no shadows, slices
-/// per pass apply to MSPP and the floor only, the MSPP variants to MSPP only.
+/// per pass apply to MSPP and the floor only, the MSPP variants to MSPP only, and shadow
+/// estimators beyond the first to shadowed MSPP only (one chart line each).
 pub fn configs(
     methods: &[Method],
     variants: &[MsppVariant],
     shadows: &[bool],
     slices: &[u32],
     spps: &[u32],
-    estimator: ShadowEstimator,
+    estimators: &[ShadowEstimator],
 ) -> Vec<BenchConfig> {
+    let first = estimators
+        .first()
+        .copied()
+        .unwrap_or(ShadowEstimator::Midpoint);
     let mut out = Vec::new();
     for &sh in shadows {
         for &n in slices {
@@ -179,16 +249,24 @@ pub fn configs(
                     Method::Floor => (&[MsppVariant::Prefix], spps),
                     _ => (&[MsppVariant::Prefix], &[1]),
                 };
+                let es: &[ShadowEstimator] =
+                    if method == Method::Mspp && sh && !estimators.is_empty() {
+                        estimators
+                    } else {
+                        &[first]
+                    };
                 for &variant in vs {
                     for &spp in ms {
-                        out.push(BenchConfig {
-                            method,
-                            variant,
-                            shadows: sh,
-                            slices: n,
-                            spp,
-                            estimator,
-                        });
+                        for &estimator in es {
+                            out.push(BenchConfig {
+                                method,
+                                variant,
+                                shadows: sh,
+                                slices: n,
+                                spp,
+                                estimator,
+                            });
+                        }
                     }
                 }
             }
@@ -269,9 +347,9 @@ pub fn cached_truth(
     Ok(img)
 }
 
-/// Times every configuration with the queue drained after each frame. The wall clock (default)
-/// counts pass and submission overhead as a user sees it; GPU timestamps count only the GPU's
-/// share. The frames are spread over `rounds` sweeps through all configurations, each sweep
+/// Times every configuration with the queue drained after each frame: GPU timestamps (the
+/// issue's measure, where the adapter has them) from the first pass's start to the last pass's
+/// end, or the wall clock, which also counts encoding and submitting the passes on the CPU. The frames are spread over `rounds` sweeps through all configurations, each sweep
 /// starting a configuration with one untimed frame (it may rebuild targets): on a shared, noisy
 /// machine, drift then falls on every configuration alike instead of on whichever ran during it.
 pub fn run(
@@ -336,6 +414,7 @@ pub fn run(
             None
         };
         rows.push(BenchRow {
+            estimator: c.estimator,
             method: c.label().to_string(),
             shadows: c.shadows,
             slices: st.slices,

@@ -442,19 +442,33 @@ fn poll_workers(r: &mut Running) -> Result<()> {
                     difference(&r.egui_ctx, "difference to the ground truth", &img, &truth);
                 r.app.truth_psnr = Some(p);
                 r.diff = Some(tex);
-                let ci = egui::ColorImage::from_rgb(
-                    [truth.width() as usize, truth.height() as usize],
-                    truth.as_raw(),
-                );
-                r.truth_image = Some(r.egui_ctx.load_texture(
-                    "ground truth",
-                    ci,
-                    egui::TextureOptions::LINEAR,
-                ));
+                let rgb = image::DynamicImage::ImageRgb8(truth);
+                r.truth_image = Some(to_texture(&r.egui_ctx, "ground truth", &rgb, true));
             }
         }
     }
     Ok(())
+}
+
+/// An image as a texture egui can show; `smooth`: filtered when scaled (pictures), else nearest
+/// (differences, whose pixels should stay visible).
+fn to_texture(
+    ctx: &egui::Context,
+    name: &str,
+    img: &image::DynamicImage,
+    smooth: bool,
+) -> egui::TextureHandle {
+    let rgba = img.to_rgba8();
+    let ci = egui::ColorImage::from_rgba_unmultiplied(
+        [rgba.width() as usize, rgba.height() as usize],
+        rgba.as_raw(),
+    );
+    let opts = if smooth {
+        egui::TextureOptions::LINEAR
+    } else {
+        egui::TextureOptions::NEAREST
+    };
+    ctx.load_texture(name, ci, opts)
 }
 
 /// PSNR of two pictures and their difference (x8) as a texture to show.
@@ -464,12 +478,8 @@ fn difference(
     a: &image::RgbImage,
     b: &image::RgbImage,
 ) -> (f64, egui::TextureHandle) {
-    let d = mspp::metrics::diff_image(a, b, 8.0);
-    let ci = egui::ColorImage::from_rgb([d.width() as usize, d.height() as usize], d.as_raw());
-    (
-        mspp::metrics::psnr(a, b),
-        ctx.load_texture(name, ci, egui::TextureOptions::NEAREST),
-    )
+    let d = image::DynamicImage::ImageRgb8(mspp::metrics::diff_image(a, b, 8.0));
+    (mspp::metrics::psnr(a, b), to_texture(ctx, name, &d, false))
 }
 
 fn start_truth(r: &mut Running) {
@@ -572,15 +582,8 @@ fn frame(r: &mut Running) -> Result<()> {
         r.attenuation = None;
         if r.app.show_attenuation {
             if let Some(att) = r.renderer.read_attenuation()? {
-                let ci = egui::ColorImage::from_gray(
-                    [att.width() as usize, att.height() as usize],
-                    att.as_raw(),
-                );
-                r.attenuation = Some(r.egui_ctx.load_texture(
-                    "attenuation",
-                    ci,
-                    egui::TextureOptions::LINEAR,
-                ));
+                let gray = image::DynamicImage::ImageLuma8(att);
+                r.attenuation = Some(to_texture(&r.egui_ctx, "attenuation", &gray, true));
             }
         }
     }

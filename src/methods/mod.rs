@@ -82,6 +82,15 @@ pub enum ShadowEstimator {
     Midpoint,
 }
 
+impl ShadowEstimator {
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowEstimator::Plain => "plain",
+            ShadowEstimator::Midpoint => "midpoint",
+        }
+    }
+}
+
 impl std::str::FromStr for ShadowEstimator {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
