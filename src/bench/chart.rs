@@ -74,6 +74,7 @@ pub fn line_chart(
             let mut chart = $chart;
             chart
                 .configure_mesh()
+                .x_label_formatter(&|x: &f64| tick(*x))
                 .x_desc(x_label)
                 .y_desc(y_label)
                 .label_style(("sans-serif", 15))
@@ -128,6 +129,15 @@ pub fn line_chart(
     }
     root.present().map_err(|e| err(path, e))?;
     Ok(())
+}
+
+/// Axis numbers without digits that say nothing (log axes crowd "90.0100.0" otherwise).
+fn tick(x: f64) -> String {
+    match x.abs() {
+        a if a >= 10.0 || a == 0.0 => format!("{x:.0}"),
+        a if a >= 1.0 => format!("{x:.1}"),
+        _ => format!("{x:.2}"),
+    }
 }
 
 /// Points no other point beats in both time (lower) and PSNR (higher), by time.

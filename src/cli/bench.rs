@@ -24,7 +24,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "16,32,64,128,256,512")]
     pub slices: String,
     /// Slices per pass for MSPP (and the floor).
-    #[arg(long, default_value = "2,3,4,5,6,8,16")]
+    #[arg(long, default_value = "2,3,4,5,6,7,8,16")]
     pub spp: String,
     #[arg(long, default_value = "view-aligned,half-angle,mspp,floor")]
     pub methods: String,
