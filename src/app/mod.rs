@@ -403,8 +403,13 @@ impl AppState {
                 )),
             };
             ui.label(format!(
-                "slices {} ({} drawn) · spp {} · passes {} · draws {}",
-                s.slices, s.drawn_slices, s.spp, s.passes, s.draw_calls
+                "slices {} ({} drawn) · spp {} · passes {}{} · draws {}",
+                s.slices,
+                s.drawn_slices,
+                s.spp,
+                s.passes,
+                if s.fused { " (eye+light shared)" } else { "" },
+                s.draw_calls
             ));
             ui.label(format!(
                 "GPU memory: {:.1} MiB",

@@ -129,7 +129,15 @@ pub fn run(a: &RenderArgs) -> Result<()> {
                 "back-to-front"
             }
         );
-        println!("passes: {}  draw calls: {}", stats.passes, stats.draw_calls);
+        let shared = if stats.fused {
+            "  (eye and light passes share render passes)"
+        } else {
+            ""
+        };
+        println!(
+            "passes: {}  draw calls: {}{shared}",
+            stats.passes, stats.draw_calls
+        );
         if let Some(ms) = stats.gpu_ms {
             println!("gpu time: {ms:.2} ms (timestamps, first pass to last)");
         }
