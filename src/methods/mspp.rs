@@ -46,19 +46,25 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
                 f.eye_pass(Some(&t.eye_groups[p]), a, b);
             }
             MsppVariant::Paper => {
-                f.light_pass(
-                    &t.sets[0],
-                    format,
-                    &t.light_groups[0],
-                    true,
-                    false,
-                    Some((a, b)),
-                );
+                fresh_light_pass(f, t, (a, b));
                 f.eye_pass(Some(&t.eye_groups[p]), a, b);
                 f.fold_pass(&t.sets[1 + (1 - p)], &t.eye_groups[p], g == 0);
             }
         }
     }
+}
+
+/// Slices `a..b` into set 0, cleared to full light first (nothing carried in).
+fn fresh_light_pass(f: &mut FrameEncoder, t: &ShadowTargets, (a, b): (u32, u32)) {
+    let format = t.layout.format;
+    f.light_pass(
+        &t.sets[0],
+        format,
+        &t.light_groups[0],
+        true,
+        false,
+        Some((a, b)),
+    );
 }
 
 /// Layer c of a seed-layer set holds the light reaching slice c of its pass; the light leaving a
@@ -83,14 +89,7 @@ fn encode_fused(f: &mut FrameEncoder, m: u32, groups: &[(u32, u32)], t: &ShadowT
     let Some(&first) = groups.first() else {
         return;
     };
-    f.light_pass(
-        &t.sets[0],
-        format,
-        &t.light_groups[0],
-        true,
-        false,
-        Some(first),
-    );
+    fresh_light_pass(f, t, first);
     for (g, &eye) in groups.iter().enumerate() {
         let p = g % 2;
         match groups.get(g + 1) {
@@ -118,14 +117,7 @@ pub fn encode_floor(f: &mut FrameEncoder, shadows: Option<&ShadowTargets>) {
     match shadows {
         None => f.eye_pass(None, 0, n),
         Some(t) => {
-            f.light_pass(
-                &t.sets[0],
-                t.layout.format,
-                &t.light_groups[0],
-                true,
-                false,
-                Some((0, n)),
-            );
+            fresh_light_pass(f, t, (0, n));
             f.eye_pass(Some(&t.eye_groups[0]), 0, n);
         }
     }
