@@ -63,6 +63,7 @@ pub struct Renderer {
     display_group: Option<wgpu::BindGroup>,
     /// GPU timestamps of each frame's first and last pass, when asked for and supported.
     timer: Option<GpuTimer>,
+    shadow_rebuilds: u64,
 }
 
 /// Two timestamps per frame and the buffers that bring them back.
@@ -167,6 +168,7 @@ impl Renderer {
             display_uniforms,
             display_group: None,
             timer: None,
+            shadow_rebuilds: 0,
         })
     }
 
@@ -452,11 +454,16 @@ impl Renderer {
             fused = s.method == Method::Mspp
                 && seed_layer
                 && targets::fuse_passes(image, size, m, fits);
-            let mut canvas = size;
+            // Room for a few texels more than this frame needs: the footprint changes with the
+            // light's direction, and the textures are kept while they hold it (below).
+            let mut canvas = size.map(|x| {
+                x.next_multiple_of(16)
+                    .min(self.ctx.limits.max_texture_dimension_2d)
+            });
             if fused {
                 // The eye buffer only grows here (back to the image size on resize), so a light
                 // orbit does not reallocate it frame after frame.
-                canvas = [0, 1].map(|i| self.eye.canvas[i].max(size[i]));
+                canvas = [0, 1].map(|i| self.eye.canvas[i].max(canvas[i]));
                 if canvas != self.eye.canvas {
                     self.eye = EyeTarget::with_canvas(&self.ctx, image[0], image[1], canvas);
                     self.display_group = None;
@@ -477,13 +484,31 @@ impl Renderer {
                 size,
                 canvas,
             };
-            if self.shadows.as_ref().map(|t| t.layout) != Some(layout) {
-                self.shadows = Some(ShadowTargets::new(
-                    &self.ctx,
-                    &self.pipelines.light_layout,
-                    &self.no_light_group,
-                    layout,
-                ));
+            // Kept while they hold this frame's light buffer and are not 4 times too large, so
+            // orbiting the light does not reallocate them frame after frame.
+            let area = |c: [u32; 2]| c[0] as u64 * c[1] as u64;
+            let kept = self.shadows.as_mut().filter(|t| {
+                let o = t.layout;
+                let same = ShadowLayout {
+                    size: o.size,
+                    canvas: o.canvas,
+                    ..layout
+                } == o;
+                let holds = (0..2).all(|i| o.canvas[i] >= canvas[i]);
+                let shared = !fused || o.canvas == canvas;
+                same && holds && shared && area(o.canvas) <= 4 * area(canvas)
+            });
+            match kept {
+                Some(t) => t.layout.size = size,
+                None => {
+                    self.shadows = Some(ShadowTargets::new(
+                        &self.ctx,
+                        &self.pipelines.light_layout,
+                        &self.no_light_group,
+                        layout,
+                    ));
+                    self.shadow_rebuilds += 1;
+                }
             }
         }
 
@@ -707,6 +732,12 @@ impl Renderer {
             self.ctx.queue.submit([enc.finish()]);
             Ok(())
         })
+    }
+
+    /// How often the light textures were allocated (layout changes, or a light footprint that
+    /// outgrew them).
+    pub fn shadow_target_rebuilds(&self) -> u64 {
+        self.shadow_rebuilds
     }
 
     pub fn geometry_rebuilds(&self) -> u64 {

@@ -429,3 +429,51 @@ fn light_precision_is_chosen_by_measured_error() {
         "f32 {p32:.2}, f16 {p16:.2}, unorm8 {p8:.2}"
     );
 }
+
+/// The light's footprint, and so the light buffer's size, changes as the light orbits; the light
+/// textures must be kept (not reallocated frame after frame) and still give the picture a fresh
+/// renderer gives.
+#[test]
+fn orbiting_the_light_keeps_its_textures() {
+    let Some(ctx) = gpu() else { return };
+    let vol = blobs();
+    let tf = TransferFunction::default_for(&vol.name);
+    let lit = |az: f64| Scene {
+        light: Light {
+            azimuth: az,
+            elevation: 45.0,
+        },
+        ..scene(true)
+    };
+    for s in [
+        has(64),
+        mspp(64, 4, MsppVariant::Prefix),
+        mspp(64, 4, MsppVariant::Paper),
+        mspp(64, 16, MsppVariant::Prefix),
+    ] {
+        let mut r = mspp::Renderer::new(ctx.clone(), SIZE.0, SIZE.1).unwrap();
+        r.set_volume(&vol).unwrap();
+        r.set_transfer_function(&tf);
+        let mut sizes = std::collections::BTreeSet::new();
+        let azs: Vec<f64> = (0..12).map(|i| 100.0 + 4.0 * i as f64).collect();
+        for &az in &azs {
+            sizes.insert(r.render(&lit(az), &s).unwrap().light_size.unwrap());
+        }
+        let what = format!("{:?} {:?} m={}", s.method, s.variant, s.spp);
+        assert!(
+            sizes.len() >= 3,
+            "{what}: the orbit changes the light size: {sizes:?}"
+        );
+        assert!(
+            r.shadow_target_rebuilds() <= 3,
+            "{what}: {} allocations for {} light sizes",
+            r.shadow_target_rebuilds(),
+            sizes.len()
+        );
+        let last = lit(*azs.last().unwrap());
+        let kept = r.read_rgb8().unwrap();
+        let (fresh, _) = render(&ctx, &vol, &tf, &last, &s);
+        let d = max_diff(&kept, &fresh);
+        assert!(d <= 1, "{what}: {d} levels from a fresh renderer");
+    }
+}
