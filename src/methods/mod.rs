@@ -53,7 +53,8 @@ impl std::str::FromStr for Method {
 /// How MSPP carries light through a pass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MsppVariant {
-    /// Running products in the light pass: an eye fragment reads one texel; 2 passes per group.
+    /// Running products in the light pass: an eye fragment reads one texel; 2 passes per group,
+    /// or 1 where a group's eye pass shares a render pass with the next group's light pass.
     Prefix,
     /// Algorithm 2 as written: per-slice light buffers, an attenuation buffer and a fold pass;
     /// 3 passes per group, and slice j's eye fragment reads j + 1 texels.
