@@ -259,9 +259,13 @@ fn stable_across_the_half_angle_axis_flip() {
     let (before, after) = (flip_scene(0.02), flip_scene(-0.02));
     let tb = reference("flip+", &vol, &tf, &before);
     let ta = reference("flip-", &vol, &tf, &after);
+    let (hb, _) = render(&ctx, &vol, &tf, &before, &has(512));
+    let (ha, _) = render(&ctx, &vol, &tf, &after, &has(512));
     for s in [
         has(512),
+        // m = 8 draws eye and light passes apart, m = 6 shares them: both blend orders each.
         mspp(512, 8, MsppVariant::Prefix),
+        mspp(512, 6, MsppVariant::Prefix),
         mspp(512, 4, MsppVariant::Paper),
     ] {
         let (ib, sb) = render(&ctx, &vol, &tf, &before, &s);
@@ -270,6 +274,17 @@ fn stable_across_the_half_angle_axis_flip() {
             sb.front_to_back && !sa.front_to_back,
             "the blend order must flip"
         );
+        let shares = s.method == Method::Mspp && s.variant == MsppVariant::Prefix && s.spp <= 7;
+        assert!(sb.fused == shares && sa.fused == shares, "m={}", s.spp);
+        for (img, base, side) in [(&ib, &hb, "+0.02"), (&ia, &ha, "-0.02")] {
+            let d = max_diff(img, base);
+            assert!(
+                d <= SAME_MODEL_MAX_DIFF,
+                "{:?} m={} at {side}: {d} levels from half-angle",
+                s.variant,
+                s.spp
+            );
+        }
         let (pb, pa, pab) = (psnr(&ib, &tb), psnr(&ia, &ta), psnr(&ia, &ib));
         eprintln!(
             "{:?} flip: +0.02 {pb:.2} dB, -0.02 {pa:.2} dB, between {pab:.2} dB",
