@@ -138,13 +138,13 @@ impl<'a> FrameEncoder<'a> {
     pub fn light_pass(
         &mut self,
         target: &LightSet,
-        format: wgpu::TextureFormat,
         group: &wgpu::BindGroup,
         clear: bool,
         seed: bool,
         slices: Option<(u32, u32)>,
     ) {
         let k = target.attachments.len() as u32;
+        let format = target.texture.format();
         let draw_pipe = self
             .pipelines
             .light(self.ctx, k, format, false, None)
@@ -200,11 +200,11 @@ impl<'a> FrameEncoder<'a> {
         eye_group: &wgpu::BindGroup,
         eye: (u32, u32),
         target: &LightSet,
-        format: wgpu::TextureFormat,
         light_group: &wgpu::BindGroup,
         light: (u32, u32),
     ) {
         let k = target.attachments.len() as u32;
+        let format = target.texture.format();
         let eye_format = self.eye.format;
         let eye_pipe = self
             .pipelines

@@ -18,14 +18,7 @@ pub fn encode(f: &mut FrameEncoder, shadows: Option<&ShadowTargets>) {
                 // Slice 0 sees full light (the shader knows), so the buffer's clear rides on
                 // the first light pass instead of costing a pass of its own.
                 f.eye_pass(Some(&t.eye_groups[0]), k, k + 1);
-                f.light_pass(
-                    light,
-                    t.layout.format,
-                    &t.light_groups[0],
-                    k == 0,
-                    false,
-                    Some((k, k + 1)),
-                );
+                f.light_pass(light, &t.light_groups[0], k == 0, false, Some((k, k + 1)));
             }
         }
     }

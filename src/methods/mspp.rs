@@ -19,7 +19,6 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
         }
         return;
     };
-    let format = t.layout.format;
     if variant == MsppVariant::Prefix && t.layout.fused {
         return encode_fused(f, m, &groups, t);
     }
@@ -32,12 +31,11 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
                 // the draw (a channel cannot be copied alone).
                 let copy = g > 0 && t.layout.seed_layer;
                 if copy {
-                    seed_by_copies(f, m, &t.sets[1 - p], &t.sets[p], t.layout.layers);
+                    seed_by_copies(f, m, t, 1 - p, p);
                 }
                 let seed_draw = g > 0 && !copy;
                 f.light_pass(
                     &t.sets[p],
-                    format,
                     &t.light_groups[p],
                     !copy,
                     seed_draw,
@@ -56,28 +54,15 @@ pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Optio
 
 /// Slices `a..b` into set 0, cleared to full light first (nothing carried in).
 fn fresh_light_pass(f: &mut FrameEncoder, t: &ShadowTargets, (a, b): (u32, u32)) {
-    let format = t.layout.format;
-    f.light_pass(
-        &t.sets[0],
-        format,
-        &t.light_groups[0],
-        true,
-        false,
-        Some((a, b)),
-    );
+    f.light_pass(&t.sets[0], &t.light_groups[0], true, false, Some((a, b)));
 }
 
 /// Layer c of a seed-layer set holds the light reaching slice c of its pass; the light leaving a
 /// full pass (layer m) reaches every slice of the next one until its own slices multiply in.
-fn seed_by_copies(
-    f: &mut FrameEncoder,
-    m: u32,
-    from: &crate::gpu::targets::LightSet,
-    to: &crate::gpu::targets::LightSet,
-    layers: u32,
-) {
-    for l in 0..layers {
-        f.copy_layer(from, m, to, l);
+/// Seeds set `to` from set `from`.
+fn seed_by_copies(f: &mut FrameEncoder, m: u32, t: &ShadowTargets, from: usize, to: usize) {
+    for l in 0..t.layout.layers {
+        f.copy_layer(&t.sets[from], m, &t.sets[to], l);
     }
 }
 
@@ -85,7 +70,6 @@ fn seed_by_copies(
 /// g's eye pass together with group g + 1's light pass into the other set (which group g's eye
 /// pass does not read), then the last group's eye pass.
 fn encode_fused(f: &mut FrameEncoder, m: u32, groups: &[(u32, u32)], t: &ShadowTargets) {
-    let format = t.layout.format;
     let Some(&first) = groups.first() else {
         return;
     };
@@ -94,13 +78,12 @@ fn encode_fused(f: &mut FrameEncoder, m: u32, groups: &[(u32, u32)], t: &ShadowT
         let p = g % 2;
         match groups.get(g + 1) {
             Some(&light) => {
-                seed_by_copies(f, m, &t.sets[p], &t.sets[1 - p], t.layout.layers);
+                seed_by_copies(f, m, t, p, 1 - p);
                 // Both draws bind set p alone: light_groups[1 - p] and eye_groups[p] read it.
                 f.fused_pass(
                     &t.eye_groups[p],
                     eye,
                     &t.sets[1 - p],
-                    format,
                     &t.light_groups[1 - p],
                     light,
                 );
