@@ -138,10 +138,15 @@ impl BenchRow {
     }
 }
 
+/// `STEM-SUFFIX.EXT` beside `path` (further CSVs and charts of one run).
+pub fn beside(path: &Path, suffix: &str, ext: &str) -> PathBuf {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bench");
+    path.with_file_name(format!("{stem}-{suffix}.{ext}"))
+}
+
 /// Where the rows of a further shadow estimator go: `NAME-ESTIMATOR.csv` beside `path`.
 pub fn estimator_csv(path: &Path, e: ShadowEstimator) -> PathBuf {
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bench");
-    path.with_file_name(format!("{stem}-{}.csv", e.name()))
+    beside(path, e.name(), "csv")
 }
 
 /// Writes the rows of `primary` (and every unshadowed row) to `path`, those of each other

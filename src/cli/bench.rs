@@ -78,11 +78,6 @@ fn list<T>(s: &str, f: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
     s.split(',').map(|x| f(x.trim())).collect()
 }
 
-fn sibling(p: &Path, suffix: &str) -> PathBuf {
-    let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("chart");
-    p.with_file_name(format!("{stem}-{suffix}.png"))
-}
-
 pub fn run(a: &BenchArgs) -> Result<()> {
     let (w, h) = parse_size(&a.size)?;
     let methods = list(&a.methods, |s| Ok(s.parse::<Method>()?))?;
@@ -168,9 +163,19 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if let Some(p) = &a.chart {
         for sh in shadows.iter().copied() {
             let tag = if sh { "shadows" } else { "noshadows" };
-            chart::speed_vs_accuracy(&rows, sh, &sibling(p, tag), &device)?;
-            chart::time_vs_slices(&rows, sh, &sibling(p, &format!("time-{tag}")), &device)?;
-            chart::memory_vs_slices(&rows, sh, &sibling(p, &format!("memory-{tag}")), &device)?;
+            chart::speed_vs_accuracy(&rows, sh, &bench::beside(p, tag, "png"), &device)?;
+            chart::time_vs_slices(
+                &rows,
+                sh,
+                &bench::beside(p, &format!("time-{tag}"), "png"),
+                &device,
+            )?;
+            chart::memory_vs_slices(
+                &rows,
+                sh,
+                &bench::beside(p, &format!("memory-{tag}"), "png"),
+                &device,
+            )?;
         }
         chart::speed_vs_accuracy(&rows, shadows[0], p, &device)?;
         eprintln!("wrote {} and its siblings", p.display());
