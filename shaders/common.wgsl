@@ -30,11 +30,13 @@ const MODE_PREFIX: u32 = 1u;
 const MODE_PAPER: u32 = 2u;
 const ALPHA_MAX: f32 = 0.999;
 
+// Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
+// the samplers), group 2 holds the light buffers a pass reads.
 @group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var volume_tex: texture_3d<f32>;
-@group(0) @binding(2) var volume_sampler: sampler;
-@group(0) @binding(3) var tf_table: texture_1d<f32>;
-@group(0) @binding(4) var light_sampler: sampler;
+@group(1) @binding(0) var volume_tex: texture_3d<f32>;
+@group(1) @binding(1) var volume_sampler: sampler;
+@group(1) @binding(2) var tf_table: texture_1d<f32>;
+@group(1) @binding(3) var light_sampler: sampler;
 
 struct SliceVertex {
     @location(0) pos: vec3<f32>,

@@ -4,8 +4,8 @@
 // The light buffers this pass reads. half-angle: `cur` is the one light buffer. prefix: `cur`
 // holds this pass's running products, `prev` the previous pass's. paper: `cur` holds this pass's
 // per-slice transmittances, `prev` the attenuation of all earlier passes.
-@group(1) @binding(0) var cur: texture_2d_array<f32>;
-@group(1) @binding(1) var prev: texture_2d_array<f32>;
+@group(2) @binding(0) var cur: texture_2d_array<f32>;
+@group(2) @binding(1) var prev: texture_2d_array<f32>;
 
 @vertex
 fn vs_eye(v: SliceVertex) -> SliceFragment {

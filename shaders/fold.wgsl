@@ -2,8 +2,8 @@
 // buffer. Reads `prev` (attenuation so far) and `cur` (per-slice transmittances), writes the
 // other half of the attenuation ping-pong.
 
-@group(1) @binding(0) var cur: texture_2d_array<f32>;
-@group(1) @binding(1) var prev: texture_2d_array<f32>;
+@group(2) @binding(0) var cur: texture_2d_array<f32>;
+@group(2) @binding(1) var prev: texture_2d_array<f32>;
 
 // First pass: the light arrives unattenuated, so no clear pass is needed.
 @fragment

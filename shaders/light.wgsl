@@ -3,7 +3,7 @@
 // Rust appends the `LightOut` struct and the entry points for the pass's attachment count.
 
 // prefix only: the previous pass's running products, to seed this pass's channels.
-@group(1) @binding(0) var seed_src: texture_2d_array<f32>;
+@group(2) @binding(0) var seed_src: texture_2d_array<f32>;
 
 @vertex
 fn vs_light(v: SliceVertex) -> SliceFragment {

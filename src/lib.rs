@@ -1,6 +1,6 @@
 //! mspp: slice-based volume rendering with volume shadows, after Luo, Lin and Zhang's multi-slice-per-pass
 //! (MSPP) algorithm. The pipeline reads like the module list: volume -> GPU texture; camera and
-//! light -> slicer -> slice geometry -> method -> targets -> image.
+//! light -> slicer -> slice geometry -> frame plan (methods) -> passes -> targets -> image.
 
 pub mod app;
 pub mod bench;
@@ -8,6 +8,7 @@ pub mod error;
 pub mod gpu;
 pub mod methods;
 pub mod metrics;
+pub mod plan;
 pub mod reference;
 pub mod renderer;
 pub mod scene;
@@ -19,7 +20,7 @@ pub use error::{Error, Result};
 pub use methods::{
     FrameStats, LightPrecision, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
 };
-pub use renderer::Renderer;
+pub use renderer::{Renderer, Shared, View};
 pub use scene::{Camera, Light, Scene};
 pub use transfer::TransferFunction;
 pub use volume::Volume;

@@ -52,21 +52,6 @@ fn light_module_has_one_output_per_attachment() {
     }
 }
 
-#[test]
-fn eye_and_light_passes_fuse_only_where_the_shared_size_stays_small() {
-    use mspp::gpu::targets::fuse_passes;
-    // The bench's scene: 128x128 image, 121x150 light buffer.
-    assert!(fuse_passes([128, 128], [121, 150], 6, true));
-    // A small volume in a large window: the light textures would grow 21-fold.
-    assert!(!fuse_passes([800, 600], [150, 150], 6, true));
-    // A large volume in a small image: the eye buffer grows instead, at most 4-fold.
-    assert!(fuse_passes([128, 128], [250, 250], 6, true));
-    assert!(!fuse_passes([400, 32], [32, 400], 6, true));
-    // No room for the eye buffer beside the light attachments, or nothing to attach.
-    assert!(!fuse_passes([128, 128], [121, 150], 6, false));
-    assert!(!fuse_passes([128, 128], [121, 150], 0, true));
-}
-
 // ---------------------------------------------------------------- volumes
 
 fn temp_file(name: &str, bytes: &[u8]) -> std::path::PathBuf {

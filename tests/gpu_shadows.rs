@@ -46,6 +46,7 @@ fn mspp_agrees_with_half_angle_for_every_m() {
     for shadows in [true, false] {
         let sc = scene(shadows);
         let (base, _) = render(&ctx, &vol, &tf, &sc, &has(n));
+        assert_shows_something(&base);
         for m in (1..=8).chain([16, 32]) {
             for variant in [MsppVariant::Prefix, MsppVariant::Paper] {
                 let (img, st) = render(&ctx, &vol, &tf, &sc, &mspp(n, m, variant));
@@ -202,6 +203,7 @@ fn shared_passes_with_a_light_buffer_larger_than_the_image() {
         s
     };
     let (base, base_att, _) = draw(&res(has(90)));
+    assert_shows_something(&base);
     for m in [2, 5] {
         let (img, att, st) = draw(&res(mspp(90, m, MsppVariant::Prefix)));
         assert!(st.fused, "m={m}");
@@ -380,7 +382,9 @@ fn survives_degenerate_scenes() {
     for (what, vol, tf, sc, n, m, min_psnr) in cases {
         let truth = reference(what, vol, tf, &sc);
         let (base, _) = render(&ctx, vol, tf, &sc, &has(n));
-        assert_finite_image(&base);
+        if min_psnr != Some(f64::INFINITY) {
+            assert_shows_something(&base);
+        }
         for s in [
             mspp(n, m, MsppVariant::Prefix),
             mspp(n, m, MsppVariant::Paper),
@@ -408,11 +412,11 @@ fn light_precision_is_chosen_by_measured_error() {
         .features
         .contains(wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE);
     assert_eq!(
-        LightPrecision::Auto.resolve(ctx.features),
+        ctx.caps.light_format(LightPrecision::Auto).unwrap(),
         if f32_ok {
-            LightPrecision::Float32
+            mspp::plan::LightFormat::Float32
         } else {
-            LightPrecision::Float16
+            mspp::plan::LightFormat::Float16
         }
     );
     if !f32_ok {

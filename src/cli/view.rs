@@ -189,7 +189,7 @@ impl Viewer {
         let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, Default::default());
         let mut app = AppState::new(
             &vol,
-            renderer.max_spp(LightPrecision::Auto),
+            renderer.max_spp(LightPrecision::Auto)?,
             ctx.adapter_name(),
         );
         app.scene = scene;

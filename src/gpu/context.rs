@@ -3,6 +3,7 @@
 use std::sync::{Arc, Mutex};
 
 use crate::error::{Error, Result};
+use crate::plan::DeviceCaps;
 
 /// Which adapter to prefer when several exist.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,6 +35,8 @@ pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
     pub features: wgpu::Features,
+    /// What the plans of frames may use, read once from `limits` and `features`.
+    pub caps: DeviceCaps,
     /// Errors no scope caught: kept instead of wgpu's default panic, so a bad frame turns
     /// into an `Error` rather than a crash.
     uncaptured: Arc<Mutex<Vec<String>>>,
@@ -96,6 +99,15 @@ impl GpuContext {
             sink.lock().unwrap().push(e.to_string());
         }));
         let info = adapter.get_info();
+        let caps = DeviceCaps {
+            max_color_attachments: limits.max_color_attachments,
+            max_color_attachment_bytes_per_sample: limits.max_color_attachment_bytes_per_sample,
+            max_texture_2d: limits.max_texture_dimension_2d,
+            max_texture_3d: limits.max_texture_dimension_3d,
+            float32_blendable: features.contains(wgpu::Features::FLOAT32_BLENDABLE),
+            float32_filterable: features.contains(wgpu::Features::FLOAT32_FILTERABLE),
+            timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+        };
         Ok(GpuContext {
             instance,
             adapter,
@@ -104,6 +116,7 @@ impl GpuContext {
             info,
             limits,
             features,
+            caps,
             uncaptured,
         })
     }

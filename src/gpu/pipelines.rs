@@ -7,12 +7,7 @@ use crate::gpu::geometry::GpuGeometry;
 use crate::gpu::shaders;
 use crate::gpu::GpuContext;
 
-/// Eye compositing order, Eq. (4) or Eq. (5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum BlendOrder {
-    FrontToBack,
-    BackToFront,
-}
+pub use crate::plan::BlendOrder;
 
 /// The light attachments (count, format) that follow the eye buffer in a render pass shared by an
 /// eye pass and a light pass.
@@ -29,10 +24,14 @@ fn untouched(format: wgpu::TextureFormat) -> Option<wgpu::ColorTargetState> {
 
 /// Every pipeline the renderer draws with, created lazily and kept.
 pub struct Pipelines {
+    /// Group 0: a view's frame uniforms.
     pub frame_layout: wgpu::BindGroupLayout,
+    /// Group 1: the shared volume, TF table and samplers.
+    pub volume_layout: wgpu::BindGroupLayout,
+    /// Group 2: two light-array views.
     pub light_layout: wgpu::BindGroupLayout,
     pub display_layout: wgpu::BindGroupLayout,
-    volume_layout: wgpu::PipelineLayout,
+    slice_layout: wgpu::PipelineLayout,
     display_pipeline_layout: wgpu::PipelineLayout,
     eye_module: wgpu::ShaderModule,
     fold_module: wgpu::ShaderModule,
@@ -126,18 +125,22 @@ const MULTIPLY: wgpu::BlendState = wgpu::BlendState {
 };
 
 impl Pipelines {
-    pub fn new(ctx: &GpuContext, volume_filterable: bool) -> Result<Self> {
+    pub fn new(ctx: &GpuContext) -> Result<Self> {
         ctx.scoped(|| {
             let d = &ctx.device;
             let vs_fs = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
             let frame_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("frame bind group layout"),
+                entries: &[uniform_entry(0, vs_fs)],
+            });
+            // Volumes are R8Unorm, or f32 only where the device filters f32 (else f16).
+            let volume_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("volume bind group layout"),
                 entries: &[
-                    uniform_entry(0, vs_fs),
-                    tex_entry(1, wgpu::TextureViewDimension::D3, volume_filterable),
-                    sampler_entry(2),
-                    tex_entry(3, wgpu::TextureViewDimension::D1, false),
-                    sampler_entry(4),
+                    tex_entry(0, wgpu::TextureViewDimension::D3, true),
+                    sampler_entry(1),
+                    tex_entry(2, wgpu::TextureViewDimension::D1, false),
+                    sampler_entry(3),
                 ],
             });
             let light_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -154,9 +157,13 @@ impl Pipelines {
                     uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
                 ],
             });
-            let volume_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("volume pipeline layout"),
-                bind_group_layouts: &[Some(&frame_layout), Some(&light_layout)],
+            let slice_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("slice pipeline layout"),
+                bind_group_layouts: &[
+                    Some(&frame_layout),
+                    Some(&volume_layout),
+                    Some(&light_layout),
+                ],
                 immediate_size: 0,
             });
             let display_pipeline_layout =
@@ -170,9 +177,10 @@ impl Pipelines {
                 fold_module: module(ctx, "fold.wgsl", shaders::fold_source()),
                 display_module: module(ctx, "display.wgsl", shaders::display_source()),
                 frame_layout,
+                volume_layout,
                 light_layout,
                 display_layout,
-                volume_layout,
+                slice_layout,
                 display_pipeline_layout,
                 light_modules: HashMap::new(),
                 eye: HashMap::new(),
@@ -229,7 +237,7 @@ impl Pipelines {
         format: wgpu::TextureFormat,
         fused: Option<Fused>,
     ) -> &wgpu::RenderPipeline {
-        let (layout, module) = (&self.volume_layout, &self.eye_module);
+        let (layout, module) = (&self.slice_layout, &self.eye_module);
         self.eye.entry((order, format, fused)).or_insert_with(|| {
             let mut t = vec![Some(wgpu::ColorTargetState {
                 format,
@@ -276,7 +284,7 @@ impl Pipelines {
                     shaders::light_source(attachments, fused),
                 )
             });
-        let layout = &self.volume_layout;
+        let layout = &self.slice_layout;
         self.light
             .entry((attachments, format, seed, eye))
             .or_insert_with(|| {
@@ -312,7 +320,7 @@ impl Pipelines {
         first: bool,
         format: wgpu::TextureFormat,
     ) -> &wgpu::RenderPipeline {
-        let (layout, module) = (&self.volume_layout, &self.fold_module);
+        let (layout, module) = (&self.slice_layout, &self.fold_module);
         self.fold.entry((first, format)).or_insert_with(|| {
             let t = [Some(wgpu::ColorTargetState {
                 format,

@@ -11,8 +11,7 @@ pub const LIGHT: &str = include_str!("../../shaders/light.wgsl");
 pub const FOLD: &str = include_str!("../../shaders/fold.wgsl");
 pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
 
-/// Most colour attachments any light pass uses (the WebGPU limit and lavapipe's).
-pub const MAX_LIGHT_ATTACHMENTS: u32 = 8;
+pub use crate::plan::MAX_LIGHT_ATTACHMENTS;
 
 pub fn eye_source() -> String {
     format!("{COMMON}\n{EYE}")

@@ -1,8 +1,8 @@
-//! Render targets: the float eye buffer (rebuilt on resize only), the layered light buffers and
-//! attenuation ping-pong (rebuilt when the shadow layout or light size changes), and readback.
+//! Render targets of one view: the float eye buffer (rebuilt on resize, or grown for shared render
+//! passes) and the light textures of a shadow plan (kept while they serve the next frame's plan).
 
-use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
+use crate::plan::{self, LightFormat, ShadowLayout, ShadowPlan};
 
 /// The eye buffer: premultiplied colour C and opacity A, blended in float, never sRGB. The image
 /// is its `width x height` corner; the texture is larger (`canvas`) only when it shares render
@@ -17,21 +17,17 @@ pub struct EyeTarget {
 }
 
 impl EyeTarget {
-    /// f32 where the adapter can blend it (no drift over a thousand slices), else f16.
-    pub fn format_for(ctx: &GpuContext) -> wgpu::TextureFormat {
-        if ctx.features.contains(wgpu::Features::FLOAT32_BLENDABLE) {
-            wgpu::TextureFormat::Rgba32Float
-        } else {
-            wgpu::TextureFormat::Rgba16Float
-        }
-    }
-
     pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Self {
         Self::with_canvas(ctx, width, height, [width, height])
     }
 
     pub fn with_canvas(ctx: &GpuContext, width: u32, height: u32, canvas: [u32; 2]) -> Self {
-        let format = Self::format_for(ctx);
+        // f32 where the adapter can blend it (no drift over a thousand slices), else f16: the
+        // policy is `DeviceCaps::eye_texel_bytes`.
+        let format = match ctx.caps.eye_texel_bytes() {
+            16 => wgpu::TextureFormat::Rgba32Float,
+            _ => wgpu::TextureFormat::Rgba16Float,
+        };
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("eye buffer"),
             size: wgpu::Extent3d {
@@ -87,6 +83,19 @@ pub fn texel_bytes(f: wgpu::TextureFormat) -> u64 {
     f.block_copy_size(None).unwrap_or(4) as u64
 }
 
+/// The texture format of light buffers of this precision with 1 or 4 channels.
+pub fn light_texture_format(f: LightFormat, channels: u32) -> wgpu::TextureFormat {
+    use wgpu::TextureFormat as F;
+    match (f, channels) {
+        (LightFormat::Unorm8, 1) => F::R8Unorm,
+        (LightFormat::Unorm8, _) => F::Rgba8Unorm,
+        (LightFormat::Float16, 1) => F::R16Float,
+        (LightFormat::Float16, _) => F::Rgba16Float,
+        (LightFormat::Float32, 1) => F::R32Float,
+        (LightFormat::Float32, _) => F::Rgba32Float,
+    }
+}
+
 /// A stack of light buffers: one 2D-array texture, its layers from `first_attached` on the
 /// attachments of the light pass, and all of them one binding of the eye pass.
 pub struct LightSet {
@@ -94,13 +103,13 @@ pub struct LightSet {
     pub attachments: Vec<wgpu::TextureView>,
     pub array: wgpu::TextureView,
     pub bytes: u64,
-    pub texture_label: String,
+    pub label: &'static str,
 }
 
 impl LightSet {
     pub fn new(
         ctx: &GpuContext,
-        label: &str,
+        label: &'static str,
         format: wgpu::TextureFormat,
         size: [u32; 2],
         layers: u32,
@@ -123,7 +132,7 @@ impl LightSet {
                 | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        let layer_views = (first_attached..layers)
+        let attachments = (first_attached..layers)
             .map(|i| {
                 texture.create_view(&wgpu::TextureViewDescriptor {
                     label: Some(&format!("{label} layer {i}")),
@@ -141,146 +150,12 @@ impl LightSet {
         });
         LightSet {
             texture,
-            attachments: layer_views,
+            attachments,
             array,
             bytes: texel_bytes(format) * size[0] as u64 * size[1] as u64 * layers as u64,
-            texture_label: label.to_string(),
+            label,
         }
     }
-}
-
-/// Copies a texture layer to the CPU as tightly packed rows (wgpu wants 256-byte rows).
-pub fn read_texture(
-    ctx: &GpuContext,
-    texture: &wgpu::Texture,
-    layer: u32,
-    width: u32,
-    height: u32,
-) -> Result<Vec<u8>> {
-    let bpp = texel_bytes(texture.format()) as u32;
-    let unpadded = width * bpp;
-    let padded =
-        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: padded as u64 * height as u64,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut enc = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("readback encoder"),
-        });
-    enc.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d {
-                x: 0,
-                y: 0,
-                z: layer,
-            },
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(height),
-            },
-        },
-        wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-    );
-    ctx.queue.submit([enc.finish()]);
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.wait_idle()?;
-    rx.recv()
-        .map_err(|e| Error::Gpu(e.to_string()))?
-        .map_err(|e| Error::Gpu(e.to_string()))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Gpu(e.to_string()))?;
-    let mut out = Vec::with_capacity((unpadded * height) as usize);
-    for row in 0..height as usize {
-        let start = row * padded as usize;
-        out.extend_from_slice(&data[start..start + unpadded as usize]);
-    }
-    drop(data);
-    buffer.unmap();
-    Ok(out)
-}
-
-/// Decodes float texels (f32 or f16, `channels` per texel) to f32.
-pub fn decode_floats(format: wgpu::TextureFormat, bytes: &[u8]) -> Vec<f32> {
-    match format {
-        wgpu::TextureFormat::Rgba32Float | wgpu::TextureFormat::R32Float => {
-            bytemuck::pod_collect_to_vec::<u8, f32>(bytes)
-        }
-        wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::R16Float => {
-            bytemuck::pod_collect_to_vec::<u8, half::f16>(bytes)
-                .into_iter()
-                .map(f32::from)
-                .collect()
-        }
-        wgpu::TextureFormat::R8Unorm | wgpu::TextureFormat::Rgba8Unorm => {
-            bytes.iter().map(|&b| b as f32 / 255.0).collect()
-        }
-        f => panic!("decode_floats: unsupported format {f:?}"),
-    }
-}
-
-/// How the light buffers of a shadowed frame are laid out.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ShadowLayout {
-    /// `uniforms::MODE_*`.
-    pub mode: u32,
-    /// Texture layers per light set.
-    pub layers: u32,
-    /// Light channels per texel: 1, or 4 when slices are packed into RGBA channels.
-    pub channels: u32,
-    /// prefix with one slice per layer: layer c holds the light reaching slice c of the pass,
-    /// so layer 0 (the light entering it, filled by a copy) is no attachment, and an eye pass
-    /// reads only this pass's set.
-    pub seed_layer: bool,
-    /// The eye pass of one group and the light pass of the next share a render pass.
-    pub fused: bool,
-    pub format: wgpu::TextureFormat,
-    /// Light-buffer texels in use, from the origin.
-    pub size: [u32; 2],
-    /// The light textures' size: `size`, or the eye canvas when `fused`.
-    pub canvas: [u32; 2],
-}
-
-/// Whether prefix MSPP puts a group's eye pass and the next group's light pass in one render pass
-/// (half the passes). They must then share a size, so the light textures grow to the eye
-/// buffer's and the eye buffer to theirs: worth it while neither grows more than 4-fold (more
-/// memory to clear and hold than the passes saved are worth where the image is much larger).
-pub fn fuse_passes(image: [u32; 2], light: [u32; 2], light_attachments: u32, fits: bool) -> bool {
-    let area = |s: [u32; 2]| s[0] as u64 * s[1] as u64;
-    let canvas = [image[0].max(light[0]), image[1].max(light[1])];
-    fits && light_attachments >= 1 && area(canvas) <= 4 * area(image).min(area(light))
-}
-
-/// The light-side targets of one layout and the bind groups that read them.
-/// half-angle: `sets = [light]`. prefix: `sets = [A, B]` ping-ponged by pass parity.
-/// paper: `sets = [light buffers, attenuation 0, attenuation 1]`.
-pub struct ShadowTargets {
-    pub layout: ShadowLayout,
-    pub sets: Vec<LightSet>,
-    /// Eye (and fold) bind group for pass parity p.
-    pub eye_groups: Vec<wgpu::BindGroup>,
-    /// Light-pass bind group for pass parity p (never binds the set being drawn into).
-    pub light_groups: Vec<wgpu::BindGroup>,
 }
 
 /// Bind group of two light-array views (`cur`, `prev` in the shaders).
@@ -307,81 +182,97 @@ pub fn light_bind_group(
     })
 }
 
+/// What a set of light textures was made for: equal keys, interchangeable textures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct ShadowKey {
+    layout: ShadowLayout,
+    layers: u32,
+    format: LightFormat,
+}
+
+/// The light textures of a shadow plan and the bind groups that read them. The sets are the
+/// plan's (`ShadowPlan::sets`): half-angle the one light buffer; prefix A and B, ping-ponged by
+/// pass parity; paper the light buffers and the two attenuation buffers.
+pub struct ShadowTargets {
+    key: ShadowKey,
+    /// Light-buffer texels in use (this frame's), from the origin.
+    pub size: [u32; 2],
+    /// The textures' size.
+    pub canvas: [u32; 2],
+    pub sets: Vec<LightSet>,
+    /// `groups[cur * sets + prev]` binds set `cur` as `cur` and set `prev` as `prev`.
+    groups: Vec<wgpu::BindGroup>,
+}
+
 impl ShadowTargets {
     pub fn new(
         ctx: &GpuContext,
         bgl: &wgpu::BindGroupLayout,
-        dummy: &wgpu::BindGroup,
-        layout: ShadowLayout,
+        plan: &ShadowPlan,
+        m: u32,
+        canvas: [u32; 2],
     ) -> Self {
-        use crate::gpu::uniforms::{MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX};
-        let first = layout.seed_layer as u32;
-        let set = |label: &str, fmt, layers, first| {
-            LightSet::new(ctx, label, fmt, layout.canvas, layers, first)
-        };
-        let bg = |label: &str, a: &LightSet, b: &LightSet| {
-            light_bind_group(ctx, bgl, label, &a.array, &b.array)
-        };
-        let (sets, eye_groups, light_groups) = match layout.mode {
-            MODE_HALF_ANGLE => {
-                let s = vec![set("light buffer", layout.format, 1, 0)];
-                let e = vec![bg("half-angle eye", &s[0], &s[0])];
-                (s, e, vec![dummy.clone()])
-            }
-            MODE_PREFIX => {
-                let s = vec![
-                    set("light prefix A", layout.format, layout.layers, first),
-                    set("light prefix B", layout.format, layout.layers, first),
-                ];
-                // With a seed layer the eye reads its own pass's set only, which leaves the
-                // other free to be the next light pass's attachments in the same render pass.
-                let prev = |p: usize| if layout.seed_layer { p } else { 1 - p };
-                let e = vec![
-                    bg("prefix eye even", &s[0], &s[prev(0)]),
-                    bg("prefix eye odd", &s[1], &s[prev(1)]),
-                ];
-                let l = vec![
-                    bg("prefix seed even", &s[1], &s[1]),
-                    bg("prefix seed odd", &s[0], &s[0]),
-                ];
-                (s, e, l)
-            }
-            MODE_PAPER => {
-                // The attenuation buffer holds one value; its precision follows the light buffers'.
-                let att = match layout.format {
-                    wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::R8Unorm => {
-                        wgpu::TextureFormat::R8Unorm
-                    }
-                    wgpu::TextureFormat::Rgba32Float | wgpu::TextureFormat::R32Float => {
-                        wgpu::TextureFormat::R32Float
-                    }
-                    _ => wgpu::TextureFormat::R16Float,
-                };
-                let s = vec![
-                    set("light buffers", layout.format, layout.layers, 0),
+        let layout = plan.layout;
+        let format = light_texture_format(plan.format, layout.channels());
+        let (layers, first) = (layout.layers(m), layout.first_attached());
+        let set = |label, fmt, layers, first| LightSet::new(ctx, label, fmt, canvas, layers, first);
+        let sets = match layout {
+            ShadowLayout::HalfAngle => vec![set("light buffer", format, 1, 0)],
+            ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked => vec![
+                set("light prefix A", format, layers, first),
+                set("light prefix B", format, layers, first),
+            ],
+            ShadowLayout::Paper { .. } => {
+                // The attenuation buffer holds one value at the light buffers' precision.
+                let att = light_texture_format(plan.format, 1);
+                vec![
+                    set("light buffers", format, layers, 0),
                     set("attenuation 0", att, 1, 0),
                     set("attenuation 1", att, 1, 0),
-                ];
-                let e = vec![
-                    bg("paper eye even", &s[0], &s[1]),
-                    bg("paper eye odd", &s[0], &s[2]),
-                ];
-                (s, e, vec![dummy.clone()])
+                ]
             }
-            m => panic!("unknown shadow mode {m}"),
         };
-        ShadowTargets {
-            layout,
-            sets,
-            eye_groups,
-            light_groups,
+        debug_assert_eq!(sets.len(), plan.sets());
+        let mut groups = Vec::with_capacity(sets.len() * sets.len());
+        for cur in &sets {
+            for prev in &sets {
+                let label = format!("lights ({} | {})", cur.label, prev.label);
+                groups.push(light_bind_group(ctx, bgl, &label, &cur.array, &prev.array));
+            }
         }
+        ShadowTargets {
+            key: ShadowKey {
+                layout,
+                layers,
+                format: plan.format,
+            },
+            size: plan.size,
+            canvas,
+            sets,
+            groups,
+        }
+    }
+
+    /// Whether these textures serve `plan` at `m` slices per pass on textures of `canvas`
+    /// (see [`plan::keeps`]).
+    pub fn serves(&self, plan: &ShadowPlan, m: u32, canvas: [u32; 2]) -> bool {
+        let key = ShadowKey {
+            layout: plan.layout,
+            layers: plan.layout.layers(m),
+            format: plan.format,
+        };
+        key == self.key && plan::keeps(self.canvas, canvas, plan.layout.shared())
+    }
+
+    /// The bind group that reads sets `(cur, prev)`.
+    pub fn group(&self, (cur, prev): (usize, usize)) -> &wgpu::BindGroup {
+        &self.groups[cur * self.sets.len() + prev]
     }
 
     pub fn bytes(&self) -> Vec<(String, u64)> {
         self.sets
             .iter()
-            .map(|s| (s.texture_label.clone(), s.bytes))
+            .map(|s| (s.label.to_string(), s.bytes))
             .collect()
     }
 }

@@ -1,9 +1,20 @@
 //! Uniform blocks shared with WGSL, as `bytemuck::Pod` structs whose layout is checked at compile time.
 
+use crate::plan::ShadowLayout;
+
 /// Shadow modes of the eye and light shaders (`MODE_*` in `shaders/common.wgsl`).
 pub const MODE_HALF_ANGLE: u32 = 0;
 pub const MODE_PREFIX: u32 = 1;
 pub const MODE_PAPER: u32 = 2;
+
+/// The shader's shadow mode for a layout (half-angle's where there are no shadows).
+pub fn shadow_mode(layout: Option<ShadowLayout>) -> u32 {
+    match layout {
+        None | Some(ShadowLayout::HalfAngle) => MODE_HALF_ANGLE,
+        Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => MODE_PREFIX,
+        Some(ShadowLayout::Paper { .. }) => MODE_PAPER,
+    }
+}
 
 /// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.
 #[repr(C)]

@@ -31,7 +31,7 @@ pub fn check_fits(dims: [u32; 3], limit: u32) -> Result<()> {
 
 impl VolumeTexture {
     pub fn new(ctx: &GpuContext, vol: &Volume) -> Result<Self> {
-        check_fits(vol.dims, ctx.limits.max_texture_dimension_3d)?;
+        check_fits(vol.dims, ctx.caps.max_texture_3d)?;
         // 8-bit data on its native range stays 8 bits, exactly; anything else needs more
         // precision: f32 where the adapter can filter it, else f16 (11 significant bits).
         let exact_u8 = vol.source_type == VoxelType::U8 && vol.range == (0.0, 255.0);
@@ -42,7 +42,7 @@ impl VolumeTexture {
                 .map(|v| (v * 255.0).round() as u8)
                 .collect();
             (wgpu::TextureFormat::R8Unorm, d)
-        } else if ctx.features.contains(wgpu::Features::FLOAT32_FILTERABLE) {
+        } else if ctx.caps.float32_filterable {
             (
                 wgpu::TextureFormat::R32Float,
                 bytemuck::cast_slice(&vol.values).to_vec(),

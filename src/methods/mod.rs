@@ -1,6 +1,6 @@
-//! The three slicing methods and what a frame is asked to do: settings in, pass and memory counts out.
+//! The three slicing methods and what a frame is asked to do: settings in, the passes each method
+//! plans (its module), pass and memory counts out.
 
-pub mod encoder;
 pub mod half_angle;
 pub mod mspp;
 pub mod view_aligned;
@@ -44,7 +44,7 @@ impl std::str::FromStr for Method {
             "mspp" => Ok(Method::Mspp),
             "floor" => Ok(Method::Floor),
             _ => Err(Error::Parse(format!(
-                "unknown method '{s}' (view-aligned, half-angle, mspp, reference)"
+                "unknown method '{s}' (view-aligned, half-angle, mspp, floor)"
             ))),
         }
     }
@@ -105,10 +105,7 @@ impl std::str::FromStr for ShadowEstimator {
     }
 }
 
-/// Storage of the light buffers. Measured (tests/gpu_shadows.rs, docs/results.md): through a
-/// faint medium at 1024 slices each slice's transmittance is within 1/2000 of 1, which f16
-/// rounds to 1 or to 1 - 2^-11 and 8 bits to 1: both bias the shadow (45 and 52 dB against the
-/// truth where f32 reaches 64 dB). So `Auto` is f32 where the adapter can blend and filter it.
+/// Storage of the light buffers, as asked for; `DeviceCaps::light_format` settles it for a device.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LightPrecision {
     /// f32 where the adapter blends and filters it, else f16.
@@ -129,33 +126,6 @@ impl std::str::FromStr for LightPrecision {
             _ => Err(Error::Parse(format!(
                 "unknown light precision '{s}' (auto, unorm8, f16, f32)"
             ))),
-        }
-    }
-}
-
-impl LightPrecision {
-    /// `Auto` made concrete for an adapter with these features.
-    pub fn resolve(self, features: wgpu::Features) -> LightPrecision {
-        let f32_ok = features
-            .contains(wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE);
-        match self {
-            LightPrecision::Auto if f32_ok => LightPrecision::Float32,
-            LightPrecision::Auto => LightPrecision::Float16,
-            p => p,
-        }
-    }
-
-    /// Texture format for 1 or 4 channels per texel (`Auto` must be resolved first).
-    pub fn format(self, channels: u32) -> wgpu::TextureFormat {
-        use wgpu::TextureFormat as F;
-        match (self, channels) {
-            (LightPrecision::Unorm8, 1) => F::R8Unorm,
-            (LightPrecision::Unorm8, _) => F::Rgba8Unorm,
-            (LightPrecision::Float16, 1) => F::R16Float,
-            (LightPrecision::Float16, _) => F::Rgba16Float,
-            (LightPrecision::Float32, 1) => F::R32Float,
-            (LightPrecision::Float32, _) => F::Rgba32Float,
-            (LightPrecision::Auto, _) => panic!("resolve LightPrecision::Auto first"),
         }
     }
 }
@@ -217,8 +187,12 @@ pub struct FrameStats {
     /// Slices drawn: those that cut what the TF makes visible.
     pub drawn_slices: u32,
     pub spp: u32,
+    /// Render passes and draw calls the frame's plan has.
     pub passes: u32,
     pub draw_calls: u32,
+    /// What the GPU encoder recorded (tests hold it against the plan).
+    pub recorded_passes: u32,
+    pub recorded_draws: u32,
     /// prefix MSPP drew each group's eye pass and the next group's light pass in one render pass.
     pub fused: bool,
     pub front_to_back: bool,

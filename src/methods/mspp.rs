@@ -3,105 +3,130 @@
 //! `prefix`: the light pass keeps running products, seeded from the previous pass's light (layer
 //! copies, or a full-screen draw when 4 slices share a texel), so each eye fragment reads one
 //! texel: 2 passes per group, or 1 when a group's eye pass shares its render pass with the next
-//! group's light pass (`ShadowLayout::fused`).
+//! group's light pass (`ShadowLayout::PrefixLayered { shared: true }`).
 //! `paper`: per-slice light buffers, an eye pass that multiplies them with the attenuation buffer,
 //! and a fold pass into the attenuation ping-pong: 3 passes per group.
 
-use super::encoder::FrameEncoder;
 use super::MsppVariant;
-use crate::gpu::targets::ShadowTargets;
+use crate::plan::{LayerRef, Pass, ShadowLayout, Step};
 
-pub fn encode(f: &mut FrameEncoder, m: u32, variant: MsppVariant, shadows: Option<&ShadowTargets>) {
-    let groups: Vec<(u32, u32)> = f.stack.groups(m).collect();
-    let Some(t) = shadows else {
-        for (a, b) in groups {
-            f.eye_pass(None, a, b);
-        }
-        return;
+/// Geometry nodes of `m` slices: `[0, m), [m, 2m), ...`, the last one short.
+fn groups(n: u32, m: u32) -> impl Iterator<Item = std::ops::Range<u32>> {
+    (0..n.div_ceil(m)).map(move |g| g * m..((g + 1) * m).min(n))
+}
+
+/// The passes for `n` slices in groups of `m`, with the light buffers of `layout` or without
+/// shadows (one eye pass per group).
+pub fn steps(n: u32, m: u32, variant: MsppVariant, layout: Option<ShadowLayout>) -> Vec<Step> {
+    let Some(layout) = layout else {
+        return groups(n, m).map(|r| Step::eye(r, None)).collect();
     };
-    if variant == MsppVariant::Prefix && t.layout.fused {
-        return encode_fused(f, m, &groups, t);
-    }
-    for (g, &(a, b)) in groups.iter().enumerate() {
-        let p = g % 2;
-        match variant {
-            MsppVariant::Prefix => {
-                // With one slice per layer, the previous pass's light is one layer: copying it
-                // into every layer seeds the pass without a full-screen draw. Packed layers need
-                // the draw (a channel cannot be copied alone).
-                let copy = g > 0 && t.layout.seed_layer;
-                if copy {
-                    seed_by_copies(f, m, t, 1 - p, p);
-                }
-                let seed_draw = g > 0 && !copy;
-                f.light_pass(
-                    &t.sets[p],
-                    &t.light_groups[p],
-                    !copy,
-                    seed_draw,
-                    Some((a, b)),
-                );
-                f.eye_pass(Some(&t.eye_groups[p]), a, b);
-            }
-            MsppVariant::Paper => {
-                fresh_light_pass(f, t, (a, b));
-                f.eye_pass(Some(&t.eye_groups[p]), a, b);
-                f.fold_pass(&t.sets[1 + (1 - p)], &t.eye_groups[p], g == 0);
-            }
-        }
+    match (variant, layout) {
+        (MsppVariant::Prefix, ShadowLayout::PrefixLayered { shared: true }) => shared(n, m, layout),
+        (MsppVariant::Prefix, _) => prefix(n, m, layout),
+        (MsppVariant::Paper, _) => paper(n, m),
     }
 }
 
-/// Slices `a..b` into set 0, cleared to full light first (nothing carried in).
-fn fresh_light_pass(f: &mut FrameEncoder, t: &ShadowTargets, (a, b): (u32, u32)) {
-    f.light_pass(&t.sets[0], &t.light_groups[0], true, false, Some((a, b)));
+/// The eye pass of a prefix group in set p reads p's running products, and, packed, the
+/// previous pass's (set 1 - p) for its first slice.
+fn prefix_eye_reads(layout: ShadowLayout, p: usize) -> (usize, usize) {
+    (p, if layout.seed_layer() { p } else { 1 - p })
 }
 
 /// Layer c of a seed-layer set holds the light reaching slice c of its pass; the light leaving a
 /// full pass (layer m) reaches every slice of the next one until its own slices multiply in.
 /// Seeds set `to` from set `from`.
-fn seed_by_copies(f: &mut FrameEncoder, m: u32, t: &ShadowTargets, from: usize, to: usize) {
-    for l in 0..t.layout.layers {
-        f.copy_layer(&t.sets[from], m, &t.sets[to], l);
+fn seed_by_copies(v: &mut Vec<Step>, m: u32, layout: ShadowLayout, from: usize, to: usize) {
+    for layer in 0..layout.layers(m) {
+        v.push(Step::Copy {
+            from: LayerRef {
+                set: from,
+                layer: m,
+            },
+            to: LayerRef { set: to, layer },
+        });
     }
+}
+
+/// prefix with separate passes: per group a light pass into set g % 2 (seeded from the other
+/// set: by layer copies with one slice per layer, else by a full-screen draw; packed channels
+/// cannot be copied alone), then the eye pass reading it.
+fn prefix(n: u32, m: u32, layout: ShadowLayout) -> Vec<Step> {
+    let mut v = Vec::new();
+    for (g, r) in groups(n, m).enumerate() {
+        let p = g % 2;
+        let copy = g > 0 && layout.seed_layer();
+        if copy {
+            seed_by_copies(&mut v, m, layout, 1 - p, p);
+        }
+        let seed_draw = g > 0 && !copy;
+        v.push(Step::light(
+            p,
+            Some((1 - p, 1 - p)),
+            !copy,
+            seed_draw,
+            r.clone(),
+        ));
+        v.push(Step::eye(r, Some(prefix_eye_reads(layout, p))));
+    }
+    v
 }
 
 /// prefix, one slice per layer, G groups in G + 1 render passes: group 0's light pass, then group
 /// g's eye pass together with group g + 1's light pass into the other set (which group g's eye
 /// pass does not read), then the last group's eye pass.
-fn encode_fused(f: &mut FrameEncoder, m: u32, groups: &[(u32, u32)], t: &ShadowTargets) {
-    let Some(&first) = groups.first() else {
-        return;
-    };
-    fresh_light_pass(f, t, first);
-    for (g, &eye) in groups.iter().enumerate() {
+fn shared(n: u32, m: u32, layout: ShadowLayout) -> Vec<Step> {
+    let gs: Vec<_> = groups(n, m).collect();
+    let mut v = vec![Step::light(0, Some((1, 1)), true, false, gs[0].clone())];
+    for (g, eye) in gs.iter().enumerate() {
         let p = g % 2;
-        match groups.get(g + 1) {
-            Some(&light) => {
-                seed_by_copies(f, m, t, p, 1 - p);
-                // Both draws bind set p alone: light_groups[1 - p] and eye_groups[p] read it.
-                f.fused_pass(
-                    &t.eye_groups[p],
-                    eye,
-                    &t.sets[1 - p],
-                    &t.light_groups[1 - p],
-                    light,
-                );
+        match gs.get(g + 1) {
+            Some(light) => {
+                seed_by_copies(&mut v, m, layout, p, 1 - p);
+                // Both draws read set p alone.
+                v.push(Step::Pass(Pass::EyeAndLight {
+                    eye: eye.clone(),
+                    eye_reads: Some((p, p)),
+                    clear_eye: false,
+                    light_into: 1 - p,
+                    light_reads: Some((p, p)),
+                    light: light.clone(),
+                }));
             }
-            None => f.eye_pass(Some(&t.eye_groups[p]), eye.0, eye.1),
+            None => v.push(Step::eye(eye.clone(), Some((p, p)))),
         }
     }
+    v
+}
+
+/// paper: per group a fresh light pass into set 0, the eye pass reading it with the attenuation
+/// so far (set 1 + g % 2), and the fold into the other attenuation set.
+fn paper(n: u32, m: u32) -> Vec<Step> {
+    let mut v = Vec::new();
+    for (g, r) in groups(n, m).enumerate() {
+        let p = g % 2;
+        let reads = Some((0, 1 + p));
+        v.push(Step::light(0, None, true, false, r.clone()));
+        v.push(Step::eye(r, reads));
+        v.push(Step::Pass(Pass::Fold {
+            into: 1 + (1 - p),
+            reads,
+            first: g == 0,
+        }));
+    }
+    v
 }
 
 /// The no-overhead floor: the same light and eye fragments as `prefix`, all slices in one light
-/// pass and one eye pass (one pass without shadows).
-pub fn encode_floor(f: &mut FrameEncoder, shadows: Option<&ShadowTargets>) {
-    let n = f.stack.count;
-    match shadows {
-        None => f.eye_pass(None, 0, n),
-        Some(t) => {
-            fresh_light_pass(f, t, (0, n));
-            f.eye_pass(Some(&t.eye_groups[0]), 0, n);
-        }
+/// pass and one eye pass (one pass without shadows). Its shadows are wrong; its time bounds what
+/// saving passes can win.
+pub fn floor_steps(n: u32, layout: Option<ShadowLayout>) -> Vec<Step> {
+    match layout {
+        None => vec![Step::eye(0..n, None)],
+        Some(l) => vec![
+            Step::light(0, Some((1, 1)), true, false, 0..n),
+            Step::eye(0..n, Some(prefix_eye_reads(l, 0))),
+        ],
     }
 }

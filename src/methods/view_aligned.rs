@@ -1,7 +1,8 @@
 //! View-aligned 3D-texture slicing: every slice, perpendicular to the view, in one draw of one pass.
 
-use super::encoder::FrameEncoder;
+use crate::plan::Step;
 
-pub fn encode(f: &mut FrameEncoder) {
-    f.eye_pass(None, 0, f.stack.count);
+/// One eye pass over all `n` slices; no light.
+pub fn steps(n: u32) -> Vec<Step> {
+    vec![Step::eye(0..n, None)]
 }

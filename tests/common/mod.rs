@@ -36,7 +36,9 @@ pub fn gpu() -> Option<GpuContext> {
     }
 }
 
-/// Renders with the GPU inside validation and out-of-memory error scopes.
+/// Renders with the GPU inside validation and out-of-memory error scopes. Every frame is also
+/// checked to be what its plan says (passes and draws recorded), and finite: the readback fails
+/// on a NaN or infinite pixel.
 pub fn render(
     ctx: &GpuContext,
     vol: &Volume,
@@ -48,7 +50,18 @@ pub fn render(
     r.set_volume(vol).expect("volume");
     r.set_transfer_function(tf);
     let stats = r.render(scene, s).expect("render");
+    assert_recorded_as_planned(&stats);
     (r.read_rgb8().expect("readback"), stats)
+}
+
+/// What the encoder recorded is what the frame's plan says.
+pub fn assert_recorded_as_planned(st: &mspp::FrameStats) {
+    assert_eq!(
+        (st.recorded_passes, st.recorded_draws),
+        (st.passes, st.draw_calls),
+        "{}: recorded (passes, draws) differ from the plan",
+        st.method
+    );
 }
 
 /// The ground truth, computed once per scene per test binary.
@@ -72,9 +85,15 @@ pub fn blobs() -> Volume {
     mspp::volume::synthetic::blobs_over_floor(64)
 }
 
-pub fn assert_finite_image(img: &RgbImage) {
-    // 8-bit images cannot hold NaN; a NaN in the float eye buffer reads back as 0 or 255
-    // everywhere it spreads, so also insist the picture is not uniformly saturated.
-    let all_white = img.as_raw().iter().all(|&v| v == 255);
-    assert!(!all_white, "image is saturated everywhere");
+/// A picture that shows something: neither one flat colour (all black, a frame that drew
+/// nothing; all white, a NaN or infinity spread by blending) nor nearly so. Comparisons between
+/// two methods mean nothing on blank pictures.
+pub fn assert_shows_something(img: &RgbImage) {
+    let first = &img.as_raw()[..3];
+    let differing = img.pixels().filter(|p| p.0[..] != *first).count();
+    let total = (img.width() * img.height()) as usize;
+    assert!(
+        differing * 50 >= total,
+        "the picture is (nearly) one colour {first:?}: {differing} of {total} pixels differ"
+    );
 }

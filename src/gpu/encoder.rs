@@ -1,0 +1,286 @@
+//! Records a frame plan: one render pass or copy per step, in order, counting what it records so
+//! tests can hold it against the plan.
+
+use crate::gpu::pipelines::Pipelines;
+use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
+use crate::gpu::GpuContext;
+use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, Step};
+use crate::slicer::SliceStack;
+
+/// What recording a frame needs: the shared pipelines and bind groups, and one view's targets.
+pub struct Recorder<'a> {
+    pub ctx: &'a GpuContext,
+    pub pipelines: &'a mut Pipelines,
+    /// Group 0: the view's frame uniforms.
+    pub frame_group: &'a wgpu::BindGroup,
+    /// Group 1: the shared volume, TF and samplers.
+    pub volume_group: &'a wgpu::BindGroup,
+    /// Group 2 where a pass reads no light buffers.
+    pub no_light_group: &'a wgpu::BindGroup,
+    pub vertices: &'a wgpu::Buffer,
+    pub stack: &'a SliceStack,
+    pub eye: &'a EyeTarget,
+    pub order: BlendOrder,
+    pub shadows: Option<&'a ShadowTargets>,
+    /// Where the first pass writes its start time (index 0) and the last its end (index 1).
+    pub timestamps: Option<&'a wgpu::QuerySet>,
+}
+
+/// Passes and draw calls recorded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Recorded {
+    pub passes: u32,
+    pub draws: u32,
+}
+
+/// Draws confined to the `size` corner of a larger target.
+fn confine(pass: &mut wgpu::RenderPass<'_>, size: [u32; 2]) {
+    pass.set_viewport(0.0, 0.0, size[0] as f32, size[1] as f32, 0.0, 1.0);
+    pass.set_scissor_rect(0, 0, size[0], size[1]);
+}
+
+fn load(clear: bool, to: wgpu::Color) -> wgpu::LoadOp<wgpu::Color> {
+    if clear {
+        wgpu::LoadOp::Clear(to)
+    } else {
+        wgpu::LoadOp::Load
+    }
+}
+
+impl<'a> Recorder<'a> {
+    /// Records `plan` into a new command encoder.
+    pub fn record(mut self, plan: &FramePlan) -> (wgpu::CommandEncoder, Recorded) {
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame encoder"),
+            });
+        let mut rec = Recorded::default();
+        let last = plan.pass_count().saturating_sub(1);
+        for step in &plan.steps {
+            match step {
+                Step::Pass(p) => {
+                    let stamp = self.timestamps.and_then(|qs| {
+                        let first = (rec.passes == 0).then_some(0);
+                        let end = (rec.passes == last).then_some(1);
+                        (first.is_some() || end.is_some()).then_some(
+                            wgpu::RenderPassTimestampWrites {
+                                query_set: qs,
+                                beginning_of_pass_write_index: first,
+                                end_of_pass_write_index: end,
+                            },
+                        )
+                    });
+                    rec.draws += self.pass(&mut enc, p, stamp);
+                    rec.passes += 1;
+                }
+                Step::Copy { from, to } => self.copy(&mut enc, *from, *to),
+            }
+        }
+        (enc, rec)
+    }
+
+    fn targets(&self) -> &'a ShadowTargets {
+        self.shadows
+            .expect("a plan that reads light buffers has them")
+    }
+
+    fn reads(&self, r: Reads) -> &'a wgpu::BindGroup {
+        match r {
+            Some(pair) => self.targets().group(pair),
+            None => self.no_light_group,
+        }
+    }
+
+    /// Records one pass; returns its draw calls.
+    fn pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        p: &Pass,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> u32 {
+        let (ctx, eye) = (self.ctx, self.eye);
+        let eye_size = [eye.width, eye.height];
+        let mut draws = 0;
+        let mut draw = |pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>| {
+            if !range.is_empty() {
+                pass.draw(range, 0..1);
+                draws += 1;
+            }
+        };
+        match p {
+            Pass::Clear => {
+                let _ = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("clear eye buffer"),
+                    color_attachments: &[Some(attachment(
+                        &eye.view,
+                        wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    ))],
+                    ..Default::default()
+                });
+            }
+            Pass::Eye {
+                slices,
+                reads,
+                clear,
+            } => {
+                let pipe = self
+                    .pipelines
+                    .eye(ctx, self.order, eye.format, None)
+                    .clone();
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("eye pass"),
+                    color_attachments: &[Some(attachment(
+                        &eye.view,
+                        load(*clear, wgpu::Color::TRANSPARENT),
+                    ))],
+                    ..Default::default()
+                });
+                confine(&mut pass, eye_size);
+                pass.set_pipeline(&pipe);
+                self.bind(&mut pass, self.reads(*reads));
+                draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
+            }
+            Pass::Light {
+                into,
+                reads,
+                clear,
+                seed_draw,
+                slices,
+            } => {
+                let t = self.targets();
+                let target = &t.sets[*into];
+                let k = target.attachments.len() as u32;
+                let format = target.texture.format();
+                let draw_pipe = self.pipelines.light(ctx, k, format, false, None).clone();
+                let seed_pipe =
+                    seed_draw.then(|| self.pipelines.light(ctx, k, format, true, None).clone());
+                let attachments: Vec<_> = target
+                    .attachments
+                    .iter()
+                    .map(|v| Some(attachment(v, load(*clear, wgpu::Color::WHITE))))
+                    .collect();
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("light pass"),
+                    color_attachments: &attachments,
+                    ..Default::default()
+                });
+                confine(&mut pass, t.size);
+                self.bind(&mut pass, self.reads(*reads));
+                if let Some(p) = seed_pipe {
+                    pass.set_pipeline(&p);
+                    draw(&mut pass, 0..3);
+                }
+                pass.set_pipeline(&draw_pipe);
+                draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
+            }
+            Pass::EyeAndLight {
+                eye: eye_slices,
+                eye_reads,
+                clear_eye,
+                light_into,
+                light_reads,
+                light,
+            } => {
+                let t = self.targets();
+                let target = &t.sets[*light_into];
+                let k = target.attachments.len() as u32;
+                let format = target.texture.format();
+                let eye_pipe = self
+                    .pipelines
+                    .eye(ctx, self.order, eye.format, Some((k, format)))
+                    .clone();
+                let light_pipe = self
+                    .pipelines
+                    .light(ctx, k, format, false, Some(eye.format))
+                    .clone();
+                let mut attachments = vec![Some(attachment(
+                    &eye.view,
+                    load(*clear_eye, wgpu::Color::TRANSPARENT),
+                ))];
+                attachments.extend(
+                    target
+                        .attachments
+                        .iter()
+                        .map(|v| Some(attachment(v, wgpu::LoadOp::Load))),
+                );
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("eye + light pass"),
+                    color_attachments: &attachments,
+                    ..Default::default()
+                });
+                self.bind(&mut pass, self.no_light_group);
+                for (pipe, reads, range, size) in [
+                    (&eye_pipe, eye_reads, eye_slices, eye_size),
+                    (&light_pipe, light_reads, light, t.size),
+                ] {
+                    if !range.is_empty() {
+                        confine(&mut pass, size);
+                        pass.set_pipeline(pipe);
+                        pass.set_bind_group(2, self.reads(*reads), &[]);
+                        draw(&mut pass, self.stack.vertex_range(range.start, range.end));
+                    }
+                }
+            }
+            Pass::Fold { into, reads, first } => {
+                let t = self.targets();
+                let target = &t.sets[*into];
+                let pipe = self
+                    .pipelines
+                    .fold(ctx, *first, target.texture.format())
+                    .clone();
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("fold pass"),
+                    color_attachments: &[Some(attachment(
+                        &target.attachments[0],
+                        wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+                    ))],
+                    ..Default::default()
+                });
+                confine(&mut pass, t.size);
+                pass.set_pipeline(&pipe);
+                self.bind(&mut pass, self.reads(*reads));
+                draw(&mut pass, 0..3);
+            }
+        }
+        draws
+    }
+
+    /// Binds the frame, the volume and `lights`, and the slice vertices.
+    fn bind(&self, pass: &mut wgpu::RenderPass<'_>, lights: &wgpu::BindGroup) {
+        pass.set_bind_group(0, self.frame_group, &[]);
+        pass.set_bind_group(1, self.volume_group, &[]);
+        pass.set_bind_group(2, lights, &[]);
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+    }
+
+    /// Copies the used part of one light layer into another.
+    fn copy(&self, enc: &mut wgpu::CommandEncoder, from: LayerRef, to: LayerRef) {
+        let t = self.targets();
+        let at = |r: LayerRef| wgpu::TexelCopyTextureInfo {
+            texture: &t.sets[r.set].texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d {
+                x: 0,
+                y: 0,
+                z: r.layer,
+            },
+            aspect: wgpu::TextureAspect::All,
+        };
+        enc.copy_texture_to_texture(
+            at(from),
+            at(to),
+            wgpu::Extent3d {
+                width: t.size[0],
+                height: t.size[1],
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+}

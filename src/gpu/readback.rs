@@ -1,0 +1,97 @@
+//! GPU -> CPU: map a buffer and wait for it (the one place that does), texture layers copied out as
+//! tight rows, and texel decoding.
+
+use crate::error::{Error, Result};
+use crate::gpu::targets::texel_bytes;
+use crate::gpu::GpuContext;
+
+/// Waits for everything submitted, then returns the bytes of a `MAP_READ` buffer.
+pub fn read_buffer(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.wait_idle()?;
+    rx.recv()
+        .map_err(|e| Error::Gpu(e.to_string()))?
+        .map_err(|e| Error::Gpu(e.to_string()))?;
+    let bytes = slice
+        .get_mapped_range()
+        .map_err(|e| Error::Gpu(e.to_string()))?
+        .to_vec();
+    buffer.unmap();
+    Ok(bytes)
+}
+
+/// Copies the `width x height` corner of a texture layer to the CPU as tightly packed rows (wgpu
+/// wants 256-byte rows).
+pub fn read_texture(
+    ctx: &GpuContext,
+    texture: &wgpu::Texture,
+    layer: u32,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>> {
+    let bpp = texel_bytes(texture.format()) as u32;
+    let unpadded = width * bpp;
+    let padded =
+        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: padded as u64 * height as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut enc = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("readback encoder"),
+        });
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d {
+                x: 0,
+                y: 0,
+                z: layer,
+            },
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    ctx.queue.submit([enc.finish()]);
+    let data = read_buffer(ctx, &buffer)?;
+    let mut out = Vec::with_capacity((unpadded * height) as usize);
+    for row in data.chunks_exact(padded as usize) {
+        out.extend_from_slice(&row[..unpadded as usize]);
+    }
+    Ok(out)
+}
+
+/// Decodes texels (f32, f16 or unorm8, any channel count) to f32.
+pub fn decode_floats(format: wgpu::TextureFormat, bytes: &[u8]) -> Result<Vec<f32>> {
+    use wgpu::TextureFormat as F;
+    Ok(match format {
+        F::Rgba32Float | F::R32Float => bytemuck::pod_collect_to_vec::<u8, f32>(bytes),
+        F::Rgba16Float | F::R16Float => bytemuck::pod_collect_to_vec::<u8, half::f16>(bytes)
+            .into_iter()
+            .map(f32::from)
+            .collect(),
+        F::R8Unorm | F::Rgba8Unorm => bytes.iter().map(|&b| b as f32 / 255.0).collect(),
+        f => return Err(Error::Gpu(format!("cannot decode texels of {f:?}"))),
+    })
+}

@@ -1,0 +1,152 @@
+//! Picture fingerprints for refactors that must change no pixel: renders a fixed set of scenes
+//! (every method and variant, m = 1..8, 16, 32, shadows on and off, both shadow estimators, both
+//! blend orders, a light buffer larger than the image, every light precision) and writes one line
+//! per picture, `scene<TAB>hash of the 8-bit image<TAB>hash of the attenuation image`, to the file
+//! named by `MSPP_PICTURES_OUT`. Run it on the commit before a change and after, and diff the two
+//! files (`scripts/same-pictures.sh` does both). Ignored by default: the hashes are exact, so they
+//! only compare builds on one driver, never a build against a stored file.
+
+use std::fmt::Write;
+use std::hash::{Hash, Hasher};
+
+use mspp::gpu::{AdapterPreference, GpuContext};
+use mspp::{
+    Light, LightPrecision, Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator,
+    SliceCount, TransferFunction,
+};
+
+fn hash(bytes: &[u8]) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut h);
+    h.finish()
+}
+
+#[test]
+#[ignore = "writes fingerprints for scripts/same-pictures.sh"]
+fn fingerprints() {
+    let out = std::env::var("MSPP_PICTURES_OUT").expect("set MSPP_PICTURES_OUT");
+    let ctx = GpuContext::headless(AdapterPreference::Cpu).expect("a GPU adapter");
+    let vols = [
+        mspp::volume::synthetic::blobs_over_floor(48),
+        mspp::volume::raw::embedded_default().downsample(2).unwrap(),
+    ];
+    // Front to back (the default scene) and back to front (light behind the volume).
+    let scenes = [
+        ("ftb", Scene::default()),
+        (
+            "btf",
+            Scene {
+                light: Light {
+                    azimuth: 200.0,
+                    elevation: -10.0,
+                },
+                ..Scene::default()
+            },
+        ),
+    ];
+    let mut lines = String::new();
+    for vol in &vols {
+        let tf = TransferFunction::preset(if vol.name == "blobs" {
+            "synthetic"
+        } else {
+            "mri"
+        })
+        .unwrap();
+        for size in [(96u32, 80u32), (40, 36)] {
+            let mut r = Renderer::new(ctx.clone(), size.0, size.1).unwrap();
+            r.set_volume(vol).unwrap();
+            r.set_transfer_function(&tf);
+            let mut cases: Vec<RenderSettings> = Vec::new();
+            let base = RenderSettings {
+                slices: SliceCount::Fixed(100),
+                ..RenderSettings::default()
+            };
+            for method in [Method::ViewAligned, Method::HalfAngle] {
+                cases.push(RenderSettings { method, ..base });
+            }
+            for m in (1..=8).chain([16, 32]) {
+                for variant in [MsppVariant::Prefix, MsppVariant::Paper] {
+                    cases.push(RenderSettings {
+                        method: Method::Mspp,
+                        spp: m,
+                        variant,
+                        ..base
+                    });
+                }
+                cases.push(RenderSettings {
+                    method: Method::Floor,
+                    spp: m,
+                    ..base
+                });
+            }
+            let more: Vec<RenderSettings> = cases
+                .iter()
+                .filter(|s| s.method != Method::ViewAligned)
+                .map(|s| RenderSettings {
+                    estimator: ShadowEstimator::Plain,
+                    ..*s
+                })
+                .collect();
+            cases.extend(more);
+            for p in [LightPrecision::Unorm8, LightPrecision::Float16] {
+                cases.push(RenderSettings {
+                    light_precision: p,
+                    method: Method::Mspp,
+                    spp: 6,
+                    ..base
+                });
+            }
+            for m in [2, 5, 12] {
+                cases.push(RenderSettings {
+                    light_res: Some(150),
+                    method: Method::Mspp,
+                    spp: m,
+                    ..base
+                });
+            }
+            cases.push(RenderSettings {
+                slices: SliceCount::Auto,
+                ..base
+            });
+            for (sname, sc) in &scenes {
+                for shadows in [true, false] {
+                    let sc = Scene { shadows, ..*sc };
+                    for s in &cases {
+                        if !shadows && s.estimator == ShadowEstimator::Plain {
+                            continue;
+                        }
+                        let key = format!(
+                            "{} {}x{} {sname} shadows={shadows} {:?} {:?} m={} {:?} {:?} res={:?} {:?}",
+                            vol.name,
+                            size.0,
+                            size.1,
+                            s.method,
+                            s.variant,
+                            s.spp,
+                            s.estimator,
+                            s.light_precision,
+                            s.light_res,
+                            s.slices
+                        );
+                        let st = r.render(&sc, s).unwrap_or_else(|e| panic!("{key}: {e}"));
+                        let img = r.read_rgb8().unwrap();
+                        let att = r
+                            .read_attenuation()
+                            .unwrap()
+                            .map(|a| hash(a.as_raw()))
+                            .unwrap_or(0);
+                        writeln!(
+                            lines,
+                            "{key}\t{:016x}\t{att:016x}\tpasses={} draws={}",
+                            hash(img.as_raw()),
+                            st.passes,
+                            st.draw_calls
+                        )
+                        .unwrap();
+                    }
+                }
+            }
+        }
+    }
+    std::fs::write(&out, lines).unwrap();
+}

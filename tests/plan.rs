@@ -1,0 +1,404 @@
+//! The frame plan on the CPU (no GPU): pass and draw counts of every method, which passes share a
+//! render pass, what each pass reads and writes, and where the final light sits.
+
+use mspp::plan::{
+    fuse_passes, keeps, DeviceCaps, FramePlan, LayerRef, LightFormat, LightRef, Pass, PlanInput,
+    ShadowLayout, Step,
+};
+use mspp::{LightPrecision, Method, MsppVariant};
+
+/// lavapipe's limits (the machine CI runs on).
+const LAVAPIPE: DeviceCaps = DeviceCaps {
+    max_color_attachments: 8,
+    max_color_attachment_bytes_per_sample: 128,
+    max_texture_2d: 8192,
+    max_texture_3d: 4096,
+    float32_blendable: true,
+    float32_filterable: true,
+    timestamps: true,
+};
+
+/// A WebGPU-default device: 32 bytes per sample, no f32 blending.
+const SMALL: DeviceCaps = DeviceCaps {
+    max_color_attachments: 8,
+    max_color_attachment_bytes_per_sample: 32,
+    max_texture_2d: 8192,
+    max_texture_3d: 2048,
+    float32_blendable: false,
+    float32_filterable: false,
+    timestamps: false,
+};
+
+fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) -> PlanInput {
+    PlanInput {
+        method,
+        variant,
+        shadows,
+        spp: m,
+        slices: n,
+        precision: LightPrecision::Auto,
+        image: [128, 128],
+        light: [121, 150],
+    }
+}
+
+fn plan(i: PlanInput) -> FramePlan {
+    FramePlan::new(&LAVAPIPE, &i).unwrap()
+}
+
+#[test]
+fn pass_and_draw_counts_follow_the_algorithms() {
+    use Method::*;
+    use MsppVariant::*;
+    for n in [1, 2, 7, 50, 100, 257] {
+        let p = plan(input(ViewAligned, Prefix, true, n, 1));
+        assert_eq!((p.pass_count(), p.draw_count(), p.shadow), (1, 1, None));
+        let p = plan(input(HalfAngle, Prefix, true, n, 1));
+        assert_eq!((p.pass_count(), p.draw_count()), (2 * n, 2 * n));
+        let p = plan(input(HalfAngle, Prefix, false, n, 1));
+        assert_eq!((p.pass_count(), p.draw_count()), (n, n));
+        for m in [1, 3, 4, 7, 8, 16, 32] {
+            let g = n.div_ceil(m.min(n));
+            let p = plan(input(Mspp, Paper, true, n, m));
+            assert_eq!(
+                (p.pass_count(), p.draw_count()),
+                (3 * g, 3 * g),
+                "paper n={n} m={m}"
+            );
+            let p = plan(input(Mspp, Prefix, false, n, m));
+            assert_eq!(
+                (p.pass_count(), p.draw_count()),
+                (g, g),
+                "no shadows n={n} m={m}"
+            );
+            let p = plan(input(Mspp, Prefix, true, n, m));
+            let m_used = m.min(n);
+            let shared = m_used <= 7;
+            assert_eq!(p.shadow.unwrap().layout.shared(), shared, "n={n} m={m}");
+            if shared {
+                // Group 0's light pass, G - 1 shared passes, the last eye pass.
+                assert_eq!(
+                    (p.pass_count(), p.draw_count()),
+                    (g + 1, 2 * g),
+                    "n={n} m={m}"
+                );
+            } else {
+                // Packed layers (m > 8) seed each light pass but the first with a draw; one
+                // slice per layer seeds by copies.
+                let seeds = if m_used > 8 { g - 1 } else { 0 };
+                assert_eq!(
+                    (p.pass_count(), p.draw_count()),
+                    (2 * g, 2 * g + seeds),
+                    "n={n} m={m}"
+                );
+            }
+            let p = plan(input(Floor, Prefix, true, n, m));
+            assert_eq!((p.pass_count(), p.draw_count()), (2, 2));
+        }
+    }
+    // Nothing visible: one clearing pass and no light, whatever the method.
+    for method in [ViewAligned, HalfAngle, Mspp, Floor] {
+        let p = plan(input(method, Prefix, true, 0, 4));
+        assert_eq!(p.steps, vec![Step::Pass(Pass::Clear)]);
+        assert_eq!(
+            (p.pass_count(), p.draw_count(), p.final_light),
+            (1, 0, None)
+        );
+    }
+}
+
+#[test]
+fn the_first_eye_pass_clears_and_no_other() {
+    for (method, variant) in [
+        (Method::ViewAligned, MsppVariant::Prefix),
+        (Method::HalfAngle, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Paper),
+        (Method::Floor, MsppVariant::Prefix),
+    ] {
+        for shadows in [true, false] {
+            for m in [1, 4, 16] {
+                let p = plan(input(method, variant, shadows, 37, m));
+                let clears: Vec<bool> = p
+                    .passes()
+                    .filter_map(|s| match s {
+                        Pass::Eye { clear, .. } => Some(*clear),
+                        Pass::EyeAndLight { clear_eye, .. } => Some(*clear_eye),
+                        _ => None,
+                    })
+                    .collect();
+                assert!(clears[0], "{method:?} {variant:?} m={m}");
+                assert!(
+                    clears[1..].iter().all(|c| !c),
+                    "{method:?} {variant:?} m={m}"
+                );
+            }
+        }
+    }
+}
+
+/// Each slice is drawn exactly once from the eye and, with shadows, once from the light, in order.
+#[test]
+fn every_slice_is_drawn_once_from_each_side_in_order() {
+    for (method, variant) in [
+        (Method::HalfAngle, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Paper),
+    ] {
+        for m in [1, 2, 5, 7, 8, 9, 32] {
+            let n = 53;
+            let p = plan(input(method, variant, true, n, m));
+            let (mut eye, mut light) = (Vec::new(), Vec::new());
+            for pass in p.passes() {
+                match pass {
+                    Pass::Eye { slices, .. } => eye.extend(slices.clone()),
+                    Pass::Light { slices, .. } => light.extend(slices.clone()),
+                    Pass::EyeAndLight {
+                        eye: e, light: l, ..
+                    } => {
+                        eye.extend(e.clone());
+                        light.extend(l.clone());
+                    }
+                    _ => {}
+                }
+            }
+            let all: Vec<u32> = (0..n).collect();
+            assert_eq!(eye, all, "{method:?} {variant:?} m={m}");
+            assert_eq!(light, all, "{method:?} {variant:?} m={m}");
+        }
+    }
+}
+
+/// No pass reads a light set it writes, and a slice's eye pass comes after the light pass that
+/// lights it: the hazards a reordering would bring.
+#[test]
+fn no_pass_reads_what_it_writes_and_light_comes_before_its_eye_pass() {
+    for variant in [MsppVariant::Prefix, MsppVariant::Paper] {
+        for m in [1, 3, 6, 7, 8, 12, 32] {
+            let p = plan(input(Method::Mspp, variant, true, 40, m));
+            let mut lit = 0; // slices whose light pass has run
+            for s in &p.steps {
+                let Step::Pass(pass) = s else { continue };
+                match pass {
+                    Pass::Light {
+                        into,
+                        reads,
+                        slices,
+                        ..
+                    } => {
+                        if let Some((a, b)) = reads {
+                            assert!(a != into && b != into, "m={m}: {pass:?}");
+                        }
+                        lit = slices.end;
+                    }
+                    Pass::Eye { slices, .. } => assert!(slices.end <= lit, "m={m}: {pass:?}"),
+                    Pass::EyeAndLight {
+                        eye,
+                        eye_reads,
+                        light_into,
+                        light_reads,
+                        light,
+                        ..
+                    } => {
+                        assert!(eye.end <= lit, "m={m}: {pass:?}");
+                        for (a, b) in [eye_reads.unwrap(), light_reads.unwrap()] {
+                            assert!(a != *light_into && b != *light_into, "m={m}: {pass:?}");
+                        }
+                        lit = light.end;
+                    }
+                    Pass::Fold { into, reads, .. } => {
+                        let (a, b) = reads.unwrap();
+                        assert!(a != *into && b != *into, "m={m}: {pass:?}");
+                    }
+                    Pass::Clear => {}
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn seeds_copy_the_last_layer_of_the_other_set_into_every_layer() {
+    let p = plan(input(Method::Mspp, MsppVariant::Prefix, true, 12, 4));
+    assert_eq!(
+        p.shadow.unwrap().layout,
+        ShadowLayout::PrefixLayered { shared: true }
+    );
+    let copies: Vec<_> = p
+        .steps
+        .iter()
+        .filter_map(|s| match s {
+            Step::Copy { from, to } => Some((*from, *to)),
+            _ => None,
+        })
+        .collect();
+    // Two seeded groups of 5 layers each: set 0's layer 4 into set 1, then back.
+    assert_eq!(copies.len(), 10);
+    for (i, (from, to)) in copies.iter().enumerate() {
+        let (a, b) = if i < 5 { (0, 1) } else { (1, 0) };
+        assert_eq!(*from, LayerRef { set: a, layer: 4 });
+        assert_eq!(
+            *to,
+            LayerRef {
+                set: b,
+                layer: i as u32 % 5
+            }
+        );
+    }
+    assert_eq!(p.copy_count(), 10);
+}
+
+#[test]
+fn the_final_light_is_where_the_last_pass_left_it() {
+    let at = |set, layer, component| {
+        Some(LightRef {
+            set,
+            layer,
+            component,
+        })
+    };
+    let fl = |method, variant, n, m| plan(input(method, variant, true, n, m)).final_light;
+    assert_eq!(
+        fl(Method::HalfAngle, MsppVariant::Prefix, 9, 1),
+        at(0, 0, 0)
+    );
+    // prefix, one slice per layer: 10 slices in groups of 4 end in set 0 (group 2) after 2 slices.
+    assert_eq!(fl(Method::Mspp, MsppVariant::Prefix, 10, 4), at(0, 2, 0));
+    assert_eq!(fl(Method::Mspp, MsppVariant::Prefix, 8, 4), at(1, 4, 0));
+    // Packed: 4 slices per texel; 21 slices in groups of 16 end in set 1 after 5: channel 4.
+    assert_eq!(fl(Method::Mspp, MsppVariant::Prefix, 21, 16), at(1, 1, 0));
+    assert_eq!(fl(Method::Mspp, MsppVariant::Prefix, 32, 16), at(1, 3, 3));
+    // paper: the last fold writes attenuation 1 + (groups % 2).
+    assert_eq!(fl(Method::Mspp, MsppVariant::Paper, 12, 4), at(2, 0, 0));
+    assert_eq!(fl(Method::Mspp, MsppVariant::Paper, 8, 4), at(1, 0, 0));
+    // The floor writes every slice into set 0 in one pass (an even group count included: it
+    // never writes set 1).
+    assert_eq!(fl(Method::Floor, MsppVariant::Prefix, 8, 4), at(0, 4, 0));
+    assert_eq!(fl(Method::Floor, MsppVariant::Prefix, 40, 16), at(0, 3, 3));
+    // The last pass writes where the final light is said to be.
+    for (method, variant) in [
+        (Method::HalfAngle, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Paper),
+        (Method::Floor, MsppVariant::Prefix),
+    ] {
+        for (n, m) in [(8, 4), (10, 4), (9, 3), (33, 16), (5, 32)] {
+            let p = plan(input(method, variant, true, n, m));
+            let written = p
+                .passes()
+                .filter_map(|s| match s {
+                    Pass::Light { into, .. }
+                        if !matches!(p.shadow.unwrap().layout, ShadowLayout::Paper { .. }) =>
+                    {
+                        Some(*into)
+                    }
+                    Pass::EyeAndLight { light_into, .. } => Some(*light_into),
+                    Pass::Fold { into, .. } => Some(*into),
+                    _ => None,
+                })
+                .last();
+            assert_eq!(
+                written,
+                p.final_light.map(|l| l.set),
+                "{method:?} {variant:?} n={n} m={m}"
+            );
+        }
+    }
+}
+
+#[test]
+fn layouts_follow_the_device() {
+    let layout = |caps: &DeviceCaps, variant, m| {
+        FramePlan::new(caps, &input(Method::Mspp, variant, true, 64, m))
+            .unwrap()
+            .shadow
+            .unwrap()
+    };
+    // lavapipe: f32 light buffers; 8 single-channel attachments, 7 beside the eye buffer.
+    let s = layout(&LAVAPIPE, MsppVariant::Prefix, 7);
+    assert_eq!(
+        (s.layout, s.format),
+        (
+            ShadowLayout::PrefixLayered { shared: true },
+            LightFormat::Float32
+        )
+    );
+    assert_eq!(s.layout.layers(7), 8);
+    assert_eq!(s.layout.attachments(7), 7);
+    assert_eq!(
+        layout(&LAVAPIPE, MsppVariant::Prefix, 8).layout,
+        ShadowLayout::PrefixLayered { shared: false }
+    );
+    assert_eq!(
+        layout(&LAVAPIPE, MsppVariant::Prefix, 9).layout,
+        ShadowLayout::PrefixPacked
+    );
+    assert_eq!(
+        layout(&LAVAPIPE, MsppVariant::Paper, 8).layout,
+        ShadowLayout::Paper { channels: 1 }
+    );
+    assert_eq!(
+        layout(&LAVAPIPE, MsppVariant::Paper, 9).layout,
+        ShadowLayout::Paper { channels: 4 }
+    );
+    // 32 bytes per sample: f16, 8 single-channel attachments (16 bytes) but only 4 RGBA ones;
+    // the f16 eye buffer (8 bytes) beside m f16 layers fits for m <= 7.
+    let s = layout(&SMALL, MsppVariant::Prefix, 7);
+    assert_eq!(
+        (s.layout, s.format),
+        (
+            ShadowLayout::PrefixLayered { shared: true },
+            LightFormat::Float16
+        )
+    );
+    assert_eq!(SMALL.max_spp(LightPrecision::Auto).unwrap(), 16);
+    assert_eq!(LAVAPIPE.max_spp(LightPrecision::Auto).unwrap(), 32);
+    assert!(SMALL.max_spp(LightPrecision::Float32).is_err());
+    assert!(FramePlan::new(
+        &SMALL,
+        &PlanInput {
+            precision: LightPrecision::Float32,
+            ..input(Method::Mspp, MsppVariant::Prefix, true, 64, 4)
+        }
+    )
+    .is_err());
+}
+
+#[test]
+fn eye_and_light_passes_share_only_where_the_shared_size_stays_small() {
+    // The bench's scene: 128x128 image, 121x150 light buffer.
+    assert!(fuse_passes([128, 128], [121, 150], 6, true));
+    // A small volume in a large window: the light textures would grow 21-fold.
+    assert!(!fuse_passes([800, 600], [150, 150], 6, true));
+    // A large volume in a small image: the eye buffer grows instead, at most 4-fold.
+    assert!(fuse_passes([128, 128], [250, 250], 6, true));
+    assert!(!fuse_passes([400, 32], [32, 400], 6, true));
+    // No room for the eye buffer beside the light attachments, or nothing to attach.
+    assert!(!fuse_passes([128, 128], [121, 150], 6, false));
+    assert!(!fuse_passes([128, 128], [121, 150], 0, true));
+    let big = plan(PlanInput {
+        image: [800, 600],
+        light: [150, 150],
+        ..input(Method::Mspp, MsppVariant::Prefix, true, 64, 4)
+    });
+    assert_eq!(
+        big.shadow.unwrap().layout,
+        ShadowLayout::PrefixLayered { shared: false }
+    );
+}
+
+#[test]
+fn light_textures_are_kept_while_they_hold_the_frame_and_are_not_too_large() {
+    assert!(keeps([128, 128], [128, 128], true));
+    assert!(keeps([144, 160], [128, 150], false));
+    assert!(
+        !keeps([144, 160], [128, 150], true),
+        "shared passes need one size"
+    );
+    assert!(!keeps([128, 128], [129, 64], false), "too narrow");
+    assert!(
+        !keeps([512, 512], [128, 256], false),
+        "more than 4 times the area"
+    );
+    assert!(keeps([512, 512], [256, 256], false));
+}
