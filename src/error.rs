@@ -78,8 +78,6 @@ pub enum Error {
     Gpu(String),
     #[error("could not write image {path}: {msg}")]
     Image { path: PathBuf, msg: String },
-    #[error("{0} is not implemented yet")]
-    NotImplemented(&'static str),
 }
 
 /// Library-wide result alias.

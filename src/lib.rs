@@ -8,6 +8,7 @@ pub mod error;
 pub mod gpu;
 pub mod methods;
 pub mod metrics;
+pub mod occupancy;
 pub mod plan;
 pub mod reference;
 pub mod renderer;

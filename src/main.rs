@@ -26,6 +26,15 @@ enum Command {
 }
 
 fn main() {
+    // Mesa's Vulkan device-select layer connects to Wayland while it lists GPUs and, in a plain
+    // shell without XDG_RUNTIME_DIR, prints "error: XDG_RUNTIME_DIR is invalid" twice on a
+    // successful run. wgpu picks the adapter itself, so the layer is not needed then. Set here,
+    // before any thread exists (the library never touches the environment).
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("NODEVICE_SELECT").is_none()
+    {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Render(a)) => cli::render::run(&a),

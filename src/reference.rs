@@ -1,5 +1,7 @@
 //! CPU ground truth: the scene model's emission-absorption integral with single-scattered shadow, in float64.
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -95,11 +97,14 @@ struct LightTable {
 }
 
 impl LightTable {
-    fn new(f: &Field, l: DVec3, h: f64) -> Self {
+    fn new(f: &Field, l: DVec3, h: f64, job: &Job) -> Self {
         let n = f.vol.dims.map(|d| d as usize + 1);
         let t: Vec<f64> = (0..n[0] * n[1] * n[2])
             .into_par_iter()
             .map(|i| {
+                if job.cancelled() {
+                    return 0.0;
+                }
                 let (x, y, z) = (i % n[0], (i / n[0]) % n[1], i / (n[0] * n[1]));
                 let tex = DVec3::new(
                     x as f64 / (n[0] - 1) as f64,
@@ -134,6 +139,20 @@ impl LightTable {
     }
 }
 
+/// How a ground truth running elsewhere reports and is stopped: finished pixels are counted into
+/// `done` (for a progress bar), and setting `cancel` ends the render early, without a picture.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Job<'a> {
+    pub done: Option<&'a AtomicUsize>,
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Job<'_> {
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+}
+
 /// Renders the ground truth at `width x height`.
 pub fn render(
     vol: &Volume,
@@ -142,18 +161,18 @@ pub fn render(
     width: u32,
     height: u32,
 ) -> FloatImage {
-    render_with_progress(vol, tf, scene, width, height, None)
+    render_job(vol, tf, scene, width, height, &Job::default()).expect("nothing cancels it")
 }
 
-/// [`render`], counting finished pixels into `progress` (for a progress bar elsewhere).
-pub fn render_with_progress(
+/// [`render`] as a [`Job`]: None when it was cancelled.
+pub fn render_job(
     vol: &Volume,
     tf: &TransferFunction,
     scene: &Scene,
     width: u32,
     height: u32,
-    progress: Option<&std::sync::atomic::AtomicUsize>,
-) -> FloatImage {
+    job: &Job,
+) -> Option<FloatImage> {
     let f = Field {
         vol,
         tf,
@@ -162,7 +181,7 @@ pub fn render_with_progress(
     let h = vol.min_voxel_size() * STEP_FRACTION;
     let l = scene.light.dir();
     // A table of 2+ nodes per axis needs dims >= 1, which volumes guarantee.
-    let table = scene.shadows.then(|| LightTable::new(&f, l, h));
+    let table = scene.shadows.then(|| LightTable::new(&f, l, h, job));
     let cam = scene.camera;
     let eye = cam.eye();
     let a = scene.ambient;
@@ -170,6 +189,9 @@ pub fn render_with_progress(
     let rgb: Vec<[f64; 3]> = (0..width * height)
         .into_par_iter()
         .map(|i| {
+            if job.cancelled() {
+                return [0.0; 3];
+            }
             let (x, y) = (i % width, i / width);
             let d = cam.ray_dir(x, y, width, height);
             let mut c = DVec3::ZERO;
@@ -195,11 +217,11 @@ pub fn render_with_progress(
                     }
                 }
             }
-            if let Some(p) = progress {
-                p.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if let Some(p) = job.done {
+                p.fetch_add(1, Ordering::Relaxed);
             }
             (c + bg * te).to_array()
         })
         .collect();
-    FloatImage { width, height, rgb }
+    (!job.cancelled()).then_some(FloatImage { width, height, rgb })
 }

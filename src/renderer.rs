@@ -116,7 +116,7 @@ impl Shared {
                     entry(3, wgpu::BindingResource::Sampler(&self.light_sampler)),
                 ],
             });
-        let visible = crate::volume::occupancy::visible_bounds(&vol, &self.tf_cpu);
+        let visible = crate::occupancy::visible_bounds(&vol, &self.tf_cpu);
         self.volume = Some(VolumeResources {
             volume: vol,
             texture,
@@ -135,7 +135,7 @@ impl Shared {
         self.tf.upload(&self.ctx, tf);
         self.tf_cpu = tf.clone();
         if let Some(v) = self.volume.as_mut() {
-            v.visible = crate::volume::occupancy::visible_bounds(&v.volume, tf);
+            v.visible = crate::occupancy::visible_bounds(&v.volume, tf);
         }
     }
 

@@ -154,12 +154,8 @@ pub fn voxels_along(s: DVec3, dims: [u32; 3]) -> f64 {
     (0..3).map(|i| s[i].abs() * dims[i] as f64).sum()
 }
 
-/// Orthographic projection along `-l` fitted tightly around the box (see [`LightProjection`]).
-pub fn light_projection(l: DVec3, e: DVec3) -> LightProjection {
-    light_projection_aabb(l, -0.5 * e, 0.5 * e)
-}
-
-/// [`light_projection`] fitted around any axis-aligned box `[lo, hi]` (the visible part).
+/// Orthographic projection along `-l` fitted tightly around the axis-aligned box `[lo, hi]` (the
+/// visible part of the volume; see [`LightProjection`]).
 pub fn light_projection_aabb(l: DVec3, blo: DVec3, bhi: DVec3) -> LightProjection {
     let centre = 0.5 * (blo + bhi);
     let fwd = -l.normalize();

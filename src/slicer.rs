@@ -5,7 +5,7 @@ use glam::DVec3;
 use crate::scene::box_corners;
 
 /// One vertex of slice geometry: world position plus the index of the slice it belongs to
-/// (the tag MSPP uses to pick a light-buffer attachment). Mirrors `VertexIn` in `shaders/common.wgsl`.
+/// (the tag MSPP uses to pick a light-buffer attachment). Mirrors `SliceVertex` in `shaders/common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SliceVertex {

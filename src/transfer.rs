@@ -5,6 +5,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::volume::Modality;
 
 /// Thickness (world units) of the slab whose opacity a control point's alpha is (scene model).
 pub const DREF: f64 = 1.0 / 256.0;
@@ -108,15 +109,12 @@ impl TransferFunction {
         TransferFunction::new(p)
     }
 
-    /// The preset that suits a volume, judged by its name (synthetic, CT or MRI).
-    pub fn default_for(volume_name: &str) -> Self {
-        let n = volume_name.to_ascii_lowercase();
-        let preset = if n.contains("ct") || n.contains("cranium") {
-            "ct-bone"
-        } else if crate::volume::synthetic::NAMES.contains(&n.as_str()) {
-            "synthetic"
-        } else {
-            "mri"
+    /// The preset that suits a volume of this modality (MRI's where nothing says).
+    pub fn default_for(modality: Modality) -> Self {
+        let preset = match modality {
+            Modality::Ct => "ct-bone",
+            Modality::Synthetic => "synthetic",
+            Modality::Mri | Modality::Unknown => "mri",
         };
         Self::preset(preset).expect("presets are valid")
     }

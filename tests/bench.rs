@@ -124,7 +124,7 @@ fn csv_rows_round_trip_with_the_exact_header() {
 fn a_run_counts_passes_and_scores_against_the_cached_truth() {
     let Some(ctx) = gpu() else { return };
     let vol = mspp::volume::synthetic::sphere(24);
-    let tf = TransferFunction::default_for("synthetic");
+    let tf = TransferFunction::preset("synthetic").unwrap();
     let mut r = Renderer::new(ctx, 48, 40).unwrap();
     r.set_volume(&vol).unwrap();
     r.set_transfer_function(&tf);

@@ -26,7 +26,7 @@ fn tmp(name: &str) -> PathBuf {
 fn error_line(stderr: &str) -> String {
     let lines: Vec<&str> = stderr
         .lines()
-        .filter(|l| l.starts_with("error: ") && !l.contains("XDG_RUNTIME_DIR"))
+        .filter(|l| l.starts_with("error: "))
         .collect();
     assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
     lines[0].to_string()
@@ -77,6 +77,58 @@ fn renders_every_method_to_png() {
     let out = tmp("default.png");
     let (ok, _, stderr) = mspp(&["render", "--size", "40x30", "--out", out.to_str().unwrap()]);
     assert!(ok, "{stderr}");
+}
+
+/// A successful run from a plain shell (no XDG_RUNTIME_DIR, as cron or ssh give) says nothing on
+/// stderr; negative numbers in value ranges (a CT window in HU) are values, not flags.
+#[test]
+fn a_plain_shell_render_is_quiet_and_takes_negative_ranges() {
+    if !has_gpu() {
+        return;
+    }
+    let raw = tmp("hu_4x4x4_uint16.raw");
+    std::fs::write(
+        &raw,
+        (0..64u16)
+            .flat_map(|v| (v * 50).to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let out = tmp("plain.png");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_mspp"))
+            .args(args)
+            .env("MSPP_ADAPTER", "cpu")
+            .env_remove("XDG_RUNTIME_DIR")
+            .env_remove("NODEVICE_SELECT")
+            .output()
+            .expect("run mspp")
+    };
+    for args in [
+        vec![
+            "render",
+            "synth:sphere",
+            "--synth-size",
+            "16",
+            "--size",
+            "24x24",
+        ],
+        vec![
+            "render",
+            raw.to_str().unwrap(),
+            "--range",
+            "-1000,2000",
+            "--size",
+            "24x24",
+        ],
+    ] {
+        let mut a = args.clone();
+        a.extend(["--out", out.to_str().unwrap()]);
+        let o = run(&a);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{args:?}: {stderr}");
+        assert_eq!(stderr, "", "{args:?}: a successful run printed on stderr");
+    }
 }
 
 #[test]

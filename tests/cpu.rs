@@ -514,6 +514,11 @@ fn scene_model_doc_is_in_sync_with_the_shared_one() {
             "docs/scene-model.md differs from {}",
             shared.display()
         ),
+        // CI has the shared folder beside the clone: a missing copy there is a broken check,
+        // not a pass.
+        Err(e) if std::env::var_os("CI").is_some() => {
+            panic!("CI is set but {} cannot be read: {e}", shared.display())
+        }
         Err(_) => eprintln!("no {} here; nothing to compare", shared.display()),
     }
     // The constants the code uses are the ones the model states.
@@ -525,7 +530,7 @@ fn scene_model_doc_is_in_sync_with_the_shared_one() {
 
 #[test]
 fn visible_bounds_hold_every_visible_point() {
-    use mspp::volume::occupancy::visible_bounds;
+    use mspp::occupancy::visible_bounds;
     let vol = synthetic::blobs_over_floor(32);
     let tf = TransferFunction::preset("synthetic").unwrap();
     let (lo, hi) = visible_bounds(&vol, &tf).expect("blobs are visible");
@@ -559,5 +564,35 @@ fn loading_reports_its_progress_in_bytes() {
     assert_eq!(
         read.load(std::sync::atomic::Ordering::Relaxed),
         64 * 64 * 64
+    );
+}
+
+#[test]
+fn the_default_tf_follows_what_the_data_says_it_is() {
+    use mspp::volume::raw::modality_from_name;
+    use mspp::volume::Modality;
+    assert_eq!(modality_from_name("cranium_ct"), Modality::Ct);
+    assert_eq!(modality_from_name("head-CT-2"), Modality::Ct);
+    assert_eq!(modality_from_name("volpack_mrbrain"), Modality::Mri);
+    assert_eq!(modality_from_name("mni152_2009a_t1_mri"), Modality::Mri);
+    // Words, not letters: "octopus" holds "ct" but says nothing of CT.
+    assert_eq!(modality_from_name("octopus"), Modality::Unknown);
+    assert_eq!(synthetic::blobs_over_floor(8).modality, Modality::Synthetic);
+    assert_eq!(
+        mspp::volume::raw::embedded_default().modality,
+        Modality::Mri
+    );
+    let preset = |p| TransferFunction::preset(p).unwrap();
+    assert_eq!(
+        TransferFunction::default_for(Modality::Ct),
+        preset("ct-bone")
+    );
+    assert_eq!(
+        TransferFunction::default_for(Modality::Synthetic),
+        preset("synthetic")
+    );
+    assert_eq!(
+        TransferFunction::default_for(Modality::Unknown),
+        preset("mri")
     );
 }

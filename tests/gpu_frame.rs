@@ -36,7 +36,7 @@ fn every_kind() -> Vec<RenderSettings> {
 fn what_is_recorded_is_what_was_planned() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     let mut r = Renderer::new(ctx, 64, 48).unwrap();
     r.set_volume(&vol).unwrap();
     r.set_transfer_function(&tf);
@@ -74,7 +74,7 @@ fn gpu_timestamps_are_read_where_the_adapter_has_them() {
         );
     }
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     let mut r = Renderer::new(ctx, 64, 48).unwrap();
     r.set_volume(&vol).unwrap();
     r.set_transfer_function(&tf);
@@ -109,7 +109,7 @@ fn gpu_timestamps_are_read_where_the_adapter_has_them() {
 fn views_share_one_volume_upload() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     let mut r = Renderer::new(ctx, 64, 48).unwrap();
     r.set_volume(&vol).unwrap();
     r.set_transfer_function(&tf);

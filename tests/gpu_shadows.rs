@@ -40,7 +40,7 @@ fn scene(shadows: bool) -> Scene {
 fn mspp_agrees_with_half_angle_for_every_m() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     // 100 slices: not a multiple of 3, 6, 7, 8, 16 or 32, so most m end on a short pass.
     let n = 100;
     for shadows in [true, false] {
@@ -68,7 +68,7 @@ fn mspp_agrees_with_half_angle_for_every_m() {
 fn shadowed_methods_match_ground_truth_and_improve_with_slices() {
     let Some(ctx) = gpu() else { return };
     for (name, vol) in [("blobs", blobs()), ("mri/2", small_mri())] {
-        let tf = TransferFunction::default_for(&vol.name);
+        let tf = TransferFunction::default_for(vol.modality);
         let sc = scene(true);
         let truth = reference(name, &vol, &tf, &sc);
         for method in ["half-angle", "mspp", "mspp-paper"] {
@@ -103,7 +103,7 @@ fn shadowed_methods_match_ground_truth_and_improve_with_slices() {
 fn midpoint_estimator_beats_plain() {
     let Some(ctx) = gpu() else { return };
     for (name, vol) in [("blobs", blobs()), ("mri/2", small_mri())] {
-        let tf = TransferFunction::default_for(&vol.name);
+        let tf = TransferFunction::default_for(vol.modality);
         let sc = scene(true);
         let truth = reference(name, &vol, &tf, &sc);
         for method in [Method::HalfAngle, Method::Mspp] {
@@ -129,7 +129,7 @@ fn midpoint_estimator_beats_plain() {
 fn pass_and_draw_counts_follow_the_algorithms() {
     let Some(ctx) = gpu() else { return };
     let vol = synthetic::sphere(32);
-    let tf = TransferFunction::default_for("synthetic");
+    let tf = TransferFunction::preset("synthetic").unwrap();
     let n = 50;
     let on = scene(true);
     let off = scene(false);
@@ -185,7 +185,7 @@ fn pass_and_draw_counts_follow_the_algorithms() {
 fn shared_passes_with_a_light_buffer_larger_than_the_image() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     let sc = scene(true);
     let draw = |s: &RenderSettings| {
         let mut r = mspp::Renderer::new(ctx.clone(), 96, 80).unwrap();
@@ -257,7 +257,7 @@ fn flip_scene(cl: f64) -> Scene {
 fn stable_across_the_half_angle_axis_flip() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     let (before, after) = (flip_scene(0.02), flip_scene(-0.02));
     let tb = reference("flip+", &vol, &tf, &before);
     let ta = reference("flip-", &vol, &tf, &after);
@@ -316,7 +316,7 @@ type Case<'a> = (
 fn survives_degenerate_scenes() {
     let Some(ctx) = gpu() else { return };
     let blob = blobs();
-    let syn = TransferFunction::default_for("synthetic");
+    let syn = TransferFunction::preset("synthetic").unwrap();
     let opaque = TransferFunction::preset("opaque").unwrap();
     let opposite = Scene {
         light: Light {
@@ -354,7 +354,7 @@ fn survives_degenerate_scenes() {
             along,
             256,
             4,
-            Some(SHADOW_MIN_PSNR),
+            Some(LIGHT_ALONG_VIEW_MIN_PSNR),
         ),
         ("one slice", &blob, &syn, Scene::default(), 1, 4, None),
         ("m > N", &blob, &syn, Scene::default(), 5, 16, None),
@@ -456,7 +456,7 @@ fn light_precision_is_chosen_by_measured_error() {
 fn orbiting_the_light_keeps_its_textures() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
-    let tf = TransferFunction::default_for(&vol.name);
+    let tf = TransferFunction::default_for(vol.modality);
     let lit = |az: f64| Scene {
         light: Light {
             azimuth: az,

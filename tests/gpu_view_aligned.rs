@@ -25,7 +25,7 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
         ("blobs", blobs()),
         ("mri", mspp::volume::raw::embedded_default()),
     ] {
-        let tf = TransferFunction::default_for(&vol.name);
+        let tf = TransferFunction::default_for(vol.modality);
         let truth = reference(&format!("{name}-noshadow"), &vol, &tf, &scene);
         let mut last = 0.0;
         for n in [64, 256, 1024] {

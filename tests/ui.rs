@@ -1,187 +1,316 @@
-//! The viewer's controls driven through egui_kittest: the real `AppState` the window uses, and the
-//! real `Renderer` where the picture matters.
+//! The viewer app driven through egui_kittest: the real `App` the window runs (panels, central
+//! view, background jobs, the GPU views), clicked, dragged and typed into as a person would.
+
+mod common;
+
+use std::path::Path;
+use std::sync::{Arc, RwLock};
+use std::time::{Duration, Instant};
 
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
-use mspp::app::AppState;
-use mspp::{Method, Renderer};
+use mspp::app::{App, AppInit, Compare, Output};
+use mspp::metrics::max_diff;
+use mspp::{Method, Scene, TransferFunction, Volume};
 
-fn harness(app: AppState) -> Harness<'static, AppState> {
-    Harness::builder()
-        .with_size(egui::vec2(420.0, 1000.0))
-        .build_ui_state(|ui, app: &mut AppState| app.controls(ui), app)
+/// The app and what its last frame asked of the window.
+struct Viewer {
+    app: App,
+    out: Output,
 }
 
-fn app() -> AppState {
-    let vol = mspp::volume::synthetic::blobs_over_floor(24);
-    AppState::new(&vol, 32, "test".into())
+fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
+    let ctx = common::gpu()?;
+    let textures = Arc::new(RwLock::new(egui_wgpu::Renderer::new(
+        &ctx.device,
+        mspp::app::display::DISPLAY_FORMAT,
+        Default::default(),
+    )));
+    let tf = TransferFunction::default_for(vol.modality);
+    let app = App::new(AppInit {
+        ctx,
+        textures,
+        volume: vol,
+        tf,
+        scene: Scene::default(),
+        waker: Arc::new(|| {}),
+    })
+    .expect("the app starts");
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(size.0, size.1))
+        .with_max_steps(64)
+        .build_ui_state(
+            |ui, v: &mut Viewer| {
+                let out = v.app.ui(ui);
+                v.out.quit |= out.quit;
+                v.out.title = out.title.or(v.out.title.take());
+            },
+            Viewer {
+                app,
+                out: Output::default(),
+            },
+        );
+    h.run();
+    Some(h)
+}
+
+fn blobs() -> Volume {
+    mspp::volume::synthetic::blobs_over_floor(24)
+}
+
+/// Steps (sleeping between steps) until `done`, for work on other threads.
+fn wait_for(h: &mut Harness<'static, Viewer>, what: &str, mut done: impl FnMut(&Viewer) -> bool) {
+    let t = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    h.run();
+}
+
+fn drag(h: &mut Harness<'static, Viewer>, from: egui::Pos2, to: egui::Pos2, steps: usize) {
+    h.drag_at(from);
+    h.run();
+    for k in 1..=steps {
+        h.hover_at(from + (to - from) * (k as f32 / steps as f32));
+        h.run();
+    }
+    h.drop_at(to);
+    h.run();
 }
 
 #[test]
-fn choosing_a_method_changes_the_settings_and_the_picture() {
-    let mut h = harness(app());
-    h.run();
-    h.state_mut().dirty = false;
-    h.get_by_label("method").click();
-    h.run();
-    h.get_by_label("half-angle").click();
-    h.run();
-    assert_eq!(h.state().settings.method, Method::HalfAngle);
-    assert!(h.state().dirty, "a new method must redraw");
-
-    // Where it matters, the picture: the same scene before and after the change differs.
-    let Ok(ctx) = mspp::gpu::GpuContext::headless(mspp::gpu::AdapterPreference::Cpu) else {
-        assert!(std::env::var_os("CI").is_none(), "CI needs a GPU adapter");
+fn choosing_a_method_changes_the_picture() {
+    let Some(mut h) = viewer(blobs(), (900.0, 640.0)) else {
         return;
     };
-    let vol = mspp::volume::synthetic::blobs_over_floor(24);
-    let mut r = Renderer::new(ctx, 64, 64).unwrap();
-    r.set_volume(&vol).unwrap();
-    let app = h.state();
-    r.set_transfer_function(&app.tf);
-    r.render(&app.scene, &app.frame_settings()).unwrap();
-    let with_shadows = r.read_rgb8().unwrap();
-    let mut s = app.settings;
-    s.method = Method::ViewAligned;
-    r.render(&app.scene, &s).unwrap();
-    let without = r.read_rgb8().unwrap();
+    let before = h.state().app.picture().unwrap();
+    common::assert_shows_something(&before);
+    h.get_by_label("method").click();
+    h.run();
+    h.get_by_label("view-aligned").click();
+    h.run();
+    assert_eq!(h.state().app.model().settings.method, Method::ViewAligned);
+    // The same scene before and after the click: shadows gone.
+    let after = h.state().app.picture().unwrap();
     assert!(
-        mspp::metrics::max_diff(&with_shadows, &without) > 10,
-        "shadows must show"
+        max_diff(&before, &after) > 10,
+        "the click changed nothing on screen"
     );
+    assert_eq!(h.state().app.stats().unwrap().method, "view-aligned");
 }
 
 #[test]
-fn dragging_the_slices_per_pass_slider_raises_it() {
-    let mut h = harness(app());
-    h.run();
-    let before = h.state().settings.spp;
+fn dragging_the_slices_per_pass_slider_raises_it_and_redraws() {
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    let before = h.state().app.model().settings.spp;
     let rect = h
         .get_by_role_and_label(egui::accesskit::Role::Slider, "slices per pass")
         .rect();
-    h.drag_at(egui::pos2(rect.left() + 2.0, rect.center().y));
-    h.run();
-    h.hover_at(egui::pos2(
-        rect.left() + rect.width() * 0.5,
-        rect.center().y,
-    ));
-    h.run();
-    h.drop_at(egui::pos2(rect.right() - 2.0, rect.center().y));
-    h.run();
-    assert!(
-        h.state().settings.spp > before,
-        "spp {} after the drag",
-        h.state().settings.spp
+    let y = rect.center().y;
+    drag(
+        &mut h,
+        egui::pos2(rect.left() + 2.0, y),
+        egui::pos2(rect.right() - 2.0, y),
+        3,
     );
-    assert!(h.state().dirty);
+    let spp = h.state().app.model().settings.spp;
+    assert!(spp > before, "spp {spp} after the drag");
+    let st = h.state().app.stats().unwrap();
+    assert_eq!(st.spp, spp, "the last frame draws the new slices per pass");
+    assert!(
+        !h.state().app.interacting(),
+        "still the preview after the drag"
+    );
+}
+
+#[test]
+fn dragging_the_view_orbits_the_camera_with_a_preview_then_full_quality() {
+    let Some(mut h) = viewer(blobs(), (900.0, 640.0)) else {
+        return;
+    };
+    let before = h.state().app.picture().unwrap();
+    let az = h.state().app.model().scene.camera.azimuth;
+    let full = h.state().app.stats().unwrap().slices;
+    // The central view starts right of the side panel.
+    let (a, b) = (egui::pos2(600.0, 300.0), egui::pos2(700.0, 320.0));
+    h.drag_at(a);
+    h.run();
+    h.hover_at(egui::pos2(650.0, 310.0));
+    h.run();
+    assert!(h.state().app.interacting(), "a drag draws the preview");
+    let st = h.state().app.stats().unwrap();
+    assert_eq!(st.slices, mspp::app::PREVIEW_SLICES.min(full));
+    h.drop_at(b);
+    h.run();
+    wait_for(&mut h, "the full-quality frame", |v| !v.app.interacting());
+    assert_ne!(h.state().app.model().scene.camera.azimuth, az);
+    // Auto slices follow the slicing axis, which the orbit turned: about as many as before.
+    let now = h.state().app.stats().unwrap().slices;
+    assert!(
+        now > mspp::app::PREVIEW_SLICES && now.abs_diff(full) <= full / 10,
+        "{now} slices"
+    );
+    let after = h.state().app.picture().unwrap();
+    assert_eq!(after.dimensions(), before.dimensions());
+    assert!(max_diff(&before, &after) > 10, "the orbit must show");
+}
+
+#[test]
+fn keys_reset_the_view_and_quit() {
+    let Some(mut h) = viewer(blobs(), (900.0, 640.0)) else {
+        return;
+    };
+    h.state_mut().app.model_mut().orbit_camera(50.0, 10.0);
+    h.run();
+    h.key_press(egui::Key::R);
+    h.run();
+    assert_eq!(h.state().app.model().scene.camera, mspp::Camera::default());
+    assert!(!h.state().out.quit);
+    h.key_press(egui::Key::Q);
+    h.run();
+    assert!(h.state().out.quit);
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("mspp-ui-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sphere_file(dir: &Path, name: &str) -> std::path::PathBuf {
+    let vol = mspp::volume::synthetic::sphere(16);
+    let bytes: Vec<u8> = vol.values.iter().map(|v| (v * 255.0) as u8).collect();
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn type_and_open(h: &mut Harness<'static, Viewer>, path: &Path) {
+    h.get_by_label("file").click();
+    h.run();
+    h.get_by_label("file").type_text(path.to_str().unwrap());
+    h.run();
+    h.get_by_label("open").click();
+    h.run();
 }
 
 #[test]
 fn a_bad_file_shows_its_error_and_the_volume_stays() {
-    let mut h = harness(app());
-    h.run();
-    h.get_by_label("file").click();
-    h.run();
-    h.get_by_label("file")
-        .type_text("/nonexistent/head_8x8x8_uint8.raw");
-    h.run();
-    h.get_by_label("open").click();
-    // A spinner shows while loading: step, since it never settles.
-    h.run_steps(2);
-    assert!(h.state().load_request.is_some());
-    assert!(h.state_mut().load_blocking().is_none());
-    h.run();
-    assert!(
-        h.state().status.starts_with("error: cannot read"),
-        "{}",
-        h.state().status
-    );
-    assert_eq!(h.state().volume_name, "blobs");
-    // The error is on screen.
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    type_and_open(&mut h, Path::new("/nonexistent/head_8x8x8_uint8.raw"));
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    let status = h.state().app.status().to_string();
+    assert!(status.starts_with("error: cannot read"), "{status}");
+    assert_eq!(h.state().app.volume().name, "blobs");
     h.get_by_label_contains("error: cannot read");
 }
 
+/// The window's own loader: a worker thread reads the file while the UI keeps drawing; the new
+/// volume replaces the old once it is on the GPU, and the picture shows it.
 #[test]
-fn a_good_file_loads_and_renders_and_unnamed_raw_files_ask_for_dims() {
-    let dir = std::env::temp_dir().join(format!("mspp-ui-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let vol = mspp::volume::synthetic::sphere(16);
-    let bytes: Vec<u8> = vol.values.iter().map(|v| (v * 255.0) as u8).collect();
-    let named = dir.join("ball_16x16x16_uint8.raw");
-    std::fs::write(&named, &bytes).unwrap();
-    let unnamed = dir.join("ball.raw");
-    std::fs::write(&unnamed, &bytes).unwrap();
+fn a_good_file_loads_in_the_background_and_renders() {
+    let dir = temp_dir("load");
+    let named = sphere_file(&dir, "ball_16x16x16_uint8.raw");
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    type_and_open(&mut h, &named);
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    assert_eq!(h.state().app.status(), "loaded ball [16, 16, 16]");
+    assert_eq!(h.state().app.volume().dims, [16, 16, 16]);
+    assert_eq!(h.state().out.title.as_deref(), Some("mspp — ball"));
+    let img = h.state().app.picture().unwrap();
+    common::assert_shows_something(&img);
+}
 
-    let mut h = harness(app());
-    h.run();
-    h.state_mut().open(named.to_str().unwrap());
-    let v = h.state_mut().load_blocking().expect("loads");
-    assert_eq!(
-        (h.state().volume_name.as_str(), v.dims),
-        ("ball", [16, 16, 16])
-    );
-
-    // No dims in the name: the form asks, then loads.
-    h.state_mut().open(unnamed.to_str().unwrap());
-    h.run();
-    assert!(h.state().raw_form.is_some() && h.state().load_request.is_none());
+#[test]
+fn unnamed_raw_files_ask_for_dims_then_load() {
+    let dir = temp_dir("form");
+    let unnamed = sphere_file(&dir, "ball.raw");
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    type_and_open(&mut h, &unnamed);
+    assert!(h.state().app.asks_for_dims() && !h.state().app.loading());
     h.get_by_label("dims").click();
     h.run();
     h.get_by_label("dims").type_text("16x16x16");
     h.run();
     h.get_by_label("load volume").click();
-    h.run_steps(2);
-    let v = h
-        .state_mut()
-        .load_blocking()
-        .expect("loads with the form's dims");
-    assert_eq!(v.dims, [16, 16, 16]);
+    h.run();
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    assert_eq!(h.state().app.volume().dims, [16, 16, 16]);
+    assert!(!h.state().app.asks_for_dims());
+}
 
-    let Ok(ctx) = mspp::gpu::GpuContext::headless(mspp::gpu::AdapterPreference::Cpu) else {
-        assert!(std::env::var_os("CI").is_none(), "CI needs a GPU adapter");
+/// A file dropped on the window opens, whatever its path holds (the shell forwards the drop as
+/// it is, no lossy conversion).
+#[test]
+fn a_dropped_file_opens() {
+    #[derive(Debug)]
+    struct Dropped(std::path::PathBuf);
+    impl egui::DroppedFile for Dropped {
+        fn path(&self) -> &Path {
+            &self.0
+        }
+        fn bytes(&self) -> Result<Vec<u8>, String> {
+            std::fs::read(&self.0).map_err(|e| e.to_string())
+        }
+    }
+    let dir = temp_dir("drop-é");
+    let p = sphere_file(&dir, "drop_16x16x16_uint8.raw");
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
         return;
     };
-    let mut r = Renderer::new(ctx, 48, 48).unwrap();
-    r.set_volume(&v).unwrap();
-    r.set_transfer_function(&mspp::TransferFunction::preset("gray").unwrap());
-    r.render(&h.state().scene, &h.state().frame_settings())
-        .unwrap();
-    let img = r.read_rgb8().unwrap();
+    h.input_mut().dropped_files.push(Arc::new(Dropped(p)));
+    h.run();
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    assert_eq!(h.state().app.volume().name, "drop");
+}
+
+#[test]
+fn dragging_a_tf_point_edits_the_tf_and_the_picture() {
+    let Some(mut h) = viewer(blobs(), (900.0, 1000.0)) else {
+        return;
+    };
+    let before = h.state().app.model().tf.clone();
+    let pic = h.state().app.picture().unwrap();
+    // The point at v = 0.5 (alpha 0.3) of the synthetic preset, dragged upward.
+    let r = h.get_by_label("tf editor").rect().shrink(4.0);
+    let p = egui::pos2(r.left() + 0.5 * r.width(), r.bottom() - 0.3 * r.height());
+    drag(&mut h, p, p + egui::vec2(0.0, -40.0), 2);
+    wait_for(&mut h, "the full-quality frame", |v| !v.app.interacting());
+    assert_ne!(
+        h.state().app.model().tf,
+        before,
+        "the drag must move a point"
+    );
+    assert_eq!(h.state().app.model().tf_preset, "custom");
     assert!(
-        img.as_raw().iter().any(|&x| x > 20),
-        "the loaded sphere must show"
+        max_diff(&pic, &h.state().app.picture().unwrap()) > 5,
+        "the new TF must show"
     );
 }
 
 #[test]
-fn dragging_a_tf_point_edits_the_tf() {
-    let mut h = harness(app());
-    h.run();
-    h.state_mut().tf_dirty = false;
-    let before = h.state().tf.clone();
-    // The editor is the painter below the TF combo box; its points sit on the alpha curve. Drag
-    // the point at v = 0.5 (alpha 0.3) of the synthetic preset upward.
-    let r = h.get_by_label("tf editor").rect().shrink(4.0);
-    let p = egui::pos2(r.left() + 0.5 * r.width(), r.bottom() - 0.3 * r.height());
-    h.drag_at(p);
-    h.run();
-    h.hover_at(p + egui::vec2(0.0, -20.0));
-    h.run();
-    h.drop_at(p + egui::vec2(0.0, -40.0));
-    h.run();
-    assert_ne!(h.state().tf, before, "the drag must move a point");
-    assert!(h.state().tf_dirty);
-    assert_eq!(h.state().tf_preset, "custom");
-}
-
-#[test]
 fn the_file_browser_walks_folders_and_opens_a_raw_file() {
-    let dir = std::env::temp_dir().join(format!("mspp-browse-{}", std::process::id()));
+    let dir = temp_dir("browse");
     std::fs::create_dir_all(dir.join("inner")).unwrap();
     std::fs::write(dir.join("inner").join("cube_4x4x4_uint8.raw"), [9u8; 64]).unwrap();
     std::fs::write(dir.join("notes.txt"), "not a volume").unwrap();
-    let mut h = harness(app());
-    h.state_mut().browser = Some(mspp::app::browser::Browser::new(&dir));
+    let Some(mut h) = viewer(blobs(), (900.0, 1000.0)) else {
+        return;
+    };
+    h.state_mut().app.browse(&dir);
     h.run();
     assert!(
         h.query_by_label("notes.txt").is_none(),
@@ -190,11 +319,169 @@ fn the_file_browser_walks_folders_and_opens_a_raw_file() {
     h.get_by_label("inner/").click();
     h.run();
     h.get_by_label("cube_4x4x4_uint8.raw").click();
-    h.run_steps(2);
-    assert!(h.state().browser.is_none());
-    let v = h
-        .state_mut()
-        .load_blocking()
-        .expect("opens the picked file");
-    assert_eq!(v.dims, [4, 4, 4]);
+    h.run();
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    assert_eq!(h.state().app.volume().dims, [4, 4, 4]);
+}
+
+/// Side by side: a second view of the same shared volume, the other method beside the first.
+#[test]
+fn comparing_methods_side_by_side_shares_the_volume() {
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    let (shared_before, views) = h.state().app.gpu_bytes();
+    assert_eq!(views.len(), 1);
+    h.state_mut().app.model_mut().compare = Compare::SideBySide(Method::ViewAligned);
+    h.run();
+    let (shared, views) = h.state().app.gpu_bytes();
+    assert_eq!(
+        shared, shared_before,
+        "one upload of the volume for both views"
+    );
+    assert_eq!(views.len(), 2, "the second view has its own targets");
+    h.state_mut().app.model_mut().show_difference = true;
+    h.run();
+    h.get_by_label_contains("PSNR between the two");
+}
+
+/// Ground-truth mode while a slider is dragged: no truth is computed for the in-between
+/// settings, at most one job runs at a time, and the truth shown belongs to the final settings.
+#[test]
+fn a_slider_drag_in_ground_truth_mode_computes_one_truth_for_the_final_settings() {
+    let Some(mut h) = viewer(blobs(), (700.0, 900.0)) else {
+        return;
+    };
+    h.state_mut().app.model_mut().compare = Compare::GroundTruth;
+    h.run();
+    wait_for(&mut h, "the first ground truth", |v| {
+        v.app.truth_psnr().is_some()
+    });
+    let first = h.state().app.truth_jobs();
+    assert_eq!((first.started, first.finished), (1, 1));
+    let rect = h
+        .get_by_role_and_label(egui::accesskit::Role::Slider, "ambient")
+        .rect();
+    let y = rect.center().y;
+    drag(
+        &mut h,
+        egui::pos2(rect.left() + 30.0, y),
+        egui::pos2(rect.right() - 30.0, y),
+        6,
+    );
+    wait_for(&mut h, "the final ground truth", |v| {
+        v.app.truth_psnr().is_some()
+    });
+    let app = &h.state().app;
+    let jobs = app.truth_jobs();
+    assert_eq!(
+        jobs.started, 2,
+        "one truth for the drag's end, none in between: {jobs:?}"
+    );
+    assert_eq!(jobs.finished, 2);
+    let (key, _) = app.truth().unwrap();
+    assert_eq!(
+        key.scene,
+        app.model().scene,
+        "the truth shown is the final settings'"
+    );
+    assert!(app.truth_psnr().unwrap() > 20.0);
+}
+
+/// Settings that change while a truth computes cancel it: the next one starts only then, and
+/// what finishes is the latest settings' truth.
+#[test]
+fn a_superseded_ground_truth_is_cancelled() {
+    let Some(mut h) = viewer(
+        mspp::volume::synthetic::blobs_over_floor(48),
+        (900.0, 900.0),
+    ) else {
+        return;
+    };
+    h.state_mut().app.model_mut().compare = Compare::GroundTruth;
+    h.run();
+    for k in 1..=4 {
+        h.state_mut().app.model_mut().scene.ambient = 0.2 + 0.1 * k as f64;
+        h.run();
+        let j = h.state().app.truth_jobs();
+        assert!(
+            j.started - j.finished - j.cancelled <= 1,
+            "{j:?}: more than one job at once"
+        );
+    }
+    wait_for(&mut h, "the last ground truth", |v| {
+        v.app.truth_psnr().is_some()
+    });
+    let app = &h.state().app;
+    let jobs = app.truth_jobs();
+    assert!(jobs.cancelled >= 1, "{jobs:?}");
+    assert_eq!(jobs.finished, 1, "{jobs:?}: only the latest truth finishes");
+    assert_eq!(
+        app.truth().unwrap().0.scene.ambient,
+        app.model().scene.ambient
+    );
+}
+
+/// In an 800x600 window the side panel scrolls: its last line (the adapter) can be brought into
+/// view.
+#[test]
+fn the_side_panel_scrolls_in_a_small_window() {
+    let Some(mut h) = viewer(blobs(), (800.0, 600.0)) else {
+        return;
+    };
+    let rect = h.get_by_label_contains("adapter:").rect();
+    assert!(
+        rect.bottom() > 600.0,
+        "the panel is taller than the window here"
+    );
+    h.hover_at(egui::pos2(100.0, 300.0));
+    for _ in 0..20 {
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Point,
+            delta: egui::vec2(0.0, -200.0),
+            phase: egui::TouchPhase::Move,
+            source: egui::MouseWheelSource::Wheel,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.run();
+    }
+    let rect = h.get_by_label_contains("adapter:").rect();
+    assert!(
+        rect.bottom() <= 600.0 && rect.top() >= 0.0,
+        "stats out of reach: {rect:?}"
+    );
+}
+
+/// A fast flick: press, moves and release all arrive before the next frame (xdotool does this,
+/// and so does a busy frame). The orbit follows every move of it.
+#[test]
+fn a_drag_within_one_frame_still_orbits() {
+    let Some(mut h) = viewer(blobs(), (900.0, 640.0)) else {
+        return;
+    };
+    let az = h.state().app.model().scene.camera.azimuth;
+    let at = |x: f32| egui::pos2(x, 300.0);
+    h.event(egui::Event::PointerMoved(at(600.0)));
+    h.event(egui::Event::PointerButton {
+        pos: at(600.0),
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    for x in [620.0, 660.0, 700.0] {
+        h.event(egui::Event::PointerMoved(at(x)));
+    }
+    h.event(egui::Event::PointerButton {
+        pos: at(700.0),
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run();
+    let now = h.state().app.model().scene.camera.azimuth;
+    // 100 pixels at 0.4 degrees per pixel, to the left.
+    assert!(
+        ((az - now).rem_euclid(360.0) - 40.0).abs() < 1e-6,
+        "{az} -> {now}"
+    );
 }

@@ -1,27 +1,40 @@
-//! The viewer's state and controls, free of any window: what the egui panels edit, how drags move
-//! the camera and light, and how files load. The window (`mspp view`) and the UI tests drive this
-//! same type.
+//! The viewer, free of any window: the model the panels edit, the panels and the central view
+//! (compare layouts, light dial, wireframe), the GPU views it renders into, and the background
+//! jobs. A window shell (`mspp view`) creates the window and surface, forwards its events to egui
+//! and calls [`App::ui`] once a frame; the UI tests drive the same type through egui_kittest.
 
 pub mod browser;
+mod central;
+mod controls;
+pub mod display;
+pub mod jobs;
 pub mod tf_editor;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
-use crate::methods::{
-    FrameStats, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
-};
+use crate::gpu::GpuContext;
+use crate::methods::{FrameStats, LightPrecision, Method, RenderSettings, SliceCount};
+use crate::renderer::{Renderer, View};
 use crate::scene::{Camera, Light, Scene};
 use crate::transfer::{TransferFunction, PRESETS};
-use crate::volume::raw::{load_raw, parse_dims, parse_scivis_name, RawOptions};
+use crate::volume::raw::{parse_dims, parse_scivis_name, RawOptions};
 use crate::volume::Volume;
+use display::{Display, TextureHost, DISPLAY_FORMAT};
+use jobs::{JobCounts, Loader, TruthKey, TruthWorker, Waker};
 
 /// Degrees of orbit per pixel dragged.
 const ORBIT_PER_PIXEL: f64 = 0.4;
-/// Slices drawn while the user drags: fewer, so the view keeps up; full quality when still.
+/// Slices drawn while anything is dragged: fewer, so the view keeps up; full quality when still.
 pub const PREVIEW_SLICES: u32 = 64;
 /// While dragging, the 3D view renders at this fraction of its size and is scaled up.
 pub const PREVIEW_SCALE: f64 = 0.5;
+/// The views' size before the first layout says how large the central panel is.
+const FIRST_VIEW_SIZE: (u32, u32) = (640, 480);
+/// How often the UI looks at a running background job (progress bars).
+const JOB_TICK: Duration = Duration::from_millis(200);
 
 /// What the second view shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,189 +42,30 @@ pub enum Compare {
     Off,
     /// Another method side by side, same camera.
     SideBySide(Method),
-    /// The difference to the CPU ground truth (computed in the background), with its PSNR.
+    /// The CPU ground truth (computed in the background), or the difference to it.
     GroundTruth,
 }
 
-/// The dims/type/spacing form shown when a `.raw` name does not carry them.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct RawForm {
-    pub dims: String,
-    pub dtype: String,
-    pub spacing: String,
-}
-
-/// Everything the viewer shows, and whether the picture must be redrawn.
-pub struct AppState {
+/// The user's choices the picture is made of.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
     pub scene: Scene,
     pub settings: RenderSettings,
     pub tf: TransferFunction,
+    /// The preset the TF is, or "custom".
     pub tf_preset: String,
-    pub tf_editor: tf_editor::TfEditor,
-    pub volume_name: String,
-    pub volume_dims: [u32; 3],
-    pub histogram: Vec<u64>,
-    /// The picture no longer matches the state.
-    pub dirty: bool,
-    /// The TF changed and must be uploaded.
-    pub tf_dirty: bool,
-    /// A drag is in progress: draw the preview quality.
-    pub interacting: bool,
-    pub max_spp: u32,
-    pub status: String,
-    pub last_stats: Option<FrameStats>,
-    pub last_frame_ms: f64,
-    pub adapter: String,
     pub compare: Compare,
-    /// PSNR of the view against the ground truth, once computed.
-    pub truth_psnr: Option<f64>,
-    /// 0..1 while the ground truth is computed.
-    pub truth_progress: Option<f32>,
+    /// Compare: show the difference (x8) instead of the second picture.
+    pub show_difference: bool,
     pub show_wireframe: bool,
     pub show_attenuation: bool,
-    /// The path typed into the open field.
-    pub open_path: String,
-    /// Shown when the file's name does not say its dims.
-    pub raw_form: Option<RawForm>,
-    /// A load the window should start (it runs it off the UI thread).
-    pub load_request: Option<(PathBuf, RawOptions)>,
-    pub loading: bool,
-    /// 0..1 of the file read so far, while loading.
-    pub load_progress: Option<f32>,
-    /// The screenshot button was pressed; the window saves the 3D view.
-    pub screenshot_request: bool,
-    /// Side by side: show the difference of the two methods instead of the second picture.
-    pub show_difference: bool,
-    /// PSNR of the second method against the first, when shown.
-    pub compare_psnr: Option<f64>,
-    /// The file browser, while open.
-    pub browser: Option<browser::Browser>,
 }
 
-impl AppState {
-    pub fn new(vol: &Volume, max_spp: u32, adapter: String) -> Self {
-        let mut s = AppState {
-            scene: Scene::default(),
-            settings: RenderSettings::default(),
-            tf: TransferFunction::default_for(&vol.name),
-            tf_preset: String::new(),
-            tf_editor: Default::default(),
-            volume_name: String::new(),
-            volume_dims: vol.dims,
-            histogram: Vec::new(),
-            dirty: true,
-            tf_dirty: true,
-            interacting: false,
-            max_spp,
-            status: String::new(),
-            last_stats: None,
-            last_frame_ms: 0.0,
-            adapter,
-            compare: Compare::Off,
-            truth_psnr: None,
-            truth_progress: None,
-            show_wireframe: false,
-            show_attenuation: false,
-            open_path: String::new(),
-            raw_form: None,
-            load_request: None,
-            loading: false,
-            load_progress: None,
-            screenshot_request: false,
-            show_difference: false,
-            compare_psnr: None,
-            browser: None,
-        };
-        s.volume_loaded(vol);
-        s
-    }
-
-    /// Takes a newly loaded volume: its name, histogram and default TF.
-    pub fn volume_loaded(&mut self, vol: &Volume) {
-        self.volume_name = vol.name.clone();
-        self.volume_dims = vol.dims;
-        self.histogram = vol.histogram(128);
-        self.tf = TransferFunction::default_for(&vol.name);
-        self.tf_preset = PRESETS
-            .iter()
-            .find(|p| TransferFunction::preset(p).ok().as_ref() == Some(&self.tf))
-            .unwrap_or(&"custom")
-            .to_string();
-        self.tf_dirty = true;
-        self.dirty = true;
-        self.truth_psnr = None;
-        self.loading = false;
-    }
-
-    /// A load finished: the new volume, or its error shown while the old volume stays.
-    pub fn finish_load(&mut self, result: Result<Volume>) -> Option<Volume> {
-        self.loading = false;
-        self.load_progress = None;
-        match result {
-            Ok(v) => {
-                self.status = format!("loaded {} {:?}", v.name, v.dims);
-                self.volume_loaded(&v);
-                Some(v)
-            }
-            Err(e) => {
-                self.status = format!("error: {e}");
-                None
-            }
-        }
-    }
-
-    /// Asks to open `path`: straight away when its name carries dims and type, else after the
-    /// dims form is filled in.
-    pub fn open(&mut self, path: &str) {
-        self.open_path = path.to_string();
-        let p = PathBuf::from(path);
-        if parse_scivis_name(&p).is_some() {
-            self.raw_form = None;
-            self.load_request = Some((p, RawOptions::default()));
-            self.loading = true;
-            self.status = format!("loading {path}…");
-        } else {
-            self.raw_form = Some(RawForm {
-                dims: String::new(),
-                dtype: "u8".into(),
-                spacing: "1,1,1".into(),
-            });
-            self.status = format!("{path}: give dims, type and spacing");
-        }
-    }
-
-    /// The form's answers as load options.
-    pub fn form_options(form: &RawForm) -> Result<RawOptions> {
-        let spacing: Vec<f64> = form
-            .spacing
-            .split(',')
-            .map(|x| x.trim().parse::<f64>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| Error::Parse(format!("spacing '{}' must be SX,SY,SZ", form.spacing)))?;
-        if spacing.len() != 3 {
-            return Err(Error::Parse(format!(
-                "spacing '{}' must be SX,SY,SZ",
-                form.spacing
-            )));
-        }
-        Ok(RawOptions {
-            dims: Some(parse_dims(&form.dims)?),
-            dtype: Some(form.dtype.parse()?),
-            spacing: Some([spacing[0], spacing[1], spacing[2]]),
-            ..RawOptions::default()
-        })
-    }
-
-    /// Runs a load request here and now (the window runs the same on a worker thread).
-    pub fn load_blocking(&mut self) -> Option<Volume> {
-        let (path, opts) = self.load_request.take()?;
-        self.finish_load(load_raw(&path, &opts))
-    }
-
-    /// Settings for the next frame: the preview slice count while dragging.
-    pub fn frame_settings(&self) -> RenderSettings {
+impl Model {
+    /// Settings for a frame: the preview's slice count while `interacting`.
+    pub fn frame_settings(&self, interacting: bool) -> RenderSettings {
         let mut s = self.settings;
-        if self.interacting {
+        if interacting {
             s.slices = match s.slices {
                 SliceCount::Fixed(n) => SliceCount::Fixed(n.min(PREVIEW_SLICES)),
                 SliceCount::Auto => SliceCount::Fixed(PREVIEW_SLICES),
@@ -220,293 +74,522 @@ impl AppState {
         s
     }
 
-    fn changed_view(&mut self) {
-        self.dirty = true;
-        self.truth_psnr = None;
-    }
-
     pub fn orbit_camera(&mut self, dx: f64, dy: f64) {
         let c = &mut self.scene.camera;
         c.azimuth = (c.azimuth - dx * ORBIT_PER_PIXEL).rem_euclid(360.0);
         c.elevation = (c.elevation + dy * ORBIT_PER_PIXEL).clamp(-89.9, 89.9);
-        self.changed_view();
     }
 
     pub fn orbit_light(&mut self, dx: f64, dy: f64) {
         let l = &mut self.scene.light;
         l.azimuth = (l.azimuth - dx * ORBIT_PER_PIXEL).rem_euclid(360.0);
         l.elevation = (l.elevation + dy * ORBIT_PER_PIXEL).clamp(-89.9, 89.9);
-        self.changed_view();
     }
 
     pub fn zoom(&mut self, steps: f64) {
         let c = &mut self.scene.camera;
         c.distance = (c.distance * (-steps * 0.1).exp()).clamp(1.0, 20.0);
-        self.changed_view();
     }
 
     pub fn reset_view(&mut self) {
         self.scene.camera = Camera::default();
         self.scene.light = Light::default();
-        self.changed_view();
     }
 
-    pub fn set_preset(&mut self, name: &str) {
-        if let Ok(tf) = TransferFunction::preset(name) {
-            self.tf = tf;
-            self.tf_preset = name.to_string();
-            self.tf_dirty = true;
-            self.changed_view();
-        }
+    /// Sets the TF from a volume's modality or a preset name, naming the preset.
+    fn set_tf(&mut self, tf: TransferFunction) {
+        self.tf_preset = PRESETS
+            .iter()
+            .find(|p| TransferFunction::preset(p).ok().as_ref() == Some(&tf))
+            .unwrap_or(&"custom")
+            .to_string();
+        self.tf = tf;
+    }
+}
+
+/// The dims/type/spacing form shown when a `.raw` name does not carry them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawForm {
+    /// The file the answers are for.
+    pub path: PathBuf,
+    pub dims: String,
+    pub dtype: String,
+    pub spacing: String,
+}
+
+impl RawForm {
+    /// The form's answers as load options.
+    pub fn options(&self) -> Result<RawOptions> {
+        let bad = || Error::Parse(format!("spacing '{}' must be SX,SY,SZ", self.spacing));
+        let spacing: Vec<f64> = self
+            .spacing
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad())?;
+        let spacing: [f64; 3] = spacing.try_into().map_err(|_| bad())?;
+        Ok(RawOptions {
+            dims: Some(parse_dims(&self.dims)?),
+            dtype: Some(self.dtype.parse()?),
+            spacing: Some(spacing),
+            ..RawOptions::default()
+        })
+    }
+}
+
+/// Widget state that is no part of the picture.
+#[derive(Default)]
+struct Widgets {
+    tf_editor: tf_editor::TfEditor,
+    browser: Option<browser::Browser>,
+    raw_form: Option<RawForm>,
+    /// The path typed into the open field.
+    open_path: String,
+    /// A drag on a picture in progress.
+    orbit: Option<central::Orbit>,
+}
+
+/// Everything a rendered frame depends on: equal keys, the same picture.
+#[derive(Clone, Debug, PartialEq)]
+struct RenderKey {
+    model: Model,
+    interacting: bool,
+    size: [u32; 2],
+    volume: u64,
+}
+
+/// What the last frames produced, to show.
+#[derive(Default)]
+struct Shown {
+    stats: Option<FrameStats>,
+    render_ms: f64,
+    /// The second view's stats, when it drew.
+    second_stats: Option<FrameStats>,
+    compare_psnr: Option<f64>,
+    diff: Option<egui::TextureHandle>,
+    truth: Option<(TruthKey, image::RgbImage)>,
+    truth_image: Option<egui::TextureHandle>,
+    truth_psnr: Option<f64>,
+    attenuation: Option<egui::TextureHandle>,
+}
+
+/// What the window should do after a frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Output {
+    pub quit: bool,
+    /// A new window title (a new volume).
+    pub title: Option<String>,
+}
+
+/// How an app starts.
+pub struct AppInit {
+    pub ctx: GpuContext,
+    pub textures: TextureHost,
+    pub volume: Volume,
+    pub tf: TransferFunction,
+    pub scene: Scene,
+    /// Wakes the window from a worker thread.
+    pub waker: Waker,
+}
+
+/// The viewer.
+pub struct App {
+    model: Model,
+    volume: Arc<Volume>,
+    /// Counts the volumes loaded.
+    generation: u64,
+    histogram: Vec<u64>,
+    renderer: Renderer,
+    /// Draws the compared method, on the same shared resources.
+    second: Option<View>,
+    textures: TextureHost,
+    main_display: Option<Display>,
+    side_display: Option<Display>,
+    widgets: Widgets,
+    loader: Option<Loader>,
+    truth: TruthWorker,
+    shown: Shown,
+    rendered: Option<RenderKey>,
+    interacting: bool,
+    status: String,
+    max_spp: u32,
+    waker: Waker,
+}
+
+impl App {
+    pub fn new(init: AppInit) -> Result<App> {
+        let mut renderer = Renderer::new(init.ctx, FIRST_VIEW_SIZE.0, FIRST_VIEW_SIZE.1)?;
+        let volume = Arc::new(init.volume);
+        let (shared, _) = renderer.parts();
+        shared.set_volume(volume.clone())?;
+        renderer.set_gpu_timing(true);
+        let max_spp = renderer.max_spp(LightPrecision::Auto)?;
+        let mut model = Model {
+            scene: init.scene,
+            settings: RenderSettings::default(),
+            tf: init.tf.clone(),
+            tf_preset: String::new(),
+            compare: Compare::Off,
+            show_difference: false,
+            show_wireframe: false,
+            show_attenuation: false,
+        };
+        model.set_tf(init.tf);
+        Ok(App {
+            model,
+            histogram: volume.histogram(128),
+            volume,
+            generation: 1,
+            renderer,
+            second: None,
+            textures: init.textures,
+            main_display: None,
+            side_display: None,
+            widgets: Widgets::default(),
+            loader: None,
+            truth: TruthWorker::new(init.waker.clone()),
+            shown: Shown::default(),
+            rendered: None,
+            interacting: false,
+            status: String::new(),
+            max_spp,
+            waker: init.waker,
+        })
     }
 
-    /// The controls panel.
-    pub fn controls(&mut self, ui: &mut egui::Ui) {
-        let before = (self.settings, self.scene, self.compare);
-        ui.heading("mspp");
-        ui.label(format!(
-            "volume: {} {:?}",
-            self.volume_name, self.volume_dims
-        ));
-        self.file_controls(ui);
-        ui.separator();
-        egui::ComboBox::from_label("method")
-            .selected_text(self.settings.method.name())
-            .show_ui(ui, |ui| {
-                for m in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
-                    ui.selectable_value(&mut self.settings.method, m, m.name());
-                }
-            });
-        let mut auto = self.settings.slices == SliceCount::Auto;
-        ui.checkbox(&mut auto, "slices: auto (two per voxel)");
-        if auto {
-            self.settings.slices = SliceCount::Auto;
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+
+    pub fn volume(&self) -> &Arc<Volume> {
+        &self.volume
+    }
+
+    /// The status line: what was loaded or saved, or the last error.
+    pub fn status(&self) -> &str {
+        &self.status
+    }
+
+    /// The main view's last frame.
+    pub fn stats(&self) -> Option<&FrameStats> {
+        self.shown.stats.as_ref()
+    }
+
+    /// Wall-clock milliseconds of the main view's last render (queue drained).
+    pub fn last_render_ms(&self) -> f64 {
+        self.shown.render_ms
+    }
+
+    /// Whether the last frame drew the preview (something was being dragged).
+    pub fn interacting(&self) -> bool {
+        self.interacting
+    }
+
+    /// The main view's picture as last rendered.
+    pub fn picture(&self) -> Result<image::RgbImage> {
+        self.renderer.read_rgb8()
+    }
+
+    pub fn loading(&self) -> bool {
+        self.loader.is_some()
+    }
+
+    /// The form asking for dims, type and spacing is open.
+    pub fn asks_for_dims(&self) -> bool {
+        self.widgets.raw_form.is_some()
+    }
+
+    /// PSNR of the picture against its ground truth, once computed for the current view.
+    pub fn truth_psnr(&self) -> Option<f64> {
+        self.shown.truth_psnr
+    }
+
+    /// The ground truth shown, and what it was computed for.
+    pub fn truth(&self) -> Option<&(TruthKey, image::RgbImage)> {
+        self.shown.truth.as_ref()
+    }
+
+    pub fn truth_jobs(&self) -> JobCounts {
+        self.truth.counts()
+    }
+
+    /// GPU bytes held: the shared resources once, and each view's own.
+    pub fn gpu_bytes(&self) -> (u64, Vec<u64>) {
+        let sum = |v: Vec<(String, u64)>| v.iter().map(|b| b.1).sum::<u64>();
+        let shadows = self.model.scene.shadows;
+        let views = std::iter::once(self.renderer.view())
+            .chain(self.second.as_ref())
+            .map(|v| sum(v.bytes(shadows)))
+            .collect();
+        (sum(self.renderer.shared().bytes()), views)
+    }
+
+    /// Opens `path`: straight away when its name carries dims and type, else after the dims
+    /// form is filled in. Loading runs on a worker thread; the old volume stays until the new
+    /// one is on the GPU.
+    pub fn open(&mut self, path: &Path) {
+        self.widgets.open_path = path.display().to_string();
+        if parse_scivis_name(path).is_some() {
+            self.widgets.raw_form = None;
+            self.start_load(path, RawOptions::default());
         } else {
-            let mut n = match self.settings.slices {
-                SliceCount::Fixed(n) => n,
-                SliceCount::Auto => 256,
-            };
-            ui.add(
-                egui::Slider::new(&mut n, 16..=1024)
-                    .logarithmic(true)
-                    .text("slices"),
-            );
-            self.settings.slices = SliceCount::Fixed(n);
-        }
-        if self.settings.method == Method::Mspp {
-            ui.add(
-                egui::Slider::new(&mut self.settings.spp, 1..=self.max_spp).text("slices per pass"),
-            );
-            egui::ComboBox::from_label("MSPP variant")
-                .selected_text(format!("{:?}", self.settings.variant).to_lowercase())
-                .show_ui(ui, |ui| {
-                    ui.selectable_value(&mut self.settings.variant, MsppVariant::Prefix, "prefix");
-                    ui.selectable_value(&mut self.settings.variant, MsppVariant::Paper, "paper");
-                });
-        }
-        if self.settings.method != Method::ViewAligned {
-            ui.checkbox(&mut self.scene.shadows, "shadows");
-            let mut mid = self.settings.estimator == ShadowEstimator::Midpoint;
-            ui.checkbox(&mut mid, "midpoint shadow estimator");
-            self.settings.estimator = if mid {
-                ShadowEstimator::Midpoint
-            } else {
-                ShadowEstimator::Plain
-            };
-            let mut auto_light = self.settings.light_res.is_none();
-            ui.checkbox(&mut auto_light, "light buffer: auto (one texel per voxel)");
-            if auto_light {
-                self.settings.light_res = None;
-            } else {
-                let mut r = self.settings.light_res.unwrap_or(256);
-                ui.add(
-                    egui::Slider::new(&mut r, 16..=2048)
-                        .logarithmic(true)
-                        .text("light buffer"),
-                );
-                self.settings.light_res = Some(r);
-            }
-        } else {
-            ui.label("view-aligned slicing draws no shadows");
-        }
-        ui.add(egui::Slider::new(&mut self.scene.ambient, 0.0..=1.0).text("ambient"));
-        ui.separator();
-        if self.tf_editor.ui(
-            ui,
-            &mut self.tf,
-            &mut self.tf_preset,
-            &self.histogram,
-            &mut self.status,
-        ) {
-            self.tf_dirty = true;
-            self.changed_view();
-        }
-        ui.separator();
-        egui::ComboBox::from_label("compare")
-            .selected_text(match self.compare {
-                Compare::Off => "off".to_string(),
-                Compare::SideBySide(m) => format!("beside {}", m.name()),
-                Compare::GroundTruth => "vs ground truth".to_string(),
-            })
-            .show_ui(ui, |ui| {
-                ui.selectable_value(&mut self.compare, Compare::Off, "off");
-                for m in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
-                    ui.selectable_value(
-                        &mut self.compare,
-                        Compare::SideBySide(m),
-                        format!("beside {}", m.name()),
-                    );
-                }
-                ui.selectable_value(&mut self.compare, Compare::GroundTruth, "vs ground truth");
+            self.widgets.raw_form = Some(RawForm {
+                path: path.to_path_buf(),
+                dims: String::new(),
+                dtype: "u8".into(),
+                spacing: "1,1,1".into(),
             });
-        if self.compare != Compare::Off {
-            if ui
-                .checkbox(&mut self.show_difference, "show the difference (x8)")
-                .changed()
-            {
-                // Side by side recomputes the difference; the ground truth view only swaps pictures.
-                if matches!(self.compare, Compare::SideBySide(_)) {
-                    self.dirty = true;
-                }
-            }
-            if let Some(p) = self.compare_psnr {
-                ui.label(format!("PSNR between the two: {p:.2} dB"));
-            }
-        }
-        if let Some(p) = self.truth_progress {
-            ui.add(egui::ProgressBar::new(p).text("ground truth (CPU)"));
-        }
-        if let Some(p) = self.truth_psnr {
-            ui.label(format!("PSNR vs ground truth: {p:.2} dB"));
-        }
-        ui.checkbox(&mut self.show_wireframe, "slice geometry of the first pass");
-        ui.checkbox(
-            &mut self.show_attenuation,
-            "attenuation buffer after the last slice",
-        );
-        if ui.button("screenshot").clicked() {
-            self.screenshot_request = true;
-        }
-        ui.separator();
-        ui.label("left-drag: camera · right/shift-drag: light");
-        ui.label("wheel: zoom · double-click or R: reset · S: screenshot");
-        if let Some(s) = &self.last_stats {
-            // GPU timestamps where the adapter has them, else the CPU wall clock.
-            match s.gpu_ms {
-                Some(g) => ui.label(format!(
-                    "frame: {g:.1} ms GPU (timestamps), {:.1} ms wall clock",
-                    self.last_frame_ms
-                )),
-                None => ui.label(format!(
-                    "frame: {:.1} ms (CPU wall clock, queue drained)",
-                    self.last_frame_ms
-                )),
-            };
-            ui.label(format!(
-                "slices {} ({} drawn) · spp {} · passes {}{} · draws {}",
-                s.slices,
-                s.drawn_slices,
-                s.spp,
-                s.passes,
-                if s.fused { " (eye+light shared)" } else { "" },
-                s.draw_calls
-            ));
-            ui.label(format!(
-                "GPU memory: {:.1} MiB",
-                s.gpu_bytes() as f64 / (1 << 20) as f64
-            ));
-            if let Some([w, h]) = s.light_size {
-                ui.label(format!("light buffers {w}x{h}"));
-            }
-        }
-        ui.label(format!("adapter: {}", self.adapter));
-        if !self.status.is_empty() {
-            let c = if self.status.starts_with("error") {
-                egui::Color32::LIGHT_RED
-            } else {
-                egui::Color32::YELLOW
-            };
-            ui.colored_label(c, &self.status);
-        }
-        if (self.settings, self.scene, self.compare) != before {
-            self.changed_view();
+            self.status = format!("{}: give dims, type and spacing", path.display());
         }
     }
 
-    fn file_controls(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
-            let mut path = self.open_path.clone();
-            let l = ui.label("file");
-            ui.add(
-                egui::TextEdit::singleline(&mut path)
-                    .hint_text("file.raw")
-                    .desired_width(150.0),
-            )
-            .labelled_by(l.id);
-            self.open_path = path;
-            if ui
-                .add_enabled(!self.loading, egui::Button::new("open"))
-                .clicked()
-            {
-                let p = self.open_path.clone();
-                self.open(&p);
-            }
-            if ui.button("browse…").clicked() {
-                let start = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("/"));
-                self.browser = Some(browser::Browser::new(&start));
-            }
+    fn start_load(&mut self, path: &Path, opts: RawOptions) {
+        if self.loader.is_some() {
+            self.status = "a volume is still loading".into();
+            return;
+        }
+        self.status = format!("loading {}…", path.display());
+        self.loader = Some(Loader::start(path, opts, self.waker.clone()));
+    }
+
+    /// Opens the file browser at `dir`.
+    pub fn browse(&mut self, dir: &Path) {
+        self.widgets.browser = Some(browser::Browser::new(dir));
+    }
+
+    /// Saves the 3D view's picture (to `mspp-TIME.png` in the working directory by default).
+    pub fn screenshot(&mut self, path: Option<PathBuf>) {
+        let path = path.unwrap_or_else(|| {
+            let t = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_secs())
+                .unwrap_or(0);
+            PathBuf::from(format!("mspp-{t}.png"))
         });
-        if let Some(b) = self.browser.as_mut() {
-            let picked = b.ui(ui);
-            let close = ui.button("close the browser").clicked();
-            if let Some(p) = picked {
-                self.browser = None;
-                self.open(&p.to_string_lossy());
-            } else if close {
-                self.browser = None;
-            }
-        }
-        if let Some(mut form) = self.raw_form.take() {
-            let mut submit = false;
-            let mut keep = true;
-            egui::Grid::new("raw form").show(ui, |ui| {
-                for (name, field) in [
-                    ("dims", &mut form.dims),
-                    ("type", &mut form.dtype),
-                    ("spacing", &mut form.spacing),
-                ] {
-                    let l = ui.label(name);
-                    ui.text_edit_singleline(field).labelled_by(l.id);
-                    ui.end_row();
-                }
+        self.status = match self.picture().map(|img| img.save(&path)) {
+            Ok(Ok(())) => format!("saved {}", path.display()),
+            Ok(Err(e)) => format!("error: screenshot: {e}"),
+            Err(e) => format!("error: screenshot: {e}"),
+        };
+    }
+
+    /// One frame of the UI: picks up background results, handles keys and dropped files, draws
+    /// the panels and the central view (rendering the volume where anything changed).
+    pub fn ui(&mut self, ui: &mut egui::Ui) -> Output {
+        let ctx = ui.ctx().clone();
+        let mut out = Output::default();
+        self.poll_jobs(&ctx, &mut out);
+        self.input(&ctx, &mut out);
+        egui::Panel::left("controls")
+            .resizable(true)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical()
+                    .auto_shrink([false, false])
+                    .show(ui, |ui| self.controls(ui));
             });
-            ui.horizontal(|ui| {
-                submit = ui.button("load volume").clicked();
-                keep = !ui.button("cancel").clicked();
+        egui::CentralPanel::default().show(ui, |ui| self.central(ui));
+        if let Some(a) = &self.shown.attenuation {
+            egui::Window::new("attenuation after the last slice (from the light)").show(
+                &ctx,
+                |ui| {
+                    let h = 256.0 * a.size()[1] as f32 / a.size()[0] as f32;
+                    ui.add(egui::Image::new((a.id(), egui::vec2(256.0, h))));
+                },
+            );
+        }
+        // Progress bars move while work runs; a drag held still still ends in a full frame.
+        if self.loader.is_some() || self.truth.busy() {
+            ctx.request_repaint_after(JOB_TICK);
+        }
+        // A drag applied after this frame's render (the view renders before it handles its
+        // pointer) is drawn next frame; a drag held still ends in a full-quality frame.
+        let stale = self.rendered.as_ref().is_none_or(|k| k.model != self.model);
+        if stale {
+            ctx.request_repaint();
+        } else if self.interacting {
+            ctx.request_repaint_after(Duration::from_millis(100));
+        }
+        out
+    }
+
+    /// Keys (when no text field has them) and files dropped on the window.
+    fn input(&mut self, ctx: &egui::Context, out: &mut Output) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        if let Some(p) = dropped.first() {
+            self.open(p);
+        }
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let (r, s, q) = ctx.input(|i| {
+            (
+                i.key_pressed(egui::Key::R),
+                i.key_pressed(egui::Key::S),
+                i.key_pressed(egui::Key::Q) || i.key_pressed(egui::Key::Escape),
+            )
+        });
+        if r {
+            self.model.reset_view();
+        }
+        if s {
+            self.screenshot(None);
+        }
+        out.quit |= q;
+    }
+
+    /// A loaded volume goes on the GPU; a finished ground truth is shown.
+    fn poll_jobs(&mut self, ctx: &egui::Context, out: &mut Output) {
+        if let Some(res) = self.loader.as_ref().and_then(Loader::poll) {
+            self.loader = None;
+            let res = res.and_then(|v| {
+                let v = Arc::new(v);
+                let (shared, _) = self.renderer.parts();
+                shared.set_volume(v.clone()).map(|_| v)
             });
-            if submit {
-                match Self::form_options(&form) {
-                    Ok(o) => {
-                        self.load_request = Some((PathBuf::from(&self.open_path), o));
-                        self.loading = true;
-                        keep = false;
-                    }
-                    Err(e) => self.status = format!("error: {e}"),
+            match res {
+                Ok(v) => {
+                    self.status = format!("loaded {} {:?}", v.name, v.dims);
+                    self.histogram = v.histogram(128);
+                    self.model.set_tf(TransferFunction::default_for(v.modality));
+                    out.title = Some(format!("mspp — {}", v.name));
+                    self.volume = v;
+                    self.generation += 1;
+                    self.shown.truth = None;
+                    self.truth.cancel();
                 }
-            }
-            if keep {
-                self.raw_form = Some(form);
-            }
-        }
-        if self.loading {
-            match self.load_progress {
-                Some(p) => {
-                    ui.add(egui::ProgressBar::new(p).text("loading"));
-                }
-                None => {
-                    ui.add(egui::Spinner::new());
-                }
+                Err(e) => self.status = format!("error: {e}"),
             }
         }
+        if let Some(t) = self.truth.poll() {
+            let rgb = image::DynamicImage::ImageRgb8(t.1.clone());
+            self.shown.truth_image = Some(display::to_texture(ctx, "ground truth", &rgb, true));
+            self.shown.truth = Some(t);
+            self.compare_with_truth(ctx);
+        }
+    }
+
+    /// The ground truth's key for a full-quality frame of `size` now.
+    fn truth_key(&self, size: [u32; 2]) -> TruthKey {
+        TruthKey {
+            volume: self.generation,
+            tf: self.model.tf.clone(),
+            scene: self.model.scene,
+            size,
+        }
+    }
+
+    /// The difference between the picture and its ground truth, where both are of this view.
+    fn compare_with_truth(&mut self, ctx: &egui::Context) {
+        self.shown.truth_psnr = None;
+        let Some((key, truth)) = &self.shown.truth else {
+            return;
+        };
+        let size = [truth.width(), truth.height()];
+        if self.interacting
+            || *key != self.truth_key(size)
+            || self.renderer.size() != (size[0], size[1])
+        {
+            return;
+        }
+        match self.picture() {
+            Ok(img) => {
+                let (p, tex) =
+                    display::difference(ctx, "difference to the ground truth", &img, truth);
+                self.shown.truth_psnr = Some(p);
+                self.shown.diff = Some(tex);
+            }
+            Err(e) => self.status = format!("error: {e}"),
+        }
+    }
+
+    /// Renders the views at `full` pixels (half while dragging) unless the last frame is still
+    /// what the model asks for.
+    fn render(&mut self, ctx: &egui::Context, full: [u32; 2]) -> Result<()> {
+        let scale = if self.interacting { PREVIEW_SCALE } else { 1.0 };
+        let size = full.map(|x| ((x as f64 * scale) as u32).max(1));
+        let key = RenderKey {
+            model: self.model.clone(),
+            interacting: self.interacting,
+            size,
+            volume: self.generation,
+        };
+        if self.rendered.as_ref() == Some(&key) {
+            return Ok(());
+        }
+        self.rendered = Some(key);
+        // The side panel, drawn before this, shows the new frame's stats on the next pass.
+        ctx.request_repaint();
+        let gpu = self.renderer.context().clone();
+        Display::ensure(&mut self.main_display, size, &gpu, &self.textures);
+        self.renderer.resize(size[0], size[1])?;
+        if self.renderer.shared().transfer_function() != &self.model.tf {
+            self.renderer.set_transfer_function(&self.model.tf);
+        }
+        let settings = self.model.frame_settings(self.interacting);
+        let scene = self.model.scene;
+        let t = Instant::now();
+        let stats = self.renderer.render(&scene, &settings)?;
+        gpu.wait_idle()?;
+        self.shown.render_ms = t.elapsed().as_secs_f64() * 1e3;
+        self.shown.stats = Some(stats);
+        let main = self.main_display.as_ref().expect("made above");
+        self.renderer.resolve(&main.view, DISPLAY_FORMAT)?;
+        self.shown.diff = None;
+        self.shown.compare_psnr = None;
+        self.shown.second_stats = None;
+        match self.model.compare {
+            Compare::SideBySide(method) => {
+                Display::ensure(&mut self.side_display, size, &gpu, &self.textures);
+                let (shared, view) = self.renderer.parts();
+                let second = match &mut self.second {
+                    Some(v) => v,
+                    None => self.second.insert(View::new(shared, size[0], size[1])?),
+                };
+                second.resize(shared, size[0], size[1])?;
+                let s = RenderSettings { method, ..settings };
+                self.shown.second_stats = Some(second.render(shared, &scene, &s)?);
+                let side = self.side_display.as_ref().expect("made above");
+                second.resolve(shared, &side.view, DISPLAY_FORMAT)?;
+                if self.model.show_difference && !self.interacting {
+                    let (a, b) = (view.read_rgb8(shared)?, second.read_rgb8(shared)?);
+                    let (p, tex) = display::difference(ctx, "difference of the methods", &a, &b);
+                    self.shown.compare_psnr = Some(p);
+                    self.shown.diff = Some(tex);
+                }
+            }
+            Compare::GroundTruth if !self.interacting => {
+                let key = self.truth_key(size);
+                if self.shown.truth.as_ref().map(|t| &t.0) != Some(&key) {
+                    self.shown.truth = None;
+                    self.shown.truth_image = None;
+                    self.truth.request(key, self.volume.clone());
+                }
+                self.compare_with_truth(ctx);
+            }
+            Compare::GroundTruth => {}
+            // The second view's targets are freed with it.
+            Compare::Off => self.second = None,
+        }
+        if self.model.compare != Compare::GroundTruth {
+            self.truth.cancel();
+        }
+        self.shown.attenuation = None;
+        if self.model.show_attenuation {
+            if let Some(att) = self.renderer.read_attenuation()? {
+                let gray = image::DynamicImage::ImageLuma8(att);
+                self.shown.attenuation = Some(display::to_texture(ctx, "attenuation", &gray, true));
+            }
+        }
+        Ok(())
     }
 }

@@ -23,8 +23,9 @@ pub struct VolumeArgs {
     /// Voxel spacing SX,SY,SZ.
     #[arg(long)]
     pub spacing: Option<String>,
-    /// Raw values mapped to 0..1 (default: u8 0..255, else the data's min..max).
-    #[arg(long)]
+    /// Raw values mapped to 0..1, LO,HI (default: u8 0..255, else the data's min..max); may be
+    /// negative, e.g. a CT window in HU: --range -1000,2000.
+    #[arg(long, allow_hyphen_values = true)]
     pub range: Option<String>,
     #[arg(long)]
     pub big_endian: bool,
@@ -146,7 +147,7 @@ impl SceneArgs {
     pub fn tf(&self, vol: &Volume) -> Result<TransferFunction> {
         Ok(match &self.tf {
             Some(s) => TransferFunction::from_arg(s)?,
-            None => TransferFunction::default_for(&vol.name),
+            None => TransferFunction::default_for(vol.modality),
         })
     }
 }

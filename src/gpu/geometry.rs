@@ -11,7 +11,6 @@ pub struct GpuGeometry {
     pub buffer: wgpu::Buffer,
     /// What the stack was built for; equal keys mean the buffer is already right.
     key: Option<GeometryKey>,
-    pub rebuilds: u64,
 }
 
 /// Bit patterns of (box, sweep, count, clip box): equal keys, equal geometry.
@@ -27,7 +26,6 @@ impl GpuGeometry {
             stack: SliceStack::new(DVec3::ONE, DVec3::Z, 1),
             buffer: Self::alloc(ctx, 1 << 16),
             key: None,
-            rebuilds: 0,
         }
     }
 
@@ -69,7 +67,6 @@ impl GpuGeometry {
         ctx.queue
             .write_buffer(&self.buffer, 0, bytemuck::cast_slice(&self.stack.vertices));
         self.key = Some(key);
-        self.rebuilds += 1;
     }
 
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {

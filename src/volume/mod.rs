@@ -1,6 +1,5 @@
 //! Volumes in memory: normalised voxel values, spacing and the world box they fill (scene model, "Volume" and "World").
 
-pub mod occupancy;
 pub mod raw;
 pub mod synthetic;
 
@@ -48,6 +47,19 @@ impl std::str::FromStr for VoxelType {
     }
 }
 
+/// What a volume's values measure, as far as its source says: it picks the default TF.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Modality {
+    /// Computed tomography (X-ray attenuation).
+    Ct,
+    /// Magnetic resonance.
+    Mri,
+    /// One of the built-in synthetic volumes.
+    Synthetic,
+    /// Nothing says.
+    Unknown,
+}
+
 /// A volume ready to render: values already normalised to `v = clamp((raw - lo)/(hi - lo), 0, 1)`
 /// per voxel, so the GPU texture and the CPU ground truth interpolate the very same numbers.
 #[derive(Clone, Debug)]
@@ -57,6 +69,7 @@ pub struct Volume {
     pub spacing: [f64; 3],
     /// The storage type it came from; decides the GPU texture format (8 bits stay 8 bits).
     pub source_type: VoxelType,
+    pub modality: Modality,
     /// The raw range `lo..hi` that maps to `0..1`.
     pub range: (f64, f64),
     /// Normalised values, x fastest: `index = x + nx*(y + ny*z)`.
@@ -100,6 +113,7 @@ impl Volume {
             dims,
             spacing,
             source_type: VoxelType::F32,
+            modality: Modality::Unknown,
             range: (0.0, 1.0),
             values,
         };
@@ -125,6 +139,7 @@ impl Volume {
             dims,
             spacing,
             source_type,
+            modality: Modality::Unknown,
             range: (0.0, 1.0),
             values: raw,
         };
@@ -266,6 +281,7 @@ impl Volume {
             dims: d,
             spacing,
             source_type: self.source_type,
+            modality: self.modality,
             range: self.range,
             values: out,
         })

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{check_dims, check_spacing, Volume, VoxelType};
+use super::{check_dims, check_spacing, Modality, Volume, VoxelType};
 use crate::error::{Error, Result};
 
 /// How to read a headerless `.raw` file; explicit fields override what the file name says.
@@ -111,7 +111,24 @@ pub fn load_raw_with_progress(
         dtype: Some(dtype),
         ..opts.clone()
     };
-    from_bytes(display_name(path), path.to_path_buf(), &bytes, &opts)
+    let mut vol = from_bytes(display_name(path), path.to_path_buf(), &bytes, &opts)?;
+    vol.modality = modality_from_name(&vol.name);
+    Ok(vol)
+}
+
+/// A headerless file says nothing of what it measures but its name: `ct` or `cranium` as a word
+/// of it means CT, `mr`, `mri`, `t1`, `t2` or `brain` MRI.
+pub fn modality_from_name(name: &str) -> Modality {
+    let lower = name.to_ascii_lowercase();
+    let words: Vec<&str> = lower.split(|c: char| !c.is_ascii_alphanumeric()).collect();
+    let has = |w: &[&str]| words.iter().any(|x| w.contains(x));
+    if has(&["ct", "cranium", "cta"]) {
+        Modality::Ct
+    } else if has(&["mr", "mri", "t1", "t2", "brain", "mrbrain"]) {
+        Modality::Mri
+    } else {
+        Modality::Unknown
+    }
 }
 
 /// Decodes raw bytes (already checked or embedded) into a normalised volume.
@@ -183,6 +200,7 @@ pub fn embedded_default() -> Volume {
     .expect("embedded volume is valid");
     // Stored head-down (y = 0 is the top of the head): +Y is up in the world.
     v.flip(1);
+    v.modality = Modality::Mri;
     v
 }
 

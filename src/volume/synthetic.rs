@@ -33,7 +33,10 @@ fn build(name: &str, dims: [u32; 3], f: impl Fn(f64, f64, f64) -> f64) -> Volume
             }
         }
     }
-    Volume::from_normalized(name, dims, [1.0; 3], v).expect("synthetic volume is valid")
+    let mut vol =
+        Volume::from_normalized(name, dims, [1.0; 3], v).expect("synthetic volume is valid");
+    vol.modality = super::Modality::Synthetic;
+    vol
 }
 
 /// Smooth step from 0 to 1 over a band of width `w` around 0 (antialiased edges keep slicing

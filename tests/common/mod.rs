@@ -15,6 +15,11 @@ pub const VIEW_ALIGNED_MIN_PSNR: f64 = 38.0;
 /// Shadowed methods at N = 256 against the ground truth (issue 3): the light buffer is sampled
 /// bilinearly at one texel per voxel and light steps are d/|s.l| long, coarser than the truth's.
 pub const SHADOW_MIN_PSNR: f64 = 30.0;
+/// The same with the light along the view: the blobs' floor, a thin band of the synthetic TF,
+/// self-shadows into wood grain under point sampling (measured on lavapipe: 27.9 dB at N = 256,
+/// 29.0 at 512, 29.6 at 1024; the stripes lie in the floor, the shadows themselves are right).
+/// Pre-integrated slabs are the remedy (issue 11); until then this is the bound for that scene.
+pub const LIGHT_ALONG_VIEW_MIN_PSNR: f64 = 27.0;
 /// Half-angle and MSPP compute the same discretisation; they differ only by f16 rounding of the
 /// light products in another order, and 8-bit output rounding (issue 3: "a few levels").
 pub const SAME_MODEL_MAX_DIFF: u8 = 3;

@@ -2,8 +2,8 @@
 
 use glam::DVec3;
 
-use super::Volume;
 use crate::transfer::TransferFunction;
+use crate::volume::Volume;
 
 const BINS: usize = 1024;
 

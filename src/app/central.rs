@@ -1,0 +1,201 @@
+//! The central view: the 3D picture (orbit by dragging, zoom with the wheel), the light dial, the
+//! slice wireframe, and the compared picture beside it.
+
+use super::{App, Compare, Model};
+
+/// A drag that started on a picture: which of camera or light it orbits, and where the pointer
+/// was last.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Orbit {
+    button: egui::PointerButton,
+    light: bool,
+    last: egui::Pos2,
+}
+
+impl App {
+    pub(super) fn central(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        let ppp = ctx.pixels_per_point();
+        let avail = ui.available_size();
+        let side = self.model.compare != Compare::Off;
+        let w = if side { avail.x / 2.0 - 4.0 } else { avail.x };
+        let size = egui::vec2(w.max(1.0), avail.y.max(1.0));
+        let full = [
+            ((size.x * ppp) as u32).max(1),
+            ((size.y * ppp) as u32).max(1),
+        ];
+        // Anything dragged (the view, a slider, a TF point) draws the cheap preview.
+        self.interacting = self.widgets.orbit.is_some() || ctx.dragged_id().is_some();
+        if let Err(e) = self.render(&ctx, full) {
+            self.status = format!("error: {e}");
+        }
+        let wire = self.model.show_wireframe.then(|| self.wireframe());
+        let main = self.main_display.as_ref().map(|d| d.id);
+        let second = self.side_display.as_ref().map(|d| d.id);
+        let mut pictures = Vec::new();
+        ui.horizontal(|ui| {
+            if let Some(id) = main {
+                let resp =
+                    ui.add(egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()));
+                interact(ui, &mut self.model, &resp);
+                pictures.push(resp.rect);
+                light_dial(ui, &resp.rect, &self.model.scene);
+                if let Some(lines) = &wire {
+                    let p = ui.painter_at(resp.rect);
+                    let map = |q: [f32; 2]| {
+                        resp.rect.min
+                            + egui::vec2(q[0] * resp.rect.width(), q[1] * resp.rect.height())
+                    };
+                    for (a, b) in lines {
+                        p.line_segment(
+                            [map(*a), map(*b)],
+                            egui::Stroke::new(1.0, egui::Color32::GREEN),
+                        );
+                    }
+                }
+                if self.interacting {
+                    ui.painter().text(
+                        resp.rect.left_top() + egui::vec2(8.0, 8.0),
+                        egui::Align2::LEFT_TOP,
+                        format!(
+                            "preview: {} slices, half size, while dragging",
+                            super::PREVIEW_SLICES
+                        ),
+                        egui::FontId::proportional(14.0),
+                        egui::Color32::YELLOW,
+                    );
+                }
+            }
+            let diff = self.shown.diff.as_ref().map(|t| t.id());
+            match self.model.compare {
+                Compare::SideBySide(_) if self.model.show_difference && diff.is_some() => {
+                    ui.add(egui::Image::new((diff.unwrap(), size)));
+                }
+                Compare::SideBySide(_) => {
+                    if let Some(id) = second {
+                        let resp = ui
+                            .add(egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()));
+                        interact(ui, &mut self.model, &resp);
+                        pictures.push(resp.rect);
+                    }
+                }
+                Compare::GroundTruth => {
+                    let shown = if self.model.show_difference {
+                        diff.filter(|_| self.shown.truth_psnr.is_some())
+                    } else {
+                        self.shown.truth_image.as_ref().map(|t| t.id())
+                    };
+                    match shown {
+                        Some(id) => {
+                            ui.add(egui::Image::new((id, size)));
+                        }
+                        None => {
+                            ui.label("computing the ground truth…");
+                        }
+                    }
+                }
+                Compare::Off => {}
+            }
+        });
+        orbit(ui, &mut self.model, &pictures, &mut self.widgets.orbit);
+    }
+
+    /// The first pass's slice polygons in view coordinates (0..1), for the wireframe overlay.
+    fn wireframe(&self) -> Vec<([f32; 2], [f32; 2])> {
+        let (w, h) = self.renderer.size();
+        let m = self.shown.stats.as_ref().map_or(1, |s| s.spp).max(1) as usize;
+        let clip = self.model.scene.camera.clip_from_world(w as f64 / h as f64);
+        let to = |p: glam::DVec3| {
+            let q = clip.project_point3(p);
+            [(q.x * 0.5 + 0.5) as f32, (0.5 - q.y * 0.5) as f32]
+        };
+        let mut out = Vec::new();
+        for poly in self.renderer.slice_stack().polygons.iter().take(m) {
+            for k in 0..poly.len() {
+                out.push((to(poly[k]), to(poly[(k + 1) % poly.len()])));
+            }
+        }
+        out
+    }
+}
+
+/// Drags that start on one of the `pictures` orbit the camera (left) or the light (right or
+/// shift). The drag follows this frame's pointer events themselves, in order, so a press, moves
+/// and a release that arrive within one frame (a fast flick, or a busy frame) still orbit by all
+/// of it.
+fn orbit(ui: &egui::Ui, model: &mut Model, pictures: &[egui::Rect], orbit: &mut Option<Orbit>) {
+    ui.input(|i| {
+        for e in &i.events {
+            match *e {
+                egui::Event::PointerButton {
+                    pos,
+                    button: button @ (egui::PointerButton::Primary | egui::PointerButton::Secondary),
+                    pressed: true,
+                    modifiers,
+                } if orbit.is_none() && pictures.iter().any(|r| r.contains(pos)) => {
+                    let light = button == egui::PointerButton::Secondary || modifiers.shift;
+                    *orbit = Some(Orbit { button, light, last: pos });
+                }
+                egui::Event::PointerMoved(pos)
+                | egui::Event::PointerButton {
+                    pos, pressed: false, ..
+                } => {
+                    if let Some(o) = orbit.as_mut() {
+                        let d = pos - o.last;
+                        o.last = pos;
+                        if o.light {
+                            model.orbit_light(d.x as f64, d.y as f64);
+                        } else {
+                            model.orbit_camera(d.x as f64, d.y as f64);
+                        }
+                    }
+                    if let egui::Event::PointerButton { button, .. } = *e {
+                        if orbit.is_some_and(|o| o.button == button) {
+                            *orbit = None;
+                        }
+                    }
+                }
+                egui::Event::PointerGone => *orbit = None,
+                _ => {}
+            }
+        }
+    });
+}
+
+/// The wheel zooms over a picture; a double-click resets the view.
+fn interact(ui: &egui::Ui, model: &mut Model, resp: &egui::Response) {
+    if resp.double_clicked() {
+        model.reset_view();
+    }
+    if resp.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            model.zoom(scroll as f64 / 50.0);
+        }
+    }
+}
+
+/// A small dial in the view's corner: the arrow points where the light comes from, as seen
+/// from the camera; hollow when the light is behind the volume (facing the camera).
+fn light_dial(ui: &egui::Ui, rect: &egui::Rect, scene: &crate::scene::Scene) {
+    let (f, right, up) = scene.camera.basis();
+    let l = scene.light.dir();
+    let c = rect.right_bottom() - egui::vec2(40.0, 40.0);
+    let p = ui.painter_at(*rect);
+    p.circle_stroke(c, 28.0, egui::Stroke::new(1.0, egui::Color32::GRAY));
+    let tip = c + 26.0 * egui::vec2(l.dot(right) as f32, -l.dot(up) as f32);
+    let colour = egui::Color32::from_rgb(255, 220, 80);
+    p.line_segment([c, tip], egui::Stroke::new(2.0, colour));
+    if l.dot(f) > 0.0 {
+        p.circle_stroke(tip, 5.0, egui::Stroke::new(2.0, colour));
+    } else {
+        p.circle_filled(tip, 5.0, colour);
+    }
+    p.text(
+        c + egui::vec2(0.0, 32.0),
+        egui::Align2::CENTER_TOP,
+        "light",
+        egui::FontId::proportional(11.0),
+        egui::Color32::GRAY,
+    );
+}

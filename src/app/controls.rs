@@ -1,0 +1,256 @@
+//! The side panel: file, method and slicing controls, the TF editor, compare and debug views, and
+//! what the last frame cost.
+
+use super::{App, Compare, RawForm};
+use crate::methods::{Method, MsppVariant, ShadowEstimator, SliceCount};
+
+impl App {
+    pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
+        ui.heading("mspp");
+        ui.label(format!(
+            "volume: {} {:?}",
+            self.volume.name, self.volume.dims
+        ));
+        self.file_controls(ui);
+        ui.separator();
+        self.method_controls(ui);
+        ui.separator();
+        let m = &mut self.model;
+        self.widgets.tf_editor.ui(
+            ui,
+            &mut m.tf,
+            &mut m.tf_preset,
+            &self.histogram,
+            &mut self.status,
+        );
+        ui.separator();
+        self.compare_controls(ui);
+        ui.separator();
+        ui.label("left-drag: camera · right/shift-drag: light");
+        ui.label("wheel: zoom · double-click or R: reset · S: screenshot");
+        self.stats_panel(ui);
+    }
+
+    fn method_controls(&mut self, ui: &mut egui::Ui) {
+        let (s, scene) = (&mut self.model.settings, &mut self.model.scene);
+        egui::ComboBox::from_label("method")
+            .selected_text(s.method.name())
+            .show_ui(ui, |ui| {
+                for m in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
+                    ui.selectable_value(&mut s.method, m, m.name());
+                }
+            });
+        let mut auto = s.slices == SliceCount::Auto;
+        ui.checkbox(&mut auto, "slices: auto (two per voxel)");
+        if auto {
+            s.slices = SliceCount::Auto;
+        } else {
+            let mut n = match s.slices {
+                SliceCount::Fixed(n) => n,
+                SliceCount::Auto => 256,
+            };
+            ui.add(
+                egui::Slider::new(&mut n, 16..=1024)
+                    .logarithmic(true)
+                    .text("slices"),
+            );
+            s.slices = SliceCount::Fixed(n);
+        }
+        if s.method == Method::Mspp {
+            ui.add(egui::Slider::new(&mut s.spp, 1..=self.max_spp).text("slices per pass"));
+            egui::ComboBox::from_label("MSPP variant")
+                .selected_text(format!("{:?}", s.variant).to_lowercase())
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut s.variant, MsppVariant::Prefix, "prefix");
+                    ui.selectable_value(&mut s.variant, MsppVariant::Paper, "paper");
+                });
+        }
+        if s.method != Method::ViewAligned {
+            ui.checkbox(&mut scene.shadows, "shadows");
+            let mut mid = s.estimator == ShadowEstimator::Midpoint;
+            ui.checkbox(&mut mid, "midpoint shadow estimator");
+            s.estimator = if mid {
+                ShadowEstimator::Midpoint
+            } else {
+                ShadowEstimator::Plain
+            };
+            let mut auto_light = s.light_res.is_none();
+            ui.checkbox(&mut auto_light, "light buffer: auto (one texel per voxel)");
+            if auto_light {
+                s.light_res = None;
+            } else {
+                let mut r = s.light_res.unwrap_or(256);
+                ui.add(
+                    egui::Slider::new(&mut r, 16..=2048)
+                        .logarithmic(true)
+                        .text("light buffer"),
+                );
+                s.light_res = Some(r);
+            }
+        } else {
+            ui.label("view-aligned slicing draws no shadows");
+        }
+        ui.add(egui::Slider::new(&mut scene.ambient, 0.0..=1.0).text("ambient"));
+    }
+
+    fn compare_controls(&mut self, ui: &mut egui::Ui) {
+        let m = &mut self.model;
+        egui::ComboBox::from_label("compare")
+            .selected_text(match m.compare {
+                Compare::Off => "off".to_string(),
+                Compare::SideBySide(x) => format!("beside {}", x.name()),
+                Compare::GroundTruth => "vs ground truth".to_string(),
+            })
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut m.compare, Compare::Off, "off");
+                for x in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
+                    ui.selectable_value(
+                        &mut m.compare,
+                        Compare::SideBySide(x),
+                        format!("beside {}", x.name()),
+                    );
+                }
+                ui.selectable_value(&mut m.compare, Compare::GroundTruth, "vs ground truth");
+            });
+        if m.compare != Compare::Off {
+            ui.checkbox(&mut m.show_difference, "show the difference (x8)");
+            if let Some(p) = self.shown.compare_psnr {
+                ui.label(format!("PSNR between the two: {p:.2} dB"));
+            }
+        }
+        if m.compare == Compare::GroundTruth {
+            let (w, h) = self.renderer.size();
+            if let Some(p) = self.truth.progress((w * h) as usize) {
+                ui.add(egui::ProgressBar::new(p).text("ground truth (CPU)"));
+            }
+            if let Some(p) = self.shown.truth_psnr {
+                ui.label(format!("PSNR vs ground truth: {p:.2} dB"));
+            }
+        }
+        ui.checkbox(&mut m.show_wireframe, "slice geometry of the first pass");
+        ui.checkbox(
+            &mut m.show_attenuation,
+            "attenuation buffer after the last slice",
+        );
+        if ui.button("screenshot").clicked() {
+            self.screenshot(None);
+        }
+    }
+
+    fn stats_panel(&self, ui: &mut egui::Ui) {
+        if let Some(s) = &self.shown.stats {
+            // GPU timestamps where the adapter has them, else the CPU wall clock.
+            match s.gpu_ms {
+                Some(g) => ui.label(format!(
+                    "frame: {g:.1} ms GPU (timestamps), {:.1} ms wall clock",
+                    self.shown.render_ms
+                )),
+                None => ui.label(format!(
+                    "frame: {:.1} ms (CPU wall clock, queue drained)",
+                    self.shown.render_ms
+                )),
+            };
+            ui.label(format!(
+                "slices {} ({} drawn) · spp {} · passes {}{} · draws {}",
+                s.slices,
+                s.drawn_slices,
+                s.spp,
+                s.passes,
+                if s.fused { " (eye+light shared)" } else { "" },
+                s.draw_calls
+            ));
+            let mib = |b: u64| b as f64 / (1 << 20) as f64;
+            let (shared, views) = self.gpu_bytes();
+            let views: u64 = views.iter().sum();
+            ui.label(format!(
+                "GPU memory: {:.1} MiB ({:.1} MiB volume and TF, shared; {:.1} MiB views)",
+                mib(shared + views),
+                mib(shared),
+                mib(views)
+            ));
+            if let Some([w, h]) = s.light_size {
+                ui.label(format!("light buffers {w}x{h}"));
+            }
+        }
+        ui.label(format!(
+            "adapter: {}",
+            self.renderer.context().adapter_name()
+        ));
+        if !self.status.is_empty() {
+            let c = if self.status.starts_with("error") {
+                egui::Color32::LIGHT_RED
+            } else {
+                egui::Color32::YELLOW
+            };
+            ui.colored_label(c, &self.status);
+        }
+    }
+
+    fn file_controls(&mut self, ui: &mut egui::Ui) {
+        let loading = self.loader.is_some();
+        ui.horizontal(|ui| {
+            let l = ui.label("file");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.widgets.open_path)
+                    .hint_text("file.raw")
+                    .desired_width(150.0),
+            )
+            .labelled_by(l.id);
+            if ui
+                .add_enabled(!loading, egui::Button::new("open"))
+                .clicked()
+            {
+                let p = std::path::PathBuf::from(self.widgets.open_path.trim());
+                self.open(&p);
+            }
+            if ui.button("browse…").clicked() {
+                let start = std::env::current_dir().unwrap_or_else(|_| "/".into());
+                self.browse(&start);
+            }
+        });
+        if let Some(b) = self.widgets.browser.as_mut() {
+            let picked = b.ui(ui);
+            let close = ui.button("close the browser").clicked();
+            if let Some(p) = picked {
+                self.widgets.browser = None;
+                self.open(&p);
+            } else if close {
+                self.widgets.browser = None;
+            }
+        }
+        if let Some(mut form) = self.widgets.raw_form.take() {
+            let mut submit = false;
+            let mut keep = true;
+            egui::Grid::new("raw form").show(ui, |ui| {
+                for (name, field) in [
+                    ("dims", &mut form.dims),
+                    ("type", &mut form.dtype),
+                    ("spacing", &mut form.spacing),
+                ] {
+                    let l = ui.label(name);
+                    ui.text_edit_singleline(field).labelled_by(l.id);
+                    ui.end_row();
+                }
+            });
+            ui.horizontal(|ui| {
+                submit = ui.button("load volume").clicked();
+                keep = !ui.button("cancel").clicked();
+            });
+            if submit {
+                match RawForm::options(&form) {
+                    Ok(o) => {
+                        self.start_load(&form.path.clone(), o);
+                        keep = false;
+                    }
+                    Err(e) => self.status = format!("error: {e}"),
+                }
+            }
+            if keep {
+                self.widgets.raw_form = Some(form);
+            }
+        }
+        if let Some(l) = &self.loader {
+            ui.add(egui::ProgressBar::new(l.progress()).text("loading"));
+        }
+    }
+}

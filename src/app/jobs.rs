@@ -1,0 +1,243 @@
+//! The viewer's background work, off the UI thread: loading a volume file (with the bytes read so
+//! far), and the CPU ground truth on one worker thread where a newer request cancels the one
+//! running, so at most one runs and the picture it finishes belongs to the latest request.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, Receiver, TryRecvError};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+
+use crate::error::Result;
+use crate::scene::Scene;
+use crate::transfer::TransferFunction;
+use crate::volume::raw::{load_raw_with_progress, RawOptions};
+use crate::volume::Volume;
+
+/// Called from a worker when it has something for the UI (the window wakes its event loop).
+pub type Waker = Arc<dyn Fn() + Send + Sync>;
+
+/// A volume file loading on its own thread.
+pub struct Loader {
+    pub path: PathBuf,
+    read: Arc<AtomicU64>,
+    total: u64,
+    rx: Receiver<Result<Volume>>,
+}
+
+impl Loader {
+    pub fn start(path: &Path, opts: RawOptions, waker: Waker) -> Loader {
+        let (tx, rx) = channel();
+        let read = Arc::new(AtomicU64::new(0));
+        let total = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        let (p, counter) = (path.to_path_buf(), read.clone());
+        std::thread::Builder::new()
+            .name("mspp loader".into())
+            .spawn(move || {
+                let _ = tx.send(load_raw_with_progress(&p, &opts, Some(&counter)));
+                waker();
+            })
+            .expect("spawn the loader thread");
+        Loader {
+            path: path.to_path_buf(),
+            read,
+            total,
+            rx,
+        }
+    }
+
+    /// 0..1 of the file read so far.
+    pub fn progress(&self) -> f32 {
+        self.read.load(Ordering::Relaxed) as f32 / self.total.max(1) as f32
+    }
+
+    /// The result, once there.
+    pub fn poll(&self) -> Option<Result<Volume>> {
+        match self.rx.try_recv() {
+            Ok(r) => Some(r),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => Some(Err(crate::Error::Gpu(
+                "the loader thread ended without a result".into(),
+            ))),
+        }
+    }
+}
+
+/// What a ground truth depends on: equal keys, equal pictures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TruthKey {
+    /// Counts the volumes loaded, so a new file is a new key.
+    pub volume: u64,
+    pub tf: TransferFunction,
+    pub scene: Scene,
+    pub size: [u32; 2],
+}
+
+/// One ground truth to compute.
+struct TruthRequest {
+    key: TruthKey,
+    volume: Arc<Volume>,
+}
+
+/// How many ground truths were started, finished and cancelled (for tests and the stats).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct JobCounts {
+    pub started: u64,
+    pub finished: u64,
+    pub cancelled: u64,
+}
+
+#[derive(Default)]
+struct WorkerState {
+    pending: Option<TruthRequest>,
+    /// The running job's cancel flag.
+    running: Option<Arc<AtomicBool>>,
+    counts: JobCounts,
+    shutdown: bool,
+}
+
+/// The ground-truth worker: one thread, the newest request wins.
+pub struct TruthWorker {
+    state: Arc<(Mutex<WorkerState>, Condvar)>,
+    done: Arc<AtomicUsize>,
+    results: Receiver<(TruthKey, image::RgbImage)>,
+    thread: Option<JoinHandle<()>>,
+    /// The latest request's key.
+    wanted: Option<TruthKey>,
+}
+
+impl TruthWorker {
+    pub fn new(waker: Waker) -> TruthWorker {
+        let state: Arc<(Mutex<WorkerState>, Condvar)> = Arc::default();
+        let done = Arc::new(AtomicUsize::new(0));
+        let (tx, results) = channel();
+        let (st, counter) = (state.clone(), done.clone());
+        let thread = std::thread::Builder::new()
+            .name("mspp ground truth".into())
+            .spawn(move || loop {
+                let (req, cancel) = {
+                    let (lock, cv) = &*st;
+                    let mut s = lock.lock().unwrap();
+                    while s.pending.is_none() && !s.shutdown {
+                        s = cv.wait(s).unwrap();
+                    }
+                    if s.shutdown {
+                        return;
+                    }
+                    let cancel = Arc::new(AtomicBool::new(false));
+                    s.running = Some(cancel.clone());
+                    s.counts.started += 1;
+                    (s.pending.take().unwrap(), cancel)
+                };
+                counter.store(0, Ordering::Relaxed);
+                let [w, h] = req.key.size;
+                let job = crate::reference::Job {
+                    done: Some(&counter),
+                    cancel: Some(&cancel),
+                };
+                let img = crate::reference::render_job(
+                    &req.volume,
+                    &req.key.tf,
+                    &req.key.scene,
+                    w,
+                    h,
+                    &job,
+                );
+                {
+                    let mut s = st.0.lock().unwrap();
+                    s.running = None;
+                    match &img {
+                        Some(_) => s.counts.finished += 1,
+                        None => s.counts.cancelled += 1,
+                    }
+                }
+                if let Some(img) = img {
+                    let _ = tx.send((req.key, img.to_rgb8()));
+                    waker();
+                }
+            })
+            .expect("spawn the ground-truth thread");
+        TruthWorker {
+            state,
+            done,
+            results,
+            thread: Some(thread),
+            wanted: None,
+        }
+    }
+
+    /// Asks for the ground truth of `key` (nothing happens when it is the latest request
+    /// already): a job still running for an older key is cancelled, a pending one replaced.
+    pub fn request(&mut self, key: TruthKey, volume: Arc<Volume>) {
+        if self.wanted.as_ref() == Some(&key) {
+            return;
+        }
+        self.wanted = Some(key.clone());
+        let (lock, cv) = &*self.state;
+        let mut s = lock.lock().unwrap();
+        if let Some(c) = &s.running {
+            c.store(true, Ordering::Relaxed);
+        }
+        s.pending = Some(TruthRequest { key, volume });
+        cv.notify_one();
+    }
+
+    /// Drops whatever is asked for or running (the view no longer compares with the truth).
+    pub fn cancel(&mut self) {
+        self.wanted = None;
+        let mut s = self.state.0.lock().unwrap();
+        s.pending = None;
+        if let Some(c) = &s.running {
+            c.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// A finished ground truth of the latest request; older ones are dropped.
+    pub fn poll(&mut self) -> Option<(TruthKey, image::RgbImage)> {
+        let mut out = None;
+        while let Ok((key, img)) = self.results.try_recv() {
+            if self.wanted.as_ref() == Some(&key) {
+                out = Some((key, img));
+            }
+        }
+        out
+    }
+
+    /// Whether a job is pending or running.
+    pub fn busy(&self) -> bool {
+        let s = self.state.0.lock().unwrap();
+        s.pending.is_some() || s.running.is_some()
+    }
+
+    /// 0..1 of the running job's pixels, while one runs.
+    pub fn progress(&self, pixels: usize) -> Option<f32> {
+        self.busy()
+            .then(|| self.done.load(Ordering::Relaxed) as f32 / pixels.max(1) as f32)
+    }
+
+    pub fn counts(&self) -> JobCounts {
+        self.state.0.lock().unwrap().counts
+    }
+
+    /// The latest request's key.
+    pub fn wanted(&self) -> Option<&TruthKey> {
+        self.wanted.as_ref()
+    }
+}
+
+impl Drop for TruthWorker {
+    fn drop(&mut self) {
+        {
+            let mut s = self.state.0.lock().unwrap();
+            s.shutdown = true;
+            s.pending = None;
+            if let Some(c) = &s.running {
+                c.store(true, Ordering::Relaxed);
+            }
+        }
+        self.state.1.notify_one();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
