@@ -5,9 +5,7 @@ mod common;
 
 use common::*;
 use mspp::metrics::max_diff;
-use mspp::{
-    Method, MsppVariant, RenderSettings, Renderer, Scene, SliceCount, TransferFunction, View,
-};
+use mspp::{Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction, View};
 
 fn settings(method: Method, variant: MsppVariant, m: u32) -> RenderSettings {
     RenderSettings {
@@ -37,9 +35,7 @@ fn what_is_recorded_is_what_was_planned() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
     let tf = TransferFunction::default_for(vol.modality);
-    let mut r = Renderer::new(ctx, 64, 48).unwrap();
-    r.set_volume(&vol).unwrap();
-    r.set_transfer_function(&tf);
+    let mut r = renderer(&ctx, &vol, &tf, (64, 48));
     for shadows in [true, false] {
         let sc = Scene {
             shadows,
@@ -75,9 +71,7 @@ fn gpu_timestamps_are_read_where_the_adapter_has_them() {
     }
     let vol = blobs();
     let tf = TransferFunction::default_for(vol.modality);
-    let mut r = Renderer::new(ctx, 64, 48).unwrap();
-    r.set_volume(&vol).unwrap();
-    r.set_transfer_function(&tf);
+    let mut r = renderer(&ctx, &vol, &tf, (64, 48));
     assert_eq!(r.set_gpu_timing(true), has);
     for s in every_kind() {
         let st = r.render(&Scene::default(), &s).unwrap();
@@ -110,9 +104,7 @@ fn views_share_one_volume_upload() {
     let Some(ctx) = gpu() else { return };
     let vol = blobs();
     let tf = TransferFunction::default_for(vol.modality);
-    let mut r = Renderer::new(ctx, 64, 48).unwrap();
-    r.set_volume(&vol).unwrap();
-    r.set_transfer_function(&tf);
+    let mut r = renderer(&ctx, &vol, &tf, (64, 48));
     let mut second = View::new(r.shared(), 64, 48).unwrap();
     let sc = Scene::default();
     for s in every_kind() {

@@ -188,9 +188,7 @@ fn shared_passes_with_a_light_buffer_larger_than_the_image() {
     let tf = TransferFunction::default_for(vol.modality);
     let sc = scene(true);
     let draw = |s: &RenderSettings| {
-        let mut r = mspp::Renderer::new(ctx.clone(), 96, 80).unwrap();
-        r.set_volume(&vol).unwrap();
-        r.set_transfer_function(&tf);
+        let mut r = renderer(&ctx, &vol, &tf, (96, 80));
         let st = r.render(&sc, s).unwrap();
         (
             r.read_rgb8().unwrap(),
@@ -470,9 +468,7 @@ fn orbiting_the_light_keeps_its_textures() {
         mspp(64, 4, MsppVariant::Paper),
         mspp(64, 16, MsppVariant::Prefix),
     ] {
-        let mut r = mspp::Renderer::new(ctx.clone(), SIZE.0, SIZE.1).unwrap();
-        r.set_volume(&vol).unwrap();
-        r.set_transfer_function(&tf);
+        let mut r = renderer(&ctx, &vol, &tf, SIZE);
         let mut sizes = std::collections::BTreeSet::new();
         let azs: Vec<f64> = (0..12).map(|i| 100.0 + 4.0 * i as f64).collect();
         for &az in &azs {

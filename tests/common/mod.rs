@@ -41,6 +41,19 @@ pub fn gpu() -> Option<GpuContext> {
     }
 }
 
+/// A renderer of `size` holding `vol` under `tf`.
+pub fn renderer(
+    ctx: &GpuContext,
+    vol: &Volume,
+    tf: &TransferFunction,
+    size: (u32, u32),
+) -> Renderer {
+    let mut r = Renderer::new(ctx.clone(), size.0, size.1).expect("renderer");
+    r.set_volume(vol).expect("volume");
+    r.set_transfer_function(tf);
+    r
+}
+
 /// Renders with the GPU inside validation and out-of-memory error scopes. Every frame is also
 /// checked to be what its plan says (passes and draws recorded), and finite: the readback fails
 /// on a NaN or infinite pixel.
@@ -51,9 +64,7 @@ pub fn render(
     scene: &Scene,
     s: &RenderSettings,
 ) -> (RgbImage, mspp::FrameStats) {
-    let mut r = Renderer::new(ctx.clone(), SIZE.0, SIZE.1).expect("renderer");
-    r.set_volume(vol).expect("volume");
-    r.set_transfer_function(tf);
+    let mut r = renderer(ctx, vol, tf, SIZE);
     let stats = r.render(scene, s).expect("render");
     assert_recorded_as_planned(&stats);
     (r.read_rgb8().expect("readback"), stats)
