@@ -1,6 +1,8 @@
-//! TF-aware empty-space bounds: the smallest box outside which the TF makes the volume invisible.
+//! TF-aware empty-space skipping: which bricks of the volume the TF can make visible, and the
+//! smallest box outside which it makes the volume invisible.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::transfer::TransferFunction;
 use crate::volume::Volume;
@@ -36,43 +38,190 @@ impl VisibleBins {
     }
 }
 
-/// World-space bounds of everything the TF can make visible, or None when nothing is. A point's
-/// trilinear value lies between the least and greatest of the 8 voxel centres around it, so a
-/// cell counts when the TF is visible anywhere in that range; the bounds are the occupied cells
-/// plus half a voxel (the clamped rim before the first centre), so no visible point is lost.
+/// Voxels per side of a brick: the unit of empty-space skipping. Measured on the head CT under the
+/// bone TF: 13.8% of the volume lies in visible bricks at 4^3, 21.5% at 8^3, 37% at 16^3; 8^3 keeps
+/// the slice pieces few enough (a few per slice and brick row) for the rasteriser's setup.
+pub const BRICK: u32 = 8;
+
+/// The volume cut into bricks of [`BRICK`]^3 voxels, each with the range of values its points can
+/// take, and the set a TF makes visible. The ranges are computed once per volume; a new TF only
+/// tests them, so the visible set follows a TF point as it is dragged.
+#[derive(Clone, Debug)]
+pub struct Bricks {
+    dims: [u32; 3],
+    extent: DVec3,
+    /// Bricks per axis.
+    pub grid: [u32; 3],
+    /// Least and greatest value any point of each brick can take (trilinear interpolation of the
+    /// voxels around it), x fastest.
+    ranges: Vec<(f32, f32)>,
+    /// Visible under the current TF, by brick index.
+    visible: Vec<bool>,
+    /// The smallest box holding every visible point (None: nothing is visible).
+    bounds: Option<(DVec3, DVec3)>,
+}
+
+impl Bricks {
+    pub fn new(vol: &Volume) -> Self {
+        let dims = vol.dims;
+        let grid = dims.map(|d| d.div_ceil(BRICK));
+        let [gx, gy, gz] = grid.map(|g| g as usize);
+        let ranges = (0..gx * gy * gz)
+            .into_par_iter()
+            .map(|b| {
+                let g = [b % gx, (b / gx) % gy, b / (gx * gy)];
+                // A point of brick [i0, i1) (voxel faces) interpolates the voxel centres from
+                // i0 - 1 to i1 (clamped to the volume).
+                let span = |a: usize| {
+                    let i0 = (g[a] as u32 * BRICK).saturating_sub(1) as usize;
+                    let i1 = (((g[a] as u32 + 1) * BRICK).min(dims[a] - 1)) as usize;
+                    i0..=i1
+                };
+                let (mut mn, mut mx) = (f32::MAX, f32::MIN);
+                for z in span(2) {
+                    for y in span(1) {
+                        for x in span(0) {
+                            let v = vol.at(x, y, z);
+                            mn = mn.min(v);
+                            mx = mx.max(v);
+                        }
+                    }
+                }
+                (mn, mx)
+            })
+            .collect::<Vec<_>>();
+        let n = ranges.len();
+        Bricks {
+            dims,
+            extent: DVec3::from_array(vol.extent()),
+            grid,
+            ranges,
+            visible: vec![false; n],
+            bounds: None,
+        }
+    }
+
+    /// Bricks and bounds for a new TF.
+    pub fn set_tf(&mut self, vol: &Volume, tf: &TransferFunction) {
+        let bins = VisibleBins::new(tf);
+        for (v, r) in self.visible.iter_mut().zip(&self.ranges) {
+            *v = bins.any(r.0, r.1);
+        }
+        self.bounds = cell_bounds(vol, &bins, |x, y, z| {
+            let [gx, gy, _] = self.grid.map(|g| g as usize);
+            let b = |i: usize| i / BRICK as usize;
+            self.visible[b(x) + gx * (b(y) + gy * b(z))]
+        });
+    }
+
+    /// The smallest box holding every visible point (None: nothing is visible).
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.bounds
+    }
+
+    /// Fraction of the volume's voxels in visible bricks.
+    pub fn visible_fraction(&self) -> f64 {
+        let mut vox = 0u64;
+        for (b, _) in self.visible.iter().enumerate().filter(|(_, v)| **v) {
+            let (lo, hi) = self.voxel_box(b);
+            vox += (0..3).map(|a| (hi[a] - lo[a]) as u64).product::<u64>();
+        }
+        vox as f64 / self.dims.iter().map(|&d| d as u64).product::<u64>() as f64
+    }
+
+    /// Voxel faces `[lo, hi)` of brick `b`.
+    fn voxel_box(&self, b: usize) -> ([u32; 3], [u32; 3]) {
+        let [gx, gy, _] = self.grid.map(|g| g as usize);
+        let g = [b % gx, (b / gx) % gy, b / (gx * gy)].map(|x| x as u32);
+        let lo = [0, 1, 2].map(|a| g[a] * BRICK);
+        let hi = [0, 1, 2].map(|a| ((g[a] + 1) * BRICK).min(self.dims[a]));
+        (lo, hi)
+    }
+
+    /// World position of voxel face `i` along axis `a`. Neighbouring bricks compute their shared
+    /// face with this one function, so it is the same number to the last bit in both.
+    fn face(&self, a: usize, i: u32) -> f64 {
+        (i as f64 / self.dims[a] as f64 - 0.5) * self.extent[a]
+    }
+
+    /// World boxes of the visible bricks, cut to the visible bounds. Bricks that touch share
+    /// their faces exactly (see [`Bricks::face`]), so slices cut from them meet without cracks or
+    /// overlaps.
+    pub fn boxes(&self) -> Vec<(DVec3, DVec3)> {
+        let Some((blo, bhi)) = self.bounds else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for (b, _) in self.visible.iter().enumerate().filter(|(_, v)| **v) {
+            let (lo, hi) = self.voxel_box(b);
+            let w = |i: [u32; 3]| {
+                DVec3::new(self.face(0, i[0]), self.face(1, i[1]), self.face(2, i[2]))
+            };
+            let (lo, hi) = (w(lo).max(blo), w(hi).min(bhi));
+            if lo.x < hi.x && lo.y < hi.y && lo.z < hi.z {
+                out.push((lo, hi));
+            }
+        }
+        out
+    }
+}
+
+/// World-space bounds of everything the TF can make visible, or None when nothing is (see
+/// [`cell_bounds`]; the bricks give the same bounds, faster).
 pub fn visible_bounds(vol: &Volume, tf: &TransferFunction) -> Option<(DVec3, DVec3)> {
-    let bins = VisibleBins::new(tf);
+    cell_bounds(vol, &VisibleBins::new(tf), |_, _, _| true)
+}
+
+/// A point's trilinear value lies between the least and greatest of the 8 voxel centres around
+/// it, so a cell counts when the TF is visible anywhere in that range; the bounds are the occupied
+/// cells plus half a voxel (the clamped rim before the first centre), so no visible point is lost.
+/// Cells whose first voxel fails `maybe` are known invisible and skipped.
+fn cell_bounds(
+    vol: &Volume,
+    bins: &VisibleBins,
+    maybe: impl Fn(usize, usize, usize) -> bool + Sync,
+) -> Option<(DVec3, DVec3)> {
     let [nx, ny, nz] = vol.dims.map(|d| d as usize);
-    let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
-    let mut any = false;
     // Cells between centres i and i+1 (a single-voxel axis has one degenerate cell).
     let cells = |n: usize| n.saturating_sub(1).max(1);
-    for z in 0..cells(nz) {
-        for y in 0..cells(ny) {
-            for x in 0..cells(nx) {
-                let (mut mn, mut mx) = (f32::MAX, f32::MIN);
-                for c in 0..8 {
-                    let v = vol.at(
-                        (x + (c & 1)).min(nx - 1),
-                        (y + ((c >> 1) & 1)).min(ny - 1),
-                        (z + ((c >> 2) & 1)).min(nz - 1),
-                    );
-                    mn = mn.min(v);
-                    mx = mx.max(v);
-                }
-                if bins.any(mn, mx) {
-                    any = true;
-                    for (a, i) in [x, y, z].into_iter().enumerate() {
-                        lo[a] = lo[a].min(i);
-                        hi[a] = hi[a].max(i);
+    let found = (0..cells(nz))
+        .into_par_iter()
+        .filter_map(|z| {
+            let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
+            let mut any = false;
+            for y in 0..cells(ny) {
+                for x in 0..cells(nx) {
+                    if !maybe(x, y, z) {
+                        continue;
+                    }
+                    let (mut mn, mut mx) = (f32::MAX, f32::MIN);
+                    for c in 0..8 {
+                        let v = vol.at(
+                            (x + (c & 1)).min(nx - 1),
+                            (y + ((c >> 1) & 1)).min(ny - 1),
+                            (z + ((c >> 2) & 1)).min(nz - 1),
+                        );
+                        mn = mn.min(v);
+                        mx = mx.max(v);
+                    }
+                    if bins.any(mn, mx) {
+                        any = true;
+                        for (a, i) in [x, y, z].into_iter().enumerate() {
+                            lo[a] = lo[a].min(i);
+                            hi[a] = hi[a].max(i);
+                        }
                     }
                 }
             }
-        }
-    }
-    if !any {
-        return None;
-    }
+            any.then_some((lo, hi))
+        })
+        .reduce_with(|a, b| {
+            (
+                [0, 1, 2].map(|k| a.0[k].min(b.0[k])),
+                [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
+            )
+        });
+    let (lo, hi) = found?;
     let e = DVec3::from_array(vol.extent());
     let n = [nx, ny, nz];
     let mut wlo = DVec3::ZERO;

@@ -17,10 +17,12 @@ use crate::gpu::uniforms::{shadow_mode, DisplayUniforms, FrameUniforms};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
 use crate::methods::{
-    FrameStats, LightPrecision, Method, RenderSettings, ShadowEstimator, MAX_SLICES,
+    EmptySpace, FrameStats, LightPrecision, Method, RenderSettings, ShadowEstimator, MAX_SLICES,
 };
+use crate::occupancy::Bricks;
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
 use crate::scene::{light_projection_aabb, Scene};
+use crate::slicer::BoxSet;
 use crate::transfer::{TransferFunction, DREF, LUT_SIZE};
 use crate::volume::Volume;
 
@@ -30,8 +32,21 @@ struct VolumeResources {
     texture: VolumeTexture,
     /// Group 1 of every slice pass: volume, TF table, samplers.
     group: wgpu::BindGroup,
-    /// What the TF makes visible (None: nothing); slices and light buffers fit around it.
-    visible: Option<(DVec3, DVec3)>,
+    /// Which bricks the TF makes visible; slices are cut from them.
+    bricks: Bricks,
+    /// The visible bricks' boxes, and the visible bounds as one box (what the light buffers
+    /// fit, and what slices are cut from with `EmptySpace::Bounds`).
+    brick_boxes: BoxSet,
+    bounds_box: BoxSet,
+}
+
+impl VolumeResources {
+    /// The visible set for a new TF.
+    fn set_tf(&mut self, tf: &TransferFunction) {
+        self.bricks.set_tf(&self.volume, tf);
+        self.brick_boxes = BoxSet::new(self.bricks.boxes());
+        self.bounds_box = BoxSet::new(self.bricks.bounds().into_iter().collect());
+    }
 }
 
 /// GPU resources every view shares: built once, uploaded once.
@@ -116,13 +131,16 @@ impl Shared {
                     entry(3, wgpu::BindingResource::Sampler(&self.light_sampler)),
                 ],
             });
-        let visible = crate::occupancy::visible_bounds(&vol, &self.tf_cpu);
-        self.volume = Some(VolumeResources {
+        let mut v = VolumeResources {
+            bricks: Bricks::new(&vol),
             volume: vol,
             texture,
             group,
-            visible,
-        });
+            brick_boxes: BoxSet::new(Vec::new()),
+            bounds_box: BoxSet::new(Vec::new()),
+        };
+        v.set_tf(&self.tf_cpu);
+        self.volume = Some(v);
         Ok(())
     }
 
@@ -135,7 +153,7 @@ impl Shared {
         self.tf.upload(&self.ctx, tf);
         self.tf_cpu = tf.clone();
         if let Some(v) = self.volume.as_mut() {
-            v.visible = crate::occupancy::visible_bounds(&v.volume, tf);
+            v.set_tf(tf);
         }
     }
 
@@ -324,13 +342,17 @@ impl View {
         let e = DVec3::from_array(vol.volume.extent());
         let dims = vol.volume.dims;
         // Nothing visible: an empty clip box gives no slices and the frame is just cleared.
-        let clip = vol.visible.unwrap_or((DVec3::ZERO, DVec3::ZERO));
+        let clip = vol.bricks.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
         let frac = (clip.1 - clip.0) / e;
         let voxels = [0, 1, 2].map(|i| dims[i] as f64 * frac[i]);
         let l = scene.light.dir();
         let (sweep, order) = plan::slicing(s.method, &scene.camera, l);
         let requested = plan::slice_count(s.slices, sweep, dims);
-        self.geometry.update(&ctx, e, clip, sweep, requested);
+        let cut_from = match s.empty_space {
+            EmptySpace::Bricks => &vol.brick_boxes,
+            EmptySpace::Bounds => &vol.bounds_box,
+        };
+        self.geometry.update(&ctx, e, cut_from, sweep, requested);
         let spacing = self.geometry.stack.spacing;
         let shadows = scene.shadows && s.method != Method::ViewAligned;
         let light = light_projection_aabb(l, clip.0, clip.1);

@@ -2,6 +2,8 @@
 
 use glam::DVec3;
 
+use rayon::prelude::*;
+
 use crate::scene::box_corners;
 
 /// One vertex of slice geometry: world position plus the index of the slice it belongs to
@@ -16,12 +18,13 @@ const _: () = assert!(std::mem::size_of::<SliceVertex>() == 16);
 
 /// All slices of one stack, triangulated, ordered along the sweep direction (first slice has
 /// the smallest `sweep . p`), with the vertex range of every slice so any run of consecutive
-/// slices (a "geometry node") is one contiguous draw.
+/// slices (a "geometry node") is one contiguous draw. A slice is one convex polygon cut from a
+/// box, or several (one per visible brick) that meet edge to edge.
 #[derive(Clone, Debug)]
 pub struct SliceStack {
     /// Unit direction the slices advance along.
     pub sweep: DVec3,
-    /// Slices kept (non-empty), tagged `0..count` in the vertices.
+    /// Slices kept (from the first non-empty one to the last), tagged `0..count` in the vertices.
     pub count: u32,
     /// Slices asked for across the whole box, and how many leading ones were empty and dropped.
     pub requested: u32,
@@ -34,8 +37,30 @@ pub struct SliceStack {
     pub vertices: Vec<SliceVertex>,
     /// `slice_start[i]..slice_start[i + 1]` are slice i's vertices; length `count + 1`.
     pub slice_start: Vec<u32>,
-    /// The convex polygon of every slice (3 to 6 corners, counter-clockwise around `sweep`).
-    pub polygons: Vec<Vec<DVec3>>,
+    /// Corners of every convex piece (3 to 6, counter-clockwise around `sweep`), piece after piece.
+    corners: Vec<DVec3>,
+    /// `piece_end[k]`: where piece k's corners end in `corners`.
+    piece_end: Vec<u32>,
+    /// `slice_pieces[i]..slice_pieces[i + 1]` are slice i's pieces; length `count + 1`.
+    slice_pieces: Vec<u32>,
+}
+
+/// Disjoint boxes to cut slices from (the visible bricks, or one box), with an id that changes
+/// whenever they do, so geometry built from them can tell it is still right.
+#[derive(Clone, Debug)]
+pub struct BoxSet {
+    pub id: u64,
+    pub boxes: Vec<(DVec3, DVec3)>,
+}
+
+impl BoxSet {
+    pub fn new(boxes: Vec<(DVec3, DVec3)>) -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        BoxSet {
+            id: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            boxes,
+        }
+    }
 }
 
 /// Box edges as pairs of corner indices (corners as in [`box_corners`]).
@@ -60,9 +85,33 @@ pub fn cut_box(e: DVec3, n: DVec3, t: f64) -> Vec<DVec3> {
     cut_aabb(-0.5 * e, 0.5 * e, n, t)
 }
 
-/// [`cut_box`] for any axis-aligned box `[lo, hi]`.
+/// Least and greatest `s . p` over the box `[lo, hi]`.
+fn box_range(lo: DVec3, hi: DVec3, s: DVec3) -> (f64, f64) {
+    let (mut mn, mut mx) = (0.0, 0.0);
+    for a in 0..3 {
+        let (p, q) = (s[a] * lo[a], s[a] * hi[a]);
+        mn += p.min(q);
+        mx += p.max(q);
+    }
+    (mn, mx)
+}
+
+/// The corners of `[lo, hi]` in [`box_corners`]' order, each coordinate taken as it is from `lo`
+/// or `hi` (not recomputed), so boxes that share a face share its corners to the last bit.
+fn exact_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
+    std::array::from_fn(|i| {
+        DVec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+/// [`cut_box`] for any axis-aligned box `[lo, hi]`. Each point is found on a box edge walked
+/// from its low corner to its high one, so boxes that share an edge find the same point there.
 pub fn cut_aabb(lo: DVec3, hi: DVec3, n: DVec3, t: f64) -> Vec<DVec3> {
-    let c: [DVec3; 8] = box_corners(hi - lo).map(|p| p + 0.5 * (lo + hi));
+    let c = exact_corners(lo, hi);
     let mut pts: Vec<DVec3> = Vec::with_capacity(6);
     for (a, b) in EDGES {
         let (da, db) = (n.dot(c[a]) - t, n.dot(c[b]) - t);
@@ -72,8 +121,10 @@ pub fn cut_aabb(lo: DVec3, hi: DVec3, n: DVec3, t: f64) -> Vec<DVec3> {
             }
             let lambda = da / (da - db);
             let p = c[a] + (c[b] - c[a]) * lambda;
-            // A plane through a corner meets three edges there: keep the point once.
-            if !pts.iter().any(|q| q.distance_squared(p) < 1e-20) {
+            // A plane through a corner meets three edges there: keep the point once. Only exact
+            // repeats are merged: merging near ones would pick one of them by edge order, and a
+            // neighbouring box, which walks its edges in another order, might pick another.
+            if !pts.contains(&p) {
                 pts.push(p);
             }
         }
@@ -105,7 +156,9 @@ impl SliceStack {
             first: 0.0,
             vertices: Vec::new(),
             slice_start: vec![0],
-            polygons: Vec::new(),
+            corners: Vec::new(),
+            piece_end: Vec::new(),
+            slice_pieces: vec![0],
         };
         stack.rebuild(e, sweep, count);
         stack
@@ -113,7 +166,7 @@ impl SliceStack {
 
     /// Recomputes in place, reusing the allocations (the viewer rebuilds whenever the axis moves).
     pub fn rebuild(&mut self, e: DVec3, sweep: DVec3, count: u32) {
-        self.rebuild_clipped(e, (-0.5 * e, 0.5 * e), sweep, count);
+        self.rebuild_boxes(e, &[(-0.5 * e, 0.5 * e)], sweep, count);
     }
 
     /// Like [`SliceStack::rebuild`], but each slice is cut from the sub-box `clip` only, and the
@@ -121,6 +174,14 @@ impl SliceStack {
     /// them (same spacing, same picture), and empty space costs nothing. `skipped` tells how
     /// many leading slices were dropped; `count` is then the slices left.
     pub fn rebuild_clipped(&mut self, e: DVec3, clip: (DVec3, DVec3), sweep: DVec3, count: u32) {
+        self.rebuild_boxes(e, &[clip], sweep, count);
+    }
+
+    /// Like [`SliceStack::rebuild_clipped`] for a set of disjoint boxes (the visible bricks): a
+    /// slice is the pieces cut from every box it meets. Boxes that touch must share their faces
+    /// to the last bit: the pieces then share their edges' vertices, and the rasteriser covers
+    /// every pixel of the slice once. A plane through a shared face belongs to the box above it.
+    pub fn rebuild_boxes(&mut self, e: DVec3, boxes: &[(DVec3, DVec3)], sweep: DVec3, count: u32) {
         let s = sweep.normalize();
         let count = count.max(1);
         let (lo, hi) = box_corners(e)
@@ -130,39 +191,92 @@ impl SliceStack {
             });
         let d = (hi - lo) / count as f64;
         self.sweep = s;
-        self.count = count;
         self.spacing = d;
-        self.first = lo + 0.5 * d;
+        self.requested = count;
+        let plane = |i: u32| lo + (i as f64 + 0.5) * d;
+        // Which planes meet each box: those with t in [min, max) of the box along s.
+        let mut by_slice: Vec<Vec<u32>> = vec![Vec::new(); count as usize];
+        for (k, (blo, bhi)) in boxes.iter().enumerate() {
+            let (mn, mx) = box_range(*blo, *bhi, s);
+            let first = (((mn - lo) / d - 0.5).ceil().max(0.0)) as u32;
+            for i in first..count {
+                let t = plane(i);
+                if t >= mx {
+                    break;
+                }
+                if t >= mn {
+                    by_slice[i as usize].push(k as u32);
+                }
+            }
+        }
+        let first = by_slice.iter().position(|b| !b.is_empty());
+        let last = by_slice.iter().rposition(|b| !b.is_empty());
+        let (first, last) = match (first, last) {
+            (Some(f), Some(l)) => (f as u32, l as u32),
+            _ => (count, count - 1),
+        };
+        // Cut the slices in parallel, then lay them out in order.
+        let cut: Vec<(Vec<DVec3>, Vec<u32>)> = (first..=last)
+            .into_par_iter()
+            .map(|i| {
+                let t = plane(i);
+                let (mut corners, mut ends) = (Vec::new(), Vec::new());
+                for &k in &by_slice[i as usize] {
+                    let (blo, bhi) = boxes[k as usize];
+                    let poly = cut_aabb(blo, bhi, s, t);
+                    if poly.len() >= 3 {
+                        corners.extend(poly);
+                        ends.push(corners.len() as u32);
+                    }
+                }
+                (corners, ends)
+            })
+            .collect();
         self.vertices.clear();
         self.slice_start.clear();
         self.slice_start.push(0);
-        self.polygons.clear();
-        self.requested = count;
-        self.skipped = 0;
-        let mut kept = 0u32;
-        for i in 0..count {
-            let poly = cut_aabb(clip.0, clip.1, s, lo + (i as f64 + 0.5) * d);
-            if poly.is_empty() {
-                if kept == 0 {
-                    self.skipped += 1;
-                    continue;
+        self.corners.clear();
+        self.piece_end.clear();
+        self.slice_pieces.clear();
+        self.slice_pieces.push(0);
+        for (j, (corners, ends)) in cut.iter().enumerate() {
+            let mut start = 0usize;
+            for &end in ends {
+                let poly = &corners[start..end as usize];
+                for k in 1..poly.len() - 1 {
+                    for p in [poly[0], poly[k], poly[k + 1]] {
+                        self.vertices.push(SliceVertex {
+                            pos: p.as_vec3().to_array(),
+                            slice: j as u32,
+                        });
+                    }
                 }
-                break; // a convex box: once slices stop hitting it, the rest miss it too
+                self.corners.extend_from_slice(poly);
+                self.piece_end.push(self.corners.len() as u32);
+                start = end as usize;
             }
-            for k in 1..poly.len() - 1 {
-                for p in [poly[0], poly[k], poly[k + 1]] {
-                    self.vertices.push(SliceVertex {
-                        pos: p.as_vec3().to_array(),
-                        slice: kept,
-                    });
-                }
-            }
-            self.polygons.push(poly);
             self.slice_start.push(self.vertices.len() as u32);
-            kept += 1;
+            self.slice_pieces.push(self.piece_end.len() as u32);
         }
-        self.count = kept;
+        self.count = cut.len() as u32;
+        self.skipped = first.min(count);
         self.first = lo + (self.skipped as f64 + 0.5) * d;
+    }
+
+    /// The convex pieces of slice i.
+    pub fn pieces(&self, i: usize) -> impl Iterator<Item = &[DVec3]> + '_ {
+        let (a, b) = (
+            self.slice_pieces[i] as usize,
+            self.slice_pieces[i + 1] as usize,
+        );
+        (a..b).map(move |k| {
+            let start = if k == 0 {
+                0
+            } else {
+                self.piece_end[k - 1] as usize
+            };
+            &self.corners[start..self.piece_end[k] as usize]
+        })
     }
 
     /// Vertex range of slices `a..b` (a geometry node).
@@ -176,13 +290,16 @@ impl SliceStack {
         (0..self.count.div_ceil(m)).map(move |g| (g * m, ((g + 1) * m).min(self.count)))
     }
 
-    /// Area of slice i's polygon.
+    /// Area of slice i (all its pieces).
     pub fn area(&self, i: usize) -> f64 {
-        let p = &self.polygons[i];
-        let mut a = DVec3::ZERO;
-        for k in 0..p.len() {
-            a += p[k].cross(p[(k + 1) % p.len()]);
-        }
-        0.5 * a.dot(self.sweep).abs()
+        self.pieces(i)
+            .map(|p| {
+                let mut a = DVec3::ZERO;
+                for k in 0..p.len() {
+                    a += p[k].cross(p[(k + 1) % p.len()]);
+                }
+                0.5 * a.dot(self.sweep).abs()
+            })
+            .sum()
     }
 }

@@ -321,7 +321,9 @@ fn check_stack(e: DVec3, axis: DVec3, n: u32) {
     assert_eq!(s.count, n);
     let h = e * 0.5;
     for i in 0..n as usize {
-        let poly = &s.polygons[i];
+        let pieces: Vec<&[DVec3]> = s.pieces(i).collect();
+        assert_eq!(pieces.len(), 1, "one box, one piece per slice");
+        let poly = pieces[0];
         assert!(
             (3..=6).contains(&poly.len()),
             "slice {i}: {} corners",
@@ -595,4 +597,143 @@ fn the_default_tf_follows_what_the_data_says_it_is() {
         TransferFunction::default_for(Modality::Unknown),
         preset("mri")
     );
+}
+
+// ---------------------------------------------------------------- bricks
+
+/// A small volume with structure at several scales, and TFs that show parts of it.
+fn brick_cases() -> Vec<(Volume, TransferFunction)> {
+    let vol = synthetic::blobs_over_floor(37); // not a multiple of the brick size
+    let mri = mspp::volume::raw::embedded_default().downsample(2).unwrap();
+    let band = |lo: f64| {
+        TransferFunction::new(vec![
+            [0.0, 1.0, 1.0, 1.0, 0.0],
+            [lo, 1.0, 1.0, 1.0, 0.0],
+            [lo + 0.05, 1.0, 1.0, 1.0, 0.4],
+            [lo + 0.1, 1.0, 1.0, 1.0, 0.0],
+        ])
+        .unwrap()
+    };
+    vec![
+        (vol.clone(), TransferFunction::preset("synthetic").unwrap()),
+        (vol, band(0.55)),
+        (mri.clone(), TransferFunction::preset("mri").unwrap()),
+        (mri, band(0.3)),
+    ]
+}
+
+/// Every point the TF makes visible lies in a visible brick's box, and the bounds from the bricks
+/// are the bounds a scan of every cell finds.
+#[test]
+fn visible_bricks_hold_every_visible_point() {
+    use mspp::occupancy::{visible_bounds, Bricks};
+    for (vol, tf) in brick_cases() {
+        let mut b = Bricks::new(&vol);
+        b.set_tf(&vol, &tf);
+        assert_eq!(b.bounds(), visible_bounds(&vol, &tf));
+        let boxes = b.boxes();
+        let frac = b.visible_fraction();
+        assert!(frac > 0.0 && frac < 1.0, "{}: {frac}", vol.name);
+        let e = DVec3::from_array(vol.extent());
+        // A deterministic scatter of points through the whole box.
+        let mut rng = 0x9e3779b97f4a7c15u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut visible = 0;
+        for _ in 0..200_000 {
+            let t = [next(), next(), next()];
+            if tf.eval(vol.sample(t)).alpha <= 0.0 {
+                continue;
+            }
+            visible += 1;
+            let p = (DVec3::from_array(t) - 0.5) * e;
+            let inside = boxes
+                .iter()
+                .any(|(lo, hi)| (0..3).all(|a| p[a] >= lo[a] - 1e-12 && p[a] <= hi[a] + 1e-12));
+            assert!(
+                inside,
+                "{}: visible point {p} in no visible brick",
+                vol.name
+            );
+        }
+        assert!(
+            visible > 100,
+            "{}: the TF shows too little to test",
+            vol.name
+        );
+    }
+}
+
+/// Pieces cut from a grid of bricks cover each slice once: their areas add up to the slice's,
+/// and every edge inside the slice is the reverse of another piece's edge, to the last bit.
+#[test]
+fn brick_pieces_tile_each_slice_without_cracks_or_overlaps() {
+    use mspp::occupancy::Bricks;
+    let vol = Volume::from_normalized(
+        "full",
+        [29, 17, 21],
+        [1.0, 1.3, 0.8],
+        vec![0.5; 29 * 17 * 21],
+    )
+    .unwrap();
+    let mut b = Bricks::new(&vol);
+    b.set_tf(&vol, &TransferFunction::preset("gray").unwrap());
+    let boxes = b.boxes();
+    assert_eq!(boxes.len(), 4 * 3 * 3);
+    let e = DVec3::from_array(vol.extent());
+    for axis in [
+        DVec3::new(0.3, 0.5, 0.81),
+        DVec3::new(-0.7, 0.1, 0.2),
+        DVec3::Z,
+        DVec3::new(1.0, 1.0, 0.0),
+    ] {
+        let whole = SliceStack::new(e, axis, 40);
+        let mut cut = SliceStack::new(e, axis, 40);
+        cut.rebuild_boxes(e, &boxes, axis, 40);
+        assert_eq!((cut.count, cut.skipped), (whole.count, whole.skipped));
+        for i in 0..cut.count as usize {
+            let (a, w) = (cut.area(i), whole.area(i));
+            assert!(
+                (a - w).abs() < 1e-9 * w.max(1e-3),
+                "axis {axis} slice {i}: {a} vs {w}"
+            );
+            let mut edges = std::collections::HashMap::new();
+            for p in cut.pieces(i) {
+                for k in 0..p.len() {
+                    let (u, v) = (p[k], p[(k + 1) % p.len()]);
+                    let key = |a: DVec3, b: DVec3| {
+                        (
+                            a.to_array().map(f64::to_bits),
+                            b.to_array().map(f64::to_bits),
+                        )
+                    };
+                    *edges.entry(key(u, v)).or_insert(0) += 1;
+                    if edges.contains_key(&key(v, u)) {
+                        continue;
+                    }
+                }
+            }
+            // An edge inside the slice (not on the box's surface) must come back reversed.
+            for ((u, v), _) in edges.iter() {
+                let (u, v) = (u.map(f64::from_bits), v.map(f64::from_bits));
+                let (u, v) = (DVec3::from_array(u), DVec3::from_array(v));
+                let mid = 0.5 * (u + v);
+                let on_surface = (0..3).any(|a| (mid[a].abs() - 0.5 * e[a]).abs() < 1e-12);
+                if !on_surface && (u - v).length() > 1e-12 {
+                    let back = (
+                        v.to_array().map(f64::to_bits),
+                        u.to_array().map(f64::to_bits),
+                    );
+                    assert!(
+                        edges.contains_key(&back),
+                        "axis {axis} slice {i}: edge {u}->{v} has no twin"
+                    );
+                }
+            }
+        }
+    }
 }

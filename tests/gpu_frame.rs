@@ -140,3 +140,59 @@ fn views_share_one_volume_upload() {
         .unwrap();
     assert_eq!(max_diff(&before, &r.read_rgb8().unwrap()), 0);
 }
+
+/// Slices cut from the visible bricks give the picture slices cut from one box around them give:
+/// no crack or doubled seam between the pieces of a slice (a seam would blend a slice twice or not
+/// at all along brick edges, many levels off). The data stays off the volume's faces here: where
+/// it touches them, a pixel centre on a face's outline is a tie the rasteriser may break either
+/// way for one long edge and for several collinear short ones (docs/design.md).
+#[test]
+fn brick_pieces_give_the_picture_of_whole_slices() {
+    let Some(ctx) = gpu() else { return };
+    let n = 40usize;
+    let mut v = vec![0.0f32; n * n * n];
+    for z in 1..n - 1 {
+        for y in 1..n - 1 {
+            for x in 1..n - 1 {
+                let (fx, fy, fz) = (x as f32, y as f32, z as f32);
+                v[x + n * (y + n * z)] =
+                    0.5 + 0.4 * ((fx * 0.31).sin() * (fy * 0.23).cos() * (fz * 0.17).sin());
+            }
+        }
+    }
+    let vol = mspp::Volume::from_normalized("waves", [40, 40, 40], [1.0, 1.0, 1.2], v).unwrap();
+    // Half the range visible: many bricks are empty, the rest touch each other.
+    let tf = TransferFunction::new(vec![
+        [0.0, 1.0, 0.8, 0.6, 0.0],
+        [0.55, 1.0, 0.8, 0.6, 0.0],
+        [0.9, 1.0, 0.9, 0.8, 0.5],
+    ])
+    .unwrap();
+    let mut r = renderer(&ctx, &vol, &tf, (160, 120));
+    for shadows in [true, false] {
+        let sc = Scene {
+            shadows,
+            ..Scene::default()
+        };
+        for mut s in every_kind() {
+            s.slices = SliceCount::Fixed(97);
+            s.empty_space = mspp::EmptySpace::Bounds;
+            r.render(&sc, &s).unwrap();
+            let whole = r.read_rgb8().unwrap();
+            assert_shows_something(&whole);
+            s.empty_space = mspp::EmptySpace::Bricks;
+            let st = r.render(&sc, &s).unwrap();
+            let bricks = r.read_rgb8().unwrap();
+            let d = max_diff(&whole, &bricks);
+            assert!(
+                d <= 1,
+                "{s:?} shadows {shadows}: {d} levels between bricks and one box"
+            );
+            assert!(
+                st.buffers.iter().any(|b| b.0 == "slice vertices"),
+                "{:?}",
+                st.buffers
+            );
+        }
+    }
+}

@@ -110,9 +110,12 @@ impl App {
             [(q.x * 0.5 + 0.5) as f32, (0.5 - q.y * 0.5) as f32]
         };
         let mut out = Vec::new();
-        for poly in self.renderer.slice_stack().polygons.iter().take(m) {
-            for k in 0..poly.len() {
-                out.push((to(poly[k]), to(poly[(k + 1) % poly.len()])));
+        let stack = self.renderer.slice_stack();
+        for i in 0..m.min(stack.count as usize) {
+            for poly in stack.pieces(i) {
+                for k in 0..poly.len() {
+                    out.push((to(poly[k]), to(poly[(k + 1) % poly.len()])));
+                }
             }
         }
         out

@@ -41,6 +41,10 @@ pub struct RenderArgs {
     /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
     #[arg(long, default_value = "auto")]
     pub light_precision: String,
+    /// What slices are cut from: bricks (the 8^3-voxel bricks the TF shows) or bounds (one box
+    /// around them); the same picture, bricks draw fewer fragments.
+    #[arg(long, default_value = "bricks")]
+    pub empty_space: String,
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]
     pub size: String,
@@ -64,6 +68,7 @@ impl RenderArgs {
             estimator: self.shadow_estimator.parse::<ShadowEstimator>()?,
             light_res: self.light_res,
             light_precision: self.light_precision.parse::<LightPrecision>()?,
+            empty_space: self.empty_space.parse()?,
         })
     }
 }

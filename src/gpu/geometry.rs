@@ -1,9 +1,10 @@
-//! Slice geometry on the GPU: one vertex buffer holding every slice, rebuilt only when the axis or N changes.
+//! Slice geometry on the GPU: one vertex buffer holding every slice, rebuilt only when the axis, N or
+//! the visible boxes change.
 
 use glam::DVec3;
 
 use crate::gpu::GpuContext;
-use crate::slicer::{SliceStack, SliceVertex};
+use crate::slicer::{BoxSet, SliceStack, SliceVertex};
 
 /// The slices of the current frame and the buffer they live in.
 pub struct GpuGeometry {
@@ -13,8 +14,8 @@ pub struct GpuGeometry {
     key: Option<GeometryKey>,
 }
 
-/// Bit patterns of (box, sweep, count, clip box): equal keys, equal geometry.
-type GeometryKey = ([u64; 3], [u64; 3], u32, [u64; 6]);
+/// Bit patterns of (box, sweep, count) and the box set's id: equal keys, equal geometry.
+type GeometryKey = ([u64; 3], [u64; 3], u32, u64);
 
 fn bits(v: DVec3) -> [u64; 3] {
     [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()]
@@ -38,28 +39,22 @@ impl GpuGeometry {
         })
     }
 
-    /// Makes the buffer hold `count` slices of the box `e` along `sweep`, cut to the visible
-    /// sub-box `clip`; a no-op when nothing changed. The buffer only ever grows (doubling), so a
+    /// Makes the buffer hold `count` slices of the box `e` along `sweep`, cut from the boxes of
+    /// `visible`; a no-op when nothing changed. The buffer only ever grows (doubling), so a
     /// moving camera allocates nothing.
     pub fn update(
         &mut self,
         ctx: &GpuContext,
         e: DVec3,
-        clip: (DVec3, DVec3),
+        visible: &BoxSet,
         sweep: DVec3,
         count: u32,
     ) {
-        let (a, b) = (bits(clip.0), bits(clip.1));
-        let key = (
-            bits(e),
-            bits(sweep),
-            count,
-            [a[0], a[1], a[2], b[0], b[1], b[2]],
-        );
+        let key = (bits(e), bits(sweep), count, visible.id);
         if self.key == Some(key) {
             return;
         }
-        self.stack.rebuild_clipped(e, clip, sweep, count);
+        self.stack.rebuild_boxes(e, &visible.boxes, sweep, count);
         let bytes = std::mem::size_of_val(self.stack.vertices.as_slice()) as u64;
         if bytes > self.buffer.size() {
             self.buffer = Self::alloc(ctx, bytes.next_power_of_two());

@@ -150,6 +150,30 @@ impl std::str::FromStr for SliceCount {
     }
 }
 
+/// What slices are cut from: what the TF can make visible, at two grains. Both give the same
+/// picture (only fragments the TF makes transparent are left out); `Bounds` is kept to measure what
+/// the bricks save.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EmptySpace {
+    /// The visible bricks (8^3 voxels each).
+    Bricks,
+    /// One box around everything visible.
+    Bounds,
+}
+
+impl std::str::FromStr for EmptySpace {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "bricks" => Ok(EmptySpace::Bricks),
+            "bounds" | "box" => Ok(EmptySpace::Bounds),
+            _ => Err(Error::Parse(format!(
+                "unknown empty-space skipping '{s}' (bricks, bounds)"
+            ))),
+        }
+    }
+}
+
 /// What one frame is asked to draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -162,6 +186,7 @@ pub struct RenderSettings {
     /// Longest side of the light buffers; None = from the volume's resolution.
     pub light_res: Option<u32>,
     pub light_precision: LightPrecision,
+    pub empty_space: EmptySpace,
 }
 
 impl Default for RenderSettings {
@@ -174,6 +199,7 @@ impl Default for RenderSettings {
             estimator: ShadowEstimator::Midpoint,
             light_res: None,
             light_precision: LightPrecision::Auto,
+            empty_space: EmptySpace::Bricks,
         }
     }
 }
