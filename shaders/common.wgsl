@@ -15,10 +15,7 @@ struct Frame {
     light_dir: vec4<f32>,
     // x: ambient a, y: 1 / dref, z: TF table entries - 1, w: unused.
     params: vec4<f32>,
-    // x: shadows on, y: midpoint shadow estimator, z: shadow mode (MODE_*), w: unused.
-    flags: vec4<u32>,
-    // x: slices per pass m, y: light channels per texture layer (1 or 4), z: slice count N,
-    // w: 1 when layer 0 holds the light entering the pass.
+    // x: slices per pass m; yzw: unused.
     group: vec4<u32>,
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
     // when the light buffers share a render pass with the larger eye buffer.
@@ -28,6 +25,21 @@ struct Frame {
 const MODE_HALF_ANGLE: u32 = 0u;
 const MODE_PREFIX: u32 = 1u;
 const MODE_PAPER: u32 = 2u;
+
+// What a pipeline is specialised for (pipeline-overridable constants, `gpu::pipelines::Variant`),
+// so each pipeline holds only the code its frame runs: llvmpipe executes both sides of a branch
+// on a uniform, and an eye shader carrying every shadow mode cost three times one that carries
+// its own (measured on the head CT).
+// Eye samples read the light buffers.
+override SHADOWS: bool = false;
+// The midpoint shadow estimator (else the paper's plain one).
+override MIDPOINT: bool = true;
+// MODE_*: the light buffers' layout.
+override MODE: u32 = 0u;
+// Light channels per texture layer: 1, or 4 when slices are packed into RGBA.
+override CHANNELS: u32 = 1u;
+// prefix: layer 0 holds the light entering the pass (`ShadowLayout::PrefixLayered`).
+override SEED_LAYER: bool = false;
 const ALPHA_MAX: f32 = 0.999;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
@@ -89,7 +101,7 @@ fn light_uv(world: vec3<f32>) -> vec2<f32> {
 
 // Light channel c of a layered light buffer: layer c / cpa, component c % cpa.
 fn light_channel(t: texture_2d_array<f32>, uv: vec2<f32>, c: u32) -> f32 {
-    let cpa = frame.group.y;
+    let cpa = CHANNELS;
     let texel = textureSampleLevel(t, light_sampler, uv, i32(c / cpa), 0.0);
     return texel[c % cpa];
 }
@@ -97,7 +109,7 @@ fn light_channel(t: texture_2d_array<f32>, uv: vec2<f32>, c: u32) -> f32 {
 // The four texels a bilinear lookup of channel c would blend (textureGather wants a constant
 // component, hence the switch).
 fn light_gather(t: texture_2d_array<f32>, uv: vec2<f32>, c: u32) -> vec4<f32> {
-    let cpa = frame.group.y;
+    let cpa = CHANNELS;
     let layer = i32(c / cpa);
     switch c % cpa {
         case 0u: { return textureGather(0, t, light_sampler, uv, layer); }
@@ -115,7 +127,7 @@ fn bilinear(g: vec4<f32>, uv: vec2<f32>, size: vec2<f32>) -> f32 {
 
 // Same, at an exact texel (full-screen passes over the light buffers).
 fn light_texel(t: texture_2d_array<f32>, p: vec2<i32>, c: u32) -> f32 {
-    let cpa = frame.group.y;
+    let cpa = CHANNELS;
     return textureLoad(t, p, i32(c / cpa), 0)[c % cpa];
 }
 

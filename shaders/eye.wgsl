@@ -15,7 +15,7 @@ fn vs_eye(v: SliceVertex) -> SliceFragment {
 // Light transmittance from the light to the start of slice k's own light segment.
 fn transmittance(world: vec3<f32>, k: u32) -> f32 {
     let uv = light_uv(world);
-    let mode = frame.flags.z;
+    let mode = MODE;
     if mode == MODE_HALF_ANGLE {
         // Slice 0 sees full light; the buffer is cleared by the first light pass, after it.
         if k == 0u {
@@ -31,7 +31,7 @@ fn transmittance(world: vec3<f32>, k: u32) -> f32 {
             return 1.0;
         }
         // One slice per layer: layer c holds the light reaching slice c of the pass.
-        if frame.group.w == 1u {
+        if SEED_LAYER {
             return light_channel(cur, uv, j);
         }
         // Packed: channel c holds the light after slices 0..=c of its pass.
@@ -65,9 +65,9 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
     let seg = frame.sweep.w / max(abs(dot(frame.sweep.xyz, dir)), 1e-4);
     let alpha = 1.0 - exp(-sigma * seg);
     var light = 1.0;
-    if frame.flags.x != 0u {
+    if SHADOWS {
         var t = transmittance(f.world, f.slice);
-        if frame.flags.y != 0u {
+        if MIDPOINT {
             // Midpoint estimator: the sample sits half way through its own light segment.
             t *= exp(-0.5 * sigma * frame.light_dir.w);
         }

@@ -12,7 +12,7 @@ fn vs_light(v: SliceVertex) -> SliceFragment {
 
 // What channel c receives from slice j of the pass, whose light-segment transmittance is tr.
 fn channel_value(c: u32, j: u32, tr: f32) -> f32 {
-    if frame.flags.z == MODE_PREFIX {
+    if MODE == MODE_PREFIX {
         return select(1.0, tr, c >= j);
     }
     return select(1.0, tr, c == j);
@@ -20,7 +20,7 @@ fn channel_value(c: u32, j: u32, tr: f32) -> f32 {
 
 // The four channels of attachment a.
 fn attachment_value(a: u32, j: u32, tr: f32) -> vec4<f32> {
-    let cpa = frame.group.y;
+    let cpa = CHANNELS;
     let base = a * cpa;
     if cpa == 1u {
         return vec4<f32>(channel_value(base, j, tr), 1.0, 1.0, 1.0);

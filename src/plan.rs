@@ -312,6 +312,9 @@ pub enum Pass {
         light_reads: Reads,
         light: Range<u32>,
     },
+    /// Marks the pixels whose opacity reached [`TERMINATE_ALPHA`] in the termination mask, so
+    /// later eye passes skip them.
+    Terminate,
     /// paper: the attenuation so far times this group's light buffers, into set `into`.
     Fold {
         into: usize,
@@ -326,6 +329,7 @@ impl Pass {
         let n = |r: &Range<u32>| !r.is_empty() as u32;
         match self {
             Pass::Clear => 0,
+            Pass::Terminate => 1,
             Pass::Eye { slices, .. } => n(slices),
             Pass::Light {
                 seed_draw, slices, ..
@@ -383,7 +387,21 @@ pub struct PlanInput {
     pub image: [u32; 2],
     /// The light buffer's size in texels (see [`light_size`]).
     pub light: [u32; 2],
+    /// The eye composites front to back (Eq. 4), so a pixel that is opaque stays so.
+    pub front_to_back: bool,
+    /// Stop shading pixels that are opaque (early ray termination), where the order allows.
+    pub terminate: bool,
 }
+
+/// A pixel whose accumulated opacity reaches this is not shaded again (early ray termination).
+/// What it leaves out adds at most `1 - TERMINATE_ALPHA` = 2^-10 to each channel of C (a slice's
+/// colour times the light is at most 1) and to A, so a pixel moves by at most 2^-10 (1 + the
+/// background), a quarter of an 8-bit level on black: never more than one level after rounding.
+pub const TERMINATE_ALPHA: f32 = 1.0 - 1.0 / 1024.0;
+
+/// Slices drawn between two updates of the termination mask: each update is a pass over the
+/// image, so it pays only when it culls more than it costs (measured in docs/results.md).
+pub const TERMINATE_EVERY: u32 = 16;
 
 /// Every pass of one frame, in order, and what they need.
 #[derive(Clone, Debug, PartialEq)]
@@ -399,6 +417,8 @@ pub struct FramePlan {
     pub steps: Vec<Step>,
     /// Where the light that left the volume after the last slice sits.
     pub final_light: Option<LightRef>,
+    /// Eye passes test a termination mask (a depth attachment) that `Pass::Terminate` writes.
+    pub terminate: bool,
 }
 
 impl FramePlan {
@@ -430,6 +450,12 @@ impl FramePlan {
                 Method::Floor => mspp::floor_steps(n, layout),
             }
         };
+        // The floor measures fragments without pass overhead: no masks for it.
+        let terminate =
+            i.terminate && i.front_to_back && i.method != Method::Floor && n > TERMINATE_EVERY;
+        if terminate {
+            steps = with_termination(steps);
+        }
         mark_first_eye_clear(&mut steps);
         let final_light = shadow.map(|s| final_light(s.layout, i.method, n, m));
         Ok(FramePlan {
@@ -440,6 +466,7 @@ impl FramePlan {
             shadow,
             steps,
             final_light,
+            terminate,
         })
     }
 
@@ -489,6 +516,55 @@ fn layout(caps: &DeviceCaps, i: &PlanInput, m: u32, format: LightFormat) -> Shad
             }
         }
     }
+}
+
+/// Adds a termination-mask update after every [`TERMINATE_EVERY`] slices of eye passes (not after
+/// the last), splitting eye passes longer than that (view-aligned draws all slices in one).
+fn with_termination(steps: Vec<Step>) -> Vec<Step> {
+    let eye_slices = |s: &Step| match s {
+        Step::Pass(Pass::Eye { slices, .. }) => Some(slices.clone()),
+        Step::Pass(Pass::EyeAndLight { eye, .. }) => Some(eye.clone()),
+        _ => None,
+    };
+    let last_eye = steps.iter().rposition(|s| eye_slices(s).is_some());
+    let mut out = Vec::with_capacity(steps.len() + steps.len() / 4);
+    let mut since = 0;
+    for (k, step) in steps.into_iter().enumerate() {
+        match step {
+            Step::Pass(Pass::Eye {
+                slices,
+                reads,
+                clear,
+            }) if slices.len() as u32 > TERMINATE_EVERY => {
+                let mut a = slices.start;
+                while a < slices.end {
+                    let b = (a + TERMINATE_EVERY).min(slices.end);
+                    out.push(Step::Pass(Pass::Eye {
+                        slices: a..b,
+                        reads,
+                        clear: clear && a == slices.start,
+                    }));
+                    if b < slices.end || Some(k) != last_eye {
+                        out.push(Step::Pass(Pass::Terminate));
+                    }
+                    a = b;
+                }
+                since = 0;
+            }
+            step => {
+                let eye = eye_slices(&step);
+                out.push(step);
+                if let Some(r) = eye {
+                    since += r.len() as u32;
+                    if since >= TERMINATE_EVERY && Some(k) != last_eye {
+                        out.push(Step::Pass(Pass::Terminate));
+                        since = 0;
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The frame's first pass into the eye buffer clears it, whichever kind it is.

@@ -11,9 +11,10 @@ use crate::error::{Error, Result};
 use crate::gpu::encoder::{Recorded, Recorder};
 use crate::gpu::geometry::GpuGeometry;
 use crate::gpu::pipelines::Pipelines;
+use crate::gpu::pipelines::Variant;
 use crate::gpu::readback::{decode_floats, read_buffer, read_texture};
 use crate::gpu::targets::{self, EyeTarget, LightSet, ShadowTargets};
-use crate::gpu::uniforms::{shadow_mode, DisplayUniforms, FrameUniforms};
+use crate::gpu::uniforms::{DisplayUniforms, FrameUniforms};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
 use crate::methods::{
@@ -213,6 +214,8 @@ pub struct View {
     display_uniforms: wgpu::Buffer,
     /// Reads the eye buffer: made again only when the eye buffer is.
     display_group: Option<wgpu::BindGroup>,
+    /// Early ray termination's mask (a depth texture at the eye buffer's size), once needed.
+    mask: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     shadow_rebuilds: u64,
 }
 
@@ -262,6 +265,7 @@ impl View {
                 std::mem::size_of::<DisplayUniforms>() as u64,
             ),
             display_group: None,
+            mask: None,
             shadow_rebuilds: 0,
         })
     }
@@ -373,9 +377,15 @@ impl View {
                 precision: s.light_precision,
                 image,
                 light: light_px,
+                front_to_back: order == BlendOrder::FrontToBack,
+                terminate: s.terminate,
             },
         )?;
         self.prepare_targets(shared, &plan);
+        if plan.terminate {
+            self.ensure_mask(shared);
+            self.eye_group(shared);
+        }
 
         let layout = plan.shadow.map(|p| p.layout);
         let u = FrameUniforms {
@@ -393,18 +403,7 @@ impl View {
                 (LUT_SIZE - 1) as f32,
                 0.0,
             ],
-            flags: [
-                shadows as u32,
-                (s.estimator == ShadowEstimator::Midpoint) as u32,
-                shadow_mode(layout),
-                0,
-            ],
-            group: [
-                plan.m,
-                layout.map_or(1, |l| l.channels()),
-                plan.slices,
-                layout.is_some_and(|l| l.seed_layer()) as u32,
-            ],
+            group: [plan.m, 0, 0, 0],
             light_rect: match (&plan.shadow, &self.shadows) {
                 (Some(_), Some(t)) => {
                     let ([w, h], [cw, ch]) = (t.size, t.canvas);
@@ -427,8 +426,17 @@ impl View {
             stack: &self.geometry.stack,
             eye: &self.eye,
             order,
+            variant: Variant {
+                shadows: layout.is_some(),
+                midpoint: s.estimator == ShadowEstimator::Midpoint,
+                layout,
+            },
             shadows: plan.shadow.and(self.shadows.as_ref()),
             timestamps: self.timer.as_ref().map(|t| &t.queries),
+            mask: match (&self.mask, &self.display_group) {
+                (Some(m), Some(g)) if plan.terminate => Some((&m.1, g)),
+                _ => None,
+            },
         }
         .record(&plan);
         if let Some(t) = &self.timer {
@@ -605,23 +613,7 @@ impl View {
             };
             ctx.queue
                 .write_buffer(&self.display_uniforms, 0, bytemuck::bytes_of(&u));
-            let (eye, uniforms) = (&self.eye.view, &self.display_uniforms);
-            let group = self.display_group.get_or_insert_with(|| {
-                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("display bind group"),
-                    layout: &shared.pipelines.display_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::TextureView(eye),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: uniforms.as_entire_binding(),
-                        },
-                    ],
-                })
-            });
+            let group = self.eye_group(shared);
             let pipe = shared.pipelines.display(&ctx, format).clone();
             let mut enc = ctx
                 .device
@@ -638,12 +630,64 @@ impl View {
                     ..Default::default()
                 });
                 pass.set_pipeline(&pipe);
-                pass.set_bind_group(0, &*group, &[]);
+                pass.set_bind_group(0, group, &[]);
                 pass.draw(0..3, 0..1);
             }
             ctx.queue.submit([enc.finish()]);
             Ok(())
         })
+    }
+
+    /// The bind group that reads the eye buffer (the display resolve and the termination mask);
+    /// made again only when the eye buffer is.
+    fn eye_group(&mut self, shared: &Shared) -> &wgpu::BindGroup {
+        let (eye, uniforms) = (&self.eye.view, &self.display_uniforms);
+        self.display_group.get_or_insert_with(|| {
+            shared
+                .ctx
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("eye buffer bind group"),
+                    layout: &shared.pipelines.display_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(eye),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: uniforms.as_entire_binding(),
+                        },
+                    ],
+                })
+        })
+    }
+
+    /// The termination mask at the eye buffer's size.
+    fn ensure_mask(&mut self, shared: &Shared) {
+        if self.mask.as_ref().is_some_and(|m| m.2 == self.eye.canvas) {
+            return;
+        }
+        let [w, h] = self.eye.canvas;
+        let texture = shared.ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("termination mask"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: crate::gpu::pipelines::MASK_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("termination mask view"),
+            ..Default::default()
+        });
+        self.mask = Some((texture, view, self.eye.canvas));
     }
 
     /// How often the light textures were allocated (layout changes, or a light footprint that

@@ -204,7 +204,14 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
         .drawn_slices;
     let g = drawn.div_ceil(4);
     let find = |m: &str| rows.iter().find(|x| x.method == m).unwrap().passes;
-    assert_eq!(find("half-angle"), 2 * drawn);
+    // Early ray termination adds its mask updates (the scene composites front to back).
+    let masks = |r: &Renderer| {
+        let p = r.view().plan().unwrap();
+        p.passes().filter(|s| **s == mspp::plan::Pass::Terminate).count() as u32
+    };
+    let m = masks(&r);
+    assert!(m > 0, "no mask updates at {drawn} slices front to back");
+    assert_eq!(find("half-angle"), 2 * drawn + m);
     // The sphere's light buffer is about the image's size: eye and light passes share.
     let prefix = configs.iter().find(|c| c.label() == "mspp").unwrap();
     assert!(
@@ -212,8 +219,10 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
             .unwrap()
             .fused
     );
-    assert_eq!(find("mspp"), g + 1);
-    assert_eq!(find("mspp-paper"), 3 * g);
+    assert_eq!(find("mspp"), g + 1 + masks(&r));
+    let paper = configs.iter().find(|c| c.label() == "mspp-paper").unwrap();
+    r.render(&Scene::default(), &paper.settings()).unwrap();
+    assert_eq!(find("mspp-paper"), 3 * g + masks(&r));
 }
 
 #[test]

@@ -737,3 +737,28 @@ fn brick_pieces_tile_each_slice_without_cracks_or_overlaps() {
         }
     }
 }
+
+/// Every `Pod` uniform block is exactly the size of the WGSL struct it mirrors, as naga lays it out.
+#[test]
+fn uniform_blocks_match_their_wgsl_structs() {
+    use mspp::gpu::uniforms::{DisplayUniforms, FrameUniforms};
+    let size_of = |src: &str, name: &str| {
+        let m = shaders::validate(name, src).unwrap();
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(m.to_ctx()).unwrap();
+        let (h, _) = m
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no struct {name}"));
+        layouter[h].size as usize
+    };
+    assert_eq!(
+        size_of(&shaders::eye_source(), "Frame"),
+        std::mem::size_of::<FrameUniforms>()
+    );
+    assert_eq!(
+        size_of(&shaders::display_source(), "Display"),
+        std::mem::size_of::<DisplayUniforms>()
+    );
+}

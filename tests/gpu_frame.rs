@@ -196,3 +196,37 @@ fn brick_pieces_give_the_picture_of_whole_slices() {
         }
     }
 }
+
+/// Early ray termination leaves out only what an opaque pixel can no longer show: within one
+/// level of the full frame (plan::TERMINATE_ALPHA bounds it by a quarter level), on a scene that
+/// turns opaque fast, for every method that composites front to back.
+#[test]
+fn early_termination_changes_no_picture_by_more_than_a_level() {
+    let Some(ctx) = gpu() else { return };
+    let vol = blobs();
+    for tf in ["opaque", "synthetic"] {
+        let tf = TransferFunction::preset(tf).unwrap();
+        let mut r = renderer(&ctx, &vol, &tf, (96, 80));
+        for shadows in [true, false] {
+            let sc = Scene {
+                shadows,
+                ..Scene::default()
+            };
+            for mut s in every_kind() {
+                s.slices = SliceCount::Fixed(120);
+                s.terminate = false;
+                r.render(&sc, &s).unwrap();
+                let full = r.read_rgb8().unwrap();
+                assert_shows_something(&full);
+                s.terminate = true;
+                let st = r.render(&sc, &s).unwrap();
+                assert!(st.front_to_back);
+                assert_recorded_as_planned(&st);
+                let plan = r.view().plan().unwrap();
+                assert_eq!(plan.terminate, s.method != Method::Floor, "{s:?}");
+                let d = max_diff(&full, &r.read_rgb8().unwrap());
+                assert!(d <= 1, "{s:?} shadows {shadows}: {d} levels");
+            }
+        }
+    }
+}

@@ -133,6 +133,15 @@ fn pass_and_draw_counts_follow_the_algorithms() {
     let n = 50;
     let on = scene(true);
     let off = scene(false);
+    // The algorithms' own counts: no early-termination masks among them.
+    let has = |n| RenderSettings {
+        terminate: false,
+        ..has(n)
+    };
+    let mspp = |n, m, v| RenderSettings {
+        terminate: false,
+        ..mspp(n, m, v)
+    };
     let (_, s) = render(&ctx, &vol, &tf, &on, &has(n));
     // Slices that miss what the TF shows are dropped; the counts hold for those drawn.
     let d = s.drawn_slices;

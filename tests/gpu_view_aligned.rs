@@ -10,6 +10,8 @@ fn settings(n: u32) -> RenderSettings {
     RenderSettings {
         method: Method::ViewAligned,
         slices: SliceCount::Fixed(n),
+        // One pass for all slices (early termination would split it between mask updates).
+        terminate: false,
         ..Default::default()
     }
 }

@@ -15,6 +15,14 @@ use mspp::{
     SliceCount, TransferFunction,
 };
 
+/// Leaves out what builds before bricks and early termination could not do (a build that
+/// predates them has neither field: scripts/same-pictures.sh drops these lines for it).
+#[allow(unused)]
+fn set_old(s: &mut RenderSettings) {
+    s.empty_space = mspp::EmptySpace::Bounds; // newer-only
+    s.terminate = false; // newer-only
+}
+
 fn hash(bytes: &[u8]) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     bytes.hash(&mut h);
@@ -26,6 +34,11 @@ fn hash(bytes: &[u8]) -> u64 {
 fn fingerprints() {
     let out = std::env::var("MSPP_PICTURES_OUT").expect("set MSPP_PICTURES_OUT");
     let ctx = GpuContext::headless(AdapterPreference::Cpu).expect("a GPU adapter");
+    // MSPP_PICTURES_DIR: also write every picture there, to compare with a tolerance.
+    let pictures_dir = std::env::var_os("MSPP_PICTURES_DIR").map(std::path::PathBuf::from);
+    if let Some(d) = &pictures_dir {
+        std::fs::create_dir_all(d).unwrap();
+    }
     let vols = [
         mspp::volume::synthetic::blobs_over_floor(48),
         mspp::volume::raw::embedded_default().downsample(2).unwrap(),
@@ -57,10 +70,16 @@ fn fingerprints() {
             r.set_volume(vol).unwrap();
             r.set_transfer_function(&tf);
             let mut cases: Vec<RenderSettings> = Vec::new();
-            let base = RenderSettings {
+            // MSPP_PICTURES_OLD=1: the settings of builds before bricks and early termination,
+            // to hold a newer build against them.
+            let old = std::env::var_os("MSPP_PICTURES_OLD").is_some();
+            let mut base = RenderSettings {
                 slices: SliceCount::Fixed(100),
                 ..RenderSettings::default()
             };
+            if old {
+                set_old(&mut base);
+            }
             for method in [Method::ViewAligned, Method::HalfAngle] {
                 cases.push(RenderSettings { method, ..base });
             }
@@ -130,6 +149,10 @@ fn fingerprints() {
                         );
                         let st = r.render(&sc, s).unwrap_or_else(|e| panic!("{key}: {e}"));
                         let img = r.read_rgb8().unwrap();
+                        if let Some(dir) = &pictures_dir {
+                            img.save(dir.join(format!("{:04}.png", lines.lines().count())))
+                                .unwrap();
+                        }
                         let att = r
                             .read_attenuation()
                             .unwrap()
@@ -148,5 +171,52 @@ fn fingerprints() {
             }
         }
     }
+    if let Some(d) = &pictures_dir {
+        std::fs::write(d.join("keys.txt"), &lines).unwrap();
+    }
     std::fs::write(&out, lines).unwrap();
+}
+
+/// Compares the pictures of two `fingerprints` runs (`MSPP_PICTURES_A`, `MSPP_PICTURES_B`: their
+/// `MSPP_PICTURES_DIR`s): prints every scene that differs with its largest difference and fails
+/// where one differs by more than `MSPP_PICTURES_WITHIN` levels (default 0).
+#[test]
+#[ignore = "compares two fingerprint runs for scripts/same-pictures.sh"]
+fn compare() {
+    let dir =
+        |v| std::path::PathBuf::from(std::env::var_os(v).expect("set MSPP_PICTURES_A and _B"));
+    let (a, b) = (dir("MSPP_PICTURES_A"), dir("MSPP_PICTURES_B"));
+    let within: u8 = std::env::var("MSPP_PICTURES_WITHIN")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let keys: Vec<String> = std::fs::read_to_string(b.join("keys.txt"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split('\t').next().unwrap().to_string())
+        .collect();
+    let mut worst = 0;
+    let mut differ = 0;
+    for (i, key) in keys.iter().enumerate() {
+        let name = format!("{i:04}.png");
+        let pa = image::open(a.join(&name)).unwrap().to_rgb8();
+        let pb = image::open(b.join(&name)).unwrap().to_rgb8();
+        let d = mspp::metrics::max_diff(&pa, &pb);
+        if d > 0 {
+            differ += 1;
+            let n = pa
+                .as_raw()
+                .iter()
+                .zip(pb.as_raw())
+                .filter(|(x, y)| x != y)
+                .count();
+            println!("{key}: {d} levels at most, {n} channels differ");
+        }
+        worst = worst.max(d);
+    }
+    println!(
+        "{differ} of {} pictures differ; largest difference {worst} levels",
+        keys.len()
+    );
+    assert!(worst <= within, "{worst} levels > {within}");
 }

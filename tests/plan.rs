@@ -39,6 +39,8 @@ fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) ->
         precision: LightPrecision::Auto,
         image: [128, 128],
         light: [121, 150],
+        front_to_back: false,
+        terminate: false,
     }
 }
 
@@ -210,7 +212,7 @@ fn no_pass_reads_what_it_writes_and_light_comes_before_its_eye_pass() {
                         let (a, b) = reads.unwrap();
                         assert!(a != *into && b != *into, "m={m}: {pass:?}");
                     }
-                    Pass::Clear => {}
+                    Pass::Clear | Pass::Terminate => {}
                 }
             }
         }
@@ -401,4 +403,58 @@ fn light_textures_are_kept_while_they_hold_the_frame_and_are_not_too_large() {
         "more than 4 times the area"
     );
     assert!(keeps([512, 512], [256, 256], false));
+}
+
+#[test]
+fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
+    use mspp::plan::TERMINATE_EVERY;
+    let t = TERMINATE_EVERY;
+    let with = |method, variant, n, m, ftb| {
+        plan(PlanInput {
+            front_to_back: ftb,
+            terminate: true,
+            ..input(method, variant, true, n, m)
+        })
+    };
+    let masks = |p: &FramePlan| p.passes().filter(|s| **s == Pass::Terminate).count() as u32;
+    for (method, variant) in [
+        (Method::ViewAligned, MsppVariant::Prefix),
+        (Method::HalfAngle, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Prefix),
+        (Method::Mspp, MsppVariant::Paper),
+    ] {
+        for m in [1, 4, 7, 8, 16] {
+            let n = 10 * t + 3;
+            let p = with(method, variant, n, m, true);
+            assert!(p.terminate, "{method:?} {variant:?} m={m}");
+            // A mask after every t slices (or the group that reaches them), never after the last.
+            let per = match method {
+                Method::Mspp => t.div_ceil(m.min(t)) * m.min(t),
+                _ => t,
+            };
+            assert_eq!(masks(&p), (n - 1) / per, "{method:?} {variant:?} m={m}");
+            let last = p.passes().last().unwrap();
+            assert!(*last != Pass::Terminate);
+            // Back to front, nothing is opaque until the end: no masks, no depth attachment.
+            let b = with(method, variant, n, m, false);
+            assert!(!b.terminate && masks(&b) == 0);
+        }
+    }
+    // View-aligned draws its slices in chunks of t between masks.
+    let p = with(Method::ViewAligned, MsppVariant::Prefix, 3 * t, 1, true);
+    let eyes: Vec<_> = p
+        .passes()
+        .filter_map(|s| match s {
+            Pass::Eye { slices, clear, .. } => Some((slices.clone(), *clear)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        eyes,
+        vec![(0..t, true), (t..2 * t, false), (2 * t..3 * t, false)]
+    );
+    assert_eq!((p.pass_count(), p.draw_count()), (5, 5));
+    // The floor measures fill alone; few slices are not worth a mask.
+    assert!(!with(Method::Floor, MsppVariant::Prefix, 10 * t, 4, true).terminate);
+    assert!(!with(Method::HalfAngle, MsppVariant::Prefix, t, 1, true).terminate);
 }

@@ -45,6 +45,10 @@ pub struct RenderArgs {
     /// around them); the same picture, bricks draw fewer fragments.
     #[arg(long, default_value = "bricks")]
     pub empty_space: String,
+    /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
+    /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
+    #[arg(long, default_value = "on")]
+    pub early_termination: String,
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]
     pub size: String,
@@ -69,6 +73,7 @@ impl RenderArgs {
             light_res: self.light_res,
             light_precision: self.light_precision.parse::<LightPrecision>()?,
             empty_space: self.empty_space.parse()?,
+            terminate: on_off(&self.early_termination)?,
         })
     }
 }

@@ -1,7 +1,7 @@
 //! Records a frame plan: one render pass or copy per step, in order, counting what it records so
 //! tests can hold it against the plan.
 
-use crate::gpu::pipelines::Pipelines;
+use crate::gpu::pipelines::{LightKey, Mask, Pipelines, Variant};
 use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
 use crate::gpu::GpuContext;
 use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, Step};
@@ -21,9 +21,14 @@ pub struct Recorder<'a> {
     pub stack: &'a SliceStack,
     pub eye: &'a EyeTarget,
     pub order: BlendOrder,
+    /// What the slice shaders are specialised for.
+    pub variant: Variant,
     pub shadows: Option<&'a ShadowTargets>,
     /// Where the first pass writes its start time (index 0) and the last its end (index 1).
     pub timestamps: Option<&'a wgpu::QuerySet>,
+    /// The termination mask and the bind group that reads the eye buffer, where the plan
+    /// terminates rays.
+    pub mask: Option<(&'a wgpu::TextureView, &'a wgpu::BindGroup)>,
 }
 
 /// Passes and draw calls recorded.
@@ -93,6 +98,47 @@ impl<'a> Recorder<'a> {
         }
     }
 
+    /// The mask attachment of an eye-writing pass (cleared to "still open" by the first), and how
+    /// its eye draws meet it.
+    fn mask(&self, clear: bool) -> (Option<wgpu::RenderPassDepthStencilAttachment<'a>>, Mask) {
+        match self.mask {
+            Some((view, _)) => (
+                Some(wgpu::RenderPassDepthStencilAttachment {
+                    view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: if clear {
+                            wgpu::LoadOp::Clear(1.0)
+                        } else {
+                            wgpu::LoadOp::Load
+                        },
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                Mask::Test,
+            ),
+            None => (None, Mask::None),
+        }
+    }
+
+    fn light_key(
+        &self,
+        attachments: u32,
+        format: wgpu::TextureFormat,
+        seed: bool,
+        eye: Option<wgpu::TextureFormat>,
+        mask: Mask,
+    ) -> LightKey {
+        LightKey {
+            attachments,
+            format,
+            seed,
+            eye,
+            mask,
+            variant: self.variant,
+        }
+    }
+
     /// Records one pass; returns its draw calls.
     fn pass(
         &mut self,
@@ -126,9 +172,10 @@ impl<'a> Recorder<'a> {
                 reads,
                 clear,
             } => {
+                let (depth, mask) = self.mask(*clear);
                 let pipe = self
                     .pipelines
-                    .eye(ctx, self.order, eye.format, None)
+                    .eye(ctx, self.order, eye.format, None, mask, self.variant)
                     .clone();
                 let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                     timestamp_writes: stamp,
@@ -137,6 +184,7 @@ impl<'a> Recorder<'a> {
                         &eye.view,
                         load(*clear, wgpu::Color::TRANSPARENT),
                     ))],
+                    depth_stencil_attachment: depth,
                     ..Default::default()
                 });
                 confine(&mut pass, eye_size);
@@ -155,9 +203,15 @@ impl<'a> Recorder<'a> {
                 let target = &t.sets[*into];
                 let k = target.attachments.len() as u32;
                 let format = target.texture.format();
-                let draw_pipe = self.pipelines.light(ctx, k, format, false, None).clone();
-                let seed_pipe =
-                    seed_draw.then(|| self.pipelines.light(ctx, k, format, true, None).clone());
+                let draw_pipe = self
+                    .pipelines
+                    .light(ctx, self.light_key(k, format, false, None, Mask::None))
+                    .clone();
+                let seed_pipe = seed_draw.then(|| {
+                    self.pipelines
+                        .light(ctx, self.light_key(k, format, true, None, Mask::None))
+                        .clone()
+                });
                 let attachments: Vec<_> = target
                     .attachments
                     .iter()
@@ -190,13 +244,30 @@ impl<'a> Recorder<'a> {
                 let target = &t.sets[*light_into];
                 let k = target.attachments.len() as u32;
                 let format = target.texture.format();
+                let (depth, mask) = self.mask(*clear_eye);
                 let eye_pipe = self
                     .pipelines
-                    .eye(ctx, self.order, eye.format, Some((k, format)))
+                    .eye(
+                        ctx,
+                        self.order,
+                        eye.format,
+                        Some((k, format)),
+                        mask,
+                        self.variant,
+                    )
                     .clone();
+                // The light draw shares the pass's mask attachment and ignores it.
+                let light_mask = if mask == Mask::Test {
+                    Mask::Ignore
+                } else {
+                    Mask::None
+                };
                 let light_pipe = self
                     .pipelines
-                    .light(ctx, k, format, false, Some(eye.format))
+                    .light(
+                        ctx,
+                        self.light_key(k, format, false, Some(eye.format), light_mask),
+                    )
                     .clone();
                 let mut attachments = vec![Some(attachment(
                     &eye.view,
@@ -212,6 +283,7 @@ impl<'a> Recorder<'a> {
                     timestamp_writes: stamp,
                     label: Some("eye + light pass"),
                     color_attachments: &attachments,
+                    depth_stencil_attachment: depth,
                     ..Default::default()
                 });
                 self.bind(&mut pass, self.no_light_group);
@@ -227,12 +299,34 @@ impl<'a> Recorder<'a> {
                     }
                 }
             }
+            Pass::Terminate => {
+                let (view, group) = self.mask.expect("a plan that terminates has a mask");
+                let pipe = self.pipelines.terminate(ctx).clone();
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("termination mask"),
+                    color_attachments: &[],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Load,
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    ..Default::default()
+                });
+                confine(&mut pass, eye_size);
+                pass.set_pipeline(&pipe);
+                pass.set_bind_group(0, group, &[]);
+                draw(&mut pass, 0..3);
+            }
             Pass::Fold { into, reads, first } => {
                 let t = self.targets();
                 let target = &t.sets[*into];
                 let pipe = self
                     .pipelines
-                    .fold(ctx, *first, target.texture.format())
+                    .fold(ctx, *first, target.texture.format(), self.variant)
                     .clone();
                 let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                     timestamp_writes: stamp,

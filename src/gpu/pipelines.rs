@@ -8,10 +8,76 @@ use crate::gpu::shaders;
 use crate::gpu::GpuContext;
 
 pub use crate::plan::BlendOrder;
+use crate::plan::ShadowLayout;
 
 /// The light attachments (count, format) that follow the eye buffer in a render pass shared by an
 /// eye pass and a light pass.
 pub type Fused = (u32, wgpu::TextureFormat);
+
+/// What a slice pipeline's shaders are specialised for: the pipeline-overridable constants of
+/// `shaders/common.wgsl`, from the frame plan. llvmpipe runs both sides of a branch on a uniform,
+/// so one shader for every mode paid for all of them (an eye pass three times its own cost).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Variant {
+    pub shadows: bool,
+    pub midpoint: bool,
+    pub layout: Option<ShadowLayout>,
+}
+
+impl Variant {
+    /// The shaders' `MODE_*` for the light layout (half-angle's where there are no shadows).
+    fn mode(&self) -> u32 {
+        match self.layout {
+            None | Some(ShadowLayout::HalfAngle) => 0,
+            Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => 1,
+            Some(ShadowLayout::Paper { .. }) => 2,
+        }
+    }
+
+    fn constants(&self) -> [(&'static str, f64); 5] {
+        let l = self.layout;
+        [
+            ("SHADOWS", self.shadows as u32 as f64),
+            ("MIDPOINT", self.midpoint as u32 as f64),
+            ("MODE", self.mode() as f64),
+            ("CHANNELS", l.map_or(1, |l| l.channels()) as f64),
+            (
+                "SEED_LAYER",
+                l.is_some_and(|l| l.seed_layer()) as u32 as f64,
+            ),
+        ]
+    }
+}
+
+/// The termination mask: 1 where a pixel still takes slices, 0 where it is opaque.
+pub const MASK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// How a pipeline meets the termination mask of its render pass: none attached, tested (eye
+/// slices: a fragment passes where its depth is at most the mask's 1, never against 0), or
+/// attached but ignored (the light draws of a pass shared with an eye pass).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Mask {
+    None,
+    Test,
+    Ignore,
+}
+
+impl Mask {
+    fn state(self) -> Option<wgpu::DepthStencilState> {
+        let compare = match self {
+            Mask::None => return None,
+            Mask::Test => wgpu::CompareFunction::LessEqual,
+            Mask::Ignore => wgpu::CompareFunction::Always,
+        };
+        Some(wgpu::DepthStencilState {
+            format: MASK_FORMAT,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        })
+    }
+}
 
 /// A target the pipeline leaves as it is (the other pass's, in a shared render pass).
 fn untouched(format: wgpu::TextureFormat) -> Option<wgpu::ColorTargetState> {
@@ -20,6 +86,42 @@ fn untouched(format: wgpu::TextureFormat) -> Option<wgpu::ColorTargetState> {
         blend: None,
         write_mask: wgpu::ColorWrites::empty(),
     })
+}
+
+/// An eye pipeline: blend order, eye format, shared pass, mask, specialisation.
+type EyeKey = (
+    BlendOrder,
+    wgpu::TextureFormat,
+    Option<Fused>,
+    Mask,
+    Variant,
+);
+/// A light pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct LightKey {
+    /// Colour attachments (light layers) it writes.
+    pub attachments: u32,
+    pub format: wgpu::TextureFormat,
+    /// The full-screen seeding draw, not slices.
+    pub seed: bool,
+    /// The eye buffer's format, in a render pass shared with an eye pass.
+    pub eye: Option<wgpu::TextureFormat>,
+    pub mask: Mask,
+    pub variant: Variant,
+}
+
+/// What [`Pipelines::pipeline`] builds.
+struct PipelineDesc<'a> {
+    label: String,
+    layout: &'a wgpu::PipelineLayout,
+    module: &'a wgpu::ShaderModule,
+    /// Vertex and fragment entry points.
+    entry: (&'a str, &'a str),
+    targets: &'a [Option<wgpu::ColorTargetState>],
+    /// Draws slices from the vertex buffer (else a full-screen triangle).
+    vertices: bool,
+    mask: Mask,
+    variant: Option<Variant>,
 }
 
 /// Every pipeline the renderer draws with, created lazily and kept.
@@ -37,12 +139,11 @@ pub struct Pipelines {
     fold_module: wgpu::ShaderModule,
     display_module: wgpu::ShaderModule,
     light_modules: HashMap<(u32, bool), wgpu::ShaderModule>,
-    eye: HashMap<(BlendOrder, wgpu::TextureFormat, Option<Fused>), wgpu::RenderPipeline>,
-    light: HashMap<
-        (u32, wgpu::TextureFormat, bool, Option<wgpu::TextureFormat>),
-        wgpu::RenderPipeline,
-    >,
-    fold: HashMap<(bool, wgpu::TextureFormat), wgpu::RenderPipeline>,
+    terminate_module: wgpu::ShaderModule,
+    terminate: Option<wgpu::RenderPipeline>,
+    eye: HashMap<EyeKey, wgpu::RenderPipeline>,
+    light: HashMap<LightKey, wgpu::RenderPipeline>,
+    fold: HashMap<(bool, wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
 
@@ -176,6 +277,8 @@ impl Pipelines {
                 eye_module: module(ctx, "eye.wgsl", shaders::eye_source()),
                 fold_module: module(ctx, "fold.wgsl", shaders::fold_source()),
                 display_module: module(ctx, "display.wgsl", shaders::display_source()),
+                terminate_module: module(ctx, "terminate.wgsl", shaders::terminate_source()),
+                terminate: None,
                 frame_layout,
                 volume_layout,
                 light_layout,
@@ -191,54 +294,57 @@ impl Pipelines {
         })
     }
 
-    fn slice_pipeline(
-        ctx: &GpuContext,
-        label: &str,
-        layout: &wgpu::PipelineLayout,
-        module: &wgpu::ShaderModule,
-        (vs, fs): (&str, &str),
-        targets: &[Option<wgpu::ColorTargetState>],
-        with_vertices: bool,
-    ) -> wgpu::RenderPipeline {
+    /// A triangle-list pipeline without culling: slices (with the slice vertex buffer) or a
+    /// full-screen triangle; `variant`: the specialisation constants (modules with common.wgsl).
+    fn pipeline(ctx: &GpuContext, d: PipelineDesc) -> wgpu::RenderPipeline {
         let buffers = [Some(GpuGeometry::layout())];
+        let constants = d.variant.map(|v| v.constants());
+        let options = wgpu::PipelineCompilationOptions {
+            constants: constants.as_ref().map_or(&[], |c| c.as_slice()),
+            ..Default::default()
+        };
         ctx.device
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(layout),
+                label: Some(&d.label),
+                layout: Some(d.layout),
                 vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers: if with_vertices { &buffers } else { &[] },
+                    module: d.module,
+                    entry_point: Some(d.entry.0),
+                    compilation_options: options.clone(),
+                    buffers: if d.vertices { &buffers } else { &[] },
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     cull_mode: None,
                     ..Default::default()
                 },
-                depth_stencil: None,
+                depth_stencil: d.mask.state(),
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets,
+                    module: d.module,
+                    entry_point: Some(d.entry.1),
+                    compilation_options: options,
+                    targets: d.targets,
                 }),
                 multiview_mask: None,
                 cache: None,
             })
     }
 
-    /// The eye pass; `fused`: in a render pass shared with the next group's light pass.
+    /// The eye pass; `fused`: in a render pass shared with the next group's light pass; `mask`:
+    /// tests the termination mask or not.
     pub fn eye(
         &mut self,
         ctx: &GpuContext,
         order: BlendOrder,
         format: wgpu::TextureFormat,
         fused: Option<Fused>,
+        mask: Mask,
+        variant: Variant,
     ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.slice_layout, &self.eye_module);
-        self.eye.entry((order, format, fused)).or_insert_with(|| {
+        let key = (order, format, fused, mask, variant);
+        self.eye.entry(key).or_insert_with(|| {
             let mut t = vec![Some(wgpu::ColorTargetState {
                 format,
                 blend: Some(eye_blend(order)),
@@ -248,28 +354,33 @@ impl Pipelines {
                 t.extend((0..k).map(|_| untouched(light_format)));
             }
             let shared = if fused.is_some() { " (shared)" } else { "" };
-            Self::slice_pipeline(
+            Self::pipeline(
                 ctx,
-                &format!("eye pass {order:?}{shared}"),
-                layout,
-                module,
-                ("vs_eye", "fs_eye"),
-                &t,
-                true,
+                PipelineDesc {
+                    label: format!("eye pass {order:?}{shared} {variant:?} mask {mask:?}"),
+                    layout,
+                    module,
+                    entry: ("vs_eye", "fs_eye"),
+                    targets: &t,
+                    vertices: true,
+                    mask,
+                    variant: Some(variant),
+                },
             )
         })
     }
 
     /// The light pass for `attachments` targets; `seed` picks the full-screen seeding entry point;
     /// `eye`: the eye buffer (of this format) comes first, in a render pass shared with an eye pass.
-    pub fn light(
-        &mut self,
-        ctx: &GpuContext,
-        attachments: u32,
-        format: wgpu::TextureFormat,
-        seed: bool,
-        eye: Option<wgpu::TextureFormat>,
-    ) -> &wgpu::RenderPipeline {
+    pub fn light(&mut self, ctx: &GpuContext, key: LightKey) -> &wgpu::RenderPipeline {
+        let LightKey {
+            attachments,
+            format,
+            seed,
+            eye,
+            mask,
+            variant,
+        } = key;
         let fused = eye.is_some();
         let module = self
             .light_modules
@@ -285,32 +396,42 @@ impl Pipelines {
                 )
             });
         let layout = &self.slice_layout;
-        self.light
-            .entry((attachments, format, seed, eye))
-            .or_insert_with(|| {
-                let t: Vec<_> = eye
-                    .map(untouched)
-                    .into_iter()
-                    .chain((0..attachments).map(|_| {
-                        Some(wgpu::ColorTargetState {
-                            format,
-                            blend: Some(MULTIPLY),
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })
-                    }))
-                    .collect();
-                let (vs, fs, label) = if seed {
-                    (
-                        "vs_fullscreen",
-                        "fs_seed",
-                        format!("light seed x{attachments}"),
-                    )
-                } else {
-                    ("vs_light", "fs_light", format!("light pass x{attachments}"))
-                };
-                let label = if fused { label + " (shared)" } else { label };
-                Self::slice_pipeline(ctx, &label, layout, module, (vs, fs), &t, !seed)
-            })
+        self.light.entry(key).or_insert_with(|| {
+            let t: Vec<_> = eye
+                .map(untouched)
+                .into_iter()
+                .chain((0..attachments).map(|_| {
+                    Some(wgpu::ColorTargetState {
+                        format,
+                        blend: Some(MULTIPLY),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })
+                }))
+                .collect();
+            let (vs, fs, label) = if seed {
+                (
+                    "vs_fullscreen",
+                    "fs_seed",
+                    format!("light seed x{attachments}"),
+                )
+            } else {
+                ("vs_light", "fs_light", format!("light pass x{attachments}"))
+            };
+            let label = if fused { label + " (shared)" } else { label };
+            Self::pipeline(
+                ctx,
+                PipelineDesc {
+                    label: format!("{label} {variant:?}"),
+                    layout,
+                    module,
+                    entry: (vs, fs),
+                    targets: &t,
+                    vertices: !seed,
+                    mask,
+                    variant: Some(variant),
+                },
+            )
+        })
     }
 
     /// paper variant's fold; `first` folds without an earlier attenuation to carry.
@@ -319,25 +440,32 @@ impl Pipelines {
         ctx: &GpuContext,
         first: bool,
         format: wgpu::TextureFormat,
+        variant: Variant,
     ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.slice_layout, &self.fold_module);
-        self.fold.entry((first, format)).or_insert_with(|| {
-            let t = [Some(wgpu::ColorTargetState {
-                format,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })];
-            let fs = if first { "fs_fold" } else { "fs_fold_carry" };
-            Self::slice_pipeline(
-                ctx,
-                "fold pass",
-                layout,
-                module,
-                ("vs_fullscreen", fs),
-                &t,
-                false,
-            )
-        })
+        self.fold
+            .entry((first, format, variant))
+            .or_insert_with(|| {
+                let t = [Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })];
+                let fs = if first { "fs_fold" } else { "fs_fold_carry" };
+                Self::pipeline(
+                    ctx,
+                    PipelineDesc {
+                        label: format!("fold pass {variant:?}"),
+                        layout,
+                        module,
+                        entry: ("vs_fullscreen", fs),
+                        targets: &t,
+                        vertices: false,
+                        mask: Mask::None,
+                        variant: Some(variant),
+                    },
+                )
+            })
     }
 
     pub fn display(
@@ -352,15 +480,55 @@ impl Pipelines {
                 blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             })];
-            Self::slice_pipeline(
+            Self::pipeline(
                 ctx,
-                "display resolve",
-                layout,
-                module,
-                ("vs_display", "fs_display"),
-                &t,
-                false,
+                PipelineDesc {
+                    label: "display resolve".into(),
+                    layout,
+                    module,
+                    entry: ("vs_display", "fs_display"),
+                    targets: &t,
+                    vertices: false,
+                    mask: Mask::None,
+                    variant: None,
+                },
             )
+        })
+    }
+
+    /// Writes 0 into the termination mask where the eye buffer's opacity reached
+    /// `plan::TERMINATE_ALPHA` (reads the eye buffer through the display bind group).
+    pub fn terminate(&mut self, ctx: &GpuContext) -> &wgpu::RenderPipeline {
+        let (layout, module) = (&self.display_pipeline_layout, &self.terminate_module);
+        self.terminate.get_or_insert_with(|| {
+            ctx.device
+                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("termination mask"),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module,
+                        entry_point: Some("vs_mask"),
+                        compilation_options: Default::default(),
+                        buffers: &[],
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: MASK_FORMAT,
+                        depth_write_enabled: Some(true),
+                        depth_compare: Some(wgpu::CompareFunction::Always),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module,
+                        entry_point: Some("fs_mask"),
+                        compilation_options: Default::default(),
+                        targets: &[],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
         })
     }
 }

@@ -10,6 +10,7 @@ pub const EYE: &str = include_str!("../../shaders/eye.wgsl");
 pub const LIGHT: &str = include_str!("../../shaders/light.wgsl");
 pub const FOLD: &str = include_str!("../../shaders/fold.wgsl");
 pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
+pub const TERMINATE: &str = include_str!("../../shaders/terminate.wgsl");
 
 pub use crate::plan::MAX_LIGHT_ATTACHMENTS;
 
@@ -23,6 +24,14 @@ pub fn fold_source() -> String {
 
 pub fn display_source() -> String {
     DISPLAY.to_string()
+}
+
+/// The termination-mask pass, with the plan's opacity threshold written in.
+pub fn terminate_source() -> String {
+    format!(
+        "// Generated: plan::TERMINATE_ALPHA.\nconst TERMINATE_ALPHA: f32 = {:?};\n{TERMINATE}",
+        crate::plan::TERMINATE_ALPHA
+    )
 }
 
 /// The light-pass module for `attachments` render targets: `fs_light` (slices) and `fs_seed`
@@ -62,6 +71,7 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("eye".to_string(), eye_source()),
         ("fold".to_string(), fold_source()),
         ("display".to_string(), display_source()),
+        ("terminate".to_string(), terminate_source()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));

@@ -1,21 +1,5 @@
 //! Uniform blocks shared with WGSL, as `bytemuck::Pod` structs whose layout is checked at compile time.
 
-use crate::plan::ShadowLayout;
-
-/// Shadow modes of the eye and light shaders (`MODE_*` in `shaders/common.wgsl`).
-pub const MODE_HALF_ANGLE: u32 = 0;
-pub const MODE_PREFIX: u32 = 1;
-pub const MODE_PAPER: u32 = 2;
-
-/// The shader's shadow mode for a layout (half-angle's where there are no shadows).
-pub fn shadow_mode(layout: Option<ShadowLayout>) -> u32 {
-    match layout {
-        None | Some(ShadowLayout::HalfAngle) => MODE_HALF_ANGLE,
-        Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => MODE_PREFIX,
-        Some(ShadowLayout::Paper { .. }) => MODE_PAPER,
-    }
-}
-
 /// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -32,15 +16,13 @@ pub struct FrameUniforms {
     pub light_dir: [f32; 4],
     /// x: ambient, y: 1/dref, z: TF table entries - 1.
     pub params: [f32; 4],
-    /// x: shadows, y: midpoint estimator, z: shadow mode.
-    pub flags: [u32; 4],
-    /// x: slices per pass m, y: light channels per layer, z: slice count N, w: 1 when layer 0
-    /// holds the light entering the pass (`ShadowLayout::seed_layer`).
+    /// x: slices per pass m; yzw: unused (what a frame's shaders are specialised for is in
+    /// their pipelines, `pipelines::Variant`).
     pub group: [u32; 4],
     /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
     pub light_rect: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 8 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 7 * 16);
 
 /// Inputs of the display resolve. Mirrors `struct Display` in `shaders/display.wgsl`.
 #[repr(C)]

@@ -187,6 +187,8 @@ pub struct RenderSettings {
     pub light_res: Option<u32>,
     pub light_precision: LightPrecision,
     pub empty_space: EmptySpace,
+    /// Early ray termination: opaque pixels are not shaded again (front-to-back frames only).
+    pub terminate: bool,
 }
 
 impl Default for RenderSettings {
@@ -200,6 +202,7 @@ impl Default for RenderSettings {
             light_res: None,
             light_precision: LightPrecision::Auto,
             empty_space: EmptySpace::Bricks,
+            terminate: true,
         }
     }
 }
