@@ -179,6 +179,29 @@ pub fn slice_count(slices: SliceCount, sweep: DVec3, dims: [u32; 3]) -> u32 {
     }
 }
 
+/// The pixels of a `size` image that the box `[lo, hi]` can cover through `clip_from_world`,
+/// `[x0, y0, x1, y1)`, a pixel wider on each side; the whole image when a corner lies behind the
+/// eye.
+pub fn footprint(clip_from_world: glam::DMat4, lo: DVec3, hi: DVec3, size: [u32; 2]) -> [u32; 4] {
+    let (mut a, mut b) = (glam::DVec2::splat(f64::MAX), glam::DVec2::splat(f64::MIN));
+    for c in crate::scene::box_corners(hi - lo) {
+        let q = clip_from_world * (c + 0.5 * (lo + hi)).extend(1.0);
+        if q.w <= 1e-9 {
+            return [0, 0, size[0], size[1]];
+        }
+        let ndc = q.truncate().truncate() / q.w;
+        a = a.min(ndc);
+        b = b.max(ndc);
+    }
+    let (w, h) = (size[0] as f64, size[1] as f64);
+    // NDC y is up, pixel rows go down.
+    let x0 = ((a.x * 0.5 + 0.5) * w - 1.0).floor().clamp(0.0, w) as u32;
+    let x1 = ((b.x * 0.5 + 0.5) * w + 1.0).ceil().clamp(0.0, w) as u32;
+    let y0 = ((0.5 - b.y * 0.5) * h - 1.0).floor().clamp(0.0, h) as u32;
+    let y1 = ((0.5 - a.y * 0.5) * h + 1.0).ceil().clamp(0.0, h) as u32;
+    [x0, y0, x1.max(x0), y1.max(y0)]
+}
+
 /// Eye compositing order, Eq. (4) or Eq. (5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BlendOrder {
@@ -391,6 +414,8 @@ pub struct PlanInput {
     pub front_to_back: bool,
     /// Stop shading pixels that are opaque (early ray termination), where the order allows.
     pub terminate: bool,
+    /// The pixels the visible volume can cover, `[x0, y0, x1, y1)` (see [`footprint`]).
+    pub footprint: [u32; 4],
 }
 
 /// A pixel whose accumulated opacity reaches this is not shaded again (early ray termination).
@@ -400,8 +425,10 @@ pub struct PlanInput {
 pub const TERMINATE_ALPHA: f32 = 1.0 - 1.0 / 1024.0;
 
 /// Slices drawn between two updates of the termination mask: each update is a pass over the
-/// image, so it pays only when it culls more than it costs (measured in docs/results.md).
-pub const TERMINATE_EVERY: u32 = 16;
+/// volume's footprint, so it pays only when it culls more than it costs. Measured on lavapipe
+/// (docs/results.md): 16, 32 and 64 alike on an opaque scene (0.77-0.83 s against 1.0-1.1 s
+/// without), 32 the least loss where few pixels turn opaque (the head CT under bone).
+pub const TERMINATE_EVERY: u32 = 32;
 
 /// Every pass of one frame, in order, and what they need.
 #[derive(Clone, Debug, PartialEq)]
@@ -419,6 +446,8 @@ pub struct FramePlan {
     pub final_light: Option<LightRef>,
     /// Eye passes test a termination mask (a depth attachment) that `Pass::Terminate` writes.
     pub terminate: bool,
+    /// The pixels the visible volume can cover, `[x0, y0, x1, y1)`: mask updates touch only these.
+    pub footprint: [u32; 4],
 }
 
 impl FramePlan {
@@ -467,6 +496,7 @@ impl FramePlan {
             steps,
             final_light,
             terminate,
+            footprint: i.footprint,
         })
     }
 

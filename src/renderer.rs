@@ -366,6 +366,9 @@ impl View {
             [1, 1]
         };
         let image = [self.eye.width, self.eye.height];
+        let clip_from_world = scene
+            .camera
+            .clip_from_world(image[0] as f64 / image[1] as f64);
         let plan = FramePlan::new(
             &ctx.caps,
             &PlanInput {
@@ -379,6 +382,7 @@ impl View {
                 light: light_px,
                 front_to_back: order == BlendOrder::FrontToBack,
                 terminate: s.terminate,
+                footprint: plan::footprint(clip_from_world, clip.0, clip.1, image),
             },
         )?;
         self.prepare_targets(shared, &plan);
@@ -389,9 +393,7 @@ impl View {
 
         let layout = plan.shadow.map(|p| p.layout);
         let u = FrameUniforms {
-            clip_from_world: mat(scene
-                .camera
-                .clip_from_world(image[0] as f64 / image[1] as f64)),
+            clip_from_world: mat(clip_from_world),
             light_from_world: mat(light.light_from_world),
             eye_pos: v4(scene.camera.eye(), 1.0),
             box_extent: v4(e, 0.0),
@@ -433,6 +435,7 @@ impl View {
             },
             shadows: plan.shadow.and(self.shadows.as_ref()),
             timestamps: self.timer.as_ref().map(|t| &t.queries),
+            footprint: plan.footprint,
             mask: match (&self.mask, &self.display_group) {
                 (Some(m), Some(g)) if plan.terminate => Some((&m.1, g)),
                 _ => None,

@@ -41,6 +41,7 @@ fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) ->
         light: [121, 150],
         front_to_back: false,
         terminate: false,
+        footprint: [0, 0, 128, 128],
     }
 }
 
@@ -457,4 +458,31 @@ fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
     // The floor measures fill alone; few slices are not worth a mask.
     assert!(!with(Method::Floor, MsppVariant::Prefix, 10 * t, 4, true).terminate);
     assert!(!with(Method::HalfAngle, MsppVariant::Prefix, t, 1, true).terminate);
+}
+
+#[test]
+fn the_footprint_holds_the_projected_box() {
+    use glam::DVec3;
+    let cam = mspp::Camera::default();
+    let size = [200, 150];
+    let clip = cam.clip_from_world(200.0 / 150.0);
+    let (lo, hi) = (DVec3::splat(-0.2), DVec3::new(0.3, 0.1, 0.2));
+    let [x0, y0, x1, y1] = mspp::plan::footprint(clip, lo, hi, size);
+    assert!(x0 < x1 && y0 < y1 && x1 <= 200 && y1 <= 150);
+    assert!(
+        (x1 - x0) * (y1 - y0) < 200 * 150 / 2,
+        "a small box covers little"
+    );
+    // Every corner's pixel lies inside.
+    for c in mspp::scene::box_corners(hi - lo) {
+        let q = clip.project_point3(c + 0.5 * (lo + hi));
+        let (px, py) = ((q.x * 0.5 + 0.5) * 200.0, (0.5 - q.y * 0.5) * 150.0);
+        assert!(px >= x0 as f64 && px <= x1 as f64 && py >= y0 as f64 && py <= y1 as f64);
+    }
+    // A box around the eye: the whole image.
+    let eye = cam.eye();
+    assert_eq!(
+        mspp::plan::footprint(clip, eye - 0.1, eye + 0.1, size),
+        [0, 0, 200, 150]
+    );
 }

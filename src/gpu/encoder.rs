@@ -26,6 +26,8 @@ pub struct Recorder<'a> {
     pub shadows: Option<&'a ShadowTargets>,
     /// Where the first pass writes its start time (index 0) and the last its end (index 1).
     pub timestamps: Option<&'a wgpu::QuerySet>,
+    /// Pixels the volume can cover (the plan's), `[x0, y0, x1, y1)`.
+    pub footprint: [u32; 4],
     /// The termination mask and the bind group that reads the eye buffer, where the plan
     /// terminates rays.
     pub mask: Option<(&'a wgpu::TextureView, &'a wgpu::BindGroup)>,
@@ -317,9 +319,16 @@ impl<'a> Recorder<'a> {
                     ..Default::default()
                 });
                 confine(&mut pass, eye_size);
+                // Only where the volume can be: the rest of the image takes no slices.
+                let [x0, y0, x1, y1] = self.footprint;
+                pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
                 pass.set_pipeline(&pipe);
                 pass.set_bind_group(0, group, &[]);
-                draw(&mut pass, 0..3);
+                if x1 > x0 && y1 > y0 {
+                    draw(&mut pass, 0..3);
+                } else {
+                    draws += 1;
+                }
             }
             Pass::Fold { into, reads, first } => {
                 let t = self.targets();
