@@ -40,6 +40,7 @@ fn main() {
         cache_dir: "target/mspp-truth-cache".into(),
         gpu_timer: false,
         rounds: 3,
+        base: Default::default(),
     };
     let rows = bench::run(
         &mut r,

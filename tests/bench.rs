@@ -145,6 +145,7 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
         cache_dir: dir.clone(),
         gpu_timer: true,
         rounds: 2,
+        base: Default::default(),
     };
     let mut seen = 0;
     let rows = bench::run(

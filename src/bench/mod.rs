@@ -37,14 +37,21 @@ impl BenchConfig {
         }
     }
 
+    /// The configuration's settings, the rest from the defaults.
     pub fn settings(&self) -> RenderSettings {
+        self.settings_over(&RenderSettings::default())
+    }
+
+    /// The configuration's settings, the rest (empty-space skipping, early termination, light
+    /// precision) from `base`.
+    pub fn settings_over(&self, base: &RenderSettings) -> RenderSettings {
         RenderSettings {
             method: self.method,
             slices: SliceCount::Fixed(self.slices),
             spp: self.spp,
             variant: self.variant,
             estimator: self.estimator,
-            ..RenderSettings::default()
+            ..*base
         }
     }
 }
@@ -293,6 +300,8 @@ pub struct BenchOptions {
     pub gpu_timer: bool,
     /// Sweeps through all configurations the frames are spread over (see [`run`]).
     pub rounds: u32,
+    /// What the configurations leave open (empty-space skipping, early termination, ...).
+    pub base: RenderSettings,
 }
 
 /// The `p`-quantile of sorted samples (nearest rank).
@@ -381,7 +390,7 @@ pub fn run(
         let share = frames / rounds + u32::from(round < frames % rounds);
         for (i, c) in configs.iter().enumerate() {
             progress(i + round as usize * configs.len(), c);
-            let (sc, s) = (scene_for(c), c.settings());
+            let (sc, s) = (scene_for(c), c.settings_over(&opts.base));
             let warm = if round == 0 { opts.warmup.max(1) } else { 1 };
             for _ in 0..warm {
                 r.render(&sc, &s)?;
@@ -410,7 +419,7 @@ pub fn run(
             if truths[k].is_none() {
                 truths[k] = Some(cached_truth(vol, tf, &sc, w, h, &opts.cache_dir)?);
             }
-            r.render(&sc, &c.settings())?;
+            r.render(&sc, &c.settings_over(&opts.base))?;
             Some(crate::metrics::psnr(
                 &r.read_rgb8()?,
                 truths[k].as_ref().unwrap(),

@@ -69,6 +69,12 @@ pub struct BenchArgs {
     /// An image grid (rows: methods, columns: slice counts) with attenuation insets.
     #[arg(long)]
     pub grid: Option<PathBuf>,
+    /// What slices are cut from in every configuration: bricks or bounds (see `mspp render`).
+    #[arg(long, default_value = "bricks")]
+    pub empty_space: String,
+    /// Early ray termination in every configuration, on | off.
+    #[arg(long, default_value = "on")]
+    pub early_termination: String,
     /// Make the charts and tables from this CSV of an earlier run instead of timing again.
     #[arg(long)]
     pub from_csv: Option<PathBuf>,
@@ -137,6 +143,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         cache_dir: a.cache_dir.clone(),
         gpu_timer,
         rounds: a.rounds,
+        base: RenderSettings {
+            empty_space: a.empty_space.parse()?,
+            terminate: on_off(&a.early_termination)?,
+            ..RenderSettings::default()
+        },
     };
     let rows = match &a.from_csv {
         Some(p) => bench::read_csvs(p, &estimators)?,
