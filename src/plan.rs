@@ -9,7 +9,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::methods::{
-    half_angle, mspp, view_aligned, LightPrecision, Method, MsppVariant, SliceCount, MAX_SLICES,
+    half_angle, mspp, view_aligned, LightPrecision, Method, MsppVariant, MAX_SLICES,
 };
 use crate::scene::{half_angle_axis, voxels_along, Camera, LightProjection};
 
@@ -169,13 +169,34 @@ pub fn light_size(
     ])
 }
 
-/// The slice count a setting resolves to: `auto` is two slices per voxel crossed along the
-/// slicing direction (Nyquist for trilinearly reconstructed data: one per voxel leaves visible
-/// wood grain on dense TFs, 21 vs 32 dB on the blobs at 64 vs 256 slices).
-pub fn slice_count(slices: SliceCount, sweep: DVec3, dims: [u32; 3]) -> u32 {
-    match slices {
-        SliceCount::Fixed(n) => n,
-        SliceCount::Auto => ((2.0 * voxels_along(sweep, dims)).ceil() as u32).clamp(1, MAX_SLICES),
+/// Two slices per voxel crossed along the slicing direction: Nyquist for trilinearly
+/// reconstructed data (one per voxel leaves visible wood grain on dense TFs, 21 vs 32 dB on the
+/// blobs at 64 vs 256 slices). `SliceCount::Nyquist`, and the most `SliceCount::Auto` takes.
+pub fn nyquist_slices(sweep: DVec3, dims: [u32; 3]) -> u32 {
+    ((2.0 * voxels_along(sweep, dims)).ceil() as u32).clamp(1, MAX_SLICES)
+}
+
+/// The first slice count `SliceCount::Auto` tries, and how close a count's picture must come to
+/// its doubling's (RMS over 8-bit channels) to be taken.
+pub const AUTO_FIRST: u32 = 32;
+pub const AUTO_RMS_LEVELS: f64 = 1.0;
+
+/// The counts `SliceCount::Auto` may draw: 32, 45, 64, 90, 128, ... (steps of about sqrt 2, so
+/// every other rung doubles exactly), up to the first at or past `nyquist`. Rung k is held against
+/// rung k + 2, its doubling.
+pub fn auto_ladder(nyquist: u32) -> Vec<u32> {
+    let mut v = Vec::new();
+    let mut even = AUTO_FIRST;
+    let mut odd = (AUTO_FIRST as f64 * std::f64::consts::SQRT_2).round() as u32;
+    loop {
+        for n in [even, odd] {
+            v.push(n);
+            if n >= nyquist.max(4 * AUTO_FIRST) {
+                return v;
+            }
+        }
+        even *= 2;
+        odd *= 2;
     }
 }
 

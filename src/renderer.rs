@@ -18,7 +18,8 @@ use crate::gpu::uniforms::{DisplayUniforms, FrameUniforms};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
 use crate::methods::{
-    EmptySpace, FrameStats, LightPrecision, Method, RenderSettings, ShadowEstimator, MAX_SLICES,
+    EmptySpace, FrameStats, LightPrecision, Method, RenderSettings, ShadowEstimator, SliceCount,
+    MAX_SLICES,
 };
 use crate::occupancy::Bricks;
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
@@ -62,6 +63,8 @@ pub struct Shared {
     /// Bound as group 2 where a pass reads no light buffers.
     no_light_group: wgpu::BindGroup,
     _no_light: LightSet,
+    /// Counts the volumes uploaded (what a cached result was computed for).
+    generation: u64,
 }
 
 impl Shared {
@@ -108,6 +111,7 @@ impl Shared {
             volume: None,
             no_light_group,
             _no_light: no_light,
+            generation: 0,
         })
     }
 
@@ -142,6 +146,7 @@ impl Shared {
         };
         v.set_tf(&self.tf_cpu);
         self.volume = Some(v);
+        self.generation += 1;
         Ok(())
     }
 
@@ -217,6 +222,37 @@ pub struct View {
     /// Early ray termination's mask (a depth texture at the eye buffer's size), once needed.
     mask: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     shadow_rebuilds: u64,
+    /// A small view that probes how many slices a frame needs (`SliceCount::Auto`), and what it
+    /// found for recent frames.
+    probe: Option<Box<View>>,
+    converged: Vec<(AutoKey, u32)>,
+}
+
+/// What `SliceCount::Auto` found depends on: the volume, the TF, the scene, the settings but the
+/// slice count, the image's size.
+#[derive(Clone, Debug, PartialEq)]
+struct AutoKey {
+    volume: u64,
+    tf: TransferFunction,
+    scene: Scene,
+    settings: RenderSettings,
+    image: (u32, u32),
+}
+
+/// The probe renders' longest side: enough pixels to see wood grain and shadow steps, few enough
+/// that probing up to the Nyquist count costs a fraction of one full frame.
+const PROBE_SIDE: u32 = 160;
+
+/// RMS difference in 8-bit levels of two pictures, over the whole image as PSNR takes it (1 level
+/// RMS is 48.1 dB).
+fn rms_levels(a: &image::RgbImage, b: &image::RgbImage) -> f64 {
+    let se: f64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
+        .sum();
+    (se / a.as_raw().len().max(1) as f64).sqrt()
 }
 
 fn check_size(ctx: &GpuContext, w: u32, h: u32) -> Result<()> {
@@ -267,6 +303,8 @@ impl View {
             display_group: None,
             mask: None,
             shadow_rebuilds: 0,
+            probe: None,
+            converged: Vec::new(),
         })
     }
 
@@ -351,7 +389,13 @@ impl View {
         let voxels = [0, 1, 2].map(|i| dims[i] as f64 * frac[i]);
         let l = scene.light.dir();
         let (sweep, order) = plan::slicing(s.method, &scene.camera, l);
-        let requested = plan::slice_count(s.slices, sweep, dims);
+        let nyquist = plan::nyquist_slices(sweep, dims);
+        let requested = match s.slices {
+            SliceCount::Fixed(n) => n,
+            SliceCount::Nyquist => nyquist,
+            SliceCount::Auto => self.converged_slices(shared, scene, s, nyquist)?,
+        };
+        let vol = shared.volume.as_ref().expect("checked above");
         let cut_from = match s.empty_space {
             EmptySpace::Bricks => &vol.brick_boxes,
             EmptySpace::Bounds => &vol.bounds_box,
@@ -459,6 +503,76 @@ impl View {
         let stats = self.stats(shared, &plan, requested, order, recorded, gpu_ms);
         self.plan = Some(plan);
         Ok(stats)
+    }
+
+    /// `SliceCount::Auto`: the smallest of 32, 64, ... slices whose picture lies within
+    /// [`plan::AUTO_RMS_LEVELS`] RMS of its doubling's, rendered small by a probe view with the
+    /// frame's settings; `nyquist` where none converges before it. Cached per frame key.
+    fn converged_slices(
+        &mut self,
+        shared: &mut Shared,
+        scene: &Scene,
+        s: &RenderSettings,
+        nyquist: u32,
+    ) -> Result<u32> {
+        let key = AutoKey {
+            volume: shared.generation,
+            tf: shared.tf_cpu.clone(),
+            scene: *scene,
+            settings: RenderSettings {
+                slices: SliceCount::Fixed(0),
+                ..*s
+            },
+            image: self.size(),
+        };
+        if let Some((_, n)) = self.converged.iter().find(|(k, _)| *k == key) {
+            return Ok(*n);
+        }
+        let (w, h) = self.size();
+        let scale = (PROBE_SIDE as f64 / w.max(h) as f64).min(1.0);
+        let size = [w, h].map(|x| ((x as f64 * scale).round() as u32).max(8));
+        let probe = match &mut self.probe {
+            Some(p) => p,
+            None => self
+                .probe
+                .insert(Box::new(View::new(shared, size[0], size[1])?)),
+        };
+        probe.resize(shared, size[0], size[1])?;
+        // Every count of the ladder is drawn at most once and held against its doubling, two
+        // rungs on, from the top down: a count that fails takes the one above it (a count below
+        // a failing one fails too), so a volume that never converges costs two probes.
+        let ladder = plan::auto_ladder(nyquist);
+        let mut drawn: Vec<Option<image::RgbImage>> = vec![None; ladder.len()];
+        let mut chosen = nyquist;
+        for k in (0..ladder.len().saturating_sub(2)).rev() {
+            for j in [k + 2, k] {
+                if drawn[j].is_none() {
+                    // One box, not bricks: at the probe's few pixels the bricks' many
+                    // triangles cost more than the fragments they save (same picture). The
+                    // light buffer shrinks with the image, or it would cost more than it.
+                    let fixed = RenderSettings {
+                        slices: SliceCount::Fixed(ladder[j]),
+                        empty_space: EmptySpace::Bounds,
+                        light_res: Some(PROBE_SIDE),
+                        ..*s
+                    };
+                    probe.render_inner(shared, scene, &fixed)?;
+                    drawn[j] = Some(probe.read_rgb8(shared)?);
+                }
+            }
+            let (a, b) = (drawn[k].as_ref().unwrap(), drawn[k + 2].as_ref().unwrap());
+            if rms_levels(a, b) > plan::AUTO_RMS_LEVELS {
+                break;
+            }
+            chosen = ladder[k];
+        }
+        chosen = chosen.min(nyquist);
+        // A handful of recent frames (the viewer's still frames, a bench's configurations).
+        if self.converged.len() >= 8 {
+            self.converged.remove(0);
+        }
+        self.converged.push((key, chosen));
+        Ok(chosen)
     }
 
     /// Makes the eye buffer and the light textures what `plan` needs, keeping what still serves.

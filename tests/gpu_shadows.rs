@@ -501,3 +501,45 @@ fn orbiting_the_light_keeps_its_textures() {
         assert!(d <= 1, "{what}: {d} levels from a fresh renderer");
     }
 }
+
+/// `--slices auto` stops where more slices stop paying: never more than Nyquist's count, and its
+/// picture within 1 level RMS of its doubling's, so within about 2 of the Nyquist count's (a
+/// geometric sum: 42.1 dB), measured here on the full image rather than the probe's.
+#[test]
+fn auto_slices_stop_where_more_stop_paying() {
+    let Some(ctx) = gpu() else { return };
+    for (name, vol) in [("blobs", blobs()), ("mri/2", small_mri())] {
+        let tf = TransferFunction::default_for(vol.modality);
+        let sc = scene(true);
+        let truth = reference(name, &vol, &tf, &sc);
+        let at = |slices| {
+            let s = RenderSettings {
+                slices,
+                ..Default::default()
+            };
+            render(&ctx, &vol, &tf, &sc, &s)
+        };
+        let (auto, sa) = at(SliceCount::Auto);
+        let (nyq, sn) = at(SliceCount::Nyquist);
+        let (pa, pn, between) = (psnr(&auto, &truth), psnr(&nyq, &truth), psnr(&auto, &nyq));
+        eprintln!(
+            "{name}: auto {} slices {pa:.2} dB, nyquist {} slices {pn:.2} dB, between {between:.2} dB",
+            sa.slices, sn.slices
+        );
+        assert!(
+            sa.slices <= sn.slices,
+            "{name}: auto {} > nyquist {}",
+            sa.slices,
+            sn.slices
+        );
+        assert!(
+            between >= 42.1,
+            "{name}: auto is {between:.2} dB from nyquist"
+        );
+        // The ground truth: what auto gives up is bounded by what it stays near.
+        assert!(
+            pa >= pn.min(between) - 3.0,
+            "{name}: auto {pa:.2} dB vs nyquist {pn:.2} dB"
+        );
+    }
+}

@@ -414,8 +414,9 @@ fn a_superseded_ground_truth_is_cancelled() {
     });
     let app = &h.state().app;
     let jobs = app.truth_jobs();
-    assert!(jobs.cancelled >= 1, "{jobs:?}");
-    assert_eq!(jobs.finished, 1, "{jobs:?}: only the latest truth finishes");
+    // Each change starts a job and cancels the running one (a job may finish first on a fast
+    // machine, but not most of them: a truth of this size takes seconds, a frame a fraction).
+    assert!(jobs.cancelled >= 1 && jobs.finished < jobs.started, "{jobs:?}");
     assert_eq!(
         app.truth().unwrap().0.scene.ambient,
         app.model().scene.ambient

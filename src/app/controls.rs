@@ -41,13 +41,13 @@ impl App {
                 }
             });
         let mut auto = s.slices == SliceCount::Auto;
-        ui.checkbox(&mut auto, "slices: auto (two per voxel)");
+        ui.checkbox(&mut auto, "slices: auto (where more stop paying)");
         if auto {
             s.slices = SliceCount::Auto;
         } else {
             let mut n = match s.slices {
                 SliceCount::Fixed(n) => n,
-                SliceCount::Auto => 256,
+                SliceCount::Auto | SliceCount::Nyquist => 256,
             };
             ui.add(
                 egui::Slider::new(&mut n, 16..=1024)

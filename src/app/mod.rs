@@ -68,7 +68,7 @@ impl Model {
         if interacting {
             s.slices = match s.slices {
                 SliceCount::Fixed(n) => SliceCount::Fixed(n.min(PREVIEW_SLICES)),
-                SliceCount::Auto => SliceCount::Fixed(PREVIEW_SLICES),
+                SliceCount::Auto | SliceCount::Nyquist => SliceCount::Fixed(PREVIEW_SLICES),
             };
         }
         s

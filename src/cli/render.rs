@@ -20,7 +20,9 @@ pub struct RenderArgs {
     /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
     #[arg(long, default_value = "mspp")]
     pub method: String,
-    /// Slice count, or `auto` (two slices per voxel crossed along the slicing axis).
+    /// Slice count; `auto`: where more slices stop paying (the smallest count within one 8-bit
+    /// level RMS of its doubling, found by small probe renders, at most `nyquist`); `nyquist`: two
+    /// slices per voxel crossed along the slicing axis.
     #[arg(long, default_value = "auto")]
     pub slices: String,
     /// MSPP slices per pass.

@@ -130,23 +130,31 @@ impl std::str::FromStr for LightPrecision {
     }
 }
 
-/// Slice count: fixed, or derived from the volume's resolution along the slicing axis.
+/// Slice count: fixed, or chosen for the frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SliceCount {
-    /// Two slices per voxel crossed along the slicing axis.
+    /// Where more slices stop paying for this volume, TF, view and method: the smallest N (a
+    /// power of two from 32) whose picture lies within one 8-bit level RMS of 2N's, found by
+    /// small probe renders (`renderer::converged_slices`), at most `Nyquist`'s count.
     Auto,
+    /// Two slices per voxel crossed along the slicing axis (Nyquist for trilinear data).
+    Nyquist,
     Fixed(u32),
 }
 
 impl std::str::FromStr for SliceCount {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        if s == "auto" {
-            return Ok(SliceCount::Auto);
+        match s {
+            "auto" => return Ok(SliceCount::Auto),
+            "nyquist" => return Ok(SliceCount::Nyquist),
+            _ => {}
         }
-        s.parse()
-            .map(SliceCount::Fixed)
-            .map_err(|_| Error::Parse(format!("slices '{s}' must be a whole number or 'auto'")))
+        s.parse().map(SliceCount::Fixed).map_err(|_| {
+            Error::Parse(format!(
+                "slices '{s}' must be a whole number, 'auto' or 'nyquist'"
+            ))
+        })
     }
 }
 
