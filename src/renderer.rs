@@ -22,7 +22,7 @@ use crate::methods::{
     MAX_SLICES,
 };
 use crate::occupancy::Bricks;
-use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
+use crate::plan::{self, BlendOrder, FramePlan, Pass, PlanInput, Step};
 use crate::scene::{light_projection_aabb, Scene};
 use crate::slicer::BoxSet;
 use crate::transfer::{TransferFunction, DREF, LUT_SIZE};
@@ -204,6 +204,27 @@ struct GpuTimer {
     read: wgpu::Buffer,
 }
 
+/// A frame decided and partly (or not yet) recorded: see [`View::begin`].
+pub struct PendingFrame {
+    plan: FramePlan,
+    requested: u32,
+    order: BlendOrder,
+    variant: Variant,
+    background: [f64; 3],
+    /// The next step to record, and what was recorded so far.
+    next: usize,
+    recorded: Recorded,
+    /// Which of its view's frames this is.
+    frame: u64,
+}
+
+impl PendingFrame {
+    /// The plan being drawn.
+    pub fn plan(&self) -> &FramePlan {
+        &self.plan
+    }
+}
+
 /// One view of the shared volume: its own image, light textures, geometry and uniforms.
 pub struct View {
     eye: EyeTarget,
@@ -226,6 +247,8 @@ pub struct View {
     /// found for recent frames.
     probe: Option<Box<View>>,
     converged: Vec<(AutoKey, u32)>,
+    /// Frames begun (a pending frame of an earlier one is stale).
+    frames: u64,
 }
 
 /// What `SliceCount::Auto` found depends on: the volume, the TF, the scene, the settings but the
@@ -305,6 +328,7 @@ impl View {
             shadow_rebuilds: 0,
             probe: None,
             converged: Vec::new(),
+            frames: 0,
         })
     }
 
@@ -365,9 +389,102 @@ impl View {
         scene: &Scene,
         settings: &RenderSettings,
     ) -> Result<FrameStats> {
+        let mut f = self.begin(shared, scene, settings)?;
+        Ok(self
+            .advance(shared, &mut f, u32::MAX)?
+            .expect("a frame with no slice budget ends in one piece"))
+    }
+
+    /// Starts a frame to be drawn in pieces ([`View::advance`]): decides it (geometry, plan,
+    /// targets, uniforms) and records nothing yet. A later `begin` or `render` on this view
+    /// makes it stale.
+    pub fn begin(
+        &mut self,
+        shared: &mut Shared,
+        scene: &Scene,
+        settings: &RenderSettings,
+    ) -> Result<PendingFrame> {
         shared.check(settings)?;
         let ctx = shared.ctx.clone();
-        ctx.scoped(|| self.render_inner(shared, scene, settings))
+        ctx.scoped(|| self.begin_inner(shared, scene, settings))
+    }
+
+    /// Records and submits the frame's next steps, about `slices` eye slices of them (at least
+    /// one step); returns its stats once the frame is complete. GPU time is measured only for a
+    /// frame drawn in one piece (the gaps between pieces belong to others).
+    pub fn advance(
+        &mut self,
+        shared: &mut Shared,
+        f: &mut PendingFrame,
+        slices: u32,
+    ) -> Result<Option<FrameStats>> {
+        if f.frame != self.frames {
+            return Err(Error::Gpu("a newer frame replaced this one".into()));
+        }
+        let ctx = shared.ctx.clone();
+        ctx.scoped(|| {
+            let start = f.next;
+            let (mut end, mut eye) = (start, 0u32);
+            while end < f.plan.steps.len() && (end == start || eye < slices) {
+                eye += match &f.plan.steps[end] {
+                    Step::Pass(Pass::Eye { slices, .. }) => slices.len() as u32,
+                    Step::Pass(Pass::EyeAndLight { eye, .. }) => eye.len() as u32,
+                    _ => 0,
+                };
+                end += 1;
+            }
+            let done = end == f.plan.steps.len();
+            let whole = start == 0 && done;
+            let vol = shared
+                .volume
+                .as_ref()
+                .expect("a pending frame has a volume");
+            let (mut enc, recorded) = Recorder {
+                ctx: &ctx,
+                pipelines: &mut shared.pipelines,
+                frame_group: &self.frame_group,
+                volume_group: &vol.group,
+                no_light_group: &shared.no_light_group,
+                vertices: &self.geometry.buffer,
+                stack: &self.geometry.stack,
+                eye: &self.eye,
+                order: f.order,
+                variant: f.variant,
+                shadows: f.plan.shadow.and(self.shadows.as_ref()),
+                timestamps: self.timer.as_ref().filter(|_| whole).map(|t| &t.queries),
+                footprint: f.plan.footprint,
+                mask: match (&self.mask, &self.display_group) {
+                    (Some(m), Some(g)) if f.plan.terminate => Some((&m.1, g)),
+                    _ => None,
+                },
+            }
+            .record(&f.plan, start..end, f.recorded.passes);
+            f.recorded.passes += recorded.passes;
+            f.recorded.draws += recorded.draws;
+            f.next = end;
+            let timer = self.timer.as_ref().filter(|_| whole);
+            if let Some(t) = timer {
+                enc.resolve_query_set(&t.queries, 0..2, &t.resolve, 0);
+                enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
+            }
+            ctx.queue.submit([enc.finish()]);
+            if !done {
+                return Ok(None);
+            }
+            let gpu_ms = match timer {
+                Some(t) => {
+                    let stamps: [u64; 2] =
+                        bytemuck::pod_read_unaligned(&read_buffer(&ctx, &t.read)?);
+                    let period = ctx.queue.get_timestamp_period() as f64;
+                    Some(stamps[1].wrapping_sub(stamps[0]) as f64 * period / 1e6)
+                }
+                None => None,
+            };
+            self.background = f.background;
+            let stats = self.stats(shared, &f.plan, f.requested, f.order, f.recorded, gpu_ms);
+            self.plan = Some(f.plan.clone());
+            Ok(Some(stats))
+        })
     }
 
     fn render_inner(
@@ -376,6 +493,16 @@ impl View {
         scene: &Scene,
         s: &RenderSettings,
     ) -> Result<FrameStats> {
+        let mut f = self.begin_inner(shared, scene, s)?;
+        Ok(self.advance(shared, &mut f, u32::MAX)?.expect("one piece"))
+    }
+
+    fn begin_inner(
+        &mut self,
+        shared: &mut Shared,
+        scene: &Scene,
+        s: &RenderSettings,
+    ) -> Result<PendingFrame> {
         let ctx = shared.ctx.clone();
         let vol = shared
             .volume
@@ -461,48 +588,21 @@ impl View {
         ctx.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&u));
 
-        let vol = shared.volume.as_ref().expect("checked above");
-        let (mut enc, recorded) = Recorder {
-            ctx: &ctx,
-            pipelines: &mut shared.pipelines,
-            frame_group: &self.frame_group,
-            volume_group: &vol.group,
-            no_light_group: &shared.no_light_group,
-            vertices: &self.geometry.buffer,
-            stack: &self.geometry.stack,
-            eye: &self.eye,
-            order,
+        self.frames += 1;
+        Ok(PendingFrame {
             variant: Variant {
                 shadows: layout.is_some(),
                 midpoint: s.estimator == ShadowEstimator::Midpoint,
                 layout,
             },
-            shadows: plan.shadow.and(self.shadows.as_ref()),
-            timestamps: self.timer.as_ref().map(|t| &t.queries),
-            footprint: plan.footprint,
-            mask: match (&self.mask, &self.display_group) {
-                (Some(m), Some(g)) if plan.terminate => Some((&m.1, g)),
-                _ => None,
-            },
-        }
-        .record(&plan);
-        if let Some(t) = &self.timer {
-            enc.resolve_query_set(&t.queries, 0..2, &t.resolve, 0);
-            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
-        }
-        ctx.queue.submit([enc.finish()]);
-        let gpu_ms = match &self.timer {
-            Some(t) => {
-                let stamps: [u64; 2] = bytemuck::pod_read_unaligned(&read_buffer(&ctx, &t.read)?);
-                let period = ctx.queue.get_timestamp_period() as f64;
-                Some(stamps[1].wrapping_sub(stamps[0]) as f64 * period / 1e6)
-            }
-            None => None,
-        };
-        self.background = scene.background;
-        let stats = self.stats(shared, &plan, requested, order, recorded, gpu_ms);
-        self.plan = Some(plan);
-        Ok(stats)
+            plan,
+            requested,
+            order,
+            background: scene.background,
+            next: 0,
+            recorded: Recorded::default(),
+            frame: self.frames,
+        })
     }
 
     /// `SliceCount::Auto`: the smallest of 32, 64, ... slices whose picture lies within

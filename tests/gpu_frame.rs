@@ -230,3 +230,44 @@ fn early_termination_changes_no_picture_by_more_than_a_level() {
         }
     }
 }
+
+/// A frame drawn a few slices at a time (the viewer's refinement, which keeps the UI drawing
+/// between pieces) is the frame drawn at once, to the bit; a newer frame makes it stale.
+#[test]
+fn a_frame_drawn_in_pieces_is_the_frame_drawn_at_once() {
+    let Some(ctx) = gpu() else { return };
+    let vol = blobs();
+    let tf = TransferFunction::default_for(vol.modality);
+    let mut r = renderer(&ctx, &vol, &tf, (64, 48));
+    let sc = Scene::default();
+    for mut s in every_kind() {
+        s.slices = SliceCount::Fixed(70);
+        r.render(&sc, &s).unwrap();
+        let whole = r.read_rgb8().unwrap();
+        let (shared, view) = r.parts();
+        let mut f = view.begin(shared, &sc, &s).unwrap();
+        let steps = f.plan().steps.len();
+        let mut pieces = 0;
+        let stats = loop {
+            pieces += 1;
+            if let Some(st) = view.advance(shared, &mut f, 8).unwrap() {
+                break st;
+            }
+        };
+        assert!(pieces >= 2 || steps <= 2, "{s:?}: {pieces} pieces of {steps} steps");
+        assert_recorded_as_planned(&stats);
+        assert!(
+            stats.gpu_ms.is_none(),
+            "a frame in pieces has no one GPU time"
+        );
+        assert_eq!(max_diff(&whole, &r.read_rgb8().unwrap()), 0, "{s:?}");
+    }
+    let s = every_kind()[2];
+    let (shared, view) = r.parts();
+    let mut old = view.begin(shared, &sc, &s).unwrap();
+    view.render(shared, &sc, &s).unwrap();
+    assert!(
+        view.advance(shared, &mut old, 8).is_err(),
+        "a stale frame must not draw"
+    );
+}

@@ -416,7 +416,10 @@ fn a_superseded_ground_truth_is_cancelled() {
     let jobs = app.truth_jobs();
     // Each change starts a job and cancels the running one (a job may finish first on a fast
     // machine, but not most of them: a truth of this size takes seconds, a frame a fraction).
-    assert!(jobs.cancelled >= 1 && jobs.finished < jobs.started, "{jobs:?}");
+    assert!(
+        jobs.cancelled >= 1 && jobs.finished < jobs.started,
+        "{jobs:?}"
+    );
     assert_eq!(
         app.truth().unwrap().0.scene.ambient,
         app.model().scene.ambient

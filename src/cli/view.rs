@@ -257,10 +257,12 @@ fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
     if r.config.width == 0 || r.config.height == 0 || r.window.is_minimized() == Some(true) {
         return Ok(Default::default());
     }
+    let t0 = Instant::now();
     let raw = r.egui_state.take_egui_input(&r.window);
     let mut app_out = Default::default();
     let app = &mut r.app;
     let mut out = r.egui_ctx.run_ui(raw, |ui| app_out = app.ui(ui));
+    let ui_ms = t0.elapsed().as_secs_f64() * 1e3;
     let delay = out
         .viewport_output
         .get(&egui::ViewportId::ROOT)
@@ -269,7 +271,9 @@ fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
     r.repaint_at = (delay < Duration::from_secs(3600)).then(|| Instant::now() + delay);
     let platform = std::mem::take(&mut out.platform_output);
     r.egui_state.handle_platform_output(&r.window, platform);
+    let t1 = Instant::now();
     present(r, out)?;
+    let present_ms = t1.elapsed().as_secs_f64() * 1e3;
     r.frames += 1;
     let now = Instant::now();
     if log {
@@ -278,14 +282,10 @@ fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
             .map(|t| (now - t).as_secs_f64() * 1e3)
             .unwrap_or(0.0);
         eprintln!(
-            "frame {}: {gap:.1} ms since the last, render {:.1} ms{}",
+            "frame {}: {gap:.1} ms since the last, render {:.1} ms{}, ui {ui_ms:.1} ms, paint and present {present_ms:.1} ms",
             r.frames,
             r.app.last_render_ms(),
-            if r.app.interacting() {
-                " (preview)"
-            } else {
-                ""
-            }
+            if r.app.interacting() { " (preview)" } else { "" },
         );
     }
     r.last_present = Some(now);
@@ -293,6 +293,7 @@ fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
 }
 
 fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
+    let tq = Instant::now();
     let frame = match r.surface.get_current_texture() {
         wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
         _ => {
@@ -336,8 +337,17 @@ fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
         });
         egui_renderer.render(&mut pass.forget_lifetime(), &jobs, &sd);
     }
+    let tp = Instant::now();
     queue.submit(extra.into_iter().chain([enc.finish()]));
+    let _ = r.ctx.wait_idle();
+    let ts = Instant::now();
     queue.present(frame);
+    eprintln!(
+        "DBG acquire+record {:.1} submit+paint {:.1} present {:.1}",
+        (tp - tq).as_secs_f64() * 1e3,
+        (ts - tp).as_secs_f64() * 1e3,
+        ts.elapsed().as_secs_f64() * 1e3
+    );
     for id in &out.textures_delta.free {
         egui_renderer.free_texture(id);
     }

@@ -56,7 +56,15 @@ fn load(clear: bool, to: wgpu::Color) -> wgpu::LoadOp<wgpu::Color> {
 
 impl<'a> Recorder<'a> {
     /// Records `plan` into a new command encoder.
-    pub fn record(mut self, plan: &FramePlan) -> (wgpu::CommandEncoder, Recorded) {
+    /// Records the plan's steps `steps` (all of them, or a piece of the frame at a time) into a
+    /// new command encoder; `passes_before`: the passes of the steps before these (which pass
+    /// is the frame's first and last decides the timestamps).
+    pub fn record(
+        mut self,
+        plan: &FramePlan,
+        steps: std::ops::Range<usize>,
+        passes_before: u32,
+    ) -> (wgpu::CommandEncoder, Recorded) {
         let mut enc = self
             .ctx
             .device
@@ -65,12 +73,13 @@ impl<'a> Recorder<'a> {
             });
         let mut rec = Recorded::default();
         let last = plan.pass_count().saturating_sub(1);
-        for step in &plan.steps {
+        for step in &plan.steps[steps] {
             match step {
                 Step::Pass(p) => {
+                    let index = passes_before + rec.passes;
                     let stamp = self.timestamps.and_then(|qs| {
-                        let first = (rec.passes == 0).then_some(0);
-                        let end = (rec.passes == last).then_some(1);
+                        let first = (index == 0).then_some(0);
+                        let end = (index == last).then_some(1);
                         (first.is_some() || end.is_some()).then_some(
                             wgpu::RenderPassTimestampWrites {
                                 query_set: qs,
