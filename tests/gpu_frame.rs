@@ -254,7 +254,10 @@ fn a_frame_drawn_in_pieces_is_the_frame_drawn_at_once() {
                 break st;
             }
         };
-        assert!(pieces >= 2 || steps <= 2, "{s:?}: {pieces} pieces of {steps} steps");
+        assert!(
+            pieces >= 2 || steps <= 2,
+            "{s:?}: {pieces} pieces of {steps} steps"
+        );
         assert_recorded_as_planned(&stats);
         assert!(
             stats.gpu_ms.is_none(),

@@ -4,7 +4,7 @@
 mod common;
 
 use std::path::Path;
-use std::sync::{Arc, RwLock};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use egui_kittest::kittest::Queryable;
@@ -21,18 +21,13 @@ struct Viewer {
 
 fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
     let ctx = common::gpu()?;
-    let textures = Arc::new(RwLock::new(egui_wgpu::Renderer::new(
-        &ctx.device,
-        mspp::app::display::DISPLAY_FORMAT,
-        Default::default(),
-    )));
     let tf = TransferFunction::default_for(vol.modality);
     let app = App::new(AppInit {
         ctx,
-        textures,
         volume: vol,
         tf,
         scene: Scene::default(),
+        settings: Default::default(),
         waker: Arc::new(|| {}),
     })
     .expect("the app starts");
@@ -146,7 +141,12 @@ fn dragging_the_view_orbits_the_camera_with_a_preview_then_full_quality() {
     h.run();
     assert!(h.state().app.interacting(), "a drag draws the preview");
     let st = h.state().app.stats().unwrap();
-    assert_eq!(st.slices, mspp::app::PREVIEW_SLICES.min(full));
+    let (lo, hi) = mspp::app::PREVIEW_SLICES_RANGE;
+    assert!(
+        st.slices < full && st.slices >= lo.min(full) && st.slices <= hi,
+        "{} slices",
+        st.slices
+    );
     h.drop_at(b);
     h.run();
     wait_for(&mut h, "the full-quality frame", |v| !v.app.interacting());
@@ -488,4 +488,45 @@ fn a_drag_within_one_frame_still_orbits() {
         ((az - now).rem_euclid(360.0) - 40.0).abs() < 1e-6,
         "{az} -> {now}"
     );
+}
+
+/// A still frame refines in pieces over several UI frames (the UI draws between them), shows only
+/// when complete, and is dropped for a new one when the settings change meanwhile: what ends on
+/// screen is the latest settings' full frame.
+#[test]
+fn a_still_frame_refines_in_pieces_and_a_new_input_replaces_it() {
+    let Some(mut h) = viewer(
+        mspp::volume::synthetic::blobs_over_floor(48),
+        (900.0, 640.0),
+    ) else {
+        return;
+    };
+    h.state_mut().app.model_mut().settings.slices = mspp::SliceCount::Fixed(400);
+    h.step();
+    assert!(
+        h.state().app.refining(),
+        "a 400-slice frame takes more than one UI frame"
+    );
+    h.step();
+    h.state_mut().app.model_mut().scene.ambient = 0.6;
+    let mut steps = 0;
+    while h.state().app.refining() || steps == 0 {
+        h.step();
+        steps += 1;
+        assert!(steps < 200, "the frame never completes");
+    }
+    h.run();
+    let app = &h.state().app;
+    let st = app.stats().unwrap();
+    assert_eq!(st.slices, 400);
+    assert!(st.gpu_ms.is_none(), "drawn in pieces");
+    // The picture is the final settings' frame, as a renderer of its own draws it.
+    let shown = app.picture().unwrap();
+    let ctx = common::gpu().unwrap();
+    let vol = app.volume();
+    let mut r = mspp::Renderer::new(ctx, shown.width(), shown.height()).unwrap();
+    r.set_volume(vol).unwrap();
+    r.set_transfer_function(&app.model().tf);
+    r.render(&app.model().scene, &app.model().settings).unwrap();
+    assert_eq!(max_diff(&shown, &r.read_rgb8().unwrap()), 0);
 }

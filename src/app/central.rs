@@ -30,13 +30,13 @@ impl App {
             self.status = format!("error: {e}");
         }
         let wire = self.model.show_wireframe.then(|| self.wireframe());
-        let main = self.main_display.as_ref().map(|d| d.id);
-        let second = self.side_display.as_ref().map(|d| d.id);
+        let (main, second) = (self.main_display.is_some(), self.side_display.is_some());
+        self.picture_rects.clear();
         let mut pictures = Vec::new();
         ui.horizontal(|ui| {
-            if let Some(id) = main {
-                let resp =
-                    ui.add(egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()));
+            if main {
+                let (rect, resp) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+                self.picture_rects.push((rect, false));
                 interact(ui, &mut self.model, &resp);
                 pictures.push(resp.rect);
                 light_dial(ui, &resp.rect, &self.model.scene);
@@ -54,13 +54,11 @@ impl App {
                     }
                 }
                 if self.interacting {
+                    let n = self.shown.stats.as_ref().map_or(0, |s| s.slices);
                     ui.painter().text(
                         resp.rect.left_top() + egui::vec2(8.0, 8.0),
                         egui::Align2::LEFT_TOP,
-                        format!(
-                            "preview: {} slices, half size, while dragging",
-                            super::PREVIEW_SLICES
-                        ),
+                        format!("preview: {n} slices, half size, while dragging"),
                         egui::FontId::proportional(14.0),
                         egui::Color32::YELLOW,
                     );
@@ -72,9 +70,10 @@ impl App {
                     ui.add(egui::Image::new((diff.unwrap(), size)));
                 }
                 Compare::SideBySide(_) => {
-                    if let Some(id) = second {
-                        let resp = ui
-                            .add(egui::Image::new((id, size)).sense(egui::Sense::click_and_drag()));
+                    if second {
+                        let (rect, resp) =
+                            ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+                        self.picture_rects.push((rect, true));
                         interact(ui, &mut self.model, &resp);
                         pictures.push(resp.rect);
                     }

@@ -17,20 +17,28 @@ use std::time::{Duration, Instant};
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::methods::{FrameStats, LightPrecision, Method, RenderSettings, SliceCount};
-use crate::renderer::{Renderer, View};
+use crate::renderer::{PendingFrame, Renderer, View};
 use crate::scene::{Camera, Light, Scene};
 use crate::transfer::{TransferFunction, PRESETS};
 use crate::volume::raw::{parse_dims, parse_scivis_name, RawOptions};
 use crate::volume::Volume;
-use display::{Display, TextureHost, DISPLAY_FORMAT};
+use display::{Display, DISPLAY_FORMAT};
 use jobs::{JobCounts, Loader, TruthKey, TruthWorker, Waker};
 
 /// Degrees of orbit per pixel dragged.
 const ORBIT_PER_PIXEL: f64 = 0.4;
-/// Slices drawn while anything is dragged: fewer, so the view keeps up; full quality when still.
+/// Slices drawn while anything is dragged, to begin with: fewer, so the view keeps up; full
+/// quality when still. The count then follows [`PREVIEW_RENDER`] within `PREVIEW_SLICES_RANGE`.
 pub const PREVIEW_SLICES: u32 = 64;
+pub const PREVIEW_SLICES_RANGE: (u32, u32) = (24, 160);
+/// What a preview render should take: with egui's paint (about 17 ms at 800x600 on lavapipe)
+/// that is about 20 frames a second.
+pub const PREVIEW_RENDER: Duration = Duration::from_millis(30);
 /// While dragging, the 3D view renders at this fraction of its size and is scaled up.
 pub const PREVIEW_SCALE: f64 = 0.5;
+/// While dragging, the light buffers' longest side (where it is left to the volume): the light
+/// passes then cost about what the half-size eye passes do.
+pub const PREVIEW_LIGHT: u32 = 128;
 /// The views' size before the first layout says how large the central panel is.
 const FIRST_VIEW_SIZE: (u32, u32) = (640, 480);
 /// How often the UI looks at a running background job (progress bars).
@@ -62,13 +70,14 @@ pub struct Model {
 }
 
 impl Model {
-    /// Settings for a frame: the preview's slice count while `interacting`.
-    pub fn frame_settings(&self, interacting: bool) -> RenderSettings {
+    /// Settings for a frame: with `preview` slices (and a smaller light buffer) while dragging.
+    pub fn frame_settings(&self, preview: Option<u32>) -> RenderSettings {
         let mut s = self.settings;
-        if interacting {
+        if let Some(p) = preview {
+            s.light_res = Some(s.light_res.map_or(PREVIEW_LIGHT, |r| r.min(PREVIEW_LIGHT)));
             s.slices = match s.slices {
-                SliceCount::Fixed(n) => SliceCount::Fixed(n.min(PREVIEW_SLICES)),
-                SliceCount::Auto | SliceCount::Nyquist => SliceCount::Fixed(PREVIEW_SLICES),
+                SliceCount::Fixed(n) => SliceCount::Fixed(n.min(p)),
+                SliceCount::Auto | SliceCount::Nyquist => SliceCount::Fixed(p),
             };
         }
         s
@@ -153,7 +162,8 @@ struct Widgets {
 #[derive(Clone, Debug, PartialEq)]
 struct RenderKey {
     model: Model,
-    interacting: bool,
+    /// The preview's slice count while dragging.
+    preview: Option<u32>,
     size: [u32; 2],
     volume: u64,
 }
@@ -173,6 +183,21 @@ struct Shown {
     attenuation: Option<egui::TextureHandle>,
 }
 
+/// A full-quality frame being drawn in pieces.
+struct Refine {
+    key: RenderKey,
+    frame: PendingFrame,
+    started: Instant,
+    /// When the last piece went to the GPU.
+    last_step: Option<Instant>,
+}
+
+/// What a UI frame that draws a piece of a full-quality frame should take (piece and paint):
+/// about 10 frames a second while a still frame refines, which an input still interrupts at
+/// once; smaller pieces would spend more on the UI frames between them than they gain (measured
+/// on the head CT at 800x600: 677 ms to the full frame with 50 ms pieces).
+const REFINE_FRAME: Duration = Duration::from_millis(100);
+
 /// What the window should do after a frame.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Output {
@@ -184,10 +209,10 @@ pub struct Output {
 /// How an app starts.
 pub struct AppInit {
     pub ctx: GpuContext,
-    pub textures: TextureHost,
     pub volume: Volume,
     pub tf: TransferFunction,
     pub scene: Scene,
+    pub settings: RenderSettings,
     /// Wakes the window from a worker thread.
     pub waker: Waker,
 }
@@ -202,14 +227,20 @@ pub struct App {
     renderer: Renderer,
     /// Draws the compared method, on the same shared resources.
     second: Option<View>,
-    textures: TextureHost,
     main_display: Option<Display>,
     side_display: Option<Display>,
+    /// Where the last UI frame laid the GPU pictures out (points): main, then side.
+    picture_rects: Vec<(egui::Rect, bool)>,
     widgets: Widgets,
     loader: Option<Loader>,
     truth: TruthWorker,
     shown: Shown,
     rendered: Option<RenderKey>,
+    refine: Option<Refine>,
+    /// Eye slices per piece of a refining frame (adapted to [`REFINE_FRAME`]).
+    refine_slices: u32,
+    /// Slices of the next preview (adapted to [`PREVIEW_RENDER`]).
+    preview_slices: u32,
     interacting: bool,
     status: String,
     max_spp: u32,
@@ -226,7 +257,7 @@ impl App {
         let max_spp = renderer.max_spp(LightPrecision::Auto)?;
         let mut model = Model {
             scene: init.scene,
-            settings: RenderSettings::default(),
+            settings: init.settings,
             tf: init.tf.clone(),
             tf_preset: String::new(),
             compare: Compare::Off,
@@ -242,14 +273,17 @@ impl App {
             generation: 1,
             renderer,
             second: None,
-            textures: init.textures,
             main_display: None,
             side_display: None,
+            picture_rects: Vec::new(),
             widgets: Widgets::default(),
             loader: None,
             truth: TruthWorker::new(init.waker.clone()),
             shown: Shown::default(),
             rendered: None,
+            refine: None,
+            refine_slices: 64,
+            preview_slices: PREVIEW_SLICES,
             interacting: false,
             status: String::new(),
             max_spp,
@@ -361,8 +395,16 @@ impl App {
         self.widgets.browser = Some(browser::Browser::new(dir));
     }
 
-    /// Saves the 3D view's picture (to `mspp-TIME.png` in the working directory by default).
+    /// Saves the 3D view's picture (to `mspp-TIME.png` in the working directory by default); a
+    /// full-quality frame being drawn is finished first.
     pub fn screenshot(&mut self, path: Option<PathBuf>) {
+        if let Some(mut r) = self.refine.take() {
+            let (shared, view) = self.renderer.parts();
+            if let Err(e) = view.advance(shared, &mut r.frame, u32::MAX) {
+                self.status = format!("error: screenshot: {e}");
+                return;
+            }
+        }
         let path = path.unwrap_or_else(|| {
             let t = std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
@@ -391,7 +433,10 @@ impl App {
                     .auto_shrink([false, false])
                     .show(ui, |ui| self.controls(ui));
             });
-        egui::CentralPanel::default().show(ui, |ui| self.central(ui));
+        // No fill: the pictures are drawn into the window beneath (see `pictures`).
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE)
+            .show(ui, |ui| self.central(ui));
         if let Some(a) = &self.shown.attenuation {
             egui::Window::new("attenuation after the last slice (from the light)").show(
                 &ctx,
@@ -495,7 +540,9 @@ impl App {
             return;
         };
         let size = [truth.width(), truth.height()];
-        if self.interacting
+        // A frame still being drawn has no picture to compare yet (it compares once shown).
+        if self.refine.is_some()
+            || self.interacting
             || *key != self.truth_key(size)
             || self.renderer.size() != (size[0], size[1])
         {
@@ -512,36 +559,107 @@ impl App {
         }
     }
 
-    /// Renders the views at `full` pixels (half while dragging) unless the last frame is still
-    /// what the model asks for.
+    /// Renders the views at `full` pixels unless the last frame is still what the model asks
+    /// for: while something is dragged, a preview at half size and fewer slices, at once; when
+    /// still, the full-quality frame in pieces over the next UI frames (the picture on show stays
+    /// until it is complete, and a new input drops it), so the UI never waits on a whole frame.
     fn render(&mut self, ctx: &egui::Context, full: [u32; 2]) -> Result<()> {
         let scale = if self.interacting { PREVIEW_SCALE } else { 1.0 };
         let size = full.map(|x| ((x as f64 * scale) as u32).max(1));
+        let preview = self.interacting.then_some(self.preview_slices);
         let key = RenderKey {
             model: self.model.clone(),
-            interacting: self.interacting,
+            preview,
             size,
             volume: self.generation,
         };
-        if self.rendered.as_ref() == Some(&key) {
+        // While dragging, a frame is as good as the last preview if only the count changed.
+        let same = |k: &RenderKey| {
+            k == &key
+                || (preview.is_some()
+                    && k.preview.is_some()
+                    && RenderKey {
+                        preview,
+                        ..k.clone()
+                    } == key)
+        };
+        if self.rendered.as_ref().is_some_and(same) {
             return Ok(());
         }
-        self.rendered = Some(key);
-        // The side panel, drawn before this, shows the new frame's stats on the next pass.
-        ctx.request_repaint();
-        let gpu = self.renderer.context().clone();
-        Display::ensure(&mut self.main_display, size, &gpu, &self.textures);
+        if self.refine.as_ref().is_some_and(|r| r.key == key) {
+            return self.refine_step(ctx);
+        }
+        self.refine = None;
         self.renderer.resize(size[0], size[1])?;
         if self.renderer.shared().transfer_function() != &self.model.tf {
             self.renderer.set_transfer_function(&self.model.tf);
         }
-        let settings = self.model.frame_settings(self.interacting);
+        let settings = self.model.frame_settings(key.preview);
         let scene = self.model.scene;
         let t = Instant::now();
-        let stats = self.renderer.render(&scene, &settings)?;
-        gpu.wait_idle()?;
-        self.shown.render_ms = t.elapsed().as_secs_f64() * 1e3;
+        if let Some(n) = key.preview {
+            let stats = self.renderer.render(&scene, &settings)?;
+            self.renderer.context().wait_idle()?;
+            let took = t.elapsed();
+            self.shown.render_ms = took.as_secs_f64() * 1e3;
+            // The next preview's slices, for about PREVIEW_RENDER a frame.
+            let want = n as f64 * PREVIEW_RENDER.as_secs_f64() / took.as_secs_f64().max(1e-3);
+            let (lo, hi) = PREVIEW_SLICES_RANGE;
+            self.preview_slices = (want.round() as u32).clamp(lo, hi);
+            return self.show(ctx, key, stats);
+        }
+        let (shared, view) = self.renderer.parts();
+        let frame = view.begin(shared, &scene, &settings)?;
+        self.refine = Some(Refine {
+            key,
+            frame,
+            started: t,
+            last_step: None,
+        });
+        self.refine_step(ctx)
+    }
+
+    /// The next piece of the full-quality frame; shows it once complete. The pieces grow or
+    /// shrink so a UI frame (piece and paint) takes about [`REFINE_FRAME`].
+    fn refine_step(&mut self, ctx: &egui::Context) -> Result<()> {
+        let r = self.refine.as_mut().expect("a frame being refined");
+        let now = Instant::now();
+        if let Some(last) = r.last_step {
+            let took = now - last;
+            self.refine_slices = if took > REFINE_FRAME * 3 / 2 {
+                (self.refine_slices * 3 / 4).max(8)
+            } else if took < REFINE_FRAME * 2 / 3 {
+                (self.refine_slices * 4 / 3).min(1024)
+            } else {
+                self.refine_slices
+            };
+        }
+        r.last_step = Some(now);
+        let (shared, view) = self.renderer.parts();
+        match view.advance(shared, &mut r.frame, self.refine_slices)? {
+            None => {
+                ctx.request_repaint();
+                Ok(())
+            }
+            Some(stats) => {
+                let r = self.refine.take().expect("checked above");
+                self.shown.render_ms = r.started.elapsed().as_secs_f64() * 1e3;
+                self.show(ctx, r.key, stats)
+            }
+        }
+    }
+
+    /// A complete frame: on screen, and what is compared with it.
+    fn show(&mut self, ctx: &egui::Context, key: RenderKey, stats: FrameStats) -> Result<()> {
+        let size = key.size;
+        let settings = key.model.frame_settings(key.preview);
+        let scene = key.model.scene;
+        self.rendered = Some(key);
+        // The side panel, drawn before this, shows the new frame's stats on the next pass.
+        ctx.request_repaint();
         self.shown.stats = Some(stats);
+        let gpu = self.renderer.context().clone();
+        Display::ensure(&mut self.main_display, size, &gpu);
         let main = self.main_display.as_ref().expect("made above");
         self.renderer.resolve(&main.view, DISPLAY_FORMAT)?;
         self.shown.diff = None;
@@ -549,7 +667,7 @@ impl App {
         self.shown.second_stats = None;
         match self.model.compare {
             Compare::SideBySide(method) => {
-                Display::ensure(&mut self.side_display, size, &gpu, &self.textures);
+                Display::ensure(&mut self.side_display, size, &gpu);
                 let (shared, view) = self.renderer.parts();
                 let second = match &mut self.second {
                     Some(v) => v,
@@ -591,5 +709,26 @@ impl App {
             }
         }
         Ok(())
+    }
+
+    /// The GPU pictures of the last UI frame and where they go (points): the window draws them
+    /// before egui paints the panels and overlays around and over them.
+    pub fn pictures(&self) -> Vec<(egui::Rect, &wgpu::TextureView)> {
+        self.picture_rects
+            .iter()
+            .filter_map(|&(rect, side)| {
+                let d = if side {
+                    &self.side_display
+                } else {
+                    &self.main_display
+                };
+                d.as_ref().map(|d| (rect, &d.view))
+            })
+            .collect()
+    }
+
+    /// Whether a full-quality frame is still being drawn.
+    pub fn refining(&self) -> bool {
+        self.refine.is_some()
     }
 }

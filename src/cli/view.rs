@@ -2,7 +2,7 @@
 //! device, forwards window events to egui, runs the app's UI once a frame and presents it; the app
 //! (`mspp::app`) does everything else. Nothing is redrawn while nothing changes.
 
-use std::sync::{Arc, RwLock};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
@@ -31,6 +31,9 @@ pub struct ViewArgs {
     /// Window size WxH in logical pixels.
     #[arg(long, default_value = "1180x720")]
     pub window: String,
+    /// Slice count to start with: auto, nyquist or a number (the panel changes it).
+    #[arg(long, default_value = "auto")]
+    pub slices: String,
 }
 
 impl ViewArgs {
@@ -53,7 +56,9 @@ struct Running {
     ctx: GpuContext,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
-    textures: mspp::app::display::TextureHost,
+    egui_renderer: egui_wgpu::Renderer,
+    /// Draws the app's 3D pictures straight into the surface.
+    blitter: mspp::app::display::Blitter,
     app: App,
     frames: u64,
     last_present: Option<Instant>,
@@ -133,18 +138,19 @@ impl Shell {
             None,
             Some(ctx.caps.max_texture_2d as usize),
         );
-        let textures = Arc::new(RwLock::new(egui_wgpu::Renderer::new(
-            &ctx.device,
-            config.format,
-            Default::default(),
-        )));
+        let egui_renderer =
+            egui_wgpu::Renderer::new(&ctx.device, config.format, Default::default());
+        let blitter = mspp::app::display::Blitter::new(&ctx);
         let proxy = self.proxy.clone();
         let app = App::new(AppInit {
             ctx: ctx.clone(),
-            textures: textures.clone(),
             volume: vol,
             tf,
             scene,
+            settings: mspp::RenderSettings {
+                slices: self.args.slices.parse()?,
+                ..Default::default()
+            },
             waker: Arc::new(move || {
                 let _ = proxy.send_event(());
             }),
@@ -156,7 +162,8 @@ impl Shell {
             ctx,
             egui_ctx,
             egui_state,
-            textures,
+            egui_renderer,
+            blitter,
             app,
             frames: 0,
             last_present: None,
@@ -293,7 +300,6 @@ fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
 }
 
 fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
-    let tq = Instant::now();
     let frame = match r.surface.get_current_texture() {
         wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
         _ => {
@@ -313,10 +319,7 @@ fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
         pixels_per_point: out.pixels_per_point,
     };
     let (device, queue) = (&r.ctx.device, &r.ctx.queue);
-    let mut egui_renderer = r
-        .textures
-        .write()
-        .map_err(|_| anyhow!("the egui renderer is poisoned"))?;
+    let egui_renderer = &mut r.egui_renderer;
     for (id, deltas) in &out.textures_delta.set {
         for delta in deltas {
             egui_renderer.update_texture(device, queue, *id, delta);
@@ -335,19 +338,17 @@ fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
             ))],
             ..Default::default()
         });
-        egui_renderer.render(&mut pass.forget_lifetime(), &jobs, &sd);
+        let mut pass = pass.forget_lifetime();
+        // The 3D pictures first, where the app laid them out; egui paints around and over them.
+        let ppp = out.pixels_per_point;
+        for (rect, view) in r.app.pictures() {
+            let px = [rect.min.x, rect.min.y, rect.width(), rect.height()].map(|v| v * ppp);
+            r.blitter.draw(&r.ctx, &mut pass, r.config.format, view, px);
+        }
+        egui_renderer.render(&mut pass, &jobs, &sd);
     }
-    let tp = Instant::now();
     queue.submit(extra.into_iter().chain([enc.finish()]));
-    let _ = r.ctx.wait_idle();
-    let ts = Instant::now();
     queue.present(frame);
-    eprintln!(
-        "DBG acquire+record {:.1} submit+paint {:.1} present {:.1}",
-        (tp - tq).as_secs_f64() * 1e3,
-        (ts - tp).as_secs_f64() * 1e3,
-        ts.elapsed().as_secs_f64() * 1e3
-    );
     for id in &out.textures_delta.free {
         egui_renderer.free_texture(id);
     }

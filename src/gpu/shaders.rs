@@ -11,6 +11,7 @@ pub const LIGHT: &str = include_str!("../../shaders/light.wgsl");
 pub const FOLD: &str = include_str!("../../shaders/fold.wgsl");
 pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
 pub const TERMINATE: &str = include_str!("../../shaders/terminate.wgsl");
+pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 
 pub use crate::plan::MAX_LIGHT_ATTACHMENTS;
 
@@ -72,6 +73,7 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("fold".to_string(), fold_source()),
         ("display".to_string(), display_source()),
         ("terminate".to_string(), terminate_source()),
+        ("blit".to_string(), BLIT.to_string()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));
