@@ -4,7 +4,7 @@
 
 use mspp::bench::{self, BenchOptions};
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, TransferFunction};
+use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount, TransferFunction};
 
 fn main() {
     // `cargo test` runs benches too when asked with --benches; keep that quick.
@@ -24,7 +24,11 @@ fn main() {
     let mut r = Renderer::new(ctx, 128, 128).expect("renderer");
     r.set_volume(&vol).expect("volume");
     r.set_transfer_function(&tf);
-    let slices: &[u32] = if quick { &[32] } else { &[128, 512] };
+    let slices: &[SliceCount] = if quick {
+        &[SliceCount::Fixed(32)]
+    } else {
+        &[SliceCount::Fixed(128), SliceCount::Fixed(512)]
+    };
     let configs = bench::configs(
         &[Method::HalfAngle, Method::Mspp, Method::Floor],
         &[MsppVariant::Prefix, MsppVariant::Paper],
@@ -57,7 +61,10 @@ fn main() {
     for row in &rows {
         println!("{}", row.to_csv());
     }
-    for &n in slices {
+    for n in slices.iter().map(|s| match s {
+        SliceCount::Fixed(n) => *n,
+        _ => unreachable!("the bench's counts are fixed"),
+    }) {
         let has = rows
             .iter()
             .find(|x| x.method == "half-angle" && x.slices == n)

@@ -32,3 +32,20 @@ $mspp bench --slices 256 --methods half-angle --frames 1 --csv /tmp/mspp-flip.cs
     --flip-sweep $out/flip-sweep.csv
 $mspp bench --size 256x256 --camera 30,20,2.3 --methods view-aligned --slices 16 --shadows off \
     --frames 1 --warmup 0 --csv /tmp/mspp-grid.csv --grid $out/grid.png
+# The floor issue's CT frame: what each step bought (side by side with the build before it), the
+# peer (VTK), accuracy before and after at the same slice counts, auto against nyquist.
+bash scripts/floor.sh 0d87967 7
+bash scripts/peer.sh 5
+ct=../shared/data/cranium_ct_256x256x108_uint16.raw
+s=(--spacing 0.957,0.957,1.5 --tf ct-bone --camera 180,70,2.6 --light 220,40 --size 400x300)
+for b in now before; do
+  bin=$mspp; [ $b = before ] && bin=target/floor-base/release/mspp
+  $bin bench $ct "${s[@]}" --slices 128,256 --spp 8 --methods view-aligned,half-angle,mspp \
+      --mspp-variant prefix --shadows on,off --frames 1 --warmup 0 --rounds 1 --accuracy \
+      --csv $out/floor-accuracy-ct-$b.csv
+done
+a=(--slices auto,nyquist --spp 8 --methods view-aligned,half-angle,mspp --mspp-variant prefix
+   --shadows on,off --frames 3 --warmup 1 --rounds 2 --accuracy)
+$mspp bench $ct "${s[@]}" "${a[@]}" --csv $out/auto-ct.csv
+$mspp bench "${a[@]}" --csv $out/auto-mri.csv
+$mspp bench synth:blobs "${a[@]}" --csv $out/auto-blobs.csv

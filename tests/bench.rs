@@ -2,7 +2,7 @@
 
 use mspp::bench::{self, BenchOptions, BenchRow, CSV_HEADER};
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, TransferFunction};
+use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount, TransferFunction};
 
 fn gpu() -> Option<GpuContext> {
     match GpuContext::headless(AdapterPreference::Cpu) {
@@ -28,7 +28,7 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
         ],
         &[MsppVariant::Prefix, MsppVariant::Paper],
         &[true, false],
-        &[16, 32],
+        &[SliceCount::Fixed(16), SliceCount::Fixed(32)],
         &[2, 4],
         &[ShadowEstimator::Midpoint],
     );
@@ -39,7 +39,7 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
         &[Method::HalfAngle, Method::Mspp, Method::Floor],
         &[MsppVariant::Prefix],
         &[true, false],
-        &[16],
+        &[SliceCount::Fixed(16)],
         &[2, 4],
         &[ShadowEstimator::Midpoint, ShadowEstimator::Plain],
     );
@@ -132,7 +132,7 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
         &[Method::HalfAngle, Method::Mspp, Method::Floor],
         &[MsppVariant::Prefix, MsppVariant::Paper],
         &[true],
-        &[40],
+        &[SliceCount::Fixed(40)],
         &[4],
         &[ShadowEstimator::Midpoint],
     );

@@ -23,7 +23,8 @@ pub struct BenchConfig {
     pub method: Method,
     pub variant: MsppVariant,
     pub shadows: bool,
-    pub slices: u32,
+    /// A fixed count, or `auto`/`nyquist` (the CSV's column says the count they chose).
+    pub slices: SliceCount,
     pub spp: u32,
     pub estimator: ShadowEstimator,
 }
@@ -47,7 +48,7 @@ impl BenchConfig {
     pub fn settings_over(&self, base: &RenderSettings) -> RenderSettings {
         RenderSettings {
             method: self.method,
-            slices: SliceCount::Fixed(self.slices),
+            slices: self.slices,
             spp: self.spp,
             variant: self.variant,
             estimator: self.estimator,
@@ -241,7 +242,7 @@ pub fn configs(
     methods: &[Method],
     variants: &[MsppVariant],
     shadows: &[bool],
-    slices: &[u32],
+    slices: &[SliceCount],
     spps: &[u32],
     estimators: &[ShadowEstimator],
 ) -> Vec<BenchConfig> {

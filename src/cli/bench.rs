@@ -21,6 +21,7 @@ pub struct BenchArgs {
     /// Image size WxH (128x128: pass overhead dominates on lavapipe; 800x600: the paper's).
     #[arg(long, default_value = "128x128")]
     pub size: String,
+    /// Slice counts: numbers, `auto` (where more stop paying) or `nyquist` (two per voxel).
     #[arg(long, default_value = "16,32,64,128,256,512")]
     pub slices: String,
     /// Slices per pass for MSPP (and the floor).
@@ -89,10 +90,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let methods = list(&a.methods, |s| Ok(s.parse::<Method>()?))?;
     let variants = list(&a.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?;
     let shadows = list(&a.shadows, on_off)?;
-    let slices = list(&a.slices, |s| {
-        s.parse::<u32>()
-            .with_context(|| format!("bad slice count '{s}'"))
-    })?;
+    let slices = list(&a.slices, |s| Ok(s.parse::<SliceCount>()?))?;
     let spps = list(&a.spp, |s| {
         s.parse::<u32>().with_context(|| format!("bad --spp '{s}'"))
     })?;

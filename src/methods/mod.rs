@@ -142,6 +142,16 @@ pub enum SliceCount {
     Fixed(u32),
 }
 
+impl std::fmt::Display for SliceCount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SliceCount::Auto => write!(f, "auto"),
+            SliceCount::Nyquist => write!(f, "nyquist"),
+            SliceCount::Fixed(n) => write!(f, "{n}"),
+        }
+    }
+}
+
 impl std::str::FromStr for SliceCount {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
