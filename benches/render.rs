@@ -4,7 +4,10 @@
 
 use mspp::bench::{self, BenchOptions};
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount, TransferFunction};
+use mspp::{
+    Integration, Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount,
+    TransferFunction,
+};
 
 fn main() {
     // `cargo test` runs benches too when asked with --benches; keep that quick.
@@ -36,6 +39,7 @@ fn main() {
         slices,
         &[4, 8, 16],
         &[ShadowEstimator::Midpoint],
+        &[Integration::Point],
     );
     let opts = BenchOptions {
         frames: if quick { 1 } else { 7 },

@@ -40,6 +40,8 @@ override MODE: u32 = 0u;
 override CHANNELS: u32 = 1u;
 // prefix: layer 0 holds the light entering the pass (`ShadowLayout::PrefixLayered`).
 override SEED_LAYER: bool = false;
+// Slabs are pre-integrated (`Integration::Preintegrated`), else point-sampled.
+override PREINTEGRATED: bool = false;
 const ALPHA_MAX: f32 = 0.999;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
@@ -49,6 +51,9 @@ const ALPHA_MAX: f32 = 0.999;
 @group(1) @binding(1) var volume_sampler: sampler;
 @group(1) @binding(2) var tf_table: texture_1d<f32>;
 @group(1) @binding(3) var light_sampler: sampler;
+// The TF's integrals over value (`transfer::PreintTable`): rgb = integral of colour times
+// extinction, a = integral of extinction.
+@group(1) @binding(4) var preint_table: texture_1d<f32>;
 
 struct SliceVertex {
     @location(0) pos: vec3<f32>,
@@ -77,6 +82,47 @@ fn transfer(v: f32) -> vec4<f32> {
     let i = u32(floor(x));
     let j = min(i + 1u, u32(frame.params.z));
     return mix(textureLoad(tf_table, i, 0), textureLoad(tf_table, j, 0), x - f32(i));
+}
+
+// The TF's integrals at value v, linear between table entries.
+fn integrals(v: f32) -> vec4<f32> {
+    let x = clamp(v, 0.0, 1.0) * frame.params.z;
+    let i = u32(floor(x));
+    let j = min(i + 1u, u32(frame.params.z));
+    return mix(textureLoad(preint_table, i, 0), textureLoad(preint_table, j, 0), x - f32(i));
+}
+
+// A slab of length len over which the value runs linearly from a to b: rgb its extinction-
+// weighted colour, a its optical depth (`PreintTable::slab`). Values closer than a table step
+// take the TF at their mean: the integrals' difference would be rounding.
+fn slab(a: f32, b: f32, len: f32) -> vec4<f32> {
+    let dv = b - a;
+    if abs(dv) * frame.params.z < 1.0 {
+        let t = transfer(0.5 * (a + b));
+        return vec4<f32>(t.rgb, extinction(t.a) * len);
+    }
+    let d = integrals(b) - integrals(a);
+    var rgb = vec3<f32>(0.0);
+    if abs(d.a) > 1e-12 {
+        rgb = d.rgb / d.a;
+    }
+    return vec4<f32>(rgb, max(d.a / dv * len, 0.0));
+}
+
+// How far from p along the unit direction dir the ray leaves the volume's box.
+fn box_exit(p: vec3<f32>, dir: vec3<f32>) -> f32 {
+    let h = 0.5 * frame.box_extent.xyz;
+    let safe = select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
+    let t = (sign(safe) * h - p) / safe;
+    return max(min(t.x, min(t.y, t.z)), 0.0);
+}
+
+// How far a pre-integrated slab reaches from its slice along a direction whose exit from the box
+// is `exit` away, for a segment of `seg` between slices: half the segment, or to the box where the
+// neighbouring slice along it lies outside the box (its fragment does not exist, so this slab
+// takes the part of the box between).
+fn slab_reach(exit: f32, seg: f32) -> f32 {
+    return select(0.5 * seg, exit, exit < seg);
 }
 
 // Normalised value at a world point (hardware trilinear filter, clamp to edge).

@@ -55,18 +55,47 @@ fn transmittance(world: vec3<f32>, k: u32) -> f32 {
 
 @fragment
 fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
-    let tf = transfer(density(f.world));
-    if tf.a <= 0.0 {
-        discard;
-    }
-    let sigma = extinction(tf.a);
     // The eye segment this sample stands for: d / |s.dir|, per pixel.
     let dir = normalize(f.world - frame.eye_pos.xyz);
     let seg = frame.sweep.w / max(abs(dot(frame.sweep.xyz, dir)), 1e-4);
-    let alpha = 1.0 - exp(-sigma * seg);
+    var rgb: vec3<f32>;
+    var sigma: f32;
+    var alpha: f32;
+    // Where the light is looked up: the slab's middle.
+    var lit = f.world;
+    if PREINTEGRATED {
+        // The slab half a segment either side of the slice, cut at the box.
+        let back = slab_reach(box_exit(f.world, dir), seg);
+        let front = slab_reach(box_exit(f.world, -dir), seg);
+        let len = back + front;
+        // Two half-slabs through the slice's own sample: the value runs linearly within each,
+        // which halves the step of the linear model (a quarter of the error of one slab between
+        // the ends, half that of the point sample's midpoint rule on smooth data).
+        let v = density(f.world);
+        let near = slab(density(f.world - dir * front), v, front);
+        let far = slab(v, density(f.world + dir * back), back);
+        let a_near = 1.0 - exp(-near.a);
+        let a_far = 1.0 - exp(-far.a);
+        alpha = 1.0 - (1.0 - a_near) * (1.0 - a_far);
+        if alpha <= 0.0 {
+            discard;
+        }
+        // The near half in front of the far one, as the eye sees them.
+        let c = near.rgb * a_near + (1.0 - a_near) * far.rgb * a_far;
+        rgb = c / alpha;
+        sigma = (near.a + far.a) / max(len, 1e-12);
+    } else {
+        let tf = transfer(density(f.world));
+        if tf.a <= 0.0 {
+            discard;
+        }
+        rgb = tf.rgb;
+        sigma = extinction(tf.a);
+        alpha = 1.0 - exp(-sigma * seg);
+    }
     var light = 1.0;
     if SHADOWS {
-        var t = transmittance(f.world, f.slice);
+        var t = transmittance(lit, f.slice);
         if MIDPOINT {
             // Midpoint estimator: the sample sits half way through its own light segment.
             t *= exp(-0.5 * sigma * frame.light_dir.w);
@@ -74,5 +103,5 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         let a = frame.params.x;
         light = a + (1.0 - a) * t;
     }
-    return vec4<f32>(tf.rgb * (light * alpha), alpha);
+    return vec4<f32>(rgb * (light * alpha), alpha);
 }

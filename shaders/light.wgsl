@@ -35,6 +35,18 @@ fn attachment_value(a: u32, j: u32, tr: f32) -> vec4<f32> {
 
 // Transmittance of one slice's light segment (1 where it is empty).
 fn slice_transmittance(world: vec3<f32>) -> f32 {
+    if PREINTEGRATED {
+        // The light slab half a segment either side of the slice, cut at the box; light
+        // travels along -l.
+        let l = frame.light_dir.xyz;
+        let seg = frame.light_dir.w;
+        let toward = slab_reach(box_exit(world, l), seg);
+        let away = slab_reach(box_exit(world, -l), seg);
+        let v = density(world);
+        let near = slab(density(world + l * toward), v, toward);
+        let far = slab(v, density(world - l * away), away);
+        return exp(-(near.a + far.a));
+    }
     let tf = transfer(density(world));
     return exp(-extinction(tf.a) * frame.light_dir.w);
 }

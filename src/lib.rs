@@ -19,8 +19,8 @@ pub mod volume;
 
 pub use error::{Error, Result};
 pub use methods::{
-    EmptySpace, FrameStats, LightPrecision, Method, MsppVariant, RenderSettings, ShadowEstimator,
-    SliceCount,
+    EmptySpace, FrameStats, Integration, LightPrecision, Method, MsppVariant, RenderSettings,
+    ShadowEstimator, SliceCount,
 };
 pub use renderer::{Renderer, Shared, View};
 pub use scene::{Camera, Light, Scene};

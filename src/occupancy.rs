@@ -148,11 +148,46 @@ impl Bricks {
     /// their faces exactly (see [`Bricks::face`]), so slices cut from them meet without cracks or
     /// overlaps.
     pub fn boxes(&self) -> Vec<(DVec3, DVec3)> {
-        let Some((blo, bhi)) = self.bounds else {
+        self.boxes_around(0)
+    }
+
+    /// [`Bricks::bounds`] grown by `r` bricks on every side (within the volume): where a slab
+    /// reaching `r` bricks can meet what is visible.
+    pub fn bounds_around(&self, r: u32) -> Option<(DVec3, DVec3)> {
+        let (lo, hi) = self.bounds?;
+        let grow = DVec3::from_array(std::array::from_fn(|a| {
+            r as f64 * BRICK as f64 / self.dims[a] as f64 * self.extent[a]
+        }));
+        Some((
+            (lo - grow).max(-0.5 * self.extent),
+            (hi + grow).min(0.5 * self.extent),
+        ))
+    }
+
+    /// [`Bricks::boxes`] of the visible bricks and those within `r` bricks of them, cut to the
+    /// bounds grown as far: what a pre-integrated slab, which reaches half a slice spacing either
+    /// side of its slice, needs to meet everything visible.
+    pub fn boxes_around(&self, r: u32) -> Vec<(DVec3, DVec3)> {
+        let Some((blo, bhi)) = self.bounds_around(r) else {
             return Vec::new();
         };
+        let [gx, gy, gz] = self.grid.map(|g| g as i64);
+        let near = |b: usize| {
+            let (x, y, z) = ((b as i64) % gx, (b as i64 / gx) % gy, b as i64 / (gx * gy));
+            let r = r as i64;
+            (z - r..=z + r).any(|k| {
+                (y - r..=y + r).any(|j| {
+                    (x - r..=x + r).any(|i| {
+                        (0..gx).contains(&i)
+                            && (0..gy).contains(&j)
+                            && (0..gz).contains(&k)
+                            && self.visible[(i + gx * (j + gy * k)) as usize]
+                    })
+                })
+            })
+        };
         let mut out = Vec::new();
-        for (b, _) in self.visible.iter().enumerate().filter(|(_, v)| **v) {
+        for b in (0..self.visible.len()).filter(|&b| self.visible[b] || (r > 0 && near(b))) {
             let (lo, hi) = self.voxel_box(b);
             let w = |i: [u32; 3]| {
                 DVec3::new(self.face(0, i[0]), self.face(1, i[1]), self.face(2, i[2]))

@@ -169,6 +169,11 @@ pub fn light_size(
     ])
 }
 
+/// The box `[-e/2, e/2]`'s extent along the unit direction s (what N slices divide).
+pub fn sweep_extent(e: DVec3, s: DVec3) -> f64 {
+    (0..3).map(|a| e[a] * s[a].abs()).sum()
+}
+
 /// Two slices per voxel crossed along the slicing direction: Nyquist for trilinearly
 /// reconstructed data (one per voxel leaves visible wood grain on dense TFs, 21 vs 32 dB on the
 /// blobs at 64 vs 256 slices). `SliceCount::Nyquist`, and the most `SliceCount::Auto` takes.

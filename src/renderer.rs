@@ -18,8 +18,8 @@ use crate::gpu::uniforms::{DisplayUniforms, FrameUniforms};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
 use crate::methods::{
-    EmptySpace, FrameStats, LightPrecision, Method, RenderSettings, ShadowEstimator, SliceCount,
-    MAX_SLICES,
+    EmptySpace, FrameStats, Integration, LightPrecision, Method, RenderSettings, ShadowEstimator,
+    SliceCount, MAX_SLICES,
 };
 use crate::occupancy::Bricks;
 use crate::plan::{self, BlendOrder, FramePlan, Pass, PlanInput, Step};
@@ -40,6 +40,9 @@ struct VolumeResources {
     /// fit, and what slices are cut from with `EmptySpace::Bounds`).
     brick_boxes: BoxSet,
     bounds_box: BoxSet,
+    /// For pre-integrated slabs, which reach `r` bricks beyond their slice: (r, bricks within r
+    /// of a visible one, the bounds grown by r), made when first needed for this TF.
+    around: Vec<(u32, BoxSet, BoxSet)>,
 }
 
 impl VolumeResources {
@@ -48,6 +51,22 @@ impl VolumeResources {
         self.bricks.set_tf(&self.volume, tf);
         self.brick_boxes = BoxSet::new(self.bricks.boxes());
         self.bounds_box = BoxSet::new(self.bricks.bounds().into_iter().collect());
+        self.around.clear();
+    }
+
+    /// The visible bricks and bounds grown by `r` bricks (kept for the next frame).
+    fn around(&mut self, r: u32) -> (&BoxSet, &BoxSet) {
+        let k = match self.around.iter().position(|a| a.0 == r) {
+            Some(k) => k,
+            None => {
+                let bricks = BoxSet::new(self.bricks.boxes_around(r));
+                let bounds = BoxSet::new(self.bricks.bounds_around(r).into_iter().collect());
+                self.around.push((r, bricks, bounds));
+                self.around.len() - 1
+            }
+        };
+        let a = &self.around[k];
+        (&a.1, &a.2)
     }
 }
 
@@ -56,6 +75,8 @@ pub struct Shared {
     ctx: GpuContext,
     pipelines: Pipelines,
     tf: TfTexture,
+    /// The TF's integrals for pre-integrated slabs.
+    preint: TfTexture,
     tf_cpu: TransferFunction,
     volume_sampler: wgpu::Sampler,
     light_sampler: wgpu::Sampler,
@@ -70,9 +91,11 @@ pub struct Shared {
 impl Shared {
     pub fn new(ctx: GpuContext) -> Result<Self> {
         let pipelines = Pipelines::new(&ctx)?;
-        let tf = TfTexture::new(&ctx);
+        let tf = TfTexture::new(&ctx, "transfer function table");
+        let preint = TfTexture::new(&ctx, "pre-integration table");
         let tf_cpu = TransferFunction::preset("gray")?;
         tf.upload(&ctx, &tf_cpu);
+        preint.upload_table(&ctx, &tf_cpu.preintegration().bake());
         let linear = |label| {
             ctx.device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some(label),
@@ -105,6 +128,7 @@ impl Shared {
             ctx,
             pipelines,
             tf,
+            preint,
             tf_cpu,
             volume_sampler,
             light_sampler,
@@ -134,6 +158,7 @@ impl Shared {
                     entry(1, wgpu::BindingResource::Sampler(&self.volume_sampler)),
                     entry(2, wgpu::BindingResource::TextureView(&self.tf.view)),
                     entry(3, wgpu::BindingResource::Sampler(&self.light_sampler)),
+                    entry(4, wgpu::BindingResource::TextureView(&self.preint.view)),
                 ],
             });
         let mut v = VolumeResources {
@@ -143,6 +168,7 @@ impl Shared {
             group,
             brick_boxes: BoxSet::new(Vec::new()),
             bounds_box: BoxSet::new(Vec::new()),
+            around: Vec::new(),
         };
         v.set_tf(&self.tf_cpu);
         self.volume = Some(v);
@@ -157,6 +183,8 @@ impl Shared {
 
     pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
         self.tf.upload(&self.ctx, tf);
+        self.preint
+            .upload_table(&self.ctx, &tf.preintegration().bake());
         self.tf_cpu = tf.clone();
         if let Some(v) = self.volume.as_mut() {
             v.set_tf(tf);
@@ -193,6 +221,7 @@ impl Shared {
             v.push(("volume texture".to_string(), vol.texture.bytes));
         }
         v.push(("transfer function".to_string(), self.tf.bytes));
+        v.push(("pre-integration table".to_string(), self.preint.bytes));
         v
     }
 }
@@ -510,10 +539,6 @@ impl View {
             .ok_or_else(|| Error::Gpu("no volume loaded".into()))?;
         let e = DVec3::from_array(vol.volume.extent());
         let dims = vol.volume.dims;
-        // Nothing visible: an empty clip box gives no slices and the frame is just cleared.
-        let clip = vol.bricks.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
-        let frac = (clip.1 - clip.0) / e;
-        let voxels = [0, 1, 2].map(|i| dims[i] as f64 * frac[i]);
         let l = scene.light.dir();
         let (sweep, order) = plan::slicing(s.method, &scene.camera, l);
         let nyquist = plan::nyquist_slices(sweep, dims);
@@ -522,11 +547,41 @@ impl View {
             SliceCount::Nyquist => nyquist,
             SliceCount::Auto => self.converged_slices(shared, scene, s, nyquist)?,
         };
-        let vol = shared.volume.as_ref().expect("checked above");
-        let cut_from = match s.empty_space {
-            EmptySpace::Bricks => &vol.brick_boxes,
-            EmptySpace::Bounds => &vol.bounds_box,
+        let vol = shared.volume.as_mut().expect("checked above");
+        // A pre-integrated slab reaches half a segment either side of its slice (a segment is the
+        // spacing over |s.dir| or |s.l|; half again for the perspective's spread): slices must
+        // be cut from wherever such a slab can meet what is visible.
+        let reach = match s.integration {
+            Integration::Point => 0,
+            Integration::Preintegrated => {
+                let d = plan::sweep_extent(e, sweep) / requested.max(1) as f64;
+                let (forward, _, _) = scene.camera.basis();
+                let cos = sweep.dot(forward).abs().min(sweep.dot(l).abs()).max(0.1);
+                let brick = (0..3)
+                    .map(|a| crate::occupancy::BRICK as f64 / dims[a] as f64 * e[a])
+                    .fold(f64::MAX, f64::min);
+                ((0.75 * d / cos / brick).ceil() as u32).clamp(1, 8)
+            }
         };
+        let (cut_from, clip) = if reach == 0 {
+            let cut = match s.empty_space {
+                EmptySpace::Bricks => &vol.brick_boxes,
+                EmptySpace::Bounds => &vol.bounds_box,
+            };
+            (cut, vol.bricks.bounds())
+        } else {
+            let clip = vol.bricks.bounds_around(reach);
+            let (bricks, bounds) = vol.around(reach);
+            let cut = match s.empty_space {
+                EmptySpace::Bricks => bricks,
+                EmptySpace::Bounds => bounds,
+            };
+            (cut, clip)
+        };
+        // Nothing visible: an empty clip box gives no slices and the frame is just cleared.
+        let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
+        let frac = (clip.1 - clip.0) / e;
+        let voxels = [0, 1, 2].map(|i| dims[i] as f64 * frac[i]);
         self.geometry.update(&ctx, e, cut_from, sweep, requested);
         let spacing = self.geometry.stack.spacing;
         let shadows = scene.shadows && s.method != Method::ViewAligned;
@@ -594,6 +649,7 @@ impl View {
                 shadows: layout.is_some(),
                 midpoint: s.estimator == ShadowEstimator::Midpoint,
                 layout,
+                preintegrated: s.integration == Integration::Preintegrated,
             },
             plan,
             requested,

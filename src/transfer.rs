@@ -36,6 +36,53 @@ impl Sample {
     }
 }
 
+/// The integrals of extinction and of colour times extinction over value, for pre-integrated slabs
+/// ([`TransferFunction::preintegration`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreintTable {
+    /// `(Y_r, Y_g, Y_b, S)` at `v = i / (LUT_SIZE - 1)`.
+    pub entries: Vec<[f64; 4]>,
+}
+
+impl PreintTable {
+    /// The integrals at value v, linear between entries (as the shader reads them).
+    pub fn at(&self, v: f64) -> [f64; 4] {
+        let x = v.clamp(0.0, 1.0) * (LUT_SIZE - 1) as f64;
+        let i = (x.floor() as usize).min(LUT_SIZE - 2);
+        let t = x - i as f64;
+        let (a, b) = (self.entries[i], self.entries[i + 1]);
+        std::array::from_fn(|c| a[c] + (b[c] - a[c]) * t)
+    }
+
+    /// A slab of length `len` over which the value runs linearly from `a` to `b`: its
+    /// extinction-weighted colour and its optical depth. Where a and b are closer than a table
+    /// step the difference of the integrals is all rounding: the TF at the mean value instead.
+    pub fn slab(&self, tf: &TransferFunction, a: f64, b: f64, len: f64) -> ([f64; 3], f64) {
+        if (b - a).abs() < PREINT_MIN_DV {
+            let s = tf.eval(0.5 * (a + b));
+            return (s.rgb, s.sigma() * len);
+        }
+        let (ia, ib) = (self.at(a), self.at(b));
+        let d: [f64; 4] = std::array::from_fn(|c| ib[c] - ia[c]);
+        let tau = (d[3] / (b - a) * len).max(0.0);
+        let rgb = if d[3].abs() > 1e-12 {
+            [d[0] / d[3], d[1] / d[3], d[2] / d[3]]
+        } else {
+            [0.0; 3]
+        };
+        (rgb, tau)
+    }
+
+    /// The table the shaders read (f32).
+    pub fn bake(&self) -> Vec<[f32; 4]> {
+        self.entries.iter().map(|e| e.map(|x| x as f32)).collect()
+    }
+}
+
+/// Below this difference of the two values of a slab, the slab is taken at its mean value (a table
+/// step: finer differences of f32 integrals are rounding).
+pub const PREINT_MIN_DV: f64 = 1.0 / (LUT_SIZE - 1) as f64;
+
 /// Named presets fitted to the shared data and the synthetic volumes.
 pub const PRESETS: &[&str] = &["synthetic", "ct-bone", "ct-skin", "mri", "gray", "opaque"];
 
@@ -198,6 +245,64 @@ impl TransferFunction {
                 ]
             })
             .collect()
+    }
+
+    /// The pre-integration table (Engel, Kraus and Ertl 2001, in the 1D form of Lum et al. 2004):
+    /// `LUT_SIZE` entries at `v = i / (LUT_SIZE - 1)` of `(Y_r, Y_g, Y_b, S)`, where
+    /// `S(v) = integral_0^v sigma(u) du` and `Y(v) = integral_0^v rgb(u) sigma(u) du` (sigma per
+    /// world unit, as the scene model defines it from alpha). A slab over which the value runs
+    /// linearly from a to b has optical depth `len * (S(b) - S(a)) / (b - a)` and the
+    /// extinction-weighted colour `(Y(b) - Y(a)) / (S(b) - S(a))` ([`PreintTable::slab`]).
+    /// Integrated in f64 with 5-point Gauss-Legendre between the table's entries and the TF's
+    /// control points (the kinks of alpha).
+    pub fn preintegration(&self) -> PreintTable {
+        let n = LUT_SIZE;
+        let h = 1.0 / (n - 1) as f64;
+        // Gauss-Legendre nodes and weights on [-1, 1].
+        const X: [f64; 5] = [
+            0.0,
+            -0.538_469_310_105_683,
+            0.538_469_310_105_683,
+            -0.906_179_845_938_664,
+            0.906_179_845_938_664,
+        ];
+        const W: [f64; 5] = [
+            0.568_888_888_888_889,
+            0.478_628_670_499_366,
+            0.478_628_670_499_366,
+            0.236_926_885_056_189,
+            0.236_926_885_056_189,
+        ];
+        let integrate = |a: f64, b: f64| {
+            let (m, r) = (0.5 * (a + b), 0.5 * (b - a));
+            let mut acc = [0.0f64; 4];
+            for (x, w) in X.iter().zip(W) {
+                let s = self.eval(m + r * x);
+                let ws = w * r * s.sigma();
+                for (a, c) in acc.iter_mut().zip(s.rgb) {
+                    *a += ws * c;
+                }
+                acc[3] += ws;
+            }
+            acc
+        };
+        let mut entries = Vec::with_capacity(n);
+        let mut sum = [0.0f64; 4];
+        entries.push(sum);
+        for i in 0..n - 1 {
+            let (a, b) = (i as f64 * h, (i + 1) as f64 * h);
+            let mut cuts = vec![a];
+            cuts.extend(self.points.iter().map(|p| p[0]).filter(|&v| v > a && v < b));
+            cuts.push(b);
+            for w in cuts.windows(2) {
+                let d = integrate(w[0], w[1]);
+                for (s, d) in sum.iter_mut().zip(d) {
+                    *s += d;
+                }
+            }
+            entries.push(sum);
+        }
+        PreintTable { entries }
     }
 
     /// Smallest value with non-zero alpha: below it the volume is empty space.

@@ -1,8 +1,11 @@
 //! The bench plumbing (not its timings): CSV shape, PSNR against the cached ground truth, counts.
 
-use mspp::bench::{self, BenchOptions, BenchRow, CSV_HEADER};
+use mspp::bench::{self, BenchOptions, BenchRow, RowKind, CSV_HEADER};
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount, TransferFunction};
+use mspp::{
+    Integration, Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount,
+    TransferFunction,
+};
 
 fn gpu() -> Option<GpuContext> {
     match GpuContext::headless(AdapterPreference::Cpu) {
@@ -31,6 +34,7 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
         &[SliceCount::Fixed(16), SliceCount::Fixed(32)],
         &[2, 4],
         &[ShadowEstimator::Midpoint],
+        &[Integration::Point],
     );
     // Per slice count: shadows on: half-angle 1 + mspp 2x2 + floor 2 = 7; off: + view-aligned = 8.
     assert_eq!(c.len(), 2 * (7 + 8));
@@ -42,6 +46,7 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
         &[SliceCount::Fixed(16)],
         &[2, 4],
         &[ShadowEstimator::Midpoint, ShadowEstimator::Plain],
+        &[Integration::Point],
     );
     let plain: Vec<_> = two
         .iter()
@@ -67,6 +72,7 @@ fn csv_rows_round_trip_with_the_exact_header() {
     );
     let row = BenchRow {
         estimator: ShadowEstimator::Midpoint,
+        integration: Integration::Point,
         method: "mspp-paper".into(),
         shadows: true,
         slices: 64,
@@ -111,13 +117,41 @@ fn csv_rows_round_trip_with_the_exact_header() {
         estimator: ShadowEstimator::Plain,
         ..row.clone()
     };
-    let both = [row.clone(), plain.clone()];
-    let written = bench::write_csvs(&p, &both, ShadowEstimator::Midpoint).unwrap();
-    assert_eq!(written, vec![p.clone(), dir.join("b-plain.csv")]);
+    // So do a second integration's, and a row of both.
+    let pre = BenchRow {
+        integration: Integration::Preintegrated,
+        ..row.clone()
+    };
+    let both_kinds = BenchRow {
+        integration: Integration::Preintegrated,
+        ..plain.clone()
+    };
+    let all = [row.clone(), plain.clone(), pre.clone(), both_kinds.clone()];
+    let kind = |estimator, integration| RowKind {
+        estimator,
+        integration,
+    };
+    let primary = kind(ShadowEstimator::Midpoint, Integration::Point);
+    let written = bench::write_csvs(&p, &all, primary).unwrap();
+    assert_eq!(
+        written,
+        vec![
+            p.clone(),
+            dir.join("b-plain.csv"),
+            dir.join("b-preintegrated.csv"),
+            dir.join("b-plain-preintegrated.csv")
+        ]
+    );
     assert_eq!(bench::read_csv(&p).unwrap(), vec![row.clone()]);
-    let est = [ShadowEstimator::Midpoint, ShadowEstimator::Plain];
-    assert_eq!(bench::read_csvs(&p, &est).unwrap(), both.to_vec());
+    let kinds = [
+        primary,
+        kind(ShadowEstimator::Plain, Integration::Point),
+        kind(ShadowEstimator::Midpoint, Integration::Preintegrated),
+        kind(ShadowEstimator::Plain, Integration::Preintegrated),
+    ];
+    assert_eq!(bench::read_csvs(&p, &kinds).unwrap(), all.to_vec());
     assert_ne!(row.series(), plain.series(), "one chart line per estimator");
+    assert_ne!(row.series(), pre.series(), "one chart line per integration");
 }
 
 #[test]
@@ -135,6 +169,7 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
         &[SliceCount::Fixed(40)],
         &[4],
         &[ShadowEstimator::Midpoint],
+        &[Integration::Point],
     );
     let dir = std::env::temp_dir().join(format!("mspp-truth-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -238,6 +273,7 @@ fn tables_and_charts_come_out_of_rows() {
         for &n in &[32u32, 64, 128, 256, 512] {
             rows.push(BenchRow {
                 estimator: ShadowEstimator::Midpoint,
+                integration: Integration::Point,
                 method: method.into(),
                 shadows: true,
                 slices: n,

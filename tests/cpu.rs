@@ -762,3 +762,86 @@ fn uniform_blocks_match_their_wgsl_structs() {
         std::mem::size_of::<DisplayUniforms>()
     );
 }
+
+// ---------------------------------------------------------------- pre-integration
+
+/// The integral tables hold what integrating the TF directly gives, for a TF with a sharp step
+/// and one with a narrow spike (where a coarse table or a lost kink would show), and a slab's
+/// optical depth and colour are the exact integrals over its linear run of values.
+#[test]
+fn preintegration_tables_match_direct_integration() {
+    let step = TransferFunction::new(vec![
+        [0.0, 0.2, 0.4, 0.6, 0.0],
+        [0.5, 0.2, 0.4, 0.6, 0.0],
+        [0.5001, 1.0, 0.9, 0.8, 0.8],
+        [1.0, 1.0, 0.9, 0.8, 0.8],
+    ])
+    .unwrap();
+    let spike = TransferFunction::new(vec![
+        [0.0, 1.0, 1.0, 1.0, 0.0],
+        [0.3, 1.0, 0.5, 0.2, 0.0],
+        [0.3005, 1.0, 0.5, 0.2, 0.95],
+        [0.301, 1.0, 0.5, 0.2, 0.0],
+        [1.0, 1.0, 1.0, 1.0, 0.0],
+    ])
+    .unwrap();
+    // Midpoint rule with a million steps over [a, b]: slow and sure.
+    let direct = |tf: &TransferFunction, a: f64, b: f64| {
+        let n = 1_000_000;
+        let h = (b - a) / n as f64;
+        let mut acc = [0.0f64; 4];
+        for k in 0..n {
+            let s = tf.eval(a + (k as f64 + 0.5) * h);
+            let sh = s.sigma() * h;
+            for (a, c) in acc.iter_mut().zip(s.rgb) {
+                *a += c * sh;
+            }
+            acc[3] += sh;
+        }
+        acc
+    };
+    for tf in [&step, &spike] {
+        let table = tf.preintegration();
+        for (a, b) in [(0.0, 1.0), (0.25, 0.6), (0.2999, 0.3012), (0.49, 0.51)] {
+            let want = direct(tf, a, b);
+            let (ta, tb) = (table.at(a), table.at(b));
+            // The table is linear between its 4096 entries: within the cells that hold a and b
+            // it spreads the cell's integral evenly, off by at most the cell's integral.
+            let cell = 1.0 / 4095.0;
+            let peak = |v: f64| {
+                (0..=16)
+                    .map(|k| tf.eval(v - cell + k as f64 * cell / 8.0).sigma())
+                    .fold(0.0, f64::max)
+            };
+            let tol = 1e-5 * want[3].abs().max(1.0) + (peak(a) + peak(b)) * cell;
+            for c in 0..4 {
+                let got = tb[c] - ta[c];
+                assert!(
+                    (got - want[c]).abs() <= tol,
+                    "[{a}, {b}] channel {c}: {got} vs {want:?}"
+                );
+            }
+            // A slab over [a, b] of length 0.01: its optical depth is the mean extinction's,
+            // within what the table's cells allow.
+            let (rgb, tau) = table.slab(tf, a, b, 0.01);
+            let mean = want[3] / (b - a);
+            assert!(
+                (tau - mean * 0.01).abs() <= tol / (b - a) * 0.01 + 1e-9,
+                "tau {tau} vs {}",
+                mean * 0.01
+            );
+            if want[3] > 1e-9 {
+                for c in 0..3 {
+                    assert!(
+                        (rgb[c] - want[c] / want[3]).abs() < 1e-3 + 2.0 * tol / want[3],
+                        "colour {rgb:?}"
+                    );
+                }
+            }
+        }
+        // Equal ends: the TF at that value.
+        let (rgb, tau) = table.slab(tf, 0.7, 0.7, 0.02);
+        let s = tf.eval(0.7);
+        assert!((tau - s.sigma() * 0.02).abs() < 1e-12 && rgb == s.rgb);
+    }
+}

@@ -118,7 +118,14 @@ fn views_share_one_volume_upload() {
         assert_eq!(max_diff(&a, &b), 0, "{s:?}: two views of one scene differ");
     }
     let shared: Vec<String> = r.shared().bytes().into_iter().map(|b| b.0).collect();
-    assert_eq!(shared, ["volume texture", "transfer function"]);
+    assert_eq!(
+        shared,
+        [
+            "volume texture",
+            "transfer function",
+            "pre-integration table"
+        ]
+    );
     assert!(
         second
             .bytes(true)

@@ -7,8 +7,8 @@ use common::*;
 use mspp::metrics::{max_diff, psnr};
 use mspp::volume::synthetic;
 use mspp::{
-    Camera, Light, LightPrecision, Method, MsppVariant, RenderSettings, Scene, ShadowEstimator,
-    SliceCount, TransferFunction,
+    Camera, Integration, Light, LightPrecision, Method, MsppVariant, RenderSettings, Scene,
+    ShadowEstimator, SliceCount, TransferFunction,
 };
 
 fn has(n: u32) -> RenderSettings {
@@ -43,17 +43,23 @@ fn mspp_agrees_with_half_angle_for_every_m() {
     let tf = TransferFunction::default_for(vol.modality);
     // 100 slices: not a multiple of 3, 6, 7, 8, 16 or 32, so most m end on a short pass.
     let n = 100;
-    for shadows in [true, false] {
+    for (shadows, integration) in [
+        (true, Integration::Point),
+        (false, Integration::Point),
+        (true, Integration::Preintegrated),
+        (false, Integration::Preintegrated),
+    ] {
         let sc = scene(shadows);
-        let (base, _) = render(&ctx, &vol, &tf, &sc, &has(n));
+        let with = |s: RenderSettings| RenderSettings { integration, ..s };
+        let (base, _) = render(&ctx, &vol, &tf, &sc, &with(has(n)));
         assert_shows_something(&base);
         for m in (1..=8).chain([16, 32]) {
             for variant in [MsppVariant::Prefix, MsppVariant::Paper] {
-                let (img, st) = render(&ctx, &vol, &tf, &sc, &mspp(n, m, variant));
+                let (img, st) = render(&ctx, &vol, &tf, &sc, &with(mspp(n, m, variant)));
                 let d = max_diff(&img, &base);
                 assert!(
                     d <= SAME_MODEL_MAX_DIFF,
-                    "shadows {shadows}, m={m}, {variant:?}: {d} levels from half-angle"
+                    "shadows {shadows}, {integration:?}, m={m}, {variant:?}: {d} levels from half-angle"
                 );
                 // The blobs' light buffer is about the image's size: prefix shares render
                 // passes wherever the eye buffer fits beside the m light attachments.
@@ -71,7 +77,13 @@ fn shadowed_methods_match_ground_truth_and_improve_with_slices() {
         let tf = TransferFunction::default_for(vol.modality);
         let sc = scene(true);
         let truth = reference(name, &vol, &tf, &sc);
-        for method in ["half-angle", "mspp", "mspp-paper"] {
+        for (method, integration) in [
+            ("half-angle", Integration::Point),
+            ("mspp", Integration::Point),
+            ("mspp-paper", Integration::Point),
+            ("half-angle", Integration::Preintegrated),
+            ("mspp", Integration::Preintegrated),
+        ] {
             let mut last = 0.0;
             for n in [64, 128, 256] {
                 let s = match method {
@@ -79,10 +91,11 @@ fn shadowed_methods_match_ground_truth_and_improve_with_slices() {
                     "mspp" => mspp(n, 8, MsppVariant::Prefix),
                     _ => mspp(n, 4, MsppVariant::Paper),
                 };
+                let s = RenderSettings { integration, ..s };
                 let (img, _) = render(&ctx, &vol, &tf, &sc, &s);
                 let p = psnr(&img, &truth);
                 eprintln!(
-                    "{name} {method} N={n}: {p:.2} dB (max diff {})",
+                    "{name} {method} {integration:?} N={n}: {p:.2} dB (max diff {})",
                     max_diff(&img, &truth)
                 );
                 assert!(

@@ -50,3 +50,69 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
         );
     }
 }
+
+/// Pre-integrated slabs are cut at the box and reach it where the neighbouring slice lies outside
+/// it, so through a uniform cube every ray gets its exact optical depth (Beer-Lambert): within two
+/// levels of the ground truth away from the outline (the f32 table's rounding over the slabs), where point samples, each standing for a whole
+/// segment, are many levels off. (At the outline a ray may pass between two slices and meet none.)
+#[test]
+fn preintegrated_slabs_are_cut_at_the_box() {
+    let Some(ctx) = gpu() else { return };
+    let vol =
+        mspp::Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32])
+            .unwrap();
+    let tf = TransferFunction::preset("gray").unwrap();
+    let sc = Scene {
+        shadows: false,
+        ..Scene::default()
+    };
+    let truth = reference("uniform cube", &vol, &tf, &sc);
+    let (w, h) = SIZE;
+    let inside = |x: u32, y: u32| {
+        (0..25).all(|k| {
+            let (px, py) = (x as i32 + k % 5 - 2, y as i32 + k / 5 - 2);
+            px >= 0
+                && py >= 0
+                && px < w as i32
+                && py < h as i32
+                && truth.get_pixel(px as u32, py as u32).0 != [0, 0, 0]
+        })
+    };
+    let interior_max = |img: &image::RgbImage| {
+        let mut worst = 0;
+        for y in 0..h {
+            for x in 0..w {
+                if inside(x, y) {
+                    for c in 0..3 {
+                        worst =
+                            worst.max(img.get_pixel(x, y)[c].abs_diff(truth.get_pixel(x, y)[c]));
+                    }
+                }
+            }
+        }
+        worst
+    };
+    for n in [32, 64] {
+        for method in [Method::ViewAligned, Method::HalfAngle] {
+            let at = |integration| {
+                let s = RenderSettings {
+                    method,
+                    slices: SliceCount::Fixed(n),
+                    integration,
+                    ..Default::default()
+                };
+                interior_max(&render(&ctx, &vol, &tf, &sc, &s).0)
+            };
+            let (point, pre) = (
+                at(mspp::Integration::Point),
+                at(mspp::Integration::Preintegrated),
+            );
+            eprintln!("{method:?} N={n}: interior max {point} levels point, {pre} pre-integrated");
+            assert!(pre <= 2, "{method:?} N={n}: {pre} levels inside the cube");
+            assert!(
+                point > 5,
+                "{method:?} N={n}: the test must tell the two apart ({point})"
+            );
+        }
+    }
+}

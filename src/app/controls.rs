@@ -2,7 +2,7 @@
 //! what the last frame cost.
 
 use super::{App, Compare, RawForm};
-use crate::methods::{Method, MsppVariant, ShadowEstimator, SliceCount};
+use crate::methods::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
 
 impl App {
     pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
@@ -38,6 +38,13 @@ impl App {
             .show_ui(ui, |ui| {
                 for m in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
                     ui.selectable_value(&mut s.method, m, m.name());
+                }
+            });
+        egui::ComboBox::from_label("integration")
+            .selected_text(s.integration.name())
+            .show_ui(ui, |ui| {
+                for i in [Integration::Point, Integration::Preintegrated] {
+                    ui.selectable_value(&mut s.integration, i, i.name());
                 }
             });
         let mut auto = s.slices == SliceCount::Auto;

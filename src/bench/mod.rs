@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::methods::{Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount};
+use crate::methods::{
+    Integration, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
+};
 use crate::renderer::Renderer;
 use crate::scene::Scene;
 use crate::transfer::TransferFunction;
@@ -27,6 +29,7 @@ pub struct BenchConfig {
     pub slices: SliceCount,
     pub spp: u32,
     pub estimator: ShadowEstimator,
+    pub integration: Integration,
 }
 
 impl BenchConfig {
@@ -52,6 +55,7 @@ impl BenchConfig {
             spp: self.spp,
             variant: self.variant,
             estimator: self.estimator,
+            integration: self.integration,
             ..*base
         }
     }
@@ -62,6 +66,7 @@ impl BenchConfig {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchRow {
     pub estimator: ShadowEstimator,
+    pub integration: Integration,
     pub method: String,
     pub shadows: bool,
     pub slices: u32,
@@ -114,6 +119,7 @@ impl BenchRow {
         let n = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
         Ok(BenchRow {
             estimator: ShadowEstimator::Midpoint,
+            integration: Integration::Point,
             method: f[0].to_string(),
             shadows: f[1] == "on",
             slices: n(2)? as u32,
@@ -138,10 +144,14 @@ impl BenchRow {
             "mspp" | "mspp-paper" | "floor" => format!("{} m={}", self.method, self.spp),
             m => m.to_string(),
         };
-        if self.shadows && self.estimator != ShadowEstimator::Midpoint {
+        let s = if self.shadows && self.estimator != ShadowEstimator::Midpoint {
             format!("{s} ({})", self.estimator.name())
         } else {
             s
+        };
+        match self.integration {
+            Integration::Point => s,
+            i => format!("{s} [{}]", i.name()),
         }
     }
 }
@@ -152,57 +162,84 @@ pub fn beside(path: &Path, suffix: &str, ext: &str) -> PathBuf {
     path.with_file_name(format!("{stem}-{suffix}.{ext}"))
 }
 
-/// Where the rows of a further shadow estimator go: `NAME-ESTIMATOR.csv` beside `path`.
-pub fn estimator_csv(path: &Path, e: ShadowEstimator) -> PathBuf {
-    beside(path, e.name(), "csv")
+/// What a row was drawn with beyond the CSV's fixed columns: the shadow estimator (shadowed rows
+/// only) and the integration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowKind {
+    pub estimator: ShadowEstimator,
+    pub integration: Integration,
 }
 
-/// Writes the rows of `primary` (and every unshadowed row) to `path`, those of each other
-/// estimator to [`estimator_csv`]; returns the files written.
-pub fn write_csvs(
-    path: &Path,
-    rows: &[BenchRow],
-    primary: ShadowEstimator,
-) -> Result<Vec<PathBuf>> {
-    let mut by: Vec<(ShadowEstimator, Vec<BenchRow>)> = vec![(primary, Vec::new())];
+impl RowKind {
+    fn of(r: &BenchRow, primary: RowKind) -> RowKind {
+        RowKind {
+            estimator: if r.shadows {
+                r.estimator
+            } else {
+                primary.estimator
+            },
+            integration: r.integration,
+        }
+    }
+
+    /// The suffix of its CSV beside the main one: the parts that are not the primary's.
+    fn suffix(&self, primary: RowKind) -> String {
+        let mut parts = Vec::new();
+        if self.estimator != primary.estimator {
+            parts.push(self.estimator.name());
+        }
+        if self.integration != primary.integration {
+            parts.push(self.integration.name());
+        }
+        parts.join("-")
+    }
+}
+
+/// Where rows of `kind` go: `path` for the primary kind, else `NAME-SUFFIX.csv` beside it (the
+/// issue fixes the main CSV's header, which has no column for them).
+pub fn kind_csv(path: &Path, kind: RowKind, primary: RowKind) -> PathBuf {
+    if kind == primary {
+        path.to_path_buf()
+    } else {
+        beside(path, &kind.suffix(primary), "csv")
+    }
+}
+
+/// Writes the rows of `primary` (and every unshadowed row of its integration) to `path`, those of
+/// each other kind to [`kind_csv`]; returns the files written.
+pub fn write_csvs(path: &Path, rows: &[BenchRow], primary: RowKind) -> Result<Vec<PathBuf>> {
+    let mut by: Vec<(RowKind, Vec<BenchRow>)> = vec![(primary, Vec::new())];
     for r in rows {
-        let e = if r.shadows { r.estimator } else { primary };
-        match by.iter_mut().find(|(k, _)| *k == e) {
+        let k = RowKind::of(r, primary);
+        match by.iter_mut().find(|(x, _)| *x == k) {
             Some((_, v)) => v.push(r.clone()),
-            None => by.push((e, vec![r.clone()])),
+            None => by.push((k, vec![r.clone()])),
         }
     }
     let mut out = Vec::new();
-    for (e, rs) in by {
-        let p = if e == primary {
-            path.to_path_buf()
-        } else {
-            estimator_csv(path, e)
-        };
+    for (k, rs) in by {
+        let p = kind_csv(path, k, primary);
         write_csv(&p, &rs)?;
         out.push(p);
     }
     Ok(out)
 }
 
-/// [`read_csv`] of `path` (rows of `estimators[0]`) and of the CSVs of the other estimators
-/// beside it, where they exist.
-pub fn read_csvs(path: &Path, estimators: &[ShadowEstimator]) -> Result<Vec<BenchRow>> {
+/// [`read_csv`] of `path` (the first kind's rows) and of the CSVs of the other kinds beside it,
+/// where they exist.
+pub fn read_csvs(path: &Path, kinds: &[RowKind]) -> Result<Vec<BenchRow>> {
+    let primary = kinds[0];
     let mut rows = Vec::new();
-    for (i, &e) in estimators.iter().enumerate() {
-        let p = if i == 0 {
-            path.to_path_buf()
-        } else {
-            estimator_csv(path, e)
-        };
-        if i > 0 && !p.exists() {
+    for &k in kinds {
+        let p = kind_csv(path, k, primary);
+        if k != primary && !p.exists() {
             continue;
         }
-        rows.extend(
-            read_csv(&p)?
-                .into_iter()
-                .map(|r| BenchRow { estimator: e, ..r }),
-        );
+        rows.extend(read_csv(&p)?.into_iter().map(|r| BenchRow {
+            estimator: k.estimator,
+            integration: k.integration,
+            ..r
+        }));
     }
     Ok(rows)
 }
@@ -245,6 +282,7 @@ pub fn configs(
     slices: &[SliceCount],
     spps: &[u32],
     estimators: &[ShadowEstimator],
+    integrations: &[Integration],
 ) -> Vec<BenchConfig> {
     let first = estimators
         .first()
@@ -271,14 +309,17 @@ pub fn configs(
                 for &variant in vs {
                     for &spp in ms {
                         for &estimator in es {
-                            out.push(BenchConfig {
-                                method,
-                                variant,
-                                shadows: sh,
-                                slices: n,
-                                spp,
-                                estimator,
-                            });
+                            for &integration in integrations {
+                                out.push(BenchConfig {
+                                    method,
+                                    variant,
+                                    shadows: sh,
+                                    slices: n,
+                                    spp,
+                                    estimator,
+                                    integration,
+                                });
+                            }
                         }
                     }
                 }
@@ -430,6 +471,7 @@ pub fn run(
         };
         rows.push(BenchRow {
             estimator: c.estimator,
+            integration: c.integration,
             method: c.label().to_string(),
             shadows: c.shadows,
             slices: st.slices,

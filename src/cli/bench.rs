@@ -5,10 +5,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mspp::bench::{self, chart, tables, BenchOptions};
+use mspp::bench::{self, chart, tables, BenchOptions, RowKind};
 use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::metrics::psnr;
-use mspp::{Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator, SliceCount};
+use mspp::{
+    Integration, Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator, SliceCount,
+};
 
 use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
 
@@ -33,6 +35,10 @@ pub struct BenchArgs {
     pub mspp_variant: String,
     #[arg(long, default_value = "on,off")]
     pub shadows: String,
+    /// Integrations (point, preintegrated): every configuration with each; rows of the further
+    /// ones go to CSV-INTEGRATION.csv beside --csv and get chart lines of their own.
+    #[arg(long, default_value = "point")]
+    pub integration: String,
     /// Shadow estimators (midpoint, plain): the first for every method; each further one adds a
     /// chart line per shadowed MSPP series and its rows go to CSV-ESTIMATOR.csv beside --csv.
     #[arg(long, default_value = "midpoint")]
@@ -95,7 +101,21 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         s.parse::<u32>().with_context(|| format!("bad --spp '{s}'"))
     })?;
     let estimators = list(&a.shadow_estimator, |s| Ok(s.parse::<ShadowEstimator>()?))?;
-    let primary = estimators[0];
+    let integrations = list(&a.integration, |s| Ok(s.parse::<Integration>()?))?;
+    let primary = RowKind {
+        estimator: estimators[0],
+        integration: integrations[0],
+    };
+    // Every kind of row a run makes (for reading its CSVs back).
+    let kinds: Vec<RowKind> = integrations
+        .iter()
+        .flat_map(|&integration| {
+            estimators.iter().map(move |&estimator| RowKind {
+                estimator,
+                integration,
+            })
+        })
+        .collect();
     if a.chart.is_some() && !a.accuracy {
         bail!("--chart plots PSNR: add --accuracy");
     }
@@ -110,7 +130,15 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);
-    let configs = bench::configs(&methods, &variants, &shadows, &slices, &spps, &estimators);
+    let configs = bench::configs(
+        &methods,
+        &variants,
+        &shadows,
+        &slices,
+        &spps,
+        &estimators,
+        &integrations,
+    );
     let gpu_timer = match a.timer.as_str() {
         "wall" => false,
         "gpu" => true,
@@ -148,7 +176,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         },
     };
     let rows = match &a.from_csv {
-        Some(p) => bench::read_csvs(p, &estimators)?,
+        Some(p) => bench::read_csvs(p, &kinds)?,
         None => {
             let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
                 bar.set_position(i as u64);
@@ -190,10 +218,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         eprintln!("wrote {} and its siblings", p.display());
     }
     if let Some(p) = &a.tables {
-        // The paper's tables have one estimator: the first.
+        // The paper's tables have one estimator and one integration: the first.
         let rows: Vec<_> = rows
             .iter()
-            .filter(|r| !r.shadows || r.estimator == primary)
+            .filter(|r| {
+                (!r.shadows || r.estimator == primary.estimator)
+                    && r.integration == primary.integration
+            })
             .cloned()
             .collect();
         let md = format!(

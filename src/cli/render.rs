@@ -47,6 +47,10 @@ pub struct RenderArgs {
     /// around them); the same picture, bricks draw fewer fragments.
     #[arg(long, default_value = "bricks")]
     pub empty_space: String,
+    /// How a slice stands for its slab: point (one sample, the paper's) or preintegrated (the
+    /// slab integrated over the TF between its two ends; two samples, no wood grain).
+    #[arg(long, default_value = "point")]
+    pub integration: String,
     /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
     /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
     #[arg(long, default_value = "on")]
@@ -76,6 +80,7 @@ impl RenderArgs {
             light_precision: self.light_precision.parse::<LightPrecision>()?,
             empty_space: self.empty_space.parse()?,
             terminate: on_off(&self.early_termination)?,
+            integration: self.integration.parse()?,
         })
     }
 }

@@ -22,6 +22,7 @@ pub struct Variant {
     pub shadows: bool,
     pub midpoint: bool,
     pub layout: Option<ShadowLayout>,
+    pub preintegrated: bool,
 }
 
 impl Variant {
@@ -34,9 +35,10 @@ impl Variant {
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 5] {
+    fn constants(&self) -> [(&'static str, f64); 6] {
         let l = self.layout;
         [
+            ("PREINTEGRATED", self.preintegrated as u32 as f64),
             ("SHADOWS", self.shadows as u32 as f64),
             ("MIDPOINT", self.midpoint as u32 as f64),
             ("MODE", self.mode() as f64),
@@ -242,6 +244,7 @@ impl Pipelines {
                     sampler_entry(1),
                     tex_entry(2, wgpu::TextureViewDimension::D1, false),
                     sampler_entry(3),
+                    tex_entry(4, wgpu::TextureViewDimension::D1, false),
                 ],
             });
             let light_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -111,9 +111,10 @@ pub struct TfTexture {
 }
 
 impl TfTexture {
-    pub fn new(ctx: &GpuContext) -> Self {
+    /// A table of `LUT_SIZE` RGBA f32 entries (the TF, or its pre-integration).
+    pub fn new(ctx: &GpuContext, label: &str) -> Self {
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("transfer function table"),
+            label: Some(label),
             size: wgpu::Extent3d {
                 width: LUT_SIZE as u32,
                 height: 1,
@@ -127,7 +128,7 @@ impl TfTexture {
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("transfer function view"),
+            label: Some(&format!("{label} view")),
             ..Default::default()
         });
         TfTexture {
@@ -137,8 +138,12 @@ impl TfTexture {
         }
     }
 
+    /// The TF's table.
     pub fn upload(&self, ctx: &GpuContext, tf: &TransferFunction) {
-        let table = tf.bake();
+        self.upload_table(ctx, &tf.bake());
+    }
+
+    pub fn upload_table(&self, ctx: &GpuContext, table: &[[f32; 4]]) {
         ctx.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.texture,
@@ -146,7 +151,7 @@ impl TfTexture {
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
-            bytemuck::cast_slice(&table),
+            bytemuck::cast_slice(table),
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(LUT_SIZE as u32 * 16),

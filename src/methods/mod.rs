@@ -192,6 +192,39 @@ impl std::str::FromStr for EmptySpace {
     }
 }
 
+/// How a slice's sample stands for the slab of volume around it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Integration {
+    /// One sample at the slice, the slab taken as uniform (the paper's).
+    Point,
+    /// The slab half a spacing either side of the slice, cut at the box, integrated exactly over
+    /// the TF assuming the value runs linearly between its two ends (Engel, Kraus and Ertl 2001;
+    /// 1D tables, Lum et al. 2004): two samples a fragment, no wood grain from thin features.
+    Preintegrated,
+}
+
+impl Integration {
+    pub fn name(self) -> &'static str {
+        match self {
+            Integration::Point => "point",
+            Integration::Preintegrated => "preintegrated",
+        }
+    }
+}
+
+impl std::str::FromStr for Integration {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "point" => Ok(Integration::Point),
+            "preintegrated" | "pre" => Ok(Integration::Preintegrated),
+            _ => Err(Error::Parse(format!(
+                "unknown integration '{s}' (point, preintegrated)"
+            ))),
+        }
+    }
+}
+
 /// What one frame is asked to draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -207,6 +240,7 @@ pub struct RenderSettings {
     pub empty_space: EmptySpace,
     /// Early ray termination: opaque pixels are not shaded again (front-to-back frames only).
     pub terminate: bool,
+    pub integration: Integration,
 }
 
 impl Default for RenderSettings {
@@ -221,6 +255,7 @@ impl Default for RenderSettings {
             light_precision: LightPrecision::Auto,
             empty_space: EmptySpace::Bricks,
             terminate: true,
+            integration: Integration::Point,
         }
     }
 }
