@@ -233,6 +233,47 @@ struct GpuTimer {
     read: wgpu::Buffer,
 }
 
+/// One pipeline-statistics query per draw (fragment shader invocations) and the buffers that
+/// bring them back; grown to the largest plan counted.
+struct FragmentCounter {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    capacity: u32,
+}
+
+impl FragmentCounter {
+    fn new(d: &wgpu::Device, capacity: u32) -> Self {
+        let bytes = capacity as u64 * 8;
+        let buffer = |label, usage| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        FragmentCounter {
+            queries: d.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("fragment counts"),
+                ty: wgpu::QueryType::PipelineStatistics(
+                    wgpu::PipelineStatisticsTypes::FRAGMENT_SHADER_INVOCATIONS,
+                ),
+                count: capacity,
+            }),
+            resolve: buffer(
+                "fragment count resolve",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            read: buffer(
+                "fragment count readback",
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+            capacity,
+        }
+    }
+}
+
 /// A frame decided and partly (or not yet) recorded: see [`View::begin`].
 pub struct PendingFrame {
     plan: FramePlan,
@@ -263,6 +304,9 @@ pub struct View {
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
     timer: Option<GpuTimer>,
+    /// Counts whole frames' fragments where set ([`View::set_fragment_counting`]).
+    counting: bool,
+    counter: Option<FragmentCounter>,
     /// The last frame's plan (where its final light sits, what it drew).
     plan: Option<FramePlan>,
     background: [f64; 3],
@@ -346,6 +390,8 @@ impl View {
             frame_buffer,
             frame_group,
             timer: None,
+            counting: false,
+            counter: None,
             plan: None,
             background: [0.0; 3],
             display_uniforms: buffer(
@@ -411,6 +457,20 @@ impl View {
         true
     }
 
+    /// Whether whole frames count the fragments they shade (`FrameStats::fragments`), one
+    /// pipeline-statistics query per draw. Returns false where the adapter has no such queries.
+    pub fn set_fragment_counting(&mut self, shared: &Shared, on: bool) -> bool {
+        self.counting = on
+            && shared
+                .ctx
+                .features
+                .contains(wgpu::Features::PIPELINE_STATISTICS_QUERY);
+        if !self.counting {
+            self.counter = None;
+        }
+        self.counting
+    }
+
     /// Draws one frame into the eye target; returns what it cost. Any wgpu error becomes `Err`.
     pub fn render(
         &mut self,
@@ -468,6 +528,18 @@ impl View {
                 .volume
                 .as_ref()
                 .expect("a pending frame has a volume");
+            let count = whole && self.counting;
+            if count {
+                let need = f.plan.draw_count().max(1);
+                if self.counter.as_ref().is_none_or(|c| c.capacity < need) {
+                    // wgpu caps a query set at 4096 queries.
+                    self.counter = Some(FragmentCounter::new(&ctx.device, need.min(4096)));
+                }
+            }
+            let counter = self
+                .counter
+                .as_ref()
+                .filter(|c| count && c.capacity >= f.plan.draw_count());
             let (mut enc, recorded) = Recorder {
                 ctx: &ctx,
                 pipelines: &mut shared.pipelines,
@@ -481,6 +553,7 @@ impl View {
                 variant: f.variant,
                 shadows: f.plan.shadow.and(self.shadows.as_ref()),
                 timestamps: self.timer.as_ref().filter(|_| whole).map(|t| &t.queries),
+                statistics: counter.map(|c| &c.queries),
                 footprint: f.plan.footprint,
                 mask: match (&self.mask, &self.display_group) {
                     (Some(m), Some(g)) if f.plan.terminate => Some((&m.1, g)),
@@ -496,6 +569,11 @@ impl View {
                 enc.resolve_query_set(&t.queries, 0..2, &t.resolve, 0);
                 enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
             }
+            if let Some(c) = counter.filter(|_| recorded.draws > 0) {
+                enc.resolve_query_set(&c.queries, 0..recorded.draws, &c.resolve, 0);
+                let bytes = recorded.draws as u64 * 8;
+                enc.copy_buffer_to_buffer(&c.resolve, 0, &c.read, 0, bytes);
+            }
             ctx.queue.submit([enc.finish()]);
             if !done {
                 return Ok(None);
@@ -509,8 +587,22 @@ impl View {
                 }
                 None => None,
             };
+            let fragments = match counter {
+                Some(c) => {
+                    let counts = read_buffer(&ctx, &c.read)?;
+                    let n = recorded.draws as usize * 8;
+                    Some(
+                        counts[..n]
+                            .chunks_exact(8)
+                            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+                            .sum(),
+                    )
+                }
+                None => None,
+            };
             self.background = f.background;
-            let stats = self.stats(shared, &f.plan, f.requested, f.order, f.recorded, gpu_ms);
+            let mut stats = self.stats(shared, &f.plan, f.requested, f.order, f.recorded, gpu_ms);
+            stats.fragments = fragments;
             self.plan = Some(f.plan.clone());
             Ok(Some(stats))
         })
@@ -790,6 +882,7 @@ impl View {
             fused: plan.shadow.is_some_and(|s| s.layout.shared()),
             front_to_back: order == BlendOrder::FrontToBack,
             gpu_ms,
+            fragments: None,
             light_size: plan.shadow.map(|s| s.size),
             buffers,
         }
@@ -1025,6 +1118,10 @@ impl Renderer {
 
     pub fn set_gpu_timing(&mut self, on: bool) -> bool {
         self.view.set_gpu_timing(&self.shared, on)
+    }
+
+    pub fn set_fragment_counting(&mut self, on: bool) -> bool {
+        self.view.set_fragment_counting(&self.shared, on)
     }
 
     pub fn max_spp(&self, precision: LightPrecision) -> Result<u32> {

@@ -68,7 +68,7 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
 fn csv_rows_round_trip_with_the_exact_header() {
     assert_eq!(
         CSV_HEADER,
-        "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db"
+        "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db,fragments"
     );
     let row = BenchRow {
         estimator: ShadowEstimator::Midpoint,
@@ -87,18 +87,23 @@ fn csv_rows_round_trip_with_the_exact_header() {
         draw_calls: 48,
         gpu_bytes: 123456,
         psnr_db: Some(33.25),
+        fragments: Some(7_000_001),
     };
     let line = row.to_csv();
     assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
     assert_eq!(BenchRow::from_csv(&line).unwrap(), row);
     let none = BenchRow {
         psnr_db: None,
+        fragments: None,
         ..row.clone()
     };
     assert!(
-        none.to_csv().ends_with(','),
-        "psnr_db is empty without --accuracy"
+        none.to_csv().ends_with(",,"),
+        "psnr_db is empty without --accuracy, fragments where nothing counts them"
     );
+    // A run from before fragment counting (14 fields) still reads.
+    let old = none.to_csv();
+    assert_eq!(BenchRow::from_csv(&old[..old.len() - 1]).unwrap(), none);
     assert_eq!(BenchRow::from_csv(&none.to_csv()).unwrap(), none);
     let dir = std::env::temp_dir().join(format!("mspp-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -288,6 +293,7 @@ fn tables_and_charts_come_out_of_rows() {
                 draw_calls: 1,
                 gpu_bytes: 1,
                 psnr_db: (method != "floor").then_some(20.0 + n as f64 / 16.0),
+                fragments: None,
             });
         }
     }

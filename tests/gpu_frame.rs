@@ -281,3 +281,81 @@ fn a_frame_drawn_in_pieces_is_the_frame_drawn_at_once() {
         "a stale frame must not draw"
     );
 }
+
+/// Counted fragments are the slices' projected area: a view-aligned frame without shadows,
+/// termination or bricks shades each slice polygon's pixels once, so the count is the sum of the
+/// polygons' areas on screen, less at most the pixels their edges cross (a pixel is shaded when
+/// its centre is inside), and more by the blocks a driver shades whole at edges: 2x2 quads on
+/// GPUs, 4x4 blocks on llvmpipe (at most 16 pixels for each block an edge crosses: one per 4
+/// pixels of its length, and a couple per corner).
+#[test]
+fn counted_fragments_are_the_slices_area_on_screen() {
+    let Some(ctx) = gpu() else { return };
+    let has = ctx
+        .features
+        .contains(wgpu::Features::PIPELINE_STATISTICS_QUERY);
+    if std::env::var_os("CI").is_some() {
+        assert!(
+            has,
+            "lavapipe has pipeline statistics; CI must count fragments"
+        );
+    }
+    let vol = blobs();
+    let tf = TransferFunction::default_for(vol.modality);
+    let (w, h) = (96u32, 72u32);
+    let mut r = renderer(&ctx, &vol, &tf, (w, h));
+    let sc = Scene {
+        shadows: false,
+        ..Scene::default()
+    };
+    let s = RenderSettings {
+        method: Method::ViewAligned,
+        slices: SliceCount::Fixed(24),
+        terminate: false,
+        empty_space: mspp::EmptySpace::Bounds,
+        ..Default::default()
+    };
+    assert_eq!(r.set_fragment_counting(true), has);
+    let st = r.render(&sc, &s).unwrap();
+    let Some(counted) = st.fragments else {
+        assert!(!has, "no count where the adapter counts");
+        return;
+    };
+    let m = sc.camera.clip_from_world(w as f64 / h as f64);
+    let (mut area, mut perimeter, mut pieces) = (0.0, 0.0, 0.0);
+    let stack = r.view().slice_stack();
+    for i in 0..stack.count as usize {
+        for p in stack.pieces(i) {
+            let px: Vec<glam::DVec2> = p
+                .iter()
+                .map(|&v| {
+                    let c = m * v.extend(1.0);
+                    let ndc = c.truncate() / c.w;
+                    glam::DVec2::new(
+                        (ndc.x + 1.0) * 0.5 * w as f64,
+                        (1.0 - ndc.y) * 0.5 * h as f64,
+                    )
+                })
+                .collect();
+            let n = px.len();
+            pieces += 1.0;
+            area += 0.5
+                * (0..n)
+                    .map(|k| px[k].perp_dot(px[(k + 1) % n]))
+                    .sum::<f64>()
+                    .abs();
+            perimeter += (0..n).map(|k| px[k].distance(px[(k + 1) % n])).sum::<f64>();
+        }
+    }
+    assert!(area > (w * h) as f64, "the slices cover the view: {area}");
+    let c = counted as f64;
+    assert!(
+        c >= area - perimeter && c <= area + 4.0 * perimeter + 32.0 * pieces,
+        "counted {counted} fragments, slices cover {area:.0} px (perimeter {perimeter:.0})"
+    );
+    // Counting off: no count, the same picture.
+    let counted_img = r.read_rgb8().unwrap();
+    r.set_fragment_counting(false);
+    assert!(r.render(&sc, &s).unwrap().fragments.is_none());
+    assert_eq!(max_diff(&counted_img, &r.read_rgb8().unwrap()), 0);
+}

@@ -17,7 +17,7 @@ use crate::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// The CSV header, exactly as issue 5 fixes it.
-pub const CSV_HEADER: &str = "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db";
+pub const CSV_HEADER: &str = "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db,fragments";
 
 /// One configuration to time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,12 +81,14 @@ pub struct BenchRow {
     pub draw_calls: u32,
     pub gpu_bytes: u64,
     pub psnr_db: Option<f64>,
+    /// Fragment shader invocations of one frame, where the adapter counts them.
+    pub fragments: Option<u64>,
 }
 
 impl BenchRow {
     pub fn to_csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{}",
             self.method,
             if self.shadows { "on" } else { "off" },
             self.slices,
@@ -106,14 +108,16 @@ impl BenchRow {
                 } else {
                     "inf".into()
                 })
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            self.fragments.map(|n| n.to_string()).unwrap_or_default()
         )
     }
 
     pub fn from_csv(line: &str) -> Result<Self> {
         let f: Vec<&str> = line.trim().split(',').collect();
         let bad = || Error::Parse(format!("bad bench CSV line: {line}"));
-        if f.len() != 14 {
+        // Runs before fragment counting wrote 14 fields.
+        if f.len() != 14 && f.len() != 15 {
             return Err(bad());
         }
         let n = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
@@ -134,6 +138,10 @@ impl BenchRow {
             draw_calls: n(11)? as u32,
             gpu_bytes: n(12)? as u64,
             psnr_db: if f[13].is_empty() { None } else { Some(n(13)?) },
+            fragments: match f.get(14) {
+                Some(v) if !v.is_empty() => Some(v.parse().map_err(|_| bad())?),
+                _ => None,
+            },
         })
     }
 
@@ -449,19 +457,22 @@ pub fn run(
         }
     }
     r.set_gpu_timing(false);
+    // One more frame per configuration, counted (the queries would weigh on the timed frames)
+    // and, with --accuracy, held against the ground truth.
+    r.set_fragment_counting(true);
     let mut truths: [Option<image::RgbImage>; 2] = [None, None];
     let mut rows = Vec::with_capacity(configs.len());
     for (i, c) in configs.iter().enumerate() {
         let t = &mut times[i];
         t.sort_by(f64::total_cmp);
         let st = stats[i].take().expect("at least one frame");
+        let sc = scene_for(c);
+        let fragments = r.render(&sc, &c.settings_over(&opts.base))?.fragments;
         let psnr_db = if opts.accuracy && c.method != Method::Floor {
-            let sc = scene_for(c);
             let k = c.shadows as usize;
             if truths[k].is_none() {
                 truths[k] = Some(cached_truth(vol, tf, &sc, w, h, &opts.cache_dir)?);
             }
-            r.render(&sc, &c.settings_over(&opts.base))?;
             Some(crate::metrics::psnr(
                 &r.read_rgb8()?,
                 truths[k].as_ref().unwrap(),
@@ -486,7 +497,9 @@ pub fn run(
             draw_calls: st.draw_calls,
             gpu_bytes: st.gpu_bytes(),
             psnr_db,
+            fragments,
         });
     }
+    r.set_fragment_counting(false);
     Ok(rows)
 }

@@ -45,7 +45,9 @@ pub struct GpuContext {
 /// Features used when present; none is required.
 const WANTED: wgpu::Features = wgpu::Features::FLOAT32_FILTERABLE
     .union(wgpu::Features::TIMESTAMP_QUERY)
-    .union(wgpu::Features::FLOAT32_BLENDABLE);
+    .union(wgpu::Features::FLOAT32_BLENDABLE)
+    // Fragment shader invocations, for the bench's time per fragment.
+    .union(wgpu::Features::PIPELINE_STATISTICS_QUERY);
 
 impl GpuContext {
     /// An instance with Vulkan and GL (`WGPU_BACKEND` and friends may narrow it).

@@ -26,6 +26,8 @@ pub struct Recorder<'a> {
     pub shadows: Option<&'a ShadowTargets>,
     /// Where the first pass writes its start time (index 0) and the last its end (index 1).
     pub timestamps: Option<&'a wgpu::QuerySet>,
+    /// Where each draw writes its fragment shader invocations (one query per draw, in order).
+    pub statistics: Option<&'a wgpu::QuerySet>,
     /// Pixels the volume can cover (the plan's), `[x0, y0, x1, y1)`.
     pub footprint: [u32; 4],
     /// The termination mask and the bind group that reads the eye buffer, where the plan
@@ -88,7 +90,7 @@ impl<'a> Recorder<'a> {
                             },
                         )
                     });
-                    rec.draws += self.pass(&mut enc, p, stamp);
+                    rec.draws += self.pass(&mut enc, p, stamp, rec.draws);
                     rec.passes += 1;
                 }
                 Step::Copy { from, to } => self.copy(&mut enc, *from, *to),
@@ -156,13 +158,21 @@ impl<'a> Recorder<'a> {
         enc: &mut wgpu::CommandEncoder,
         p: &Pass,
         stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        draws_before: u32,
     ) -> u32 {
-        let (ctx, eye) = (self.ctx, self.eye);
+        let (ctx, eye, statistics) = (self.ctx, self.eye, self.statistics);
         let eye_size = [eye.width, eye.height];
         let mut draws = 0;
         let mut draw = |pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>| {
             if !range.is_empty() {
-                pass.draw(range, 0..1);
+                match statistics {
+                    Some(qs) => {
+                        pass.begin_pipeline_statistics_query(qs, draws_before + draws);
+                        pass.draw(range, 0..1);
+                        pass.end_pipeline_statistics_query();
+                    }
+                    None => pass.draw(range, 0..1),
+                }
                 draws += 1;
             }
         };

@@ -280,6 +280,8 @@ pub struct FrameStats {
     pub front_to_back: bool,
     /// GPU time from the first pass's start to the last pass's end, when timing is on.
     pub gpu_ms: Option<f64>,
+    /// Fragment shader invocations of the whole frame, when counting is on.
+    pub fragments: Option<u64>,
     pub light_size: Option<[u32; 2]>,
     /// `(what, bytes)` of every texture and buffer the frame touched.
     pub buffers: Vec<(String, u64)>,
