@@ -148,53 +148,137 @@ impl Bricks {
     /// their faces exactly (see [`Bricks::face`]), so slices cut from them meet without cracks or
     /// overlaps.
     pub fn boxes(&self) -> Vec<(DVec3, DVec3)> {
-        self.boxes_around(0)
+        self.boxes_within(0.0)
     }
 
-    /// [`Bricks::bounds`] grown by `r` bricks on every side (within the volume): where a slab
-    /// reaching `r` bricks can meet what is visible.
-    pub fn bounds_around(&self, r: u32) -> Option<(DVec3, DVec3)> {
+    /// [`Bricks::bounds`] grown by `dist` (world units) on every side, within the volume: where
+    /// a slab reaching `dist` from its slice can meet what is visible.
+    pub fn bounds_within(&self, dist: f64) -> Option<(DVec3, DVec3)> {
         let (lo, hi) = self.bounds?;
-        let grow = DVec3::from_array(std::array::from_fn(|a| {
-            r as f64 * BRICK as f64 / self.dims[a] as f64 * self.extent[a]
-        }));
-        Some((
-            (lo - grow).max(-0.5 * self.extent),
-            (hi + grow).min(0.5 * self.extent),
-        ))
+        let h = 0.5 * self.extent;
+        Some(((lo - dist).max(-h), (hi + dist).min(h)))
     }
 
-    /// [`Bricks::boxes`] of the visible bricks and those within `r` bricks of them, cut to the
-    /// bounds grown as far: what a pre-integrated slab, which reaches half a slice spacing either
-    /// side of its slice, needs to meet everything visible.
-    pub fn boxes_around(&self, r: u32) -> Vec<(DVec3, DVec3)> {
-        let Some((blo, bhi)) = self.bounds_around(r) else {
+    /// World box of brick `b`.
+    fn world_box(&self, b: usize) -> (DVec3, DVec3) {
+        let (lo, hi) = self.voxel_box(b);
+        let w =
+            |i: [u32; 3]| DVec3::new(self.face(0, i[0]), self.face(1, i[1]), self.face(2, i[2]));
+        (w(lo), w(hi))
+    }
+
+    /// Disjoint boxes covering every point within `dist` (per axis) of a visible brick, cut to
+    /// [`Bricks::bounds_within`]: what a pre-integrated slab, which reaches about half a slice
+    /// spacing from its slice, needs to meet everything visible. Each visible brick is its box;
+    /// an invisible brick near one contributes only its layers within `dist` of its visible
+    /// neighbours (at 512 slices a whole-brick shell drew 1.75 times the fragments): each axis
+    /// of the brick is split at `dist` from its faces into three intervals, the 27 cells a
+    /// grown neighbour meets are kept, and runs of them are merged into boxes. Every box lies
+    /// inside its own brick, so none overlap; faces on brick boundaries come from
+    /// [`Bricks::face`], shared exactly, and those inside a brick from one expression.
+    pub fn boxes_within(&self, dist: f64) -> Vec<(DVec3, DVec3)> {
+        let Some((blo, bhi)) = self.bounds_within(dist) else {
             return Vec::new();
         };
         let [gx, gy, gz] = self.grid.map(|g| g as i64);
-        let near = |b: usize| {
-            let (x, y, z) = ((b as i64) % gx, (b as i64 / gx) % gy, b as i64 / (gx * gy));
-            let r = r as i64;
-            (z - r..=z + r).any(|k| {
-                (y - r..=y + r).any(|j| {
-                    (x - r..=x + r).any(|i| {
-                        (0..gx).contains(&i)
-                            && (0..gy).contains(&j)
-                            && (0..gz).contains(&k)
-                            && self.visible[(i + gx * (j + gy * k)) as usize]
-                    })
-                })
-            })
-        };
+        let side = DVec3::from_array(std::array::from_fn(|a| {
+            BRICK as f64 / self.dims[a] as f64 * self.extent[a]
+        }));
+        let reach = (dist / side.min_element()).ceil() as i64;
         let mut out = Vec::new();
-        for b in (0..self.visible.len()).filter(|&b| self.visible[b] || (r > 0 && near(b))) {
-            let (lo, hi) = self.voxel_box(b);
-            let w = |i: [u32; 3]| {
-                DVec3::new(self.face(0, i[0]), self.face(1, i[1]), self.face(2, i[2]))
-            };
-            let (lo, hi) = (w(lo).max(blo), w(hi).min(bhi));
+        let mut push = |lo: DVec3, hi: DVec3| {
+            let (lo, hi) = (lo.max(blo), hi.min(bhi));
             if lo.x < hi.x && lo.y < hi.y && lo.z < hi.z {
                 out.push((lo, hi));
+            }
+        };
+        for b in 0..self.visible.len() {
+            let (lo, hi) = self.world_box(b);
+            if self.visible[b] {
+                push(lo, hi);
+                continue;
+            }
+            if dist <= 0.0 {
+                continue;
+            }
+            // Each axis's intervals: near the low face, the middle, near the high face (one
+            // interval where the layers would meet).
+            let cuts: [Vec<f64>; 3] = std::array::from_fn(|a| {
+                if 2.0 * dist < hi[a] - lo[a] {
+                    vec![lo[a], lo[a] + dist, hi[a] - dist, hi[a]]
+                } else {
+                    vec![lo[a], hi[a]]
+                }
+            });
+            let n = cuts.clone().map(|c| c.len() - 1);
+            let mut need = [[[false; 3]; 3]; 3];
+            let (x, y, z) = ((b as i64) % gx, (b as i64 / gx) % gy, b as i64 / (gx * gy));
+            for k in (z - reach).max(0)..=(z + reach).min(gz - 1) {
+                for j in (y - reach).max(0)..=(y + reach).min(gy - 1) {
+                    for i in (x - reach).max(0)..=(x + reach).min(gx - 1) {
+                        let v = (i + gx * (j + gy * k)) as usize;
+                        if !self.visible[v] {
+                            continue;
+                        }
+                        let (vlo, vhi) = self.world_box(v);
+                        let (glo, ghi) = (vlo - dist, vhi + dist);
+                        for (cz, row) in need.iter_mut().enumerate().take(n[2]) {
+                            for (cy, cells) in row.iter_mut().enumerate().take(n[1]) {
+                                for (cx, cell) in cells.iter_mut().enumerate().take(n[0]) {
+                                    let c = [cx, cy, cz];
+                                    *cell |= (0..3).all(|a| {
+                                        glo[a] < cuts[a][c[a] + 1] && ghi[a] > cuts[a][c[a]]
+                                    });
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            // Runs along x, then rows of equal runs along y, then slabs of equal rows along z.
+            let runs = |cells: &[bool; 3]| {
+                let mut r = Vec::new();
+                let mut c = 0;
+                while c < n[0] {
+                    if cells[c] {
+                        let s = c;
+                        while c < n[0] && cells[c] {
+                            c += 1;
+                        }
+                        r.push((s, c));
+                    } else {
+                        c += 1;
+                    }
+                }
+                r
+            };
+            let mut boxes: Vec<([usize; 3], [usize; 3])> = Vec::new();
+            for (cz, row) in need.iter().enumerate().take(n[2]) {
+                for (cy, cells) in row.iter().enumerate().take(n[1]) {
+                    for (s, e) in runs(cells) {
+                        let grown = boxes
+                            .iter_mut()
+                            .find(|q| q.0[0] == s && q.1[0] == e && q.1[1] == cy && q.0[2] == cz);
+                        match grown {
+                            Some(q) => q.1[1] = cy + 1,
+                            None => boxes.push(([s, cy, cz], [e, cy + 1, cz + 1])),
+                        }
+                    }
+                }
+            }
+            let mut merged: Vec<([usize; 3], [usize; 3])> = Vec::new();
+            for q in boxes {
+                match merged
+                    .iter_mut()
+                    .find(|m| m.0[..2] == q.0[..2] && m.1[..2] == q.1[..2] && m.1[2] == q.0[2])
+                {
+                    Some(m) => m.1[2] = q.1[2],
+                    None => merged.push(q),
+                }
+            }
+            for (c0, c1) in merged {
+                let w = |c: [usize; 3]| DVec3::new(cuts[0][c[0]], cuts[1][c[1]], cuts[2][c[2]]);
+                push(w(c0), w(c1));
             }
         }
         out

@@ -40,9 +40,9 @@ struct VolumeResources {
     /// fit, and what slices are cut from with `EmptySpace::Bounds`).
     brick_boxes: BoxSet,
     bounds_box: BoxSet,
-    /// For pre-integrated slabs, which reach `r` bricks beyond their slice: (r, bricks within r
-    /// of a visible one, the bounds grown by r), made when first needed for this TF.
-    around: Vec<(u32, BoxSet, BoxSet)>,
+    /// For pre-integrated slabs, which reach `dist` beyond their slice: (dist, the boxes within
+    /// dist of a visible brick, the bounds grown by dist), made when first needed for this TF.
+    around: Vec<(f64, BoxSet, BoxSet)>,
 }
 
 impl VolumeResources {
@@ -54,14 +54,18 @@ impl VolumeResources {
         self.around.clear();
     }
 
-    /// The visible bricks and bounds grown by `r` bricks (kept for the next frame).
-    fn around(&mut self, r: u32) -> (&BoxSet, &BoxSet) {
-        let k = match self.around.iter().position(|a| a.0 == r) {
+    /// The visible bricks and bounds grown by `dist` (a few kept for the next frames: the
+    /// viewer's preview and still frames differ in slices, so in reach).
+    fn around(&mut self, dist: f64) -> (&BoxSet, &BoxSet) {
+        let k = match self.around.iter().position(|a| a.0 == dist) {
             Some(k) => k,
             None => {
-                let bricks = BoxSet::new(self.bricks.boxes_around(r));
-                let bounds = BoxSet::new(self.bricks.bounds_around(r).into_iter().collect());
-                self.around.push((r, bricks, bounds));
+                if self.around.len() >= 4 {
+                    self.around.remove(0);
+                }
+                let bricks = BoxSet::new(self.bricks.boxes_within(dist));
+                let bounds = BoxSet::new(self.bricks.bounds_within(dist).into_iter().collect());
+                self.around.push((dist, bricks, bounds));
                 self.around.len() - 1
             }
         };
@@ -644,25 +648,26 @@ impl View {
         // spacing over |s.dir| or |s.l|; half again for the perspective's spread): slices must
         // be cut from wherever such a slab can meet what is visible.
         let reach = match s.integration {
-            Integration::Point => 0,
+            Integration::Point => 0.0,
             Integration::Preintegrated => {
                 let d = plan::sweep_extent(e, sweep) / requested.max(1) as f64;
                 let (forward, _, _) = scene.camera.basis();
                 let cos = sweep.dot(forward).abs().min(sweep.dot(l).abs()).max(0.1);
-                let brick = (0..3)
-                    .map(|a| crate::occupancy::BRICK as f64 / dims[a] as f64 * e[a])
+                // Rounded up to a 64th of a voxel, so frames that differ little share the boxes.
+                let voxel = (0..3)
+                    .map(|a| e[a] / dims[a] as f64)
                     .fold(f64::MAX, f64::min);
-                ((0.75 * d / cos / brick).ceil() as u32).clamp(1, 8)
+                ((0.75 * d / cos / voxel * 64.0).ceil() / 64.0 * voxel).min(e.max_element())
             }
         };
-        let (cut_from, clip) = if reach == 0 {
+        let (cut_from, clip) = if reach == 0.0 {
             let cut = match s.empty_space {
                 EmptySpace::Bricks => &vol.brick_boxes,
                 EmptySpace::Bounds => &vol.bounds_box,
             };
             (cut, vol.bricks.bounds())
         } else {
-            let clip = vol.bricks.bounds_around(reach);
+            let clip = vol.bricks.bounds_within(reach);
             let (bricks, bounds) = vol.around(reach);
             let cut = match s.empty_space {
                 EmptySpace::Bricks => bricks,

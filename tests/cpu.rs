@@ -668,6 +668,78 @@ fn visible_bricks_hold_every_visible_point() {
     }
 }
 
+/// The boxes a pre-integrated slab is cut from: disjoint, inside the grown bounds, and holding
+/// every point within the reach (per axis) of a visible point, for reaches from a fraction of a
+/// voxel to past the precise search's two bricks.
+#[test]
+fn boxes_within_a_reach_cover_it_without_overlaps() {
+    use mspp::occupancy::Bricks;
+    for (vol, tf) in brick_cases() {
+        let mut b = Bricks::new(&vol);
+        b.set_tf(&vol, &tf);
+        let e = DVec3::from_array(vol.extent());
+        let voxel = (e / DVec3::from_array(vol.dims.map(|d| d as f64))).min_element();
+        let mut rng = 0x2545f4914f6cdd1du64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let plain: f64 = b
+            .boxes()
+            .iter()
+            .map(|(lo, hi)| (*hi - *lo).element_product())
+            .sum();
+        for dist in [0.3 * voxel, 3.0 * voxel, 12.0 * voxel, 30.0 * voxel] {
+            let boxes = b.boxes_within(dist);
+            let (glo, ghi) = b.bounds_within(dist).unwrap();
+            let volume: f64 = boxes
+                .iter()
+                .map(|(lo, hi)| (*hi - *lo).element_product())
+                .sum();
+            assert!(
+                volume >= plain,
+                "{}: the shell adds to the bricks",
+                vol.name
+            );
+            for (i, (lo, hi)) in boxes.iter().enumerate() {
+                assert!(lo.cmpge(glo).all() && hi.cmple(ghi).all());
+                for (l2, h2) in &boxes[i + 1..] {
+                    let overlap = (0..3).all(|a| lo[a].max(l2[a]) < hi[a].min(h2[a]));
+                    assert!(!overlap, "{}: boxes overlap at reach {dist}", vol.name);
+                }
+            }
+            let mut checked = 0;
+            while checked < 3000 {
+                let t = [next(), next(), next()];
+                if tf.eval(vol.sample(t)).alpha <= 0.0 {
+                    continue;
+                }
+                checked += 1;
+                // A point within the reach of a visible one (inside the volume).
+                let off = DVec3::new(next(), next(), next()) * 2.0 - 1.0;
+                let p = ((DVec3::from_array(t) - 0.5) * e + off * dist).clamp(-0.5 * e, 0.5 * e);
+                let inside = boxes
+                    .iter()
+                    .any(|(lo, hi)| (0..3).all(|a| p[a] >= lo[a] - 1e-12 && p[a] <= hi[a] + 1e-12));
+                assert!(
+                    inside,
+                    "{}: {p} within {dist} of a visible point in no box",
+                    vol.name
+                );
+            }
+        }
+        // A shell as thin as a sub-voxel reach adds little: not a whole brick's layer.
+        let thin: f64 = b
+            .boxes_within(0.3 * voxel)
+            .iter()
+            .map(|(lo, hi)| (*hi - *lo).element_product())
+            .sum();
+        assert!(thin < 1.3 * plain, "{}: {thin} against {plain}", vol.name);
+    }
+}
+
 /// Pieces cut from a grid of bricks cover each slice once: their areas add up to the slice's,
 /// and every edge inside the slice is the reverse of another piece's edge, to the last bit.
 #[test]

@@ -359,3 +359,55 @@ fn counted_fragments_are_the_slices_area_on_screen() {
     assert!(r.render(&sc, &s).unwrap().fragments.is_none());
     assert_eq!(max_diff(&counted_img, &r.read_rgb8().unwrap()), 0);
 }
+
+/// A pre-integrated slab reaches half a segment past its slice, so a slab cut from an invisible
+/// brick may end inside the visible one beside it: its pieces must include the invisible bricks'
+/// layers within that reach ([`mspp::occupancy::Bricks::boxes_within`]). A sharp-edged cube one
+/// voxel past a brick face under a step TF, with few slices (long slabs), gives the picture of
+/// slices cut from one box; without the layers its faces lose most of a voxel of opaque matter.
+#[test]
+fn preintegrated_pieces_reach_into_the_bricks_beside_them() {
+    let Some(ctx) = gpu() else { return };
+    let n = 40usize;
+    let mut v = vec![0.1f32; n * n * n];
+    for z in 9..31 {
+        for y in 9..31 {
+            for x in 9..31 {
+                v[x + n * (y + n * z)] = 0.9;
+            }
+        }
+    }
+    let vol = mspp::Volume::from_normalized("cube", [40, 40, 40], [1.0, 1.0, 1.0], v).unwrap();
+    let tf = TransferFunction::new(vec![
+        [0.0, 1.0, 0.8, 0.6, 0.0],
+        [0.5, 1.0, 0.8, 0.6, 0.0],
+        [0.52, 1.0, 0.8, 0.6, 0.6],
+        [1.0, 0.9, 0.9, 1.0, 0.6],
+    ])
+    .unwrap();
+    let mut r = renderer(&ctx, &vol, &tf, (160, 120));
+    for shadows in [true, false] {
+        let sc = Scene {
+            shadows,
+            ..Scene::default()
+        };
+        for s in every_kind() {
+            let mut s = RenderSettings {
+                integration: mspp::Integration::Preintegrated,
+                slices: SliceCount::Fixed(20),
+                empty_space: mspp::EmptySpace::Bounds,
+                ..s
+            };
+            r.render(&sc, &s).unwrap();
+            let whole = r.read_rgb8().unwrap();
+            assert_shows_something(&whole);
+            s.empty_space = mspp::EmptySpace::Bricks;
+            r.render(&sc, &s).unwrap();
+            let d = max_diff(&whole, &r.read_rgb8().unwrap());
+            assert!(
+                d <= 1,
+                "{s:?} shadows {shadows}: {d} levels between bricks and one box"
+            );
+        }
+    }
+}
