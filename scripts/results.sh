@@ -36,6 +36,11 @@ $mspp bench --size 256x256 --camera 30,20,2.3 --methods view-aligned --slices 16
 # peer (VTK), accuracy before and after at the same slice counts, auto against nyquist.
 bash scripts/floor.sh 0d87967 7
 bash scripts/peer.sh 5
+# Issue 11: point sampling against pre-integrated slabs, and the wood-grain grid for both.
+bash scripts/integration.sh
+$mspp bench --size 256x256 --camera 30,20,2.3 --methods view-aligned --slices 16 --shadows off \
+    --frames 1 --warmup 0 --integration point,preintegrated --csv /tmp/mspp-grid.csv \
+    --grid $out/grid-integration.png
 ct=../shared/data/cranium_ct_256x256x108_uint16.raw
 s=(--spacing 0.957,0.957,1.5 --tf ct-bone --camera 180,70,2.6 --light 220,40 --size 400x300)
 for b in now before; do

@@ -652,7 +652,10 @@ impl View {
             Integration::Preintegrated => {
                 let d = plan::sweep_extent(e, sweep) / requested.max(1) as f64;
                 let (forward, _, _) = scene.camera.basis();
-                let cos = sweep.dot(forward).abs().min(sweep.dot(l).abs()).max(0.1);
+                // Light slabs only where there are light passes.
+                let lit = scene.shadows && s.method != Method::ViewAligned;
+                let cos_l = if lit { sweep.dot(l).abs() } else { 1.0 };
+                let cos = sweep.dot(forward).abs().min(cos_l).max(0.1);
                 // Rounded up to a 64th of a voxel, so frames that differ little share the boxes.
                 let voxel = (0..3)
                     .map(|a| e[a] / dims[a] as f64)

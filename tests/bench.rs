@@ -318,3 +318,71 @@ fn tables_and_charts_come_out_of_rows() {
         mspp::bench::chart::pareto_front(&[(1.0, 10.0), (2.0, 5.0), (3.0, 20.0), (0.5, 1.0)]);
     assert_eq!(front, vec![(0.5, 1.0), (1.0, 10.0), (3.0, 20.0)]);
 }
+
+/// The integrations table reads fragments and fronts right: here a pre-integrated fragment costs
+/// twice a point one, and the pre-integrated front reaches each PSNR in half the point front's
+/// time (so it is 2x faster), except past the point front's best.
+#[test]
+fn integrations_table_compares_fronts_at_equal_psnr() {
+    let mut rows = Vec::new();
+    for (integration, ms_per_slice, db0) in [
+        (Integration::Point, 0.1, 20.0),
+        (Integration::Preintegrated, 0.2, 30.0),
+    ] {
+        for (k, n) in [32u32, 64, 128, 256].into_iter().enumerate() {
+            rows.push(BenchRow {
+                estimator: ShadowEstimator::Midpoint,
+                integration,
+                method: "half-angle".into(),
+                shadows: false,
+                slices: n,
+                spp: 1,
+                width: 64,
+                height: 64,
+                frames: 3,
+                median_ms: ms_per_slice * n as f64,
+                p10_ms: 0.0,
+                p90_ms: 0.0,
+                passes: 1,
+                draw_calls: 1,
+                gpu_bytes: 1,
+                // Point: 20, 30, 40, 50 dB; pre-integrated 10 dB more at the same slices.
+                psnr_db: Some(db0 + 10.0 * k as f64),
+                fragments: Some(1000 * n as u64),
+            });
+        }
+    }
+    // Pre-integrated at half the time per slice: it reaches each level at half point's time.
+    for r in rows
+        .iter_mut()
+        .filter(|r| r.integration == Integration::Preintegrated)
+    {
+        r.median_ms *= 0.5;
+        r.fragments = Some(r.fragments.unwrap() / 4);
+    }
+    let t = mspp::bench::tables::integrations(&rows);
+    // ns per fragment: point 0.1 ms / 1000 = 100 ns; pre 0.1 / 250 = 400 ns; 4x; a quarter the
+    // fragments.
+    assert!(
+        t.contains("| half-angle | off | 100.0 | 400.0 | 4.00 | 0.25 |"),
+        "{t}"
+    );
+    // Pre-integrated at 40 dB: 6.4 ms; point reaches 40 dB at 12.8 ms: 2x.
+    assert!(
+        t.contains("| pre-integrated | 40.0 | 6.4 | 12.8 | 2.00x |"),
+        "{t}"
+    );
+    assert!(
+        t.contains("| pre-integrated | 60.0 | 25.6 | beyond its best (50.0 dB) | - |"),
+        "{t}"
+    );
+    // Point at 40 dB (12.8 ms) against pre-integrated's 6.4 ms: 0.5x.
+    assert!(t.contains("| point | 40.0 | 12.8 | 6.4 | 0.50x |"), "{t}");
+    // One integration: nothing to compare.
+    let one: Vec<_> = rows
+        .iter()
+        .filter(|r| r.integration == Integration::Point)
+        .cloned()
+        .collect();
+    assert!(mspp::bench::tables::integrations(&one).is_empty());
+}

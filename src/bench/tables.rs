@@ -227,3 +227,118 @@ pub fn saturation(rows: &[BenchRow]) -> String {
     }
     s
 }
+
+/// Point sampling against pre-integrated slabs, from rows of both: what a fragment costs with
+/// each (the median over slice counts of time over counted fragments), and on each integration's
+/// Pareto front (over every method) the time the other needs for the same PSNR, interpolated
+/// along its front in log time. Empty where the rows hold one integration.
+pub fn integrations(rows: &[BenchRow]) -> String {
+    use crate::methods::Integration;
+    let (p, q) = (Integration::Point, Integration::Preintegrated);
+    if !rows.iter().any(|r| r.integration == p) || !rows.iter().any(|r| r.integration == q) {
+        return String::new();
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[v.len() / 2])
+    };
+    let mut s = String::from(
+        "| series | shadows | ns per fragment, point | pre-integrated | ratio | fragments, pre-integrated over point |\n|---|---|---|---|---|---|\n",
+    );
+    let mut keys: Vec<(String, bool)> = rows
+        .iter()
+        .filter(|r| r.integration == p && r.method != "floor")
+        .map(|r| (r.series(), r.shadows))
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    keys.retain(|k| seen.insert(k.clone()));
+    for (series, sh) in keys {
+        let of = |i: Integration| -> Vec<&BenchRow> {
+            rows.iter()
+                .filter(|r| {
+                    r.integration == i
+                        && r.shadows == sh
+                        && r.series().trim_end_matches(" [preintegrated]") == series
+                })
+                .collect()
+        };
+        let (a, b) = (of(p), of(q));
+        let ns = |v: &[&BenchRow]| {
+            median(
+                v.iter()
+                    .filter_map(|r| r.fragments.map(|f| r.median_ms * 1e6 / f.max(1) as f64))
+                    .collect(),
+            )
+        };
+        let more = median(
+            a.iter()
+                .filter_map(|r| {
+                    let o = b.iter().find(|o| o.slices == r.slices)?;
+                    Some(o.fragments? as f64 / r.fragments?.max(1) as f64)
+                })
+                .collect(),
+        );
+        let (na, nb) = (ns(&a), ns(&b));
+        let f = |v: Option<f64>, d: usize| v.map_or("-".into(), |v| format!("{v:.d$}"));
+        writeln!(
+            s,
+            "| {series} | {} | {} | {} | {} | {} |",
+            if sh { "on" } else { "off" },
+            f(na, 1),
+            f(nb, 1),
+            f(na.zip(nb).map(|(a, b)| b / a), 2),
+            f(more, 2)
+        )
+        .unwrap();
+    }
+    for sh in [false, true] {
+        let front = |i: Integration| {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.integration == i && r.shadows == sh)
+                .filter_map(|r| {
+                    r.psnr_db
+                        .filter(|v| v.is_finite())
+                        .map(|v| (r.median_ms, v))
+                })
+                .collect();
+            super::chart::pareto_front(&pts)
+        };
+        let (fp, fq) = (front(p), front(q));
+        if fp.is_empty() || fq.is_empty() {
+            continue;
+        }
+        // The time a front needs for `db`: between its two points around it, log-linear in time.
+        let time_for = |f: &[(f64, f64)], db: f64| -> Option<f64> {
+            if db <= f[0].1 {
+                return Some(f[0].0);
+            }
+            f.windows(2).find(|w| db <= w[1].1).map(|w| {
+                let t = (db - w[0].1) / (w[1].1 - w[0].1);
+                (w[0].0.ln() + t * (w[1].0.ln() - w[0].0.ln())).exp()
+            })
+        };
+        writeln!(
+            s,
+            "\nShadows {}: each front's points, and the time the other integration's front needs for the same PSNR (faster: how many times the front's own point is faster).\n\n| front | PSNR dB | ms | the other's ms | faster |\n|---|---|---|---|---|",
+            if sh { "on" } else { "off" }
+        )
+        .unwrap();
+        for (name, own, other) in [("point", &fp, &fq), ("pre-integrated", &fq, &fp)] {
+            for &(t, db) in own.iter() {
+                let o = time_for(other, db);
+                writeln!(
+                    s,
+                    "| {name} | {db:.1} | {t:.1} | {} | {} |",
+                    o.map_or(
+                        format!("beyond its best ({:.1} dB)", other.last().unwrap().1),
+                        |o| { format!("{o:.1}") }
+                    ),
+                    o.map_or("-".into(), |o| format!("{:.2}x", o / t))
+                )
+                .unwrap();
+            }
+        }
+    }
+    s
+}
