@@ -99,6 +99,28 @@ fn choosing_a_method_changes_the_picture() {
     assert_eq!(h.state().app.stats().unwrap().method, "view-aligned");
 }
 
+/// The integration box switches the frame to pre-integrated slabs: the settings, the picture.
+#[test]
+fn choosing_preintegration_changes_the_picture() {
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    let before = h.state().app.picture().unwrap();
+    h.get_by_label("integration").click();
+    h.run();
+    h.get_by_label("preintegrated").click();
+    h.run();
+    assert_eq!(
+        h.state().app.model().settings.integration,
+        mspp::Integration::Preintegrated
+    );
+    let after = h.state().app.picture().unwrap();
+    assert!(
+        max_diff(&before, &after) > 2,
+        "pre-integration changed nothing on screen"
+    );
+}
+
 #[test]
 fn dragging_the_slices_per_pass_slider_raises_it_and_redraws() {
     let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {

@@ -380,12 +380,7 @@ fn flip_sweep(
 
 /// Rows: view-aligned (no shadows), half-angle, MSPP prefix m=4, MSPP paper m=4; columns: 32, 64,
 /// 128, 256 slices; each shadowed tile with its final attenuation buffer as an inset.
-fn grid(
-    r: &mut Renderer,
-    scene: &Scene,
-    integrations: &[Integration],
-    path: &Path,
-) -> Result<()> {
+fn grid(r: &mut Renderer, scene: &Scene, integrations: &[Integration], path: &Path) -> Result<()> {
     let (w, h) = r.size();
     // The four methods' rows, again for each further integration (point sampling's wood grain
     // against pre-integrated slabs at the same slice counts).
