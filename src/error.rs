@@ -78,6 +78,9 @@ pub enum Error {
     Gpu(String),
     #[error("could not write image {path}: {msg}")]
     Image { path: PathBuf, msg: String },
+    /// A volume file whose header or data is malformed, truncated or hostile.
+    #[error("{path}: {msg}")]
+    BadFile { path: PathBuf, msg: String },
 }
 
 /// Library-wide result alias.

@@ -6,6 +6,7 @@ pub mod app;
 pub mod bench;
 pub mod error;
 pub mod gpu;
+pub mod guard;
 pub mod methods;
 pub mod metrics;
 pub mod occupancy;

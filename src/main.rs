@@ -23,6 +23,8 @@ enum Command {
     Bench(Box<cli::bench::BenchArgs>),
     /// Open the interactive viewer (the default with no subcommand).
     View(Box<cli::view::ViewArgs>),
+    /// What a volume file holds: format, dims, type, spacing, ranges, modality, orientation.
+    Info(Box<cli::info::InfoArgs>),
 }
 
 fn main() {
@@ -40,6 +42,7 @@ fn main() {
         Some(Command::Render(a)) => cli::render::run(&a),
         Some(Command::View(a)) => cli::view::run(&a),
         Some(Command::Bench(a)) => cli::bench::run(&a),
+        Some(Command::Info(a)) => cli::info::run(&a),
         None => {
             let a = cli::view::ViewArgs::parse_from_defaults();
             cli::view::run(&a)

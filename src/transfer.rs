@@ -5,7 +5,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::volume::Modality;
+use crate::volume::{Modality, Volume};
 
 /// Thickness (world units) of the slab whose opacity a control point's alpha is (scene model).
 pub const DREF: f64 = 1.0 / 256.0;
@@ -86,6 +86,34 @@ pub const PREINT_MIN_DV: f64 = 1.0 / (LUT_SIZE - 1) as f64;
 /// Named presets fitted to the shared data and the synthetic volumes.
 pub const PRESETS: &[&str] = &["synthetic", "ct-bone", "ct-skin", "mri", "gray", "opaque"];
 
+/// The HU range of the head CT the CT presets were drawn on (stored as HU + 1024, 0..4010): on
+/// data that says nothing of its units they spread over its 0..1 as over this range.
+pub const CT_REFERENCE_HU: (f64, f64) = (-1024.0, 2986.0);
+
+/// The CT presets, values in Hounsfield units.
+fn ct_preset_hu(name: &str) -> Option<Vec<[f64; 5]>> {
+    Some(match name {
+        // Bone from about 200 HU, brightening and denser to the densest cortical bone.
+        "ct-bone" => vec![
+            [-1024.0, 0.0, 0.0, 0.0, 0.0],
+            [219.1, 0.9, 0.8, 0.7, 0.0],
+            [459.7, 1.0, 0.93, 0.82, 0.12],
+            [1382.0, 1.0, 1.0, 0.95, 0.35],
+            [2986.0, 1.0, 1.0, 1.0, 0.5],
+        ],
+        // Soft tissue (HU -100..180) faint and reddish, bone opaque.
+        "ct-skin" => vec![
+            [-1024.0, 0.0, 0.0, 0.0, 0.0],
+            [-181.9, 0.8, 0.5, 0.4, 0.0],
+            [-41.55, 0.9, 0.6, 0.5, 0.015],
+            [179.0, 0.9, 0.6, 0.5, 0.015],
+            [419.6, 1.0, 0.95, 0.85, 0.2],
+            [2986.0, 1.0, 1.0, 1.0, 0.5],
+        ],
+        _ => return None,
+    })
+}
+
 impl TransferFunction {
     pub fn new(points: Vec<[f64; 5]>) -> Result<Self> {
         let tf = TransferFunction { points };
@@ -109,7 +137,12 @@ impl TransferFunction {
         Ok(())
     }
 
+    /// A preset on data that says nothing of its units: the CT presets as drawn on the head CT
+    /// ([`CT_REFERENCE_HU`] spread over 0..1); see [`TransferFunction::preset_for`].
     pub fn preset(name: &str) -> Result<Self> {
+        if let Some(p) = ct_preset_hu(name) {
+            return Self::from_physical(&p, CT_REFERENCE_HU);
+        }
         let p: Vec<[f64; 5]> = match name {
             // The floor at 0.5 (grey, a narrow band), blob cores up to 1.0 (orange, dense).
             "synthetic" => vec![
@@ -118,23 +151,6 @@ impl TransferFunction {
                 [0.5, 0.9, 0.9, 0.88, 0.3],
                 [0.6, 1.0, 0.6, 0.25, 0.0],
                 [1.0, 1.0, 0.5, 0.1, 0.25],
-            ],
-            // Head CT stored as HU + 1024 over the data range 0..4010: bone starts near v = 0.33.
-            "ct-bone" => vec![
-                [0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.31, 0.9, 0.8, 0.7, 0.0],
-                [0.37, 1.0, 0.93, 0.82, 0.12],
-                [0.6, 1.0, 1.0, 0.95, 0.35],
-                [1.0, 1.0, 1.0, 1.0, 0.5],
-            ],
-            // Soft tissue (HU -100..100, v 0.23..0.28) faint and reddish, bone opaque.
-            "ct-skin" => vec![
-                [0.0, 0.0, 0.0, 0.0, 0.0],
-                [0.21, 0.8, 0.5, 0.4, 0.0],
-                [0.245, 0.9, 0.6, 0.5, 0.015],
-                [0.3, 0.9, 0.6, 0.5, 0.015],
-                [0.36, 1.0, 0.95, 0.85, 0.2],
-                [1.0, 1.0, 1.0, 1.0, 0.5],
             ],
             // T1 MRI heads (u8): background below 0.1, tissue brighter with value.
             "mri" => vec![
@@ -156,7 +172,69 @@ impl TransferFunction {
         TransferFunction::new(p)
     }
 
-    /// The preset that suits a volume of this modality (MRI's where nothing says).
+    /// A preset for a volume: on Hounsfield units (a DICOM CT, or `--hu`) the CT presets place
+    /// their points in HU over the volume's own range, so a CT stored as -2048..3071 and one
+    /// stored as 0..4095 show the same bone; elsewhere as [`TransferFunction::preset`].
+    pub fn preset_for(name: &str, vol: &Volume) -> Result<Self> {
+        match ct_preset_hu(name) {
+            Some(p) if vol.meta.hounsfield => Self::from_physical(&p, vol.range),
+            _ => Self::preset(name),
+        }
+    }
+
+    /// The TF a volume starts with: `arg` (a preset, placed by [`TransferFunction::preset_for`],
+    /// or a JSON file), else its modality's preset.
+    pub fn for_volume(arg: Option<&str>, vol: &Volume) -> Result<Self> {
+        match arg {
+            Some(a) if PRESETS.contains(&a) => Self::preset_for(a, vol),
+            Some(a) => Self::from_arg(a),
+            None => Self::preset_for(Self::default_name(vol.modality), vol),
+        }
+    }
+
+    /// The preset name that suits a modality (MRI's where nothing says).
+    pub fn default_name(modality: Modality) -> &'static str {
+        match modality {
+            Modality::Ct => "ct-bone",
+            Modality::Synthetic => "synthetic",
+            Modality::Mri | Modality::Unknown => "mri",
+        }
+    }
+
+    /// Points whose values are physical (e.g. HU) placed on a volume mapping `lo..hi` to 0..1:
+    /// the part outside 0..1 is cut there (the TF is constant outside its points, so what lies
+    /// past the range is the TF at the cut).
+    pub fn from_physical(points: &[[f64; 5]], (lo, hi): (f64, f64)) -> Result<Self> {
+        let mapped: Vec<[f64; 5]> = points
+            .iter()
+            .map(|p| [(p[0] - lo) / (hi - lo), p[1], p[2], p[3], p[4]])
+            .collect();
+        let unclipped = TransferFunction { points: mapped };
+        let mut out: Vec<[f64; 5]> = Vec::new();
+        let at = |v: f64| {
+            let s = unclipped.eval(v);
+            [v, s.rgb[0], s.rgb[1], s.rgb[2], s.alpha]
+        };
+        if unclipped.points[0][0] < 0.0 {
+            out.push(at(0.0));
+        }
+        out.extend(
+            unclipped
+                .points
+                .iter()
+                .filter(|p| (0.0..=1.0).contains(&p[0])),
+        );
+        if unclipped.points.last().unwrap()[0] > 1.0 {
+            out.push(at(1.0));
+        }
+        if out.is_empty() {
+            out.push(at(0.0));
+        }
+        TransferFunction::new(out)
+    }
+
+    /// The preset that suits a volume of this modality (MRI's where nothing says), on data
+    /// that says nothing of its units.
     pub fn default_for(modality: Modality) -> Self {
         let preset = match modality {
             Modality::Ct => "ct-bone",

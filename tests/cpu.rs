@@ -8,7 +8,8 @@ use mspp::gpu::shaders;
 use mspp::scene::{half_angle_axis, orbit_dir};
 use mspp::slicer::{cut_box, SliceStack};
 use mspp::transfer::{TransferFunction, DREF};
-use mspp::volume::raw::{load_raw, parse_scivis_name, RawOptions};
+use mspp::volume::formats::LoadOptions as RawOptions;
+use mspp::volume::raw::{load_raw, parse_scivis_name};
 use mspp::volume::{synthetic, Volume, VoxelType};
 use mspp::{Error, Scene};
 

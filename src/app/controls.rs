@@ -21,6 +21,7 @@ impl App {
             &mut m.tf,
             &mut m.tf_preset,
             &self.histogram,
+            &self.volume,
             &mut self.status,
         );
         ui.separator();

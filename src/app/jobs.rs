@@ -11,7 +11,7 @@ use std::thread::JoinHandle;
 use crate::error::Result;
 use crate::scene::Scene;
 use crate::transfer::TransferFunction;
-use crate::volume::raw::{load_raw_with_progress, RawOptions};
+use crate::volume::formats::{self, LoadOptions};
 use crate::volume::Volume;
 
 /// Called from a worker when it has something for the UI (the window wakes its event loop).
@@ -26,15 +26,15 @@ pub struct Loader {
 }
 
 impl Loader {
-    pub fn start(path: &Path, opts: RawOptions, waker: Waker) -> Loader {
+    pub fn start(path: &Path, opts: LoadOptions, waker: Waker) -> Loader {
         let (tx, rx) = channel();
         let read = Arc::new(AtomicU64::new(0));
-        let total = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        let total = formats::total_bytes(path);
         let (p, counter) = (path.to_path_buf(), read.clone());
         std::thread::Builder::new()
             .name("mspp loader".into())
             .spawn(move || {
-                let _ = tx.send(load_raw_with_progress(&p, &opts, Some(&counter)));
+                let _ = tx.send(formats::open(&p, &opts, Some(&counter)));
                 waker();
             })
             .expect("spawn the loader thread");

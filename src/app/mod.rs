@@ -20,7 +20,8 @@ use crate::methods::{FrameStats, LightPrecision, Method, RenderSettings, SliceCo
 use crate::renderer::{PendingFrame, Renderer, View};
 use crate::scene::{Camera, Light, Scene};
 use crate::transfer::{TransferFunction, PRESETS};
-use crate::volume::raw::{parse_dims, parse_scivis_name, RawOptions};
+use crate::volume::formats::{self, LoadOptions};
+use crate::volume::raw::{parse_dims, parse_scivis_name};
 use crate::volume::Volume;
 use display::{Display, DISPLAY_FORMAT};
 use jobs::{JobCounts, Loader, TruthKey, TruthWorker, Waker};
@@ -105,11 +106,11 @@ impl Model {
         self.scene.light = Light::default();
     }
 
-    /// Sets the TF from a volume's modality or a preset name, naming the preset.
-    fn set_tf(&mut self, tf: TransferFunction) {
+    /// Sets the TF, naming the preset it is on this volume (or "custom").
+    fn set_tf(&mut self, tf: TransferFunction, vol: &Volume) {
         self.tf_preset = PRESETS
             .iter()
-            .find(|p| TransferFunction::preset(p).ok().as_ref() == Some(&tf))
+            .find(|p| TransferFunction::preset_for(p, vol).ok().as_ref() == Some(&tf))
             .unwrap_or(&"custom")
             .to_string();
         self.tf = tf;
@@ -128,7 +129,7 @@ pub struct RawForm {
 
 impl RawForm {
     /// The form's answers as load options.
-    pub fn options(&self) -> Result<RawOptions> {
+    pub fn options(&self) -> Result<LoadOptions> {
         let bad = || Error::Parse(format!("spacing '{}' must be SX,SY,SZ", self.spacing));
         let spacing: Vec<f64> = self
             .spacing
@@ -137,11 +138,11 @@ impl RawForm {
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad())?;
         let spacing: [f64; 3] = spacing.try_into().map_err(|_| bad())?;
-        Ok(RawOptions {
+        Ok(LoadOptions {
             dims: Some(parse_dims(&self.dims)?),
             dtype: Some(self.dtype.parse()?),
             spacing: Some(spacing),
-            ..RawOptions::default()
+            ..LoadOptions::default()
         })
     }
 }
@@ -265,7 +266,7 @@ impl App {
             show_wireframe: false,
             show_attenuation: false,
         };
-        model.set_tf(init.tf);
+        model.set_tf(init.tf, &volume);
         Ok(App {
             model,
             histogram: volume.histogram(128),
@@ -362,14 +363,16 @@ impl App {
         (sum(self.renderer.shared().bytes()), views)
     }
 
-    /// Opens `path`: straight away when its name carries dims and type, else after the dims
-    /// form is filled in. Loading runs on a worker thread; the old volume stays until the new
-    /// one is on the GPU.
+    /// Opens `path` (a file of any format [`formats::open`] reads, or a DICOM folder): straight
+    /// away unless it is a headerless `.raw` whose name does not carry dims and type, which waits
+    /// for the dims form. Loading runs on a worker thread; the old volume stays until the new one
+    /// is on the GPU.
     pub fn open(&mut self, path: &Path) {
         self.widgets.open_path = path.display().to_string();
-        if parse_scivis_name(path).is_some() {
+        let headerless = matches!(formats::detect(path), Ok(formats::Format::Raw));
+        if !headerless || parse_scivis_name(path).is_some() {
             self.widgets.raw_form = None;
-            self.start_load(path, RawOptions::default());
+            self.start_load(path, LoadOptions::default());
         } else {
             self.widgets.raw_form = Some(RawForm {
                 path: path.to_path_buf(),
@@ -381,7 +384,7 @@ impl App {
         }
     }
 
-    fn start_load(&mut self, path: &Path, opts: RawOptions) {
+    fn start_load(&mut self, path: &Path, opts: LoadOptions) {
         if self.loader.is_some() {
             self.status = "a volume is still loading".into();
             return;
@@ -505,7 +508,10 @@ impl App {
                 Ok(v) => {
                     self.status = format!("loaded {} {:?}", v.name, v.dims);
                     self.histogram = v.histogram(128);
-                    self.model.set_tf(TransferFunction::default_for(v.modality));
+                    self.model.set_tf(
+                        TransferFunction::for_volume(None, &v).expect("presets are valid"),
+                        &v,
+                    );
                     out.title = Some(format!("mspp — {}", v.name));
                     self.volume = v;
                     self.generation += 1;

@@ -35,6 +35,7 @@ impl TfEditor {
         tf: &mut TransferFunction,
         preset: &mut String,
         histogram: &[u64],
+        vol: &crate::volume::Volume,
         status: &mut String,
     ) -> bool {
         let mut changed = false;
@@ -47,7 +48,7 @@ impl TfEditor {
                 }
             });
         if chosen != *preset {
-            if let Ok(t) = TransferFunction::preset(&chosen) {
+            if let Ok(t) = TransferFunction::preset_for(&chosen, vol) {
                 *tf = t;
                 *preset = chosen;
                 self.selected = None;
@@ -192,7 +193,7 @@ impl TfEditor {
             }
         });
         // An edited TF is no longer its preset.
-        if changed && TransferFunction::preset(preset).ok().as_ref() != Some(tf) {
+        if changed && TransferFunction::preset_for(preset, vol).ok().as_ref() != Some(tf) {
             *preset = "custom".into();
         }
         changed

@@ -4,31 +4,43 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mspp::volume::raw::{embedded_default, load_raw, parse_dims, RawOptions};
+use mspp::volume::formats::{self, LoadOptions};
+use mspp::volume::raw::{embedded_default, parse_dims};
 use mspp::volume::synthetic;
 use mspp::{Camera, Light, Scene, TransferFunction, Volume};
 
 /// The volume to load and how.
 #[derive(Args, Clone, Debug)]
 pub struct VolumeArgs {
-    /// A .raw file, `synth:NAME` (blobs, sphere, marschner-lobb, thin, zero), or nothing for the
-    /// embedded MRI head.
+    /// A volume file (NRRD .nrrd/.nhdr, MetaImage .mhd/.mha, NIfTI .nii/.nii.gz/.hdr, a DICOM
+    /// file or folder, a TIFF stack, headerless .raw), `synth:NAME` (blobs, sphere,
+    /// marschner-lobb, thin, zero), or nothing for the embedded MRI head.
     pub volume: Option<String>,
-    /// Volume dims NXxNYxNZ (default: from a NAME_XxYxZ_TYPE.raw file name).
+    /// Dims NXxNYxNZ of a headerless .raw (default: from a NAME_XxYxZ_TYPE.raw file name).
     #[arg(long)]
     pub dims: Option<String>,
-    /// Voxel type: u8|u16|f32 (default: from the file name, else u8).
+    /// Voxel type of a headerless .raw: u8, i8, u16, i16, u32, i32, u64, i64, f32, f64 (default:
+    /// from the file name, else u8).
     #[arg(long)]
     pub dtype: Option<String>,
-    /// Voxel spacing SX,SY,SZ.
+    /// Voxel spacing SX,SY,SZ (default: the file's, else 1,1,1).
     #[arg(long)]
     pub spacing: Option<String>,
-    /// Raw values mapped to 0..1, LO,HI (default: u8 0..255, else the data's min..max); may be
-    /// negative, e.g. a CT window in HU: --range -1000,2000.
+    /// Values mapped to 0..1, LO,HI, in the file's physical units after its rescale (default:
+    /// uint8 0..255, else the data's min..max); may be negative, e.g. HU: --range -1000,2000.
     #[arg(long, allow_hyphen_values = true)]
     pub range: Option<String>,
+    /// A headerless .raw is big-endian.
     #[arg(long)]
     pub big_endian: bool,
+    /// The values are Hounsfield units (DICOM CTs say so themselves): the CT presets then
+    /// place their points in HU, whatever the stored range.
+    #[arg(long)]
+    pub hu: bool,
+    /// DICOM: the SeriesInstanceUID to load where a folder holds several (default: the
+    /// largest).
+    #[arg(long)]
+    pub series: Option<String>,
     /// Average NxNxN blocks (for volumes over the GPU's 3D-texture limit).
     #[arg(long, default_value_t = 1)]
     pub downsample: u32,
@@ -70,7 +82,17 @@ fn floats<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
 }
 
 impl VolumeArgs {
+    /// The volume, its file's notes on stderr (a 4-D file's first volume, another series ...).
     pub fn load(&self) -> Result<Volume> {
+        let v = self.load_quiet()?;
+        for n in &v.meta.notes {
+            eprintln!("note: {n}");
+        }
+        Ok(v)
+    }
+
+    /// The volume, saying nothing.
+    pub fn load_quiet(&self) -> Result<Volume> {
         if self.downsample == 0 {
             return Err(mspp::Error::BadDownsample(0).into());
         }
@@ -91,7 +113,7 @@ impl VolumeArgs {
                     .downsample(self.downsample)?
             }
             Some(path) => {
-                let opts = RawOptions {
+                let opts = LoadOptions {
                     dims: self.dims.as_deref().map(parse_dims).transpose()?,
                     dtype: self.dtype.as_deref().map(str::parse).transpose()?,
                     spacing: self
@@ -105,9 +127,11 @@ impl VolumeArgs {
                         .map(|s| floats::<2>(s, "--range").map(|r| (r[0], r[1])))
                         .transpose()?,
                     big_endian: self.big_endian,
-                    downsample: self.downsample,
+                    downsample: Some(self.downsample),
+                    hu: self.hu,
+                    series: self.series.clone(),
                 };
-                load_raw(&PathBuf::from(path), &opts)?
+                formats::open(&PathBuf::from(path), &opts, None)?
             }
         };
         Ok(vol)
@@ -145,10 +169,7 @@ impl SceneArgs {
     }
 
     pub fn tf(&self, vol: &Volume) -> Result<TransferFunction> {
-        Ok(match &self.tf {
-            Some(s) => TransferFunction::from_arg(s)?,
-            None => TransferFunction::default_for(vol.modality),
-        })
+        Ok(TransferFunction::for_volume(self.tf.as_deref(), vol)?)
     }
 }
 

@@ -1,5 +1,6 @@
 //! Volumes in memory: normalised voxel values, spacing and the world box they fill (scene model, "Volume" and "World").
 
+pub mod formats;
 pub mod raw;
 pub mod synthetic;
 
@@ -9,28 +10,92 @@ use crate::error::{Error, Result};
 /// instead of exhausting memory on a typo in `--dims`.
 pub const MAX_VOXELS: u64 = 1 << 30;
 
-/// Storage type of the voxels in a `.raw` file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Storage type of a file's voxels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum VoxelType {
     U8,
+    I8,
     U16,
+    I16,
+    U32,
+    I32,
+    U64,
+    I64,
     F32,
+    F64,
 }
 
 impl VoxelType {
+    pub const ALL: [VoxelType; 10] = [
+        VoxelType::U8,
+        VoxelType::I8,
+        VoxelType::U16,
+        VoxelType::I16,
+        VoxelType::U32,
+        VoxelType::I32,
+        VoxelType::U64,
+        VoxelType::I64,
+        VoxelType::F32,
+        VoxelType::F64,
+    ];
+
     pub fn bytes(self) -> usize {
         match self {
-            VoxelType::U8 => 1,
-            VoxelType::U16 => 2,
-            VoxelType::F32 => 4,
+            VoxelType::U8 | VoxelType::I8 => 1,
+            VoxelType::U16 | VoxelType::I16 => 2,
+            VoxelType::U32 | VoxelType::I32 | VoxelType::F32 => 4,
+            VoxelType::U64 | VoxelType::I64 | VoxelType::F64 => 8,
         }
     }
 
     pub fn name(self) -> &'static str {
         match self {
             VoxelType::U8 => "uint8",
+            VoxelType::I8 => "int8",
             VoxelType::U16 => "uint16",
+            VoxelType::I16 => "int16",
+            VoxelType::U32 => "uint32",
+            VoxelType::I32 => "int32",
+            VoxelType::U64 => "uint64",
+            VoxelType::I64 => "int64",
             VoxelType::F32 => "float32",
+            VoxelType::F64 => "float64",
+        }
+    }
+
+    /// Decodes packed voxels of this type (`bytes.len()` a multiple of [`VoxelType::bytes`]) into
+    /// `out`, as `slope * v + intercept` (f64 arithmetic, then f32: 16-bit data and HU stay exact).
+    pub fn decode_into(
+        self,
+        bytes: &[u8],
+        big_endian: bool,
+        (slope, intercept): (f64, f64),
+        out: &mut Vec<f32>,
+    ) {
+        macro_rules! each {
+            ($t:ty, $n:expr) => {
+                out.extend(bytes.chunks_exact($n).map(|c| {
+                    let a: [u8; $n] = c.try_into().expect("chunk of the type's size");
+                    let v = if big_endian {
+                        <$t>::from_be_bytes(a)
+                    } else {
+                        <$t>::from_le_bytes(a)
+                    };
+                    (v as f64 * slope + intercept) as f32
+                }))
+            };
+        }
+        match self {
+            VoxelType::U8 => each!(u8, 1),
+            VoxelType::I8 => each!(i8, 1),
+            VoxelType::U16 => each!(u16, 2),
+            VoxelType::I16 => each!(i16, 2),
+            VoxelType::U32 => each!(u32, 4),
+            VoxelType::I32 => each!(i32, 4),
+            VoxelType::U64 => each!(u64, 8),
+            VoxelType::I64 => each!(i64, 8),
+            VoxelType::F32 => each!(f32, 4),
+            VoxelType::F64 => each!(f64, 8),
         }
     }
 }
@@ -38,13 +103,50 @@ impl VoxelType {
 impl std::str::FromStr for VoxelType {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "u8" | "uint8" => Ok(VoxelType::U8),
-            "u16" | "uint16" => Ok(VoxelType::U16),
-            "f32" | "float32" | "float" => Ok(VoxelType::F32),
-            _ => Err(Error::UnknownType(s.to_string())),
-        }
+        let t = match s.to_ascii_lowercase().as_str() {
+            "u8" | "uint8" => VoxelType::U8,
+            "i8" | "int8" => VoxelType::I8,
+            "u16" | "uint16" => VoxelType::U16,
+            "i16" | "int16" => VoxelType::I16,
+            "u32" | "uint32" => VoxelType::U32,
+            "i32" | "int32" => VoxelType::I32,
+            "u64" | "uint64" => VoxelType::U64,
+            "i64" | "int64" => VoxelType::I64,
+            "f32" | "float32" | "float" => VoxelType::F32,
+            "f64" | "float64" | "double" => VoxelType::F64,
+            _ => return Err(Error::UnknownType(s.to_string())),
+        };
+        Ok(t)
     }
+}
+
+/// What a file said about its volume beyond the voxels: shown by `mspp info` and the viewer,
+/// never used to resample (voxels keep the file's index order, first axis fastest).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Meta {
+    /// `raw`, `NRRD`, `MetaImage`, `NIfTI-1`, `NIfTI-2`, `DICOM`, `TIFF`, or empty (built in).
+    pub format: String,
+    /// The stored type as the file names it, e.g. `int16` (before rescaling).
+    pub stored: String,
+    /// How the voxels were stored: `none`, `gzip`, `JPEG 2000`, ...
+    pub compression: String,
+    /// Least and greatest stored value, and after the file's rescale (physical units).
+    pub stored_range: Option<(f64, f64)>,
+    pub physical_range: Option<(f64, f64)>,
+    /// The file's rescale `physical = slope * stored + intercept`, where it has one.
+    pub rescale: Option<(f64, f64)>,
+    /// World directions of the index axes (unit vectors, rows) and the first voxel's position,
+    /// where the file gives them; with the space they are in (e.g. `LPS`, `RAS`).
+    pub directions: Option<[[f64; 3]; 3]>,
+    pub origin: Option<[f64; 3]>,
+    pub space: String,
+    /// Physical values are Hounsfield units (a DICOM CT, or `--hu`).
+    pub hounsfield: bool,
+    /// DICOM: the series shown, and how many others the folder holds.
+    pub series: Option<String>,
+    pub other_series: usize,
+    /// Facts a person should hear once (a 4-D file's first volume, a dropped axis ...).
+    pub notes: Vec<String>,
 }
 
 /// What a volume's values measure, as far as its source says: it picks the default TF.
@@ -74,6 +176,8 @@ pub struct Volume {
     pub range: (f64, f64),
     /// Normalised values, x fastest: `index = x + nx*(y + ny*z)`.
     pub values: Vec<f32>,
+    /// What its file said about it.
+    pub meta: Meta,
 }
 
 /// Checks dims for zero and overflow; returns the voxel count.
@@ -116,6 +220,7 @@ impl Volume {
             modality: Modality::Unknown,
             range: (0.0, 1.0),
             values,
+            meta: Meta::default(),
         };
         v.check_finite()?;
         Ok(v)
@@ -142,6 +247,7 @@ impl Volume {
             modality: Modality::Unknown,
             range: (0.0, 1.0),
             values: raw,
+            meta: Meta::default(),
         };
         v.check_finite()?;
         let (lo, hi) = match range {
@@ -284,6 +390,7 @@ impl Volume {
             modality: self.modality,
             range: self.range,
             values: out,
+            meta: self.meta.clone(),
         })
     }
 

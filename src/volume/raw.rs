@@ -2,32 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{check_dims, check_spacing, Modality, Volume, VoxelType};
+use super::formats::LoadOptions;
+use super::{check_dims, check_spacing, Meta, Modality, Volume, VoxelType};
 use crate::error::{Error, Result};
-
-/// How to read a headerless `.raw` file; explicit fields override what the file name says.
-#[derive(Clone, Debug)]
-pub struct RawOptions {
-    pub dims: Option<[u32; 3]>,
-    pub dtype: Option<VoxelType>,
-    pub spacing: Option<[f64; 3]>,
-    pub range: Option<(f64, f64)>,
-    pub big_endian: bool,
-    pub downsample: u32,
-}
-
-impl Default for RawOptions {
-    fn default() -> Self {
-        RawOptions {
-            dims: None,
-            dtype: None,
-            spacing: None,
-            range: None,
-            big_endian: false,
-            downsample: 1,
-        }
-    }
-}
 
 /// Parses `NXxNYxNZ` (also used by the CLI's `--dims`).
 pub fn parse_dims(s: &str) -> Result<[u32; 3]> {
@@ -70,14 +47,14 @@ fn display_name(path: &Path) -> String {
 }
 
 /// Loads a `.raw` file from disk.
-pub fn load_raw(path: &Path, opts: &RawOptions) -> Result<Volume> {
+pub fn load_raw(path: &Path, opts: &LoadOptions) -> Result<Volume> {
     load_raw_with_progress(path, opts, None)
 }
 
 /// [`load_raw`], counting the bytes read so far into `progress` (out of the file's size).
 pub fn load_raw_with_progress(
     path: &Path,
-    opts: &RawOptions,
+    opts: &LoadOptions,
     progress: Option<&std::sync::atomic::AtomicU64>,
 ) -> Result<Volume> {
     let named = parse_scivis_name(path);
@@ -106,13 +83,15 @@ pub fn load_raw_with_progress(
         });
     }
     let bytes = read_counting(path, actual, progress).map_err(io)?;
-    let opts = RawOptions {
+    let opts = LoadOptions {
         dims: Some(dims),
         dtype: Some(dtype),
         ..opts.clone()
     };
     let mut vol = from_bytes(display_name(path), path.to_path_buf(), &bytes, &opts)?;
-    vol.modality = modality_from_name(&vol.name);
+    if !opts.hu {
+        vol.modality = modality_from_name(&vol.name);
+    }
     Ok(vol)
 }
 
@@ -132,7 +111,7 @@ pub fn modality_from_name(name: &str) -> Modality {
 }
 
 /// Decodes raw bytes (already checked or embedded) into a normalised volume.
-pub fn from_bytes(name: String, path: PathBuf, bytes: &[u8], opts: &RawOptions) -> Result<Volume> {
+pub fn from_bytes(name: String, path: PathBuf, bytes: &[u8], opts: &LoadOptions) -> Result<Volume> {
     let dims = opts.dims.ok_or(Error::NoDims(path.clone()))?;
     let dtype = opts.dtype.unwrap_or(VoxelType::U8);
     let n = check_dims(dims)?;
@@ -150,46 +129,45 @@ pub fn from_bytes(name: String, path: PathBuf, bytes: &[u8], opts: &RawOptions) 
     }
     let spacing = opts.spacing.unwrap_or([1.0; 3]);
     check_spacing(spacing)?;
-    if opts.downsample == 0 {
-        return Err(Error::BadDownsample(0));
-    }
-    let be = opts.big_endian;
-    let raw: Vec<f32> = match dtype {
-        VoxelType::U8 => bytes.iter().map(|&b| b as f32).collect(),
-        VoxelType::U16 => bytes
-            .chunks_exact(2)
-            .map(|c| {
-                let a = [c[0], c[1]];
-                (if be {
-                    u16::from_be_bytes(a)
-                } else {
-                    u16::from_le_bytes(a)
-                }) as f32
-            })
-            .collect(),
-        VoxelType::F32 => bytes
-            .chunks_exact(4)
-            .map(|c| {
-                let a = [c[0], c[1], c[2], c[3]];
-                if be {
-                    f32::from_be_bytes(a)
-                } else {
-                    f32::from_le_bytes(a)
-                }
-            })
-            .collect(),
+    let mut raw = Vec::with_capacity(n as usize);
+    dtype.decode_into(bytes, opts.big_endian, (1.0, 0.0), &mut raw);
+    // Headerless data is what it is: only 8 bits keep their own 0..255 scale.
+    let source = if dtype == VoxelType::U8 {
+        VoxelType::U8
+    } else {
+        VoxelType::F32
     };
-    let vol = Volume::from_raw(name, dims, spacing, dtype, raw, opts.range)?;
-    vol.downsample(opts.downsample)
+    let (lo, hi) = raw
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let physical = (lo as f64, hi as f64);
+    let mut vol = Volume::from_raw(name, dims, spacing, source, raw, opts.range)?;
+    vol.meta = Meta {
+        format: "raw".into(),
+        stored: dtype.name().into(),
+        compression: "none".into(),
+        stored_range: Some(physical),
+        physical_range: Some(physical),
+        hounsfield: opts.hu,
+        ..Meta::default()
+    };
+    if opts.hu {
+        vol.modality = Modality::Ct;
+    }
+    match opts.downsample {
+        Some(0) => Err(Error::BadDownsample(0)),
+        Some(n) if n > 1 => vol.downsample(n),
+        _ => Ok(vol),
+    }
 }
 
 /// The embedded default volume (`assets/`), shown upright.
 pub fn embedded_default() -> Volume {
     const BYTES: &[u8] = include_bytes!("../../assets/volpack_mrbrain_128x128x84_uint8.raw");
-    let opts = RawOptions {
+    let opts = LoadOptions {
         dims: Some([128, 128, 84]),
         dtype: Some(VoxelType::U8),
-        ..RawOptions::default()
+        ..LoadOptions::default()
     };
     let mut v = from_bytes(
         "volpack_mrbrain".into(),
@@ -201,6 +179,7 @@ pub fn embedded_default() -> Volume {
     // Stored head-down (y = 0 is the top of the head): +Y is up in the world.
     v.flip(1);
     v.modality = Modality::Mri;
+    v.meta.format = "raw (embedded)".into();
     v
 }
 

@@ -1,0 +1,427 @@
+//! DICOM series: a folder, or any one file of a series (its folder is read). One series per
+//! volume: where a folder holds several, the largest, with a note (`--series UID` picks).
+//! Slices are ordered by their position along the slice normal (ImagePositionPatient against
+//! ImageOrientationPatient), not by file name or instance number; the spacing comes from
+//! PixelSpacing and the positions, with an error where slices are missing, repeated or unevenly
+//! spaced. Values are the modality's (RescaleSlope and RescaleIntercept per slice, signed or
+//! unsigned); a CT's are Hounsfield units. Multi-frame files are a series in themselves. Pixel
+//! data is decoded by dicom-pixeldata with its pure-Rust codecs (uncompressed, deflate, RLE, JPEG
+//! baseline, extended and lossless, JPEG 2000); other syntaxes (JPEG-LS) get one error naming
+//! them.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use dicom_dictionary_std::tags;
+use dicom_object::{DefaultDicomObject, OpenFileOptions};
+use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
+
+use super::{bad, finish_values, io, Decoded, LoadOptions, MAX_DATA_BYTES};
+use crate::error::Result;
+use crate::volume::{Meta, Modality, Volume, VoxelType, MAX_VOXELS};
+
+/// Files of a folder past this many are not looked at (a folder of a whole archive).
+const MAX_FILES: usize = 20_000;
+
+/// Transfer syntaxes by UID, for messages and `mspp info`.
+pub fn syntax_name(uid: &str) -> String {
+    let uid = uid.trim_end_matches('\0').trim();
+    match uid {
+        "1.2.840.10008.1.2" => "implicit VR little endian (uncompressed)".into(),
+        "1.2.840.10008.1.2.1" => "explicit VR little endian (uncompressed)".into(),
+        "1.2.840.10008.1.2.1.99" => "deflated explicit VR little endian".into(),
+        "1.2.840.10008.1.2.2" => "explicit VR big endian (uncompressed)".into(),
+        "1.2.840.10008.1.2.4.50" => "JPEG baseline".into(),
+        "1.2.840.10008.1.2.4.51" => "JPEG extended".into(),
+        "1.2.840.10008.1.2.4.57" => "JPEG lossless".into(),
+        "1.2.840.10008.1.2.4.70" => "JPEG lossless, first-order prediction".into(),
+        "1.2.840.10008.1.2.4.80" => "JPEG-LS lossless".into(),
+        "1.2.840.10008.1.2.4.81" => "JPEG-LS near-lossless".into(),
+        "1.2.840.10008.1.2.4.90" => "JPEG 2000 lossless".into(),
+        "1.2.840.10008.1.2.4.91" => "JPEG 2000".into(),
+        "1.2.840.10008.1.2.4.201" => "HTJ2K lossless".into(),
+        "1.2.840.10008.1.2.4.202" => "HTJ2K lossless RPCL".into(),
+        "1.2.840.10008.1.2.4.203" => "HTJ2K".into(),
+        "1.2.840.10008.1.2.5" => "RLE lossless".into(),
+        u => format!("transfer syntax {u}"),
+    }
+}
+
+/// What one file says of its place in a series.
+struct Slice {
+    path: PathBuf,
+    series: String,
+    rows: u32,
+    cols: u32,
+    frames: u32,
+    position: Option<[f64; 3]>,
+    orientation: Option<[f64; 6]>,
+    pixel_spacing: Option<[f64; 2]>,
+    between: Option<f64>,
+    thickness: Option<f64>,
+    modality: String,
+    syntax: String,
+    bits: u16,
+    signed: bool,
+    description: String,
+    instance: i64,
+    rescale: (f64, f64),
+}
+
+fn floats(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<Vec<f64>> {
+    obj.element_opt(tag).ok().flatten()?.to_multi_float64().ok()
+}
+
+fn text(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> String {
+    obj.element_opt(tag)
+        .ok()
+        .flatten()
+        .and_then(|e| {
+            e.to_str()
+                .ok()
+                .map(|s| s.trim().trim_end_matches('\0').to_string())
+        })
+        .unwrap_or_default()
+}
+
+fn int(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<i64> {
+    obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
+}
+
+/// Reads a file's header (up to its pixel data); None where it is not DICOM.
+fn header(path: &Path) -> Option<Slice> {
+    let obj = OpenFileOptions::new()
+        .read_until(tags::PIXEL_DATA)
+        .open_file(path)
+        .ok()?;
+    let rows = int(&obj, tags::ROWS)? as u32;
+    let cols = int(&obj, tags::COLUMNS)? as u32;
+    let three = |v: Vec<f64>| (v.len() >= 3).then(|| [v[0], v[1], v[2]]);
+    Some(Slice {
+        path: path.to_path_buf(),
+        series: text(&obj, tags::SERIES_INSTANCE_UID),
+        rows,
+        cols,
+        frames: int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as u32,
+        position: floats(&obj, tags::IMAGE_POSITION_PATIENT).and_then(three),
+        orientation: floats(&obj, tags::IMAGE_ORIENTATION_PATIENT)
+            .filter(|v| v.len() >= 6)
+            .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
+        pixel_spacing: floats(&obj, tags::PIXEL_SPACING)
+            .filter(|v| v.len() >= 2)
+            .map(|v| [v[0], v[1]]),
+        between: floats(&obj, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied()),
+        thickness: floats(&obj, tags::SLICE_THICKNESS).and_then(|v| v.first().copied()),
+        modality: text(&obj, tags::MODALITY),
+        syntax: obj
+            .meta()
+            .transfer_syntax()
+            .trim_end_matches('\0')
+            .to_string(),
+        bits: int(&obj, tags::BITS_ALLOCATED).unwrap_or(16) as u16,
+        signed: int(&obj, tags::PIXEL_REPRESENTATION).unwrap_or(0) == 1,
+        description: text(&obj, tags::SERIES_DESCRIPTION),
+        instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
+        rescale: (
+            floats(&obj, tags::RESCALE_SLOPE)
+                .and_then(|v| v.first().copied())
+                .filter(|v| v.is_finite() && *v != 0.0)
+                .unwrap_or(1.0),
+            floats(&obj, tags::RESCALE_INTERCEPT)
+                .and_then(|v| v.first().copied())
+                .filter(|v| v.is_finite())
+                .unwrap_or(0.0),
+        ),
+    })
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// A frame's modality values (the slice's own rescale applied by dicom-pixeldata).
+fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
+    let syntax = syntax_name(obj.meta().transfer_syntax());
+    let decoded = obj.decode_pixel_data_frame(frame).map_err(|e| {
+        bad(
+            path,
+            format!("cannot decode its pixel data ({syntax}): {e}"),
+        )
+    })?;
+    if decoded.samples_per_pixel() != 1 {
+        return Err(bad(
+            path,
+            format!(
+                "{} samples a pixel (colour): a volume needs one",
+                decoded.samples_per_pixel()
+            ),
+        ));
+    }
+    let opts = ConvertOptions::new().with_modality_lut(ModalityLutOption::Default);
+    decoded
+        .to_vec_frame_with_options::<f32>(0, &opts)
+        .map_err(|e| {
+            bad(
+                path,
+                format!("cannot convert its pixel data ({syntax}): {e}"),
+            )
+        })
+}
+
+pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    let (folder, chosen_file) = if path.is_dir() {
+        (path.to_path_buf(), None)
+    } else {
+        (
+            path.parent().unwrap_or(Path::new(".")).to_path_buf(),
+            Some(path.to_path_buf()),
+        )
+    };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
+        .map_err(io(&folder))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        .take(MAX_FILES)
+        .collect();
+    files.sort();
+    let mut slices: Vec<Slice> = files.iter().filter_map(|f| header(f)).collect();
+    if let Some(f) = &chosen_file {
+        if !slices.iter().any(|s| &s.path == f) {
+            return Err(bad(
+                f,
+                "not a DICOM file with an image (no rows and columns)",
+            ));
+        }
+    }
+    if slices.is_empty() {
+        return Err(bad(&folder, "no DICOM images in this folder"));
+    }
+    // Series: the one asked for, the chosen file's, or the largest.
+    let mut by_series: BTreeMap<String, usize> = BTreeMap::new();
+    for s in &slices {
+        *by_series.entry(s.series.clone()).or_default() += s.frames as usize;
+    }
+    let series = match (&opts.series, &chosen_file) {
+        (Some(uid), _) => {
+            if !by_series.contains_key(uid) {
+                return Err(bad(
+                    &folder,
+                    format!(
+                        "no series {uid} here (series: {})",
+                        by_series.keys().cloned().collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
+            uid.clone()
+        }
+        (None, Some(f)) => slices.iter().find(|s| &s.path == f).unwrap().series.clone(),
+        (None, None) => by_series
+            .iter()
+            .max_by_key(|(uid, n)| (**n, std::cmp::Reverse((*uid).clone())))
+            .map(|(uid, _)| uid.clone())
+            .unwrap(),
+    };
+    let others = by_series.len() - 1;
+    slices.retain(|s| s.series == series);
+    let first = &slices[0];
+    let (rows, cols) = (first.rows, first.cols);
+    if let Some(s) = slices.iter().find(|s| (s.rows, s.cols) != (rows, cols)) {
+        return Err(bad(
+            &s.path,
+            format!("a {}x{} slice in a series of {cols}x{rows}", s.cols, s.rows),
+        ));
+    }
+    let mut meta = Meta {
+        format: "DICOM".into(),
+        compression: syntax_name(&first.syntax),
+        series: Some(series.clone()),
+        other_series: others,
+        stored: format!("{}int{}", if first.signed { "" } else { "u" }, first.bits),
+        space: "LPS (patient)".into(),
+        ..Meta::default()
+    };
+    if others > 0 {
+        meta.notes.push(format!(
+            "the folder holds {} series; showing {series} ({} images{}); choose with --series UID",
+            others + 1,
+            slices.len(),
+            if first.description.is_empty() {
+                String::new()
+            } else {
+                format!(", \"{}\"", first.description)
+            }
+        ));
+    }
+    let hu = first.modality == "CT";
+    let modality = match first.modality.as_str() {
+        "CT" => Modality::Ct,
+        "MR" => Modality::Mri,
+        _ => Modality::Unknown,
+    };
+    let [dx, dy] = first.pixel_spacing.unwrap_or_else(|| {
+        meta.notes.push("no PixelSpacing: 1 mm used".into());
+        [1.0, 1.0]
+    });
+    // PixelSpacing is (row spacing, column spacing): y then x.
+    let (sx, sy) = (dy, dx);
+    let voxels = rows as u64 * cols as u64;
+    let mut values: Vec<f32> = Vec::new();
+    let mut add = |v: Vec<f32>, at: &Path| -> Result<()> {
+        if v.len() as u64 != voxels {
+            return Err(bad(
+                at,
+                format!("pixel data holds {} of {voxels} values", v.len()),
+            ));
+        }
+        if values.len() as u64 + voxels > MAX_VOXELS
+            || (values.len() as u64 + voxels) * 4 > MAX_DATA_BYTES
+        {
+            return Err(bad(at, format!("the series passes {MAX_VOXELS} voxels")));
+        }
+        values.extend(v);
+        Ok(())
+    };
+    let open = |p: &Path| {
+        dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
+    };
+    let count = |p: &Path| {
+        if let (Some(pr), Ok(m)) = (progress, std::fs::metadata(p)) {
+            pr.fetch_add(m.len(), Ordering::Relaxed);
+        }
+    };
+    let nz;
+    let sz;
+    if slices.len() == 1 && first.frames > 1 {
+        // A multi-frame file: frames in order, the spacing its header gives.
+        let s = &slices[0];
+        let obj = open(&s.path)?;
+        for f in 0..s.frames {
+            add(frame_values(&s.path, &obj, f)?, &s.path)?;
+        }
+        count(&s.path);
+        nz = s.frames;
+        sz = match (s.between, s.thickness) {
+            (Some(b), _) if b > 0.0 => b,
+            (_, Some(t)) if t > 0.0 => t,
+            _ => {
+                meta.notes
+                    .push("a multi-frame file without slice spacing: 1 mm used".into());
+                1.0
+            }
+        };
+        meta.origin = s.position;
+    } else {
+        if let Some(s) = slices.iter().find(|s| s.frames > 1) {
+            return Err(bad(
+                &s.path,
+                "a multi-frame file inside a series of several files",
+            ));
+        }
+        // Order along the slice normal.
+        let o = first.orientation.unwrap_or([1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let (r, c) = ([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
+        let n = cross(r, c);
+        let pos: Vec<Option<f64>> = slices
+            .iter()
+            .map(|s| s.position.map(|p| dot(p, n)))
+            .collect();
+        if slices.len() > 1 && pos.iter().any(Option::is_none) {
+            return Err(bad(
+                &folder,
+                "a slice without ImagePositionPatient: cannot order the series",
+            ));
+        }
+        let mut order: Vec<usize> = (0..slices.len()).collect();
+        order.sort_by(|&a, &b| {
+            pos[a]
+                .unwrap_or(0.0)
+                .total_cmp(&pos[b].unwrap_or(0.0))
+                .then(slices[a].instance.cmp(&slices[b].instance))
+        });
+        let at: Vec<f64> = order.iter().map(|&i| pos[i].unwrap_or(0.0)).collect();
+        let gaps: Vec<f64> = at.windows(2).map(|w| w[1] - w[0]).collect();
+        sz = if gaps.is_empty() {
+            first
+                .between
+                .or(first.thickness)
+                .filter(|v| *v > 0.0)
+                .unwrap_or(1.0)
+        } else {
+            let mut g = gaps.clone();
+            g.sort_by(f64::total_cmp);
+            let median = g[g.len() / 2];
+            if median <= 1e-6 {
+                return Err(bad(&folder, "the series' slices share one position"));
+            }
+            for (k, gap) in gaps.iter().enumerate() {
+                if *gap <= 1e-3 * median {
+                    return Err(bad(
+                        &slices[order[k + 1]].path,
+                        format!("two slices at position {:.3} mm", at[k]),
+                    ));
+                }
+                if (gap - median).abs() > 0.01 * median + 1e-4 {
+                    let times = (gap / median).round();
+                    let what = if times >= 2.0 && (gap / median - times).abs() < 0.05 {
+                        format!(
+                            "about {} slices missing between positions {:.3} and {:.3} mm",
+                            times as i64 - 1,
+                            at[k],
+                            at[k + 1]
+                        )
+                    } else {
+                        format!(
+                            "unevenly spaced slices: {gap:.3} mm between {:.3} and {:.3}, {median:.3} elsewhere",
+                            at[k],
+                            at[k + 1]
+                        )
+                    };
+                    return Err(bad(&folder, what));
+                }
+            }
+            median
+        };
+        for &i in &order {
+            let s = &slices[i];
+            let obj = open(&s.path)?;
+            add(frame_values(&s.path, &obj, 0)?, &s.path)?;
+            count(&s.path);
+        }
+        nz = slices.len() as u32;
+        meta.origin = slices[order[0]].position;
+        if first.orientation.is_some() {
+            meta.directions = Some([r, c, n]);
+        }
+    }
+    let name = if first.description.is_empty() {
+        folder
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_else(|| "dicom".into())
+    } else {
+        first.description.clone()
+    };
+    meta.hounsfield = hu;
+    let d = Decoded {
+        name,
+        dims: [cols, rows, nz],
+        spacing: [sx, sy, sz],
+        dtype: VoxelType::F32,
+        big_endian: false,
+        // The values are rescaled already (per slice); this is for `mspp info`.
+        rescale: first.rescale,
+        modality,
+        meta,
+    };
+    finish_values(d, values, opts)
+}

@@ -1,0 +1,196 @@
+//! TIFF stacks (`.tif`, `.tiff`): one page a slice, 8 to 64-bit integer and float greyscale
+//! pages (uncompressed, deflate, LZW, PackBits; the `tiff` crate decodes), the first sample of a
+//! multi-sample page with a note. Spacing from ImageJ's description (`spacing=`, `unit=`) and
+//! the pages' X/YResolution where present.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use ::tiff::decoder::{Decoder, DecodingResult, Limits};
+use ::tiff::tags::Tag;
+use ::tiff::ColorType;
+
+use super::{bad, finish_values, io, spacing_or_one, stem, Decoded, LoadOptions, MAX_DATA_BYTES};
+use crate::error::Result;
+use crate::volume::raw::modality_from_name;
+use crate::volume::{Meta, Volume, VoxelType, MAX_VOXELS};
+
+/// A page's samples per pixel, from its colour type.
+fn samples(c: ColorType) -> (u16, u8) {
+    match c {
+        ColorType::Gray(b) | ColorType::Palette(b) => (1, b),
+        ColorType::GrayA(b) => (2, b),
+        ColorType::RGB(b) | ColorType::YCbCr(b) | ColorType::Lab(b) => (3, b),
+        ColorType::RGBA(b) | ColorType::CMYK(b) => (4, b),
+        ColorType::CMYKA(b) => (5, b),
+        ColorType::Multiband {
+            bit_depth,
+            num_samples,
+        } => (num_samples, bit_depth),
+        _ => (1, 8),
+    }
+}
+
+/// Every `step`th value of a page (its first sample per pixel), as f32, with the stored type.
+fn page_values(r: DecodingResult, step: usize) -> (Vec<f32>, VoxelType) {
+    macro_rules! take {
+        ($v:expr, $t:expr) => {
+            ($v.iter().step_by(step).map(|&x| x as f32).collect(), $t)
+        };
+    }
+    match r {
+        DecodingResult::U8(v) => take!(v, VoxelType::U8),
+        DecodingResult::I8(v) => take!(v, VoxelType::I8),
+        DecodingResult::U16(v) => take!(v, VoxelType::U16),
+        DecodingResult::I16(v) => take!(v, VoxelType::I16),
+        DecodingResult::U32(v) => take!(v, VoxelType::U32),
+        DecodingResult::I32(v) => take!(v, VoxelType::I32),
+        DecodingResult::U64(v) => take!(v, VoxelType::U64),
+        DecodingResult::I64(v) => take!(v, VoxelType::I64),
+        DecodingResult::F32(v) => take!(v, VoxelType::F32),
+        DecodingResult::F64(v) => take!(v, VoxelType::F64),
+        DecodingResult::F16(v) => (
+            v.iter().step_by(step).map(|x| x.to_f32()).collect(),
+            VoxelType::F32,
+        ),
+    }
+}
+
+/// `key=value` lines of an ImageJ description.
+fn imagej(desc: &str, key: &str) -> Option<String> {
+    desc.lines().find_map(|l| {
+        l.split_once('=')
+            .filter(|(k, _)| k.trim() == key)
+            .map(|(_, v)| v.trim().to_string())
+    })
+}
+
+pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    let file = std::fs::File::open(path).map_err(io(path))?;
+    let size = file.metadata().map_err(io(path))?.len();
+    let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
+    let mut limits = Limits::default();
+    // One page at a time: at most what a volume may hold.
+    limits.decoding_buffer_size = MAX_DATA_BYTES as usize;
+    limits.intermediate_buffer_size = 256 << 20;
+    let mut dec = Decoder::new(std::io::BufReader::new(file))
+        .map_err(tiff_err)?
+        .with_limits(limits);
+    let (w, h) = dec.dimensions().map_err(tiff_err)?;
+    let (spp, bits) = samples(dec.colortype().map_err(tiff_err)?);
+    let mut meta = Meta {
+        format: "TIFF".into(),
+        ..Meta::default()
+    };
+    if spp > 1 {
+        meta.notes
+            .push(format!("{spp} samples a pixel: the first is shown"));
+    }
+    let compression = dec
+        .find_tag_unsigned::<u16>(Tag::Compression)
+        .ok()
+        .flatten()
+        .unwrap_or(1);
+    meta.compression = match compression {
+        1 => "none".into(),
+        5 => "LZW".into(),
+        8 | 0x80B2 => "deflate".into(),
+        0x8005 => "PackBits".into(),
+        c => format!("TIFF compression {c}"),
+    };
+    let desc = dec
+        .get_tag_ascii_string(Tag::ImageDescription)
+        .unwrap_or_default();
+    let res = |dec: &mut Decoder<_>, t: Tag| -> Option<f64> {
+        match dec.find_tag(t).ok().flatten()? {
+            ::tiff::decoder::ifd::Value::Rational(n, d) if n > 0 && d > 0 => {
+                Some(d as f64 / n as f64)
+            }
+            _ => None,
+        }
+    };
+    let (sx, sy) = (
+        res(&mut dec, Tag::XResolution),
+        res(&mut dec, Tag::YResolution),
+    );
+    let is_imagej = desc.starts_with("ImageJ=");
+    let mut values: Vec<f32> = Vec::new();
+    let mut stored = None;
+    let mut pages = 0u32;
+    let page_voxels = w as u64 * h as u64;
+    loop {
+        let (pw, ph) = dec.dimensions().map_err(tiff_err)?;
+        if (pw, ph) != (w, h) {
+            return Err(bad(
+                path,
+                format!("TIFF page {pages} is {pw}x{ph}, the first {w}x{h}"),
+            ));
+        }
+        if (pages as u64 + 1) * page_voxels > MAX_VOXELS {
+            return Err(bad(
+                path,
+                format!("the TIFF stack passes {MAX_VOXELS} voxels"),
+            ));
+        }
+        let (v, t) = page_values(dec.read_image().map_err(tiff_err)?, spp as usize);
+        if v.len() as u64 != page_voxels {
+            return Err(bad(
+                path,
+                format!(
+                    "TIFF page {pages} holds {} of {page_voxels} pixels",
+                    v.len()
+                ),
+            ));
+        }
+        if stored.is_some_and(|s| s != t) {
+            return Err(bad(
+                path,
+                format!("TIFF page {pages} has another sample type"),
+            ));
+        }
+        stored = Some(t);
+        values.extend(v);
+        pages += 1;
+        if let Some(p) = progress {
+            // Pages decode whole: progress in the file's share of them (an estimate).
+            p.store(
+                size.min(size / 1.max(pages as u64 + 1) * pages as u64),
+                Ordering::Relaxed,
+            );
+        }
+        if !dec.more_images() {
+            break;
+        }
+        dec.next_image().map_err(tiff_err)?;
+    }
+    let _ = bits;
+    let stored = stored.unwrap_or(VoxelType::U8);
+    meta.stored = stored.name().into();
+    let z = if is_imagej {
+        imagej(&desc, "spacing").and_then(|s| s.parse::<f64>().ok())
+    } else {
+        None
+    };
+    let xy = [sx, sy];
+    let spacing = if is_imagej || z.is_some() {
+        [xy[0].unwrap_or(1.0), xy[1].unwrap_or(1.0), z.unwrap_or(1.0)]
+    } else {
+        [1.0; 3]
+    };
+    if let Some(u) = imagej(&desc, "unit") {
+        meta.space = format!("units: {u}");
+    }
+    let spacing = spacing_or_one(spacing, &mut meta);
+    let name = stem(path);
+    let d = Decoded {
+        modality: modality_from_name(&name),
+        name,
+        dims: [w, h, pages],
+        spacing,
+        dtype: stored,
+        big_endian: false,
+        rescale: (1.0, 0.0),
+        meta,
+    };
+    finish_values(d, values, opts)
+}
