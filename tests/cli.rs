@@ -232,3 +232,101 @@ fn bad_input_gets_one_error_line_and_nonzero_exit() {
         assert!(ok, "{stderr}");
     }
 }
+
+/// `mspp info`: one `key: value` line per header fact (issue 12), nothing on stderr, and a
+/// negative `--range` taken as a range, not a flag.
+#[test]
+fn info_prints_the_header_facts() {
+    let fx = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/formats");
+    let cases: &[(&str, &[&str], &[&str])] = &[
+        (
+            "dcm_ct_oblique",
+            &[],
+            &[
+                "format: DICOM",
+                "dims: 11x9x7",
+                "type: uint16",
+                "spacing: 0.6, 0.7, 2",
+                "rescale: slope 1, intercept -1024",
+                "physical range: -1024..1199",
+                "modality: CT",
+                "units: Hounsfield",
+                "orientation: (0.866025, 0.5, 0) (-0.5, 0.866025, 0) (0, 0, 1)",
+                "origin: -20, 15, -8",
+                "compression: explicit VR little endian (uncompressed)",
+            ],
+        ),
+        (
+            "dcm_ct_j2k",
+            &["--range", "-1000,2000"],
+            &[
+                "compression: JPEG 2000 lossless",
+                "mapped to 0..1: -1000..2000",
+                "type: int16",
+            ],
+        ),
+        (
+            "nii_pair_be.hdr",
+            &[],
+            &[
+                "format: NIfTI-1",
+                "type: uint8",
+                "spacing: 1, 1, 1.2",
+                "space: RAS (sform)",
+            ],
+        ),
+        (
+            "nii_i16_slope.nii.gz",
+            &[],
+            &["rescale: slope 0.5, intercept -100", "compression: gzip"],
+        ),
+        (
+            "nrrd_i16_big_gzip.nrrd",
+            &["--spacing", "1,2,3"],
+            &[
+                "format: NRRD",
+                "type: int16",
+                "spacing: 1, 2, 3",
+                "origin: 10, -5, 3",
+            ],
+        ),
+        (
+            "mha_i16_zlib.mha",
+            &["--hu"],
+            &[
+                "format: MetaImage",
+                "compression: zlib",
+                "units: Hounsfield",
+                "modality: CT",
+            ],
+        ),
+        (
+            "tif_u16_lzw.tif",
+            &[],
+            &["format: TIFF", "compression: LZW"],
+        ),
+        (
+            "nii_4d.nii.gz",
+            &[],
+            &["note: a 4-D file of 2 volumes: the first is shown"],
+        ),
+    ];
+    for (file, extra, want) in cases {
+        let path = fx.join(file);
+        let mut args = vec!["info", path.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (ok, stdout, stderr) = mspp(&args);
+        assert!(ok, "{file}: {stderr}");
+        assert!(stderr.is_empty(), "{file}: stderr {stderr:?}");
+        for w in *want {
+            assert!(
+                stdout.lines().any(|l| l == *w),
+                "{file}: no line {w:?} in\n{stdout}"
+            );
+        }
+    }
+    let jpegls = fx.join("dcm_ct_jpegls");
+    let (ok, _, stderr) = mspp(&["info", jpegls.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(error_line(&stderr).contains("JPEG-LS lossless, has no decoder here"));
+}

@@ -13,11 +13,18 @@ pub struct InfoArgs {
     pub volume: VolumeArgs,
 }
 
+/// Six decimals at most (positions and spacings come from decimal strings and cross products:
+/// 1.9999999737 is 2 to anyone reading), no trailing zeros, no minus zero.
 fn num(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{v:.0}")
+    if v.abs() >= 1e15 {
+        return format!("{v:e}");
+    }
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
     } else {
-        format!("{v}")
+        s.into()
     }
 }
 

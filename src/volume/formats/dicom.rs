@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use dicom_dictionary_std::tags;
-use dicom_object::{DefaultDicomObject, OpenFileOptions};
+use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions};
 use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
 
 use super::{bad, finish_values, io, Decoded, LoadOptions, MAX_DATA_BYTES};
@@ -67,13 +67,37 @@ struct Slice {
     description: String,
     instance: i64,
     rescale: (f64, f64),
+    /// A multi-frame file's per-frame positions (its functional groups), one per frame.
+    frame_positions: Vec<Option<[f64; 3]>>,
 }
 
-fn floats(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<Vec<f64>> {
+/// The first item of a sequence.
+fn item(obj: &InMemDicomObject, tag: dicom_object::Tag) -> Option<&InMemDicomObject> {
+    obj.element_opt(tag).ok().flatten()?.items()?.first()
+}
+
+/// An attribute at the top level, else where an enhanced multi-frame file keeps it: in a
+/// functional group (`group`, within the shared functional groups, or the frame's own).
+fn grouped<T>(
+    obj: &InMemDicomObject,
+    frame: Option<&InMemDicomObject>,
+    group: dicom_object::Tag,
+    get: impl Fn(&InMemDicomObject) -> Option<T>,
+) -> Option<T> {
+    get(obj)
+        .or_else(|| frame.and_then(|f| item(f, group)).and_then(&get))
+        .or_else(|| {
+            item(obj, tags::SHARED_FUNCTIONAL_GROUPS_SEQUENCE)
+                .and_then(|s| item(s, group))
+                .and_then(&get)
+        })
+}
+
+fn floats(obj: &InMemDicomObject, tag: dicom_object::Tag) -> Option<Vec<f64>> {
     obj.element_opt(tag).ok().flatten()?.to_multi_float64().ok()
 }
 
-fn text(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> String {
+fn text(obj: &InMemDicomObject, tag: dicom_object::Tag) -> String {
     obj.element_opt(tag)
         .ok()
         .flatten()
@@ -85,7 +109,7 @@ fn text(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> String {
         .unwrap_or_default()
 }
 
-fn int(obj: &DefaultDicomObject, tag: dicom_object::Tag) -> Option<i64> {
+fn int(obj: &InMemDicomObject, tag: dicom_object::Tag) -> Option<i64> {
     obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
 }
 
@@ -98,21 +122,50 @@ fn header(path: &Path) -> Option<Slice> {
     let rows = int(&obj, tags::ROWS)? as u32;
     let cols = int(&obj, tags::COLUMNS)? as u32;
     let three = |v: Vec<f64>| (v.len() >= 3).then(|| [v[0], v[1], v[2]]);
+    let frames = int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as u32;
+    let per_frame: Vec<&InMemDicomObject> = obj
+        .element_opt(tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE)
+        .ok()
+        .flatten()
+        .and_then(|e| e.items())
+        .map(|items| items.iter().collect())
+        .unwrap_or_default();
+    let first_frame = per_frame.first().copied();
+    let position_of =
+        |o: &InMemDicomObject| floats(o, tags::IMAGE_POSITION_PATIENT).and_then(three);
+    let frame_positions = if frames > 1 && per_frame.len() == frames as usize {
+        per_frame
+            .iter()
+            .map(|f| item(f, tags::PLANE_POSITION_SEQUENCE).and_then(position_of))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let measures = |get: &dyn Fn(&InMemDicomObject) -> Option<f64>| {
+        grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, get)
+    };
     Some(Slice {
         path: path.to_path_buf(),
         series: text(&obj, tags::SERIES_INSTANCE_UID),
         rows,
         cols,
-        frames: int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as u32,
-        position: floats(&obj, tags::IMAGE_POSITION_PATIENT).and_then(three),
-        orientation: floats(&obj, tags::IMAGE_ORIENTATION_PATIENT)
-            .filter(|v| v.len() >= 6)
-            .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]),
-        pixel_spacing: floats(&obj, tags::PIXEL_SPACING)
-            .filter(|v| v.len() >= 2)
-            .map(|v| [v[0], v[1]]),
-        between: floats(&obj, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied()),
-        thickness: floats(&obj, tags::SLICE_THICKNESS).and_then(|v| v.first().copied()),
+        frames,
+        position: position_of(&obj),
+        orientation: grouped(&obj, first_frame, tags::PLANE_ORIENTATION_SEQUENCE, |o| {
+            floats(o, tags::IMAGE_ORIENTATION_PATIENT)
+                .filter(|v| v.len() >= 6)
+                .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]])
+        }),
+        pixel_spacing: grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, |o| {
+            floats(o, tags::PIXEL_SPACING)
+                .filter(|v| v.len() >= 2)
+                .map(|v| [v[0], v[1]])
+        }),
+        between: measures(&|o| {
+            floats(o, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied())
+        }),
+        thickness: measures(&|o| floats(o, tags::SLICE_THICKNESS).and_then(|v| v.first().copied())),
+        frame_positions,
         modality: text(&obj, tags::MODALITY),
         syntax: obj
             .meta()
@@ -124,14 +177,22 @@ fn header(path: &Path) -> Option<Slice> {
         description: text(&obj, tags::SERIES_DESCRIPTION),
         instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
         rescale: (
-            floats(&obj, tags::RESCALE_SLOPE)
-                .and_then(|v| v.first().copied())
-                .filter(|v| v.is_finite() && *v != 0.0)
-                .unwrap_or(1.0),
-            floats(&obj, tags::RESCALE_INTERCEPT)
-                .and_then(|v| v.first().copied())
-                .filter(|v| v.is_finite())
-                .unwrap_or(0.0),
+            grouped(
+                &obj,
+                first_frame,
+                tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE,
+                |o| floats(o, tags::RESCALE_SLOPE).and_then(|v| v.first().copied()),
+            )
+            .filter(|v| v.is_finite() && *v != 0.0)
+            .unwrap_or(1.0),
+            grouped(
+                &obj,
+                first_frame,
+                tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE,
+                |o| floats(o, tags::RESCALE_INTERCEPT).and_then(|v| v.first().copied()),
+            )
+            .filter(|v| v.is_finite())
+            .unwrap_or(0.0),
         ),
     })
 }
@@ -152,10 +213,21 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
     let syntax = syntax_name(obj.meta().transfer_syntax());
     let decoded = obj.decode_pixel_data_frame(frame).map_err(|e| {
-        bad(
-            path,
-            format!("cannot decode its pixel data ({syntax}): {e}"),
-        )
+        let e = e.to_string();
+        if e.contains("Unsupported TransferSyntax") {
+            bad(
+                path,
+                format!(
+                    "its transfer syntax, {syntax}, has no decoder here (none in pure Rust): \
+                     convert the series first, e.g. gdcmconv --raw"
+                ),
+            )
+        } else {
+            bad(
+                path,
+                format!("cannot decode its pixel data ({syntax}): {e}"),
+            )
+        }
     })?;
     if decoded.samples_per_pixel() != 1 {
         return Err(bad(
@@ -250,7 +322,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         space: "LPS (patient)".into(),
         ..Meta::default()
     };
-    if others > 0 {
+    if others > 0 && opts.series.is_none() {
         meta.notes.push(format!(
             "the folder holds {} series; showing {series} ({} images{}); choose with --series UID",
             others + 1,
@@ -299,27 +371,51 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             pr.fetch_add(m.len(), Ordering::Relaxed);
         }
     };
+    let o = first.orientation.unwrap_or([1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    let (r, c) = ([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
+    // Unit length: the direction cosines are decimal strings, not exactly orthonormal.
+    let n = cross(r, c);
+    let len = dot(n, n).sqrt();
+    let n = if len > 0.0 {
+        n.map(|v| v / len)
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let header_gap = first.between.or(first.thickness).filter(|v| *v > 0.0);
     let nz;
     let sz;
     if slices.len() == 1 && first.frames > 1 {
-        // A multi-frame file: frames in order, the spacing its header gives.
+        // A multi-frame file: its frames placed by their functional groups' positions where
+        // it has them, else in stored order at the spacing its header gives.
         let s = &slices[0];
-        let obj = open(&s.path)?;
-        for f in 0..s.frames {
-            add(frame_values(&s.path, &obj, f)?, &s.path)?;
-        }
-        count(&s.path);
-        nz = s.frames;
-        sz = match (s.between, s.thickness) {
-            (Some(b), _) if b > 0.0 => b,
-            (_, Some(t)) if t > 0.0 => t,
-            _ => {
+        let placed = !s.frame_positions.is_empty() && s.frame_positions.iter().all(Option::is_some);
+        let order: Vec<usize> = if placed {
+            let pos: Vec<Option<f64>> = s
+                .frame_positions
+                .iter()
+                .map(|p| p.map(|p| dot(p, n)))
+                .collect();
+            let tie: Vec<i64> = (0..pos.len() as i64).collect();
+            let paths = vec![s.path.as_path(); pos.len()];
+            let (order, gap) = order_planes(&s.path, &paths, &pos, &tie, header_gap, "frame")?;
+            sz = gap;
+            meta.origin = s.frame_positions[order[0]];
+            order
+        } else {
+            sz = header_gap.unwrap_or_else(|| {
                 meta.notes
                     .push("a multi-frame file without slice spacing: 1 mm used".into());
                 1.0
-            }
+            });
+            meta.origin = s.position;
+            (0..s.frames as usize).collect()
         };
-        meta.origin = s.position;
+        let obj = open(&s.path)?;
+        for &f in &order {
+            add(frame_values(&s.path, &obj, f as u32)?, &s.path)?;
+        }
+        count(&s.path);
+        nz = s.frames;
     } else {
         if let Some(s) = slices.iter().find(|s| s.frames > 1) {
             return Err(bad(
@@ -327,70 +423,14 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
                 "a multi-frame file inside a series of several files",
             ));
         }
-        // Order along the slice normal.
-        let o = first.orientation.unwrap_or([1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
-        let (r, c) = ([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
-        let n = cross(r, c);
         let pos: Vec<Option<f64>> = slices
             .iter()
             .map(|s| s.position.map(|p| dot(p, n)))
             .collect();
-        if slices.len() > 1 && pos.iter().any(Option::is_none) {
-            return Err(bad(
-                &folder,
-                "a slice without ImagePositionPatient: cannot order the series",
-            ));
-        }
-        let mut order: Vec<usize> = (0..slices.len()).collect();
-        order.sort_by(|&a, &b| {
-            pos[a]
-                .unwrap_or(0.0)
-                .total_cmp(&pos[b].unwrap_or(0.0))
-                .then(slices[a].instance.cmp(&slices[b].instance))
-        });
-        let at: Vec<f64> = order.iter().map(|&i| pos[i].unwrap_or(0.0)).collect();
-        let gaps: Vec<f64> = at.windows(2).map(|w| w[1] - w[0]).collect();
-        sz = if gaps.is_empty() {
-            first
-                .between
-                .or(first.thickness)
-                .filter(|v| *v > 0.0)
-                .unwrap_or(1.0)
-        } else {
-            let mut g = gaps.clone();
-            g.sort_by(f64::total_cmp);
-            let median = g[g.len() / 2];
-            if median <= 1e-6 {
-                return Err(bad(&folder, "the series' slices share one position"));
-            }
-            for (k, gap) in gaps.iter().enumerate() {
-                if *gap <= 1e-3 * median {
-                    return Err(bad(
-                        &slices[order[k + 1]].path,
-                        format!("two slices at position {:.3} mm", at[k]),
-                    ));
-                }
-                if (gap - median).abs() > 0.01 * median + 1e-4 {
-                    let times = (gap / median).round();
-                    let what = if times >= 2.0 && (gap / median - times).abs() < 0.05 {
-                        format!(
-                            "about {} slices missing between positions {:.3} and {:.3} mm",
-                            times as i64 - 1,
-                            at[k],
-                            at[k + 1]
-                        )
-                    } else {
-                        format!(
-                            "unevenly spaced slices: {gap:.3} mm between {:.3} and {:.3}, {median:.3} elsewhere",
-                            at[k],
-                            at[k + 1]
-                        )
-                    };
-                    return Err(bad(&folder, what));
-                }
-            }
-            median
-        };
+        let tie: Vec<i64> = slices.iter().map(|s| s.instance).collect();
+        let paths: Vec<&Path> = slices.iter().map(|s| s.path.as_path()).collect();
+        let (order, gap) = order_planes(&folder, &paths, &pos, &tie, header_gap, "slice")?;
+        sz = gap;
         for &i in &order {
             let s = &slices[i];
             let obj = open(&s.path)?;
@@ -399,9 +439,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         }
         nz = slices.len() as u32;
         meta.origin = slices[order[0]].position;
-        if first.orientation.is_some() {
-            meta.directions = Some([r, c, n]);
-        }
+    }
+    if first.orientation.is_some() {
+        meta.directions = Some([r, c, n]);
     }
     let name = if first.description.is_empty() {
         folder
@@ -424,4 +464,72 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         meta,
     };
     finish_values(d, values, opts)
+}
+
+/// Orders image planes along the slice normal and measures their spacing: plane `i` lies at
+/// `pos[i]` along the normal (None: it has no position), `tie` orders planes at one position
+/// (they are then refused), `fallback` is the header's spacing for a single plane; errors name
+/// the plane's file (`paths`) or `folder`, and call a plane `what` ("slice", "frame").
+fn order_planes(
+    folder: &Path,
+    paths: &[&Path],
+    pos: &[Option<f64>],
+    tie: &[i64],
+    fallback: Option<f64>,
+    what: &str,
+) -> Result<(Vec<usize>, f64)> {
+    if pos.len() > 1 && pos.iter().any(Option::is_none) {
+        return Err(bad(
+            folder,
+            format!("a {what} without ImagePositionPatient: cannot order the series"),
+        ));
+    }
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by(|&a, &b| {
+        pos[a]
+            .unwrap_or(0.0)
+            .total_cmp(&pos[b].unwrap_or(0.0))
+            .then(tie[a].cmp(&tie[b]))
+    });
+    let at: Vec<f64> = order.iter().map(|&i| pos[i].unwrap_or(0.0)).collect();
+    let gaps: Vec<f64> = at.windows(2).map(|w| w[1] - w[0]).collect();
+    if gaps.is_empty() {
+        return Ok((order, fallback.unwrap_or(1.0)));
+    }
+    let mut g = gaps.clone();
+    g.sort_by(f64::total_cmp);
+    let median = g[g.len() / 2];
+    if median <= 1e-6 {
+        return Err(bad(
+            folder,
+            format!("the series' {what}s share one position"),
+        ));
+    }
+    for (k, gap) in gaps.iter().enumerate() {
+        if *gap <= 1e-3 * median {
+            return Err(bad(
+                paths[order[k + 1]],
+                format!("two {what}s at position {:.3} mm", at[k]),
+            ));
+        }
+        if (gap - median).abs() > 0.01 * median + 1e-4 {
+            let times = (gap / median).round();
+            let msg = if times >= 2.0 && (gap / median - times).abs() < 0.05 {
+                format!(
+                    "about {} {what}s missing between positions {:.3} and {:.3} mm",
+                    times as i64 - 1,
+                    at[k],
+                    at[k + 1]
+                )
+            } else {
+                format!(
+                    "unevenly spaced {what}s: {gap:.3} mm between {:.3} and {:.3}, {median:.3} elsewhere",
+                    at[k],
+                    at[k + 1]
+                )
+            };
+            return Err(bad(folder, msg));
+        }
+    }
+    Ok((order, median))
 }

@@ -1,0 +1,309 @@
+//! Volume files (issue 12): every file in `../shared/data/formats` against its `.raw` twin, value
+//! by value and picture by picture; the fixtures in `tests/fixtures/formats` (written by the
+//! formats' own tools, scripts/fixtures.py) against the values those tools read back; header
+//! facts; HU-placed presets; and refused files.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use mspp::volume::formats::{self, LoadOptions};
+use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction, Volume};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fixtures() -> PathBuf {
+    root().join("tests/fixtures/formats")
+}
+
+/// The shared data folder beside the clone; None (skipped) where it is absent, except under CI,
+/// which always has it.
+fn shared() -> Option<PathBuf> {
+    let d = root().join("../shared/data");
+    if d.is_dir() {
+        Some(d)
+    } else if std::env::var_os("CI").is_some() {
+        panic!("CI is set but {} is missing", d.display());
+    } else {
+        eprintln!("no {}: skipped", d.display());
+        None
+    }
+}
+
+fn open(path: &Path, opts: &LoadOptions) -> Volume {
+    formats::open(path, opts, None).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A volume's physical values (its 0..1 values mapped back through its range).
+fn physical(v: &Volume) -> Vec<f64> {
+    let (lo, hi) = v.range;
+    v.values
+        .iter()
+        .map(|&x| lo + x as f64 * (hi - lo))
+        .collect()
+}
+
+/// Largest difference between two value lists, after checking their lengths.
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+fn shared_twins(d: &Path) -> Vec<(PathBuf, PathBuf, LoadOptions)> {
+    let f = d.join("formats");
+    let mri = d.join("volpack_mrbrain_128x128x84_uint8.raw");
+    let ct = d.join("cranium_ct_256x256x108_uint16.raw");
+    let none = LoadOptions::default;
+    // The raw CT says nothing of its spacing: the DICOM series and the NIfTI do.
+    let ct_raw = LoadOptions {
+        spacing: Some([0.957, 0.957, 1.5]),
+        ..LoadOptions::default()
+    };
+    let mut out: Vec<_> = [
+        "mrbrain.mha",
+        "mrbrain.mhd",
+        "mrbrain.nii.gz",
+        "mrbrain.nrrd",
+        "mrbrain.tif",
+        "mrbrain_detached.nhdr",
+    ]
+    .iter()
+    .map(|n| (f.join(n), mri.clone(), none()))
+    .collect();
+    out.push((f.join("cranium_ct_dicom"), ct.clone(), ct_raw.clone()));
+    out.push((f.join("cranium_ct_hu.nii.gz"), ct, ct_raw));
+    out
+}
+
+/// The same voxels as the twin, in the same order: equal after each file's rescale, up to the
+/// twin's offset (the CT raw stores HU + 1024).
+#[test]
+fn shared_formats_hold_their_twins_voxels() {
+    let Some(d) = shared() else { return };
+    for (file, twin, twin_opts) in shared_twins(&d) {
+        let v = open(&file, &LoadOptions::default());
+        let t = open(&twin, &twin_opts);
+        assert_eq!(v.dims, t.dims, "{}", file.display());
+        for a in 0..3 {
+            assert!(
+                (v.spacing[a] - t.spacing[a]).abs() < 1e-3,
+                "{}: spacing {:?} vs {:?}",
+                file.display(),
+                v.spacing,
+                t.spacing
+            );
+        }
+        let (pv, pt) = (physical(&v), physical(&t));
+        let offset = if v.meta.hounsfield || file.to_string_lossy().contains("_hu") {
+            1024.0
+        } else {
+            0.0
+        };
+        let shifted: Vec<f64> = pt.iter().map(|x| x - offset).collect();
+        // f32 normalised values carry ~1e-7 of the range; the data are integers.
+        let tol = 1e-5 * (t.range.1 - t.range.0);
+        let m = max_diff(&pv, &shifted);
+        assert!(m <= tol, "{}: values differ by {m}", file.display());
+    }
+}
+
+/// What a person sees: each shared file renders pixel for pixel like its twin under the TF
+/// each starts with (the CT's bone placed in HU for the DICOM and NIfTI, in its raw units for
+/// the raw file).
+#[test]
+fn shared_formats_render_like_their_twins() {
+    let Some(d) = shared() else { return };
+    let Some(ctx) = common::gpu() else { return };
+    let s = RenderSettings {
+        method: Method::Mspp,
+        slices: SliceCount::Fixed(96),
+        ..RenderSettings::default()
+    };
+    let scene = Scene::default();
+    for (file, twin, twin_opts) in shared_twins(&d) {
+        let v = open(&file, &LoadOptions::default());
+        let t = open(&twin, &twin_opts);
+        let tv = TransferFunction::for_volume(None, &v).unwrap();
+        let tt = TransferFunction::for_volume(None, &t).unwrap();
+        let a = common::render(&ctx, &v, &tv, &scene, &s).0;
+        let b = common::render(&ctx, &t, &tt, &scene, &s).0;
+        let diff = mspp::metrics::max_diff(&a, &b);
+        assert_eq!(diff, 0, "{} against {}", file.display(), twin.display());
+        // Not a blank frame matching a blank frame.
+        common::assert_shows_something(&a);
+    }
+}
+
+#[derive(serde::Deserialize)]
+struct Fixture {
+    name: String,
+    path: String,
+    expect: Option<String>,
+    error: Option<String>,
+    #[serde(default)]
+    dims: Vec<u32>,
+    #[serde(default)]
+    tolerance: f64,
+    spacing: Option<Vec<f64>>,
+    stored: Option<String>,
+    compression: Option<String>,
+    rescale: Option<Vec<f64>>,
+    hounsfield: Option<bool>,
+    format: Option<String>,
+    note: Option<String>,
+    origin: Option<Vec<f64>>,
+    #[serde(default)]
+    args: Vec<String>,
+}
+
+fn manifest() -> Vec<Fixture> {
+    let text = std::fs::read_to_string(fixtures().join("manifest.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn options(f: &Fixture) -> LoadOptions {
+    let mut o = LoadOptions::default();
+    if let [flag, uid] = f.args.as_slice() {
+        assert_eq!(flag, "--series");
+        o.series = Some(uid.clone());
+    }
+    o
+}
+
+/// Every fixture: the values its own tools read back, and the header facts.
+#[test]
+fn fixtures_load_as_their_tools_read_them() {
+    let all = manifest();
+    assert!(all.len() >= 30, "the manifest lists {} fixtures", all.len());
+    for f in all.iter().filter(|f| f.expect.is_some()) {
+        let path = fixtures().join(&f.path);
+        let v = open(&path, &options(f));
+        let ctx = &f.name;
+        assert_eq!(v.dims.to_vec(), f.dims, "{ctx}: dims");
+        let bytes = std::fs::read(fixtures().join(f.expect.as_ref().unwrap())).unwrap();
+        let want: Vec<f64> = bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        let got = physical(&v);
+        let span = v.range.1 - v.range.0;
+        let m = max_diff(&got, &want);
+        assert!(
+            m <= f.tolerance + 1e-6 * span,
+            "{ctx}: values differ by up to {m} (range {:?})",
+            v.range
+        );
+        let spacing = f.spacing.clone().unwrap_or(vec![1.0; 3]);
+        for a in 0..3 {
+            assert!(
+                (v.spacing[a] - spacing[a]).abs() < 1e-5,
+                "{ctx}: spacing {:?}, want {spacing:?}",
+                v.spacing
+            );
+        }
+        let m = &v.meta;
+        if let Some(s) = &f.stored {
+            assert_eq!(&m.stored, s, "{ctx}: stored type");
+        }
+        if let Some(c) = &f.compression {
+            assert_eq!(&m.compression, c, "{ctx}: compression");
+        }
+        if let Some(r) = &f.rescale {
+            assert_eq!(m.rescale, Some((r[0], r[1])), "{ctx}: rescale");
+        }
+        if let Some(h) = f.hounsfield {
+            assert_eq!(m.hounsfield, h, "{ctx}: Hounsfield units");
+        }
+        if let Some(fmt) = &f.format {
+            assert_eq!(&m.format, fmt, "{ctx}: format");
+        }
+        if let Some(o) = &f.origin {
+            assert_eq!(m.origin, Some([o[0], o[1], o[2]]), "{ctx}: origin");
+        }
+        if let Some(n) = &f.note {
+            assert!(
+                m.notes.iter().any(|x| x.contains(n.as_str())),
+                "{ctx}: notes {:?} lack {n:?}",
+                m.notes
+            );
+        } else {
+            assert!(m.notes.is_empty(), "{ctx}: unexpected notes {:?}", m.notes);
+        }
+    }
+}
+
+/// Fixtures a loader must refuse, with the reason in the one error line.
+#[test]
+fn refused_fixtures_say_why() {
+    for f in manifest().iter().filter(|f| f.error.is_some()) {
+        let path = fixtures().join(&f.path);
+        let e = formats::open(&path, &options(f), None)
+            .err()
+            .unwrap_or_else(|| panic!("{}: loaded", f.name))
+            .to_string();
+        let want = f.error.as_ref().unwrap();
+        assert!(
+            e.contains(want.as_str()),
+            "{}: {e:?} lacks {want:?}",
+            f.name
+        );
+        assert!(!e.contains('\n'), "{}: more than one line: {e:?}", f.name);
+    }
+}
+
+/// Issue 12's preset rule: on Hounsfield units the CT presets sit at fixed HU, so one CT mapped
+/// to 0..1 over two different ranges (as a CT stored as -2048..3071 and one stored as 0..4095
+/// are) shows the same bone. What remains is the TF table's quantisation: 4096 entries over
+/// 5119 HU against 4010 HU, a fraction of an HU at each point, and the 16-bit texture's rounding.
+#[test]
+fn ct_presets_in_hu_show_the_same_bone_whatever_the_range() {
+    let Some(d) = shared() else { return };
+    let Some(ctx) = common::gpu() else { return };
+    let file = d.join("formats/cranium_ct_hu.nii.gz");
+    let load = |range| {
+        open(
+            &file,
+            &LoadOptions {
+                hu: true,
+                range,
+                downsample: Some(2),
+                ..LoadOptions::default()
+            },
+        )
+    };
+    let a = load(None);
+    let b = load(Some((-2048.0, 3071.0)));
+    assert!(a.meta.hounsfield && b.meta.hounsfield);
+    assert_ne!(a.range, b.range);
+    let s = RenderSettings {
+        method: Method::Mspp,
+        slices: SliceCount::Fixed(128),
+        ..RenderSettings::default()
+    };
+    let scene = Scene::default();
+    let ta = TransferFunction::for_volume(Some("ct-bone"), &a).unwrap();
+    let tb = TransferFunction::for_volume(Some("ct-bone"), &b).unwrap();
+    let ia = common::render(&ctx, &a, &ta, &scene, &s).0;
+    let ib = common::render(&ctx, &b, &tb, &scene, &s).0;
+    common::assert_shows_something(&ia);
+    let same = mspp::metrics::psnr(&ia, &ib);
+    // The preset placed on 0..1 as if both ranges were one: the bone moves.
+    let plain = TransferFunction::preset("ct-bone").unwrap();
+    let moved = common::render(&ctx, &b, &plain, &scene, &s).0;
+    let apart = mspp::metrics::psnr(&ia, &moved);
+    eprintln!("HU-placed: {same:.1} dB apart; placed on 0..1: {apart:.1} dB");
+    assert!(same >= HU_SAME_MIN_PSNR, "{same:.1} dB");
+    assert!(
+        apart < HU_SAME_MIN_PSNR - 10.0,
+        "{apart:.1} dB: the check cannot fail"
+    );
+}
+
+/// See the test above: quantisation only (on lavapipe at 128x128 the two pictures are identical;
+/// the bound leaves room for other drivers' TF filtering).
+const HU_SAME_MIN_PSNR: f64 = 40.0;
