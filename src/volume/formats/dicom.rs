@@ -113,14 +113,18 @@ fn int(obj: &InMemDicomObject, tag: dicom_object::Tag) -> Option<i64> {
     obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
 }
 
-/// Reads a file's header (up to its pixel data); None where it is not DICOM.
-fn header(path: &Path) -> Option<Slice> {
-    let obj = OpenFileOptions::new()
-        .read_until(tags::PIXEL_DATA)
-        .open_file(path)
-        .ok()?;
-    let rows = int(&obj, tags::ROWS)? as u32;
-    let cols = int(&obj, tags::COLUMNS)? as u32;
+/// Reads a file's header (up to its pixel data); an error where it is not a DICOM image.
+fn header(path: &Path) -> Result<Slice> {
+    super::dicom_lengths::check(path)?;
+    let obj = crate::guard::catch(path, || {
+        OpenFileOptions::new()
+            .read_until(tags::PIXEL_DATA)
+            .open_file(path)
+            .map_err(|e| bad(path, format!("cannot read DICOM: {e}")))
+    })?;
+    let no_image = || bad(path, "not a DICOM file with an image (no rows and columns)");
+    let rows = int(&obj, tags::ROWS).ok_or_else(no_image)? as u32;
+    let cols = int(&obj, tags::COLUMNS).ok_or_else(no_image)? as u32;
     let three = |v: Vec<f64>| (v.len() >= 3).then(|| [v[0], v[1], v[2]]);
     let frames = int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as u32;
     let per_frame: Vec<&InMemDicomObject> = obj
@@ -144,7 +148,7 @@ fn header(path: &Path) -> Option<Slice> {
     let measures = |get: &dyn Fn(&InMemDicomObject) -> Option<f64>| {
         grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, get)
     };
-    Some(Slice {
+    Ok(Slice {
         path: path.to_path_buf(),
         series: text(&obj, tags::SERIES_INSTANCE_UID),
         rows,
@@ -211,6 +215,10 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// A frame's modality values (the slice's own rescale applied by dicom-pixeldata).
 fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
+    crate::guard::catch(path, || decode_frame(path, obj, frame))
+}
+
+fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
     let syntax = syntax_name(obj.meta().transfer_syntax());
     let decoded = obj.decode_pixel_data_frame(frame).map_err(|e| {
         let e = e.to_string();
@@ -266,13 +274,12 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         .take(MAX_FILES)
         .collect();
     files.sort();
-    let mut slices: Vec<Slice> = files.iter().filter_map(|f| header(f)).collect();
+    let mut slices: Vec<Slice> = files.iter().filter_map(|f| header(f).ok()).collect();
     if let Some(f) = &chosen_file {
         if !slices.iter().any(|s| &s.path == f) {
-            return Err(bad(
-                f,
-                "not a DICOM file with an image (no rows and columns)",
-            ));
+            return Err(header(f)
+                .err()
+                .unwrap_or_else(|| bad(f, "not a DICOM image")));
         }
     }
     if slices.is_empty() {
@@ -305,6 +312,30 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     };
     let others = by_series.len() - 1;
     slices.retain(|s| s.series == series);
+    // What decoding will allocate, before it does: within a volume's limits, and within what
+    // the file's bytes can expand to (a 1 kB file declaring 65535x65535 frames is hostile).
+    let mut voxels_total = 0u64;
+    for s in &slices {
+        let size = std::fs::metadata(&s.path).map_err(io(&s.path))?.len();
+        let pixels = s.rows as u64 * s.cols as u64 * s.frames as u64;
+        let bytes = pixels * (s.bits as u64).div_ceil(8).max(1);
+        if bytes > (64u64 << 20).max(size.saturating_mul(4096)) {
+            return Err(bad(
+                &s.path,
+                format!(
+                    "declares {}x{}x{} pixels of {} bits in a file of {size} bytes",
+                    s.cols, s.rows, s.frames, s.bits
+                ),
+            ));
+        }
+        voxels_total += pixels;
+    }
+    if voxels_total > MAX_VOXELS || voxels_total * 4 > MAX_DATA_BYTES {
+        return Err(bad(
+            &folder,
+            format!("the series' {voxels_total} voxels pass the limit of {MAX_VOXELS}"),
+        ));
+    }
     let first = &slices[0];
     let (rows, cols) = (first.rows, first.cols);
     if let Some(s) = slices.iter().find(|s| (s.rows, s.cols) != (rows, cols)) {
@@ -364,7 +395,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         Ok(())
     };
     let open = |p: &Path| {
-        dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
+        crate::guard::catch(p, || {
+            dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
+        })
     };
     let count = |p: &Path| {
         if let (Some(pr), Ok(m)) = (progress, std::fs::metadata(p)) {

@@ -3,6 +3,7 @@
 //! compressed streams no further than the declared size, one error line for any bad file).
 
 pub mod dicom;
+mod dicom_lengths;
 pub mod metaimage;
 pub mod nifti;
 pub mod nrrd;
@@ -129,19 +130,49 @@ pub fn detect(path: &Path) -> Result<Format> {
 
 /// Loads any volume file [`detect`] knows, counting the bytes read into `progress` (out of the
 /// file's size, or the folder's files' sizes).
+/// A panic in a decoder becomes one error line (see [`crate::guard`]).
 pub fn open(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    crate::guard::catch(path, || open_unguarded(path, opts, progress))
+}
+
+/// [`open`] without the panic guard: for the fuzz targets and the hostile-file tests, where a
+/// panic is a finding, not an error line.
+pub fn open_unguarded(
+    path: &Path,
+    opts: &LoadOptions,
+    progress: Option<&AtomicU64>,
+) -> Result<Volume> {
     if opts.downsample == Some(0) {
         return Err(Error::BadDownsample(0));
     }
-    let vol = crate::guard::catch(path, || match detect(path)? {
+    match detect(path)? {
         Format::Raw => super::raw::load_raw_with_progress(path, opts, progress),
         Format::Nrrd => nrrd::load(path, opts, progress),
         Format::MetaImage => metaimage::load(path, opts, progress),
         Format::Nifti => nifti::load(path, opts, progress),
         Format::Dicom => dicom::load(path, opts, progress),
         Format::Tiff => tiff::load(path, opts, progress),
-    })?;
-    Ok(vol)
+    }
+}
+
+/// Loads `data` as a file named `name` (its extension and content pick the reader), alone in a
+/// fresh temporary folder, unguarded: the fuzz targets' and the hostile-file tests' entry. The
+/// folder is removed afterwards.
+pub fn load_bytes(name: &str, data: &[u8]) -> Result<Volume> {
+    use std::sync::atomic::AtomicUsize;
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "mspp-bytes-{}-{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let path = dir.join(name);
+    let r = std::fs::write(&path, data)
+        .map_err(io(&path))
+        .and_then(|_| open_unguarded(&path, &LoadOptions::default(), None));
+    let _ = std::fs::remove_dir_all(&dir);
+    r
 }
 
 /// The size in bytes of what a folder or file holds, for progress.

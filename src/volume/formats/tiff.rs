@@ -65,13 +65,126 @@ fn imagej(desc: &str, key: &str) -> Option<String> {
     })
 }
 
+/// The tiff crate parses and decodes throughout: all of it under the guard.
 pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    crate::guard::catch(path, || read(path, opts, progress))
+}
+
+/// Every IFD entry's values within the file, before the tiff crate reads them: it sizes
+/// buffers by the declared counts (and prints a `dbg!` line on some it refuses), so a hostile
+/// count is refused here with one error line. IFDs are followed until a repeat or the end.
+fn check_ifds(path: &Path) -> Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = std::io::BufReader::new(std::fs::File::open(path).map_err(io(path))?);
+    let size = f.get_ref().metadata().map_err(io(path))?.len();
+    let mut head = [0u8; 16];
+    if f.read_exact(&mut head[..8]).is_err() {
+        return Ok(()); // the decoder names what is wrong
+    }
+    let little = &head[..2] == b"II";
+    let u16_at = |b: &[u8]| {
+        let a = [b[0], b[1]];
+        if little {
+            u16::from_le_bytes(a)
+        } else {
+            u16::from_be_bytes(a)
+        }
+    };
+    let u32_at = |b: &[u8]| {
+        let a = [b[0], b[1], b[2], b[3]];
+        if little {
+            u32::from_le_bytes(a)
+        } else {
+            u32::from_be_bytes(a)
+        }
+    };
+    let u64_at = |b: &[u8]| {
+        let a: [u8; 8] = b[..8].try_into().unwrap();
+        if little {
+            u64::from_le_bytes(a)
+        } else {
+            u64::from_be_bytes(a)
+        }
+    };
+    let big = u16_at(&head[2..4]) == 43;
+    let mut next = if big {
+        if f.read_exact(&mut head[8..16]).is_err() {
+            return Ok(());
+        }
+        u64_at(&head[8..16])
+    } else {
+        u32_at(&head[4..8]) as u64
+    };
+    let mut seen = std::collections::HashSet::new();
+    while next != 0 && next < size && seen.insert(next) {
+        f.seek(SeekFrom::Start(next)).map_err(io(path))?;
+        let mut n = [0u8; 8];
+        let count = if big {
+            if f.read_exact(&mut n).is_err() {
+                return Ok(());
+            }
+            u64_at(&n)
+        } else {
+            if f.read_exact(&mut n[..2]).is_err() {
+                return Ok(());
+            }
+            u16_at(&n) as u64
+        };
+        let entry = if big { 20 } else { 12 };
+        if next + count * entry > size {
+            return Err(bad(
+                path,
+                format!("a TIFF directory of {count} entries runs past the file"),
+            ));
+        }
+        let mut e = vec![0u8; entry as usize];
+        for _ in 0..count {
+            f.read_exact(&mut e).map_err(io(path))?;
+            let unit: u64 = match u16_at(&e[2..4]) {
+                1 | 2 | 6 | 7 => 1,
+                3 | 8 => 2,
+                4 | 9 | 11 | 13 => 4,
+                5 | 10 | 12 | 16 | 17 | 18 => 8,
+                _ => 1,
+            };
+            let n = if big {
+                u64_at(&e[4..12])
+            } else {
+                u32_at(&e[4..8]) as u64
+            };
+            if n.saturating_mul(unit) > size {
+                return Err(bad(
+                    path,
+                    format!("a TIFF tag declares {n} values in a file of {size} bytes"),
+                ));
+            }
+        }
+        let mut o = [0u8; 8];
+        next = if big {
+            if f.read_exact(&mut o).is_err() {
+                return Ok(());
+            }
+            u64_at(&o)
+        } else {
+            if f.read_exact(&mut o[..4]).is_err() {
+                return Ok(());
+            }
+            u32_at(&o) as u64
+        };
+    }
+    Ok(())
+}
+
+fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    check_ifds(path)?;
     let file = std::fs::File::open(path).map_err(io(path))?;
     let size = file.metadata().map_err(io(path))?.len();
     let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
     let mut limits = Limits::default();
-    // One page at a time: at most what a volume may hold.
-    limits.decoding_buffer_size = MAX_DATA_BYTES as usize;
+    // One page at a time: at most what a volume may hold, and what the file can expand to
+    // (deflate's ratio tops out near 1032:1; a page past 2048x its file is a bomb).
+    limits.decoding_buffer_size =
+        MAX_DATA_BYTES.min(size.saturating_mul(2048) + (16 << 20)) as usize;
     limits.intermediate_buffer_size = 256 << 20;
     let mut dec = Decoder::new(std::io::BufReader::new(file))
         .map_err(tiff_err)?

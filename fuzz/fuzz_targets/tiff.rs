@@ -1,0 +1,5 @@
+//! Fuzzes the tiff reader: every input is a `fuzz.tif` file.
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let _ = mspp::volume::formats::load_bytes("fuzz.tif", data);
+});

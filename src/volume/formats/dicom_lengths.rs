@@ -1,0 +1,279 @@
+//! A DICOM file's element lengths checked against its size before dicom-object parses it:
+//! the parser reserves and zeroes whatever length an element declares, so a 1 kB file claiming
+//! a 4 GB element costs 4 GB of memory and seconds (the fuzzing found it). This walks the
+//! elements (file meta group, then the data set in its transfer syntax; sequences and their
+//! items, encapsulated pixel data fragments) seeking past values, and refuses a length past the
+//! end of what holds it, or nesting deeper than any real file.
+
+use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
+use std::path::Path;
+
+use super::{bad, io};
+use crate::error::Result;
+
+const UNDEFINED: u32 = 0xFFFF_FFFF;
+/// Sequences nest a few levels in real files; past this it is a hostile file (and the
+/// parser's recursion would overflow the stack).
+const MAX_DEPTH: u32 = 32;
+
+struct Walk<'a, R> {
+    r: R,
+    path: &'a Path,
+    explicit: bool,
+    little: bool,
+}
+
+enum End {
+    /// The end of the bytes that hold the walk (a file, a defined-length item).
+    Bytes,
+    /// An item or sequence delimiter.
+    Delimiter,
+}
+
+impl<R: Read + Seek> Walk<'_, R> {
+    fn pos(&mut self) -> Result<u64> {
+        self.r.stream_position().map_err(io(self.path))
+    }
+
+    /// None at the end of the bytes.
+    fn read<const N: usize>(&mut self) -> Result<Option<[u8; N]>> {
+        let mut b = [0u8; N];
+        match self.r.read_exact(&mut b) {
+            Ok(()) => Ok(Some(b)),
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Ok(None),
+            Err(e) => Err(io(self.path)(e)),
+        }
+    }
+
+    fn u16(&self, b: [u8; 2]) -> u16 {
+        if self.little {
+            u16::from_le_bytes(b)
+        } else {
+            u16::from_be_bytes(b)
+        }
+    }
+
+    fn u32(&self, b: [u8; 4]) -> u32 {
+        if self.little {
+            u32::from_le_bytes(b)
+        } else {
+            u32::from_be_bytes(b)
+        }
+    }
+
+    fn skip(&mut self, len: u32, end: u64) -> Result<()> {
+        let at = self.pos()?;
+        if at + len as u64 > end {
+            return Err(bad(
+                self.path,
+                format!(
+                    "a DICOM element declares {len} bytes where {} remain",
+                    end.saturating_sub(at)
+                ),
+            ));
+        }
+        self.r
+            .seek(SeekFrom::Current(len as i64))
+            .map_err(io(self.path))?;
+        Ok(())
+    }
+
+    /// Elements up to `end` or a delimiter; `fragments`: the items are encapsulated pixel data
+    /// (bytes), not data sets.
+    fn elements(&mut self, end: u64, depth: u32, fragments: bool) -> Result<End> {
+        if depth > MAX_DEPTH {
+            return Err(bad(self.path, "DICOM sequences nest too deep"));
+        }
+        loop {
+            if self.pos()? + 8 > end {
+                return Ok(End::Bytes);
+            }
+            let Some(t) = self.read::<4>()? else {
+                return Ok(End::Bytes);
+            };
+            let group = self.u16([t[0], t[1]]);
+            let elem = self.u16([t[2], t[3]]);
+            if group == 0xFFFE {
+                // Items and delimiters: a 4-byte length, never a VR.
+                let Some(l) = self.read::<4>()? else {
+                    return Ok(End::Bytes);
+                };
+                let len = self.u32(l);
+                match elem {
+                    0xE00D | 0xE0DD => return Ok(End::Delimiter),
+                    _ if fragments || len != UNDEFINED && depth == 0 => self.skip(len, end)?,
+                    _ if len == UNDEFINED => {
+                        self.elements(end, depth + 1, false)?;
+                    }
+                    _ => {
+                        let start = self.pos()?;
+                        self.skip(len, end)?;
+                        self.r.seek(SeekFrom::Start(start)).map_err(io(self.path))?;
+                        self.elements(start + len as u64, depth + 1, false)?;
+                        self.r
+                            .seek(SeekFrom::Start(start + len as u64))
+                            .map_err(io(self.path))?;
+                    }
+                }
+                continue;
+            }
+            let (vr, len) = if self.explicit && group != 0xFFFE {
+                let Some(vr) = self.read::<2>()? else {
+                    return Ok(End::Bytes);
+                };
+                let len = if long_length(vr) {
+                    let Some(l) = self.read::<6>()? else {
+                        return Ok(End::Bytes);
+                    };
+                    self.u32([l[2], l[3], l[4], l[5]])
+                } else {
+                    let Some(l) = self.read::<2>()? else {
+                        return Ok(End::Bytes);
+                    };
+                    self.u16(l) as u32
+                };
+                (Some(vr), len)
+            } else {
+                let Some(l) = self.read::<4>()? else {
+                    return Ok(End::Bytes);
+                };
+                (None, self.u32(l))
+            };
+            let pixel_data = (group, elem) == (0x7FE0, 0x0010);
+            if len == UNDEFINED {
+                // A sequence, or encapsulated pixel data (its items are fragments).
+                let encapsulated = pixel_data || matches!(vr, Some([b'O', b'B'] | [b'O', b'W']));
+                self.elements(end, depth + 1, encapsulated)?;
+            } else if vr == Some(*b"SQ")
+                || (vr.is_none() && !pixel_data && len > 0 && self.is_sequence(group, elem))
+            {
+                let start = self.pos()?;
+                self.skip(len, end)?;
+                self.r.seek(SeekFrom::Start(start)).map_err(io(self.path))?;
+                self.elements(start + len as u64, depth + 1, false)?;
+                self.r
+                    .seek(SeekFrom::Start(start + len as u64))
+                    .map_err(io(self.path))?;
+            } else {
+                self.skip(len, end)?;
+            }
+        }
+    }
+
+    /// Implicit VR: a defined-length value is a sequence where the dictionary says so.
+    fn is_sequence(&self, group: u16, elem: u16) -> bool {
+        use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
+        dicom_dictionary_std::StandardDataDictionary
+            .by_tag(dicom_core::Tag(group, elem))
+            .is_some_and(|e| e.vr().relaxed() == dicom_core::VR::SQ)
+    }
+}
+
+/// Explicit VR: whether the length takes 4 bytes (after 2 reserved). The parser reads an
+/// unknown VR as one of these, so the walk does too.
+fn long_length(vr: [u8; 2]) -> bool {
+    !matches!(
+        &vr,
+        b"AE"
+            | b"AS"
+            | b"AT"
+            | b"CS"
+            | b"DA"
+            | b"DS"
+            | b"DT"
+            | b"FL"
+            | b"FD"
+            | b"IS"
+            | b"LO"
+            | b"LT"
+            | b"PN"
+            | b"SH"
+            | b"SL"
+            | b"SS"
+            | b"ST"
+            | b"TM"
+            | b"UI"
+            | b"UL"
+            | b"US"
+    )
+}
+
+/// Checks `path` (see the module doc); Ok where the lengths fit, whatever else is wrong (the
+/// parser reports that).
+pub fn check(path: &Path) -> Result<()> {
+    let file = std::fs::File::open(path).map_err(io(path))?;
+    let size = file.metadata().map_err(io(path))?.len();
+    let mut r = BufReader::new(file);
+    let mut pre = [0u8; 132];
+    let start = if r.read_exact(&mut pre).is_ok() && &pre[128..132] == b"DICM" {
+        132
+    } else {
+        0
+    };
+    r.seek(SeekFrom::Start(start)).map_err(io(path))?;
+    // The file meta group: explicit VR little endian, group 2, its transfer syntax inside.
+    let mut syntax = String::new();
+    loop {
+        let mut h = [0u8; 8];
+        let at = r.stream_position().map_err(io(path))?;
+        if r.read_exact(&mut h).is_err() || u16::from_le_bytes([h[0], h[1]]) != 2 {
+            r.seek(SeekFrom::Start(at)).map_err(io(path))?;
+            break;
+        }
+        let elem = u16::from_le_bytes([h[2], h[3]]);
+        let len = if long_length([h[4], h[5]]) {
+            let mut l = [0u8; 4];
+            if r.read_exact(&mut l).is_err() {
+                break;
+            }
+            u32::from_le_bytes(l)
+        } else {
+            u16::from_le_bytes([h[6], h[7]]) as u32
+        };
+        let here = r.stream_position().map_err(io(path))?;
+        if len == UNDEFINED || here + len as u64 > size {
+            return Err(bad(path, "a DICOM file meta element runs past the file"));
+        }
+        if elem == 0x0010 && len <= 64 {
+            let mut v = vec![0u8; len as usize];
+            r.read_exact(&mut v).map_err(io(path))?;
+            syntax = String::from_utf8_lossy(&v)
+                .trim_end_matches(['\0', ' '])
+                .to_string();
+        } else {
+            r.seek(SeekFrom::Current(len as i64)).map_err(io(path))?;
+        }
+    }
+    let explicit = syntax != "1.2.840.10008.1.2";
+    let little = syntax != "1.2.840.10008.1.2.2";
+    if syntax == "1.2.840.10008.1.2.1.99" {
+        // Deflated: the data set is a raw deflate stream; walk it inflated, up to what a
+        // volume may hold (a deflate bomb stops there, as in the other readers).
+        let limit = super::MAX_DATA_BYTES.min(size.saturating_mul(1100) + (1 << 20));
+        let mut data = Vec::new();
+        flate2::read::DeflateDecoder::new(r)
+            .take(limit)
+            .read_to_end(&mut data)
+            .map_err(|e| bad(path, format!("its deflated data set: {e}")))?;
+        if data.len() as u64 == limit {
+            return Err(bad(path, "its deflated data set expands past the limit"));
+        }
+        let end = data.len() as u64;
+        let mut w = Walk {
+            r: Cursor::new(data),
+            path,
+            explicit,
+            little,
+        };
+        w.elements(end, 0, false)?;
+        return Ok(());
+    }
+    let mut w = Walk {
+        r,
+        path,
+        explicit,
+        little,
+    };
+    w.elements(size, 0, false)?;
+    Ok(())
+}
