@@ -274,20 +274,23 @@ fn unnamed_raw_files_ask_for_dims_then_load() {
     assert!(!h.state().app.asks_for_dims());
 }
 
+/// What the window shell forwards for a dropped file or folder.
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
 /// A file dropped on the window opens, whatever its path holds (the shell forwards the drop as
 /// it is, no lossy conversion).
 #[test]
 fn a_dropped_file_opens() {
-    #[derive(Debug)]
-    struct Dropped(std::path::PathBuf);
-    impl egui::DroppedFile for Dropped {
-        fn path(&self) -> &Path {
-            &self.0
-        }
-        fn bytes(&self) -> Result<Vec<u8>, String> {
-            std::fs::read(&self.0).map_err(|e| e.to_string())
-        }
-    }
     let dir = temp_dir("drop-é");
     let p = sphere_file(&dir, "drop_16x16x16_uint8.raw");
     let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
@@ -551,4 +554,70 @@ fn a_still_frame_refines_in_pieces_and_a_new_input_replaces_it() {
     r.set_transfer_function(&app.model().tf);
     r.render(&app.model().scene, &app.model().settings).unwrap();
     assert_eq!(max_diff(&shown, &r.read_rgb8().unwrap()), 0);
+}
+
+/// Copies a fixture (file or folder) of tests/fixtures/formats into `dir`.
+fn fixture_into(dir: &Path, name: &str) -> std::path::PathBuf {
+    let from = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/formats")
+        .join(name);
+    let to = dir.join(name);
+    if from.is_dir() {
+        std::fs::create_dir_all(&to).unwrap();
+        for e in std::fs::read_dir(&from).unwrap() {
+            let e = e.unwrap().path();
+            std::fs::copy(&e, to.join(e.file_name().unwrap())).unwrap();
+        }
+    } else {
+        std::fs::copy(&from, &to).unwrap();
+    }
+    to
+}
+
+/// Issue 12 in the viewer: the browser lists volume files of every format and offers a folder
+/// of DICOM files as a series; the series loads in the background and its facts are listed.
+#[test]
+fn the_browser_lists_formats_and_opens_a_dicom_folder_with_its_facts() {
+    let dir = temp_dir("formats");
+    fixture_into(&dir, "nrrd_i16_big_gzip.nrrd");
+    fixture_into(&dir, "nii_f32.nii");
+    fixture_into(&dir, "dcm_ct_oblique");
+    std::fs::write(dir.join("notes.txt"), "not a volume").unwrap();
+    let Some(mut h) = viewer(blobs(), (900.0, 1200.0)) else {
+        return;
+    };
+    h.state_mut().app.browse(&dir);
+    h.run();
+    h.get_by_label("nrrd_i16_big_gzip.nrrd");
+    h.get_by_label("nii_f32.nii");
+    assert!(h.query_by_label("notes.txt").is_none());
+    h.get_by_label("dcm_ct_oblique/").click();
+    h.run();
+    h.get_by_label("open this folder as a DICOM series").click();
+    h.run();
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    let v = h.state().app.volume();
+    assert_eq!((v.dims, v.meta.format.as_str()), ([11, 9, 7], "DICOM"));
+    h.get_by_label("volume: fixture CT 11x9x7").click();
+    h.run();
+    h.get_by_label("Hounsfield");
+    h.get_by_label("slope 1, intercept -1024");
+}
+
+/// A dropped folder opens as a DICOM series; a dropped NRRD opens as NRRD.
+#[test]
+fn a_dropped_folder_opens_as_a_series() {
+    let dir = temp_dir("drop-folder");
+    let series = fixture_into(&dir, "dcm_ct_rle");
+    let nrrd = fixture_into(&dir, "nrrd_u32_bzip2.nrrd");
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    for (path, format) in [(series, "DICOM"), (nrrd, "NRRD")] {
+        h.input_mut().dropped_files.push(Arc::new(Dropped(path)));
+        h.run();
+        wait_for(&mut h, "the loader", |v| !v.app.loading());
+        assert_eq!(h.state().app.volume().meta.format, format);
+        assert_eq!(h.state().app.volume().dims, [11, 9, 7]);
+    }
 }

@@ -7,10 +7,21 @@ use crate::methods::{Integration, Method, MsppVariant, ShadowEstimator, SliceCou
 impl App {
     pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
         ui.heading("mspp");
-        ui.label(format!(
-            "volume: {} {:?}",
-            self.volume.name, self.volume.dims
-        ));
+        let [nx, ny, nz] = self.volume.dims;
+        // What the file said (`mspp info`'s facts), folded under the volume's name.
+        egui::CollapsingHeader::new(format!("volume: {} {nx}x{ny}x{nz}", self.volume.name))
+            .id_salt("volume info")
+            .show(ui, |ui| {
+                egui::Grid::new("volume facts")
+                    .num_columns(2)
+                    .show(ui, |ui| {
+                        for (k, v) in self.volume.facts() {
+                            ui.label(k);
+                            ui.label(v);
+                            ui.end_row();
+                        }
+                    });
+            });
         self.file_controls(ui);
         ui.separator();
         self.method_controls(ui);

@@ -1,5 +1,6 @@
 //! Volumes in memory: normalised voxel values, spacing and the world box they fill (scene model, "Volume" and "World").
 
+mod facts;
 pub mod formats;
 pub mod raw;
 pub mod synthetic;
