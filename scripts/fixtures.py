@@ -31,6 +31,7 @@ from pydicom.uid import (
     JPEGBaseline8Bit,
     JPEGLosslessSV1,
     JPEGLSLossless,
+    JPEGLSNearLossless,
     RLELossless,
     generate_uid,
 )
@@ -311,7 +312,9 @@ def save(pairs, syntax=ExplicitVRLittleEndian, encode=None):
             ds.save_as(path, implicit_vr=implicit, little_endian=little,
                        enforce_file_format=True)
             continue
-        ds.save_as(path, enforce_file_format=True)
+        # Encapsulated syntaxes are all explicit VR little endian (said outright, since pydicom
+        # does not know every new syntax's UID).
+        ds.save_as(path, implicit_vr=False, little_endian=True, enforce_file_format=True)
 
 
 def read_series(d):
@@ -368,10 +371,35 @@ def dicom_files():
         name = f"dcm_ct_{tag}"
         save(series_dir(name, ct, zs, signed=True), encode=compress(uid, plugin))
         assert (read_series(f"{OUT}/{name}") == ct).all()
-        if tag == "jpegls":
-            refuse(name, name, "JPEG-LS")
-        else:
-            record(name, name, ct, spacing=[0.6, 0.7, 1.25], stored="int16", hounsfield=True)
+        record(name, name, ct, spacing=[0.6, 0.7, 1.25], stored="int16", hounsfield=True)
+
+    # JPEG-LS near-lossless (each value within 3 of the original): the expected values are
+    # CharLS's reconstruction, which any conformant decoder reproduces exactly.
+    mr12 = stored("<u2", 0, 4000)
+
+    def near(ds):
+        arr = np.frombuffer(ds.PixelData, "<u2").reshape(ds.Rows, ds.Columns)
+        ds.compress(JPEGLSNearLossless, arr, jls_error=3)
+
+    save(series_dir("dcm_mr_jpegls_near", mr12, zs, modality="MR", sop_class=MR_IMAGE),
+         encode=near)
+    got = read_series(f"{OUT}/dcm_mr_jpegls_near")
+    assert np.abs(got.astype(int) - mr12).max() <= 3
+    record("dcm_mr_jpegls_near", "dcm_mr_jpegls_near", got.astype(float), spacing=[0.6, 0.7, 1.25],
+           stored="uint16")
+
+    # JPEG XL (imagecodecs): no pure-Rust decoder here, so one error naming the syntax.
+    def jxl(ds):
+        arr = np.frombuffer(ds.PixelData, "<u2").reshape(ds.Rows, ds.Columns)
+        ds.PixelData = encapsulate([imagecodecs.jpegxl_encode(arr, lossless=True)])
+        ds["PixelData"].VR = "OB"
+        ds.file_meta.TransferSyntaxUID = "1.2.840.10008.1.2.4.110"
+
+    # pydicom 3.0 predates JPEG XL in DICOM (2024): its UID is registered here.
+    pydicom._uid_dict.UID_dictionary.setdefault(
+        "1.2.840.10008.1.2.4.110", ("JPEG XL Lossless", "Transfer Syntax", "", "", ""))
+    save(series_dir("dcm_ct_jpegxl", stored("<u2", 0, 3000), zs), encode=jxl)
+    refuse("dcm_ct_jpegxl", "dcm_ct_jpegxl", "JPEG XL lossless")
 
     def jpeg(uid, lossless):
         def enc(ds):

@@ -325,8 +325,8 @@ fn info_prints_the_header_facts() {
             );
         }
     }
-    let jpegls = fx.join("dcm_ct_jpegls");
-    let (ok, _, stderr) = mspp(&["info", jpegls.to_str().unwrap()]);
+    let jxl = fx.join("dcm_ct_jpegxl");
+    let (ok, _, stderr) = mspp(&["info", jxl.to_str().unwrap()]);
     assert!(!ok);
-    assert!(error_line(&stderr).contains("JPEG-LS lossless, has no decoder here"));
+    assert!(error_line(&stderr).contains("JPEG XL lossless, has no decoder here"));
 }

@@ -6,8 +6,8 @@
 //! spaced. Values are the modality's (RescaleSlope and RescaleIntercept per slice, signed or
 //! unsigned); a CT's are Hounsfield units. Multi-frame files are a series in themselves. Pixel
 //! data is decoded by dicom-pixeldata with its pure-Rust codecs (uncompressed, deflate, RLE, JPEG
-//! baseline, extended and lossless, JPEG 2000); other syntaxes (JPEG-LS) get one error naming
-//! them.
+//! baseline, extended and lossless, JPEG 2000), JPEG-LS by pure_jpegls (dicom-pixeldata has it
+//! only through C CharLS); other syntaxes (HTJ2K, JPEG XL, video) get one error naming them.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -43,6 +43,9 @@ pub fn syntax_name(uid: &str) -> String {
         "1.2.840.10008.1.2.4.201" => "HTJ2K lossless".into(),
         "1.2.840.10008.1.2.4.202" => "HTJ2K lossless RPCL".into(),
         "1.2.840.10008.1.2.4.203" => "HTJ2K".into(),
+        "1.2.840.10008.1.2.4.110" => "JPEG XL lossless".into(),
+        "1.2.840.10008.1.2.4.111" => "JPEG XL JPEG recompression".into(),
+        "1.2.840.10008.1.2.4.112" => "JPEG XL".into(),
         "1.2.840.10008.1.2.5" => "RLE lossless".into(),
         u => format!("transfer syntax {u}"),
     }
@@ -180,24 +183,7 @@ fn header(path: &Path) -> Result<Slice> {
         signed: int(&obj, tags::PIXEL_REPRESENTATION).unwrap_or(0) == 1,
         description: text(&obj, tags::SERIES_DESCRIPTION),
         instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
-        rescale: (
-            grouped(
-                &obj,
-                first_frame,
-                tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE,
-                |o| floats(o, tags::RESCALE_SLOPE).and_then(|v| v.first().copied()),
-            )
-            .filter(|v| v.is_finite() && *v != 0.0)
-            .unwrap_or(1.0),
-            grouped(
-                &obj,
-                first_frame,
-                tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE,
-                |o| floats(o, tags::RESCALE_INTERCEPT).and_then(|v| v.first().copied()),
-            )
-            .filter(|v| v.is_finite())
-            .unwrap_or(0.0),
-        ),
+        rescale: rescale_of(&obj, first_frame),
     })
 }
 
@@ -219,7 +205,11 @@ fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec
 }
 
 fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
-    let syntax = syntax_name(obj.meta().transfer_syntax());
+    let uid = obj.meta().transfer_syntax().trim_end_matches('\0');
+    let syntax = syntax_name(uid);
+    if JPEG_LS.contains(&uid) {
+        return jpegls_frame(path, obj, frame, &syntax);
+    }
     let decoded = obj.decode_pixel_data_frame(frame).map_err(|e| {
         let e = e.to_string();
         if e.contains("Unsupported TransferSyntax") {
@@ -255,6 +245,93 @@ fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec
                 format!("cannot convert its pixel data ({syntax}): {e}"),
             )
         })
+}
+
+/// JPEG-LS lossless and near-lossless: dicom-pixeldata decodes them only through C CharLS.
+const JPEG_LS: [&str; 2] = ["1.2.840.10008.1.2.4.80", "1.2.840.10008.1.2.4.81"];
+
+/// A file's (or an enhanced file's frame's) RescaleSlope and RescaleIntercept: a slope of 0 or
+/// NaN means none.
+fn rescale_of(obj: &InMemDicomObject, frame: Option<&InMemDicomObject>) -> (f64, f64) {
+    let get = |tag| {
+        grouped(obj, frame, tags::PIXEL_VALUE_TRANSFORMATION_SEQUENCE, |o| {
+            floats(o, tag).and_then(|v| v.first().copied())
+        })
+    };
+    (
+        get(tags::RESCALE_SLOPE)
+            .filter(|v| v.is_finite() && *v != 0.0)
+            .unwrap_or(1.0),
+        get(tags::RESCALE_INTERCEPT)
+            .filter(|v| v.is_finite())
+            .unwrap_or(0.0),
+    )
+}
+
+/// A JPEG-LS frame through pure_jpegls: one fragment a frame (or all fragments for a single
+/// frame), stored values sign-extended from BitsStored where signed, then the rescale.
+fn jpegls_frame(
+    path: &Path,
+    obj: &DefaultDicomObject,
+    frame: u32,
+    syntax: &str,
+) -> Result<Vec<f32>> {
+    let fail = |e: &dyn std::fmt::Display| {
+        bad(
+            path,
+            format!("cannot decode its pixel data ({syntax}): {e}"),
+        )
+    };
+    let rows = int(obj, tags::ROWS).unwrap_or(0) as u32;
+    let cols = int(obj, tags::COLUMNS).unwrap_or(0) as u32;
+    if int(obj, tags::SAMPLES_PER_PIXEL).unwrap_or(1) != 1 {
+        return Err(fail(
+            &"more than one sample a pixel (colour): a volume needs one",
+        ));
+    }
+    let stored = int(obj, tags::BITS_STORED).unwrap_or(16).clamp(1, 16) as u32;
+    let signed = int(obj, tags::PIXEL_REPRESENTATION).unwrap_or(0) == 1;
+    let frames = int(obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as usize;
+    let pixel = obj.element(tags::PIXEL_DATA).map_err(|e| fail(&e))?;
+    let fragments = pixel
+        .value()
+        .fragments()
+        .ok_or_else(|| fail(&"its pixel data is not encapsulated"))?;
+    let data: Vec<u8> = if frames == 1 {
+        fragments.iter().flatten().copied().collect()
+    } else if fragments.len() == frames {
+        fragments[frame as usize].clone()
+    } else {
+        return Err(fail(&format!(
+            "{} fragments for {frames} frames",
+            fragments.len()
+        )));
+    };
+    let (values, w, h) = jpegls::decode(&data, cols, rows).map_err(|e| fail(&e))?;
+    if (w, h) != (cols, rows) || values.len() != rows as usize * cols as usize {
+        return Err(fail(&format!("a {w}x{h} frame in a {cols}x{rows} image")));
+    }
+    let per_frame = obj
+        .element_opt(tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE)
+        .ok()
+        .flatten()
+        .and_then(|e| e.items())
+        .and_then(|items| items.get(frame as usize));
+    let (slope, intercept) = rescale_of(obj, per_frame);
+    let mask = ((1u64 << stored) - 1) as u32;
+    let shift = 32 - stored;
+    Ok(values
+        .iter()
+        .map(|&v| {
+            let v = v as u32 & mask;
+            let v = if signed {
+                ((v << shift) as i32 >> shift) as f64
+            } else {
+                v as f64
+            };
+            (slope * v + intercept) as f32
+        })
+        .collect())
 }
 
 pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
