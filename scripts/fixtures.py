@@ -124,6 +124,16 @@ def nrrd_files():
                  "endian: little\nline skip: 2\nbyte skip: 8\ndatafile: nrrd_lines.raw\n")
     record("nrrd_lines", "nrrd_lines.nhdr", f32, stored="float32")
 
+    # One file a slice, named by a pattern (`data file: FORMAT MIN MAX STEP`), counting down.
+    u16 = stored("<u2", 100, 60000)
+    os.makedirs(f"{OUT}/nrrd_slices", exist_ok=True)
+    for k in range(NZ):
+        u16[:, :, k].T.astype(">u2").tofile(f"{OUT}/nrrd_slices/s{(NZ - 1 - k) * 2:03d}.raw")
+    with open(f"{OUT}/nrrd_slices/pattern.nhdr", "w") as fh:
+        fh.write(f"NRRD0004\ntype: ushort\ndimension: 3\nsizes: 11 9 7\nencoding: raw\n"
+                 f"endian: big\ndata file: s%03d.raw {(NZ - 1) * 2} 0 -2 2\n")
+    record("nrrd_pattern", "nrrd_slices/pattern.nhdr", u16, stored="uint16")
+
 
 # ---------------------------------------------------------------- MetaImage (SimpleITK)
 def sitk_image(a, spacing):
@@ -157,6 +167,20 @@ def metaimage_files():
     back = sitk.GetArrayFromImage(sitk.ReadImage(f"{OUT}/mhd_u16_msb.mhd")).transpose(2, 1, 0)
     assert (back == u).all()
     record("mhd_u16_msb", "mhd_u16_msb.mhd", u, spacing=[1, 2, 3], stored="uint16")
+
+    # One file a slice, listed (ElementDataFile = LIST), as ITK reads them.
+    i16 = stored("<i2", -500, 500)
+    os.makedirs(f"{OUT}/mhd_list", exist_ok=True)
+    names = [f"slice_{k}.raw" for k in range(NZ)]
+    for k, n in enumerate(names):
+        i16[:, :, k].T.astype("<i2").tofile(f"{OUT}/mhd_list/{n}")
+    with open(f"{OUT}/mhd_list/list.mhd", "w") as fh:
+        fh.write("ObjectType = Image\nNDims = 3\nBinaryData = True\n"
+                 "BinaryDataByteOrderMSB = False\nElementSpacing = 1 1 4\nDimSize = 11 9 7\n"
+                 "ElementType = MET_SHORT\nElementDataFile = LIST\n" + "\n".join(names) + "\n")
+    back = sitk.GetArrayFromImage(sitk.ReadImage(f"{OUT}/mhd_list/list.mhd")).transpose(2, 1, 0)
+    assert (back == i16).all()
+    record("mhd_list", "mhd_list/list.mhd", i16, spacing=[1, 1, 4], stored="int16")
 
     d = stored("<f8", -1e6, 1e6)
     sitk.WriteImage(sitk_image(d, (1, 1, 1)), f"{OUT}/mha_f64.mha")
@@ -354,6 +378,21 @@ def dicom_files():
         assert (read_series(f"{OUT}/{name}") == mr).all()
         record(name, name, 2.5 * mr + 10.0, spacing=[0.6, 0.7, 1.25], stored="uint16",
                rescale=[2.5, 10], hounsfield=False)
+
+    # A rescale of its own on every slice (as PET and some MR series store them): each slice's
+    # values through its own slope and intercept.
+    pairs = series_dir("dcm_mr_slice_rescale", mr, zs, modality="MR", slope=1.0, intercept=0.0,
+                       sop_class=MR_IMAGE)
+    for k, (ds, _) in enumerate(pairs):
+        ds.RescaleSlope = 1.0 + 0.5 * k
+        ds.RescaleIntercept = -10.0 * k
+    save(pairs)
+    phys = np.stack([(1.0 + 0.5 * k) * mr[:, :, k] - 10.0 * k for k in range(NZ)], axis=-1)
+    dss = [pydicom.dcmread(p) for _, p in pairs]
+    assert all(np.allclose(ds.pixel_array.T * float(ds.RescaleSlope) + float(ds.RescaleIntercept),
+                           phys[:, :, k]) for k, ds in enumerate(dss))
+    record("dcm_mr_slice_rescale", "dcm_mr_slice_rescale", phys, spacing=[0.6, 0.7, 1.25],
+           stored="uint16", note="each slice has its own rescale (slopes 1..4, intercepts -60..0)")
 
     # Compressed: RLE (pydicom's own encoder), JPEG 2000 lossless (OpenJPEG), JPEG-LS (CharLS),
     # JPEG lossless SV1 and baseline (libjpeg-turbo through imagecodecs, encapsulated here).

@@ -130,14 +130,12 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
     d
 }
 
-/// Mutations per corpus file: ~40 seeds x 250 loads take a few seconds in a release build.
+/// Mutations per seed: ~30 seeds x 250 loads take a few seconds in a release build.
 const MUTATIONS: usize = 250;
 
 #[test]
 fn the_fuzz_corpus_and_its_mutations_load_or_fail_cleanly() {
-    let mut files = 0;
-    let mut loaded = 0;
-    let mut runs = 0;
+    let (mut seeds, mut found, mut runs) = (0, 0, 0);
     for target in ["nrrd", "metaimage", "nifti", "tiff", "dicom"] {
         let dir = corpus().join(target);
         let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -145,22 +143,24 @@ fn the_fuzz_corpus_and_its_mutations_load_or_fail_cleanly() {
             .map(|e| e.unwrap().path())
             .collect();
         entries.sort();
-        assert!(
-            entries.len() >= 2,
-            "{target}: a corpus of {}",
-            entries.len()
-        );
         for (k, path) in entries.iter().enumerate() {
-            let seed = std::fs::read(path).unwrap();
-            let what = format!("{target}/{}", path.file_name().unwrap().to_string_lossy());
-            files += 1;
+            let data = std::fs::read(path).unwrap();
+            let name = path.file_name().unwrap().to_string_lossy();
+            let what = format!("{target}/{name}");
             runs += 1;
-            if check(&what, load_bytes(target_name(target, &seed), &seed)) {
-                loaded += 1;
+            let ok = check(&what, load_bytes(target_name(target, &data), &data));
+            // libFuzzer names what it keeps by its SHA-1: those are replayed once. The seeds
+            // (named for their fixture) are valid files, and each is mutated.
+            if name.len() == 40 && name.chars().all(|c| c.is_ascii_hexdigit()) {
+                found += 1;
+                continue;
             }
+            seeds += 1;
+            // A reader that refused everything would pass the mutations.
+            assert!(ok, "{what}: a seed must load");
             let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ ((k as u64 + 1) * 0x1000_0001));
             for m in 0..MUTATIONS {
-                let d = mutate(&seed, &mut rng);
+                let d = mutate(&data, &mut rng);
                 check(
                     &format!("{what} mutation {m}"),
                     load_bytes(target_name(target, &d), &d),
@@ -169,15 +169,12 @@ fn the_fuzz_corpus_and_its_mutations_load_or_fail_cleanly() {
             }
         }
     }
+    assert!(seeds >= 25, "{seeds} seeds");
+    let files = seeds + found;
     eprintln!(
-        "{files} corpus files ({loaded} load), {runs} loads in all; {} third-party decoder \
-         panics turned into errors",
+        "{files} corpus files ({seeds} seeds, each mutated), {runs} loads in all; {} \
+         third-party decoder panics turned into errors",
         mspp::guard::caught()
-    );
-    // The seeds are valid files: a reader that refuses everything would pass the loop above.
-    assert!(
-        loaded * 2 >= files,
-        "only {loaded} of {files} corpus files load"
     );
 }
 
@@ -278,4 +275,21 @@ fn a_missing_or_unreadable_file_is_one_error_line() {
         e.contains("/nonexistent/x.nrrd") && !e.contains('\n'),
         "{e}"
     );
+}
+
+/// What the fuzz targets found, kept as `fuzz/regressions/TARGET-what.EXT`: each loads or fails
+/// with one error line (nifti-dims-overflow: dims past the third whose product overflowed i64).
+#[test]
+fn fuzz_findings_stay_fixed() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let target = name.split('-').next().unwrap();
+        let data = std::fs::read(&path).unwrap();
+        check(&name, load_bytes(target_name(target, &data), &data));
+        n += 1;
+    }
+    assert!(n >= 1);
 }

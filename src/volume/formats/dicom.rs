@@ -562,6 +562,22 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         first.description.clone()
     };
     meta.hounsfield = hu;
+    let per_slice = slices.iter().any(|s| s.rescale != first.rescale);
+    if per_slice {
+        let span = |f: fn(&Slice) -> f64| {
+            let (lo, hi) = slices
+                .iter()
+                .map(f)
+                .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+            // + 0.0: no minus zero.
+            format!("{}..{}", lo + 0.0, hi + 0.0)
+        };
+        meta.notes.push(format!(
+            "each slice has its own rescale (slopes {}, intercepts {})",
+            span(|s| s.rescale.0),
+            span(|s| s.rescale.1)
+        ));
+    }
     let d = Decoded {
         name,
         dims: [cols, rows, nz],
@@ -569,11 +585,16 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         dtype: VoxelType::F32,
         big_endian: false,
         // The values are rescaled already (per slice); this is for `mspp info`.
-        rescale: first.rescale,
+        rescale: if per_slice { (1.0, 0.0) } else { first.rescale },
         modality,
         meta,
     };
-    finish_values(d, values, opts)
+    let mut v = finish_values(d, values, opts)?;
+    if per_slice {
+        // No one rescale maps the physical range back to the stored one.
+        v.meta.stored_range = None;
+    }
+    Ok(v)
 }
 
 /// Orders image planes along the slice normal and measures their spacing: plane `i` lies at

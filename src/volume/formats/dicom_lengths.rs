@@ -78,6 +78,18 @@ impl<R: Read + Seek> Walk<'_, R> {
         Ok(())
     }
 
+    /// A defined-length sequence or item: its length within `end`, then its elements within it.
+    fn nested(&mut self, len: u32, end: u64, depth: u32) -> Result<()> {
+        let start = self.pos()?;
+        self.skip(len, end)?;
+        self.r.seek(SeekFrom::Start(start)).map_err(io(self.path))?;
+        self.elements(start + len as u64, depth + 1, false)?;
+        self.r
+            .seek(SeekFrom::Start(start + len as u64))
+            .map_err(io(self.path))?;
+        Ok(())
+    }
+
     /// Elements up to `end` or a delimiter; `fragments`: the items are encapsulated pixel data
     /// (bytes), not data sets.
     fn elements(&mut self, end: u64, depth: u32, fragments: bool) -> Result<End> {
@@ -105,15 +117,7 @@ impl<R: Read + Seek> Walk<'_, R> {
                     _ if len == UNDEFINED => {
                         self.elements(end, depth + 1, false)?;
                     }
-                    _ => {
-                        let start = self.pos()?;
-                        self.skip(len, end)?;
-                        self.r.seek(SeekFrom::Start(start)).map_err(io(self.path))?;
-                        self.elements(start + len as u64, depth + 1, false)?;
-                        self.r
-                            .seek(SeekFrom::Start(start + len as u64))
-                            .map_err(io(self.path))?;
-                    }
+                    _ => self.nested(len, end, depth)?,
                 }
                 continue;
             }
@@ -147,13 +151,7 @@ impl<R: Read + Seek> Walk<'_, R> {
             } else if vr == Some(*b"SQ")
                 || (vr.is_none() && !pixel_data && len > 0 && self.is_sequence(group, elem))
             {
-                let start = self.pos()?;
-                self.skip(len, end)?;
-                self.r.seek(SeekFrom::Start(start)).map_err(io(self.path))?;
-                self.elements(start + len as u64, depth + 1, false)?;
-                self.r
-                    .seek(SeekFrom::Start(start + len as u64))
-                    .map_err(io(self.path))?;
+                self.nested(len, end, depth)?;
             } else {
                 self.skip(len, end)?;
             }

@@ -8,14 +8,12 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
 use super::{
-    bad, beside, data_bytes, finish, io, pattern_files, read_data, read_files, spacing_or_one,
-    stem, Decoded, Encoding, LoadOptions, Offset,
+    bad, beside, data_bytes, finish, pattern_files, read_data, read_files, read_head,
+    spacing_or_one, stem, Decoded, Encoding, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
 use crate::volume::raw::modality_from_name;
 use crate::volume::{Meta, Volume, VoxelType};
-
-const MAX_HEADER: usize = 1 << 20;
 
 const KEYS: &[&str] = &[
     "ObjectType",
@@ -50,15 +48,7 @@ fn element(t: &str) -> Option<VoxelType> {
 }
 
 pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    let head = {
-        use std::io::Read;
-        let f = std::fs::File::open(path).map_err(io(path))?;
-        let mut v = Vec::new();
-        f.take(MAX_HEADER as u64 + 1)
-            .read_to_end(&mut v)
-            .map_err(io(path))?;
-        v
-    };
+    let head = read_head(path)?;
     // `Key = Value` lines up to ElementDataFile, which ends the header (LOCAL data follows).
     let mut fields: Vec<(String, String)> = Vec::new();
     let mut pos = 0usize;
@@ -231,36 +221,28 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             dtype,
             progress,
         )?
-    } else if df.starts_with("LIST") {
-        // One file a slice (or a volume, with `LIST 3D`): the first volume's worth.
-        let per = if df.contains("3D") { full[2] } else { 1 };
-        let need_files = (full[2] / per.max(1)) as usize;
-        let files: Vec<PathBuf> = list.into_iter().take(need_files).collect();
-        if files.len() < need_files {
-            return Err(bad(
-                path,
-                format!("MetaImage LIST names {} of {need_files} files", files.len()),
-            ));
-        }
-        read_files(
-            path,
-            &files,
-            offset_for(None),
-            0,
-            0,
-            enc,
-            want,
-            dtype,
-            progress,
-        )?
-    } else if parts.len() >= 3 && parts[0].contains('%') {
-        let num = |s: &str| {
-            s.parse::<i64>()
-                .map_err(|_| bad(path, format!("MetaImage ElementDataFile '{df}'")))
+    } else if df.starts_with("LIST") || (parts.len() >= 3 && parts[0].contains('%')) {
+        let files: Vec<PathBuf> = if df.starts_with("LIST") {
+            // One file a slice (or a volume, with `LIST 3D`): the first volume's worth.
+            let per = if df.contains("3D") { full[2] } else { 1 };
+            let need_files = (full[2] / per.max(1)) as usize;
+            let files: Vec<PathBuf> = list.into_iter().take(need_files).collect();
+            if files.len() < need_files {
+                return Err(bad(
+                    path,
+                    format!("MetaImage LIST names {} of {need_files} files", files.len()),
+                ));
+            }
+            files
+        } else {
+            let num = |s: &str| {
+                s.parse::<i64>()
+                    .map_err(|_| bad(path, format!("MetaImage ElementDataFile '{df}'")))
+            };
+            let step = parts.get(3).map(|s| num(s)).transpose()?.unwrap_or(1);
+            let files = pattern_files(path, parts[0], num(parts[1])?, num(parts[2])?, step)?;
+            files.into_iter().take(full[2] as usize).collect()
         };
-        let step = parts.get(3).map(|s| num(s)).transpose()?.unwrap_or(1);
-        let files = pattern_files(path, parts[0], num(parts[1])?, num(parts[2])?, step)?;
-        let files: Vec<PathBuf> = files.into_iter().take(full[2] as usize).collect();
         read_files(
             path,
             &files,

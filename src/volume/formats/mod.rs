@@ -192,6 +192,20 @@ pub fn total_bytes(path: &Path) -> u64 {
     }
 }
 
+/// The most a text header (NRRD, MetaImage) may take: real ones are a few hundred bytes.
+pub(crate) const MAX_HEADER: usize = 1 << 20;
+
+/// A text header's first bytes: up to [`MAX_HEADER`] and one more (to tell a header that runs
+/// past the limit).
+pub(crate) fn read_head(path: &Path) -> Result<Vec<u8>> {
+    let f = std::fs::File::open(path).map_err(io(path))?;
+    let mut v = Vec::new();
+    f.take(MAX_HEADER as u64 + 1)
+        .read_to_end(&mut v)
+        .map_err(io(path))?;
+    Ok(v)
+}
+
 /// A header's error: `path: what`.
 pub(crate) fn bad(path: &Path, msg: impl std::fmt::Display) -> Error {
     Error::BadFile {
@@ -312,6 +326,12 @@ pub(crate) fn read_data(
     dtype: VoxelType,
     progress: Option<&AtomicU64>,
 ) -> Result<Vec<u8>> {
+    // Errors name the header; the data file too where it is another file.
+    let what = if file == path {
+        "the file".to_string()
+    } else {
+        format!("its data file {}", file.display())
+    };
     let f = std::fs::File::open(file).map_err(io(file))?;
     let size = f.metadata().map_err(io(file))?.len();
     let start = match offset {
@@ -328,7 +348,7 @@ pub(crate) fn read_data(
                     path,
                     format!(
                         "{} has {size} bytes, fewer than the {want} the header declares",
-                        file.display()
+                        what
                     ),
                 )
             })?
@@ -345,7 +365,7 @@ pub(crate) fn read_data(
             path,
             format!(
                 "{} has {} bytes of data after byte {}, the header declares {want}",
-                file.display(),
+                what,
                 size - (start + byte_skip).min(size),
                 start + byte_skip
             ),
@@ -370,24 +390,16 @@ pub(crate) fn read_data(
         }
         Ok(())
     };
-    let what = format!("the {} data of {}", enc.name(), file.display());
+    let what = format!("the {} data of {}", enc.name(), what);
     match enc {
-        Encoding::Raw => {
-            skip(&mut r)?;
-            read_exact_limited(path, &mut r, want, &what)
-        }
-        Encoding::Gzip => {
-            let mut d = flate2::read::MultiGzDecoder::new(r);
-            skip(&mut d)?;
-            read_exact_limited(path, &mut d, want, &what)
-        }
-        Encoding::Zlib => {
-            let mut d = flate2::read::ZlibDecoder::new(r);
-            skip(&mut d)?;
-            read_exact_limited(path, &mut d, want, &what)
-        }
-        Encoding::Bzip2 => {
-            let mut d = bzip2::read::MultiBzDecoder::new(r);
+        Encoding::Raw | Encoding::Gzip | Encoding::Zlib | Encoding::Bzip2 => {
+            // Multi-member streams: gzip and bzip2 files may be concatenations.
+            let mut d: Box<dyn Read + '_> = match enc {
+                Encoding::Gzip => Box::new(flate2::read::MultiGzDecoder::new(r)),
+                Encoding::Zlib => Box::new(flate2::read::ZlibDecoder::new(r)),
+                Encoding::Bzip2 => Box::new(bzip2::read::MultiBzDecoder::new(r)),
+                _ => Box::new(r),
+            };
             skip(&mut d)?;
             read_exact_limited(path, &mut d, want, &what)
         }

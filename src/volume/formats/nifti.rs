@@ -292,7 +292,8 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         format: format!("NIfTI-{}", h.version),
         ..Meta::default()
     };
-    let later: i64 = (4..=7).map(|i| size(i).max(1)).product();
+    // Saturating: hostile dims must not overflow (nor wrap to a small count).
+    let later: i64 = (4..=7).fold(1i64, |a, i| a.saturating_mul(size(i).max(1)));
     if (4..=7).any(|i| size(i) < 1) {
         return Err(bad(&hdr_path, "NIfTI dims past the third are below 1"));
     }

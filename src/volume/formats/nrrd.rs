@@ -8,15 +8,12 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
 use super::{
-    bad, beside, data_bytes, finish, io, pattern_files, read_data, read_files, spacing_or_one,
-    stem, Decoded, Encoding, LoadOptions, Offset,
+    bad, beside, data_bytes, finish, pattern_files, read_data, read_files, read_head,
+    spacing_or_one, stem, Decoded, Encoding, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
 use crate::volume::raw::modality_from_name;
 use crate::volume::{Meta, Volume, VoxelType};
-
-/// Headers longer than this are refused: real ones are a few hundred bytes.
-const MAX_HEADER: usize = 1 << 20;
 
 fn scalar(t: &str) -> Option<VoxelType> {
     let t = t.trim().to_ascii_lowercase();
@@ -99,15 +96,7 @@ fn spatial_kind(k: &str) -> bool {
 }
 
 pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    let bytes_head = {
-        use std::io::Read;
-        let f = std::fs::File::open(path).map_err(io(path))?;
-        let mut v = Vec::new();
-        f.take(MAX_HEADER as u64 + 1)
-            .read_to_end(&mut v)
-            .map_err(io(path))?;
-        v
-    };
+    let bytes_head = read_head(path)?;
     // The header ends at the first empty line (attached data follows it) or at the end of a
     // detached header.
     let mut pos = 0usize;
@@ -246,9 +235,10 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     // axis is sampled at 0.
     let mut strides = vec![1u64; dim];
     for a in 1..dim {
-        strides[a] = strides[a - 1] * sizes[a - 1];
+        strides[a] = strides[a - 1].saturating_mul(sizes[a - 1]);
     }
-    let total: u64 = sizes.iter().product();
+    // Saturating: hostile sizes must not wrap around to a small count.
+    let total: u64 = sizes.iter().fold(1u64, |a, &b| a.saturating_mul(b));
     let mut keep: Vec<usize> = Vec::new();
     for a in 0..dim {
         let component = !spatial_kind(&kinds[a])
