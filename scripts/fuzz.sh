@@ -30,7 +30,8 @@ for t in "${targets[@]}"; do
   cargo +nightly fuzz cmin "${flags[@]}" "$t" "$grown" >/dev/null 2>&1 || true
   # What libFuzzer found, the smallest first, beside the seeds (named by their SHA-1).
   find "fuzz/corpus/$t" -regextype posix-extended -regex '.*/[0-9a-f]{40}' -delete
-  ls -S -r "$grown" | head -n "$keep" | while read -r f; do cp "$grown/$f" "fuzz/corpus/$t/"; done
+  mapfile -t small < <(ls -S -r "$grown" | head -n "$keep")
+  for f in "${small[@]}"; do cp "$grown/$f" "fuzz/corpus/$t/"; done
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   crashes=$(find "fuzz/artifacts/$t" -type f | wc -l)
   echo "$t: ${execs} executions in ${secs} s, corpus $(ls "$grown" | wc -l) files" \

@@ -187,7 +187,8 @@ pub fn check_dims(dims: [u32; 3]) -> Result<u64> {
     if nx == 0 || ny == 0 || nz == 0 {
         return Err(Error::ZeroDims(nx, ny, nz));
     }
-    let n = nx as u64 * ny as u64 * nz as u64;
+    // Saturating: three u32 can pass u64 (found by fuzzing), and a wrapped count would pass.
+    let n = (nx as u64).saturating_mul(ny as u64).saturating_mul(nz as u64);
     if n > MAX_VOXELS {
         return Err(Error::HugeDims(nx, ny, nz, n, MAX_VOXELS));
     }

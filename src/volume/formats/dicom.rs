@@ -394,8 +394,8 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     let mut voxels_total = 0u64;
     for s in &slices {
         let size = std::fs::metadata(&s.path).map_err(io(&s.path))?.len();
-        let pixels = s.rows as u64 * s.cols as u64 * s.frames as u64;
-        let bytes = pixels * (s.bits as u64).div_ceil(8).max(1);
+        let pixels = (s.rows as u64 * s.cols as u64).saturating_mul(s.frames as u64);
+        let bytes = pixels.saturating_mul((s.bits as u64).div_ceil(8).max(1));
         if bytes > (64u64 << 20).max(size.saturating_mul(4096)) {
             return Err(bad(
                 &s.path,
