@@ -279,7 +279,9 @@ fn a_missing_or_unreadable_file_is_one_error_line() {
 
 /// What the fuzz targets found, kept as `fuzz/regressions/TARGET-what.EXT`: each loads or fails
 /// with one error line (nifti-dims-overflow: dims past the third whose product overflowed i64;
-/// nifti-dims-product-overflow: three u32 dims whose product overflowed u64 in check_dims).
+/// nifti-dims-product-overflow: three u32 dims whose product overflowed u64 in check_dims;
+/// dicom-od-length-not-whole: an OD element of 198 bytes, whose last 6 dicom-parser read as a
+/// header declaring 2 GB, 2 GB of memory for a 1 kB file).
 #[test]
 fn fuzz_findings_stay_fixed() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions");

@@ -188,7 +188,9 @@ pub fn check_dims(dims: [u32; 3]) -> Result<u64> {
         return Err(Error::ZeroDims(nx, ny, nz));
     }
     // Saturating: three u32 can pass u64 (found by fuzzing), and a wrapped count would pass.
-    let n = (nx as u64).saturating_mul(ny as u64).saturating_mul(nz as u64);
+    let n = (nx as u64)
+        .saturating_mul(ny as u64)
+        .saturating_mul(nz as u64);
     if n > MAX_VOXELS {
         return Err(Error::HugeDims(nx, ny, nz, n, MAX_VOXELS));
     }

@@ -144,13 +144,25 @@ impl<R: Read + Seek> Walk<'_, R> {
                 (None, self.u32(l))
             };
             let pixel_data = (group, elem) == (0x7FE0, 0x0010);
+            // The VR the parser will read the value as: the file's, or the dictionary's.
+            let vr = vr.or_else(|| self.dictionary_vr(group, elem));
+            let unit = value_unit(vr);
+            if len != UNDEFINED && len % unit != 0 {
+                // dicom-parser reads whole values only and takes the rest for the next
+                // element's header (a fuzzed OD of 198 bytes left 6 that declared 2 GB).
+                return Err(bad(
+                    self.path,
+                    format!(
+                        "a DICOM {} element of {len} bytes, not a whole number of values",
+                        String::from_utf8_lossy(&vr.unwrap_or(*b"??"))
+                    ),
+                ));
+            }
             if len == UNDEFINED {
                 // A sequence, or encapsulated pixel data (its items are fragments).
                 let encapsulated = pixel_data || matches!(vr, Some([b'O', b'B'] | [b'O', b'W']));
                 self.elements(end, depth + 1, encapsulated)?;
-            } else if vr == Some(*b"SQ")
-                || (vr.is_none() && !pixel_data && len > 0 && self.is_sequence(group, elem))
-            {
+            } else if vr == Some(*b"SQ") {
                 self.nested(len, end, depth)?;
             } else {
                 self.skip(len, end)?;
@@ -158,12 +170,23 @@ impl<R: Read + Seek> Walk<'_, R> {
         }
     }
 
-    /// Implicit VR: a defined-length value is a sequence where the dictionary says so.
-    fn is_sequence(&self, group: u16, elem: u16) -> bool {
+    /// Implicit VR: the dictionary's VR for a tag (None where it has none).
+    fn dictionary_vr(&self, group: u16, elem: u16) -> Option<[u8; 2]> {
         use dicom_core::dictionary::{DataDictionary, DataDictionaryEntry};
         dicom_dictionary_std::StandardDataDictionary
             .by_tag(dicom_core::Tag(group, elem))
-            .is_some_and(|e| e.vr().relaxed() == dicom_core::VR::SQ)
+            .map(|e| e.vr().relaxed().to_bytes())
+    }
+}
+
+/// The size of one value of a binary VR (1 for text and bytes): a value's length must be a
+/// whole number of them.
+fn value_unit(vr: Option<[u8; 2]>) -> u32 {
+    match vr.as_ref().map(|v| &v[..]) {
+        Some(b"FD" | b"OD" | b"SV" | b"UV" | b"OV") => 8,
+        Some(b"FL" | b"OF" | b"OL" | b"SL" | b"UL" | b"AT") => 4,
+        Some(b"US" | b"SS" | b"OW") => 2,
+        _ => 1,
     }
 }
 
