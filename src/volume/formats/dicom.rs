@@ -207,6 +207,7 @@ fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec
 fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
     let uid = obj.meta().transfer_syntax().trim_end_matches('\0');
     let syntax = syntax_name(uid);
+    check_codestreams(path, obj, &syntax)?;
     if JPEG_LS.contains(&uid) {
         return jpegls_frame(path, obj, frame, &syntax);
     }
@@ -245,6 +246,75 @@ fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec
                 format!("cannot convert its pixel data ({syntax}): {e}"),
             )
         })
+}
+
+/// The image size a JPEG (SOFn, JPEG-LS's SOF55 included) or JPEG 2000 (SIZ) codestream
+/// declares, and its component count; None where `data` starts as neither.
+fn codestream_size(data: &[u8]) -> Option<(u32, u32, u32)> {
+    let be16 = |i: usize| {
+        data.get(i..i + 2)
+            .map(|b| u16::from_be_bytes([b[0], b[1]]) as u32)
+    };
+    let be32 = |i: usize| {
+        data.get(i..i + 4)
+            .map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    if data.starts_with(&[0xFF, 0x4F, 0xFF, 0x51]) {
+        // JPEG 2000: SOC, then SIZ (Lsiz Rsiz Xsiz Ysiz XOsiz YOsiz ... Csiz).
+        let (x, y, xo, yo) = (be32(8)?, be32(12)?, be32(16)?, be32(20)?);
+        return Some((x.saturating_sub(xo), y.saturating_sub(yo), be16(40)?));
+    }
+    if !data.starts_with(&[0xFF, 0xD8]) {
+        return None;
+    }
+    // JPEG: markers after SOI up to the frame header.
+    let mut i = 2;
+    while i + 4 <= data.len() {
+        if data[i] != 0xFF {
+            return None;
+        }
+        let m = data[i + 1];
+        if m == 0xFF {
+            i += 1;
+            continue;
+        }
+        let len = be16(i + 2)? as usize;
+        let sof = matches!(m, 0xC0..=0xCF if m != 0xC4 && m != 0xC8 && m != 0xCC) || m == 0xF7;
+        if sof {
+            // Lf P Y X Nf
+            return Some((be16(i + 7)?, be16(i + 5)?, *data.get(i + 9)? as u32));
+        }
+        i += 2 + len;
+    }
+    None
+}
+
+/// Every fragment that starts a JPEG or JPEG 2000 codestream must declare the image the
+/// header says: the decoders allocate for the size the codestream declares (a fuzzed J2K
+/// fragment of a 11x9 image made openjp2 take 9 GB and 30 s).
+fn check_codestreams(path: &Path, obj: &DefaultDicomObject, syntax: &str) -> Result<()> {
+    let Ok(pixel) = obj.element(tags::PIXEL_DATA) else {
+        return Ok(());
+    };
+    let Some(fragments) = pixel.value().fragments() else {
+        return Ok(());
+    };
+    let rows = int(obj, tags::ROWS).unwrap_or(0) as u32;
+    let cols = int(obj, tags::COLUMNS).unwrap_or(0) as u32;
+    for f in fragments {
+        if let Some((w, h, c)) = codestream_size(f) {
+            if (w, h) != (cols, rows) || c == 0 || c > 4 {
+                return Err(bad(
+                    path,
+                    format!(
+                        "its {syntax} data declares a {w}x{h} image of {c} components in a \
+                         {cols}x{rows} series"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// JPEG-LS lossless and near-lossless: dicom-pixeldata decodes them only through C CharLS.
