@@ -234,10 +234,17 @@ pub fn check(path: &Path) -> Result<()> {
     r.seek(SeekFrom::Start(start)).map_err(io(path))?;
     // The file meta group: explicit VR little endian, group 2, its transfer syntax inside.
     let mut syntax = String::new();
+    // As dicom-object reads it: after a group length (0002,0000), elements of any group until
+    // that many bytes are read; without one, the group-2 elements.
+    let mut meta_end: Option<u64> = None;
     loop {
         let mut h = [0u8; 8];
         let at = r.stream_position().map_err(io(path))?;
-        if r.read_exact(&mut h).is_err() || u16::from_le_bytes([h[0], h[1]]) != 2 {
+        let inside = meta_end.is_some_and(|e| at < e);
+        if meta_end.is_some() && !inside {
+            break;
+        }
+        if r.read_exact(&mut h).is_err() || (!inside && u16::from_le_bytes([h[0], h[1]]) != 2) {
             r.seek(SeekFrom::Start(at)).map_err(io(path))?;
             break;
         }
@@ -255,7 +262,12 @@ pub fn check(path: &Path) -> Result<()> {
         if len == UNDEFINED || here + len as u64 > size {
             return Err(bad(path, "a DICOM file meta element runs past the file"));
         }
-        if elem == 0x0010 && len <= 64 {
+        let group = u16::from_le_bytes([h[0], h[1]]);
+        if (group, elem) == (2, 0) && len == 4 && meta_end.is_none() && at == start {
+            let mut v = [0u8; 4];
+            r.read_exact(&mut v).map_err(io(path))?;
+            meta_end = Some(here + 4 + u32::from_le_bytes(v) as u64);
+        } else if (group, elem) == (2, 0x0010) && len <= 64 {
             let mut v = vec![0u8; len as usize];
             r.read_exact(&mut v).map_err(io(path))?;
             syntax = String::from_utf8_lossy(&v)
