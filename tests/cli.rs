@@ -330,3 +330,85 @@ fn info_prints_the_header_facts() {
     assert!(!ok);
     assert!(error_line(&stderr).contains("JPEG XL lossless, has no decoder here"));
 }
+
+/// `mspp info` on every file of `../shared/data/formats` (skipped where the folder is absent,
+/// never under CI): the facts their headers give (checked against the headers by hand).
+#[test]
+fn info_prints_the_shared_files_facts() {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/formats");
+    if !d.is_dir() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but {d:?} is missing"
+        );
+        return;
+    }
+    let mri = [
+        "dims: 128x128x84",
+        "type: uint8",
+        "spacing: 1, 1, 1",
+        "physical range: 0..202",
+    ];
+    let ct = [
+        "dims: 256x256x108",
+        "spacing: 0.957, 0.957, 1.5",
+        "physical range: -1024..2986",
+    ];
+    let cases: &[(&str, &[&str], &[&str])] = &[
+        (
+            "mrbrain.mha",
+            &mri,
+            &["format: MetaImage", "compression: none", "space: RAI"],
+        ),
+        (
+            "mrbrain.mhd",
+            &mri,
+            &["format: MetaImage", "compression: zlib"],
+        ),
+        (
+            "mrbrain.nii.gz",
+            &mri,
+            &["format: NIfTI-1", "compression: gzip"],
+        ),
+        ("mrbrain.nrrd", &mri, &["format: NRRD", "compression: gzip"]),
+        (
+            "mrbrain_detached.nhdr",
+            &mri,
+            &["format: NRRD", "compression: gzip"],
+        ),
+        ("mrbrain.tif", &mri, &["format: TIFF", "compression: none"]),
+        (
+            "cranium_ct_dicom",
+            &ct,
+            &[
+                "format: DICOM",
+                "type: uint16",
+                "rescale: slope 1, intercept -1024",
+                "units: Hounsfield",
+                "modality: CT",
+                "other series: 0",
+            ],
+        ),
+        (
+            "cranium_ct_hu.nii.gz",
+            &ct,
+            &[
+                "format: NIfTI-1",
+                "type: int16",
+                "units: as stored",
+                "space: RAS (sform)",
+            ],
+        ),
+    ];
+    for (file, common, own) in cases {
+        let path = d.join(file);
+        let (ok, stdout, stderr) = mspp(&["info", path.to_str().unwrap()]);
+        assert!(ok && stderr.is_empty(), "{file}: {stderr}");
+        for w in common.iter().chain(own.iter()) {
+            assert!(
+                stdout.lines().any(|l| l == *w),
+                "{file}: no {w:?} in\n{stdout}"
+            );
+        }
+    }
+}
