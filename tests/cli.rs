@@ -412,3 +412,31 @@ fn info_prints_the_shared_files_facts() {
         }
     }
 }
+
+/// A 4-D NIfTI renders its first volume and says so on stderr, in one `note:` line.
+#[test]
+fn a_4d_file_renders_its_first_volume_with_a_note() {
+    if !has_gpu() {
+        return;
+    }
+    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/formats/nii_4d.nii.gz");
+    let out = tmp("4d.png");
+    let (ok, _, stderr) = mspp(&[
+        "render",
+        f.to_str().unwrap(),
+        "--size",
+        "32x32",
+        "--slices",
+        "16",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let notes: Vec<&str> = stderr.lines().filter(|l| l.starts_with("note: ")).collect();
+    assert_eq!(
+        notes,
+        ["note: a 4-D file of 2 volumes: the first is shown"],
+        "{stderr}"
+    );
+    assert!(out.exists());
+}
