@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicU64;
 
 use super::{
     bad, beside, data_bytes, finish, pattern_files, read_data, read_files, read_head,
-    spacing_or_one, stem, Decoded, Encoding, LoadOptions, Offset, MAX_HEADER,
+    spacing_or_one, stem, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
 use crate::volume::raw::modality_from_name;
@@ -207,20 +207,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         -1 => Offset::FromEnd,
         h => Offset::At(local.unwrap_or(0) + h as u64),
     };
+    let at_ = |offset| Layout::at(offset, enc, want, dtype);
     let parts: Vec<&str> = df.split_whitespace().collect();
     let bytes = if df == "LOCAL" {
         let at = data_at.ok_or_else(|| bad(path, "MetaImage LOCAL data: header not ended"))?;
-        read_data(
-            path,
-            path,
-            offset_for(Some(at)),
-            0,
-            0,
-            enc,
-            want,
-            dtype,
-            progress,
-        )?
+        read_data(path, path, &at_(offset_for(Some(at))), progress)?
     } else if df.starts_with("LIST") || (parts.len() >= 3 && parts[0].contains('%')) {
         let files: Vec<PathBuf> = if df.starts_with("LIST") {
             // One file a slice (or a volume, with `LIST 3D`): the first volume's worth.
@@ -243,29 +234,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             let files = pattern_files(path, parts[0], num(parts[1])?, num(parts[2])?, step)?;
             files.into_iter().take(full[2] as usize).collect()
         };
-        read_files(
-            path,
-            &files,
-            offset_for(None),
-            0,
-            0,
-            enc,
-            want,
-            dtype,
-            progress,
-        )?
+        read_files(path, &files, &at_(offset_for(None)), progress)?
     } else {
-        read_data(
-            path,
-            &beside(path, df),
-            offset_for(None),
-            0,
-            0,
-            enc,
-            want,
-            dtype,
-            progress,
-        )?
+        read_data(path, &beside(path, df), &at_(offset_for(None)), progress)?
     };
     let bytes = if channels > 1 {
         let b = dtype.bytes();

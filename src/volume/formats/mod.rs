@@ -267,6 +267,34 @@ impl Encoding {
     }
 }
 
+/// Where and how a reader's voxel bytes are stored in their data file(s): where they start,
+/// the lines and bytes skipped after that (NRRD's `line skip` and `byte skip`; through a
+/// compressed stream the byte skip counts decompressed bytes), the encoding, how many bytes the
+/// header declares, and their type.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Layout {
+    pub offset: Offset,
+    pub line_skip: u64,
+    pub byte_skip: u64,
+    pub enc: Encoding,
+    pub want: u64,
+    pub dtype: VoxelType,
+}
+
+impl Layout {
+    /// Data at `offset`, nothing skipped.
+    pub fn at(offset: Offset, enc: Encoding, want: u64, dtype: VoxelType) -> Self {
+        Layout {
+            offset,
+            line_skip: 0,
+            byte_skip: 0,
+            enc,
+            want,
+            dtype,
+        }
+    }
+}
+
 /// Where a reader's voxel bytes start in a file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Offset {
@@ -314,18 +342,20 @@ fn read_exact_limited(path: &Path, r: &mut impl Read, want: u64, what: &str) -> 
 /// Reads `want` voxel bytes of `file` stored as `enc` from `offset`, after `line_skip` lines and
 /// then `byte_skip` bytes of the decoded stream (NRRD's order). For ascii, `want` counts values
 /// of `dtype` and the bytes returned are native-endian little-endian packed values.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn read_data(
     path: &Path,
     file: &Path,
-    offset: Offset,
-    line_skip: u64,
-    byte_skip: u64,
-    enc: Encoding,
-    want: u64,
-    dtype: VoxelType,
+    layout: &Layout,
     progress: Option<&AtomicU64>,
 ) -> Result<Vec<u8>> {
+    let Layout {
+        offset,
+        line_skip,
+        byte_skip,
+        enc,
+        want,
+        dtype,
+    } = *layout;
     // Errors name the header; the data file too where it is another file.
     let what = if file == path {
         "the file".to_string()
@@ -633,18 +663,13 @@ pub(crate) fn pattern_files(
 
 /// Reads voxel bytes spread over several files, one after another (NRRD and MetaImage file
 /// lists): each file's data is what is left of `want` divided evenly.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn read_files(
     path: &Path,
     files: &[PathBuf],
-    offset: Offset,
-    line_skip: u64,
-    byte_skip: u64,
-    enc: Encoding,
-    want: u64,
-    dtype: VoxelType,
+    layout: &Layout,
     progress: Option<&AtomicU64>,
 ) -> Result<Vec<u8>> {
+    let (want, dtype) = (layout.want, layout.dtype);
     if files.is_empty() {
         return Err(bad(path, "the data file list is empty"));
     }
@@ -660,7 +685,13 @@ pub(crate) fn read_files(
     let mut out = Vec::with_capacity(want.min(64 << 20) as usize);
     for f in files {
         let part = read_data(
-            path, f, offset, line_skip, byte_skip, enc, each, dtype, progress,
+            path,
+            f,
+            &Layout {
+                want: each,
+                ..*layout
+            },
+            progress,
         )?;
         out.extend_from_slice(&part);
     }

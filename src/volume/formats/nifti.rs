@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
 use super::{
-    bad, data_bytes, finish, io, spacing_or_one, stem, Decoded, Encoding, LoadOptions, Offset,
+    bad, data_bytes, finish, io, spacing_or_one, stem, Decoded, Encoding, Layout, LoadOptions,
+    Offset,
 };
 use crate::error::Result;
 use crate::volume::raw::modality_from_name;
@@ -370,30 +371,14 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     };
     meta.compression = enc.name().into();
     // Through gzip the offset counts decompressed bytes: a byte skip after decompression.
-    let bytes = match enc {
-        Encoding::Gzip => super::read_data(
-            &hdr_path,
-            &data_file,
-            Offset::At(0),
-            0,
-            offset,
-            enc,
-            want,
-            dtype,
-            progress,
-        )?,
-        _ => super::read_data(
-            &hdr_path,
-            &data_file,
-            Offset::At(offset),
-            0,
-            0,
-            enc,
-            want,
-            dtype,
-            progress,
-        )?,
+    let layout = match enc {
+        Encoding::Gzip => Layout {
+            byte_skip: offset,
+            ..Layout::at(Offset::At(0), enc, want, dtype)
+        },
+        _ => Layout::at(Offset::At(offset), enc, want, dtype),
     };
+    let bytes = super::read_data(&hdr_path, &data_file, &layout, progress)?;
     let name = stem(&hdr_path);
     let d = Decoded {
         modality: modality_from_name(&name),

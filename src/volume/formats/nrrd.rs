@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicU64;
 
 use super::{
     bad, beside, data_bytes, finish, pattern_files, read_data, read_files, read_head,
-    spacing_or_one, stem, Decoded, Encoding, LoadOptions, Offset, MAX_HEADER,
+    spacing_or_one, stem, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
 use crate::volume::raw::modality_from_name;
@@ -355,11 +355,17 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     } else {
         (Offset::At(0), byte_skip as u64)
     };
+    let layout = |offset| Layout {
+        offset,
+        line_skip,
+        byte_skip: skip,
+        enc,
+        want,
+        dtype: read_type,
+    };
     let data_file = get("data file").or(get("datafile"));
     let bytes = match (data_file, list_files) {
-        (_, Some(files)) => read_files(
-            path, &files, offset, line_skip, skip, enc, want, read_type, progress,
-        )?,
+        (_, Some(files)) => read_files(path, &files, &layout(offset), progress)?,
         (Some(df), None) => {
             let parts: Vec<&str> = df.split_whitespace().collect();
             if parts.len() >= 4 && parts[0].contains('%') {
@@ -374,21 +380,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
                     num(parts[2])?,
                     num(parts[3])?,
                 )?;
-                read_files(
-                    path, &files, offset, line_skip, skip, enc, want, read_type, progress,
-                )?
+                read_files(path, &files, &layout(offset), progress)?
             } else {
-                read_data(
-                    path,
-                    &beside(path, df),
-                    offset,
-                    line_skip,
-                    skip,
-                    enc,
-                    want,
-                    read_type,
-                    progress,
-                )?
+                read_data(path, &beside(path, df), &layout(offset), progress)?
             }
         }
         (None, None) => {
@@ -399,9 +393,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             } else {
                 Offset::At(at)
             };
-            read_data(
-                path, path, offset, line_skip, skip, enc, want, read_type, progress,
-            )?
+            read_data(path, path, &layout(offset), progress)?
         }
     };
     let bytes = if keep.len() == dim {
