@@ -145,7 +145,7 @@ impl Bricks {
     }
 
     /// World boxes of the visible bricks, cut to the visible bounds. Bricks that touch share
-    /// their faces exactly (see [`Bricks::face`]), so slices cut from them meet without cracks or
+    /// their faces exactly (see `Bricks::face`), so slices cut from them meet without cracks or
     /// overlaps.
     pub fn boxes(&self) -> Vec<(DVec3, DVec3)> {
         self.boxes_within(0.0)
@@ -175,7 +175,7 @@ impl Bricks {
     /// of the brick is split at `dist` from its faces into three intervals, the 27 cells a
     /// grown neighbour meets are kept, and runs of them are merged into boxes. Every box lies
     /// inside its own brick, so none overlap; faces on brick boundaries come from
-    /// [`Bricks::face`], shared exactly, and those inside a brick from one expression.
+    /// `Bricks::face`, shared exactly, and those inside a brick from one expression.
     pub fn boxes_within(&self, dist: f64) -> Vec<(DVec3, DVec3)> {
         let Some((blo, bhi)) = self.bounds_within(dist) else {
             return Vec::new();
@@ -286,7 +286,7 @@ impl Bricks {
 }
 
 /// World-space bounds of everything the TF can make visible, or None when nothing is (see
-/// [`cell_bounds`]; the bricks give the same bounds, faster).
+/// `cell_bounds`; the bricks give the same bounds, faster).
 pub fn visible_bounds(vol: &Volume, tf: &TransferFunction) -> Option<(DVec3, DVec3)> {
     cell_bounds(vol, &VisibleBins::new(tf), |_, _, _| true)
 }

@@ -327,7 +327,7 @@ impl Volume {
         self.values[x + nx as usize * (y + ny as usize * z)]
     }
 
-    /// Trilinear sample at texture coordinate `t` in [0,1]^3, clamped to the edge voxels: what a
+    /// Trilinear sample at texture coordinate `t` in `[0,1]^3`, clamped to the edge voxels: what a
     /// GPU linear filter with clamp-to-edge does.
     pub fn sample(&self, t: [f64; 3]) -> f64 {
         let mut i0 = [0usize; 3];
