@@ -284,7 +284,9 @@ fn a_missing_or_unreadable_file_is_one_error_line() {
 /// header declaring 2 GB, 2 GB of memory for a 1 kB file; dicom-j2k-declares-huge-image: a J2K
 /// codestream of 11x134217737 in an 11x9 series, 9 GB and 30 s in openjp2;
 /// dicom-meta-group-length: a meta element of another group inside the group length, where
-/// dicom-object starts the deflated data set elsewhere than a walk stopping at group 2 did).
+/// dicom-object starts the deflated data set elsewhere than a walk stopping at group 2 did;
+/// dicom-item-ends-inside-a-header: an item one byte longer than its element, where the parser
+/// reads a header across the item's end declaring 318 MB).
 #[test]
 fn fuzz_findings_stay_fixed() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions");

@@ -21,6 +21,8 @@ struct Walk<'a, R> {
     path: &'a Path,
     explicit: bool,
     little: bool,
+    /// The bytes walked in all (the file, or the inflated data set).
+    size: u64,
 }
 
 enum End {
@@ -97,7 +99,13 @@ impl<R: Read + Seek> Walk<'_, R> {
             return Err(bad(self.path, "DICOM sequences nest too deep"));
         }
         loop {
-            if self.pos()? + 8 > end {
+            let at = self.pos()?;
+            if at + 8 > end {
+                if at < end && end < self.size {
+                    // The parser reads the next header across a defined-length item's end (a
+                    // fuzzed item one byte longer than its element read 318 MB from there).
+                    return Err(bad(self.path, "a DICOM item ends inside an element header"));
+                }
                 return Ok(End::Bytes);
             }
             let Some(t) = self.read::<4>()? else {
@@ -297,6 +305,7 @@ pub fn check(path: &Path) -> Result<()> {
             path,
             explicit,
             little,
+            size: end,
         };
         w.elements(end, 0, false)?;
         return Ok(());
@@ -306,6 +315,7 @@ pub fn check(path: &Path) -> Result<()> {
         path,
         explicit,
         little,
+        size,
     };
     w.elements(size, 0, false)?;
     Ok(())
