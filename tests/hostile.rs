@@ -286,7 +286,8 @@ fn a_missing_or_unreadable_file_is_one_error_line() {
 /// dicom-meta-group-length: a meta element of another group inside the group length, where
 /// dicom-object starts the deflated data set elsewhere than a walk stopping at group 2 did;
 /// dicom-item-ends-inside-a-header: an item one byte longer than its element, where the parser
-/// reads a header across the item's end declaring 318 MB).
+/// reads a header across the item's end declaring 318 MB; dicom-item-outside-a-sequence: pixel
+/// data of length 0 followed by its fragments, whose delimiter the parser read as a 1.3 GB element).
 #[test]
 fn fuzz_findings_stay_fixed() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions");

@@ -113,6 +113,14 @@ impl<R: Read + Seek> Walk<'_, R> {
             };
             let group = self.u16([t[0], t[1]]);
             let elem = self.u16([t[2], t[3]]);
+            if group == 0xFFFE && depth == 0 {
+                // Outside any sequence the parser reads an item tag as an element with a VR
+                // (a fuzzed file's stray delimiter declared 1.3 GB that way): no real file has one.
+                return Err(bad(
+                    self.path,
+                    "a DICOM item or delimiter outside any sequence",
+                ));
+            }
             if group == 0xFFFE {
                 // Items and delimiters: a 4-byte length, never a VR.
                 let Some(l) = self.read::<4>()? else {
@@ -121,7 +129,7 @@ impl<R: Read + Seek> Walk<'_, R> {
                 let len = self.u32(l);
                 match elem {
                     0xE00D | 0xE0DD => return Ok(End::Delimiter),
-                    _ if fragments || len != UNDEFINED && depth == 0 => self.skip(len, end)?,
+                    _ if fragments => self.skip(len, end)?,
                     _ if len == UNDEFINED => {
                         self.elements(end, depth + 1, false)?;
                     }
