@@ -13,6 +13,10 @@ shift || true
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(nrrd metaimage nifti tiff dicom)
 keep="${KEEP:-80}"
+# RSS_MB: libFuzzer's memory limit. 2 GB lets a small input expand legitimately (a gzip stream
+# to its declared size); 300 finds the inputs that make a parser allocate for what they only
+# declare (docs/results.md: the DICOM runs).
+rss="${RSS_MB:-2048}"
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 # No sanitizer: the readers are safe Rust; what fuzzing looks for is panics, aborts (allocation
 # failures), hangs and memory blow-ups (-rss_limit_mb), and without ASan it runs several times
@@ -25,7 +29,7 @@ for t in "${targets[@]}"; do
   grown="target/fuzz-corpus/$t"
   mkdir -p "fuzz/artifacts/$t" "$grown"
   cargo +nightly fuzz run "${flags[@]}" "$t" "$grown" "fuzz/corpus/$t" -- \
-    -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
+    -max_total_time="$secs" -rss_limit_mb="$rss" -timeout=10 -max_len=65536 \
     -print_final_stats=1 >"$log" 2>&1 || true
   cargo +nightly fuzz cmin "${flags[@]}" "$t" "$grown" >/dev/null 2>&1 || true
   # What libFuzzer found, the smallest first, beside the seeds (named by their SHA-1).
