@@ -8,11 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
 use super::{
-    bad, beside, data_bytes, finish, pattern_files, read_data, read_files, read_head,
-    spacing_or_one, stem, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
+    bad, beside, data_bytes, finish, named, pattern_files, read_data, read_files, read_head,
+    spacing_or_one, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
-use crate::volume::raw::modality_from_name;
 use crate::volume::{Meta, Volume, VoxelType};
 
 const KEYS: &[&str] = &[
@@ -247,9 +246,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     } else {
         bytes
     };
-    let name = stem(path);
+    let (name, modality) = named(path);
     let d = Decoded {
-        modality: modality_from_name(&name),
+        modality,
         name,
         dims,
         spacing,

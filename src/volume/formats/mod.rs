@@ -510,6 +510,14 @@ pub(crate) fn read_data(
     }
 }
 
+/// A file's volume name (its stem) and the modality that name suggests: one rule for the
+/// header readers whose files say nothing of their modality (DICOM says it itself).
+pub(crate) fn named(path: &Path) -> (String, Modality) {
+    let name = stem(path);
+    let modality = super::raw::modality_from_name(&name);
+    (name, modality)
+}
+
 /// What a header reader found, to be decoded into a volume by [`finish`].
 pub(crate) struct Decoded {
     pub name: String,

@@ -9,11 +9,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
 use super::{
-    bad, data_bytes, finish, io, spacing_or_one, stem, Decoded, Encoding, Layout, LoadOptions,
+    bad, data_bytes, finish, io, named, spacing_or_one, Decoded, Encoding, Layout, LoadOptions,
     Offset,
 };
 use crate::error::Result;
-use crate::volume::raw::modality_from_name;
 use crate::volume::{Meta, Volume, VoxelType};
 
 fn datatype(code: i64) -> std::result::Result<VoxelType, &'static str> {
@@ -379,9 +378,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         _ => Layout::at(Offset::At(offset), enc, want, dtype),
     };
     let bytes = super::read_data(&hdr_path, &data_file, &layout, progress)?;
-    let name = stem(&hdr_path);
+    let (name, modality) = named(&hdr_path);
     let d = Decoded {
-        modality: modality_from_name(&name),
+        modality,
         name,
         dims,
         spacing,

@@ -10,9 +10,8 @@ use ::tiff::decoder::{Decoder, DecodingResult, Limits};
 use ::tiff::tags::Tag;
 use ::tiff::ColorType;
 
-use super::{bad, finish_values, io, spacing_or_one, stem, Decoded, LoadOptions, MAX_DATA_BYTES};
+use super::{bad, finish_values, io, named, spacing_or_one, Decoded, LoadOptions, MAX_DATA_BYTES};
 use crate::error::Result;
-use crate::volume::raw::modality_from_name;
 use crate::volume::{Meta, Volume, VoxelType, MAX_VOXELS};
 
 /// A page's samples per pixel, from its colour type.
@@ -294,9 +293,9 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
         meta.space = format!("units: {u}");
     }
     let spacing = spacing_or_one(spacing, &mut meta);
-    let name = stem(path);
+    let (name, modality) = named(path);
     let d = Decoded {
-        modality: modality_from_name(&name),
+        modality,
         name,
         dims: [w, h, pages],
         spacing,
