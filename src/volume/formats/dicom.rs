@@ -207,7 +207,6 @@ fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec
 fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
     let uid = obj.meta().transfer_syntax().trim_end_matches('\0');
     let syntax = syntax_name(uid);
-    check_codestreams(path, obj, &syntax)?;
     if JPEG_LS.contains(&uid) {
         return jpegls_frame(path, obj, frame, &syntax);
     }
@@ -541,10 +540,13 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         values.extend(v);
         Ok(())
     };
+    // Opened once a file: its codestreams checked there, before any frame is decoded.
     let open = |p: &Path| {
-        crate::guard::catch(p, || {
+        let obj = crate::guard::catch(p, || {
             dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
-        })
+        })?;
+        check_codestreams(p, &obj, &syntax_name(obj.meta().transfer_syntax()))?;
+        Ok::<_, crate::error::Error>(obj)
     };
     let count = |p: &Path| {
         if let (Some(pr), Ok(m)) = (progress, std::fs::metadata(p)) {
