@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
+use mspp::app::jobs::JobCounts;
 use mspp::app::{App, AppInit, Compare, Output};
 use mspp::metrics::max_diff;
 use mspp::{Method, Scene, TransferFunction, Volume};
@@ -423,9 +424,16 @@ fn a_superseded_ground_truth_is_cancelled() {
     ) else {
         return;
     };
+    // Held jobs wait before their first pixel, so each change below lands while a job runs, on
+    // any machine (a truth of this size may otherwise finish between two frames).
+    h.state().app.hold_truth_jobs(true);
     h.state_mut().app.model_mut().compare = Compare::GroundTruth;
     h.run();
-    for k in 1..=4 {
+    for k in 1..=4u64 {
+        wait_for(&mut h, "a running ground truth", |v| {
+            let j = v.app.truth_jobs();
+            j.started == k && j.started - j.finished - j.cancelled == 1
+        });
         h.state_mut().app.model_mut().scene.ambient = 0.2 + 0.1 * k as f64;
         h.run();
         let j = h.state().app.truth_jobs();
@@ -434,16 +442,19 @@ fn a_superseded_ground_truth_is_cancelled() {
             "{j:?}: more than one job at once"
         );
     }
+    h.state().app.hold_truth_jobs(false);
     wait_for(&mut h, "the last ground truth", |v| {
         v.app.truth_psnr().is_some()
     });
     let app = &h.state().app;
-    let jobs = app.truth_jobs();
-    // Each change starts a job and cancels the running one (a job may finish first on a fast
-    // machine, but not most of them: a truth of this size takes seconds, a frame a fraction).
-    assert!(
-        jobs.cancelled >= 1 && jobs.finished < jobs.started,
-        "{jobs:?}"
+    // Every change cancelled the job running for the view before it; only the last one finished.
+    assert_eq!(
+        app.truth_jobs(),
+        JobCounts {
+            started: 5,
+            finished: 1,
+            cancelled: 4
+        }
     );
     assert_eq!(
         app.truth().unwrap().0.scene.ambient,

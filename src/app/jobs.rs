@@ -94,6 +94,9 @@ struct WorkerState {
     running: Option<Arc<AtomicBool>>,
     counts: JobCounts,
     shutdown: bool,
+    /// Jobs wait before their first pixel while held (tests: a job then runs for as long as the
+    /// test needs, whatever the machine's speed, and only a cancel or a release lets it go).
+    held: bool,
 }
 
 /// The ground-truth worker: one thread, the newest request wins.
@@ -129,6 +132,13 @@ impl TruthWorker {
                     s.counts.started += 1;
                     (s.pending.take().unwrap(), cancel)
                 };
+                {
+                    let (lock, cv) = &*st;
+                    let mut s = lock.lock().unwrap();
+                    while s.held && !s.shutdown && !cancel.load(Ordering::Relaxed) {
+                        s = cv.wait(s).unwrap();
+                    }
+                }
                 counter.store(0, Ordering::Relaxed);
                 let [w, h] = req.key.size;
                 let job = crate::reference::Job {
@@ -179,17 +189,26 @@ impl TruthWorker {
             c.store(true, Ordering::Relaxed);
         }
         s.pending = Some(TruthRequest { key, volume });
-        cv.notify_one();
+        cv.notify_all();
+    }
+
+    /// Holds jobs before their first pixel, or lets them go (see `WorkerState::held`).
+    pub fn hold(&self, held: bool) {
+        let (lock, cv) = &*self.state;
+        lock.lock().unwrap().held = held;
+        cv.notify_all();
     }
 
     /// Drops whatever is asked for or running (the view no longer compares with the truth).
     pub fn cancel(&mut self) {
         self.wanted = None;
-        let mut s = self.state.0.lock().unwrap();
+        let (lock, cv) = &*self.state;
+        let mut s = lock.lock().unwrap();
         s.pending = None;
         if let Some(c) = &s.running {
             c.store(true, Ordering::Relaxed);
         }
+        cv.notify_all();
     }
 
     /// A finished ground truth of the latest request; older ones are dropped.
@@ -235,7 +254,7 @@ impl Drop for TruthWorker {
                 c.store(true, Ordering::Relaxed);
             }
         }
-        self.state.1.notify_one();
+        self.state.1.notify_all();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }

@@ -348,6 +348,12 @@ impl App {
         self.shown.truth.as_ref()
     }
 
+    /// Holds ground-truth jobs before their first pixel, or lets them go (for tests, which then
+    /// know a job is running when they change the view, on any machine).
+    pub fn hold_truth_jobs(&self, held: bool) {
+        self.truth.hold(held);
+    }
+
     pub fn truth_jobs(&self) -> JobCounts {
         self.truth.counts()
     }
