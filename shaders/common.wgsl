@@ -15,6 +15,10 @@ struct Frame {
     light_dir: vec4<f32>,
     // x: ambient a, y: 1 / dref, z: TF table entries - 1, w: unused.
     params: vec4<f32>,
+    // Volume texture coordinates of a world point: world * volume_scale + volume_offset (xyz).
+    // The whole volume's texture: 1 / e and 0.5; a slab's maps the whole box onto its layers.
+    volume_scale: vec4<f32>,
+    volume_offset: vec4<f32>,
     // x: slices per pass m; yzw: unused.
     group: vec4<u32>,
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
@@ -42,11 +46,17 @@ override CHANNELS: u32 = 1u;
 override SEED_LAYER: bool = false;
 // Slabs are pre-integrated (`Integration::Preintegrated`), else point-sampled.
 override PREINTEGRATED: bool = false;
+// The light entering the volume is not 1 but the `incoming` map (a slab behind others, seen
+// from the light, in a distributed render).
+override SEEDED: bool = false;
 const ALPHA_MAX: f32 = 0.999;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
 @group(0) @binding(0) var<uniform> frame: Frame;
+// The transmittance reaching the volume from the light, texel for texel of the light buffers'
+// used part (1x1 white where SEEDED is off).
+@group(0) @binding(1) var incoming: texture_2d<f32>;
 @group(1) @binding(0) var volume_tex: texture_3d<f32>;
 @group(1) @binding(1) var volume_sampler: sampler;
 @group(1) @binding(2) var tf_table: texture_1d<f32>;
@@ -127,7 +137,7 @@ fn slab_reach(exit: f32, seg: f32) -> f32 {
 
 // Normalised value at a world point (hardware trilinear filter, clamp to edge).
 fn density(world: vec3<f32>) -> f32 {
-    let t = world / frame.box_extent.xyz + vec3<f32>(0.5);
+    let t = world * frame.volume_scale.xyz + frame.volume_offset.xyz;
     return textureSampleLevel(volume_tex, volume_sampler, t, 0.0).r;
 }
 

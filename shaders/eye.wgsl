@@ -12,8 +12,20 @@ fn vs_eye(v: SliceVertex) -> SliceFragment {
     return slice_fragment(v, frame.clip_from_world);
 }
 
-// Light transmittance from the light to the start of slice k's own light segment.
+// Light transmittance from the light to the start of slice k's own light segment: what this
+// volume's slices let through, times what reaches the volume (SEEDED).
 fn transmittance(world: vec3<f32>, k: u32) -> f32 {
+    let t = own_transmittance(world, k);
+    if SEEDED {
+        // The light buffers' used part is the incoming map's whole texture.
+        let uv = light_uv(world) * frame.light_rect.zw / frame.light_rect.xy;
+        return t * textureSampleLevel(incoming, light_sampler, uv, 0.0).r;
+    }
+    return t;
+}
+
+// Light transmittance through this volume's own earlier slices.
+fn own_transmittance(world: vec3<f32>, k: u32) -> f32 {
     let uv = light_uv(world);
     let mode = MODE;
     if mode == MODE_HALF_ANGLE {

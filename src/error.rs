@@ -81,6 +81,13 @@ pub enum Error {
     /// A volume file whose header or data is malformed, truncated or hostile.
     #[error("{path}: {msg}")]
     BadFile { path: PathBuf, msg: String },
+    #[error("distributed rendering: {0}")]
+    Distributed(String),
+    #[error(
+        "the volume takes {bytes} bytes on the GPU, over --max-volume-bytes {cap}; \
+         split it across ranks with `mpirun -n {ranks} mspp ... --distributed`"
+    )]
+    VolumeTooLarge { bytes: u64, cap: u64, ranks: u64 },
 }
 
 /// Library-wide result alias.

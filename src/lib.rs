@@ -3,6 +3,7 @@
 //! light -> slicer -> slice geometry -> frame plan (methods) -> passes -> targets -> image.
 
 pub mod app;
+pub mod distributed;
 pub mod bench;
 pub mod error;
 pub mod gpu;

@@ -62,14 +62,22 @@ pub struct Bricks {
 }
 
 impl Bricks {
+    /// The bricks of a volume; of a slab, the whole volume's grid with only the slab's own
+    /// bricks possibly visible (its cuts lie on brick faces, so they are the whole's bricks).
     pub fn new(vol: &Volume) -> Self {
-        let dims = vol.dims;
+        let dims = vol.whole_dims();
         let grid = dims.map(|d| d.div_ceil(BRICK));
         let [gx, gy, gz] = grid.map(|g| g as usize);
+        let (first, own) = vol.part.map_or((0, (0, dims[2])), |p| (p.first, p.own));
         let ranges = (0..gx * gy * gz)
             .into_par_iter()
             .map(|b| {
                 let g = [b % gx, (b / gx) % gy, b / (gx * gy)];
+                let z0 = g[2] as u32 * BRICK;
+                if z0 < own.0 || z0 >= own.1 {
+                    // Another slab's: never visible here.
+                    return (f32::MAX, f32::MIN);
+                }
                 // A point of brick [i0, i1) (voxel faces) interpolates the voxel centres from
                 // i0 - 1 to i1 (clamped to the volume).
                 let span = |a: usize| {
@@ -81,7 +89,7 @@ impl Bricks {
                 for z in span(2) {
                     for y in span(1) {
                         for x in span(0) {
-                            let v = vol.at(x, y, z);
+                            let v = vol.at(x, y, z - first as usize);
                             mn = mn.min(v);
                             mx = mx.max(v);
                         }
@@ -119,6 +127,12 @@ impl Bricks {
         self.bounds
     }
 
+    /// Replaces the visible bounds: a slab's with the whole volume's (the union of every
+    /// slab's), so boxes are cut, and light buffers framed, as for the whole.
+    pub fn set_bounds(&mut self, bounds: Option<(DVec3, DVec3)>) {
+        self.bounds = bounds;
+    }
+
     /// Fraction of the volume's voxels in visible bricks.
     pub fn visible_fraction(&self) -> f64 {
         let mut vox = 0u64;
@@ -142,6 +156,16 @@ impl Bricks {
     /// face with this one function, so it is the same number to the last bit in both.
     fn face(&self, a: usize, i: u32) -> f64 {
         (i as f64 / self.dims[a] as f64 - 0.5) * self.extent[a]
+    }
+
+    /// The world box of voxel layers `[lo, hi)` along z, the whole box across: a slab's own
+    /// part, whose faces are its neighbours' to the last bit (`Bricks::face`).
+    pub fn layer_box(&self, lo: u32, hi: u32) -> (DVec3, DVec3) {
+        let h = 0.5 * self.extent;
+        (
+            DVec3::new(-h.x, -h.y, self.face(2, lo)),
+            DVec3::new(h.x, h.y, self.face(2, hi)),
+        )
     }
 
     /// World boxes of the visible bricks, cut to the visible bounds. Bricks that touch share
@@ -300,10 +324,19 @@ fn cell_bounds(
     bins: &VisibleBins,
     maybe: impl Fn(usize, usize, usize) -> bool + Sync,
 ) -> Option<(DVec3, DVec3)> {
-    let [nx, ny, nz] = vol.dims.map(|d| d as usize);
+    let [nx, ny, nz] = vol.whole_dims().map(|d| d as usize);
     // Cells between centres i and i+1 (a single-voxel axis has one degenerate cell).
     let cells = |n: usize| n.saturating_sub(1).max(1);
-    let found = (0..cells(nz))
+    // A slab's cells are those that meet its own faces [lo, hi): cell z spans faces z + 0.5 to
+    // z + 1.5, and reads layers z and z + 1, both held (the halo).
+    let (first, zs) = match vol.part {
+        Some(p) => (
+            p.first as usize,
+            (p.own.0 as usize).saturating_sub(1)..(p.own.1 as usize).min(cells(nz)),
+        ),
+        None => (0, 0..cells(nz)),
+    };
+    let found = zs
         .into_par_iter()
         .filter_map(|z| {
             let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
@@ -318,7 +351,7 @@ fn cell_bounds(
                         let v = vol.at(
                             (x + (c & 1)).min(nx - 1),
                             (y + ((c >> 1) & 1)).min(ny - 1),
-                            (z + ((c >> 2) & 1)).min(nz - 1),
+                            (z + ((c >> 2) & 1)).min(nz - 1) - first,
                         );
                         mn = mn.min(v);
                         mx = mx.max(v);

@@ -545,6 +545,40 @@ impl FramePlan {
         self.steps.len() as u32 - self.pass_count()
     }
 
+    /// The frame's light passes alone (and the copies and folds between them): what a slab of
+    /// a distributed render draws to learn the light it lets through, before any eye pass. Its
+    /// final light sits where this plan's does.
+    pub fn light_only(&self) -> FramePlan {
+        let mut steps: Vec<Step> = self
+            .steps
+            .iter()
+            .filter_map(|s| match s {
+                Step::Pass(Pass::Eye { .. } | Pass::Terminate | Pass::Clear) => None,
+                Step::Pass(Pass::EyeAndLight {
+                    light_into,
+                    light_reads,
+                    light,
+                    ..
+                }) => Some(Step::light(
+                    *light_into,
+                    *light_reads,
+                    false,
+                    false,
+                    light.clone(),
+                )),
+                other => Some(other.clone()),
+            })
+            .collect();
+        if steps.is_empty() {
+            steps.push(Step::Pass(Pass::Clear));
+        }
+        FramePlan {
+            steps,
+            terminate: false,
+            ..self.clone()
+        }
+    }
+
     /// The name the stats give the method.
     pub fn method_name(&self) -> &'static str {
         match (self.method, self.variant) {

@@ -49,8 +49,25 @@ impl VolumeResources {
     /// The visible set for a new TF.
     fn set_tf(&mut self, tf: &TransferFunction) {
         self.bricks.set_tf(&self.volume, tf);
+        self.cut_boxes();
+    }
+
+    /// The boxes slices are cut from, for the bricks' visible set and bounds; a slab's bounds
+    /// box is cut to the slab (its bricks lie in it already).
+    fn cut_boxes(&mut self) {
         self.brick_boxes = BoxSet::new(self.bricks.boxes());
-        self.bounds_box = BoxSet::new(self.bricks.bounds().into_iter().collect());
+        let own = self
+            .volume
+            .part
+            .map(|p| self.bricks.layer_box(p.own.0, p.own.1));
+        let bounds = self.bricks.bounds().and_then(|(lo, hi)| match own {
+            Some((a, b)) => {
+                let (lo, hi) = (lo.max(a), hi.min(b));
+                (lo.z < hi.z).then_some((lo, hi))
+            }
+            None => Some((lo, hi)),
+        });
+        self.bounds_box = BoxSet::new(bounds.into_iter().collect());
         self.around.clear();
     }
 
@@ -90,6 +107,8 @@ pub struct Shared {
     _no_light: LightSet,
     /// Counts the volumes uploaded (what a cached result was computed for).
     generation: u64,
+    /// A 1x1 light map of 1: the incoming light of a view that is not a slab behind others.
+    white: wgpu::Texture,
 }
 
 impl Shared {
@@ -128,6 +147,7 @@ impl Shared {
             &no_light.array,
             &no_light.array,
         );
+        let white = light_map_texture(&ctx, &[1.0], [1, 1]);
         Ok(Shared {
             ctx,
             pipelines,
@@ -140,6 +160,7 @@ impl Shared {
             no_light_group,
             _no_light: no_light,
             generation: 0,
+            white,
         })
     }
 
@@ -197,6 +218,22 @@ impl Shared {
 
     pub fn transfer_function(&self) -> &TransferFunction {
         &self.tf_cpu
+    }
+
+    /// The smallest box holding every visible point of the volume (of a slab: of its own
+    /// part, until [`Shared::set_visible_bounds`] gives it the whole's).
+    pub fn visible_bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.volume.as_ref().and_then(|v| v.bricks.bounds())
+    }
+
+    /// Gives a slab the whole volume's visible bounds (the union of every slab's), so its
+    /// slices are cut and its light buffers framed as the whole volume's are: every slab of a
+    /// distributed render then addresses the same light texels. Again after each new TF.
+    pub fn set_visible_bounds(&mut self, bounds: Option<(DVec3, DVec3)>) {
+        if let Some(v) = self.volume.as_mut() {
+            v.bricks.set_bounds(bounds);
+            v.cut_boxes();
+        }
     }
 
     /// Most slices per pass this device allows at this light precision.
@@ -307,6 +344,9 @@ pub struct View {
     geometry: GpuGeometry,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
+    /// The light entering the volume, texel for texel of the light buffers' used part (a slab
+    /// of a distributed render: what the slabs nearer the light let through); None: all of it.
+    incoming: Option<IncomingLight>,
     timer: Option<GpuTimer>,
     /// Counts whole frames' fragments where set ([`View::set_fragment_counting`]).
     counting: bool,
@@ -326,6 +366,98 @@ pub struct View {
     converged: Vec<(AutoKey, u32)>,
     /// Frames begun (a pending frame of an earlier one is stale).
     frames: u64,
+}
+
+/// A light map bound as group 0's `incoming` texture.
+struct IncomingLight {
+    _texture: wgpu::Texture,
+    size: [u32; 2],
+}
+
+/// The transmittance map format: f32 where it filters, else f16 (a thousandth, a quarter of an
+/// 8-bit level).
+fn light_map_format(ctx: &GpuContext) -> wgpu::TextureFormat {
+    if ctx.caps.float32_filterable {
+        wgpu::TextureFormat::R32Float
+    } else {
+        wgpu::TextureFormat::R16Float
+    }
+}
+
+/// A transmittance map as a texture group 0 can bind.
+fn light_map_texture(ctx: &GpuContext, values: &[f32], size: [u32; 2]) -> wgpu::Texture {
+    let format = light_map_format(ctx);
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("incoming light"),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let bytes: Vec<u8> = match format {
+        wgpu::TextureFormat::R32Float => bytemuck::cast_slice(values).to_vec(),
+        _ => values
+            .iter()
+            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+            .collect(),
+    };
+    let texel = format.block_copy_size(None).unwrap_or(4);
+    ctx.queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        &bytes,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(size[0] * texel),
+            rows_per_image: Some(size[1]),
+        },
+        wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+    );
+    texture
+}
+
+/// Group 0: the frame's uniforms and the incoming light.
+fn frame_bind_group(
+    shared: &Shared,
+    buffer: &wgpu::Buffer,
+    incoming: &wgpu::Texture,
+) -> wgpu::BindGroup {
+    let view = incoming.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("incoming light view"),
+        ..Default::default()
+    });
+    shared
+        .ctx
+        .device
+        .create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame bind group"),
+            layout: &shared.pipelines.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+            ],
+        })
 }
 
 /// What `SliceCount::Auto` found depends on: the volume, the TF, the scene, the settings but the
@@ -379,20 +511,14 @@ impl View {
             "frame uniforms",
             std::mem::size_of::<FrameUniforms>() as u64,
         );
-        let frame_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame bind group"),
-            layout: &shared.pipelines.frame_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buffer.as_entire_binding(),
-            }],
-        });
+        let frame_group = frame_bind_group(shared, &frame_buffer, &shared.white);
         Ok(View {
             eye: EyeTarget::new(ctx, width, height),
             shadows: None,
             geometry: GpuGeometry::new(ctx),
             frame_buffer,
             frame_group,
+            incoming: None,
             timer: None,
             counting: false,
             counter: None,
@@ -612,6 +738,68 @@ impl View {
         })
     }
 
+    /// Draws only the frame's light passes ([`FramePlan::light_only`]): the light this view's
+    /// volume lets through, for [`View::read_light_map`]. The eye buffer is left as it was.
+    pub fn render_light(
+        &mut self,
+        shared: &mut Shared,
+        scene: &Scene,
+        settings: &RenderSettings,
+    ) -> Result<FrameStats> {
+        shared.check(settings)?;
+        let ctx = shared.ctx.clone();
+        ctx.scoped(|| {
+            let mut f = self.begin_inner(shared, scene, settings)?;
+            f.plan = f.plan.light_only();
+            Ok(self.advance(shared, &mut f, u32::MAX)?.expect("one piece"))
+        })
+    }
+
+    /// Sets the light entering this view's volume, texel for texel of the light buffers' used
+    /// part (row 0 first), or back to full light: what the slabs nearer the light let through
+    /// in a distributed render. Frames whose light buffer is another size are refused.
+    pub fn set_incoming_light(&mut self, shared: &Shared, map: Option<(&[f32], [u32; 2])>) {
+        let texture = match map {
+            Some((values, size)) => {
+                let t = light_map_texture(&shared.ctx, values, size);
+                self.frame_group = frame_bind_group(shared, &self.frame_buffer, &t);
+                Some(IncomingLight {
+                    _texture: t,
+                    size,
+                })
+            }
+            None => {
+                self.frame_group = frame_bind_group(shared, &self.frame_buffer, &shared.white);
+                None
+            }
+        };
+        self.incoming = texture;
+    }
+
+    /// The light the last frame's slices let through, as f32 texels of the light buffers' used
+    /// part (row 0 first), without the incoming light; None where the frame had no shadows.
+    pub fn read_light_map(&self, shared: &Shared) -> Result<Option<(Vec<f32>, [u32; 2])>> {
+        let Some(t) = &self.shadows else {
+            return Ok(None);
+        };
+        let Some(plan) = self.plan.as_ref().filter(|p| p.shadow.is_some()) else {
+            return Ok(None);
+        };
+        let [w, h] = plan.shadow.expect("checked").size;
+        let Some(fl) = plan.final_light else {
+            return Ok(Some((vec![1.0; (w * h) as usize], [w, h])));
+        };
+        let set = &t.sets[fl.set];
+        let fmt = set.texture.format();
+        let comps = fmt.components() as usize;
+        let bytes = read_texture(&shared.ctx, &set.texture, fl.layer, w, h)?;
+        let v = decode_floats(fmt, &bytes)?;
+        let map = (0..(w * h) as usize)
+            .map(|i| v[i * comps + fl.component as usize])
+            .collect();
+        Ok(Some((map, [w, h])))
+    }
+
     fn render_inner(
         &mut self,
         shared: &mut Shared,
@@ -634,7 +822,9 @@ impl View {
             .as_ref()
             .ok_or_else(|| Error::Gpu("no volume loaded".into()))?;
         let e = DVec3::from_array(vol.volume.extent());
-        let dims = vol.volume.dims;
+        // A slab is drawn as its part of the whole: the whole's planes, box and light frame.
+        let dims = vol.volume.whole_dims();
+        let part = vol.volume.part;
         let l = scene.light.dir();
         let (sweep, order) = plan::slicing(s.method, &scene.camera, l);
         let nyquist = plan::nyquist_slices(sweep, dims);
@@ -669,6 +859,10 @@ impl View {
                 EmptySpace::Bounds => &vol.bounds_box,
             };
             (cut, vol.bricks.bounds())
+        } else if part.is_some() {
+            return Err(Error::Distributed(
+                "pre-integrated slabs reach past a slab's halo: use --integration point".into(),
+            ));
         } else {
             let clip = vol.bricks.bounds_within(reach);
             let (bricks, bounds) = vol.around(reach);
@@ -718,6 +912,25 @@ impl View {
         }
 
         let layout = plan.shadow.map(|p| p.layout);
+        // Texture coordinates: the whole box onto the whole texture, or a slab's layers.
+        let (mut tex_scale, mut tex_offset) = (1.0 / e, DVec3::splat(0.5));
+        if let Some(p) = part {
+            let (nz, count) = (p.whole[2] as f64, p.count as f64);
+            tex_scale.z = nz / (e.z * count);
+            tex_offset.z = (0.5 * nz - p.first as f64) / count;
+        }
+        let seeded = match (&self.incoming, layout) {
+            (Some(inc), Some(_)) => {
+                if inc.size != light_px {
+                    return Err(Error::Distributed(format!(
+                        "an incoming light map of {}x{} texels for a light buffer of {}x{}",
+                        inc.size[0], inc.size[1], light_px[0], light_px[1]
+                    )));
+                }
+                true
+            }
+            _ => false,
+        };
         let u = FrameUniforms {
             clip_from_world: mat(clip_from_world),
             light_from_world: mat(light.light_from_world),
@@ -731,6 +944,8 @@ impl View {
                 (LUT_SIZE - 1) as f32,
                 0.0,
             ],
+            volume_scale: v4(tex_scale, 0.0),
+            volume_offset: v4(tex_offset, 0.0),
             group: [plan.m, 0, 0, 0],
             light_rect: match (&plan.shadow, &self.shadows) {
                 (Some(_), Some(t)) => {
@@ -750,6 +965,7 @@ impl View {
                 midpoint: s.estimator == ShadowEstimator::Midpoint,
                 layout,
                 preintegrated: s.integration == Integration::Preintegrated,
+                seeded,
             },
             plan,
             requested,

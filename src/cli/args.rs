@@ -130,6 +130,7 @@ impl VolumeArgs {
                     downsample: Some(self.downsample),
                     hu: self.hu,
                     series: self.series.clone(),
+                    part: None,
                 };
                 formats::open(&PathBuf::from(path), &opts, None)?
             }

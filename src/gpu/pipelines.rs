@@ -23,6 +23,8 @@ pub struct Variant {
     pub midpoint: bool,
     pub layout: Option<ShadowLayout>,
     pub preintegrated: bool,
+    /// Eye samples multiply in the incoming light map (a slab of a distributed render).
+    pub seeded: bool,
 }
 
 impl Variant {
@@ -35,10 +37,11 @@ impl Variant {
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 6] {
+    fn constants(&self) -> [(&'static str, f64); 7] {
         let l = self.layout;
         [
             ("PREINTEGRATED", self.preintegrated as u32 as f64),
+            ("SEEDED", self.seeded as u32 as f64),
             ("SHADOWS", self.shadows as u32 as f64),
             ("MIDPOINT", self.midpoint as u32 as f64),
             ("MODE", self.mode() as f64),
@@ -234,7 +237,10 @@ impl Pipelines {
             let vs_fs = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
             let frame_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("frame bind group layout"),
-                entries: &[uniform_entry(0, vs_fs)],
+                entries: &[
+                    uniform_entry(0, vs_fs),
+                    tex_entry(1, wgpu::TextureViewDimension::D2, true),
+                ],
             });
             // Volumes are R8Unorm, or f32 only where the device filters f32 (else f16).
             let volume_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -3,6 +3,7 @@
 mod facts;
 pub mod formats;
 pub mod raw;
+pub mod slab;
 pub mod synthetic;
 
 use crate::error::{Error, Result};
@@ -179,6 +180,8 @@ pub struct Volume {
     pub values: Vec<f32>,
     /// What its file said about it.
     pub meta: Meta,
+    /// Which slab of a larger volume this is (None: the whole); `dims` are the slab's.
+    pub part: Option<slab::Slab>,
 }
 
 /// Checks dims for zero and overflow; returns the voxel count.
@@ -225,6 +228,7 @@ impl Volume {
             range: (0.0, 1.0),
             values,
             meta: Meta::default(),
+            part: None,
         };
         v.check_finite()?;
         Ok(v)
@@ -252,6 +256,7 @@ impl Volume {
             range: (0.0, 1.0),
             values: raw,
             meta: Meta::default(),
+            part: None,
         };
         v.check_finite()?;
         let (lo, hi) = match range {
@@ -302,12 +307,35 @@ impl Volume {
         self.values.len()
     }
 
-    /// The world box is `[-e/2, e/2]`, longest side 1.
+    /// The whole volume's dims (a slab's are its own).
+    pub fn whole_dims(&self) -> [u32; 3] {
+        self.part.map_or(self.dims, |p| p.whole)
+    }
+
+    /// Slab k of K of this (whole) volume, cut in memory.
+    pub fn slab(&self, k: u32, parts: u32) -> Result<Volume> {
+        let s = slab::Slab::part(self.dims, k, parts)?;
+        let values = slab::crop(self.values.clone(), self.dims, s.first, s.count)?;
+        Ok(Volume {
+            name: self.name.clone(),
+            dims: s.dims(),
+            spacing: self.spacing,
+            source_type: self.source_type,
+            modality: self.modality,
+            range: self.range,
+            values,
+            meta: self.meta.clone(),
+            part: Some(s),
+        })
+    }
+
+    /// The world box is `[-e/2, e/2]`, longest side 1: the whole volume's box for a slab.
     pub fn extent(&self) -> [f64; 3] {
+        let d = self.whole_dims();
         let p = [
-            self.dims[0] as f64 * self.spacing[0],
-            self.dims[1] as f64 * self.spacing[1],
-            self.dims[2] as f64 * self.spacing[2],
+            d[0] as f64 * self.spacing[0],
+            d[1] as f64 * self.spacing[1],
+            d[2] as f64 * self.spacing[2],
         ];
         let m = p[0].max(p[1]).max(p[2]);
         [p[0] / m, p[1] / m, p[2] / m]
@@ -395,6 +423,7 @@ impl Volume {
             range: self.range,
             values: out,
             meta: self.meta.clone(),
+            part: None,
         })
     }
 

@@ -82,13 +82,27 @@ pub fn load_raw_with_progress(
             dtype: dtype.name(),
         });
     }
-    let bytes = read_counting(path, actual, progress).map_err(io)?;
+    // A slab reads its own layers' bytes alone.
+    let slab = opts
+        .part
+        .map(|(k, parts)| crate::volume::slab::Slab::part(dims, k, parts))
+        .transpose()?;
+    let (bytes, dims) = match slab {
+        Some(s) => {
+            let layer = dims[0] as u64 * dims[1] as u64 * dtype.bytes() as u64;
+            let b = read_range(path, s.first as u64 * layer, s.count as u64 * layer, progress);
+            (b.map_err(io)?, s.dims())
+        }
+        None => (read_counting(path, actual, progress).map_err(io)?, dims),
+    };
     let opts = LoadOptions {
         dims: Some(dims),
         dtype: Some(dtype),
+        part: None,
         ..opts.clone()
     };
     let mut vol = from_bytes(display_name(path), path.to_path_buf(), &bytes, &opts)?;
+    vol.part = slab;
     if !opts.hu {
         vol.modality = modality_from_name(&vol.name);
     }
@@ -131,6 +145,15 @@ pub fn from_bytes(name: String, path: PathBuf, bytes: &[u8], opts: &LoadOptions)
     check_spacing(spacing)?;
     let mut raw = Vec::with_capacity(n as usize);
     dtype.decode_into(bytes, opts.big_endian, (1.0, 0.0), &mut raw);
+    // A slab not already cut when read (embedded data).
+    let mut dims = dims;
+    let mut part = None;
+    if let Some((k, parts)) = opts.part {
+        let slab = crate::volume::slab::Slab::part(dims, k, parts)?;
+        raw = crate::volume::slab::crop(raw, dims, slab.first, slab.count)?;
+        dims = slab.dims();
+        part = Some(slab);
+    }
     // Headerless data is what it is: only 8 bits keep their own 0..255 scale.
     let source = if dtype == VoxelType::U8 {
         VoxelType::U8
@@ -151,6 +174,7 @@ pub fn from_bytes(name: String, path: PathBuf, bytes: &[u8], opts: &LoadOptions)
         hounsfield: opts.hu,
         ..Meta::default()
     };
+    vol.part = part;
     if opts.hu {
         vol.modality = Modality::Ct;
     }
@@ -184,6 +208,24 @@ pub fn embedded_default() -> Volume {
 }
 
 /// Reads a whole file in 4 MiB pieces, adding each piece's size to `progress`.
+/// `len` bytes of a file from byte `start`, counted into `progress`.
+fn read_range(
+    path: &Path,
+    start: u64,
+    len: u64,
+    progress: Option<&std::sync::atomic::AtomicU64>,
+) -> std::io::Result<Vec<u8>> {
+    use std::io::{Read, Seek};
+    let mut f = std::fs::File::open(path)?;
+    f.seek(std::io::SeekFrom::Start(start))?;
+    let mut out = Vec::with_capacity(len as usize);
+    f.take(len).read_to_end(&mut out)?;
+    if let Some(p) = progress {
+        p.fetch_add(out.len() as u64, std::sync::atomic::Ordering::Relaxed);
+    }
+    Ok(out)
+}
+
 fn read_counting(
     path: &Path,
     size: u64,

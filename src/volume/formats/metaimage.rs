@@ -12,6 +12,7 @@ use super::{
     spacing_or_one, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
+use crate::volume::slab::Slab;
 use crate::volume::{Meta, Volume, VoxelType};
 
 const KEYS: &[&str] = &[
@@ -208,9 +209,20 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     };
     let at_ = |offset| Layout::at(offset, enc, want, dtype);
     let parts: Vec<&str> = df.split_whitespace().collect();
+    // A slab's layers alone, where the data is one stream of one channel.
+    let mut windowed: Option<([u32; 3], LoadOptions, Slab)> = None;
+    let mut one_stream = |l: Layout| -> Layout {
+        if channels == 1 {
+            if let Some((w, d, o, s)) = l.window(dims, opts) {
+                windowed = Some((d, o, s));
+                return w;
+            }
+        }
+        l
+    };
     let bytes = if df == "LOCAL" {
         let at = data_at.ok_or_else(|| bad(path, "MetaImage LOCAL data: header not ended"))?;
-        read_data(path, path, &at_(offset_for(Some(at))), progress)?
+        read_data(path, path, &one_stream(at_(offset_for(Some(at)))), progress)?
     } else if df.starts_with("LIST") || (parts.len() >= 3 && parts[0].contains('%')) {
         let files: Vec<PathBuf> = if df.starts_with("LIST") {
             // One file a slice (or a volume, with `LIST 3D`): the first volume's worth.
@@ -235,7 +247,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         };
         read_files(path, &files, &at_(offset_for(None)), progress)?
     } else {
-        read_data(path, &beside(path, df), &at_(offset_for(None)), progress)?
+        read_data(path, &beside(path, df), &one_stream(at_(offset_for(None))), progress)?
+    };
+    let (dims, opts) = match &windowed {
+        Some((d, o, _)) => (*d, o),
+        None => (dims, opts),
     };
     let bytes = if channels > 1 {
         let b = dtype.bytes();
@@ -257,5 +273,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         rescale: (1.0, 0.0),
         meta,
     };
-    finish(d, &bytes, opts)
+    let mut v = finish(d, &bytes, opts)?;
+    v.part = v.part.or(windowed.map(|w| w.2));
+    Ok(v)
 }

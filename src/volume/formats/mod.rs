@@ -9,7 +9,9 @@ pub mod nifti;
 pub mod nrrd;
 pub mod tiff;
 
-use std::io::Read;
+use std::io::{Read, Seek};
+
+use super::slab::Slab;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -36,6 +38,10 @@ pub struct LoadOptions {
     pub hu: bool,
     /// DICOM: the series to load where a folder holds several (default: the largest).
     pub series: Option<String>,
+    /// Only slab k of K (`volume::slab::Slab::part`, one rank of a distributed render): raw
+    /// data in one stream is read from its first layer to its last alone, anything else decoded
+    /// and cut before it is normalised.
+    pub part: Option<(u32, u32)>,
 }
 
 /// The formats [`open`] reads.
@@ -144,6 +150,11 @@ pub fn open_unguarded(
 ) -> Result<Volume> {
     if opts.downsample == Some(0) {
         return Err(Error::BadDownsample(0));
+    }
+    if opts.part.is_some() && opts.downsample.is_some_and(|n| n > 1) {
+        return Err(Error::Distributed(
+            "--downsample is not offered with slabs: each rank would average its own layers".into(),
+        ));
     }
     match detect(path)? {
         Format::Raw => super::raw::load_raw_with_progress(path, opts, progress),
@@ -282,6 +293,37 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
+    /// The layout of only the slab `opts.part` asks for, with its dims, the options left to
+    /// apply (without the part) and the slab: a byte stream in one file skips to the slab's
+    /// first layer and stops after its last. None where the layers cannot be addressed in the
+    /// stream (data at the end of the file, text encodings); the reader then cuts after decoding.
+    pub fn window(
+        &self,
+        dims: [u32; 3],
+        opts: &LoadOptions,
+    ) -> Option<(Layout, [u32; 3], LoadOptions, Slab)> {
+        let (k, parts) = opts.part?;
+        let slab = Slab::part(dims, k, parts).ok()?;
+        let streams = matches!(
+            self.enc,
+            Encoding::Raw | Encoding::Gzip | Encoding::Zlib | Encoding::Bzip2
+        );
+        let layer = dims[0] as u64 * dims[1] as u64 * self.dtype.bytes() as u64;
+        if !streams || self.offset == Offset::FromEnd || layer * dims[2] as u64 != self.want {
+            return None;
+        }
+        let w = Layout {
+            byte_skip: self.byte_skip + slab.first as u64 * layer,
+            want: slab.count as u64 * layer,
+            ..*self
+        };
+        let rest = LoadOptions {
+            part: None,
+            ..opts.clone()
+        };
+        Some((w, slab.dims(), rest, slab))
+    }
+
     /// Data at `offset`, nothing skipped.
     pub fn at(offset: Offset, enc: Encoding, want: u64, dtype: VoxelType) -> Self {
         Layout {
@@ -401,6 +443,15 @@ pub(crate) fn read_data(
             ),
         ));
     }
+    // Raw bytes after no line skip are sought, not read through: a slab reads its own bytes.
+    let (f, start, byte_skip) = if enc == Encoding::Raw && line_skip == 0 {
+        let mut f = f;
+        f.seek(std::io::SeekFrom::Start(start + byte_skip))
+            .map_err(io(file))?;
+        (f, 0, 0)
+    } else {
+        (f, start, byte_skip)
+    };
     let mut r = std::io::BufReader::new(Counting { inner: f, progress });
     std::io::copy(&mut (&mut r).take(start), &mut std::io::sink()).map_err(io(file))?;
     let mut lines = 0;
@@ -543,6 +594,14 @@ pub(crate) fn finish(d: Decoded, bytes: &[u8], opts: &LoadOptions) -> Result<Vol
 
 /// [`finish`] for readers that decode the voxels themselves (physical values already).
 pub(crate) fn finish_values(d: Decoded, raw: Vec<f32>, opts: &LoadOptions) -> Result<Volume> {
+    // A slab a reader could not address in its file is cut here, before the range is taken.
+    let (mut d, mut raw, mut part) = (d, raw, None);
+    if let Some((k, parts)) = opts.part {
+        let slab = Slab::part(d.dims, k, parts)?;
+        raw = super::slab::crop(raw, d.dims, slab.first, slab.count)?;
+        d.dims = slab.dims();
+        part = Some(slab);
+    }
     let (mn, mx) = raw
         .iter()
         .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
@@ -580,6 +639,7 @@ pub(crate) fn finish_values(d: Decoded, raw: Vec<f32>, opts: &LoadOptions) -> Re
         d.modality
     };
     v.meta = meta;
+    v.part = part;
     match opts.downsample {
         Some(n) if n > 1 => v.downsample(n),
         _ => Ok(v),

@@ -377,6 +377,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         },
         _ => Layout::at(Offset::At(offset), enc, want, dtype),
     };
+    // A slab's layers alone where the stream can address them.
+    let (layout, dims, opts, slab) = match layout.window(dims, opts) {
+        Some((l, d, o, s)) => (l, d, std::borrow::Cow::Owned(o), Some(s)),
+        None => (layout, dims, std::borrow::Cow::Borrowed(opts), None),
+    };
     let bytes = super::read_data(&hdr_path, &data_file, &layout, progress)?;
     let (name, modality) = named(&hdr_path);
     let d = Decoded {
@@ -389,5 +394,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         rescale,
         meta,
     };
-    finish(d, &bytes, opts)
+    let mut v = finish(d, &bytes, &opts)?;
+    v.part = v.part.or(slab);
+    Ok(v)
 }

@@ -12,6 +12,7 @@ use super::{
     spacing_or_one, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
 };
 use crate::error::Result;
+use crate::volume::slab::Slab;
 use crate::volume::{Meta, Volume, VoxelType};
 
 fn scalar(t: &str) -> Option<VoxelType> {
@@ -362,6 +363,17 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         want,
         dtype: read_type,
     };
+    // A slab's layers alone, where the data is one stream of exactly the kept axes.
+    let mut windowed: Option<([u32; 3], LoadOptions, Slab)> = None;
+    let mut one_stream = |l: Layout| -> Layout {
+        if keep.len() == dim {
+            if let Some((w, d, o, s)) = l.window(dims, opts) {
+                windowed = Some((d, o, s));
+                return w;
+            }
+        }
+        l
+    };
     let data_file = get("data file").or(get("datafile"));
     let bytes = match (data_file, list_files) {
         (_, Some(files)) => read_files(path, &files, &layout(offset), progress)?,
@@ -381,7 +393,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
                 )?;
                 read_files(path, &files, &layout(offset), progress)?
             } else {
-                read_data(path, &beside(path, df), &layout(offset), progress)?
+                read_data(path, &beside(path, df), &one_stream(layout(offset)), progress)?
             }
         }
         (None, None) => {
@@ -392,8 +404,12 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             } else {
                 Offset::At(at)
             };
-            read_data(path, path, &layout(offset), progress)?
+            read_data(path, path, &one_stream(layout(offset)), progress)?
         }
+    };
+    let (dims, opts) = match &windowed {
+        Some((d, o, _)) => (*d, o),
+        None => (dims, opts),
     };
     let bytes = if keep.len() == dim {
         bytes
@@ -428,5 +444,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             ..meta
         },
     };
-    finish(d, &bytes, opts)
+    let mut v = finish(d, &bytes, opts)?;
+    v.part = v.part.or(windowed.map(|w| w.2));
+    Ok(v)
 }
