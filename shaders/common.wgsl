@@ -19,6 +19,9 @@ struct Frame {
     // The whole volume's texture: 1 / e and 0.5; a slab's maps the whole box onto its layers.
     volume_scale: vec4<f32>,
     volume_offset: vec4<f32>,
+    // World z a slab's eye samples (xy) and light samples (zw) keep, [lo, hi): its own part,
+    // and that with the light margins beside it (`volume::slab`). Unbounded for a whole volume.
+    clip_z: vec4<f32>,
     // x: slices per pass m; yzw: unused.
     group: vec4<u32>,
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
@@ -133,6 +136,11 @@ fn box_exit(p: vec3<f32>, dir: vec3<f32>) -> f32 {
 // takes the part of the box between).
 fn slab_reach(exit: f32, seg: f32) -> f32 {
     return select(0.5 * seg, exit, exit < seg);
+}
+
+// Whether world height z lies outside [range.x, range.y).
+fn outside(z: f32, range: vec2<f32>) -> bool {
+    return z < range.x || z >= range.y;
 }
 
 // Normalised value at a world point (hardware trilinear filter, clamp to edge).

@@ -12,25 +12,15 @@ fn vs_eye(v: SliceVertex) -> SliceFragment {
     return slice_fragment(v, frame.clip_from_world);
 }
 
-// Light transmittance from the light to the start of slice k's own light segment: what this
-// volume's slices let through, times what reaches the volume (SEEDED).
+// Light transmittance from the light to the start of slice k's own light segment. The light
+// buffers start from the light entering the volume: 1, or the incoming map (SEEDED), which the
+// first slice then reads too.
 fn transmittance(world: vec3<f32>, k: u32) -> f32 {
-    let t = own_transmittance(world, k);
-    if SEEDED {
-        // The light buffers' used part is the incoming map's whole texture.
-        let uv = light_uv(world) * frame.light_rect.zw / frame.light_rect.xy;
-        return t * textureSampleLevel(incoming, light_sampler, uv, 0.0).r;
-    }
-    return t;
-}
-
-// Light transmittance through this volume's own earlier slices.
-fn own_transmittance(world: vec3<f32>, k: u32) -> f32 {
     let uv = light_uv(world);
     let mode = MODE;
     if mode == MODE_HALF_ANGLE {
         // Slice 0 sees full light; the buffer is cleared by the first light pass, after it.
-        if k == 0u {
+        if k == 0u && !SEEDED {
             return 1.0;
         }
         return light_channel(cur, uv, 0u);
@@ -39,7 +29,7 @@ fn own_transmittance(world: vec3<f32>, k: u32) -> f32 {
     let j = k % m;
     let first_pass = k < m;
     if mode == MODE_PREFIX {
-        if k == 0u {
+        if k == 0u && !SEEDED {
             return 1.0;
         }
         // One slice per layer: layer c holds the light reaching slice c of the pass.
@@ -56,7 +46,7 @@ fn own_transmittance(world: vec3<f32>, k: u32) -> f32 {
     // product is formed per texel and filtered once, as half-angle filters its one buffer:
     // filtering each factor first would blur shadow edges differently.
     var g = vec4<f32>(1.0);
-    if !first_pass {
+    if !first_pass || SEEDED {
         g = light_gather(prev, uv, 0u);
     }
     for (var i = 0u; i < j; i++) {
@@ -67,6 +57,10 @@ fn own_transmittance(world: vec3<f32>, k: u32) -> f32 {
 
 @fragment
 fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
+    // A slab's slices reach into its light margins; its eye samples stay in its own part.
+    if outside(f.world.z, frame.clip_z.xy) {
+        discard;
+    }
     // The eye segment this sample stands for: d / |s.dir|, per pixel.
     let dir = normalize(f.world - frame.eye_pos.xyz);
     let seg = frame.sweep.w / max(abs(dot(frame.sweep.xyz, dir)), 1e-4);

@@ -68,22 +68,29 @@ impl Bricks {
         let dims = vol.whole_dims();
         let grid = dims.map(|d| d.div_ceil(BRICK));
         let [gx, gy, gz] = grid.map(|g| g as usize);
-        let (first, own) = vol.part.map_or((0, (0, dims[2])), |p| (p.first, p.own));
+        // A slab's bricks: those its light passes reach (its own and the margins beside), each
+        // ranged over the layers held (the part beyond is never drawn).
+        let (first, lit, held) = vol.part.map_or((0, (0, dims[2]), dims[2]), |p| {
+            (p.first, p.lit, p.first + p.count)
+        });
         let ranges = (0..gx * gy * gz)
             .into_par_iter()
             .map(|b| {
                 let g = [b % gx, (b / gx) % gy, b / (gx * gy)];
                 let z0 = g[2] as u32 * BRICK;
-                if z0 < own.0 || z0 >= own.1 {
+                if z0 + BRICK <= lit.0 || z0 >= lit.1 {
                     // Another slab's: never visible here.
                     return (f32::MAX, f32::MIN);
                 }
                 // A point of brick [i0, i1) (voxel faces) interpolates the voxel centres from
                 // i0 - 1 to i1 (clamped to the volume).
                 let span = |a: usize| {
-                    let i0 = (g[a] as u32 * BRICK).saturating_sub(1) as usize;
-                    let i1 = (((g[a] as u32 + 1) * BRICK).min(dims[a] - 1)) as usize;
-                    i0..=i1
+                    let mut i0 = (g[a] as u32 * BRICK).saturating_sub(1);
+                    let mut i1 = ((g[a] as u32 + 1) * BRICK).min(dims[a] - 1);
+                    if a == 2 {
+                        (i0, i1) = (i0.max(first), i1.min(held - 1));
+                    }
+                    i0 as usize..=i1 as usize
                 };
                 let (mut mn, mut mx) = (f32::MAX, f32::MIN);
                 for z in span(2) {

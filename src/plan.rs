@@ -370,6 +370,9 @@ pub enum Pass {
         reads: Reads,
         first: bool,
     },
+    /// Every layer of set `into` set to the light entering the volume (one full-screen draw):
+    /// a slab behind others in a distributed render starts its light from theirs.
+    Seed { into: usize },
 }
 
 impl Pass {
@@ -384,7 +387,7 @@ impl Pass {
                 seed_draw, slices, ..
             } => *seed_draw as u32 + n(slices),
             Pass::EyeAndLight { eye, light, .. } => n(eye) + n(light),
-            Pass::Fold { .. } => 1,
+            Pass::Fold { .. } | Pass::Seed { .. } => 1,
         }
     }
 }
@@ -442,6 +445,9 @@ pub struct PlanInput {
     pub terminate: bool,
     /// The pixels the visible volume can cover, `[x0, y0, x1, y1)` (see [`footprint`]).
     pub footprint: [u32; 4],
+    /// The light entering the volume is a map, not 1: the light sets start from it
+    /// (`Pass::Seed`) instead of being cleared.
+    pub seeded: bool,
 }
 
 /// A pixel whose accumulated opacity reaches this is not shaded again (early ray termination).
@@ -510,6 +516,9 @@ impl FramePlan {
             i.terminate && i.front_to_back && i.method != Method::Floor && n > TERMINATE_EVERY;
         if terminate {
             steps = with_termination(steps);
+        }
+        if let (true, Some(l)) = (i.seeded, layout) {
+            steps = seeded(steps, l);
         }
         mark_first_eye_clear(&mut steps);
         let final_light = shadow.map(|s| final_light(s.layout, i.method, n, m));
@@ -672,6 +681,38 @@ fn mark_first_eye_clear(steps: &mut [Step]) {
             _ => {}
         }
     }
+}
+
+/// A frame whose light starts from the incoming map: the sets its first passes read are
+/// seeded with it, and what cleared them to full light (the first light pass's clear, the first
+/// fold's start from 1) builds on the seed instead. Packed prefix reads the other set for a
+/// pass's first slice, paper its attenuation set 1: those are seeded too.
+fn seeded(steps: Vec<Step>, layout: ShadowLayout) -> Vec<Step> {
+    let sets: &[usize] = match layout {
+        ShadowLayout::HalfAngle | ShadowLayout::PrefixLayered { .. } => &[0],
+        ShadowLayout::PrefixPacked => &[0, 1],
+        ShadowLayout::Paper { .. } => &[1],
+    };
+    let mut out: Vec<Step> = sets
+        .iter()
+        .map(|&into| Step::Pass(Pass::Seed { into }))
+        .collect();
+    let mut first_light = true;
+    for mut st in steps {
+        match &mut st {
+            Step::Pass(Pass::Light { clear, .. }) if first_light => {
+                // Paper's per-slice light buffers (set 0) are cleared every pass, as before.
+                if !matches!(layout, ShadowLayout::Paper { .. }) {
+                    *clear = false;
+                }
+                first_light = false;
+            }
+            Step::Pass(Pass::Fold { first, .. }) => *first = false,
+            _ => {}
+        }
+        out.push(st);
+    }
+    out
 }
 
 /// Where the light after the last slice sits, for `n > 0` slices in groups of `m`.

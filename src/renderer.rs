@@ -59,7 +59,7 @@ impl VolumeResources {
         let own = self
             .volume
             .part
-            .map(|p| self.bricks.layer_box(p.own.0, p.own.1));
+            .map(|p| self.bricks.layer_box(p.lit.0, p.lit.1));
         let bounds = self.bricks.bounds().and_then(|(lo, hi)| match own {
             Some((a, b)) => {
                 let (lo, hi) = (lo.max(a), hi.min(b));
@@ -739,17 +739,20 @@ impl View {
     }
 
     /// Draws only the frame's light passes ([`FramePlan::light_only`]): the light this view's
-    /// volume lets through, for [`View::read_light_map`]. The eye buffer is left as it was.
+    /// volume lets through, for [`View::read_light_map`]; of a slab, through its voxel faces
+    /// `light_layers` (`[lo, hi)` along z) where given, else through its own part. The eye
+    /// buffer is left as it was.
     pub fn render_light(
         &mut self,
         shared: &mut Shared,
         scene: &Scene,
         settings: &RenderSettings,
+        light_layers: Option<(u32, u32)>,
     ) -> Result<FrameStats> {
         shared.check(settings)?;
         let ctx = shared.ctx.clone();
         ctx.scoped(|| {
-            let mut f = self.begin_inner(shared, scene, settings)?;
+            let mut f = self.begin_with(shared, scene, settings, light_layers)?;
             f.plan = f.plan.light_only();
             Ok(self.advance(shared, &mut f, u32::MAX)?.expect("one piece"))
         })
@@ -815,6 +818,18 @@ impl View {
         shared: &mut Shared,
         scene: &Scene,
         s: &RenderSettings,
+    ) -> Result<PendingFrame> {
+        self.begin_with(shared, scene, s, None)
+    }
+
+    /// [`View::begin_inner`]; a slab's light samples kept to voxel faces `light_layers` where
+    /// given (else its own part and margins).
+    fn begin_with(
+        &mut self,
+        shared: &mut Shared,
+        scene: &Scene,
+        s: &RenderSettings,
+        light_layers: Option<(u32, u32)>,
     ) -> Result<PendingFrame> {
         let ctx = shared.ctx.clone();
         let vol = shared
@@ -903,6 +918,7 @@ impl View {
                 front_to_back: order == BlendOrder::FrontToBack,
                 terminate: s.terminate,
                 footprint: plan::footprint(clip_from_world, clip.0, clip.1, image),
+                seeded: self.incoming.is_some(),
             },
         )?;
         self.prepare_targets(shared, &plan);
@@ -918,6 +934,29 @@ impl View {
             let (nz, count) = (p.whole[2] as f64, p.count as f64);
             tex_scale.z = nz / (e.z * count);
             tex_offset.z = (0.5 * nz - p.first as f64) / count;
+        }
+        // What a slab keeps: eye samples in its own part, light samples there and in the
+        // margins beside (or the layers asked for). The margins must reach as far as the light
+        // texels an eye sample filters: sqrt(2) texels across, over |s.l| on its plane.
+        let mut clip_z = [-f32::MAX, f32::MAX, -f32::MAX, f32::MAX];
+        if let Some(p) = part {
+            let (nz, ez) = (p.whole[2], e.z);
+            let b = |i| crate::volume::slab::face_bound(i, nz, ez) as f32;
+            let lit = light_layers.unwrap_or(p.lit);
+            clip_z = [b(p.own.0), b(p.own.1), b(lit.0), b(lit.1)];
+            if layout.is_some() {
+                let m = light.light_from_world;
+                let texel = (2.0 / (m.row(0).truncate().length() * light_px[0] as f64))
+                    .max(2.0 / (m.row(1).truncate().length() * light_px[1] as f64));
+                let need = 2f64.sqrt() * texel / sweep.dot(l).abs().max(1e-6);
+                let have = crate::volume::slab::LIGHT_MARGIN as f64 * ez / nz as f64;
+                if need > have {
+                    return Err(Error::Distributed(format!(
+                        "light texels of {texel:.4} need slab margins of {need:.4}, over the \
+                         {have:.4} held: raise --light-res"
+                    )));
+                }
+            }
         }
         let seeded = match (&self.incoming, layout) {
             (Some(inc), Some(_)) => {
@@ -946,6 +985,7 @@ impl View {
             ],
             volume_scale: v4(tex_scale, 0.0),
             volume_offset: v4(tex_offset, 0.0),
+            clip_z,
             group: [plan.m, 0, 0, 0],
             light_rect: match (&plan.shadow, &self.shadows) {
                 (Some(_), Some(t)) => {

@@ -42,6 +42,7 @@ fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) ->
         front_to_back: false,
         terminate: false,
         footprint: [0, 0, 128, 128],
+        seeded: false,
     }
 }
 
@@ -213,7 +214,7 @@ fn no_pass_reads_what_it_writes_and_light_comes_before_its_eye_pass() {
                         let (a, b) = reads.unwrap();
                         assert!(a != *into && b != *into, "m={m}: {pass:?}");
                     }
-                    Pass::Clear | Pass::Terminate => {}
+                    Pass::Clear | Pass::Terminate | Pass::Seed { .. } => {}
                 }
             }
         }
@@ -485,4 +486,56 @@ fn the_footprint_holds_the_projected_box() {
         mspp::plan::footprint(clip, eye - 0.1, eye + 0.1, size),
         [0, 0, 200, 150]
     );
+}
+
+/// A frame lit by an incoming map (a slab behind others): the sets its first passes read start
+/// from the map, one full-screen draw each, before anything else; what cleared them to full
+/// light builds on the seed instead; the rest of the frame is unchanged.
+#[test]
+fn a_seeded_frame_starts_its_light_from_the_incoming_map() {
+    for (method, variant, m, seeds) in [
+        (Method::HalfAngle, MsppVariant::Prefix, 1, vec![0]),
+        (Method::Mspp, MsppVariant::Prefix, 4, vec![0]),
+        (Method::Mspp, MsppVariant::Prefix, 3, vec![0]),
+        (Method::Mspp, MsppVariant::Prefix, 12, vec![0, 1]),
+        (Method::Mspp, MsppVariant::Paper, 4, vec![1]),
+    ] {
+        let plain = plan(input(method, variant, true, 20, m));
+        let p = plan(PlanInput {
+            seeded: true,
+            ..input(method, variant, true, 20, m)
+        });
+        let what = format!("{method:?} {variant:?} m={m}");
+        let lead: Vec<usize> = p
+            .steps
+            .iter()
+            .map_while(|s| match s {
+                Step::Pass(Pass::Seed { into }) => Some(*into),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(lead, seeds, "{what}");
+        assert_eq!(p.pass_count(), plain.pass_count() + seeds.len() as u32, "{what}");
+        assert_eq!(p.draw_count(), plain.draw_count() + seeds.len() as u32, "{what}");
+        assert_eq!(p.steps.len(), plain.steps.len() + seeds.len(), "{what}");
+        let first_light = p.passes().find_map(|x| match x {
+            Pass::Light { clear, into, .. } => Some((*clear, *into)),
+            _ => None,
+        });
+        let paper = variant == MsppVariant::Paper;
+        // Paper clears its per-slice buffers (set 0) every pass; the others build on the seed.
+        assert_eq!(first_light, Some((paper, 0)), "{what}");
+        assert!(
+            p.passes()
+                .all(|x| !matches!(x, Pass::Fold { first: true, .. })),
+            "{what}: a fold starts from full light"
+        );
+        assert_eq!(p.final_light, plain.final_light, "{what}");
+    }
+    // Without shadows there is no light to seed.
+    let p = plan(PlanInput {
+        seeded: true,
+        ..input(Method::Mspp, MsppVariant::Prefix, false, 20, 4)
+    });
+    assert!(p.passes().all(|x| !matches!(x, Pass::Seed { .. })));
 }

@@ -25,7 +25,7 @@ use crate::methods::{FrameStats, Integration, RenderSettings};
 use crate::renderer::Renderer;
 use crate::scene::Scene;
 use crate::transfer::TransferFunction;
-use crate::volume::slab::Slab;
+use crate::volume::slab::{Slab, LIGHT_MARGIN};
 use crate::volume::Volume;
 
 /// Premultiplied RGBA, as the eye buffer holds it.
@@ -173,17 +173,45 @@ impl SlabView {
         Ok(())
     }
 
-    /// The light this slab lets through (None: the frame has no shadows), from its light
-    /// passes alone.
-    pub fn light_map(&mut self, scene: &Scene, s: &RenderSettings) -> Result<(Option<LightMap>, FrameStats)> {
+    /// The light this slab lets through, from its light passes alone, in two parts: `(G, F)`,
+    /// what all but its margin toward the next slab in light order lets through, and what all
+    /// of it does (the same where it is last). The next slab draws that margin itself (its
+    /// light texels filter across the cut), so it takes G of this one and F of those before
+    /// ([`incoming_lights`]). None: the frame has no shadows.
+    pub fn light_maps(
+        &mut self,
+        scene: &Scene,
+        s: &RenderSettings,
+        last: bool,
+    ) -> Result<(Option<(LightMap, LightMap)>, FrameStats)> {
         Self::check(s)?;
-        let stats = {
+        let own = self.slab.own;
+        let m = LIGHT_MARGIN.min(own.1 - own.0);
+        let (g, margin) = match (last, light_order(scene)) {
+            (true, _) => (own, None),
+            (false, LightOrder::Ascending) => ((own.0, own.1 - m), Some((own.1 - m, own.1))),
+            (false, LightOrder::Descending) => ((own.0 + m, own.1), Some((own.0, own.0 + m))),
+        };
+        let mut pass = |layers| -> Result<(Option<LightMap>, FrameStats)> {
             let (shared, view) = self.renderer.parts();
             view.set_incoming_light(shared, None);
-            view.render_light(shared, scene, s)?
+            let stats = view.render_light(shared, scene, s, Some(layers))?;
+            Ok((view.read_light_map(shared)?, stats))
         };
-        let map = self.renderer.view().read_light_map(self.renderer.shared())?;
-        Ok((map, stats))
+        let (g_map, stats) = pass(g)?;
+        let Some(g_map) = g_map else {
+            return Ok((None, stats));
+        };
+        let f_map = match margin {
+            Some(layers) => {
+                let (mut f, _) = pass(layers)?;
+                let f = f.get_or_insert_with(|| g_map.clone());
+                multiply(&mut f.0, &g_map.0);
+                f.clone()
+            }
+            None => g_map.clone(),
+        };
+        Ok((Some((g_map, f_map)), stats))
     }
 
     /// The slab's premultiplied picture, lit by `incoming` (None: full light).
@@ -221,23 +249,37 @@ pub fn multiply(a: &mut [f32], b: &[f32]) {
     }
 }
 
-/// The light entering each slab: the product of the maps of the slabs nearer the light
-/// (None for the nearest: full light), what the MPI driver's exclusive scan computes.
-pub fn incoming_lights(maps: &[Option<LightMap>], order: LightOrder) -> Vec<Option<LightMap>> {
+/// The light entering each slab, given each slab's `(G, F)` ([`SlabView::light_maps`]), slab
+/// order: for the q-th slab in light order the product of F of the slabs before its neighbour
+/// and G of that neighbour (None for the first: full light). The MPI driver computes the same
+/// by an exclusive product scan of F and one message to the next rank.
+pub fn incoming_lights(
+    maps: &[Option<(LightMap, LightMap)>],
+    order: LightOrder,
+) -> Vec<Option<LightMap>> {
     let k = maps.len();
     let idx: Vec<usize> = match order {
         LightOrder::Ascending => (0..k).collect(),
         LightOrder::Descending => (0..k).rev().collect(),
     };
     let mut out = vec![None; k];
-    let mut acc: Option<LightMap> = None;
+    // The product of F before the current slab, and what goes to the next one.
+    let mut scan: Option<LightMap> = None;
+    let mut next: Option<LightMap> = None;
     for i in idx {
-        out[i] = acc.clone();
-        if let Some((m, size)) = &maps[i] {
-            match &mut acc {
-                Some((a, _)) => multiply(a, m),
-                None => acc = Some((m.clone(), *size)),
+        out[i] = next.take();
+        if let Some((g, f)) = &maps[i] {
+            let mut h = g.clone();
+            if let Some(e) = &scan {
+                multiply(&mut h.0, &e.0);
             }
+            next = Some(h);
+            match &mut scan {
+                Some(e) => multiply(&mut e.0, &f.0),
+                None => scan = Some(f.clone()),
+            }
+        } else {
+            next = scan.clone();
         }
     }
     out
@@ -263,11 +305,17 @@ pub fn render_in_process(
     }
     let shadows = scene.shadows && s.method != crate::methods::Method::ViewAligned;
     let incoming = if shadows {
+        let order = light_order(scene);
+        let last = match order {
+            LightOrder::Ascending => parts as usize - 1,
+            LightOrder::Descending => 0,
+        };
         let maps = views
             .iter_mut()
-            .map(|v| v.light_map(scene, s).map(|m| m.0))
+            .enumerate()
+            .map(|(i, v)| v.light_maps(scene, s, i == last).map(|m| m.0))
             .collect::<Result<Vec<_>>>()?;
-        incoming_lights(&maps, light_order(scene))
+        incoming_lights(&maps, order)
     } else {
         vec![None; parts as usize]
     };

@@ -146,6 +146,7 @@ impl<'a> Recorder<'a> {
             attachments,
             format,
             seed,
+            incoming: false,
             eye,
             mask,
             variant: self.variant,
@@ -348,6 +349,31 @@ impl<'a> Recorder<'a> {
                 } else {
                     draws += 1;
                 }
+            }
+            Pass::Seed { into } => {
+                let t = self.targets();
+                let target = &t.sets[*into];
+                let k = target.attachments.len() as u32;
+                let key = LightKey {
+                    incoming: true,
+                    ..self.light_key(k, target.texture.format(), true, None, Mask::None)
+                };
+                let pipe = self.pipelines.light(ctx, key).clone();
+                let attachments: Vec<_> = target
+                    .attachments
+                    .iter()
+                    .map(|v| Some(attachment(v, wgpu::LoadOp::Clear(wgpu::Color::WHITE))))
+                    .collect();
+                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    timestamp_writes: stamp,
+                    label: Some("light seed pass"),
+                    color_attachments: &attachments,
+                    ..Default::default()
+                });
+                confine(&mut pass, t.size);
+                pass.set_pipeline(&pipe);
+                self.bind(&mut pass, self.no_light_group);
+                draw(&mut pass, 0..3);
             }
             Pass::Fold { into, reads, first } => {
                 let t = self.targets();

@@ -109,6 +109,8 @@ pub struct LightKey {
     pub format: wgpu::TextureFormat,
     /// The full-screen seeding draw, not slices.
     pub seed: bool,
+    /// The full-screen draw of the incoming light map (`Pass::Seed`).
+    pub incoming: bool,
     /// The eye buffer's format, in a render pass shared with an eye pass.
     pub eye: Option<wgpu::TextureFormat>,
     pub mask: Mask,
@@ -386,6 +388,7 @@ impl Pipelines {
             attachments,
             format,
             seed,
+            incoming,
             eye,
             mask,
             variant,
@@ -417,7 +420,13 @@ impl Pipelines {
                     })
                 }))
                 .collect();
-            let (vs, fs, label) = if seed {
+            let (vs, fs, label) = if incoming {
+                (
+                    "vs_fullscreen",
+                    "fs_incoming",
+                    format!("light seed from the incoming map x{attachments}"),
+                )
+            } else if seed {
                 (
                     "vs_fullscreen",
                     "fs_seed",
@@ -435,7 +444,7 @@ impl Pipelines {
                     module,
                     entry: (vs, fs),
                     targets: &t,
-                    vertices: !seed,
+                    vertices: !(seed || incoming),
                     mask,
                     variant: Some(variant),
                 },

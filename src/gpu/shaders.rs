@@ -35,8 +35,9 @@ pub fn terminate_source() -> String {
     )
 }
 
-/// The light-pass module for `attachments` render targets: `fs_light` (slices) and `fs_seed`
-/// (copies the previous pass's light into every channel), both writing a `LightOut`. `fused`
+/// The light-pass module for `attachments` render targets: `fs_light` (slices), `fs_seed`
+/// (copies the previous pass's light into every channel) and `fs_incoming` (the incoming light
+/// map into every channel), all writing a `LightOut`. `fused`
 /// leaves location 0 to the eye buffer (a render pass shared with an eye pass), the light
 /// buffers at 1..=attachments.
 pub fn light_source(attachments: u32, fused: bool) -> String {
@@ -51,7 +52,7 @@ pub fn light_source(attachments: u32, fused: bool) -> String {
     }
     s.push_str("};\n\n@fragment\nfn fs_light(f: SliceFragment) -> LightOut {\n");
     s.push_str(
-        "    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n",
+        "    if outside(f.world.z, frame.clip_z.zw) {\n        discard;\n    }\n    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n",
     );
     s.push_str("    let j = f.slice % frame.group.x;\n    var o: LightOut;\n");
     for a in 0..attachments {
@@ -59,6 +60,11 @@ pub fn light_source(attachments: u32, fused: bool) -> String {
     }
     s.push_str("    return o;\n}\n\n@fragment\nfn fs_seed(@builtin(position) p: vec4<f32>) -> LightOut {\n");
     s.push_str("    let t = vec4<f32>(seed_value(p));\n    var o: LightOut;\n");
+    for a in 0..attachments {
+        writeln!(s, "    o.o{a} = t;").unwrap();
+    }
+    s.push_str("    return o;\n}\n\n@fragment\nfn fs_incoming(@builtin(position) p: vec4<f32>) -> LightOut {\n");
+    s.push_str("    let t = vec4<f32>(textureLoad(incoming, vec2<i32>(p.xy), 0).r);\n    var o: LightOut;\n");
     for a in 0..attachments {
         writeln!(s, "    o.o{a} = t;").unwrap();
     }

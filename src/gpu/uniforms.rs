@@ -19,13 +19,15 @@ pub struct FrameUniforms {
     /// Volume texture coordinates = world * volume_scale + volume_offset (xyz).
     pub volume_scale: [f32; 4],
     pub volume_offset: [f32; 4],
+    /// World z kept by eye samples (xy) and light samples (zw), `[lo, hi)`.
+    pub clip_z: [f32; 4],
     /// x: slices per pass m; yzw: unused (what a frame's shaders are specialised for is in
     /// their pipelines, `pipelines::Variant`).
     pub group: [u32; 4],
     /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
     pub light_rect: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 9 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 10 * 16);
 
 /// Inputs of the display resolve. Mirrors `struct Display` in `shaders/display.wgsl`.
 #[repr(C)]

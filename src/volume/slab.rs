@@ -1,6 +1,7 @@
 //! Slabs: a volume cut along z into parts that separate processes hold and draw (`--distributed`).
-//! A part keeps the voxel layers its own box needs for trilinear interpolation (one beyond each
-//! cut), and its cuts lie on brick faces, so its empty-space bricks are the whole volume's.
+//! A part keeps the voxel layers its light passes draw (its own and a margin of each neighbour's)
+//! and one more for trilinear interpolation; its cuts lie on brick faces, so its empty-space
+//! bricks are the whole volume's.
 
 use crate::error::{Error, Result};
 use crate::occupancy::BRICK;
@@ -16,11 +17,22 @@ pub struct Slab {
     /// Voxel faces this part draws, `[lo, hi)` along z: every point there interpolates held
     /// voxels only.
     pub own: (u32, u32),
+    /// Voxel faces its light passes draw: the own part and [`LIGHT_MARGIN`] layers of each
+    /// neighbour, so the light texels its eye samples filter between hold the light of the
+    /// neighbour's planes where they lie across a cut.
+    pub lit: (u32, u32),
 }
 
 /// The voxel layers beyond a cut that a point inside it interpolates: a point within half a
 /// voxel of the cut reads the centre on the other side.
 pub const HALO: u32 = 1;
+
+/// Layers of each neighbour a slab's light passes draw. An eye sample filters the light texels
+/// around it, whose rays cross its plane up to `sqrt(2) texel / |s.l|` away, so up to that far
+/// into the next slab; with a texel per voxel and `|s.l| >= cos 45` (the half-angle vector)
+/// that is two layers, twice that for slices thinner than the texels. Frames whose light
+/// texels need more are refused (`renderer`), never drawn wrong.
+pub const LIGHT_MARGIN: u32 = 4;
 
 impl Slab {
     /// The whole volume as one part.
@@ -30,6 +42,7 @@ impl Slab {
             first: 0,
             count: dims[2],
             own: (0, dims[2]),
+            lit: (0, dims[2]),
         }
     }
 
@@ -45,13 +58,18 @@ impl Slab {
         }
         let cut = |i: u32| ((i as u64 * bricks as u64 / parts as u64) as u32 * BRICK).min(dims[2]);
         let own = (cut(k), cut(k + 1));
-        let first = own.0.saturating_sub(HALO);
-        let last = (own.1 + HALO).min(dims[2]);
+        let lit = (
+            own.0.saturating_sub(LIGHT_MARGIN),
+            (own.1 + LIGHT_MARGIN).min(dims[2]),
+        );
+        let first = lit.0.saturating_sub(HALO);
+        let last = (lit.1 + HALO).min(dims[2]);
         Ok(Slab {
             whole: dims,
             first,
             count: last - first,
             own,
+            lit,
         })
     }
 
@@ -60,14 +78,21 @@ impl Slab {
         [self.whole[0], self.whole[1], self.count]
     }
 
-    /// Whether this is the whole volume.
-    pub fn is_whole(&self) -> bool {
-        self.own == (0, self.whole[2]) && self.first == 0 && self.count == self.whole[2]
-    }
-
     /// Voxels held.
     pub fn voxels(&self) -> u64 {
         self.whole[0] as u64 * self.whole[1] as u64 * self.count as u64
+    }
+}
+
+/// World height of voxel face `i` of a volume `nz` deep whose box is `ez` tall, as a bound of
+/// the part a slab draws: the volume's own faces are no bound (a fragment on them is kept).
+pub fn face_bound(i: u32, nz: u32, ez: f64) -> f64 {
+    if i == 0 {
+        -f64::MAX
+    } else if i >= nz {
+        f64::MAX
+    } else {
+        (i as f64 / nz as f64 - 0.5) * ez
     }
 }
 
