@@ -83,6 +83,9 @@ pub enum Error {
     BadFile { path: PathBuf, msg: String },
     #[error("distributed rendering: {0}")]
     Distributed(String),
+    /// Another rank of a distributed render failed (rank 0 says which and why).
+    #[error("another rank failed")]
+    OtherRank,
     #[error(
         "the volume takes {bytes} bytes on the GPU, over --max-volume-bytes {cap}; \
          split it across ranks with `mpirun -n {ranks} mspp ... --distributed`"

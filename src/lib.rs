@@ -3,8 +3,8 @@
 //! light -> slicer -> slice geometry -> frame plan (methods) -> passes -> targets -> image.
 
 pub mod app;
-pub mod distributed;
 pub mod bench;
+pub mod distributed;
 pub mod error;
 pub mod gpu;
 pub mod guard;

@@ -49,6 +49,13 @@ fn main() {
         }
     };
     if let Err(e) = result {
+        // Rank 0 of a distributed run says what failed where; the others say nothing more.
+        if matches!(
+            e.downcast_ref::<mspp::Error>(),
+            Some(mspp::Error::OtherRank)
+        ) {
+            std::process::exit(1);
+        }
         // One line: the error and its causes.
         let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
         eprintln!("error: {}", chain.join(": "));

@@ -686,17 +686,29 @@ fn mark_first_eye_clear(steps: &mut [Step]) {
 /// A frame whose light starts from the incoming map: the sets its first passes read are
 /// seeded with it, and what cleared them to full light (the first light pass's clear, the first
 /// fold's start from 1) builds on the seed instead. Packed prefix reads the other set for a
-/// pass's first slice, paper its attenuation set 1: those are seeded too.
+/// pass's first slice, paper its attenuation set 1: those are seeded too. A seed pass writes a
+/// set's attachments; a layered set's seed layer 0 (never attached) takes a copy.
 fn seeded(steps: Vec<Step>, layout: ShadowLayout) -> Vec<Step> {
     let sets: &[usize] = match layout {
         ShadowLayout::HalfAngle | ShadowLayout::PrefixLayered { .. } => &[0],
         ShadowLayout::PrefixPacked => &[0, 1],
         ShadowLayout::Paper { .. } => &[1],
     };
-    let mut out: Vec<Step> = sets
-        .iter()
-        .map(|&into| Step::Pass(Pass::Seed { into }))
-        .collect();
+    let mut out: Vec<Step> = Vec::new();
+    for &into in sets {
+        out.push(Step::Pass(Pass::Seed { into }));
+        // Layers below the first attached one (the seed layer of a layered set, which copies
+        // fill) take the seed by a copy.
+        for layer in 0..layout.first_attached() {
+            out.push(Step::Copy {
+                from: LayerRef {
+                    set: into,
+                    layer: layout.first_attached(),
+                },
+                to: LayerRef { set: into, layer },
+            });
+        }
+    }
     let mut first_light = true;
     for mut st in steps {
         match &mut st {

@@ -766,10 +766,7 @@ impl View {
             Some((values, size)) => {
                 let t = light_map_texture(&shared.ctx, values, size);
                 self.frame_group = frame_bind_group(shared, &self.frame_buffer, &t);
-                Some(IncomingLight {
-                    _texture: t,
-                    size,
-                })
+                Some(IncomingLight { _texture: t, size })
             }
             None => {
                 self.frame_group = frame_bind_group(shared, &self.frame_buffer, &shared.white);

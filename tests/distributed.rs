@@ -1,12 +1,23 @@
-//! Slabs (issue 13): the distributed render, run slab after slab in one process, against the
-//! one-process MSPP picture; and the slab readers against the whole volume's layers.
+//! Slabs (issue 13): the distributed render, slab after slab in one process, against the
+//! one-process MSPP picture; slabs read from files against the whole volume's layers; and,
+//! with the `mpi` feature, `mpirun -n K mspp render --distributed` against `mspp render`.
 
 mod common;
 
+use std::path::{Path, PathBuf};
+
 use mspp::distributed::render_in_process;
-use mspp::methods::SliceCount;
+use mspp::methods::{EmptySpace, MsppVariant, SliceCount};
 use mspp::scene::{Camera, Light};
-use mspp::{RenderSettings, Scene, TransferFunction, Volume};
+use mspp::volume::formats::{self, LoadOptions};
+use mspp::volume::slab::{Slab, HALO, LIGHT_MARGIN};
+use mspp::{Method, RenderSettings, Scene, TransferFunction, Volume};
+
+/// The issue's bound: the distributed picture equals the one-process one within one 8-bit
+/// level. Both draw the same planes, light texels and samples; what remains is float rounding
+/// in another order (products of light maps, `over` of slab pictures), far below a level, so a
+/// value may round the other way but never by two.
+const MAX_LEVELS: u8 = 1;
 
 fn scene(cam: (f64, f64), light: (f64, f64)) -> Scene {
     Scene {
@@ -25,39 +36,376 @@ fn scene(cam: (f64, f64), light: (f64, f64)) -> Scene {
     }
 }
 
-#[test]
-fn slabs_match_one_process() {
+/// Cameras outside the slabs' z range and inside it (azimuth 90, elevation 0: the eye at z = 0
+/// looks along the cuts, rays up meet the slabs in one order and rays down in the other); lights
+/// along the slab axis (world z: azimuth 0 or 180, elevation 0), across it (no slab shadows
+/// another), and either side of the half-angle flip (light 90 degrees from the view).
+/// (camera azimuth, elevation), (light azimuth, elevation) in degrees.
+type Case = ((f64, f64), (f64, f64));
+
+const CASES: &[Case] = &[
+    ((30.0, 20.0), (120.0, 45.0)),
+    ((30.0, 20.0), (0.0, 0.0)),
+    ((30.0, 20.0), (180.0, 0.0)),
+    ((90.0, 0.0), (0.0, 0.0)),
+    ((90.0, 0.0), (90.0, 0.0)),
+    ((90.0, 0.0), (200.0, 30.0)),
+    ((0.0, 10.0), (90.0, 60.0)),
+    ((30.0, 20.0), (120.0 + 2.0, 0.0)),
+    ((30.0, 20.0), (120.0 - 2.0, 0.0)),
+    ((200.0, -30.0), (10.0, 60.0)),
+];
+
+fn max_and_over(a: &image::RgbImage, b: &image::RgbImage) -> (u8, usize) {
+    let over = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .filter(|(x, y)| x.abs_diff(**y) > MAX_LEVELS)
+        .count();
+    (mspp::metrics::max_diff(a, b), over)
+}
+
+fn check_in_process(vol: &Volume, tf: &TransferFunction, s: &RenderSettings, cases: &[Case]) {
     let Some(ctx) = common::gpu() else { return };
-    let vol: Volume = mspp::volume::raw::embedded_default();
+    let size = [160u32, 120];
+    for &(cam, light) in cases {
+        let sc = scene(cam, light);
+        let mut r = common::renderer(&ctx, vol, tf, (size[0], size[1]));
+        r.render(&sc, s).unwrap();
+        let one = r.read_rgb8().unwrap();
+        // The picture must show something the slabs can get wrong.
+        assert!(one.pixels().filter(|p| p.0 != [0, 0, 0]).count() > 1000);
+        for k in [2, 3, 4] {
+            let img = render_in_process(&ctx, vol, tf, &sc, s, size, k).unwrap();
+            let (d, n) = max_and_over(&one, &img);
+            assert!(
+                d <= MAX_LEVELS,
+                "camera {cam:?} light {light:?}, {k} slabs, {s:?}: max diff {d} ({n} values)"
+            );
+        }
+    }
+}
+
+#[test]
+fn slabs_drawn_in_turn_make_the_one_process_picture() {
+    let vol = mspp::volume::raw::embedded_default();
     let tf = TransferFunction::for_volume(None, &vol).unwrap();
     let s = RenderSettings {
         slices: SliceCount::Fixed(128),
         ..RenderSettings::default()
     };
-    let size = [160u32, 120];
-    for (cam, light) in [
-        ((30.0, 20.0), (120.0, 45.0)),
-        ((90.0, 0.0), (0.0, 0.0)),
-        ((90.0, 0.0), (90.0, 0.0)),
-        ((0.0, 10.0), (0.0, 0.0)),
-        ((30.0, 20.0), (30.0 + 92.0, 0.0)),
-        ((30.0, 20.0), (30.0 + 88.0, 0.0)),
-        ((200.0, -30.0), (10.0, 60.0)),
+    check_in_process(&vol, &tf, &s, CASES);
+}
+
+/// Every light layout seeds from the incoming map: half-angle, packed prefix (m past the
+/// attachments), the paper's variant, bounds instead of bricks, and no early termination.
+#[test]
+fn every_light_layout_crosses_the_cuts() {
+    let vol = mspp::volume::raw::embedded_default();
+    let tf = TransferFunction::for_volume(None, &vol).unwrap();
+    let base = RenderSettings {
+        slices: SliceCount::Fixed(96),
+        ..RenderSettings::default()
+    };
+    let cases = &[CASES[0], CASES[3], CASES[7]];
+    for s in [
+        RenderSettings {
+            method: Method::HalfAngle,
+            ..base
+        },
+        RenderSettings { spp: 12, ..base },
+        RenderSettings {
+            variant: MsppVariant::Paper,
+            ..base
+        },
+        RenderSettings {
+            empty_space: EmptySpace::Bounds,
+            terminate: false,
+            ..base
+        },
     ] {
-        let sc = scene(cam, light);
-        let mut r = common::renderer(&ctx, &vol, &tf, (size[0], size[1]));
-        r.render(&sc, &s).unwrap();
-        let one = r.read_rgb8().unwrap();
-        for k in [2, 3, 4] {
-            let img = render_in_process(&ctx, &vol, &tf, &sc, &s, size, k).unwrap();
-            let d = mspp::metrics::max_diff(&one, &img);
-            let n = one
-                .as_raw()
-                .iter()
-                .zip(img.as_raw())
-                .filter(|(a, b)| a.abs_diff(**b) > 1)
-                .count();
-            eprintln!("cam {cam:?} light {light:?} K={k}: max diff {d}, {n} values over 1");
+        check_in_process(&vol, &tf, &s, cases);
+    }
+}
+
+/// Opaque data (light cannot pass a slab) and a synthetic volume whose floor spans the cuts.
+#[test]
+fn opaque_and_synthetic_volumes_cross_the_cuts() {
+    let vol = mspp::volume::synthetic::blobs_over_floor(64);
+    let tf = TransferFunction::for_volume(None, &vol).unwrap();
+    let s = RenderSettings {
+        slices: SliceCount::Fixed(128),
+        ..RenderSettings::default()
+    };
+    check_in_process(&vol, &tf, &s, &[CASES[1], CASES[4], CASES[9]]);
+    let head = mspp::volume::raw::embedded_default();
+    let opaque = TransferFunction::preset("opaque").unwrap();
+    check_in_process(&head, &opaque, &s, &[CASES[0], CASES[3]]);
+}
+
+#[test]
+fn slabs_hold_their_layers_and_the_margins_beside() {
+    let dims = [10, 10, 84];
+    let parts: Vec<Slab> = (0..4).map(|k| Slab::part(dims, k, 4).unwrap()).collect();
+    // The own parts tile the volume on brick faces.
+    assert_eq!(parts[0].own.0, 0);
+    assert_eq!(parts[3].own.1, 84);
+    for w in parts.windows(2) {
+        assert_eq!(w[0].own.1, w[1].own.0);
+        assert_eq!(w[0].own.1 % 8, 0);
+    }
+    for p in &parts {
+        let margin = LIGHT_MARGIN + HALO;
+        assert_eq!(p.first, p.own.0.saturating_sub(margin));
+        assert_eq!(p.first + p.count, (p.own.1 + margin).min(84));
+    }
+    // More slabs than bricks along z, and none, are refused.
+    assert!(Slab::part(dims, 0, 12).is_err());
+    assert!(Slab::part(dims, 10, 11).is_ok());
+    assert!(Slab::part(dims, 0, 0).is_err());
+}
+
+fn shared(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(p)
+}
+
+/// A slab read from a file is the whole volume's layers (normalised as the whole), in every
+/// format: read alone where the format stores one stream, cut after decoding otherwise.
+#[test]
+fn slabs_read_from_files_are_the_whole_volumes_layers() {
+    let mut files: Vec<PathBuf> = [
+        "volpack_mrbrain_128x128x84_uint8.raw",
+        "cranium_ct_256x256x108_uint16.raw",
+        "formats/mrbrain.nrrd",
+        "formats/mrbrain_detached.nhdr",
+        "formats/mrbrain.mha",
+        "formats/mrbrain.mhd",
+        "formats/mrbrain.nii.gz",
+        "formats/mrbrain.tif",
+        "formats/cranium_ct_hu.nii.gz",
+        "formats/cranium_ct_dicom",
+    ]
+    .iter()
+    .map(|p| shared(p))
+    .filter(|p| p.exists())
+    .collect();
+    if files.is_empty() {
+        eprintln!("skipping: ../shared/data not found");
+        return;
+    }
+    files.sort();
+    for f in files {
+        let whole = formats::open(&f, &LoadOptions::default(), None).unwrap();
+        for k in [2u32, 3] {
+            for i in 0..k {
+                let opts = LoadOptions {
+                    part: Some((i, k)),
+                    ..LoadOptions::default()
+                };
+                let mut part = formats::open(&f, &opts, None).unwrap();
+                let want = whole.slab(i, k).unwrap();
+                assert_eq!(part.part, want.part, "{}", f.display());
+                assert_eq!(part.dims, want.dims, "{}", f.display());
+                part.renormalize_from_physical(whole.meta.physical_range.unwrap())
+                    .unwrap();
+                let d = part
+                    .values
+                    .iter()
+                    .zip(&want.values)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0f32, f32::max);
+                assert!(
+                    d < 1e-6,
+                    "{} slab {i} of {k}: values differ by {d}",
+                    f.display()
+                );
+            }
         }
+    }
+}
+
+#[cfg(feature = "mpi")]
+mod mpirun {
+    use std::process::Command;
+
+    use super::*;
+
+    fn mpirun(ranks: u32, args: &[&str]) -> std::process::Output {
+        Command::new("mpirun")
+            .args([
+                "-n",
+                &ranks.to_string(),
+                "--oversubscribe",
+                "-x",
+                "LP_NUM_THREADS=1",
+            ])
+            .arg(env!("CARGO_BIN_EXE_mspp"))
+            .args(args)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+            .env("LP_NUM_THREADS", "1")
+            .output()
+            .expect("mpirun runs (scripts/setup.sh --mpi installs Open MPI)")
+    }
+
+    fn mspp(args: &[&str]) -> std::process::Output {
+        Command::new(env!("CARGO_BIN_EXE_mspp"))
+            .args(args)
+            .output()
+            .unwrap()
+    }
+
+    fn head() -> String {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/volpack_mrbrain_128x128x84_uint8.raw")
+            .display()
+            .to_string()
+    }
+
+    fn tmp(name: &str) -> String {
+        std::env::temp_dir()
+            .join(format!("mspp-mpi-{}-{name}", std::process::id()))
+            .display()
+            .to_string()
+    }
+
+    #[test]
+    fn mpirun_pictures_equal_the_one_process_picture() {
+        if common::gpu().is_none() {
+            return;
+        }
+        let vol = head();
+        for &(cam, light) in &[CASES[0], CASES[1], CASES[3], CASES[4], CASES[7]] {
+            let c = format!("{},{},3", cam.0, cam.1);
+            let l = format!("{},{}", light.0, light.1);
+            let common = [
+                "--camera", &c, "--light", &l, "--slices", "128", "--size", "160x120",
+            ];
+            let one = tmp("one.png");
+            let o = mspp(&[&["render", &vol][..], &common, &["--out", &one]].concat());
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let a = image::open(&one).unwrap().to_rgb8();
+            for k in [2, 3, 4] {
+                let out = tmp(&format!("k{k}.png"));
+                let o = mpirun(
+                    k,
+                    &[
+                        &["render", &vol][..],
+                        &common,
+                        &["--distributed", "--out", &out],
+                    ]
+                    .concat(),
+                );
+                assert!(
+                    o.status.success(),
+                    "{k} ranks: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                assert!(
+                    o.stderr.is_empty(),
+                    "{}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                let b = image::open(&out).unwrap().to_rgb8();
+                let (d, n) = max_and_over(&a, &b);
+                assert!(
+                    d <= MAX_LEVELS,
+                    "camera {cam:?} light {light:?}, {k} ranks: max diff {d} ({n} values)"
+                );
+                let _ = std::fs::remove_file(&out);
+            }
+            let _ = std::fs::remove_file(&one);
+        }
+    }
+
+    /// A volume over the cap is refused by one process with one line, and renders across
+    /// ranks whose slabs fit; each rank uploads its slab and margins alone.
+    #[test]
+    fn a_volume_over_the_cap_renders_across_ranks() {
+        if common::gpu().is_none() {
+            return;
+        }
+        let vol = head();
+        // The head is 128x128x84 bytes (R8Unorm): 1376256; a cap of 600000 fits a quarter
+        // with its margins (21 + 10 layers of 16384 bytes: 507904), not a half (524288 + ...).
+        let cap = "600000";
+        let out = tmp("cap.png");
+        let o = mspp(&["render", &vol, "--max-volume-bytes", cap, "--out", &out]);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("--max-volume-bytes 600000") && err.contains("mpirun"),
+            "{err}"
+        );
+        let o = mpirun(
+            2,
+            &["render", &vol, "--max-volume-bytes", cap, "--out", &out],
+        );
+        assert!(!o.status.success(), "two halves do not fit");
+        let o = mpirun(
+            4,
+            &[
+                "render",
+                &vol,
+                "--distributed",
+                "--max-volume-bytes",
+                cap,
+                "--stats",
+                "--size",
+                "160x120",
+                "--out",
+                &out,
+            ],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout);
+        let layer = 128 * 128;
+        let rows: Vec<Vec<u64>> = text
+            .lines()
+            .filter(|l| {
+                l.trim_start()
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_digit())
+            })
+            .map(|l| {
+                l.split_whitespace()
+                    .filter_map(|x| x.parse::<f64>().ok())
+                    .map(|x| x as u64)
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows.len(), 4, "{text}");
+        for (k, r) in rows.iter().enumerate() {
+            let slab = Slab::part([128, 128, 84], k as u32, 4).unwrap();
+            // rank, light, scan, render, composite, layers, volume bytes, ...
+            assert_eq!(r[5], slab.count as u64, "{text}");
+            assert_eq!(r[6], slab.count as u64 * layer, "{text}");
+            assert!(r[6] <= 600000);
+        }
+        let _ = std::fs::remove_file(&out);
+    }
+
+    #[test]
+    fn a_failing_rank_gives_one_error_line() {
+        let o = mpirun(
+            2,
+            &[
+                "render",
+                "/nonexistent.nrrd",
+                "--distributed",
+                "--out",
+                "/tmp/x.png",
+            ],
+        );
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        let ours: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+        assert_eq!(ours.len(), 1, "{err}");
+        assert!(ours[0].contains("nonexistent"), "{err}");
     }
 }

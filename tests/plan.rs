@@ -506,18 +506,44 @@ fn a_seeded_frame_starts_its_light_from_the_incoming_map() {
             ..input(method, variant, true, 20, m)
         });
         let what = format!("{method:?} {variant:?} m={m}");
-        let lead: Vec<usize> = p
+        let layout = p.shadow.unwrap().layout;
+        // Every seeded set's layers hold the seed before anything reads them: the seed pass
+        // writes the attached ones, copies of an attached one the rest.
+        let lead: Vec<&Step> = p
             .steps
             .iter()
-            .map_while(|s| match s {
+            .take_while(|s| matches!(s, Step::Pass(Pass::Seed { .. }) | Step::Copy { .. }))
+            .collect();
+        let seeded: Vec<usize> = lead
+            .iter()
+            .filter_map(|s| match s {
                 Step::Pass(Pass::Seed { into }) => Some(*into),
                 _ => None,
             })
             .collect();
-        assert_eq!(lead, seeds, "{what}");
-        assert_eq!(p.pass_count(), plain.pass_count() + seeds.len() as u32, "{what}");
-        assert_eq!(p.draw_count(), plain.draw_count() + seeds.len() as u32, "{what}");
-        assert_eq!(p.steps.len(), plain.steps.len() + seeds.len(), "{what}");
+        assert_eq!(seeded, seeds, "{what}");
+        for &set in &seeds {
+            for layer in 0..layout.first_attached() {
+                assert!(
+                    lead.iter().any(|s| matches!(s, Step::Copy { from, to }
+                        if from.set == set && to.set == set && to.layer == layer
+                            && from.layer >= layout.first_attached())),
+                    "{what}: layer {layer} of set {set} is never seeded"
+                );
+            }
+        }
+        let copies = seeds.len() as u32 * layout.first_attached();
+        assert_eq!(
+            p.pass_count(),
+            plain.pass_count() + seeds.len() as u32,
+            "{what}"
+        );
+        assert_eq!(
+            p.draw_count(),
+            plain.draw_count() + seeds.len() as u32,
+            "{what}"
+        );
+        assert_eq!(p.copy_count(), plain.copy_count() + copies, "{what}");
         let first_light = p.passes().find_map(|x| match x {
             Pass::Light { clear, into, .. } => Some((*clear, *into)),
             _ => None,

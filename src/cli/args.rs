@@ -93,6 +93,12 @@ impl VolumeArgs {
 
     /// The volume, saying nothing.
     pub fn load_quiet(&self) -> Result<Volume> {
+        self.load_part(None)
+    }
+
+    /// Slab k of K of the volume (`--distributed`): a file's own layers read alone where its
+    /// format allows, a built-in volume cut in memory. Nothing said.
+    pub fn load_part(&self, part: Option<(u32, u32)>) -> Result<Volume> {
         if self.downsample == 0 {
             return Err(mspp::Error::BadDownsample(0).into());
         }
@@ -130,12 +136,15 @@ impl VolumeArgs {
                     downsample: Some(self.downsample),
                     hu: self.hu,
                     series: self.series.clone(),
-                    part: None,
+                    part,
                 };
-                formats::open(&PathBuf::from(path), &opts, None)?
+                return Ok(formats::open(&PathBuf::from(path), &opts, None)?);
             }
         };
-        Ok(vol)
+        Ok(match part {
+            Some((k, n)) => vol.slab(k, n)?,
+            None => vol,
+        })
     }
 }
 

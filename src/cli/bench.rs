@@ -86,6 +86,15 @@ pub struct BenchArgs {
     /// Make the charts and tables from this CSV of an earlier run instead of timing again.
     #[arg(long)]
     pub from_csv: Option<PathBuf>,
+    /// Time one configuration across the ranks of `mpirun -n K` (a build with `--features
+    /// mpi`): one value each for --methods, --slices, --spp, --shadows; rank 0 appends the
+    /// medians of each phase to --csv and, with --chart, charts every row there against the
+    /// rank count.
+    #[arg(long)]
+    pub distributed: bool,
+    /// Refuse a volume whose GPU texture takes more bytes than this (per process or rank).
+    #[arg(long)]
+    pub max_volume_bytes: Option<u64>,
 }
 
 fn list<T>(s: &str, f: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
@@ -93,6 +102,9 @@ fn list<T>(s: &str, f: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
 }
 
 pub fn run(a: &BenchArgs) -> Result<()> {
+    if a.distributed {
+        return super::distributed::bench(a);
+    }
     let (w, h) = parse_size(&a.size)?;
     let methods = list(&a.methods, |s| Ok(s.parse::<Method>()?))?;
     let variants = list(&a.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?;
@@ -128,6 +140,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     ))?;
     let device = ctx.adapter_name();
     let stamps = ctx.features.contains(wgpu::Features::TIMESTAMP_QUERY);
+    let bytes = mspp::gpu::volume_texture::texture_bytes(&vol, &ctx.caps);
+    super::distributed::check_cap(bytes, a.max_volume_bytes, 1)?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);

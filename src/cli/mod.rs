@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod distributed;
 pub mod info;
 pub mod render;
 pub mod view;

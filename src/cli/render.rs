@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use mspp::gpu::volume_texture::texture_bytes;
 use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::{
     LightPrecision, Method, MsppVariant, RenderSettings, Renderer, ShadowEstimator, SliceCount,
@@ -64,6 +65,15 @@ pub struct RenderArgs {
     /// Also write the final light attenuation buffer (as seen from the light) here.
     #[arg(long)]
     pub attenuation_out: Option<PathBuf>,
+    /// Render across the ranks of `mpirun -n K mspp render ... --distributed` (a build with
+    /// `--features mpi`): slab k of the volume on rank k, shadows exact across the slabs; rank
+    /// 0 writes the picture (and --stats per rank).
+    #[arg(long)]
+    pub distributed: bool,
+    /// Refuse a volume whose GPU texture takes more bytes than this (per process; per rank
+    /// with --distributed, where each holds its slab).
+    #[arg(long)]
+    pub max_volume_bytes: Option<u64>,
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -86,6 +96,9 @@ impl RenderArgs {
 }
 
 pub fn run(a: &RenderArgs) -> Result<()> {
+    if a.distributed {
+        return super::distributed::render(a);
+    }
     let (w, h) = parse_size(&a.size)?;
     let shadows = on_off(&a.shadows)?;
     let vol = a.volume.load()?;
@@ -116,6 +129,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     let ctx = GpuContext::headless(AdapterPreference::from_env_or(
         AdapterPreference::HighPerformance,
     ))?;
+    super::distributed::check_cap(texture_bytes(&vol, &ctx.caps), a.max_volume_bytes, 1)?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);

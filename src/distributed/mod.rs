@@ -87,7 +87,12 @@ pub fn face_z(i: u32, nz: u32, ez: f64) -> f64 {
 
 /// Composites the pictures of consecutive slabs, lowest first, into one: adjacent groups meet
 /// at their cut in the order [`below_in_front`] gives (a tree over slab order).
-pub fn composite(scene: &Scene, slabs: &[Slab], extent_z: f64, images: Vec<Vec<Rgba>>) -> Vec<Rgba> {
+pub fn composite(
+    scene: &Scene,
+    slabs: &[Slab],
+    extent_z: f64,
+    images: Vec<Vec<Rgba>>,
+) -> Vec<Rgba> {
     let mut groups: Vec<(u32, Vec<Rgba>)> = slabs.iter().map(|s| s.own.0).zip(images).collect();
     let nz = slabs.first().map_or(1, |s| s.whole[2]);
     while groups.len() > 1 {
@@ -139,7 +144,12 @@ pub struct SlabView {
 
 impl SlabView {
     /// The slab's volume (`Volume::part` says where it lies) uploaded alone, with the TF.
-    pub fn new(ctx: GpuContext, vol: Volume, tf: &TransferFunction, size: [u32; 2]) -> Result<Self> {
+    pub fn new(
+        ctx: GpuContext,
+        vol: Volume,
+        tf: &TransferFunction,
+        size: [u32; 2],
+    ) -> Result<Self> {
         let slab = vol
             .part
             .ok_or_else(|| Error::Distributed("a slab view needs a slab of a volume".into()))?;
@@ -151,6 +161,14 @@ impl SlabView {
 
     pub fn slab(&self) -> Slab {
         self.slab
+    }
+
+    /// The whole volume's box height (world units).
+    pub fn extent_z(&self) -> f64 {
+        self.renderer
+            .shared()
+            .volume()
+            .map_or(1.0, |v| v.extent()[2])
     }
 
     /// The visible bounds of this slab's own part.

@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
+use crate::plan::DeviceCaps;
 use crate::transfer::{TransferFunction, LUT_SIZE};
 use crate::volume::{Volume, VoxelType};
 
@@ -29,20 +30,39 @@ pub fn check_fits(dims: [u32; 3], limit: u32) -> Result<()> {
     Ok(())
 }
 
+/// The texture format a volume takes on a device: 8-bit data on its native range stays 8 bits,
+/// exactly; anything else needs more precision: f32 where the adapter can filter it, else f16
+/// (11 significant bits).
+pub fn format_for(vol: &Volume, caps: &DeviceCaps) -> wgpu::TextureFormat {
+    if vol.source_type == VoxelType::U8 && vol.range == (0.0, 255.0) {
+        wgpu::TextureFormat::R8Unorm
+    } else if caps.float32_filterable {
+        wgpu::TextureFormat::R32Float
+    } else {
+        wgpu::TextureFormat::R16Float
+    }
+}
+
+/// Bytes the volume's texture takes on a device (`--max-volume-bytes` holds them to a cap).
+pub fn texture_bytes(vol: &Volume, caps: &DeviceCaps) -> u64 {
+    let texel = format_for(vol, caps).block_copy_size(None).unwrap_or(4) as u64;
+    vol.dims.iter().map(|&d| d as u64).product::<u64>() * texel
+}
+
 impl VolumeTexture {
     pub fn new(ctx: &GpuContext, vol: &Volume) -> Result<Self> {
         check_fits(vol.dims, ctx.caps.max_texture_3d)?;
-        // 8-bit data on its native range stays 8 bits, exactly; anything else needs more
-        // precision: f32 where the adapter can filter it, else f16 (11 significant bits).
-        let exact_u8 = vol.source_type == VoxelType::U8 && vol.range == (0.0, 255.0);
-        let (format, data): (wgpu::TextureFormat, Vec<u8>) = if exact_u8 {
+        let format = format_for(vol, &ctx.caps);
+        let (format, data): (wgpu::TextureFormat, Vec<u8>) = if format
+            == wgpu::TextureFormat::R8Unorm
+        {
             let d = vol
                 .values
                 .iter()
                 .map(|v| (v * 255.0).round() as u8)
                 .collect();
             (wgpu::TextureFormat::R8Unorm, d)
-        } else if ctx.caps.float32_filterable {
+        } else if format == wgpu::TextureFormat::R32Float {
             (
                 wgpu::TextureFormat::R32Float,
                 bytemuck::cast_slice(&vol.values).to_vec(),

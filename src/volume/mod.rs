@@ -307,6 +307,30 @@ impl Volume {
         self.values.len()
     }
 
+    /// Normalises the values again, as if by the default rule over physical extremes `(lo, hi)`
+    /// (a slab normalised by its own extremes, given the whole volume's): 8-bit data on its own
+    /// scale keeps 0..255, anything else maps lo..hi (lo..lo + 1 when constant) to 0..1.
+    pub fn renormalize_from_physical(&mut self, (lo, hi): (f64, f64)) -> Result<()> {
+        if self.source_type == VoxelType::U8 && self.range == (0.0, 255.0) {
+            return Ok(());
+        }
+        let to = if hi > lo { (lo, hi) } else { (lo, lo + 1.0) };
+        if !(to.0.is_finite() && to.1.is_finite()) {
+            return Err(Error::BadRange(to.0, to.1));
+        }
+        if to == self.range {
+            return Ok(());
+        }
+        let (a, b) = self.range;
+        let scale = 1.0 / (to.1 - to.0);
+        for v in self.values.iter_mut() {
+            let raw = a + *v as f64 * (b - a);
+            *v = ((raw - to.0) * scale).clamp(0.0, 1.0) as f32;
+        }
+        self.range = to;
+        Ok(())
+    }
+
     /// The whole volume's dims (a slab's are its own).
     pub fn whole_dims(&self) -> [u32; 3] {
         self.part.map_or(self.dims, |p| p.whole)

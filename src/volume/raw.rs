@@ -90,7 +90,12 @@ pub fn load_raw_with_progress(
     let (bytes, dims) = match slab {
         Some(s) => {
             let layer = dims[0] as u64 * dims[1] as u64 * dtype.bytes() as u64;
-            let b = read_range(path, s.first as u64 * layer, s.count as u64 * layer, progress);
+            let b = read_range(
+                path,
+                s.first as u64 * layer,
+                s.count as u64 * layer,
+                progress,
+            );
             (b.map_err(io)?, s.dims())
         }
         None => (read_counting(path, actual, progress).map_err(io)?, dims),

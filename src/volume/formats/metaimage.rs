@@ -247,7 +247,12 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         };
         read_files(path, &files, &at_(offset_for(None)), progress)?
     } else {
-        read_data(path, &beside(path, df), &one_stream(at_(offset_for(None))), progress)?
+        read_data(
+            path,
+            &beside(path, df),
+            &one_stream(at_(offset_for(None))),
+            progress,
+        )?
     };
     let (dims, opts) = match &windowed {
         Some((d, o, _)) => (*d, o),

@@ -393,7 +393,12 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
                 )?;
                 read_files(path, &files, &layout(offset), progress)?
             } else {
-                read_data(path, &beside(path, df), &one_stream(layout(offset)), progress)?
+                read_data(
+                    path,
+                    &beside(path, df),
+                    &one_stream(layout(offset)),
+                    progress,
+                )?
             }
         }
         (None, None) => {

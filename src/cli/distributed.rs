@@ -1,0 +1,439 @@
+//! `mspp render|bench --distributed` under `mpirun -n K`: slab k of the volume on rank k (the
+//! library's `distributed` module); rank 0 writes the picture, the stats and the bench rows.
+
+use anyhow::Result;
+
+#[cfg(not(feature = "mpi"))]
+use super::{bench::BenchArgs, render::RenderArgs};
+
+/// Refuses a volume over `--max-volume-bytes` (per process; with `--distributed`, per rank).
+pub fn check_cap(bytes: u64, cap: Option<u64>, ranks: u32) -> Result<()> {
+    match cap {
+        Some(cap) if bytes > cap => {
+            // Each rank holds its slab and a margin: ask for one more than the bytes divide.
+            let need = bytes.div_ceil(cap.max(1)) * ranks as u64 + 1;
+            Err(mspp::Error::VolumeTooLarge {
+                bytes,
+                cap,
+                ranks: need,
+            }
+            .into())
+        }
+        _ => Ok(()),
+    }
+}
+
+#[cfg(not(feature = "mpi"))]
+pub fn render(_: &RenderArgs) -> Result<()> {
+    anyhow::bail!(NO_MPI)
+}
+
+#[cfg(not(feature = "mpi"))]
+pub fn bench(_: &BenchArgs) -> Result<()> {
+    anyhow::bail!(NO_MPI)
+}
+
+#[cfg(not(feature = "mpi"))]
+const NO_MPI: &str = "--distributed needs mspp built with MPI: scripts/setup.sh --mpi, then \
+                      cargo build --release --features mpi";
+
+#[cfg(feature = "mpi")]
+pub use with_mpi::{bench, render};
+
+#[cfg(feature = "mpi")]
+mod with_mpi {
+    use std::io::Write;
+    use std::path::Path;
+    use std::time::Instant;
+
+    use anyhow::{bail, Context, Result};
+    use mspp::bench::chart::{self, Series};
+    use mspp::distributed::mpi::{Cluster, PhaseTimes, RankFrame};
+    use mspp::distributed::{to_rgb8, SlabView};
+    use mspp::gpu::volume_texture::texture_bytes;
+    use mspp::gpu::{AdapterPreference, GpuContext};
+    use mspp::{Error, Method, RenderSettings, Scene, SliceCount};
+
+    use super::super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+    use super::super::bench::BenchArgs;
+    use super::super::render::RenderArgs;
+    use super::check_cap;
+
+    /// Everything a rank needs for its frames.
+    struct Rank {
+        cluster: Cluster,
+        view: SlabView,
+        scene: Scene,
+        settings: RenderSettings,
+        size: [u32; 2],
+        device: String,
+        /// Bytes of the slab's volume texture, and its layers held.
+        volume_bytes: u64,
+        layers: u32,
+    }
+
+    /// Joins the cluster and sets up this rank's slab; errors are agreed across ranks.
+    fn join(
+        volume: &VolumeArgs,
+        scene: &SceneArgs,
+        shadows: bool,
+        settings: RenderSettings,
+        size: (u32, u32),
+        cap: Option<u64>,
+    ) -> Result<Rank> {
+        let cluster = Cluster::init()?;
+        let (k, n) = (cluster.rank(), cluster.size());
+        let mut vol = cluster.agree(
+            volume
+                .load_part(Some((k, n)))
+                .map_err(|e| Error::Distributed(format!("{e:#}"))),
+        )?;
+        if k == 0 {
+            for note in &vol.meta.notes {
+                eprintln!("note: {note}");
+            }
+        }
+        if volume.range.is_none() {
+            let r = cluster.agree_range(&mut vol);
+            cluster.agree(r)?;
+        }
+        let tf = cluster.agree(
+            scene
+                .tf(&vol)
+                .map_err(|e| Error::Distributed(format!("{e:#}"))),
+        )?;
+        let scene = cluster.agree(
+            scene
+                .scene(shadows)
+                .map_err(|e| Error::Distributed(format!("{e:#}"))),
+        )?;
+        let mut settings = settings;
+        if settings.slices == SliceCount::Auto {
+            // `auto` probes the whole volume's picture, which no rank has: every rank draws the
+            // Nyquist count of the whole instead (the same planes on every rank).
+            settings.slices = SliceCount::Nyquist;
+            if k == 0 {
+                eprintln!("note: --slices auto needs the whole picture; drawing --slices nyquist");
+            }
+        }
+        cluster.agree(SlabView::check(&settings))?;
+        let ctx = cluster.agree(GpuContext::headless(AdapterPreference::from_env_or(
+            AdapterPreference::HighPerformance,
+        )))?;
+        let device = ctx.adapter_name();
+        let volume_bytes = texture_bytes(&vol, &ctx.caps);
+        let layers = vol.dims[2];
+        cluster.agree(
+            check_cap(volume_bytes, cap, n).map_err(|e| Error::Distributed(e.to_string())),
+        )?;
+        let view = cluster.agree(SlabView::new(ctx, vol, &tf, [size.0, size.1]))?;
+        let mut view = view;
+        cluster.agree_bounds(&mut view);
+        Ok(Rank {
+            cluster,
+            view,
+            scene,
+            settings,
+            size: [size.0, size.1],
+            device,
+            volume_bytes,
+            layers,
+        })
+    }
+
+    impl Rank {
+        fn frame(&mut self) -> Result<RankFrame> {
+            let f = self
+                .cluster
+                .frame(&mut self.view, &self.scene, &self.settings, self.size);
+            Ok(f?)
+        }
+    }
+
+    pub fn render(a: &RenderArgs) -> Result<()> {
+        if a.method == "reference" {
+            bail!("--distributed draws slices on GPUs: the reference renderer runs alone");
+        }
+        if a.attenuation_out.is_some() {
+            bail!("--attenuation-out shows one light buffer: not offered with --distributed");
+        }
+        let size = parse_size(&a.size)?;
+        let shadows = on_off(&a.shadows)?;
+        let mut r = join(
+            &a.volume,
+            &a.scene,
+            shadows,
+            a.settings()?,
+            size,
+            a.max_volume_bytes,
+        )?;
+        let t = Instant::now();
+        let f = r.frame()?;
+        let wall = t.elapsed().as_secs_f64() * 1e3;
+        let records = r.cluster.gather(record(&r, &f));
+        if let Some(px) = &f.image {
+            let img = to_rgb8(px, r.size, r.scene.background);
+            super::super::render::save(&img, &a.out)?;
+        }
+        if let (true, Some(all)) = (a.stats, records) {
+            println!("adapter: {}", r.device);
+            println!(
+                "ranks: {}  slices: {}  spp: {}  frame: {wall:.1} ms (rank 0, wall clock)",
+                all.len(),
+                f.stats.slices,
+                f.stats.spp
+            );
+            print_ranks(&all);
+        }
+        Ok(())
+    }
+
+    /// What each rank reports: phase times, bytes, layers held.
+    const FIELDS: usize = 9;
+
+    fn record(r: &Rank, f: &RankFrame) -> [f64; FIELDS] {
+        let t = f.times;
+        [
+            t.light,
+            t.scan,
+            t.render,
+            t.composite,
+            r.volume_bytes as f64,
+            f.stats.gpu_bytes() as f64,
+            f.sent as f64,
+            r.layers as f64,
+            f.stats.drawn_slices as f64,
+        ]
+    }
+
+    fn print_ranks(all: &[[f64; FIELDS]]) {
+        println!(
+            "rank  light ms  scan ms  render ms  composite ms  layers  volume bytes  gpu bytes  sent bytes  slices"
+        );
+        for (k, x) in all.iter().enumerate() {
+            println!(
+                "{k:>4}  {:>8.1}  {:>7.1}  {:>9.1}  {:>12.1}  {:>6}  {:>12}  {:>9}  {:>10}  {:>6}",
+                x[0], x[1], x[2], x[3], x[7], x[4], x[5], x[6], x[8]
+            );
+        }
+        let sum = |i: usize| all.iter().map(|x| x[i]).sum::<f64>();
+        let max = |i: usize| all.iter().map(|x| x[i]).fold(0.0, f64::max);
+        println!(
+            "total: volume bytes {} (largest rank {}), gpu bytes {}, sent {} bytes; slowest rank \
+             per phase: light {:.1}, scan {:.1}, render {:.1}, composite {:.1} ms",
+            sum(4),
+            max(4),
+            sum(5),
+            sum(6),
+            max(0),
+            max(1),
+            max(2),
+            max(3)
+        );
+    }
+
+    fn one<'a>(list: &'a str, flag: &str) -> Result<&'a str> {
+        if list.contains(',') {
+            bail!("--distributed times one configuration: give one value to {flag} (not '{list}')");
+        }
+        Ok(list.trim())
+    }
+
+    pub fn bench(a: &BenchArgs) -> Result<()> {
+        let method: Method = one(&a.methods, "--methods")?.parse()?;
+        let settings = RenderSettings {
+            method,
+            slices: one(&a.slices, "--slices")?.parse()?,
+            spp: one(&a.spp, "--spp")?
+                .parse()
+                .with_context(|| format!("bad --spp '{}'", a.spp))?,
+            variant: one(&a.mspp_variant, "--mspp-variant")?.parse()?,
+            estimator: one(&a.shadow_estimator, "--shadow-estimator")?.parse()?,
+            integration: one(&a.integration, "--integration")?.parse()?,
+            empty_space: a.empty_space.parse()?,
+            terminate: on_off(&a.early_termination)?,
+            ..RenderSettings::default()
+        };
+        let shadows = on_off(one(&a.shadows, "--shadows")?)?;
+        let size = parse_size(&a.size)?;
+        let mut r = join(
+            &a.volume,
+            &a.scene,
+            shadows,
+            settings,
+            size,
+            a.max_volume_bytes,
+        )?;
+        for _ in 0..a.warmup {
+            r.frame()?;
+        }
+        // Per frame: rank 0's wall clock from a common start, and each phase's slowest rank.
+        let mut frames: Vec<(f64, PhaseTimes)> = Vec::new();
+        let mut last = None;
+        for _ in 0..a.frames.max(1) {
+            r.cluster.barrier();
+            let t = Instant::now();
+            let f = r.frame()?;
+            let wall = t.elapsed().as_secs_f64() * 1e3;
+            let all = r.cluster.gather(record(&r, &f));
+            if let Some(all) = &all {
+                let max = |i: usize| all.iter().map(|x| x[i]).fold(0.0, f64::max);
+                frames.push((
+                    wall,
+                    PhaseTimes {
+                        light: max(0),
+                        scan: max(1),
+                        render: max(2),
+                        composite: max(3),
+                    },
+                ));
+            }
+            last = all.map(|a| (a, f.stats.slices));
+        }
+        let Some((all, slices)) = last else {
+            return Ok(());
+        };
+        let med = |f: &dyn Fn(&(f64, PhaseTimes)) -> f64| {
+            let mut v: Vec<f64> = frames.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let row = Row {
+            device: r.device.clone(),
+            ranks: all.len() as u32,
+            cores: std::thread::available_parallelism().map_or(0, |n| n.get() as u32),
+            size: r.size,
+            slices,
+            spp: r.settings.spp,
+            frame: med(&|f| f.0),
+            light: med(&|f| f.1.light),
+            scan: med(&|f| f.1.scan),
+            render: med(&|f| f.1.render),
+            composite: med(&|f| f.1.composite),
+            volume_bytes: all.iter().map(|x| x[4]).fold(0.0, f64::max) as u64,
+            gpu_bytes: all.iter().map(|x| x[5]).fold(0.0, f64::max) as u64,
+            sent: all.iter().map(|x| x[6]).sum::<f64>() as u64,
+        };
+        println!(
+            "{} ranks on {} ({} cores): frame {:.1} ms median of {} (light {:.1}, scan {:.1}, \
+             render {:.1}, composite {:.1}); largest rank: volume {} bytes, gpu {} bytes; {} \
+             bytes sent per frame",
+            row.ranks,
+            row.device,
+            row.cores,
+            row.frame,
+            frames.len(),
+            row.light,
+            row.scan,
+            row.render,
+            row.composite,
+            row.volume_bytes,
+            row.gpu_bytes,
+            row.sent
+        );
+        append_row(&a.csv, &row)?;
+        if let Some(p) = &a.chart {
+            scaling_chart(&a.csv, p)?;
+        }
+        Ok(())
+    }
+
+    /// One strong-scaling measurement: medians over the timed frames.
+    struct Row {
+        device: String,
+        ranks: u32,
+        cores: u32,
+        size: [u32; 2],
+        slices: u32,
+        spp: u32,
+        frame: f64,
+        light: f64,
+        scan: f64,
+        render: f64,
+        composite: f64,
+        volume_bytes: u64,
+        gpu_bytes: u64,
+        sent: u64,
+    }
+
+    const HEADER: &str = "device,ranks,cores,width,height,slices,spp,frame_ms,light_ms,scan_ms,render_ms,composite_ms,max_volume_bytes,max_gpu_bytes,sent_bytes";
+
+    /// Appends a row (a header first into a new file): runs of 1, 2, 4 ranks build one table.
+    fn append_row(path: &Path, r: &Row) -> Result<()> {
+        let new = !path.exists();
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        if new {
+            writeln!(f, "{HEADER}")?;
+        }
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{}",
+            r.device.replace(',', ";"),
+            r.ranks,
+            r.cores,
+            r.size[0],
+            r.size[1],
+            r.slices,
+            r.spp,
+            r.frame,
+            r.light,
+            r.scan,
+            r.render,
+            r.composite,
+            r.volume_bytes,
+            r.gpu_bytes,
+            r.sent
+        )?;
+        Ok(())
+    }
+
+    /// Frame time and its phases against the rank count, from every row of the CSV.
+    fn scaling_chart(csv: &Path, out: &Path) -> Result<()> {
+        let text = std::fs::read_to_string(csv)?;
+        let rows: Vec<Vec<String>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect();
+        let col = |name: &str| HEADER.split(',').position(|h| h == name).expect("a column");
+        let series = [
+            "frame_ms",
+            "light_ms",
+            "scan_ms",
+            "render_ms",
+            "composite_ms",
+        ]
+        .iter()
+        .map(|&c| Series {
+            name: c.trim_end_matches("_ms").to_string(),
+            points: rows
+                .iter()
+                .filter_map(|r| {
+                    Some((
+                        r.get(col("ranks"))?.parse().ok()?,
+                        r.get(col(c))?.parse().ok()?,
+                    ))
+                })
+                .collect(),
+        })
+        .collect::<Vec<_>>();
+        let device = rows
+            .first()
+            .and_then(|r| r.first())
+            .cloned()
+            .unwrap_or_default();
+        chart::line_chart(
+            out,
+            &format!("strong scaling, {device}"),
+            ("ranks", "ms per frame (median)"),
+            &series,
+            false,
+            None,
+        )?;
+        Ok(())
+    }
+}
