@@ -1,10 +1,18 @@
 #!/usr/bin/env bash
 # Installs what mspp needs to run on a machine with no GPU: a Vulkan driver (Mesa's lavapipe, a
-# software rasteriser) when none is present, and Xvfb/xdotool for the window tests when asked
-# (`scripts/setup.sh --window`). Safe to run again: it installs only what is missing.
+# software rasteriser) when none is present, Xvfb/xdotool for the window tests when asked
+# (`--window`), and Open MPI with libclang (for the `mpi` crate's bindings) for the
+# distributed renderer (`--mpi`, `cargo build --features mpi`). Safe to run again: it installs
+# only what is missing.
 set -euo pipefail
-want_window=0
-[ "${1:-}" = "--window" ] && want_window=1
+want_window=0 want_mpi=0
+for a in "$@"; do
+  case "$a" in
+    --window) want_window=1 ;;
+    --mpi) want_mpi=1 ;;
+    *) echo "usage: scripts/setup.sh [--window] [--mpi]" >&2; exit 2 ;;
+  esac
+done
 
 sudo_() { if [ "$(id -u)" = 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
   echo "error: need root (or sudo) to install $*" >&2; exit 1; fi; }
@@ -27,6 +35,9 @@ if [ "$want_window" = 1 ]; then
   if command -v dpkg >/dev/null; then
     pkgs+=($(missing libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2))
   fi
+fi
+if [ "$want_mpi" = 1 ] && command -v dpkg >/dev/null; then
+  pkgs+=($(missing libopenmpi-dev openmpi-bin libclang-dev))
 fi
 if [ "${#pkgs[@]}" -gt 0 ]; then
   if ! command -v apt-get >/dev/null; then

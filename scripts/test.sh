@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# The test command of the README: sets up a Vulkan driver if none exists, then runs every test
-# (release build: the CPU ground truth is float64 work). GPU tests prefer a CPU adapter.
+# The test command of the README: sets up a Vulkan driver if none exists (and Open MPI), then
+# runs every test, the distributed renderer's under mpirun included (release build: the CPU
+# ground truth is float64 work). GPU tests prefer a CPU adapter.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh --window
+bash scripts/setup.sh --window --mpi
+# mpirun refuses root unless told (CI runs as root); the tests pass --oversubscribe themselves.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # lavapipe warns on every start without a runtime dir.
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp/xdg-$(id -u)}"
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
-exec cargo test --release "$@"
+exec cargo test --release --features mpi "$@"

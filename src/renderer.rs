@@ -43,9 +43,38 @@ struct VolumeResources {
     /// For pre-integrated slabs, which reach `dist` beyond their slice: (dist, the boxes within
     /// dist of a visible brick, the bounds grown by dist), made when first needed for this TF.
     around: Vec<(f64, BoxSet, BoxSet)>,
+    /// A slab's boxes cut to voxel layers (its light-only frames), made when first needed.
+    layered: Vec<((u32, u32), EmptySpace, BoxSet)>,
 }
 
 impl VolumeResources {
+    /// The boxes slices are cut from, cut to voxel layers `[lo, hi)` along z: a light-only
+    /// frame of a slab rasterises only what it keeps.
+    fn in_layers(&mut self, layers: (u32, u32), es: EmptySpace) -> &BoxSet {
+        let k = match self.layered.iter().position(|l| l.0 == layers && l.1 == es) {
+            Some(k) => k,
+            None => {
+                let (a, b) = self.bricks.layer_box(layers.0, layers.1);
+                let from = match es {
+                    EmptySpace::Bricks => &self.brick_boxes,
+                    EmptySpace::Bounds => &self.bounds_box,
+                };
+                let boxes = from
+                    .boxes
+                    .iter()
+                    .map(|&(lo, hi)| (lo.max(a), hi.min(b)))
+                    .filter(|(lo, hi)| lo.z < hi.z)
+                    .collect();
+                if self.layered.len() >= 4 {
+                    self.layered.remove(0);
+                }
+                self.layered.push((layers, es, BoxSet::new(boxes)));
+                self.layered.len() - 1
+            }
+        };
+        &self.layered[k].2
+    }
+
     /// The visible set for a new TF.
     fn set_tf(&mut self, tf: &TransferFunction) {
         self.bricks.set_tf(&self.volume, tf);
@@ -69,6 +98,7 @@ impl VolumeResources {
         });
         self.bounds_box = BoxSet::new(bounds.into_iter().collect());
         self.around.clear();
+        self.layered.clear();
     }
 
     /// The visible bricks and bounds grown by `dist` (a few kept for the next frames: the
@@ -194,6 +224,7 @@ impl Shared {
             brick_boxes: BoxSet::new(Vec::new()),
             bounds_box: BoxSet::new(Vec::new()),
             around: Vec::new(),
+            layered: Vec::new(),
         };
         v.set_tf(&self.tf_cpu);
         self.volume = Some(v);
@@ -327,6 +358,8 @@ pub struct PendingFrame {
     recorded: Recorded,
     /// Which of its view's frames this is.
     frame: u64,
+    /// The light-only geometry it draws (cut to these layers), else the view's.
+    geometry: Option<(u32, u32)>,
 }
 
 impl PendingFrame {
@@ -342,6 +375,8 @@ pub struct View {
     shadows: Option<ShadowTargets>,
     /// Depends only on the box, the visible part, the axis and the count, never on the voxels.
     geometry: GpuGeometry,
+    /// A slab's light-only frames' geometry, cut to the layers they keep (by those layers).
+    light_geometry: Vec<((u32, u32), GpuGeometry)>,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
     /// The light entering the volume, texel for texel of the light buffers' used part (a slab
@@ -516,6 +551,7 @@ impl View {
             eye: EyeTarget::new(ctx, width, height),
             shadows: None,
             geometry: GpuGeometry::new(ctx),
+            light_geometry: Vec::new(),
             frame_buffer,
             frame_group,
             incoming: None,
@@ -670,14 +706,18 @@ impl View {
                 .counter
                 .as_ref()
                 .filter(|c| count && c.capacity >= f.plan.draw_count());
+            let geometry = f
+                .geometry
+                .and_then(|k| self.light_geometry.iter().find(|g| g.0 == k))
+                .map_or(&self.geometry, |g| &g.1);
             let (mut enc, recorded) = Recorder {
                 ctx: &ctx,
                 pipelines: &mut shared.pipelines,
                 frame_group: &self.frame_group,
                 volume_group: &vol.group,
                 no_light_group: &shared.no_light_group,
-                vertices: &self.geometry.buffer,
-                stack: &self.geometry.stack,
+                vertices: &geometry.buffer,
+                stack: &geometry.stack,
                 eye: &self.eye,
                 order: f.order,
                 variant: f.variant,
@@ -865,7 +905,10 @@ impl View {
                 ((0.75 * d / cos / voxel * 64.0).ceil() / 64.0 * voxel).min(e.max_element())
             }
         };
-        let (cut_from, clip) = if reach == 0.0 {
+        let (cut_from, clip) = if let (Some(layers), Some(_), 0.0) = (light_layers, part, reach) {
+            let clip = vol.bricks.bounds();
+            (vol.in_layers(layers, s.empty_space), clip)
+        } else if reach == 0.0 {
             let cut = match s.empty_space {
                 EmptySpace::Bricks => &vol.brick_boxes,
                 EmptySpace::Bounds => &vol.bounds_box,
@@ -888,8 +931,25 @@ impl View {
         let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
         let frac = (clip.1 - clip.0) / e;
         let voxels = [0, 1, 2].map(|i| dims[i] as f64 * frac[i]);
-        self.geometry.update(&ctx, e, cut_from, sweep, requested);
-        let spacing = self.geometry.stack.spacing;
+        let geometry = match light_layers {
+            Some(layers) => {
+                let k = match self.light_geometry.iter().position(|g| g.0 == layers) {
+                    Some(k) => k,
+                    None => {
+                        if self.light_geometry.len() >= 2 {
+                            self.light_geometry.remove(0);
+                        }
+                        self.light_geometry.push((layers, GpuGeometry::new(&ctx)));
+                        self.light_geometry.len() - 1
+                    }
+                };
+                &mut self.light_geometry[k].1
+            }
+            None => &mut self.geometry,
+        };
+        geometry.update(&ctx, e, cut_from, sweep, requested);
+        let spacing = geometry.stack.spacing;
+        let drawn = geometry.stack.count;
         let shadows = scene.shadows && s.method != Method::ViewAligned;
         let light = light_projection_aabb(l, clip.0, clip.1);
         let light_px = if shadows {
@@ -908,7 +968,7 @@ impl View {
                 variant: s.variant,
                 shadows,
                 spp: s.spp,
-                slices: self.geometry.stack.count,
+                slices: drawn,
                 precision: s.light_precision,
                 image,
                 light: light_px,
@@ -1011,6 +1071,7 @@ impl View {
             next: 0,
             recorded: Recorded::default(),
             frame: self.frames,
+            geometry: light_layers,
         })
     }
 
@@ -1153,7 +1214,11 @@ impl View {
     pub fn bytes(&self, shadows: bool) -> Vec<(String, u64)> {
         let mut v = vec![
             ("eye buffer".to_string(), self.eye.bytes()),
-            ("slice vertices".to_string(), self.geometry.bytes()),
+            (
+                "slice vertices".to_string(),
+                self.geometry.bytes()
+                    + self.light_geometry.iter().map(|g| g.1.bytes()).sum::<u64>(),
+            ),
             ("frame uniforms".to_string(), self.frame_buffer.size()),
         ];
         if let (true, Some(t)) = (shadows, &self.shadows) {

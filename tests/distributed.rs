@@ -242,6 +242,9 @@ mod mpirun {
                 "-x",
                 "LP_NUM_THREADS=1",
             ])
+            // Containers often forbid the cross-process copy Open MPI tries first (it then
+            // warns on stderr).
+            .args(["--mca", "btl_vader_single_copy_mechanism", "none"])
             .arg(env!("CARGO_BIN_EXE_mspp"))
             .args(args)
             .env("OMPI_ALLOW_RUN_AS_ROOT", "1")

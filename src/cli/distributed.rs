@@ -301,7 +301,7 @@ mod with_mpi {
         let row = Row {
             device: r.device.clone(),
             ranks: all.len() as u32,
-            cores: std::thread::available_parallelism().map_or(0, |n| n.get() as u32),
+            cores: machine_cores(),
             size: r.size,
             slices,
             spp: r.settings.spp,
@@ -336,6 +336,15 @@ mod with_mpi {
             scaling_chart(&a.csv, p)?;
         }
         Ok(())
+    }
+
+    /// The machine's cores (mpirun binds each rank to fewer, so not this process's share).
+    fn machine_cores() -> u32 {
+        std::fs::read_to_string("/proc/cpuinfo")
+            .map(|t| t.lines().filter(|l| l.starts_with("processor")).count() as u32)
+            .ok()
+            .filter(|&n| n > 0)
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(0, |n| n.get() as u32))
     }
 
     /// One strong-scaling measurement: medians over the timed frames.

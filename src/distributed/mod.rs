@@ -331,7 +331,11 @@ pub fn render_in_process(
         let maps = views
             .iter_mut()
             .enumerate()
-            .map(|(i, v)| v.light_maps(scene, s, i == last).map(|m| m.0))
+            .map(|(i, v)| match i == last {
+                // The last slab in light order shadows no other.
+                true => Ok(None),
+                false => v.light_maps(scene, s, false).map(|m| m.0),
+            })
             .collect::<Result<Vec<_>>>()?;
         incoming_lights(&maps, order)
     } else {

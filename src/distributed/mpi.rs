@@ -185,7 +185,12 @@ impl Cluster {
             };
             let (q, k) = (comm.rank(), comm.size());
             let t = Instant::now();
-            let maps = view.light_maps(scene, s, q == k - 1);
+            // The last slab in light order shadows no other: it draws no light maps.
+            let maps = if q + 1 < k {
+                view.light_maps(scene, s, false)
+            } else {
+                Ok((None, FrameStats::default()))
+            };
             times.light = ms(t);
             let maps = self.agree(maps)?.0;
             let t = Instant::now();
