@@ -430,16 +430,40 @@ mod with_mpi {
                 .collect(),
         })
         .collect::<Vec<_>>();
-        let device = rows
-            .first()
-            .and_then(|r| r.first())
-            .cloned()
-            .unwrap_or_default();
+        let first = |c: &str| {
+            rows.first()
+                .and_then(|r| r.get(col(c)))
+                .cloned()
+                .unwrap_or_default()
+        };
+        let (device, cores) = (first("device"), first("cores"));
         chart::line_chart(
             out,
-            &format!("strong scaling, {device}"),
+            &format!("strong scaling, {device}, {cores} cores"),
             ("ranks", "ms per frame (median)"),
             &series,
+            false,
+            None,
+        )?;
+        // Memory per rank beside it: the largest rank's volume texture and all its GPU bytes.
+        let mib = |c: &str| Series {
+            name: c.replace('_', " "),
+            points: rows
+                .iter()
+                .filter_map(|r| {
+                    let b: f64 = r.get(col(c))?.parse().ok()?;
+                    Some((r.get(col("ranks"))?.parse().ok()?, b / (1 << 20) as f64))
+                })
+                .collect(),
+        };
+        let stem = out
+            .file_stem()
+            .map_or("scaling".into(), |s| s.to_string_lossy().to_string());
+        chart::line_chart(
+            &out.with_file_name(format!("{stem}-memory.png")),
+            &format!("GPU memory per rank, {device}"),
+            ("ranks", "MiB (largest rank)"),
+            &[mib("max_volume_bytes"), mib("max_gpu_bytes")],
             false,
             None,
         )?;
