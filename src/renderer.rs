@@ -421,21 +421,8 @@ fn light_map_format(ctx: &GpuContext) -> wgpu::TextureFormat {
 
 /// A transmittance map as a texture group 0 can bind.
 fn light_map_texture(ctx: &GpuContext, values: &[f32], size: [u32; 2]) -> wgpu::Texture {
+    use wgpu::util::DeviceExt;
     let format = light_map_format(ctx);
-    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("incoming light"),
-        size: wgpu::Extent3d {
-            width: size[0],
-            height: size[1],
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
     let bytes: Vec<u8> = match format {
         wgpu::TextureFormat::R32Float => bytemuck::cast_slice(values).to_vec(),
         _ => values
@@ -443,27 +430,25 @@ fn light_map_texture(ctx: &GpuContext, values: &[f32], size: [u32; 2]) -> wgpu::
             .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
             .collect(),
     };
-    let texel = format.block_copy_size(None).unwrap_or(4);
-    ctx.queue.write_texture(
-        wgpu::TexelCopyTextureInfo {
-            texture: &texture,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
+    ctx.device.create_texture_with_data(
+        &ctx.queue,
+        &wgpu::TextureDescriptor {
+            label: Some("incoming light"),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
         },
+        wgpu::util::TextureDataOrder::LayerMajor,
         &bytes,
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(size[0] * texel),
-            rows_per_image: Some(size[1]),
-        },
-        wgpu::Extent3d {
-            width: size[0],
-            height: size[1],
-            depth_or_array_layers: 1,
-        },
-    );
-    texture
+    )
 }
 
 /// Group 0: the frame's uniforms and the incoming light.
