@@ -227,6 +227,43 @@ fn slabs_read_from_files_are_the_whole_volumes_layers() {
     }
 }
 
+/// Every reader's slab path, on the small fixtures (7 layers: one brick, so one slab): the
+/// slab is the whole, value for value, and knows it.
+#[test]
+fn every_reader_reads_a_slab() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/formats");
+    let mut read = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let f = e.unwrap().path();
+        let Ok(whole) = formats::open(&f, &LoadOptions::default(), None) else {
+            continue; // companions (.f64, .raw) and the refused fixtures
+        };
+        let opts = LoadOptions {
+            part: Some((0, 1)),
+            ..LoadOptions::default()
+        };
+        let part = formats::open(&f, &opts, None).unwrap();
+        assert_eq!(part.values, whole.values, "{}", f.display());
+        assert_eq!(
+            part.part,
+            Some(Slab::part(whole.dims, 0, 1).unwrap()),
+            "{}",
+            f.display()
+        );
+        assert!(formats::open(
+            &f,
+            &LoadOptions {
+                part: Some((0, 2)),
+                ..opts
+            },
+            None
+        )
+        .is_err());
+        read += 1;
+    }
+    assert!(read >= 30, "{read} fixtures read");
+}
+
 #[cfg(feature = "mpi")]
 mod mpirun {
     use std::process::Command;

@@ -19,6 +19,7 @@ use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
 
 use super::{bad, finish_values, io, Decoded, LoadOptions, MAX_DATA_BYTES};
 use crate::error::Result;
+use crate::volume::slab::Slab;
 use crate::volume::{Meta, Modality, Volume, VoxelType, MAX_VOXELS};
 
 /// Files of a folder past this many are not looked at (a folder of a whole archive).
@@ -566,6 +567,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     let header_gap = first.between.or(first.thickness).filter(|v| *v > 0.0);
     let nz;
     let sz;
+    let part;
     if slices.len() == 1 && first.frames > 1 {
         // A multi-frame file: its frames placed by their functional groups' positions where
         // it has them, else in stored order at the spacing its header gives.
@@ -593,11 +595,13 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             (0..s.frames as usize).collect()
         };
         let obj = open(&s.path)?;
-        for &f in &order {
+        let (keep, slab) = layers(&order, [cols, rows, s.frames], opts)?;
+        for &f in keep {
             add(frame_values(&s.path, &obj, f as u32)?, &s.path)?;
         }
         count(&s.path);
-        nz = s.frames;
+        nz = slab.map_or(s.frames, |p| p.count);
+        part = slab;
     } else {
         if let Some(s) = slices.iter().find(|s| s.frames > 1) {
             return Err(bad(
@@ -613,13 +617,16 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         let paths: Vec<&Path> = slices.iter().map(|s| s.path.as_path()).collect();
         let (order, gap) = order_planes(&folder, &paths, &pos, &tie, header_gap, "slice")?;
         sz = gap;
-        for &i in &order {
+        // A slab's files alone are decoded (every header was read to order them).
+        let (keep, slab) = layers(&order, [cols, rows, slices.len() as u32], opts)?;
+        for &i in keep {
             let s = &slices[i];
             let obj = open(&s.path)?;
             add(frame_values(&s.path, &obj, 0)?, &s.path)?;
             count(&s.path);
         }
-        nz = slices.len() as u32;
+        nz = slab.map_or(slices.len() as u32, |p| p.count);
+        part = slab;
         meta.origin = slices[order[0]].position;
     }
     if first.orientation.is_some() {
@@ -661,12 +668,36 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         modality,
         meta,
     };
-    let mut v = finish_values(d, values, opts)?;
+    let rest = LoadOptions {
+        part: None,
+        ..opts.clone()
+    };
+    let mut v = finish_values(d, values, if part.is_some() { &rest } else { opts })?;
+    v.part = part;
     if per_slice {
         // No one rescale maps the physical range back to the stored one.
         v.meta.stored_range = None;
     }
     Ok(v)
+}
+
+/// The planes (in order) of the slab `opts.part` asks for, of a series `dims` in size, and
+/// the slab; every plane where no part is asked for.
+fn layers<'a>(
+    order: &'a [usize],
+    dims: [u32; 3],
+    opts: &LoadOptions,
+) -> Result<(&'a [usize], Option<Slab>)> {
+    match opts.part {
+        Some((k, parts)) => {
+            let s = Slab::part(dims, k, parts)?;
+            Ok((
+                &order[s.first as usize..(s.first + s.count) as usize],
+                Some(s),
+            ))
+        }
+        None => Ok((order, None)),
+    }
 }
 
 /// Orders image planes along the slice normal and measures their spacing: plane `i` lies at

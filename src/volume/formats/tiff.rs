@@ -12,6 +12,7 @@ use ::tiff::ColorType;
 
 use super::{bad, finish_values, io, named, spacing_or_one, Decoded, LoadOptions, MAX_DATA_BYTES};
 use crate::error::Result;
+use crate::volume::slab::Slab;
 use crate::volume::{Meta, Volume, VoxelType, MAX_VOXELS};
 
 /// A page's samples per pixel, from its colour type.
@@ -226,11 +227,34 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
         res(&mut dec, Tag::YResolution),
     );
     let is_imagej = desc.starts_with("ImageJ=");
+    // A slab decodes its own pages alone: the pages are counted first (directories only).
+    let slab = match opts.part {
+        Some((k, parts)) => {
+            let f = std::fs::File::open(path).map_err(io(path))?;
+            let mut d = Decoder::new(std::io::BufReader::new(f)).map_err(tiff_err)?;
+            let mut n = 1u32;
+            while d.more_images() {
+                d.next_image().map_err(tiff_err)?;
+                n += 1;
+            }
+            Some(Slab::part([w, h, n], k, parts)?)
+        }
+        None => None,
+    };
+    let wanted = |page: u32| slab.is_none_or(|s| (s.first..s.first + s.count).contains(&page));
     let mut values: Vec<f32> = Vec::new();
     let mut stored = None;
     let mut pages = 0u32;
     let page_voxels = w as u64 * h as u64;
     loop {
+        if !wanted(pages) {
+            pages += 1;
+            if !dec.more_images() {
+                break;
+            }
+            dec.next_image().map_err(tiff_err)?;
+            continue;
+        }
         let (pw, ph) = dec.dimensions().map_err(tiff_err)?;
         if (pw, ph) != (w, h) {
             return Err(bad(
@@ -297,12 +321,18 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
     let d = Decoded {
         modality,
         name,
-        dims: [w, h, pages],
+        dims: [w, h, slab.map_or(pages, |s| s.count)],
         spacing,
         dtype: stored,
         big_endian: false,
         rescale: (1.0, 0.0),
         meta,
     };
-    finish_values(d, values, opts)
+    let rest = LoadOptions {
+        part: None,
+        ..opts.clone()
+    };
+    let mut v = finish_values(d, values, if slab.is_some() { &rest } else { opts })?;
+    v.part = v.part.or(slab);
+    Ok(v)
 }
