@@ -86,9 +86,12 @@ pub enum Error {
     /// Another rank of a distributed render failed (rank 0 says which and why).
     #[error("another rank failed")]
     OtherRank,
+    /// What rank 0 of a distributed render learns when a rank failed: which, and why.
+    #[error("rank {rank}: {msg}")]
+    RankFailed { rank: usize, msg: String },
     #[error(
-        "the volume takes {bytes} bytes on the GPU, over --max-volume-bytes {cap}; \
-         split it across ranks with `mpirun -n {ranks} mspp ... --distributed`"
+        "the volume takes {bytes} bytes on the GPU in one process, over --max-volume-bytes {cap}; \
+         split it across about {ranks} ranks: `mpirun -n {ranks} mspp ... --distributed`"
     )]
     VolumeTooLarge { bytes: u64, cap: u64, ranks: u64 },
 }

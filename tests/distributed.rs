@@ -430,22 +430,32 @@ mod mpirun {
         let _ = std::fs::remove_file(&out);
     }
 
+    /// A file no rank can read, more slabs than the volume has bricks, a bad size, a bad flag:
+    /// rank 0 says what failed in one line (before any rank exits), the others nothing.
     #[test]
     fn a_failing_rank_gives_one_error_line() {
-        let o = mpirun(
-            2,
-            &[
-                "render",
-                "/nonexistent.nrrd",
-                "--distributed",
-                "--out",
-                "/tmp/x.png",
-            ],
-        );
-        assert!(!o.status.success());
-        let err = String::from_utf8_lossy(&o.stderr);
-        let ours: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
-        assert_eq!(ours.len(), 1, "{err}");
-        assert!(ours[0].contains("nonexistent"), "{err}");
+        let out = tmp("fail.png");
+        let vol = head();
+        for (ranks, args, says) in [
+            (
+                2,
+                vec!["render", "/nonexistent.nrrd", "--out", &out],
+                "nonexistent",
+            ),
+            (12, vec!["render", &vol, "--out", &out], "12 slabs"),
+            (
+                3,
+                vec!["render", &vol, "--size", "0x0", "--out", &out],
+                "0x0",
+            ),
+            (2, vec!["bench", &vol, "--csv", &out], "one value"),
+        ] {
+            let o = mpirun(ranks, &[&args[..], &["--distributed"]].concat());
+            assert!(!o.status.success());
+            let err = String::from_utf8_lossy(&o.stderr);
+            let ours: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+            assert_eq!(ours.len(), 1, "{err}");
+            assert!(ours[0].contains(says), "{err}");
+        }
     }
 }

@@ -60,8 +60,8 @@ mod with_mpi {
     use super::check_cap;
 
     /// Everything a rank needs for its frames.
-    struct Rank {
-        cluster: Cluster,
+    struct Rank<'c> {
+        cluster: &'c Cluster,
         view: SlabView,
         scene: Scene,
         settings: RenderSettings,
@@ -73,21 +73,17 @@ mod with_mpi {
     }
 
     /// Joins the cluster and sets up this rank's slab; errors are agreed across ranks.
-    fn join(
+    fn join<'c>(
+        cluster: &'c Cluster,
         volume: &VolumeArgs,
         scene: &SceneArgs,
         shadows: bool,
         settings: RenderSettings,
         size: (u32, u32),
         cap: Option<u64>,
-    ) -> Result<Rank> {
-        let cluster = Cluster::init()?;
+    ) -> Result<Rank<'c>> {
         let (k, n) = (cluster.rank(), cluster.size());
-        let mut vol = cluster.agree(
-            volume
-                .load_part(Some((k, n)))
-                .map_err(|e| Error::Distributed(format!("{e:#}"))),
-        )?;
+        let mut vol = agreed(cluster, volume.load_part(Some((k, n))))?;
         if k == 0 {
             for note in &vol.meta.notes {
                 eprintln!("note: {note}");
@@ -97,16 +93,8 @@ mod with_mpi {
             let r = cluster.agree_range(&mut vol);
             cluster.agree(r)?;
         }
-        let tf = cluster.agree(
-            scene
-                .tf(&vol)
-                .map_err(|e| Error::Distributed(format!("{e:#}"))),
-        )?;
-        let scene = cluster.agree(
-            scene
-                .scene(shadows)
-                .map_err(|e| Error::Distributed(format!("{e:#}"))),
-        )?;
+        let tf = agreed(cluster, scene.tf(&vol))?;
+        let scene = agreed(cluster, scene.scene(shadows))?;
         let mut settings = settings;
         if settings.slices == SliceCount::Auto {
             // `auto` probes the whole volume's picture, which no rank has: every rank draws the
@@ -123,9 +111,7 @@ mod with_mpi {
         let device = ctx.adapter_name();
         let volume_bytes = texture_bytes(&vol, &ctx.caps);
         let layers = vol.dims[2];
-        cluster.agree(
-            check_cap(volume_bytes, cap, n).map_err(|e| Error::Distributed(e.to_string())),
-        )?;
+        agreed(cluster, check_cap(volume_bytes, cap, n))?;
         let view = cluster.agree(SlabView::new(ctx, vol, &tf, [size.0, size.1]))?;
         let mut view = view;
         cluster.agree_bounds(&mut view);
@@ -141,7 +127,7 @@ mod with_mpi {
         })
     }
 
-    impl Rank {
+    impl Rank<'_> {
         fn frame(&mut self) -> Result<RankFrame> {
             let f = self
                 .cluster
@@ -150,20 +136,66 @@ mod with_mpi {
         }
     }
 
+    /// Ends a run: where a rank failed, rank 0 says which and why before any rank exits
+    /// (mpirun stops the job at the first rank that exits with an error, which could cut rank
+    /// 0 off before it speaks); the others exit after it, saying nothing.
+    fn conclude(cluster: &Cluster, r: Result<()>) -> Result<()> {
+        match r.as_ref().err().and_then(|e| e.downcast_ref::<Error>()) {
+            Some(e @ Error::RankFailed { .. }) => {
+                eprintln!("error: distributed rendering: {e}");
+                cluster.barrier();
+                Err(Error::OtherRank.into())
+            }
+            Some(Error::OtherRank) => {
+                cluster.barrier();
+                r
+            }
+            _ => r,
+        }
+    }
+
     pub fn render(a: &RenderArgs) -> Result<()> {
-        if a.method == "reference" {
-            bail!("--distributed draws slices on GPUs: the reference renderer runs alone");
+        let cluster = Cluster::init()?;
+        let r = render_on(&cluster, a);
+        conclude(&cluster, r)
+    }
+
+    pub fn bench(a: &BenchArgs) -> Result<()> {
+        let cluster = Cluster::init()?;
+        let r = bench_on(&cluster, a);
+        conclude(&cluster, r)
+    }
+
+    /// An error every rank meets alike (a bad flag), agreed: rank 0 says it.
+    fn agreed<T>(cluster: &Cluster, r: Result<T>) -> Result<T> {
+        Ok(cluster.agree(r.map_err(plain))?)
+    }
+
+    /// An error as one distributed-rendering line (without saying so twice).
+    fn plain(e: anyhow::Error) -> Error {
+        match e.downcast_ref::<Error>() {
+            Some(Error::Distributed(m)) => Error::Distributed(m.clone()),
+            _ => Error::Distributed(format!("{e:#}")),
         }
-        if a.attenuation_out.is_some() {
-            bail!("--attenuation-out shows one light buffer: not offered with --distributed");
-        }
-        let size = parse_size(&a.size)?;
-        let shadows = on_off(&a.shadows)?;
+    }
+
+    fn render_on(cluster: &Cluster, a: &RenderArgs) -> Result<()> {
+        let parsed = (|| -> Result<_> {
+            if a.method == "reference" {
+                bail!("--distributed draws slices on GPUs: the reference renderer runs alone");
+            }
+            if a.attenuation_out.is_some() {
+                bail!("--attenuation-out shows one light buffer: not offered with --distributed");
+            }
+            Ok((parse_size(&a.size)?, on_off(&a.shadows)?, a.settings()?))
+        })();
+        let (size, shadows, settings) = agreed(cluster, parsed)?;
         let mut r = join(
+            cluster,
             &a.volume,
             &a.scene,
             shadows,
-            a.settings()?,
+            settings,
             size,
             a.max_volume_bytes,
         )?;
@@ -191,7 +223,7 @@ mod with_mpi {
     /// What each rank reports: phase times, bytes, layers held.
     const FIELDS: usize = 9;
 
-    fn record(r: &Rank, f: &RankFrame) -> [f64; FIELDS] {
+    fn record(r: &Rank<'_>, f: &RankFrame) -> [f64; FIELDS] {
         let t = f.times;
         [
             t.light,
@@ -239,24 +271,28 @@ mod with_mpi {
         Ok(list.trim())
     }
 
-    pub fn bench(a: &BenchArgs) -> Result<()> {
-        let method: Method = one(&a.methods, "--methods")?.parse()?;
-        let settings = RenderSettings {
-            method,
-            slices: one(&a.slices, "--slices")?.parse()?,
-            spp: one(&a.spp, "--spp")?
-                .parse()
-                .with_context(|| format!("bad --spp '{}'", a.spp))?,
-            variant: one(&a.mspp_variant, "--mspp-variant")?.parse()?,
-            estimator: one(&a.shadow_estimator, "--shadow-estimator")?.parse()?,
-            integration: one(&a.integration, "--integration")?.parse()?,
-            empty_space: a.empty_space.parse()?,
-            terminate: on_off(&a.early_termination)?,
-            ..RenderSettings::default()
-        };
-        let shadows = on_off(one(&a.shadows, "--shadows")?)?;
-        let size = parse_size(&a.size)?;
+    fn bench_on(cluster: &Cluster, a: &BenchArgs) -> Result<()> {
+        let parsed = (|| -> Result<_> {
+            let method: Method = one(&a.methods, "--methods")?.parse()?;
+            let settings = RenderSettings {
+                method,
+                slices: one(&a.slices, "--slices")?.parse()?,
+                spp: one(&a.spp, "--spp")?
+                    .parse()
+                    .with_context(|| format!("bad --spp '{}'", a.spp))?,
+                variant: one(&a.mspp_variant, "--mspp-variant")?.parse()?,
+                estimator: one(&a.shadow_estimator, "--shadow-estimator")?.parse()?,
+                integration: one(&a.integration, "--integration")?.parse()?,
+                empty_space: a.empty_space.parse()?,
+                terminate: on_off(&a.early_termination)?,
+                ..RenderSettings::default()
+            };
+            let shadows = on_off(one(&a.shadows, "--shadows")?)?;
+            Ok((settings, shadows, parse_size(&a.size)?))
+        })();
+        let (settings, shadows, size) = agreed(cluster, parsed)?;
         let mut r = join(
+            cluster,
             &a.volume,
             &a.scene,
             shadows,

@@ -97,6 +97,8 @@ impl Cluster {
             return r;
         }
         let msg = match &r {
+            // The rank is said once, by rank 0.
+            Err(Error::Distributed(m)) => m.clone().into_bytes(),
             Err(e) => e.to_string().into_bytes(),
             Ok(_) => Vec::new(),
         };
@@ -129,8 +131,8 @@ impl Cluster {
             .find(|(_, (c, _))| **c > 0)
             .map(|(k, (c, d))| (k, (*d as usize, *c as usize)))
             .unwrap_or((0, (0, 0)));
-        let text = String::from_utf8_lossy(&all[at.0..at.0 + at.1]).to_string();
-        Err(Error::Distributed(format!("rank {k}: {text}")))
+        let msg = String::from_utf8_lossy(&all[at.0..at.0 + at.1]).to_string();
+        Err(Error::RankFailed { rank: k, msg })
     }
 
     /// The whole volume's range from every slab's (`--range` not given): each rank's slab was
