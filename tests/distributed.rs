@@ -144,6 +144,34 @@ fn opaque_and_synthetic_volumes_cross_the_cuts() {
     check_in_process(&head, &opaque, &s, &[CASES[0], CASES[3]]);
 }
 
+/// Slabs that show nothing (a blob in the middle layers of four slabs; an empty volume): they
+/// pass all light on and add nothing to the picture.
+#[test]
+fn empty_slabs_pass_the_light_on() {
+    let n = 64usize;
+    let values = (0..n * n * n)
+        .map(|i| {
+            let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
+            let d = |a: usize| (a as f64 + 0.5) / n as f64 - 0.5;
+            // A flat disc: z within about 0.11 of the middle (layers 25..39 of 64).
+            let r2 = d(x).powi(2) + d(y).powi(2) + (d(z) * 4.0).powi(2);
+            (1.0 - r2 / 0.2).max(0.0) as f32
+        })
+        .collect();
+    let vol = Volume::from_normalized("middle blob", [64; 3], [1.0; 3], values).unwrap();
+    let tf = TransferFunction::preset("opaque").unwrap();
+    let s = RenderSettings {
+        slices: SliceCount::Fixed(128),
+        ..RenderSettings::default()
+    };
+    check_in_process(&vol, &tf, &s, &[CASES[1], CASES[2], CASES[3]]);
+    let Some(ctx) = common::gpu() else { return };
+    let zero = mspp::volume::synthetic::zero(32);
+    let sc = scene((30.0, 20.0), (0.0, 0.0));
+    let img = render_in_process(&ctx, &zero, &tf, &sc, &s, [64, 48], 3).unwrap();
+    assert!(img.pixels().all(|p| p.0 == [0, 0, 0]));
+}
+
 #[test]
 fn slabs_hold_their_layers_and_the_margins_beside() {
     let dims = [10, 10, 84];
