@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mspp::volume::formats::{self, load_bytes};
+use mspp::volume::formats::{self, load_bytes, load_bytes_with, LoadOptions};
 use mspp::Volume;
 
 fn corpus() -> PathBuf {
@@ -166,6 +166,21 @@ fn the_fuzz_corpus_and_its_mutations_load_or_fail_cleanly() {
                     load_bytes(target_name(target, &d), &d),
                 );
                 runs += 1;
+                // A slab of it too (a rank of a distributed render reads only that), every
+                // tenth mutation: the first of one slab, and the second of two.
+                if m % 10 == 0 {
+                    for part in [(0, 1), (1, 2)] {
+                        let opts = LoadOptions {
+                            part: Some(part),
+                            ..LoadOptions::default()
+                        };
+                        check(
+                            &format!("{what} mutation {m}, slab {part:?}"),
+                            load_bytes_with(target_name(target, &d), &d, &opts),
+                        );
+                        runs += 1;
+                    }
+                }
             }
         }
     }

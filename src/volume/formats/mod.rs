@@ -170,6 +170,11 @@ pub fn open_unguarded(
 /// fresh temporary folder, unguarded: the fuzz targets' and the hostile-file tests' entry. The
 /// folder is removed afterwards.
 pub fn load_bytes(name: &str, data: &[u8]) -> Result<Volume> {
+    load_bytes_with(name, data, &LoadOptions::default())
+}
+
+/// [`load_bytes`] with options (a slab of the file, say).
+pub fn load_bytes_with(name: &str, data: &[u8], opts: &LoadOptions) -> Result<Volume> {
     use std::sync::atomic::AtomicUsize;
     static NEXT: AtomicUsize = AtomicUsize::new(0);
     let dir = std::env::temp_dir().join(format!(
@@ -181,7 +186,7 @@ pub fn load_bytes(name: &str, data: &[u8]) -> Result<Volume> {
     let path = dir.join(name);
     let r = std::fs::write(&path, data)
         .map_err(io(&path))
-        .and_then(|_| open_unguarded(&path, &LoadOptions::default(), None));
+        .and_then(|_| open_unguarded(&path, opts, None));
     let _ = std::fs::remove_dir_all(&dir);
     r
 }
