@@ -52,13 +52,15 @@ override PREINTEGRATED: bool = false;
 // The light entering the volume is not 1 but the `incoming` map (a slab behind others, seen
 // from the light, in a distributed render).
 override SEEDED: bool = false;
+// A slab of a distributed render: eye and light samples keep to their z ranges (`clip_z`).
+override CLIPPED: bool = false;
 const ALPHA_MAX: f32 = 0.999;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
 @group(0) @binding(0) var<uniform> frame: Frame;
 // The transmittance reaching the volume from the light, texel for texel of the light buffers'
-// used part (1x1 white where SEEDED is off).
+// used part: what `Pass::Seed` fills the light sets with (a 1x1 white texture where unseeded).
 @group(0) @binding(1) var incoming: texture_2d<f32>;
 @group(1) @binding(0) var volume_tex: texture_3d<f32>;
 @group(1) @binding(1) var volume_sampler: sampler;
@@ -138,9 +140,9 @@ fn slab_reach(exit: f32, seg: f32) -> f32 {
     return select(0.5 * seg, exit, exit < seg);
 }
 
-// Whether world height z lies outside [range.x, range.y).
+// Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).
 fn outside(z: f32, range: vec2<f32>) -> bool {
-    return z < range.x || z >= range.y;
+    return CLIPPED && (z < range.x || z >= range.y);
 }
 
 // Normalised value at a world point (hardware trilinear filter, clamp to edge).

@@ -1048,6 +1048,7 @@ impl View {
                 layout,
                 preintegrated: s.integration == Integration::Preintegrated,
                 seeded,
+                clipped: part.is_some(),
             },
             plan,
             requested,

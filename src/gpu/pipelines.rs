@@ -23,8 +23,10 @@ pub struct Variant {
     pub midpoint: bool,
     pub layout: Option<ShadowLayout>,
     pub preintegrated: bool,
-    /// Eye samples multiply in the incoming light map (a slab of a distributed render).
+    /// The light buffers start from the incoming light map (`Pass::Seed`; a slab behind others).
     pub seeded: bool,
+    /// Samples keep to a slab's z ranges (`Frame.clip_z`).
+    pub clipped: bool,
 }
 
 impl Variant {
@@ -37,11 +39,12 @@ impl Variant {
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 7] {
+    fn constants(&self) -> [(&'static str, f64); 8] {
         let l = self.layout;
         [
             ("PREINTEGRATED", self.preintegrated as u32 as f64),
             ("SEEDED", self.seeded as u32 as f64),
+            ("CLIPPED", self.clipped as u32 as f64),
             ("SHADOWS", self.shadows as u32 as f64),
             ("MIDPOINT", self.midpoint as u32 as f64),
             ("MODE", self.mode() as f64),
