@@ -192,6 +192,7 @@ fn slabs_hold_their_layers_and_the_margins_beside() {
     assert!(Slab::part(dims, 0, 12).is_err());
     assert!(Slab::part(dims, 10, 11).is_ok());
     assert!(Slab::part(dims, 0, 0).is_err());
+    assert!(Slab::part(dims, 4, 4).is_err());
 }
 
 fn shared(p: &str) -> PathBuf {

@@ -35,22 +35,15 @@ pub const HALO: u32 = 1;
 pub const LIGHT_MARGIN: u32 = 4;
 
 impl Slab {
-    /// The whole volume as one part.
-    pub fn whole(dims: [u32; 3]) -> Slab {
-        Slab {
-            whole: dims,
-            first: 0,
-            count: dims[2],
-            own: (0, dims[2]),
-            lit: (0, dims[2]),
-        }
-    }
-
     /// Part `k` of `parts`: as equal as whole bricks allow (cuts on brick faces), each with the
-    /// halo its interpolation needs. More parts than bricks along z is an error.
+    /// light margins and the interpolation layer beside it. More parts than bricks along z is
+    /// an error.
     pub fn part(dims: [u32; 3], k: u32, parts: u32) -> Result<Slab> {
         let bricks = dims[2].div_ceil(BRICK);
-        if parts == 0 || parts > bricks {
+        if k >= parts {
+            return Err(Error::Distributed(format!("slab {k} of {parts}")));
+        }
+        if parts > bricks {
             return Err(Error::Distributed(format!(
                 "{parts} slabs of a volume {} voxels deep: at most one per {BRICK} layers ({bricks})",
                 dims[2]
