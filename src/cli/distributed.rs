@@ -105,9 +105,11 @@ mod with_mpi {
             }
         }
         cluster.agree(SlabView::check(&settings))?;
-        let ctx = cluster.agree(GpuContext::headless(AdapterPreference::from_env_or(
-            AdapterPreference::HighPerformance,
-        )))?;
+        // One GPU per rank where a node has several (by the rank's index on its node).
+        let ctx = cluster.agree(GpuContext::headless_nth(
+            AdapterPreference::from_env_or(AdapterPreference::HighPerformance),
+            cluster.local_rank() as usize,
+        ))?;
         let device = ctx.adapter_name();
         let volume_bytes = texture_bytes(&vol, &ctx.caps);
         let layers = vol.dims[2];

@@ -85,6 +85,12 @@ impl Cluster {
         self.world.size() as u32
     }
 
+    /// This rank's index among the ranks on its node (shared memory): which of the node's
+    /// GPUs it takes.
+    pub fn local_rank(&self) -> u32 {
+        self.world.split_shared(self.world.rank()).rank() as u32
+    }
+
     /// Every rank's result, agreed: where any rank failed, rank 0 returns the first failing
     /// rank's error (one line) and the others [`Error::OtherRank`], so no rank waits forever in
     /// a collective another never reaches.

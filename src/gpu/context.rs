@@ -59,6 +59,12 @@ impl GpuContext {
 
     /// A device with no window.
     pub fn headless(pref: AdapterPreference) -> Result<Self> {
+        Self::headless_nth(pref, 0)
+    }
+
+    /// A device with no window on the `n`-th (modulo their count) of the adapters `pref` ranks
+    /// best: the ranks of a distributed render on one node take one GPU each.
+    pub fn headless_nth(pref: AdapterPreference, n: usize) -> Result<Self> {
         let instance = Self::instance();
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
         let rank = |a: &wgpu::Adapter| {
@@ -74,10 +80,10 @@ impl GpuContext {
             };
             (kind, if vk { 0 } else { 1 })
         };
-        let adapter = adapters
-            .into_iter()
-            .min_by_key(rank)
-            .ok_or(Error::NoAdapter)?;
+        let best = adapters.iter().map(rank).min().ok_or(Error::NoAdapter)?;
+        let mut equal: Vec<wgpu::Adapter> =
+            adapters.into_iter().filter(|a| rank(a) == best).collect();
+        let adapter = equal.swap_remove(n % equal.len());
         Self::from_adapter(instance, adapter)
     }
 
