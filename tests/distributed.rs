@@ -172,6 +172,57 @@ fn empty_slabs_pass_the_light_on() {
     assert!(img.pixels().all(|p| p.0 == [0, 0, 0]));
 }
 
+/// A slab whose visible part lies only in its margin toward the next slab in light order, or
+/// only away from it: its light map must still be handed on whole (with three slabs the third
+/// takes the first's map through the scan).
+#[test]
+fn a_slab_visible_only_in_or_only_outside_its_margin_still_shadows() {
+    // 64 layers in three slabs: [0, 16), [16, 40), [40, 64); the light from -z meets slab 0
+    // first, and slab 0's margin toward slab 1 is layers 12..16.
+    let n = 64usize;
+    let volume = |plate: std::ops::Range<usize>| {
+        let values = (0..n * n * n)
+            .map(|i| {
+                let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
+                let d = |a: usize| (a as f64 + 0.5) / n as f64 - 0.5;
+                let disc = d(x).powi(2) + d(y).powi(2) < 0.09;
+                let blob = d(x).powi(2) + d(y).powi(2) + (d(z) - 0.28).powi(2) < 0.02;
+                if (disc && plate.contains(&z)) || blob {
+                    0.6
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Volume::from_normalized("plate over blob", [64; 3], [1.0; 3], values).unwrap()
+    };
+    let tf = TransferFunction::new(vec![
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.3, 1.0, 1.0, 1.0, 0.0],
+        [0.5, 1.0, 0.9, 0.8, 0.1],
+        [1.0, 1.0, 0.9, 0.8, 0.1],
+    ])
+    .unwrap();
+    let s = RenderSettings {
+        slices: SliceCount::Fixed(128),
+        ..RenderSettings::default()
+    };
+    let Some(ctx) = common::gpu() else { return };
+    let sc = scene((90.0, 0.0), (180.0, 10.0));
+    for plate in [13..15, 2..5] {
+        let vol = volume(plate.clone());
+        let mut r = common::renderer(&ctx, &vol, &tf, (160, 120));
+        r.render(&sc, &s).unwrap();
+        let one = r.read_rgb8().unwrap();
+        let img = render_in_process(&ctx, &vol, &tf, &sc, &s, [160, 120], 3).unwrap();
+        let (d, n) = max_and_over(&one, &img);
+        assert!(
+            d <= MAX_LEVELS,
+            "plate in layers {plate:?}: max diff {d} ({n} values)"
+        );
+    }
+}
+
 #[test]
 fn slabs_hold_their_layers_and_the_margins_beside() {
     let dims = [10, 10, 84];

@@ -216,20 +216,22 @@ impl SlabView {
             let stats = view.render_light(shared, scene, s, Some(layers))?;
             Ok((view.read_light_map(shared)?, stats))
         };
+        // A part with no slices lets all light through (its frame has no light map).
         let (g_map, stats) = pass(g)?;
-        let Some(g_map) = g_map else {
-            return Ok((None, stats));
+        let m_map = match margin {
+            Some(layers) => pass(layers)?.0,
+            None => None,
         };
-        let f_map = match margin {
-            Some(layers) => {
-                let (mut f, _) = pass(layers)?;
-                let f = f.get_or_insert_with(|| g_map.clone());
-                multiply(&mut f.0, &g_map.0);
-                f.clone()
+        let maps = match (g_map, m_map) {
+            (None, None) => None,
+            (Some(g), None) => Some((g.clone(), g)),
+            (None, Some(m)) => Some(((vec![1.0; m.0.len()], m.1), m)),
+            (Some(g), Some(mut f)) => {
+                multiply(&mut f.0, &g.0);
+                Some((g, f))
             }
-            None => g_map.clone(),
         };
-        Ok((Some((g_map, f_map)), stats))
+        Ok((maps, stats))
     }
 
     /// The slab's premultiplied picture, lit by `incoming` (None: full light).
