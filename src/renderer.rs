@@ -409,20 +409,23 @@ struct IncomingLight {
     size: [u32; 2],
 }
 
-/// The transmittance map format: f32 where it filters, else f16 (a thousandth, a quarter of an
-/// 8-bit level).
-fn light_map_format(ctx: &GpuContext) -> wgpu::TextureFormat {
-    if ctx.caps.float32_filterable {
-        wgpu::TextureFormat::R32Float
-    } else {
-        wgpu::TextureFormat::R16Float
+/// Premultiplied pixels as the scene model's 8-bit image: `round(255 * clamp(C + (1 - A) bg))`.
+pub fn to_rgb8(px: &[[f32; 4]], size: [u32; 2], background: [f64; 3]) -> image::RgbImage {
+    let mut img = image::RgbImage::new(size[0], size[1]);
+    for (p, c) in img.pixels_mut().zip(px) {
+        for k in 0..3 {
+            let v = c[k] as f64 + (1.0 - c[3] as f64) * background[k];
+            p[k] = (255.0 * v.clamp(0.0, 1.0)).round() as u8;
+        }
     }
+    img
 }
 
 /// A transmittance map as a texture group 0 can bind.
 fn light_map_texture(ctx: &GpuContext, values: &[f32], size: [u32; 2]) -> wgpu::Texture {
     use wgpu::util::DeviceExt;
-    let format = light_map_format(ctx);
+    // f32 where it filters, else f16 (a thousandth: a quarter of an 8-bit level).
+    let format = crate::gpu::volume_texture::filterable_float(&ctx.caps);
     let bytes: Vec<u8> = match format {
         wgpu::TextureFormat::R32Float => bytemuck::cast_slice(values).to_vec(),
         _ => values
@@ -1242,37 +1245,18 @@ impl View {
     /// The eye buffer as the scene model's 8-bit image: `round(255 * clamp(C + (1 - A) bg))`.
     pub fn read_rgb8(&self, shared: &Shared) -> Result<image::RgbImage> {
         let (w, h) = self.size();
-        let px = self.read_eye(shared)?;
-        let bg = self.background;
-        let mut img = image::RgbImage::new(w, h);
-        for (p, c) in img.pixels_mut().zip(&px) {
-            for k in 0..3 {
-                let v = c[k] as f64 + (1.0 - c[3] as f64) * bg[k];
-                p[k] = (255.0 * v.clamp(0.0, 1.0)).round() as u8;
-            }
-        }
-        Ok(img)
+        Ok(to_rgb8(&self.read_eye(shared)?, [w, h], self.background))
     }
 
     /// The light left after the last slice, as seen from the light (the paper's Fig. 7 insets).
     pub fn read_attenuation(&self, shared: &Shared) -> Result<Option<image::GrayImage>> {
-        let (Some(fl), Some(t)) = (
-            self.plan.as_ref().and_then(|p| p.final_light),
-            &self.shadows,
-        ) else {
+        let Some((v, [w, h])) = self.read_light_map(shared)? else {
             return Ok(None);
         };
-        let set = &t.sets[fl.set];
-        let fmt = set.texture.format();
-        let comps = fmt.components() as usize;
-        let [w, h] = t.size;
-        let bytes = read_texture(&shared.ctx, &set.texture, fl.layer, w, h)?;
-        let v = decode_floats(fmt, &bytes)?;
-        let img = image::GrayImage::from_fn(w, h, |x, y| {
-            let i = (y * w + x) as usize * comps + fl.component as usize;
-            image::Luma([(255.0 * v[i].clamp(0.0, 1.0)).round() as u8])
-        });
-        Ok(Some(img))
+        Ok(Some(image::GrayImage::from_fn(w, h, |x, y| {
+            let t = v[(y * w + x) as usize];
+            image::Luma([(255.0 * t.clamp(0.0, 1.0)).round() as u8])
+        })))
     }
 
     /// Resolves the eye buffer (`C + (1 - A) background`) into a displayable unorm target of the

@@ -49,9 +49,10 @@ mod with_mpi {
     use anyhow::{bail, Context, Result};
     use mspp::bench::chart::{self, Series};
     use mspp::distributed::mpi::{Cluster, PhaseTimes, RankFrame};
-    use mspp::distributed::{to_rgb8, SlabView};
+    use mspp::distributed::SlabView;
     use mspp::gpu::volume_texture::texture_bytes;
     use mspp::gpu::{AdapterPreference, GpuContext};
+    use mspp::renderer::to_rgb8;
     use mspp::{Error, Method, RenderSettings, Scene, SliceCount};
 
     use super::super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
@@ -104,7 +105,6 @@ mod with_mpi {
                 eprintln!("note: --slices auto needs the whole picture; drawing --slices nyquist");
             }
         }
-        cluster.agree(SlabView::check(&settings))?;
         // One GPU per rank where a node has several (by the rank's index on its node).
         let ctx = cluster.agree(GpuContext::headless_nth(
             AdapterPreference::from_env_or(AdapterPreference::HighPerformance),
@@ -114,8 +114,7 @@ mod with_mpi {
         let volume_bytes = texture_bytes(&vol, &ctx.caps);
         let layers = vol.dims[2];
         agreed(cluster, check_cap(volume_bytes, cap, n))?;
-        let view = cluster.agree(SlabView::new(ctx, vol, &tf, [size.0, size.1]))?;
-        let mut view = view;
+        let mut view = cluster.agree(SlabView::new(ctx, vol, &tf, [size.0, size.1]))?;
         cluster.agree_bounds(&mut view);
         Ok(Rank {
             cluster,

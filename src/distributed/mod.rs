@@ -21,11 +21,11 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::methods::{FrameStats, Integration, RenderSettings};
-use crate::renderer::Renderer;
+use crate::methods::{FrameStats, RenderSettings};
+use crate::renderer::{to_rgb8, Renderer};
 use crate::scene::Scene;
 use crate::transfer::TransferFunction;
-use crate::volume::slab::{Slab, LIGHT_MARGIN};
+use crate::volume::slab::{face_bound, Slab, LIGHT_MARGIN};
 use crate::volume::Volume;
 
 /// Premultiplied RGBA, as the eye buffer holds it.
@@ -80,9 +80,14 @@ pub fn below_in_front(scene: &Scene, z: f64) -> bool {
     scene.camera.eye().z < z
 }
 
-/// World height of voxel face `i` of a volume `nz` deep with extent `ez` (the bricks' faces).
-pub fn face_z(i: u32, nz: u32, ez: f64) -> f64 {
-    (i as f64 / nz as f64 - 0.5) * ez
+/// The pictures of the parts below and above the cut at world height `z`, composited in the
+/// order the eye meets them ([`below_in_front`]).
+pub fn in_view_order(scene: &Scene, z: f64, lower: &[Rgba], upper: &[Rgba]) -> Vec<Rgba> {
+    if below_in_front(scene, z) {
+        over(lower, upper)
+    } else {
+        over(upper, lower)
+    }
 }
 
 /// Composites the pictures of consecutive slabs, lowest first, into one: adjacent groups meet
@@ -101,12 +106,8 @@ pub fn composite(
         while let Some((lo, a)) = it.next() {
             match it.next() {
                 Some((cut, b)) => {
-                    let img = if below_in_front(scene, face_z(cut, nz, extent_z)) {
-                        over(&a, &b)
-                    } else {
-                        over(&b, &a)
-                    };
-                    next.push((lo, img));
+                    let z = face_bound(cut, nz, extent_z);
+                    next.push((lo, in_view_order(scene, z, &a, &b)));
                 }
                 None => next.push((lo, a)),
             }
@@ -114,18 +115,6 @@ pub fn composite(
         groups = next;
     }
     groups.pop().map(|g| g.1).unwrap_or_default()
-}
-
-/// The scene model's 8-bit picture of premultiplied pixels: `round(255 * clamp(C + (1 - A) bg))`.
-pub fn to_rgb8(px: &[Rgba], size: [u32; 2], background: [f64; 3]) -> image::RgbImage {
-    let mut img = image::RgbImage::new(size[0], size[1]);
-    for (p, c) in img.pixels_mut().zip(px) {
-        for k in 0..3 {
-            let v = c[k] as f64 + (1.0 - c[3] as f64) * background[k];
-            p[k] = (255.0 * v.clamp(0.0, 1.0)).round() as u8;
-        }
-    }
-    img
 }
 
 /// The union of boxes (None: empty).
@@ -181,16 +170,6 @@ impl SlabView {
         self.renderer.parts().0.set_visible_bounds(b);
     }
 
-    /// The settings a slab can draw exactly (pre-integrated slabs reach past its halo).
-    pub fn check(settings: &RenderSettings) -> Result<()> {
-        if settings.integration == Integration::Preintegrated {
-            return Err(Error::Distributed(
-                "pre-integrated slabs reach past a slab's halo: use --integration point".into(),
-            ));
-        }
-        Ok(())
-    }
-
     /// The light this slab lets through, from its light passes alone, in two parts: `(G, F)`,
     /// what all but its margin toward the next slab in light order lets through, and what all
     /// of it does (the same where it is last). The next slab draws that margin itself (its
@@ -202,7 +181,6 @@ impl SlabView {
         s: &RenderSettings,
         last: bool,
     ) -> Result<(Option<(LightMap, LightMap)>, FrameStats)> {
-        Self::check(s)?;
         let own = self.slab.own;
         let m = LIGHT_MARGIN.min(own.1 - own.0);
         let (g, margin) = match (last, light_order(scene)) {
@@ -241,7 +219,6 @@ impl SlabView {
         s: &RenderSettings,
         incoming: Option<&LightMap>,
     ) -> Result<(Vec<Rgba>, FrameStats)> {
-        Self::check(s)?;
         let stats = {
             let (shared, view) = self.renderer.parts();
             view.set_incoming_light(shared, incoming.map(|(v, sz)| (v.as_slice(), *sz)));
@@ -249,16 +226,6 @@ impl SlabView {
         };
         let px = self.renderer.view().read_eye(self.renderer.shared())?;
         Ok((px, stats))
-    }
-
-    /// Bytes of the slab's volume texture on the GPU.
-    pub fn volume_bytes(&self) -> u64 {
-        self.renderer
-            .shared()
-            .bytes()
-            .iter()
-            .find(|b| b.0 == "volume texture")
-            .map_or(0, |b| b.1)
     }
 }
 

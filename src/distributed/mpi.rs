@@ -13,13 +13,11 @@ use mpi::topology::{Color, SimpleCommunicator};
 use mpi::traits::*;
 use mpi::Count;
 
-use super::{
-    below_in_front, face_z, light_order, multiply, over, LightMap, LightOrder, Rgba, SlabView,
-};
+use super::{in_view_order, light_order, multiply, LightMap, LightOrder, Rgba, SlabView};
 use crate::error::{Error, Result};
 use crate::methods::{FrameStats, Method, RenderSettings};
 use crate::scene::Scene;
-use crate::volume::slab::Slab;
+use crate::volume::slab::{face_bound, Slab};
 use crate::volume::Volume;
 
 /// The ranks of one `mpirun`, and the same ranks in reverse (light coming from the last slab).
@@ -42,12 +40,6 @@ pub struct PhaseTimes {
     pub render: f64,
     /// Binary swap and the gather on rank 0.
     pub composite: f64,
-}
-
-impl PhaseTimes {
-    pub fn total(&self) -> f64 {
-        self.light + self.scan + self.render + self.composite
-    }
 }
 
 /// One rank's frame.
@@ -270,7 +262,7 @@ impl Cluster {
         // Where slab j starts: the cut below it.
         let cut = |j: usize| {
             let s = Slab::part(slab.whole, j as u32, k as u32).expect("every rank's slab exists");
-            face_z(s.own.0, nz, ez)
+            face_bound(s.own.0, nz, ez)
         };
         let [w, h] = size.map(|x| x as usize);
         let mut sent = 0u64;
@@ -294,7 +286,7 @@ impl Cluster {
                 self.world
                     .process_at_rank(r as i32 + 1)
                     .receive_into(as_floats_mut(&mut up));
-                img = order(scene, cut(r + 1), &img, &up);
+                img = in_view_order(scene, cut(r + 1), &img, &up);
                 Some(r / 2)
             }
         } else {
@@ -329,7 +321,7 @@ impl Cluster {
                 } else {
                     (&theirs[..], mine)
                 };
-                img = order(scene, cut(upper), lower, higher);
+                img = in_view_order(scene, cut(upper), lower, higher);
                 rows = keep;
                 b *= 2;
             }
@@ -393,16 +385,6 @@ fn region(a: usize, p: usize, h: usize) -> (usize, usize) {
         b *= 2;
     }
     rows
-}
-
-/// The lower and the upper group's pixels composited in the order the eye meets them at the
-/// cut `z` between them.
-fn order(scene: &Scene, z: f64, lower: &[Rgba], upper: &[Rgba]) -> Vec<Rgba> {
-    if below_in_front(scene, z) {
-        over(lower, upper)
-    } else {
-        over(upper, lower)
-    }
 }
 
 fn as_floats(px: &[Rgba]) -> &[f32] {

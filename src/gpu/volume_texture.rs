@@ -36,7 +36,14 @@ pub fn check_fits(dims: [u32; 3], limit: u32) -> Result<()> {
 pub fn format_for(vol: &Volume, caps: &DeviceCaps) -> wgpu::TextureFormat {
     if vol.source_type == VoxelType::U8 && vol.range == (0.0, 255.0) {
         wgpu::TextureFormat::R8Unorm
-    } else if caps.float32_filterable {
+    } else {
+        filterable_float(caps)
+    }
+}
+
+/// One float channel the device filters: f32 where it can, else f16.
+pub fn filterable_float(caps: &DeviceCaps) -> wgpu::TextureFormat {
+    if caps.float32_filterable {
         wgpu::TextureFormat::R32Float
     } else {
         wgpu::TextureFormat::R16Float
