@@ -27,6 +27,10 @@ struct Frame {
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
     // when the light buffers share a render pass with the larger eye buffer.
     light_rect: vec4<f32>,
+    // Along the light vector l from a world point p, the box's faces lie light_faces - p * light_inv
+    // ahead and light_faces + p * light_inv behind, per axis (xyz; `light_reach`).
+    light_faces: vec4<f32>,
+    light_inv: vec4<f32>,
 };
 
 const MODE_HALF_ANGLE: u32 = 0u;
@@ -124,20 +128,40 @@ fn slab(a: f32, b: f32, len: f32) -> vec4<f32> {
     return vec4<f32>(rgb, max(d.a / dv * len, 0.0));
 }
 
-// How far from p along the unit direction dir the ray leaves the volume's box.
-fn box_exit(p: vec3<f32>, dir: vec3<f32>) -> f32 {
+// How far the segment a sample at p stands for reaches along the unit direction dir (x) and
+// against it (y), for slices `seg` apart along dir: half a segment, or to the volume's box where
+// the neighbouring slice that way lies outside it (its fragment does not exist, so this sample
+// takes the part of the box between). A ray's segments then tile its path through the box from
+// its first slice to its last, so a uniform medium gets its exact optical depth (Beer-Lambert)
+// whatever the slice count, and a volume cut through bright matter (a CT's end slices) shows no
+// wood grain where the cut meets the slices.
+fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32) -> vec2<f32> {
+    // Per axis, the distance along dir to the face ahead and to the face behind; p is on or in
+    // the box, so both are >= 0 but for rounding. (The arithmetic is kept to a few operations a
+    // fragment: llvmpipe's fill rate feels every one.)
+    let q = select(p, -p, dir < vec3<f32>(0.0));
+    let inv = 1.0 / max(abs(dir), vec3<f32>(1e-20));
     let h = 0.5 * frame.box_extent.xyz;
-    let safe = select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
-    let t = (sign(safe) * h - p) / safe;
-    return max(min(t.x, min(t.y, t.z)), 0.0);
+    let ahead = (h - q) * inv;
+    let behind = (h + q) * inv;
+    let exit = max(vec2<f32>(
+        min(ahead.x, min(ahead.y, ahead.z)),
+        min(behind.x, min(behind.y, behind.z)),
+    ), vec2<f32>(0.0));
+    return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
 }
 
-// How far a pre-integrated slab reaches from its slice along a direction whose exit from the box
-// is `exit` away, for a segment of `seg` between slices: half the segment, or to the box where the
-// neighbouring slice along it lies outside the box (its fragment does not exist, so this slab
-// takes the part of the box between).
-fn slab_reach(exit: f32, seg: f32) -> f32 {
-    return select(0.5 * seg, exit, exit < seg);
+// `reach(p, l, seg)` for the light vector l, from the frame's precomputed face distances (light
+// fragments are as many as eye fragments, and cheaper: three divisions each were a tenth of an
+// MSPP frame on llvmpipe).
+fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
+    let ahead = frame.light_faces.xyz - p * frame.light_inv.xyz;
+    let behind = frame.light_faces.xyz + p * frame.light_inv.xyz;
+    let exit = max(vec2<f32>(
+        min(ahead.x, min(ahead.y, ahead.z)),
+        min(behind.x, min(behind.y, behind.z)),
+    ), vec2<f32>(0.0));
+    return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
 }
 
 // Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).

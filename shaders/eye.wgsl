@@ -71,8 +71,9 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
     var lit = f.world;
     if PREINTEGRATED {
         // The slab half a segment either side of the slice, cut at the box.
-        let back = slab_reach(box_exit(f.world, dir), seg);
-        let front = slab_reach(box_exit(f.world, -dir), seg);
+        let r = reach(f.world, dir, seg);
+        let back = r.x;
+        let front = r.y;
         let len = back + front;
         // Two half-slabs through the slice's own sample: the value runs linearly within each,
         // which halves the step of the linear model (a quarter of the error of one slab between
@@ -97,14 +98,16 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         }
         rgb = tf.rgb;
         sigma = extinction(tf.a);
-        alpha = 1.0 - exp(-sigma * seg);
+        let r = reach(f.world, dir, seg);
+        alpha = 1.0 - exp(-sigma * (r.x + r.y));
     }
     var light = 1.0;
     if SHADOWS {
         var t = transmittance(lit, f.slice);
         if MIDPOINT {
-            // Midpoint estimator: the sample sits half way through its own light segment.
-            t *= exp(-0.5 * sigma * frame.light_dir.w);
+            // Midpoint estimator: the light crosses the part of the sample's own light segment
+            // toward the light (half of it, or to the box) before it reaches the sample.
+            t *= exp(-sigma * light_reach(lit, frame.light_dir.w).x);
         }
         let a = frame.params.x;
         light = a + (1.0 - a) * t;

@@ -40,15 +40,17 @@ fn slice_transmittance(world: vec3<f32>) -> f32 {
         // travels along -l.
         let l = frame.light_dir.xyz;
         let seg = frame.light_dir.w;
-        let toward = slab_reach(box_exit(world, l), seg);
-        let away = slab_reach(box_exit(world, -l), seg);
+        let r = light_reach(world, seg);
+        let toward = r.x;
+        let away = r.y;
         let v = density(world);
         let near = slab(density(world + l * toward), v, toward);
         let far = slab(v, density(world - l * away), away);
         return exp(-(near.a + far.a));
     }
     let tf = transfer(density(world));
-    return exp(-extinction(tf.a) * frame.light_dir.w);
+    let r = light_reach(world, frame.light_dir.w);
+    return exp(-extinction(tf.a) * (r.x + r.y));
 }
 
 // The light after every slice of the previous pass, at this texel.

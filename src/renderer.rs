@@ -1015,6 +1015,8 @@ impl View {
             }
             _ => false,
         };
+        let (light_faces, light_inv) =
+            FrameUniforms::light_box(l.as_vec3().to_array(), e.as_vec3().to_array());
         let u = FrameUniforms {
             clip_from_world: mat(clip_from_world),
             light_from_world: mat(light.light_from_world),
@@ -1039,6 +1041,8 @@ impl View {
                 }
                 _ => [1.0; 4],
             },
+            light_faces,
+            light_inv,
         };
         ctx.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&u));

@@ -51,12 +51,14 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
     }
 }
 
-/// Pre-integrated slabs are cut at the box and reach it where the neighbouring slice lies outside
-/// it, so through a uniform cube every ray gets its exact optical depth (Beer-Lambert): within two
-/// levels of the ground truth away from the outline (the f32 table's rounding over the slabs), where point samples, each standing for a whole
-/// segment, are many levels off. (At the outline a ray may pass between two slices and meet none.)
+/// A sample's segment (a point sample's, and a pre-integrated slab) is cut at the box and reaches
+/// it where the neighbouring slice lies outside it, so through a uniform cube every ray that meets
+/// a slice gets its exact optical depth (Beer-Lambert) whatever the slice count: within two levels
+/// of the ground truth away from the outline (the f32 table's rounding over the slabs; at the
+/// outline a ray may pass between two slices and meet none). Segments of a whole spacing each,
+/// uncut, were 15-31 levels off here with point samples (measured before the cut).
 #[test]
-fn preintegrated_slabs_are_cut_at_the_box() {
+fn segments_are_cut_at_the_box() {
     let Some(ctx) = gpu() else { return };
     let vol =
         mspp::Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32])
@@ -108,10 +110,9 @@ fn preintegrated_slabs_are_cut_at_the_box() {
                 at(mspp::Integration::Preintegrated),
             );
             eprintln!("{method:?} N={n}: interior max {point} levels point, {pre} pre-integrated");
-            assert!(pre <= 2, "{method:?} N={n}: {pre} levels inside the cube");
             assert!(
-                point > 5,
-                "{method:?} N={n}: the test must tell the two apart ({point})"
+                point <= 2 && pre <= 2,
+                "{method:?} N={n}: {point} levels (point), {pre} (pre-integrated) inside the cube"
             );
         }
     }

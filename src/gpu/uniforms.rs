@@ -26,8 +26,30 @@ pub struct FrameUniforms {
     pub group: [u32; 4],
     /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
     pub light_rect: [f32; 4],
+    /// The distance along the light vector l from a world point p to the box's faces ahead is
+    /// `light_faces - p * light_inv` per axis, behind `light_faces + p * light_inv`:
+    /// xyz `(e / 2) / |l|` and `1 / l` (a huge distance and 0 where l has no component).
+    pub light_faces: [f32; 4],
+    pub light_inv: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 10 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 12 * 16);
+
+impl FrameUniforms {
+    /// `light_faces` and `light_inv` for the unit light vector `l` and the box extent `e`.
+    pub fn light_box(l: [f32; 3], e: [f32; 3]) -> ([f32; 4], [f32; 4]) {
+        let mut faces = [0.0; 4];
+        let mut inv = [0.0; 4];
+        for a in 0..3 {
+            if l[a].abs() > 1e-12 {
+                faces[a] = 0.5 * e[a] / l[a].abs();
+                inv[a] = 1.0 / l[a];
+            } else {
+                faces[a] = f32::MAX;
+            }
+        }
+        (faces, inv)
+    }
+}
 
 /// Inputs of the display resolve. Mirrors `struct Display` in `shaders/display.wgsl`.
 #[repr(C)]

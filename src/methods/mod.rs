@@ -195,7 +195,8 @@ impl std::str::FromStr for EmptySpace {
 /// How a slice's sample stands for the slab of volume around it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Integration {
-    /// One sample at the slice, the slab taken as uniform (the paper's).
+    /// One sample at the slice, the slab it stands for (half a spacing either side, cut at the
+    /// box) taken as uniform (the paper's, but for the cut).
     Point,
     /// The slab half a spacing either side of the slice, cut at the box, integrated exactly over
     /// the TF assuming the value runs linearly between its two ends (Engel, Kraus and Ertl 2001;
