@@ -136,32 +136,27 @@ fn slab(a: f32, b: f32, len: f32) -> vec4<f32> {
 // whatever the slice count, and a volume cut through bright matter (a CT's end slices) shows no
 // wood grain where the cut meets the slices.
 fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32) -> vec2<f32> {
-    // Per axis, the distance along dir to the face ahead and to the face behind; p is on or in
-    // the box, so both are >= 0 but for rounding. (The arithmetic is kept to a few operations a
-    // fragment: llvmpipe's fill rate feels every one.)
-    let q = select(p, -p, dir < vec3<f32>(0.0));
-    let inv = 1.0 / max(abs(dir), vec3<f32>(1e-20));
-    let h = 0.5 * frame.box_extent.xyz;
-    let ahead = (h - q) * inv;
-    let behind = (h + q) * inv;
-    let exit = max(vec2<f32>(
-        min(ahead.x, min(ahead.y, ahead.z)),
-        min(behind.x, min(behind.y, behind.z)),
-    ), vec2<f32>(0.0));
+    // Per axis, the faces lie (e/2) / |dir| -+ p / dir ahead and behind (an axis dir has no
+    // component along is never left); p is on or in the box, so both are >= 0 but for rounding.
+    // Few operations: on llvmpipe every one costs fill rate.
+    let inv = 1.0 / select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
+    let faces = 0.5 * frame.box_extent.xyz * abs(inv);
+    let w = p * inv;
+    return cut(faces - w, faces + w, seg);
+}
+
+// The reach from the distances to the faces ahead and behind, per axis.
+fn cut(ahead: vec3<f32>, behind: vec3<f32>, seg: f32) -> vec2<f32> {
+    let exit = vec2<f32>(min(ahead.x, min(ahead.y, ahead.z)), min(behind.x, min(behind.y, behind.z)));
     return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
 }
 
-// `reach(p, l, seg)` for the light vector l, from the frame's precomputed face distances (light
-// fragments are as many as eye fragments, and cheaper: three divisions each were a tenth of an
-// MSPP frame on llvmpipe).
+// `reach(p, l, seg)` for the light vector l, from the frame's face distances (`light_faces`,
+// `light_inv`): light fragments are about as many as eye fragments, and this saves each of them,
+// and each eye fragment's midpoint estimator, three divisions.
 fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
-    let ahead = frame.light_faces.xyz - p * frame.light_inv.xyz;
-    let behind = frame.light_faces.xyz + p * frame.light_inv.xyz;
-    let exit = max(vec2<f32>(
-        min(ahead.x, min(ahead.y, ahead.z)),
-        min(behind.x, min(behind.y, behind.z)),
-    ), vec2<f32>(0.0));
-    return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
+    let w = p * frame.light_inv.xyz;
+    return cut(frame.light_faces.xyz - w, frame.light_faces.xyz + w, seg);
 }
 
 // Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).
