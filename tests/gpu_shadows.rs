@@ -556,3 +556,64 @@ fn auto_slices_stop_where_more_stop_paying() {
         );
     }
 }
+
+/// Light segments are cut at the box as eye segments are (`segments_are_cut_at_the_box`): with the
+/// light along z through a uniform cube, the light leaving it is `exp(-sigma e_z)` on every light
+/// ray, whatever the slice count and however the planes fall against the faces, since the light
+/// segments tile each ray from the box to the box. Uncut, a ray's first and last segments stand for
+/// half a segment each whatever lies there, and with few slices (long segments) the light left is
+/// several levels off. Read as the 8-bit attenuation image, away from the footprint's edge.
+#[test]
+fn light_segments_are_cut_at_the_box() {
+    let Some(ctx) = gpu() else { return };
+    let vol =
+        mspp::Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32])
+            .unwrap();
+    // Optical depth about 1.2 across the cube: light left about 0.3, where a part in ten of the
+    // depth is about nine levels.
+    let alpha = 0.0047;
+    let tf = TransferFunction::new(vec![
+        [0.0, 1.0, 1.0, 1.0, alpha],
+        [1.0, 1.0, 1.0, 1.0, alpha],
+    ])
+    .unwrap();
+    let sigma = -(1.0 - alpha).ln() / mspp::transfer::DREF;
+    let expected = 255.0 * (-sigma * vol.extent()[2]).exp();
+    let sc = Scene {
+        light: Light {
+            azimuth: 0.0,
+            elevation: 0.0,
+        },
+        ..scene(true)
+    };
+    let mut r = renderer(&ctx, &vol, &tf, SIZE);
+    let integrations = [Integration::Point, Integration::Preintegrated];
+    for (n, integration) in [6, 8, 11, 16, 32]
+        .into_iter()
+        .flat_map(|n| integrations.map(|i| (n, i)))
+    {
+        for s in [
+            has(n),
+            mspp(n, 4, MsppVariant::Prefix),
+            mspp(n, 3, MsppVariant::Paper),
+        ] {
+            let s = RenderSettings { integration, ..s };
+            r.render(&sc, &s).unwrap();
+            let att = r.read_attenuation().unwrap().expect("a shadowed frame");
+            let (w, h) = att.dimensions();
+            let mut worst = 0.0f64;
+            for y in h / 4..3 * h / 4 {
+                for x in w / 4..3 * w / 4 {
+                    worst = worst.max((att.get_pixel(x, y)[0] as f64 - expected).abs());
+                }
+            }
+            assert!(
+                worst <= 1.0,
+                "{:?} {:?} {integration:?} N={n}: light left {worst:.1} levels from \
+                 exp(-sigma e_z) = {expected:.1}",
+                s.method,
+                s.variant
+            );
+        }
+    }
+}
