@@ -134,20 +134,24 @@ fn slab(a: f32, b: f32, len: f32) -> vec4<f32> {
 // takes the part of the box between). A ray's segments then tile its path through the box from
 // its first slice to its last, so a uniform medium gets its exact optical depth (Beer-Lambert)
 // whatever the slice count, and a volume cut through bright matter (a CT's end slices) shows no
-// wood grain where the cut meets the slices.
-fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32) -> vec2<f32> {
+// wood grain where the cut meets the slices. `start`: how far back along dir the ray begins (the
+// eye, when it is inside the box: the scene model integrates from there).
+fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32, start: f32) -> vec2<f32> {
     // Per axis, the faces lie (e/2) / |dir| -+ p / dir ahead and behind (an axis dir has no
     // component along is never left); p is on or in the box, so both are >= 0 but for rounding.
     // Few operations: on llvmpipe every one costs fill rate.
     let inv = 1.0 / select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
     let faces = 0.5 * frame.box_extent.xyz * abs(inv);
     let w = p * inv;
-    return cut(faces - w, faces + w, seg);
+    let exit = vec2<f32>(
+        min(faces.x - w.x, min(faces.y - w.y, faces.z - w.z)),
+        min(min(faces.x + w.x, min(faces.y + w.y, faces.z + w.z)), start),
+    );
+    return cut(exit, seg);
 }
 
-// The reach from the distances to the faces ahead and behind, per axis.
-fn cut(ahead: vec3<f32>, behind: vec3<f32>, seg: f32) -> vec2<f32> {
-    let exit = vec2<f32>(min(ahead.x, min(ahead.y, ahead.z)), min(behind.x, min(behind.y, behind.z)));
+// The reach from the distances (ahead, behind) to where the ray leaves the box or begins.
+fn cut(exit: vec2<f32>, seg: f32) -> vec2<f32> {
     return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
 }
 
@@ -156,7 +160,10 @@ fn cut(ahead: vec3<f32>, behind: vec3<f32>, seg: f32) -> vec2<f32> {
 // and each eye fragment's midpoint estimator, three divisions.
 fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
     let w = p * frame.light_inv.xyz;
-    return cut(frame.light_faces.xyz - w, frame.light_faces.xyz + w, seg);
+    let ahead = frame.light_faces.xyz - w;
+    let behind = frame.light_faces.xyz + w;
+    let exit = vec2<f32>(min(ahead.x, min(ahead.y, ahead.z)), min(behind.x, min(behind.y, behind.z)));
+    return cut(exit, seg);
 }
 
 // Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).

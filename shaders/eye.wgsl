@@ -62,7 +62,9 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         discard;
     }
     // The eye segment this sample stands for: d / |s.dir|, per pixel.
-    let dir = normalize(f.world - frame.eye_pos.xyz);
+    let to_frag = f.world - frame.eye_pos.xyz;
+    let dir = to_frag * inverseSqrt(dot(to_frag, to_frag));
+    let to_eye = dot(to_frag, dir);
     let seg = frame.sweep.w / max(abs(dot(frame.sweep.xyz, dir)), 1e-4);
     var rgb: vec3<f32>;
     var sigma: f32;
@@ -71,7 +73,7 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
     var lit = f.world;
     if PREINTEGRATED {
         // The slab half a segment either side of the slice, cut at the box.
-        let r = reach(f.world, dir, seg);
+        let r = reach(f.world, dir, seg, to_eye);
         let back = r.x;
         let front = r.y;
         let len = back + front;
@@ -98,7 +100,7 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         }
         rgb = tf.rgb;
         sigma = extinction(tf.a);
-        let r = reach(f.world, dir, seg);
+        let r = reach(f.world, dir, seg, to_eye);
         alpha = 1.0 - exp(-sigma * (r.x + r.y));
     }
     var light = 1.0;
