@@ -566,18 +566,10 @@ fn auto_slices_stop_where_more_stop_paying() {
 #[test]
 fn light_segments_are_cut_at_the_box() {
     let Some(ctx) = gpu() else { return };
-    let vol =
-        mspp::Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32])
-            .unwrap();
+    let vol = uniform_cube();
     // Optical depth about 1.2 across the cube: light left about 0.3, where a part in ten of the
     // depth is about nine levels.
-    let alpha = 0.0047;
-    let tf = TransferFunction::new(vec![
-        [0.0, 1.0, 1.0, 1.0, alpha],
-        [1.0, 1.0, 1.0, 1.0, alpha],
-    ])
-    .unwrap();
-    let sigma = -(1.0 - alpha).ln() / mspp::transfer::DREF;
+    let (tf, sigma) = uniform_tf(0.0047);
     let expected = 255.0 * (-sigma * vol.extent()[2]).exp();
     let sc = Scene {
         light: Light {

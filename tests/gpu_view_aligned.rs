@@ -60,9 +60,7 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
 #[test]
 fn segments_are_cut_at_the_box() {
     let Some(ctx) = gpu() else { return };
-    let vol =
-        mspp::Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32])
-            .unwrap();
+    let vol = uniform_cube();
     let tf = TransferFunction::preset("gray").unwrap();
     let sc = Scene {
         shadows: false,
@@ -128,16 +126,9 @@ fn segments_are_cut_at_the_box() {
 #[test]
 fn segments_start_at_an_eye_inside_the_box() {
     let Some(ctx) = gpu() else { return };
-    let vol =
-        mspp::Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32])
-            .unwrap();
+    let vol = uniform_cube();
     // Optical depth about 0.5-1.7 along the rays: the picture far from black and from saturation.
-    let alpha = 0.01;
-    let tf = TransferFunction::new(vec![
-        [0.0, 1.0, 1.0, 1.0, alpha],
-        [1.0, 1.0, 1.0, 1.0, alpha],
-    ])
-    .unwrap();
+    let (tf, _) = uniform_tf(0.01);
     let sc = Scene {
         shadows: false,
         camera: mspp::Camera {

@@ -101,6 +101,22 @@ pub fn blobs() -> Volume {
     mspp::volume::synthetic::blobs_over_floor(64)
 }
 
+/// 32^3 voxels of one value, 0.5: under [`uniform_tf`] a medium of one extinction, through which
+/// the exact optical depth is extinction times path length (the box-cut tests).
+pub fn uniform_cube() -> Volume {
+    Volume::from_normalized("cube", [32, 32, 32], [1.0; 3], vec![0.5; 32 * 32 * 32]).unwrap()
+}
+
+/// White at one opacity `alpha` per reference length at every value, and its extinction.
+pub fn uniform_tf(alpha: f64) -> (TransferFunction, f64) {
+    let tf = TransferFunction::new(vec![
+        [0.0, 1.0, 1.0, 1.0, alpha],
+        [1.0, 1.0, 1.0, 1.0, alpha],
+    ])
+    .unwrap();
+    (tf, -(1.0 - alpha).ln() / mspp::transfer::DREF)
+}
+
 /// A picture that shows something: neither one flat colour (all black, a frame that drew
 /// nothing; all white, a NaN or infinity spread by blending) nor nearly so. Comparisons between
 /// two methods mean nothing on blank pictures.
