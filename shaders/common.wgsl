@@ -141,29 +141,27 @@ fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32, start: f32) -> vec2<f32> {
     // component along is never left); p is on or in the box, so both are >= 0 but for rounding.
     // Few operations: on llvmpipe every one costs fill rate.
     let inv = 1.0 / select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
-    let faces = 0.5 * frame.box_extent.xyz * abs(inv);
-    let w = p * inv;
-    let exit = vec2<f32>(
-        min(faces.x - w.x, min(faces.y - w.y, faces.z - w.z)),
-        min(min(faces.x + w.x, min(faces.y + w.y, faces.z + w.z)), start),
-    );
-    return cut(exit, seg);
+    return cut(0.5 * frame.box_extent.xyz * abs(inv), p * inv, start, seg);
 }
 
-// The reach from the distances (ahead, behind) to where the ray leaves the box or begins.
-fn cut(exit: vec2<f32>, seg: f32) -> vec2<f32> {
+// The reach, from the box's faces lying `faces - w` ahead and `faces + w` behind per axis and
+// the ray beginning `start` behind.
+fn cut(faces: vec3<f32>, w: vec3<f32>, start: f32, seg: f32) -> vec2<f32> {
+    let ahead = faces - w;
+    let behind = faces + w;
+    let exit = vec2<f32>(
+        min(ahead.x, min(ahead.y, ahead.z)),
+        min(min(behind.x, min(behind.y, behind.z)), start),
+    );
     return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
 }
 
-// `reach(p, l, seg)` for the light vector l, from the frame's face distances (`light_faces`,
-// `light_inv`): light fragments are about as many as eye fragments, and this saves each of them,
-// and each eye fragment's midpoint estimator, three divisions.
+// `reach(p, l, seg, ...)` for the light vector l (light comes from beyond the box), from the
+// frame's face distances (`light_faces`, `light_inv`): light fragments are about as many as eye
+// fragments, and this saves each of them, and each eye fragment's midpoint estimator, three
+// divisions.
 fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
-    let w = p * frame.light_inv.xyz;
-    let ahead = frame.light_faces.xyz - w;
-    let behind = frame.light_faces.xyz + w;
-    let exit = vec2<f32>(min(ahead.x, min(ahead.y, ahead.z)), min(behind.x, min(behind.y, behind.z)));
-    return cut(exit, seg);
+    return cut(frame.light_faces.xyz, p * frame.light_inv.xyz, 3.4e38, seg);
 }
 
 // Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).
