@@ -667,13 +667,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         rescale: if per_slice { (1.0, 0.0) } else { first.rescale },
         modality,
         meta,
+        part,
     };
-    let rest = LoadOptions {
-        part: None,
-        ..opts.clone()
-    };
-    let mut v = finish_values(d, values, if part.is_some() { &rest } else { opts })?;
-    v.part = part;
+    let mut v = finish_values(d, values, opts)?;
     if per_slice {
         // No one rescale maps the physical range back to the stored one.
         v.meta.stored_range = None;

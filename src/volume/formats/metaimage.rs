@@ -210,11 +210,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     let at_ = |offset| Layout::at(offset, enc, want, dtype);
     let parts: Vec<&str> = df.split_whitespace().collect();
     // A slab's layers alone, where the data is one stream of one channel.
-    let mut windowed: Option<([u32; 3], LoadOptions, Slab)> = None;
+    let mut windowed: Option<Slab> = None;
     let mut one_stream = |l: Layout| -> Layout {
         if channels == 1 {
-            if let Some((w, d, o, s)) = l.window(dims, opts) {
-                windowed = Some((d, o, s));
+            if let Some((w, s)) = l.window(dims, opts) {
+                windowed = Some(s);
                 return w;
             }
         }
@@ -254,10 +254,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             progress,
         )?
     };
-    let (dims, opts) = match &windowed {
-        Some((d, o, _)) => (*d, o),
-        None => (dims, opts),
-    };
+    let dims = windowed.map_or(dims, |s| s.dims());
     let bytes = if channels > 1 {
         let b = dtype.bytes();
         bytes
@@ -277,8 +274,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         big_endian,
         rescale: (1.0, 0.0),
         meta,
+        part: windowed,
     };
-    let mut v = finish(d, &bytes, opts)?;
-    v.part = v.part.or(windowed.map(|w| w.2));
-    Ok(v)
+    finish(d, &bytes, opts)
 }

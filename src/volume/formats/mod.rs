@@ -298,15 +298,11 @@ pub(crate) struct Layout {
 }
 
 impl Layout {
-    /// The layout of only the slab `opts.part` asks for, with its dims, the options left to
-    /// apply (without the part) and the slab: a byte stream in one file skips to the slab's
-    /// first layer and stops after its last. None where the layers cannot be addressed in the
-    /// stream (data at the end of the file, text encodings); the reader then cuts after decoding.
-    pub fn window(
-        &self,
-        dims: [u32; 3],
-        opts: &LoadOptions,
-    ) -> Option<(Layout, [u32; 3], LoadOptions, Slab)> {
+    /// The layout of only the slab `opts.part` asks for, and the slab (its dims and
+    /// [`Decoded::part`]): a byte stream in one file skips to the slab's first layer and stops
+    /// after its last. None where the layers cannot be addressed in the stream (data at the end
+    /// of the file, text encodings); [`finish`] then cuts after decoding.
+    pub fn window(&self, dims: [u32; 3], opts: &LoadOptions) -> Option<(Layout, Slab)> {
         let (k, parts) = opts.part?;
         let slab = Slab::part(dims, k, parts).ok()?;
         let streams = matches!(
@@ -322,11 +318,7 @@ impl Layout {
             want: slab.count as u64 * layer,
             ..*self
         };
-        let rest = LoadOptions {
-            part: None,
-            ..opts.clone()
-        };
-        Some((w, slab.dims(), rest, slab))
+        Some((w, slab))
     }
 
     /// Data at `offset`, nothing skipped.
@@ -586,6 +578,9 @@ pub(crate) struct Decoded {
     pub rescale: (f64, f64),
     pub modality: Modality,
     pub meta: Meta,
+    /// The slab of the file the data already is, where the reader read its layers alone
+    /// (`dims` are then the slab's); None: the whole, which [`finish`] cuts to `opts.part`.
+    pub part: Option<Slab>,
 }
 
 /// Turns stored bytes into the volume the renderers take: rescaled to physical units, the
@@ -601,7 +596,9 @@ pub(crate) fn finish(d: Decoded, bytes: &[u8], opts: &LoadOptions) -> Result<Vol
 pub(crate) fn finish_values(d: Decoded, raw: Vec<f32>, opts: &LoadOptions) -> Result<Volume> {
     // A slab a reader could not address in its file is cut here, before the range is taken.
     let (mut d, mut raw, mut part) = (d, raw, None);
-    if let Some((k, parts)) = opts.part {
+    if let Some(slab) = d.part {
+        part = Some(slab);
+    } else if let Some((k, parts)) = opts.part {
         let slab = Slab::part(d.dims, k, parts)?;
         raw = super::slab::crop(raw, d.dims, slab.first, slab.count)?;
         d.dims = slab.dims();

@@ -378,10 +378,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         _ => Layout::at(Offset::At(offset), enc, want, dtype),
     };
     // A slab's layers alone where the stream can address them.
-    let (layout, dims, opts, slab) = match layout.window(dims, opts) {
-        Some((l, d, o, s)) => (l, d, std::borrow::Cow::Owned(o), Some(s)),
-        None => (layout, dims, std::borrow::Cow::Borrowed(opts), None),
+    let (layout, slab) = match layout.window(dims, opts) {
+        Some((l, s)) => (l, Some(s)),
+        None => (layout, None),
     };
+    let dims = slab.map_or(dims, |s| s.dims());
     let bytes = super::read_data(&hdr_path, &data_file, &layout, progress)?;
     let (name, modality) = named(&hdr_path);
     let d = Decoded {
@@ -393,8 +394,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         big_endian: h.big_endian,
         rescale,
         meta,
+        part: slab,
     };
-    let mut v = finish(d, &bytes, &opts)?;
-    v.part = v.part.or(slab);
-    Ok(v)
+    finish(d, &bytes, opts)
 }

@@ -364,11 +364,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         dtype: read_type,
     };
     // A slab's layers alone, where the data is one stream of exactly the kept axes.
-    let mut windowed: Option<([u32; 3], LoadOptions, Slab)> = None;
+    let mut windowed: Option<Slab> = None;
     let mut one_stream = |l: Layout| -> Layout {
         if keep.len() == dim {
-            if let Some((w, d, o, s)) = l.window(dims, opts) {
-                windowed = Some((d, o, s));
+            if let Some((w, s)) = l.window(dims, opts) {
+                windowed = Some(s);
                 return w;
             }
         }
@@ -412,10 +412,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             read_data(path, path, &one_stream(layout(offset)), progress)?
         }
     };
-    let (dims, opts) = match &windowed {
-        Some((d, o, _)) => (*d, o),
-        None => (dims, opts),
-    };
+    let dims = windowed.map_or(dims, |s| s.dims());
     let bytes = if keep.len() == dim {
         bytes
     } else {
@@ -448,8 +445,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             stored: dtype.name().into(),
             ..meta
         },
+        part: windowed,
     };
-    let mut v = finish(d, &bytes, opts)?;
-    v.part = v.part.or(windowed.map(|w| w.2));
-    Ok(v)
+    finish(d, &bytes, opts)
 }

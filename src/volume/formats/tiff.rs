@@ -327,12 +327,7 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
         big_endian: false,
         rescale: (1.0, 0.0),
         meta,
+        part: slab,
     };
-    let rest = LoadOptions {
-        part: None,
-        ..opts.clone()
-    };
-    let mut v = finish_values(d, values, if slab.is_some() { &rest } else { opts })?;
-    v.part = v.part.or(slab);
-    Ok(v)
+    finish_values(d, values, opts)
 }
