@@ -1,5 +1,6 @@
 // Shared by every mspp shader: the per-frame uniforms, the volume and TF lookups, the scene model's
-// extinction, and the light-buffer layout. Rust prepends this file to each of the others.
+// extinction, and the light-buffer layout. Rust prepends this file to each of the others, after the
+// constants it shares with the Rust side (ALPHA_MAX), generated from their one definition.
 
 // Mirrors `gpu::uniforms::FrameUniforms`.
 struct Frame {
@@ -58,7 +59,6 @@ override PREINTEGRATED: bool = false;
 override SEEDED: bool = false;
 // A slab of a distributed render: eye and light samples keep to their z ranges (`clip_z`).
 override CLIPPED: bool = false;
-const ALPHA_MAX: f32 = 0.999;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.

@@ -39,8 +39,11 @@ fn main() {
     }
     let cli = Cli::parse();
     let result = match cli.command {
+        // --distributed renders across the ranks of mpirun.
+        Some(Command::Render(a)) if a.distributed => cli::distributed::render(&a),
         Some(Command::Render(a)) => cli::render::run(&a),
         Some(Command::View(a)) => cli::view::run(&a),
+        Some(Command::Bench(a)) if a.distributed => cli::distributed::bench(&a),
         Some(Command::Bench(a)) => cli::bench::run(&a),
         Some(Command::Info(a)) => cli::info::run(&a),
         None => {

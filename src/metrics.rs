@@ -1,9 +1,27 @@
-//! The scene model's error metric: PSNR of 8-bit RGB images and the largest per-channel difference.
+//! The scene model's 8-bit image (rounding, compositing over the background) and its error
+//! metric: PSNR of 8-bit RGB images, the mean squared error and the largest per-channel
+//! difference.
 
 use image::RgbImage;
 
-/// PSNR in dB over all RGB channels; infinite for identical images.
-pub fn psnr(a: &RgbImage, b: &RgbImage) -> f64 {
+/// A value of the model's image as an 8-bit level: `round(255 * clamp(v, 0, 1))`, no gamma.
+pub fn level(v: f64) -> u8 {
+    (255.0 * v.clamp(0.0, 1.0)).round() as u8
+}
+
+/// Premultiplied pixels as the model's 8-bit image: `level(C + (1 - A) background)`.
+pub fn to_rgb8(px: &[[f32; 4]], size: [u32; 2], background: [f64; 3]) -> RgbImage {
+    let mut img = RgbImage::new(size[0], size[1]);
+    for (p, c) in img.pixels_mut().zip(px) {
+        for k in 0..3 {
+            p[k] = level(c[k] as f64 + (1.0 - c[3] as f64) * background[k]);
+        }
+    }
+    img
+}
+
+/// Mean squared difference in 8-bit levels over all RGB channels (0 for empty images).
+pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {
     assert_eq!(
         a.dimensions(),
         b.dimensions(),
@@ -15,7 +33,12 @@ pub fn psnr(a: &RgbImage, b: &RgbImage) -> f64 {
         .zip(b.as_raw())
         .map(|(&x, &y)| (x as f64 - y as f64).powi(2))
         .sum();
-    let mse = se / a.as_raw().len() as f64;
+    se / a.as_raw().len().max(1) as f64
+}
+
+/// PSNR in dB over all RGB channels; infinite for identical images.
+pub fn psnr(a: &RgbImage, b: &RgbImage) -> f64 {
+    let mse = mse(a, b);
     if mse == 0.0 {
         f64::INFINITY
     } else {

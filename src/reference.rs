@@ -26,7 +26,7 @@ impl FloatImage {
         let mut img = image::RgbImage::new(self.width, self.height);
         for (i, px) in img.pixels_mut().enumerate() {
             let c = self.rgb[i];
-            *px = image::Rgb(c.map(|x| (255.0 * x.clamp(0.0, 1.0)).round() as u8));
+            *px = image::Rgb(c.map(crate::metrics::level));
         }
         img
     }

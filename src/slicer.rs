@@ -303,3 +303,37 @@ impl SliceStack {
             .sum()
     }
 }
+
+/// A slice stack kept while what it was built from stays: the box, the sweep, the count and the
+/// box set (by id). Frame setup updates it; the GPU copy is uploaded only when `version` moves.
+#[derive(Clone, Debug)]
+pub struct KeptStack {
+    pub stack: SliceStack,
+    key: Option<([u64; 3], [u64; 3], u32, u64)>,
+    /// Counts the rebuilds.
+    pub version: u64,
+}
+
+impl Default for KeptStack {
+    fn default() -> Self {
+        KeptStack {
+            stack: SliceStack::new(DVec3::ONE, DVec3::Z, 1),
+            key: None,
+            version: 0,
+        }
+    }
+}
+
+impl KeptStack {
+    /// Makes the stack hold `count` slices of the box `e` along `sweep`, cut from the boxes of
+    /// `visible`; nothing is done when those are what it was built from (bit for bit).
+    pub fn update(&mut self, e: DVec3, visible: &BoxSet, sweep: DVec3, count: u32) {
+        let bits = |v: DVec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+        let key = (bits(e), bits(sweep), count, visible.id);
+        if self.key != Some(key) {
+            self.stack.rebuild_boxes(e, &visible.boxes, sweep, count);
+            self.key = Some(key);
+            self.version += 1;
+        }
+    }
+}

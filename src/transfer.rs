@@ -382,21 +382,4 @@ impl TransferFunction {
         }
         PreintTable { entries }
     }
-
-    /// Smallest value with non-zero alpha: below it the volume is empty space.
-    pub fn visible_range(&self) -> Option<(f64, f64)> {
-        let p = &self.points;
-        if p.iter().all(|q| q[4] == 0.0) {
-            return None;
-        }
-        let first = p.iter().position(|q| q[4] > 0.0).unwrap();
-        let last = p.iter().rposition(|q| q[4] > 0.0).unwrap();
-        let lo = if first == 0 { 0.0 } else { p[first - 1][0] };
-        let hi = if last == p.len() - 1 {
-            1.0
-        } else {
-            p[last + 1][0]
-        };
-        Some((lo, hi))
-    }
 }

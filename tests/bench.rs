@@ -1,24 +1,14 @@
 //! The bench plumbing (not its timings): CSV shape, PSNR against the cached ground truth, counts.
 
+mod common;
+
 use mspp::bench::{self, BenchOptions, BenchRow, RowKind, CSV_HEADER};
-use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::{
     Integration, Method, MsppVariant, Renderer, Scene, ShadowEstimator, SliceCount,
     TransferFunction,
 };
 
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::headless(AdapterPreference::Cpu) {
-        Ok(c) => Some(c),
-        Err(e) => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI needs a GPU adapter: {e}"
-            );
-            None
-        }
-    }
-}
+use common::gpu;
 
 #[test]
 fn configs_are_the_cross_product_less_what_cannot_run() {

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod common;
+
 fn mspp(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
         .args(args)
@@ -32,13 +34,7 @@ fn error_line(stderr: &str) -> String {
     lines[0].to_string()
 }
 
-fn has_gpu() -> bool {
-    let ok = mspp::gpu::GpuContext::headless(mspp::gpu::AdapterPreference::Cpu).is_ok();
-    if !ok && std::env::var_os("CI").is_some() {
-        panic!("CI is set but no GPU adapter is available");
-    }
-    ok
-}
+use common::has_gpu;
 
 #[test]
 fn renders_every_method_to_png() {

@@ -7,8 +7,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use mspp::distributed::render_in_process;
-use mspp::methods::{EmptySpace, MsppVariant, SliceCount};
 use mspp::scene::{Camera, Light};
+use mspp::settings::{EmptySpace, MsppVariant, SliceCount};
 use mspp::volume::formats::{self, LoadOptions};
 use mspp::volume::slab::{Slab, HALO, LIGHT_MARGIN};
 use mspp::{Method, RenderSettings, Scene, TransferFunction, Volume};

@@ -432,11 +432,11 @@ fn light_precision_is_chosen_by_measured_error() {
         .features
         .contains(wgpu::Features::FLOAT32_BLENDABLE | wgpu::Features::FLOAT32_FILTERABLE);
     assert_eq!(
-        ctx.caps.light_format(LightPrecision::Auto).unwrap(),
+        LightPrecision::Auto.format(&ctx.caps).unwrap(),
         if f32_ok {
-            mspp::plan::LightFormat::Float32
+            mspp::caps::LightFormat::Float32
         } else {
-            mspp::plan::LightFormat::Float16
+            mspp::caps::LightFormat::Float16
         }
     );
     if !f32_ok {

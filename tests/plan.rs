@@ -1,11 +1,11 @@
 //! The frame plan on the CPU (no GPU): pass and draw counts of every method, which passes share a
 //! render pass, what each pass reads and writes, and where the final light sits.
 
+use mspp::caps::{DeviceCaps, LightFormat};
 use mspp::plan::{
-    fuse_passes, keeps, DeviceCaps, FramePlan, LayerRef, LightFormat, LightRef, Pass, PlanInput,
-    ShadowLayout, Step,
+    fuse_passes, keeps, FramePlan, LayerRef, LightRef, Pass, PlanInput, ShadowLayout, Step,
 };
-use mspp::{LightPrecision, Method, MsppVariant};
+use mspp::{LightPrecision, Method, MsppVariant, RenderSettings};
 
 /// lavapipe's limits (the machine CI runs on).
 const LAVAPIPE: DeviceCaps = DeviceCaps {
@@ -31,16 +31,19 @@ const SMALL: DeviceCaps = DeviceCaps {
 
 fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) -> PlanInput {
     PlanInput {
-        method,
-        variant,
+        settings: RenderSettings {
+            method,
+            variant,
+            spp: m,
+            light_precision: LightPrecision::Auto,
+            terminate: false,
+            ..RenderSettings::default()
+        },
         shadows,
-        spp: m,
         slices: n,
-        precision: LightPrecision::Auto,
         image: [128, 128],
         light: [121, 150],
         front_to_back: false,
-        terminate: false,
         footprint: [0, 0, 128, 128],
         seeded: false,
     }
@@ -355,17 +358,12 @@ fn layouts_follow_the_device() {
             LightFormat::Float16
         )
     );
-    assert_eq!(SMALL.max_spp(LightPrecision::Auto).unwrap(), 16);
-    assert_eq!(LAVAPIPE.max_spp(LightPrecision::Auto).unwrap(), 32);
-    assert!(SMALL.max_spp(LightPrecision::Float32).is_err());
-    assert!(FramePlan::new(
-        &SMALL,
-        &PlanInput {
-            precision: LightPrecision::Float32,
-            ..input(Method::Mspp, MsppVariant::Prefix, true, 64, 4)
-        }
-    )
-    .is_err());
+    assert_eq!(LightPrecision::Auto.max_spp(&SMALL).unwrap(), 16);
+    assert_eq!(LightPrecision::Auto.max_spp(&LAVAPIPE).unwrap(), 32);
+    assert!(LightPrecision::Float32.max_spp(&SMALL).is_err());
+    let mut f32_light = input(Method::Mspp, MsppVariant::Prefix, true, 64, 4);
+    f32_light.settings.light_precision = LightPrecision::Float32;
+    assert!(FramePlan::new(&SMALL, &f32_light).is_err());
 }
 
 #[test]
@@ -412,11 +410,12 @@ fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
     use mspp::plan::TERMINATE_EVERY;
     let t = TERMINATE_EVERY;
     let with = |method, variant, n, m, ftb| {
-        plan(PlanInput {
+        let mut i = PlanInput {
             front_to_back: ftb,
-            terminate: true,
             ..input(method, variant, true, n, m)
-        })
+        };
+        i.settings.terminate = true;
+        plan(i)
     };
     let masks = |p: &FramePlan| p.passes().filter(|s| **s == Pass::Terminate).count() as u32;
     for (method, variant) in [
@@ -459,33 +458,6 @@ fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
     // The floor measures fill alone; few slices are not worth a mask.
     assert!(!with(Method::Floor, MsppVariant::Prefix, 10 * t, 4, true).terminate);
     assert!(!with(Method::HalfAngle, MsppVariant::Prefix, t, 1, true).terminate);
-}
-
-#[test]
-fn the_footprint_holds_the_projected_box() {
-    use glam::DVec3;
-    let cam = mspp::Camera::default();
-    let size = [200, 150];
-    let clip = cam.clip_from_world(200.0 / 150.0);
-    let (lo, hi) = (DVec3::splat(-0.2), DVec3::new(0.3, 0.1, 0.2));
-    let [x0, y0, x1, y1] = mspp::plan::footprint(clip, lo, hi, size);
-    assert!(x0 < x1 && y0 < y1 && x1 <= 200 && y1 <= 150);
-    assert!(
-        (x1 - x0) * (y1 - y0) < 200 * 150 / 2,
-        "a small box covers little"
-    );
-    // Every corner's pixel lies inside.
-    for c in mspp::scene::box_corners(hi - lo) {
-        let q = clip.project_point3(c + 0.5 * (lo + hi));
-        let (px, py) = ((q.x * 0.5 + 0.5) * 200.0, (0.5 - q.y * 0.5) * 150.0);
-        assert!(px >= x0 as f64 && px <= x1 as f64 && py >= y0 as f64 && py <= y1 as f64);
-    }
-    // A box around the eye: the whole image.
-    let eye = cam.eye();
-    assert_eq!(
-        mspp::plan::footprint(clip, eye - 0.1, eye + 0.1, size),
-        [0, 0, 200, 150]
-    );
 }
 
 /// A frame lit by an incoming map (a slab behind others): the sets its first passes read start

@@ -2,7 +2,7 @@
 //! what the last frame cost.
 
 use super::{App, Compare, RawForm};
-use crate::methods::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
+use crate::settings::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
 
 impl App {
     pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
@@ -84,7 +84,7 @@ impl App {
                     ui.selectable_value(&mut s.variant, MsppVariant::Paper, "paper");
                 });
         }
-        if s.method != Method::ViewAligned {
+        if s.method.draws_light() {
             ui.checkbox(&mut scene.shadows, "shadows");
             let mut mid = s.estimator == ShadowEstimator::Midpoint;
             ui.checkbox(&mut mid, "midpoint shadow estimator");

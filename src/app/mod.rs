@@ -16,9 +16,10 @@ use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::methods::{FrameStats, LightPrecision, Method, RenderSettings, SliceCount};
-use crate::renderer::{PendingFrame, Renderer, View};
+use crate::render::FrameStats;
+use crate::render::{PendingFrame, Renderer, View};
 use crate::scene::{Camera, Light, Scene};
+use crate::settings::{LightPrecision, Method, RenderSettings, SliceCount};
 use crate::transfer::{TransferFunction, PRESETS};
 use crate::volume::formats::{self, LoadOptions};
 use crate::volume::raw::{parse_dims, parse_scivis_name};
@@ -255,7 +256,7 @@ impl App {
         let (shared, _) = renderer.parts();
         shared.set_volume(volume.clone())?;
         renderer.set_gpu_timing(true);
-        let max_spp = renderer.max_spp(LightPrecision::Auto)?;
+        let max_spp = LightPrecision::Auto.max_spp(&renderer.context().caps)?;
         let mut model = Model {
             scene: init.scene,
             settings: init.settings,

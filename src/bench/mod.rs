@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::methods::{
+use crate::render::Renderer;
+use crate::scene::Scene;
+use crate::settings::{
     Integration, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
 };
-use crate::renderer::Renderer;
-use crate::scene::Scene;
 use crate::transfer::TransferFunction;
 use crate::volume::Volume;
 
@@ -35,10 +35,7 @@ pub struct BenchConfig {
 impl BenchConfig {
     /// The CSV's `method` column.
     pub fn label(&self) -> &'static str {
-        match (self.method, self.variant) {
-            (Method::Mspp, MsppVariant::Paper) => "mspp-paper",
-            (m, _) => m.name(),
-        }
+        self.method.label(self.variant)
     }
 
     /// The configuration's settings, the rest from the defaults.
@@ -300,7 +297,7 @@ pub fn configs(
     for &sh in shadows {
         for &n in slices {
             for &method in methods {
-                if method == Method::ViewAligned && sh {
+                if sh && !method.draws_light() {
                     continue;
                 }
                 let (vs, ms): (&[MsppVariant], &[u32]) = match method {
@@ -430,7 +427,7 @@ pub fn run(
     let rounds = opts.rounds.clamp(1, opts.frames.max(1));
     let frames = opts.frames.max(1);
     let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(frames as usize); configs.len()];
-    let mut stats: Vec<Option<crate::methods::FrameStats>> = vec![None; configs.len()];
+    let mut stats: Vec<Option<crate::render::FrameStats>> = vec![None; configs.len()];
     let scene_for = |c: &BenchConfig| Scene {
         shadows: c.shadows,
         ..*scene

@@ -101,34 +101,70 @@ fn list<T>(s: &str, f: impl Fn(&str) -> Result<T>) -> Result<Vec<T>> {
     s.split(',').map(|x| f(x.trim())).collect()
 }
 
-pub fn run(a: &BenchArgs) -> Result<()> {
-    if a.distributed {
-        return super::distributed::bench(a);
-    }
-    let (w, h) = parse_size(&a.size)?;
-    let methods = list(&a.methods, |s| Ok(s.parse::<Method>()?))?;
-    let variants = list(&a.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?;
-    let shadows = list(&a.shadows, on_off)?;
-    let slices = list(&a.slices, |s| Ok(s.parse::<SliceCount>()?))?;
-    let spps = list(&a.spp, |s| {
-        s.parse::<u32>().with_context(|| format!("bad --spp '{s}'"))
-    })?;
-    let estimators = list(&a.shadow_estimator, |s| Ok(s.parse::<ShadowEstimator>()?))?;
-    let integrations = list(&a.integration, |s| Ok(s.parse::<Integration>()?))?;
-    let primary = RowKind {
-        estimator: estimators[0],
-        integration: integrations[0],
-    };
-    // Every kind of row a run makes (for reading its CSVs back).
-    let kinds: Vec<RowKind> = integrations
-        .iter()
-        .flat_map(|&integration| {
-            estimators.iter().map(move |&estimator| RowKind {
-                estimator,
-                integration,
-            })
+/// What a bench run sweeps over: every list flag, parsed once (the distributed bench takes one
+/// value of each).
+pub struct Grid {
+    pub methods: Vec<Method>,
+    pub variants: Vec<MsppVariant>,
+    pub shadows: Vec<bool>,
+    pub slices: Vec<SliceCount>,
+    pub spps: Vec<u32>,
+    pub estimators: Vec<ShadowEstimator>,
+    pub integrations: Vec<Integration>,
+    /// The settings every configuration starts from (--empty-space, --early-termination).
+    pub base: RenderSettings,
+}
+
+impl BenchArgs {
+    pub fn grid(&self) -> Result<Grid> {
+        Ok(Grid {
+            methods: list(&self.methods, |s| Ok(s.parse::<Method>()?))?,
+            variants: list(&self.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?,
+            shadows: list(&self.shadows, on_off)?,
+            slices: list(&self.slices, |s| Ok(s.parse::<SliceCount>()?))?,
+            spps: list(&self.spp, |s| {
+                s.parse::<u32>().with_context(|| format!("bad --spp '{s}'"))
+            })?,
+            estimators: list(
+                &self.shadow_estimator,
+                |s| Ok(s.parse::<ShadowEstimator>()?),
+            )?,
+            integrations: list(&self.integration, |s| Ok(s.parse::<Integration>()?))?,
+            base: RenderSettings {
+                empty_space: self.empty_space.parse()?,
+                terminate: on_off(&self.early_termination)?,
+                ..RenderSettings::default()
+            },
         })
-        .collect();
+    }
+}
+
+impl Grid {
+    /// The first estimator and integration: the paper's tables and the main CSV have these.
+    fn primary(&self) -> RowKind {
+        RowKind {
+            estimator: self.estimators[0],
+            integration: self.integrations[0],
+        }
+    }
+
+    /// Every kind of row a run makes (for reading its CSVs back).
+    fn kinds(&self) -> Vec<RowKind> {
+        self.integrations
+            .iter()
+            .flat_map(|&integration| {
+                self.estimators.iter().map(move |&estimator| RowKind {
+                    estimator,
+                    integration,
+                })
+            })
+            .collect()
+    }
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    let (w, h) = parse_size(&a.size)?;
+    let g = a.grid()?;
     if a.chart.is_some() && !a.accuracy {
         bail!("--chart plots PSNR: add --accuracy");
     }
@@ -141,18 +177,18 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let device = ctx.adapter_name();
     let stamps = ctx.features.contains(wgpu::Features::TIMESTAMP_QUERY);
     let bytes = mspp::gpu::volume_texture::texture_bytes(&vol, &ctx.caps);
-    super::distributed::check_cap(bytes, a.max_volume_bytes, 1)?;
+    mspp::gpu::volume_texture::check_cap(bytes, a.max_volume_bytes, 1)?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);
     let configs = bench::configs(
-        &methods,
-        &variants,
-        &shadows,
-        &slices,
-        &spps,
-        &estimators,
-        &integrations,
+        &g.methods,
+        &g.variants,
+        &g.shadows,
+        &g.slices,
+        &g.spps,
+        &g.estimators,
+        &g.integrations,
     );
     let gpu_timer = match a.timer.as_str() {
         "wall" => false,
@@ -170,13 +206,6 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         vol.name,
         vol.dims
     );
-    let bar = indicatif::ProgressBar::new(
-        configs.len() as u64 * a.rounds.clamp(1, a.frames.max(1)) as u64,
-    );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed} / ~{eta}]")
-            .expect("valid template"),
-    );
     let opts = BenchOptions {
         frames: a.frames,
         warmup: a.warmup,
@@ -184,83 +213,107 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         cache_dir: a.cache_dir.clone(),
         gpu_timer,
         rounds: a.rounds,
-        base: RenderSettings {
-            empty_space: a.empty_space.parse()?,
-            terminate: on_off(&a.early_termination)?,
-            ..RenderSettings::default()
-        },
+        base: g.base,
     };
     let rows = match &a.from_csv {
-        Some(p) => bench::read_csvs(p, &kinds)?,
-        None => {
-            let rows = bench::run(&mut r, &vol, &tf, &scene, &configs, &opts, |i, c| {
-                bar.set_position(i as u64);
-                let what = format!(
-                    "{} m={} N={} shadows {} {}",
-                    c.label(),
-                    c.spp,
-                    c.slices,
-                    c.shadows,
-                    c.estimator.name()
-                );
-                bar.set_message(what);
-            })?;
-            bar.finish_and_clear();
-            rows
-        }
+        Some(p) => bench::read_csvs(p, &g.kinds())?,
+        None => timed_rows(a, &mut r, (&vol, &tf, &scene), &configs, &opts)?,
     };
-    for p in bench::write_csvs(&a.csv, &rows, primary)? {
+    for p in bench::write_csvs(&a.csv, &rows, g.primary())? {
         eprintln!("wrote {}", p.display());
     }
     if let Some(p) = &a.chart {
-        for sh in shadows.iter().copied() {
-            let tag = if sh { "shadows" } else { "noshadows" };
-            chart::speed_vs_accuracy(&rows, sh, &bench::beside(p, tag, "png"), &device)?;
-            chart::time_vs_slices(
-                &rows,
-                sh,
-                &bench::beside(p, &format!("time-{tag}"), "png"),
-                &device,
-            )?;
-            chart::memory_vs_slices(
-                &rows,
-                sh,
-                &bench::beside(p, &format!("memory-{tag}"), "png"),
-                &device,
-            )?;
-        }
-        chart::speed_vs_accuracy(&rows, shadows[0], p, &device)?;
-        eprintln!("wrote {} and its siblings", p.display());
+        charts(&rows, &g.shadows, p, &device)?;
     }
     if let Some(p) = &a.tables {
-        // The paper's tables have one estimator and one integration: the first.
-        let paper: Vec<_> = rows
-            .iter()
-            .filter(|r| {
-                (!r.shadows || r.estimator == primary.estimator)
-                    && r.integration == primary.integration
-            })
-            .cloned()
-            .collect();
-        let mut md = format!(
-            "<!-- generated by mspp bench on {device}, {w}x{h}, timed by {timer} -->\n\n### Table 1 (no shadows)\n\n{}\n### Table 2 (shadows)\n\n{}\n### Where more slices stop paying\n\n{}",
-            tables::table1(&paper),
-            tables::table2(&paper),
-            tables::saturation(&paper)
-        );
-        let both = tables::integrations(&rows);
-        if !both.is_empty() {
-            md += &format!("\n### Point sampling and pre-integrated slabs\n\n{both}");
-        }
-        std::fs::write(p, md).with_context(|| format!("cannot write {}", p.display()))?;
-        eprintln!("wrote {}", p.display());
+        let head = format!("{device}, {w}x{h}, timed by {timer}");
+        write_tables(&rows, g.primary(), &head, p)?;
     }
     if let Some(p) = &a.flip_sweep {
         flip_sweep(&mut r, &vol, &tf, &scene, p, &a.cache_dir, &device)?;
     }
     if let Some(p) = &a.grid {
-        grid(&mut r, &scene, &integrations, p)?;
+        grid(&mut r, &scene, &g.integrations, p)?;
     }
+    Ok(())
+}
+
+/// Times every configuration, with a progress bar.
+fn timed_rows(
+    a: &BenchArgs,
+    r: &mut Renderer,
+    (vol, tf, scene): (&mspp::Volume, &mspp::TransferFunction, &Scene),
+    configs: &[bench::BenchConfig],
+    opts: &BenchOptions,
+) -> Result<Vec<bench::BenchRow>> {
+    let bar = indicatif::ProgressBar::new(
+        configs.len() as u64 * a.rounds.clamp(1, a.frames.max(1)) as u64,
+    );
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed} / ~{eta}]")
+            .expect("valid template"),
+    );
+    let rows = bench::run(r, vol, tf, scene, configs, opts, |i, c| {
+        bar.set_position(i as u64);
+        let what = format!(
+            "{} m={} N={} shadows {} {}",
+            c.label(),
+            c.spp,
+            c.slices,
+            c.shadows,
+            c.estimator.name()
+        );
+        bar.set_message(what);
+    })?;
+    bar.finish_and_clear();
+    Ok(rows)
+}
+
+/// Speed against accuracy, time and memory against slices, with and without shadows.
+fn charts(rows: &[bench::BenchRow], shadows: &[bool], p: &Path, device: &str) -> Result<()> {
+    for &sh in shadows {
+        let tag = if sh { "shadows" } else { "noshadows" };
+        chart::speed_vs_accuracy(rows, sh, &bench::beside(p, tag, "png"), device)?;
+        chart::time_vs_slices(
+            rows,
+            sh,
+            &bench::beside(p, &format!("time-{tag}"), "png"),
+            device,
+        )?;
+        chart::memory_vs_slices(
+            rows,
+            sh,
+            &bench::beside(p, &format!("memory-{tag}"), "png"),
+            device,
+        )?;
+    }
+    chart::speed_vs_accuracy(rows, shadows[0], p, device)?;
+    eprintln!("wrote {} and its siblings", p.display());
+    Ok(())
+}
+
+/// The paper's tables beside ours, as markdown; `head` says where they were measured.
+fn write_tables(rows: &[bench::BenchRow], primary: RowKind, head: &str, p: &Path) -> Result<()> {
+    // The paper's tables have one estimator and one integration: the first.
+    let paper: Vec<_> = rows
+        .iter()
+        .filter(|r| {
+            (!r.shadows || r.estimator == primary.estimator) && r.integration == primary.integration
+        })
+        .cloned()
+        .collect();
+    let mut md = format!(
+        "<!-- generated by mspp bench on {head} -->\n\n### Table 1 (no shadows)\n\n{}\n### Table 2 (shadows)\n\n{}\n### Where more slices stop paying\n\n{}",
+        tables::table1(&paper),
+        tables::table2(&paper),
+        tables::saturation(&paper)
+    );
+    let both = tables::integrations(rows);
+    if !both.is_empty() {
+        md += &format!("\n### Point sampling and pre-integrated slabs\n\n{both}");
+    }
+    std::fs::write(p, md).with_context(|| format!("cannot write {}", p.display()))?;
+    eprintln!("wrote {}", p.display());
     Ok(())
 }
 

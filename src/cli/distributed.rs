@@ -1,27 +1,11 @@
 //! `mspp render|bench --distributed` under `mpirun -n K`: slab k of the volume on rank k (the
 //! library's `distributed` module); rank 0 writes the picture, the stats and the bench rows.
 
+#[cfg(not(feature = "mpi"))]
 use anyhow::Result;
 
 #[cfg(not(feature = "mpi"))]
 use super::{bench::BenchArgs, render::RenderArgs};
-
-/// Refuses a volume over `--max-volume-bytes` (per process; with `--distributed`, per rank).
-pub fn check_cap(bytes: u64, cap: Option<u64>, ranks: u32) -> Result<()> {
-    match cap {
-        Some(cap) if bytes > cap => {
-            // Each rank holds its slab and a margin: ask for one more than the bytes divide.
-            let need = bytes.div_ceil(cap.max(1)) * ranks as u64 + 1;
-            Err(mspp::Error::VolumeTooLarge {
-                bytes,
-                cap,
-                ranks: need,
-            }
-            .into())
-        }
-        _ => Ok(()),
-    }
-}
 
 #[cfg(not(feature = "mpi"))]
 pub fn render(_: &RenderArgs) -> Result<()> {
@@ -50,15 +34,14 @@ mod with_mpi {
     use mspp::bench::chart::{self, Series};
     use mspp::distributed::mpi::{Cluster, PhaseTimes, RankFrame};
     use mspp::distributed::SlabView;
-    use mspp::gpu::volume_texture::texture_bytes;
+    use mspp::gpu::volume_texture::{check_cap, texture_bytes};
     use mspp::gpu::{AdapterPreference, GpuContext};
-    use mspp::renderer::to_rgb8;
-    use mspp::{Error, Method, RenderSettings, Scene, SliceCount};
+    use mspp::metrics::to_rgb8;
+    use mspp::{Error, RenderSettings, Scene, SliceCount};
 
     use super::super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
     use super::super::bench::BenchArgs;
     use super::super::render::RenderArgs;
-    use super::check_cap;
 
     /// Everything a rank needs for its frames.
     struct Rank<'c> {
@@ -113,7 +96,7 @@ mod with_mpi {
         let device = ctx.adapter_name();
         let volume_bytes = texture_bytes(&vol, &ctx.caps);
         let layers = vol.dims[2];
-        agreed(cluster, check_cap(volume_bytes, cap, n))?;
+        agreed(cluster, check_cap(volume_bytes, cap, n).map_err(Into::into))?;
         let mut view = cluster.agree(SlabView::new(ctx, vol, &tf, [size.0, size.1]))?;
         cluster.agree_bounds(&mut view);
         Ok(Rank {
@@ -203,7 +186,7 @@ mod with_mpi {
         let t = Instant::now();
         let f = r.frame()?;
         let wall = t.elapsed().as_secs_f64() * 1e3;
-        let records = r.cluster.gather(record(&r, &f));
+        let records = r.cluster.gather(&record(&r, &f));
         if let Some(px) = &f.image {
             let img = to_rgb8(px, r.size, r.scene.background);
             super::super::render::save(&img, &a.out)?;
@@ -221,74 +204,104 @@ mod with_mpi {
         Ok(())
     }
 
-    /// What each rank reports: phase times, bytes, layers held.
-    const FIELDS: usize = 9;
-
-    fn record(r: &Rank<'_>, f: &RankFrame) -> [f64; FIELDS] {
-        let t = f.times;
-        [
-            t.light,
-            t.scan,
-            t.render,
-            t.composite,
-            r.volume_bytes as f64,
-            f.stats.gpu_bytes() as f64,
-            f.sent as f64,
-            r.layers as f64,
-            f.stats.drawn_slices as f64,
-        ]
+    /// What each rank reports (gathered on rank 0 as plain bytes).
+    #[repr(C)]
+    #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+    struct RankRecord {
+        light_ms: f64,
+        scan_ms: f64,
+        render_ms: f64,
+        composite_ms: f64,
+        volume_bytes: u64,
+        gpu_bytes: u64,
+        sent_bytes: u64,
+        layers: u64,
+        drawn_slices: u64,
     }
 
-    fn print_ranks(all: &[[f64; FIELDS]]) {
+    fn record(r: &Rank<'_>, f: &RankFrame) -> RankRecord {
+        let t = f.times;
+        RankRecord {
+            light_ms: t.light,
+            scan_ms: t.scan,
+            render_ms: t.render,
+            composite_ms: t.composite,
+            volume_bytes: r.volume_bytes,
+            gpu_bytes: f.stats.gpu_bytes(),
+            sent_bytes: f.sent,
+            layers: r.layers as u64,
+            drawn_slices: f.stats.drawn_slices as u64,
+        }
+    }
+
+    /// The slowest rank's phase times.
+    fn slowest(all: &[RankRecord]) -> PhaseTimes {
+        let max = |f: fn(&RankRecord) -> f64| all.iter().map(f).fold(0.0, f64::max);
+        PhaseTimes {
+            light: max(|x| x.light_ms),
+            scan: max(|x| x.scan_ms),
+            render: max(|x| x.render_ms),
+            composite: max(|x| x.composite_ms),
+        }
+    }
+
+    fn print_ranks(all: &[RankRecord]) {
         println!(
             "rank  light ms  scan ms  render ms  composite ms  layers  volume bytes  gpu bytes  sent bytes  slices"
         );
         for (k, x) in all.iter().enumerate() {
             println!(
                 "{k:>4}  {:>8.1}  {:>7.1}  {:>9.1}  {:>12.1}  {:>6}  {:>12}  {:>9}  {:>10}  {:>6}",
-                x[0], x[1], x[2], x[3], x[7], x[4], x[5], x[6], x[8]
+                x.light_ms,
+                x.scan_ms,
+                x.render_ms,
+                x.composite_ms,
+                x.layers,
+                x.volume_bytes,
+                x.gpu_bytes,
+                x.sent_bytes,
+                x.drawn_slices
             );
         }
-        let sum = |i: usize| all.iter().map(|x| x[i]).sum::<f64>();
-        let max = |i: usize| all.iter().map(|x| x[i]).fold(0.0, f64::max);
+        let sum = |f: fn(&RankRecord) -> u64| all.iter().map(f).sum::<u64>();
+        let slow = slowest(all);
         println!(
             "total: volume bytes {} (largest rank {}), gpu bytes {}, sent {} bytes; slowest rank \
              per phase: light {:.1}, scan {:.1}, render {:.1}, composite {:.1} ms",
-            sum(4),
-            max(4),
-            sum(5),
-            sum(6),
-            max(0),
-            max(1),
-            max(2),
-            max(3)
+            sum(|x| x.volume_bytes),
+            all.iter().map(|x| x.volume_bytes).max().unwrap_or(0),
+            sum(|x| x.gpu_bytes),
+            sum(|x| x.sent_bytes),
+            slow.light,
+            slow.scan,
+            slow.render,
+            slow.composite
         );
     }
 
-    fn one<'a>(list: &'a str, flag: &str) -> Result<&'a str> {
-        if list.contains(',') {
-            bail!("--distributed times one configuration: give one value to {flag} (not '{list}')");
+    /// The one value of a list flag: the distributed bench times one configuration.
+    fn one<T: Copy>(list: &[T], flag: &str, given: &str) -> Result<T> {
+        match list {
+            [x] => Ok(*x),
+            _ => bail!(
+                "--distributed times one configuration: give one value to {flag} (not '{given}')"
+            ),
         }
-        Ok(list.trim())
     }
 
     fn bench_on(cluster: &Cluster, a: &BenchArgs) -> Result<()> {
         let parsed = (|| -> Result<_> {
-            let method: Method = one(&a.methods, "--methods")?.parse()?;
+            let g = a.grid()?;
             let settings = RenderSettings {
-                method,
-                slices: one(&a.slices, "--slices")?.parse()?,
-                spp: one(&a.spp, "--spp")?
-                    .parse()
-                    .with_context(|| format!("bad --spp '{}'", a.spp))?,
-                variant: one(&a.mspp_variant, "--mspp-variant")?.parse()?,
-                estimator: one(&a.shadow_estimator, "--shadow-estimator")?.parse()?,
-                integration: one(&a.integration, "--integration")?.parse()?,
-                empty_space: a.empty_space.parse()?,
-                terminate: on_off(&a.early_termination)?,
-                ..RenderSettings::default()
+                method: one(&g.methods, "--methods", &a.methods)?,
+                slices: one(&g.slices, "--slices", &a.slices)?,
+                spp: one(&g.spps, "--spp", &a.spp)?,
+                variant: one(&g.variants, "--mspp-variant", &a.mspp_variant)?,
+                estimator: one(&g.estimators, "--shadow-estimator", &a.shadow_estimator)?,
+                integration: one(&g.integrations, "--integration", &a.integration)?,
+                ..g.base
             };
-            let shadows = on_off(one(&a.shadows, "--shadows")?)?;
+            let shadows = one(&g.shadows, "--shadows", &a.shadows)?;
             Ok((settings, shadows, parse_size(&a.size)?))
         })();
         let (settings, shadows, size) = agreed(cluster, parsed)?;
@@ -312,18 +325,9 @@ mod with_mpi {
             let t = Instant::now();
             let f = r.frame()?;
             let wall = t.elapsed().as_secs_f64() * 1e3;
-            let all = r.cluster.gather(record(&r, &f));
+            let all = r.cluster.gather(&record(&r, &f));
             if let Some(all) = &all {
-                let max = |i: usize| all.iter().map(|x| x[i]).fold(0.0, f64::max);
-                frames.push((
-                    wall,
-                    PhaseTimes {
-                        light: max(0),
-                        scan: max(1),
-                        render: max(2),
-                        composite: max(3),
-                    },
-                ));
+                frames.push((wall, slowest(all)));
             }
             last = all.map(|a| (a, f.stats.slices));
         }
@@ -347,9 +351,9 @@ mod with_mpi {
             scan: med(&|f| f.1.scan),
             render: med(&|f| f.1.render),
             composite: med(&|f| f.1.composite),
-            volume_bytes: all.iter().map(|x| x[4]).fold(0.0, f64::max) as u64,
-            gpu_bytes: all.iter().map(|x| x[5]).fold(0.0, f64::max) as u64,
-            sent: all.iter().map(|x| x[6]).sum::<f64>() as u64,
+            volume_bytes: all.iter().map(|x| x.volume_bytes).max().unwrap_or(0),
+            gpu_bytes: all.iter().map(|x| x.gpu_bytes).max().unwrap_or(0),
+            sent: all.iter().map(|x| x.sent_bytes).sum(),
         };
         println!(
             "{} ranks on {} ({} cores): frame {:.1} ms median of {} (light {:.1}, scan {:.1}, \

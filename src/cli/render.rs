@@ -4,11 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mspp::gpu::volume_texture::texture_bytes;
+use mspp::gpu::volume_texture::{check_cap, texture_bytes};
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{
-    LightPrecision, Method, MsppVariant, RenderSettings, Renderer, ShadowEstimator, SliceCount,
-};
+use mspp::{LightPrecision, MsppVariant, RenderSettings, Renderer, ShadowEstimator};
 
 use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
 
@@ -96,9 +94,6 @@ impl RenderArgs {
 }
 
 pub fn run(a: &RenderArgs) -> Result<()> {
-    if a.distributed {
-        return super::distributed::render(a);
-    }
     let (w, h) = parse_size(&a.size)?;
     let shadows = on_off(&a.shadows)?;
     let vol = a.volume.load()?;
@@ -120,16 +115,15 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         return Ok(());
     }
     let settings = a.settings()?;
-    if settings.method == Method::ViewAligned && shadows {
+    if shadows && !settings.lit(shadows) {
         eprintln!("note: view-aligned slicing draws no shadows; rendering without them");
-    }
-    if let SliceCount::Fixed(0) = settings.slices {
-        return Err(mspp::Error::SliceCount(0, mspp::methods::MAX_SLICES).into());
     }
     let ctx = GpuContext::headless(AdapterPreference::from_env_or(
         AdapterPreference::HighPerformance,
     ))?;
-    super::distributed::check_cap(texture_bytes(&vol, &ctx.caps), a.max_volume_bytes, 1)?;
+    // Bad settings are refused before the volume is uploaded.
+    settings.check(&ctx.caps)?;
+    check_cap(texture_bytes(&vol, &ctx.caps), a.max_volume_bytes, 1)?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
     r.set_transfer_function(&tf);

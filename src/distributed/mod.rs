@@ -21,9 +21,11 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::methods::{FrameStats, RenderSettings};
-use crate::renderer::{to_rgb8, Renderer};
+use crate::metrics::to_rgb8;
+use crate::render::FrameStats;
+use crate::render::Renderer;
 use crate::scene::Scene;
+use crate::settings::RenderSettings;
 use crate::transfer::TransferFunction;
 use crate::volume::slab::{face_bound, Slab, LIGHT_MARGIN};
 use crate::volume::Volume;
@@ -290,7 +292,7 @@ pub fn render_in_process(
     for v in &mut views {
         v.set_bounds(bounds);
     }
-    let shadows = scene.shadows && s.method != crate::methods::Method::ViewAligned;
+    let shadows = s.lit(scene.shadows);
     let incoming = if shadows {
         let order = light_order(scene);
         let last = match order {

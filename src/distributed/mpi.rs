@@ -15,8 +15,9 @@ use mpi::Count;
 
 use super::{in_view_order, light_order, multiply, LightMap, LightOrder, Rgba, SlabView};
 use crate::error::{Error, Result};
-use crate::methods::{FrameStats, Method, RenderSettings};
+use crate::render::FrameStats;
 use crate::scene::Scene;
+use crate::settings::RenderSettings;
 use crate::volume::slab::{face_bound, Slab};
 use crate::volume::Volume;
 
@@ -175,7 +176,7 @@ impl Cluster {
     ) -> Result<RankFrame> {
         let mut times = PhaseTimes::default();
         let mut sent = 0u64;
-        let shadows = scene.shadows && s.method != Method::ViewAligned;
+        let shadows = s.lit(scene.shadows);
         let mut incoming: Option<LightMap> = None;
         if shadows && self.size() > 1 {
             let order = light_order(scene);
@@ -349,18 +350,19 @@ impl Cluster {
         (Some(out), sent)
     }
 
-    /// Gathers one record per rank on rank 0 (None elsewhere).
-    pub fn gather<const N: usize>(&self, mine: [f64; N]) -> Option<Vec<[f64; N]>> {
+    /// Gathers one record per rank on rank 0 (None elsewhere), as the bytes of a plain struct.
+    pub fn gather<T: bytemuck::Pod>(&self, mine: &T) -> Option<Vec<T>> {
         let root = self.world.process_at_rank(0);
+        let bytes = bytemuck::bytes_of(mine);
         if self.world.rank() != 0 {
-            root.gather_into(&mine[..]);
+            root.gather_into(bytes);
             return None;
         }
-        let mut all = vec![0.0f64; N * self.size() as usize];
-        root.gather_into_root(&mine[..], &mut all[..]);
+        let mut all = vec![0u8; std::mem::size_of::<T>() * self.size() as usize];
+        root.gather_into_root(bytes, &mut all[..]);
         Some(
-            all.chunks_exact(N)
-                .map(|c| c.try_into().expect("N values"))
+            all.chunks_exact(std::mem::size_of::<T>())
+                .map(bytemuck::pod_read_unaligned)
                 .collect(),
         )
     }

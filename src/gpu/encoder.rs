@@ -339,16 +339,13 @@ impl<'a> Recorder<'a> {
                     ..Default::default()
                 });
                 confine(&mut pass, eye_size);
-                // Only where the volume can be: the rest of the image takes no slices.
+                // Only where the volume can be: the rest of the image takes no slices (the plan
+                // masks nothing where the footprint is empty).
                 let [x0, y0, x1, y1] = self.footprint;
                 pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
                 pass.set_pipeline(&pipe);
                 pass.set_bind_group(0, group, &[]);
-                if x1 > x0 && y1 > y0 {
-                    draw(&mut pass, 0..3);
-                } else {
-                    draws += 1;
-                }
+                draw(&mut pass, 0..3);
             }
             Pass::Seed { into } => {
                 let t = self.targets();

@@ -7,55 +7,12 @@ use crate::gpu::geometry::GpuGeometry;
 use crate::gpu::shaders;
 use crate::gpu::GpuContext;
 
-pub use crate::plan::BlendOrder;
-use crate::plan::ShadowLayout;
+pub use crate::gpu::uniforms::Variant;
+use crate::plan::BlendOrder;
 
 /// The light attachments (count, format) that follow the eye buffer in a render pass shared by an
 /// eye pass and a light pass.
 pub type Fused = (u32, wgpu::TextureFormat);
-
-/// What a slice pipeline's shaders are specialised for: the pipeline-overridable constants of
-/// `shaders/common.wgsl`, from the frame plan. llvmpipe runs both sides of a branch on a uniform,
-/// so one shader for every mode paid for all of them (an eye pass three times its own cost).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Variant {
-    pub shadows: bool,
-    pub midpoint: bool,
-    pub layout: Option<ShadowLayout>,
-    pub preintegrated: bool,
-    /// The light buffers start from the incoming light map (`Pass::Seed`; a slab behind others).
-    pub seeded: bool,
-    /// Samples keep to a slab's z ranges (`Frame.clip_z`).
-    pub clipped: bool,
-}
-
-impl Variant {
-    /// The shaders' `MODE_*` for the light layout (half-angle's where there are no shadows).
-    fn mode(&self) -> u32 {
-        match self.layout {
-            None | Some(ShadowLayout::HalfAngle) => 0,
-            Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => 1,
-            Some(ShadowLayout::Paper { .. }) => 2,
-        }
-    }
-
-    fn constants(&self) -> [(&'static str, f64); 8] {
-        let l = self.layout;
-        [
-            ("PREINTEGRATED", self.preintegrated as u32 as f64),
-            ("SEEDED", self.seeded as u32 as f64),
-            ("CLIPPED", self.clipped as u32 as f64),
-            ("SHADOWS", self.shadows as u32 as f64),
-            ("MIDPOINT", self.midpoint as u32 as f64),
-            ("MODE", self.mode() as f64),
-            ("CHANNELS", l.map_or(1, |l| l.channels()) as f64),
-            (
-                "SEED_LAYER",
-                l.is_some_and(|l| l.seed_layer()) as u32 as f64,
-            ),
-        ]
-    }
-}
 
 /// The termination mask: 1 where a pixel still takes slices, 0 where it is opaque.
 pub const MASK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;

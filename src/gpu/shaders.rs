@@ -13,14 +13,23 @@ pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
 pub const TERMINATE: &str = include_str!("../../shaders/terminate.wgsl");
 pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 
-pub use crate::plan::MAX_LIGHT_ATTACHMENTS;
+pub use crate::caps::MAX_LIGHT_ATTACHMENTS;
+
+/// `common.wgsl` after the constants it shares with the Rust side, written in from their one
+/// definition.
+fn common() -> String {
+    format!(
+        "// Generated: transfer::ALPHA_MAX.\nconst ALPHA_MAX: f32 = {:?};\n{COMMON}",
+        crate::transfer::ALPHA_MAX as f32
+    )
+}
 
 pub fn eye_source() -> String {
-    format!("{COMMON}\n{EYE}")
+    format!("{}\n{EYE}", common())
 }
 
 pub fn fold_source() -> String {
-    format!("{COMMON}\n{FOLD}")
+    format!("{}\n{FOLD}", common())
 }
 
 pub fn display_source() -> String {
@@ -44,7 +53,8 @@ pub fn light_source(attachments: u32, fused: bool) -> String {
     let first = fused as u32;
     assert!((1..=MAX_LIGHT_ATTACHMENTS - first).contains(&attachments));
     let mut s = format!(
-        "{COMMON}\n{LIGHT}\n// Generated for {attachments} attachment(s) from location {first}.\nstruct LightOut {{\n"
+        "{}\n{LIGHT}\n// Generated for {attachments} attachment(s) from location {first}.\nstruct LightOut {{\n",
+        common()
     );
     for a in 0..attachments {
         let loc = a + first;

@@ -1,8 +1,9 @@
 //! Render targets of one view: the float eye buffer (rebuilt on resize, or grown for shared render
 //! passes) and the light textures of a shadow plan (kept while they serve the next frame's plan).
 
+use crate::caps::{EyeFormat, LightFormat};
 use crate::gpu::GpuContext;
-use crate::plan::{self, LightFormat, ShadowLayout, ShadowPlan};
+use crate::plan::{self, ShadowLayout, ShadowPlan};
 
 /// The eye buffer: premultiplied colour C and opacity A, blended in float, never sRGB. The image
 /// is its `width x height` corner; the texture is larger (`canvas`) only when it shares render
@@ -22,12 +23,8 @@ impl EyeTarget {
     }
 
     pub fn with_canvas(ctx: &GpuContext, width: u32, height: u32, canvas: [u32; 2]) -> Self {
-        // f32 where the adapter can blend it (no drift over a thousand slices), else f16: the
-        // policy is `DeviceCaps::eye_texel_bytes`.
-        let format = match ctx.caps.eye_texel_bytes() {
-            16 => wgpu::TextureFormat::Rgba32Float,
-            _ => wgpu::TextureFormat::Rgba16Float,
-        };
+        // The policy is `DeviceCaps::eye_format`.
+        let format = eye_texture_format(ctx.caps.eye_format());
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("eye buffer"),
             size: wgpu::Extent3d {
@@ -81,6 +78,14 @@ pub fn attachment(
 
 pub fn texel_bytes(f: wgpu::TextureFormat) -> u64 {
     f.block_copy_size(None).unwrap_or(4) as u64
+}
+
+/// The texture format of an eye buffer of this format.
+pub fn eye_texture_format(f: EyeFormat) -> wgpu::TextureFormat {
+    match f {
+        EyeFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+        EyeFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+    }
 }
 
 /// The texture format of light buffers of this precision with 1 or 4 channels.

@@ -1,4 +1,8 @@
-//! Uniform blocks shared with WGSL, as `bytemuck::Pod` structs whose layout is checked at compile time.
+//! What the shaders take per frame: uniform blocks shared with WGSL, as `bytemuck::Pod` structs
+//! whose layout is checked at compile time, and the pipeline-overridable constants a frame's
+//! pipelines are specialised with ([`Variant`]).
+
+use crate::plan::ShadowLayout;
 
 /// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.
 #[repr(C)]
@@ -58,3 +62,47 @@ pub struct DisplayUniforms {
     pub background: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<DisplayUniforms>() == 16);
+
+/// What a slice pipeline's shaders are specialised for: the pipeline-overridable constants of
+/// `shaders/common.wgsl`, from the frame plan. llvmpipe runs both sides of a branch on a uniform,
+/// so one shader for every mode paid for all of them (an eye pass three times its own cost).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Variant {
+    /// The frame's light layout; None: no shadows (no light passes, eye samples fully lit).
+    pub layout: Option<ShadowLayout>,
+    pub midpoint: bool,
+    pub preintegrated: bool,
+    /// The light buffers start from the incoming light map (`Pass::Seed`; a slab behind others).
+    pub seeded: bool,
+    /// Samples keep to a slab's z ranges (`Frame.clip_z`).
+    pub clipped: bool,
+}
+
+impl Variant {
+    /// The shaders' `MODE_*` for the light layout (half-angle's where there are no shadows).
+    fn mode(&self) -> u32 {
+        match self.layout {
+            None | Some(ShadowLayout::HalfAngle) => 0,
+            Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => 1,
+            Some(ShadowLayout::Paper { .. }) => 2,
+        }
+    }
+
+    /// The values of the shaders' `override` constants.
+    pub fn constants(&self) -> [(&'static str, f64); 8] {
+        let l = self.layout;
+        [
+            ("PREINTEGRATED", self.preintegrated as u32 as f64),
+            ("SEEDED", self.seeded as u32 as f64),
+            ("CLIPPED", self.clipped as u32 as f64),
+            ("SHADOWS", l.is_some() as u32 as f64),
+            ("MIDPOINT", self.midpoint as u32 as f64),
+            ("MODE", self.mode() as f64),
+            ("CHANNELS", l.map_or(1, |l| l.channels()) as f64),
+            (
+                "SEED_LAYER",
+                l.is_some_and(|l| l.seed_layer()) as u32 as f64,
+            ),
+        ]
+    }
+}

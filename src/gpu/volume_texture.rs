@@ -1,8 +1,8 @@
 //! Volume -> GPU: the 3D texture (linear filter, clamp to edge) and the baked TF table.
 
+use crate::caps::DeviceCaps;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::plan::DeviceCaps;
 use crate::transfer::{TransferFunction, LUT_SIZE};
 use crate::volume::{Volume, VoxelType};
 
@@ -54,6 +54,20 @@ pub fn filterable_float(caps: &DeviceCaps) -> wgpu::TextureFormat {
 pub fn texture_bytes(vol: &Volume, caps: &DeviceCaps) -> u64 {
     let texel = format_for(vol, caps).block_copy_size(None).unwrap_or(4) as u64;
     vol.dims.iter().map(|&d| d as u64).product::<u64>() * texel
+}
+
+/// Refuses a volume texture of `bytes` over `cap` (`--max-volume-bytes`, per process; with
+/// `ranks` slabs, per rank), saying how many ranks would hold it: each rank holds its slab and
+/// a margin, so one more than the bytes divide.
+pub fn check_cap(bytes: u64, cap: Option<u64>, ranks: u32) -> Result<()> {
+    match cap {
+        Some(cap) if bytes > cap => Err(Error::VolumeTooLarge {
+            bytes,
+            cap,
+            ranks: bytes.div_ceil(cap.max(1)) * ranks as u64 + 1,
+        }),
+        _ => Ok(()),
+    }
 }
 
 impl VolumeTexture {

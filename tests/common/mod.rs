@@ -27,18 +27,36 @@ pub const SAME_MODEL_MAX_DIFF: u8 = 3;
 pub const SIZE: (u32, u32) = (128, 128);
 
 /// A headless context on a CPU adapter (lavapipe) when there is one. Without any adapter the
-/// test is skipped locally, but fails under CI, where a GPU test must never pass unseen.
+/// test is skipped locally, saying so, but fails under CI, where a GPU test must never pass
+/// unseen.
 pub fn gpu() -> Option<GpuContext> {
     match GpuContext::headless(AdapterPreference::Cpu) {
         Ok(c) => Some(c),
         Err(e) => {
-            if std::env::var_os("CI").is_some() {
-                panic!("CI is set but no GPU adapter is available: {e}");
-            }
-            eprintln!("skipping GPU test: {e}");
+            skipped(&e.to_string());
             None
         }
     }
+}
+
+/// Whether a GPU adapter exists (see [`gpu`]: skipped and said so where none does).
+pub fn has_gpu() -> bool {
+    gpu().is_some()
+}
+
+/// Says on the terminal that the running test was skipped for want of an adapter (panics under
+/// CI). libtest captures the print macros, not the stream: written to stderr itself, the line
+/// shows in `cargo test`'s output, so a skipped GPU test never reads as a pass.
+pub fn skipped(why: &str) {
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but no GPU adapter is available: {why}");
+    }
+    use std::io::Write;
+    let name = std::thread::current()
+        .name()
+        .unwrap_or("a GPU test")
+        .to_string();
+    let _ = writeln!(std::io::stderr(), "SKIPPED {name}: no GPU adapter ({why})");
 }
 
 /// A renderer of `size` holding `vol` under `tf`.

@@ -1,6 +1,6 @@
 //! View-aligned 3D-texture slicing: every slice, perpendicular to the view, in one draw of one pass.
 
-use crate::plan::Step;
+use super::steps::Step;
 
 /// One eye pass over all `n` slices; no light.
 pub fn steps(n: u32) -> Vec<Step> {

@@ -7,8 +7,8 @@
 //! `paper`: per-slice light buffers, an eye pass that multiplies them with the attenuation buffer,
 //! and a fold pass into the attenuation ping-pong: 3 passes per group.
 
-use super::MsppVariant;
-use crate::plan::{LayerRef, Pass, ShadowLayout, Step};
+use super::steps::{LayerRef, Pass, ShadowLayout, Step};
+use crate::settings::MsppVariant;
 
 /// Geometry nodes of `m` slices: `[0, m), [m, 2m), ...`, the last one short.
 fn groups(n: u32, m: u32) -> impl Iterator<Item = std::ops::Range<u32>> {

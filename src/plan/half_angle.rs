@@ -1,7 +1,7 @@
 //! Half-angle slicing (Kniss 2002): per slice an eye pass reading the light buffer, then a light
 //! pass adding the slice to it (2N passes); without shadows only the N eye passes.
 
-use crate::plan::{ShadowLayout, Step};
+use super::steps::{ShadowLayout, Step};
 
 /// The passes for `n` slices, with the one light buffer of `layout` or without shadows.
 pub fn steps(n: u32, layout: Option<ShadowLayout>) -> Vec<Step> {

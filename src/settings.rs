@@ -1,10 +1,9 @@
-//! The three slicing methods and what a frame is asked to do: settings in, the passes each method
-//! plans (its module), pass and memory counts out.
+//! What a frame is asked to draw: the settings' vocabulary (method, slices, slices per pass,
+//! light storage, empty-space skipping, integration), the one check of settings against a device,
+//! and the one rule of whether a frame is lit. Plans and renderers read these; nothing here
+//! plans a pass.
 
-pub mod half_angle;
-pub mod mspp;
-pub mod view_aligned;
-
+use crate::caps::{DeviceCaps, LightFormat};
 use crate::error::{Error, Result};
 
 /// Most slices a stack may have: far past where more slices stop paying (see docs/results.md),
@@ -32,6 +31,26 @@ impl Method {
             Method::Mspp => "mspp",
             Method::Floor => "floor",
         }
+    }
+
+    /// The name stats, CSV rows and charts give the method drawn with `variant` (MSPP's paper
+    /// variant has its own).
+    pub fn label(self, variant: MsppVariant) -> &'static str {
+        match (self, variant) {
+            (Method::Mspp, MsppVariant::Paper) => "mspp-paper",
+            (m, _) => m.name(),
+        }
+    }
+
+    /// Whether the method has light passes: all but view-aligned slicing, whose slices face the
+    /// eye and so cannot carry the light from slice to slice.
+    pub fn draws_light(self) -> bool {
+        self != Method::ViewAligned
+    }
+
+    /// Whether the method draws several slices per pass (`RenderSettings::spp` applies).
+    pub fn groups_slices(self) -> bool {
+        matches!(self, Method::Mspp | Method::Floor)
     }
 }
 
@@ -105,7 +124,7 @@ impl std::str::FromStr for ShadowEstimator {
     }
 }
 
-/// Storage of the light buffers, as asked for; `DeviceCaps::light_format` settles it for a device.
+/// Storage of the light buffers, as asked for; [`LightPrecision::format`] settles it for a device.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LightPrecision {
     /// f32 where the adapter blends and filters it, else f16.
@@ -127,6 +146,32 @@ impl std::str::FromStr for LightPrecision {
                 "unknown light precision '{s}' (auto, unorm8, f16, f32)"
             ))),
         }
+    }
+}
+
+impl LightPrecision {
+    /// `Auto` made concrete, or an error for f32 where the device cannot blend and filter it.
+    /// Measured (tests/gpu_shadows.rs, docs/results.md): through a faint medium at 1024 slices
+    /// each slice's transmittance is within 1/2000 of 1, which f16 rounds to 1 or to 1 - 2^-11
+    /// and 8 bits to 1: both bias the shadow (45 and 52 dB against the truth where f32 reaches
+    /// 64 dB). So `Auto` is f32 where the device allows it.
+    pub fn format(self, caps: &DeviceCaps) -> Result<LightFormat> {
+        Ok(match self {
+            LightPrecision::Auto if caps.float32_light() => LightFormat::Float32,
+            LightPrecision::Auto => LightFormat::Float16,
+            LightPrecision::Unorm8 => LightFormat::Unorm8,
+            LightPrecision::Float16 => LightFormat::Float16,
+            LightPrecision::Float32 if caps.float32_light() => LightFormat::Float32,
+            LightPrecision::Float32 => return Err(Error::Gpu(
+                "f32 light buffers need float32 blending and filtering, which this adapter lacks"
+                    .into(),
+            )),
+        })
+    }
+
+    /// Most slices per pass this device allows at this precision.
+    pub fn max_spp(self, caps: &DeviceCaps) -> Result<u32> {
+        Ok(caps.max_spp_at(self.format(caps)?))
     }
 }
 
@@ -261,35 +306,32 @@ impl Default for RenderSettings {
     }
 }
 
-/// What a frame cost: the counts the algorithms predict and every GPU allocation it used.
-#[derive(Clone, Debug, Default)]
-pub struct FrameStats {
-    pub method: String,
-    /// Slices asked for across the whole box.
-    pub slices: u32,
-    /// Slices drawn: those that cut what the TF makes visible.
-    pub drawn_slices: u32,
-    pub spp: u32,
-    /// Render passes and draw calls the frame's plan has.
-    pub passes: u32,
-    pub draw_calls: u32,
-    /// What the GPU encoder recorded (tests hold it against the plan).
-    pub recorded_passes: u32,
-    pub recorded_draws: u32,
-    /// prefix MSPP drew each group's eye pass and the next group's light pass in one render pass.
-    pub fused: bool,
-    pub front_to_back: bool,
-    /// GPU time from the first pass's start to the last pass's end, when timing is on.
-    pub gpu_ms: Option<f64>,
-    /// Fragment shader invocations of the whole frame, when counting is on.
-    pub fragments: Option<u64>,
-    pub light_size: Option<[u32; 2]>,
-    /// `(what, bytes)` of every texture and buffer the frame touched.
-    pub buffers: Vec<(String, u64)>,
-}
+impl RenderSettings {
+    /// Whether a frame is lit (has light passes and shadows): shadows asked for, by a method
+    /// that draws light. The one rule: planning, frame setup, the distributed renderer and the
+    /// command line all ask this.
+    pub fn lit(&self, shadows: bool) -> bool {
+        shadows && self.method.draws_light()
+    }
 
-impl FrameStats {
-    pub fn gpu_bytes(&self) -> u64 {
-        self.buffers.iter().map(|b| b.1).sum()
+    /// The settings against the device, before anything is decided or drawn: the slice count,
+    /// slices per pass, light precision and light-buffer size. Every bad setting is refused here
+    /// and nowhere else.
+    pub fn check(&self, caps: &DeviceCaps) -> Result<()> {
+        if let SliceCount::Fixed(n) = self.slices {
+            if n == 0 || n > MAX_SLICES {
+                return Err(Error::SliceCount(n, MAX_SLICES));
+            }
+        }
+        let max_spp = self.light_precision.max_spp(caps)?;
+        if self.method.groups_slices() && (self.spp == 0 || self.spp > max_spp) {
+            return Err(Error::SlicesPerPass(self.spp, max_spp));
+        }
+        if let Some(r) = self.light_res {
+            if r == 0 || r > caps.max_texture_2d {
+                return Err(Error::LightRes(r, caps.max_texture_2d));
+            }
+        }
+        Ok(())
     }
 }

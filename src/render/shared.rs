@@ -1,0 +1,239 @@
+//! GPU resources every view shares, built or uploaded once: device, pipelines, the volume
+//! texture and its bind group, the TF tables, samplers, and the CPU boxes slices are cut from.
+//! Views ([`super::view::View`]) read them; the viewer's compare view shares one upload.
+
+use std::sync::Arc;
+
+use glam::DVec3;
+
+use super::boxes::Boxes;
+use crate::error::Result;
+use crate::gpu::pipelines::Pipelines;
+use crate::gpu::targets::{self, LightSet};
+use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
+use crate::gpu::GpuContext;
+use crate::transfer::TransferFunction;
+use crate::volume::Volume;
+
+/// The volume on the GPU and what is known of it.
+pub(super) struct VolumeResources {
+    pub volume: Arc<Volume>,
+    pub texture: VolumeTexture,
+    /// Group 1 of every slice pass: volume, TF table, samplers.
+    pub group: wgpu::BindGroup,
+    /// What slices are cut from, for the current TF.
+    pub boxes: Boxes,
+}
+
+/// GPU resources every view shares: built once, uploaded once.
+pub struct Shared {
+    pub(super) ctx: GpuContext,
+    pub(super) pipelines: Pipelines,
+    tf: TfTexture,
+    /// The TF's integrals for pre-integrated slabs.
+    preint: TfTexture,
+    tf_cpu: TransferFunction,
+    volume_sampler: wgpu::Sampler,
+    light_sampler: wgpu::Sampler,
+    pub(super) volume: Option<VolumeResources>,
+    /// Bound as group 2 where a pass reads no light buffers.
+    pub(super) no_light_group: wgpu::BindGroup,
+    _no_light: LightSet,
+    /// Counts the volumes uploaded (what a cached result was computed for).
+    pub(super) generation: u64,
+    /// A 1x1 light map of 1: the incoming light of a view that is not a slab behind others.
+    pub(super) white: wgpu::Texture,
+}
+
+impl Shared {
+    pub fn new(ctx: GpuContext) -> Result<Self> {
+        let pipelines = Pipelines::new(&ctx)?;
+        let tf = TfTexture::new(&ctx, "transfer function table");
+        let preint = TfTexture::new(&ctx, "pre-integration table");
+        let tf_cpu = TransferFunction::preset("gray")?;
+        tf.upload(&ctx, &tf_cpu);
+        preint.upload_table(&ctx, &tf_cpu.preintegration().bake());
+        let linear = |label| {
+            ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some(label),
+                address_mode_u: wgpu::AddressMode::ClampToEdge,
+                address_mode_v: wgpu::AddressMode::ClampToEdge,
+                address_mode_w: wgpu::AddressMode::ClampToEdge,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                ..Default::default()
+            })
+        };
+        let volume_sampler = linear("volume sampler");
+        let light_sampler = linear("light sampler");
+        let no_light = LightSet::new(
+            &ctx,
+            "no light",
+            wgpu::TextureFormat::Rgba16Float,
+            [1, 1],
+            1,
+            0,
+        );
+        let no_light_group = targets::light_bind_group(
+            &ctx,
+            &pipelines.light_layout,
+            "no light buffers",
+            &no_light.array,
+            &no_light.array,
+        );
+        let white = light_map_texture(&ctx, &[1.0], [1, 1]);
+        Ok(Shared {
+            ctx,
+            pipelines,
+            tf,
+            preint,
+            tf_cpu,
+            volume_sampler,
+            light_sampler,
+            volume: None,
+            no_light_group,
+            _no_light: no_light,
+            generation: 0,
+            white,
+        })
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// Uploads a volume for every view (the CPU copy is shared, not cloned).
+    pub fn set_volume(&mut self, vol: Arc<Volume>) -> Result<()> {
+        let texture = VolumeTexture::new(&self.ctx, &vol)?;
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let group = self
+            .ctx
+            .device
+            .create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("volume bind group"),
+                layout: &self.pipelines.volume_layout,
+                entries: &[
+                    entry(0, wgpu::BindingResource::TextureView(&texture.view)),
+                    entry(1, wgpu::BindingResource::Sampler(&self.volume_sampler)),
+                    entry(2, wgpu::BindingResource::TextureView(&self.tf.view)),
+                    entry(3, wgpu::BindingResource::Sampler(&self.light_sampler)),
+                    entry(4, wgpu::BindingResource::TextureView(&self.preint.view)),
+                ],
+            });
+        self.volume = Some(VolumeResources {
+            boxes: Boxes::new(&vol, &self.tf_cpu),
+            volume: vol,
+            texture,
+            group,
+        });
+        self.generation += 1;
+        Ok(())
+    }
+
+    /// The volume every view draws.
+    pub fn volume(&self) -> Option<&Arc<Volume>> {
+        self.volume.as_ref().map(|v| &v.volume)
+    }
+
+    pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
+        self.tf.upload(&self.ctx, tf);
+        self.preint
+            .upload_table(&self.ctx, &tf.preintegration().bake());
+        self.tf_cpu = tf.clone();
+        if let Some(v) = self.volume.as_mut() {
+            v.boxes.set_tf(&v.volume, tf);
+        }
+    }
+
+    pub fn transfer_function(&self) -> &TransferFunction {
+        &self.tf_cpu
+    }
+
+    /// The smallest box holding every visible point of the volume (of a slab: of its own
+    /// part, until [`Shared::set_visible_bounds`] gives it the whole's).
+    pub fn visible_bounds(&self) -> Option<(DVec3, DVec3)> {
+        self.volume.as_ref().and_then(|v| v.boxes.bounds())
+    }
+
+    /// Gives a slab the whole volume's visible bounds (the union of every slab's), so its
+    /// slices are cut and its light buffers framed as the whole volume's are: every slab of a
+    /// distributed render then addresses the same light texels. Again after each new TF.
+    pub fn set_visible_bounds(&mut self, bounds: Option<(DVec3, DVec3)>) {
+        if let Some(v) = self.volume.as_mut() {
+            v.boxes.set_bounds(bounds);
+        }
+    }
+
+    /// The textures and buffers every view reads, with their sizes.
+    pub fn bytes(&self) -> Vec<(String, u64)> {
+        let mut v = Vec::new();
+        if let Some(vol) = &self.volume {
+            v.push(("volume texture".to_string(), vol.texture.bytes));
+        }
+        v.push(("transfer function".to_string(), self.tf.bytes));
+        v.push(("pre-integration table".to_string(), self.preint.bytes));
+        v
+    }
+}
+
+/// A transmittance map as a texture group 0 can bind.
+pub(super) fn light_map_texture(ctx: &GpuContext, values: &[f32], size: [u32; 2]) -> wgpu::Texture {
+    use wgpu::util::DeviceExt;
+    // f32 where it filters, else f16 (a thousandth: a quarter of an 8-bit level).
+    let format = crate::gpu::volume_texture::filterable_float(&ctx.caps);
+    let bytes: Vec<u8> = match format {
+        wgpu::TextureFormat::R32Float => bytemuck::cast_slice(values).to_vec(),
+        _ => values
+            .iter()
+            .flat_map(|v| half::f16::from_f32(*v).to_le_bytes())
+            .collect(),
+    };
+    ctx.device.create_texture_with_data(
+        &ctx.queue,
+        &wgpu::TextureDescriptor {
+            label: Some("incoming light"),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &bytes,
+    )
+}
+
+/// Group 0: the frame's uniforms and the incoming light.
+pub(super) fn frame_bind_group(
+    shared: &Shared,
+    buffer: &wgpu::Buffer,
+    incoming: &wgpu::Texture,
+) -> wgpu::BindGroup {
+    let view = incoming.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("incoming light view"),
+        ..Default::default()
+    });
+    shared
+        .ctx
+        .device
+        .create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame bind group"),
+            layout: &shared.pipelines.frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+            ],
+        })
+}
