@@ -5,6 +5,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::transfer::TransferFunction;
+use crate::volume::slab::BRICK;
 use crate::volume::Volume;
 
 const BINS: usize = 1024;
@@ -37,11 +38,6 @@ impl VisibleBins {
         self.prefix[bin(hi) + 1] > self.prefix[bin(lo)]
     }
 }
-
-/// Voxels per side of a brick: the unit of empty-space skipping. Measured on the head CT under the
-/// bone TF: 13.8% of the volume lies in visible bricks at 4^3, 21.5% at 8^3, 37% at 16^3; 8^3 keeps
-/// the slice pieces few enough (a few per slice and brick row) for the rasteriser's setup.
-pub const BRICK: u32 = 8;
 
 /// The volume cut into bricks of [`BRICK`]^3 voxels, each with the range of values its points can
 /// take, and the set a TF makes visible. The ranges are computed once per volume; a new TF only

@@ -457,6 +457,15 @@ fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
     assert_eq!((p.pass_count(), p.draw_count()), (5, 5));
     // The floor measures fill alone; few slices are not worth a mask.
     assert!(!with(Method::Floor, MsppVariant::Prefix, 10 * t, 4, true).terminate);
+    // Nothing of the volume on screen: no mask to update (and no draw the plan does not count).
+    let mut off = PlanInput {
+        front_to_back: true,
+        footprint: [40, 10, 40, 90],
+        ..input(Method::Mspp, MsppVariant::Prefix, true, 10 * t, 4)
+    };
+    off.settings.terminate = true;
+    let p = plan(off);
+    assert!(!p.terminate && masks(&p) == 0);
     assert!(!with(Method::HalfAngle, MsppVariant::Prefix, t, 1, true).terminate);
 }
 

@@ -9,8 +9,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 
 use crate::error::Result;
-use crate::scene::Scene;
-use crate::transfer::TransferFunction;
+use crate::render::key::PictureKey;
 use crate::volume::formats::{self, LoadOptions};
 use crate::volume::Volume;
 
@@ -63,19 +62,9 @@ impl Loader {
     }
 }
 
-/// What a ground truth depends on: equal keys, equal pictures.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TruthKey {
-    /// Counts the volumes loaded, so a new file is a new key.
-    pub volume: u64,
-    pub tf: TransferFunction,
-    pub scene: Scene,
-    pub size: [u32; 2],
-}
-
 /// One ground truth to compute.
 struct TruthRequest {
-    key: TruthKey,
+    key: PictureKey,
     volume: Arc<Volume>,
 }
 
@@ -103,10 +92,10 @@ struct WorkerState {
 pub struct TruthWorker {
     state: Arc<(Mutex<WorkerState>, Condvar)>,
     done: Arc<AtomicUsize>,
-    results: Receiver<(TruthKey, image::RgbImage)>,
+    results: Receiver<(PictureKey, image::RgbImage)>,
     thread: Option<JoinHandle<()>>,
     /// The latest request's key.
-    wanted: Option<TruthKey>,
+    wanted: Option<PictureKey>,
 }
 
 impl TruthWorker {
@@ -178,7 +167,7 @@ impl TruthWorker {
 
     /// Asks for the ground truth of `key` (nothing happens when it is the latest request
     /// already): a job still running for an older key is cancelled, a pending one replaced.
-    pub fn request(&mut self, key: TruthKey, volume: Arc<Volume>) {
+    pub fn request(&mut self, key: PictureKey, volume: Arc<Volume>) {
         if self.wanted.as_ref() == Some(&key) {
             return;
         }
@@ -212,7 +201,7 @@ impl TruthWorker {
     }
 
     /// A finished ground truth of the latest request; older ones are dropped.
-    pub fn poll(&mut self) -> Option<(TruthKey, image::RgbImage)> {
+    pub fn poll(&mut self) -> Option<(PictureKey, image::RgbImage)> {
         let mut out = None;
         while let Ok((key, img)) = self.results.try_recv() {
             if self.wanted.as_ref() == Some(&key) {
@@ -239,7 +228,7 @@ impl TruthWorker {
     }
 
     /// The latest request's key.
-    pub fn wanted(&self) -> Option<&TruthKey> {
+    pub fn wanted(&self) -> Option<&PictureKey> {
         self.wanted.as_ref()
     }
 }

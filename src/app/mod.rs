@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
+use crate::render::key::PictureKey;
 use crate::render::FrameStats;
 use crate::render::{PendingFrame, Renderer, View};
 use crate::scene::{Camera, Light, Scene};
@@ -25,7 +26,7 @@ use crate::volume::formats::{self, LoadOptions};
 use crate::volume::raw::{parse_dims, parse_scivis_name};
 use crate::volume::Volume;
 use display::{Display, DISPLAY_FORMAT};
-use jobs::{JobCounts, Loader, TruthKey, TruthWorker, Waker};
+use jobs::{JobCounts, Loader, TruthWorker, Waker};
 
 /// Degrees of orbit per pixel dragged.
 const ORBIT_PER_PIXEL: f64 = 0.4;
@@ -160,7 +161,9 @@ struct Widgets {
     orbit: Option<central::Orbit>,
 }
 
-/// Everything a rendered frame depends on: equal keys, the same picture.
+/// What the views show: the model (every choice their pictures are made of) at the size and
+/// preview slice count they are drawn with, of the volume loaded. Equal keys, the same pictures
+/// (a picture alone is keyed by [`PictureKey`]).
 #[derive(Clone, Debug, PartialEq)]
 struct RenderKey {
     model: Model,
@@ -179,7 +182,7 @@ struct Shown {
     second_stats: Option<FrameStats>,
     compare_psnr: Option<f64>,
     diff: Option<egui::TextureHandle>,
-    truth: Option<(TruthKey, image::RgbImage)>,
+    truth: Option<(PictureKey, image::RgbImage)>,
     truth_image: Option<egui::TextureHandle>,
     truth_psnr: Option<f64>,
     attenuation: Option<egui::TextureHandle>,
@@ -345,7 +348,7 @@ impl App {
     }
 
     /// The ground truth shown, and what it was computed for.
-    pub fn truth(&self) -> Option<&(TruthKey, image::RgbImage)> {
+    pub fn truth(&self) -> Option<&(PictureKey, image::RgbImage)> {
         self.shown.truth.as_ref()
     }
 
@@ -537,11 +540,12 @@ impl App {
     }
 
     /// The ground truth's key for a full-quality frame of `size` now.
-    fn truth_key(&self, size: [u32; 2]) -> TruthKey {
-        TruthKey {
+    fn truth_key(&self, size: [u32; 2]) -> PictureKey {
+        PictureKey {
             volume: self.generation,
             tf: self.model.tf.clone(),
             scene: self.model.scene,
+            settings: None,
             size,
         }
     }

@@ -42,6 +42,42 @@ pub struct Recorded {
     pub draws: u32,
 }
 
+/// A light pass's own inputs: the set it writes, the sets it reads, whether it clears them to
+/// full light first, and whether a full-screen draw seeds them.
+#[derive(Clone, Copy)]
+struct LightDraw {
+    into: usize,
+    reads: Reads,
+    clear: bool,
+    seed_draw: bool,
+}
+
+/// The draws of one pass, counted, each inside its fragment query where the frame counts them.
+struct Draws<'a> {
+    statistics: Option<&'a wgpu::QuerySet>,
+    /// Draws of the frame before this pass (the index of this pass's first query).
+    first: u32,
+    made: u32,
+}
+
+impl Draws<'_> {
+    /// Draws `range` (an empty range draws nothing, as the plan counts it).
+    fn draw(&mut self, pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>) {
+        if range.is_empty() {
+            return;
+        }
+        match self.statistics {
+            Some(qs) => {
+                pass.begin_pipeline_statistics_query(qs, self.first + self.made);
+                pass.draw(range, 0..1);
+                pass.end_pipeline_statistics_query();
+            }
+            None => pass.draw(range, 0..1),
+        }
+        self.made += 1;
+    }
+}
+
 /// Draws confined to the `size` corner of a larger target.
 fn confine(pass: &mut wgpu::RenderPass<'_>, size: [u32; 2]) {
     pass.set_viewport(0.0, 0.0, size[0] as f32, size[1] as f32, 0.0, 1.0);
@@ -57,7 +93,6 @@ fn load(clear: bool, to: wgpu::Color) -> wgpu::LoadOp<wgpu::Color> {
 }
 
 impl<'a> Recorder<'a> {
-    /// Records `plan` into a new command encoder.
     /// Records the plan's steps `steps` (all of them, or a piece of the frame at a time) into a
     /// new command encoder; `passes_before`: the passes of the steps before these (which pass
     /// is the frame's first and last decides the timestamps).
@@ -161,21 +196,10 @@ impl<'a> Recorder<'a> {
         stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
         draws_before: u32,
     ) -> u32 {
-        let (ctx, eye, statistics) = (self.ctx, self.eye, self.statistics);
-        let eye_size = [eye.width, eye.height];
-        let mut draws = 0;
-        let mut draw = |pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>| {
-            if !range.is_empty() {
-                match statistics {
-                    Some(qs) => {
-                        pass.begin_pipeline_statistics_query(qs, draws_before + draws);
-                        pass.draw(range, 0..1);
-                        pass.end_pipeline_statistics_query();
-                    }
-                    None => pass.draw(range, 0..1),
-                }
-                draws += 1;
-            }
+        let mut d = Draws {
+            statistics: self.statistics,
+            first: draws_before,
+            made: 0,
         };
         match p {
             Pass::Clear => {
@@ -183,7 +207,7 @@ impl<'a> Recorder<'a> {
                     timestamp_writes: stamp,
                     label: Some("clear eye buffer"),
                     color_attachments: &[Some(attachment(
-                        &eye.view,
+                        &self.eye.view,
                         wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
                     ))],
                     ..Default::default()
@@ -193,27 +217,7 @@ impl<'a> Recorder<'a> {
                 slices,
                 reads,
                 clear,
-            } => {
-                let (depth, mask) = self.mask(*clear);
-                let pipe = self
-                    .pipelines
-                    .eye(ctx, self.order, eye.format, None, mask, self.variant)
-                    .clone();
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    timestamp_writes: stamp,
-                    label: Some("eye pass"),
-                    color_attachments: &[Some(attachment(
-                        &eye.view,
-                        load(*clear, wgpu::Color::TRANSPARENT),
-                    ))],
-                    depth_stencil_attachment: depth,
-                    ..Default::default()
-                });
-                confine(&mut pass, eye_size);
-                pass.set_pipeline(&pipe);
-                self.bind(&mut pass, self.reads(*reads));
-                draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
-            }
+            } => self.eye_pass(enc, stamp, &mut d, slices, *reads, *clear),
             Pass::Light {
                 into,
                 reads,
@@ -221,180 +225,274 @@ impl<'a> Recorder<'a> {
                 seed_draw,
                 slices,
             } => {
-                let t = self.targets();
-                let target = &t.sets[*into];
-                let k = target.attachments.len() as u32;
-                let format = target.texture.format();
-                let draw_pipe = self
-                    .pipelines
-                    .light(ctx, self.light_key(k, format, false, None, Mask::None))
-                    .clone();
-                let seed_pipe = seed_draw.then(|| {
-                    self.pipelines
-                        .light(ctx, self.light_key(k, format, true, None, Mask::None))
-                        .clone()
-                });
-                let attachments: Vec<_> = target
-                    .attachments
-                    .iter()
-                    .map(|v| Some(attachment(v, load(*clear, wgpu::Color::WHITE))))
-                    .collect();
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    timestamp_writes: stamp,
-                    label: Some("light pass"),
-                    color_attachments: &attachments,
-                    ..Default::default()
-                });
-                confine(&mut pass, t.size);
-                self.bind(&mut pass, self.reads(*reads));
-                if let Some(p) = seed_pipe {
-                    pass.set_pipeline(&p);
-                    draw(&mut pass, 0..3);
-                }
-                pass.set_pipeline(&draw_pipe);
-                draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
+                let light = LightDraw {
+                    into: *into,
+                    reads: *reads,
+                    clear: *clear,
+                    seed_draw: *seed_draw,
+                };
+                self.light_pass(enc, stamp, &mut d, light, slices);
             }
             Pass::EyeAndLight {
-                eye: eye_slices,
+                eye,
                 eye_reads,
                 clear_eye,
                 light_into,
                 light_reads,
                 light,
-            } => {
-                let t = self.targets();
-                let target = &t.sets[*light_into];
-                let k = target.attachments.len() as u32;
-                let format = target.texture.format();
-                let (depth, mask) = self.mask(*clear_eye);
-                let eye_pipe = self
-                    .pipelines
-                    .eye(
-                        ctx,
-                        self.order,
-                        eye.format,
-                        Some((k, format)),
-                        mask,
-                        self.variant,
-                    )
-                    .clone();
-                // The light draw shares the pass's mask attachment and ignores it.
-                let light_mask = if mask == Mask::Test {
-                    Mask::Ignore
-                } else {
-                    Mask::None
-                };
-                let light_pipe = self
-                    .pipelines
-                    .light(
-                        ctx,
-                        self.light_key(k, format, false, Some(eye.format), light_mask),
-                    )
-                    .clone();
-                let mut attachments = vec![Some(attachment(
-                    &eye.view,
-                    load(*clear_eye, wgpu::Color::TRANSPARENT),
-                ))];
-                attachments.extend(
-                    target
-                        .attachments
-                        .iter()
-                        .map(|v| Some(attachment(v, wgpu::LoadOp::Load))),
-                );
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    timestamp_writes: stamp,
-                    label: Some("eye + light pass"),
-                    color_attachments: &attachments,
-                    depth_stencil_attachment: depth,
-                    ..Default::default()
-                });
-                self.bind(&mut pass, self.no_light_group);
-                for (pipe, reads, range, size) in [
-                    (&eye_pipe, eye_reads, eye_slices, eye_size),
-                    (&light_pipe, light_reads, light, t.size),
-                ] {
-                    if !range.is_empty() {
-                        confine(&mut pass, size);
-                        pass.set_pipeline(pipe);
-                        pass.set_bind_group(2, self.reads(*reads), &[]);
-                        draw(&mut pass, self.stack.vertex_range(range.start, range.end));
-                    }
-                }
-            }
-            Pass::Terminate => {
-                let (view, group) = self.mask.expect("a plan that terminates has a mask");
-                let pipe = self.pipelines.terminate(ctx).clone();
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    timestamp_writes: stamp,
-                    label: Some("termination mask"),
-                    color_attachments: &[],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Load,
-                            store: wgpu::StoreOp::Store,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    ..Default::default()
-                });
-                confine(&mut pass, eye_size);
-                // Only where the volume can be: the rest of the image takes no slices (the plan
-                // masks nothing where the footprint is empty).
-                let [x0, y0, x1, y1] = self.footprint;
-                pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
-                pass.set_pipeline(&pipe);
-                pass.set_bind_group(0, group, &[]);
-                draw(&mut pass, 0..3);
-            }
-            Pass::Seed { into } => {
-                let t = self.targets();
-                let target = &t.sets[*into];
-                let k = target.attachments.len() as u32;
-                let key = LightKey {
-                    incoming: true,
-                    ..self.light_key(k, target.texture.format(), true, None, Mask::None)
-                };
-                let pipe = self.pipelines.light(ctx, key).clone();
-                let attachments: Vec<_> = target
-                    .attachments
-                    .iter()
-                    .map(|v| Some(attachment(v, wgpu::LoadOp::Clear(wgpu::Color::WHITE))))
-                    .collect();
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    timestamp_writes: stamp,
-                    label: Some("light seed pass"),
-                    color_attachments: &attachments,
-                    ..Default::default()
-                });
-                confine(&mut pass, t.size);
-                pass.set_pipeline(&pipe);
-                self.bind(&mut pass, self.no_light_group);
-                draw(&mut pass, 0..3);
-            }
+            } => self.shared_pass(
+                enc,
+                stamp,
+                &mut d,
+                (eye, *eye_reads, *clear_eye),
+                (*light_into, *light_reads, light),
+            ),
+            Pass::Terminate => self.terminate_pass(enc, stamp, &mut d),
+            Pass::Seed { into } => self.seed_pass(enc, stamp, &mut d, *into),
             Pass::Fold { into, reads, first } => {
-                let t = self.targets();
-                let target = &t.sets[*into];
-                let pipe = self
-                    .pipelines
-                    .fold(ctx, *first, target.texture.format(), self.variant)
-                    .clone();
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    timestamp_writes: stamp,
-                    label: Some("fold pass"),
-                    color_attachments: &[Some(attachment(
-                        &target.attachments[0],
-                        wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-                    ))],
-                    ..Default::default()
-                });
-                confine(&mut pass, t.size);
-                pass.set_pipeline(&pipe);
-                self.bind(&mut pass, self.reads(*reads));
-                draw(&mut pass, 0..3);
+                self.fold_pass(enc, stamp, &mut d, *into, *reads, *first)
             }
         }
-        draws
+        d.made
+    }
+
+    fn eye_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+        slices: &std::ops::Range<u32>,
+        reads: Reads,
+        clear: bool,
+    ) {
+        let (ctx, eye) = (self.ctx, self.eye);
+        let (depth, mask) = self.mask(clear);
+        let pipe = self
+            .pipelines
+            .eye(ctx, self.order, eye.format, None, mask, self.variant)
+            .clone();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("eye pass"),
+            color_attachments: &[Some(attachment(
+                &eye.view,
+                load(clear, wgpu::Color::TRANSPARENT),
+            ))],
+            depth_stencil_attachment: depth,
+            ..Default::default()
+        });
+        confine(&mut pass, [eye.width, eye.height]);
+        pass.set_pipeline(&pipe);
+        self.bind(&mut pass, self.reads(reads));
+        d.draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
+    }
+
+    fn light_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+        light: LightDraw,
+        slices: &std::ops::Range<u32>,
+    ) {
+        let ctx = self.ctx;
+        let t = self.targets();
+        let target = &t.sets[light.into];
+        let k = target.attachments.len() as u32;
+        let format = target.texture.format();
+        let draw_pipe = self
+            .pipelines
+            .light(ctx, self.light_key(k, format, false, None, Mask::None))
+            .clone();
+        let seed_pipe = light.seed_draw.then(|| {
+            self.pipelines
+                .light(ctx, self.light_key(k, format, true, None, Mask::None))
+                .clone()
+        });
+        let attachments: Vec<_> = target
+            .attachments
+            .iter()
+            .map(|v| Some(attachment(v, load(light.clear, wgpu::Color::WHITE))))
+            .collect();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("light pass"),
+            color_attachments: &attachments,
+            ..Default::default()
+        });
+        confine(&mut pass, t.size);
+        self.bind(&mut pass, self.reads(light.reads));
+        if let Some(p) = seed_pipe {
+            pass.set_pipeline(&p);
+            d.draw(&mut pass, 0..3);
+        }
+        pass.set_pipeline(&draw_pipe);
+        d.draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
+    }
+
+    /// An eye pass `(slices, reads, clear)` and a light pass `(into, reads, slices)` in one
+    /// render pass whose attachments are the eye buffer and the light set's layers.
+    fn shared_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+        (eye_slices, eye_reads, clear_eye): (&std::ops::Range<u32>, Reads, bool),
+        (light_into, light_reads, light): (usize, Reads, &std::ops::Range<u32>),
+    ) {
+        let (ctx, eye) = (self.ctx, self.eye);
+        let t = self.targets();
+        let target = &t.sets[light_into];
+        let k = target.attachments.len() as u32;
+        let format = target.texture.format();
+        let (depth, mask) = self.mask(clear_eye);
+        let eye_pipe = self
+            .pipelines
+            .eye(
+                ctx,
+                self.order,
+                eye.format,
+                Some((k, format)),
+                mask,
+                self.variant,
+            )
+            .clone();
+        // The light draw shares the pass's mask attachment and ignores it.
+        let light_mask = if mask == Mask::Test {
+            Mask::Ignore
+        } else {
+            Mask::None
+        };
+        let light_pipe = self
+            .pipelines
+            .light(
+                ctx,
+                self.light_key(k, format, false, Some(eye.format), light_mask),
+            )
+            .clone();
+        let mut attachments = vec![Some(attachment(
+            &eye.view,
+            load(clear_eye, wgpu::Color::TRANSPARENT),
+        ))];
+        attachments.extend(
+            target
+                .attachments
+                .iter()
+                .map(|v| Some(attachment(v, wgpu::LoadOp::Load))),
+        );
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("eye + light pass"),
+            color_attachments: &attachments,
+            depth_stencil_attachment: depth,
+            ..Default::default()
+        });
+        self.bind(&mut pass, self.no_light_group);
+        for (pipe, reads, range, size) in [
+            (&eye_pipe, eye_reads, eye_slices, [eye.width, eye.height]),
+            (&light_pipe, light_reads, light, t.size),
+        ] {
+            if !range.is_empty() {
+                confine(&mut pass, size);
+                pass.set_pipeline(pipe);
+                pass.set_bind_group(2, self.reads(reads), &[]);
+                d.draw(&mut pass, self.stack.vertex_range(range.start, range.end));
+            }
+        }
+    }
+
+    fn terminate_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+    ) {
+        let (view, group) = self.mask.expect("a plan that terminates has a mask");
+        let pipe = self.pipelines.terminate(self.ctx).clone();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("termination mask"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            ..Default::default()
+        });
+        confine(&mut pass, [self.eye.width, self.eye.height]);
+        // Only where the volume can be: the rest of the image takes no slices (the plan masks
+        // nothing where the footprint is empty).
+        let [x0, y0, x1, y1] = self.footprint;
+        pass.set_scissor_rect(x0, y0, x1 - x0, y1 - y0);
+        pass.set_pipeline(&pipe);
+        pass.set_bind_group(0, group, &[]);
+        d.draw(&mut pass, 0..3);
+    }
+
+    fn seed_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+        into: usize,
+    ) {
+        let t = self.targets();
+        let target = &t.sets[into];
+        let k = target.attachments.len() as u32;
+        let key = LightKey {
+            incoming: true,
+            ..self.light_key(k, target.texture.format(), true, None, Mask::None)
+        };
+        let pipe = self.pipelines.light(self.ctx, key).clone();
+        let attachments: Vec<_> = target
+            .attachments
+            .iter()
+            .map(|v| Some(attachment(v, wgpu::LoadOp::Clear(wgpu::Color::WHITE))))
+            .collect();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("light seed pass"),
+            color_attachments: &attachments,
+            ..Default::default()
+        });
+        confine(&mut pass, t.size);
+        pass.set_pipeline(&pipe);
+        self.bind(&mut pass, self.no_light_group);
+        d.draw(&mut pass, 0..3);
+    }
+
+    fn fold_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+        into: usize,
+        reads: Reads,
+        first: bool,
+    ) {
+        let t = self.targets();
+        let target = &t.sets[into];
+        let pipe = self
+            .pipelines
+            .fold(self.ctx, first, target.texture.format(), self.variant)
+            .clone();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("fold pass"),
+            color_attachments: &[Some(attachment(
+                &target.attachments[0],
+                wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+            ))],
+            ..Default::default()
+        });
+        confine(&mut pass, t.size);
+        pass.set_pipeline(&pipe);
+        self.bind(&mut pass, self.reads(reads));
+        d.draw(&mut pass, 0..3);
     }
 
     /// Binds the frame, the volume and `lights`, and the slice vertices.

@@ -4,7 +4,13 @@
 //! bricks are the whole volume's.
 
 use crate::error::{Error, Result};
-use crate::occupancy::BRICK;
+
+/// Voxels per side of a brick: the unit of empty-space skipping (`occupancy::Bricks`), and the
+/// grain slabs are cut on, so a slab's bricks are the whole volume's. Measured on the head CT
+/// under the bone TF: 13.8% of the volume lies in visible bricks at 4^3, 21.5% at 8^3, 37% at
+/// 16^3; 8^3 keeps the slice pieces few enough (a few per slice and brick row) for the
+/// rasteriser's setup.
+pub const BRICK: u32 = 8;
 
 /// One part of a volume cut along z: which layers it holds and which it draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
