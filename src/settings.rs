@@ -180,7 +180,7 @@ impl LightPrecision {
 pub enum SliceCount {
     /// Where more slices stop paying for this volume, TF, view and method: the smallest N (a
     /// power of two from 32) whose picture lies within one 8-bit level RMS of 2N's, found by
-    /// small probe renders (`renderer::converged_slices`), at most `Nyquist`'s count.
+    /// small probe renders (`render::auto`), at most `Nyquist`'s count.
     Auto,
     /// Two slices per voxel crossed along the slicing axis (Nyquist for trilinear data).
     Nyquist,
