@@ -28,10 +28,19 @@ struct Frame {
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
     // when the light buffers share a render pass with the larger eye buffer.
     light_rect: vec4<f32>,
-    // Along the light vector l from a world point p, the box's faces lie light_faces - p * light_inv
-    // ahead and light_faces + p * light_inv behind, per axis (xyz; `light_reach`).
+    // Along the light vector l from a world point p, the crop box's faces lie
+    // light_faces - p * light_inv ahead and light_behind + p * light_inv behind, per axis (xyz;
+    // `light_reach`). Without a crop both are the volume box's (e/2) / |l|.
     light_faces: vec4<f32>,
+    light_behind: vec4<f32>,
     light_inv: vec4<f32>,
+    // The crop box (the kept region's box, `cut::Region`): centre and half size, xyz.
+    crop_center: vec4<f32>,
+    crop_half: vec4<f32>,
+    // The clip half-spaces dot(n, p) >= d: xyz the unit world normal, w d. The first PLANES.
+    planes: array<vec4<f32>, 6>,
+    // 1 / dot(n, l) per plane, four a row (0: the light runs along the plane).
+    plane_light: array<vec4<f32>, 2>,
 };
 
 const MODE_HALF_ANGLE: u32 = 0u;
@@ -59,6 +68,11 @@ override PREINTEGRATED: bool = false;
 override SEEDED: bool = false;
 // A slab of a distributed render: eye and light samples keep to their z ranges (`clip_z`).
 override CLIPPED: bool = false;
+// The scene's cut: segments end at the crop box (else the volume's box) and at PLANES clip
+// planes. Slices are already cut to the kept region on the CPU; this cuts the segments their
+// samples stand for, as the box cut does.
+override CROPPED: bool = false;
+override PLANES: u32 = 0u;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
@@ -141,27 +155,51 @@ fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32, start: f32) -> vec2<f32> {
     // component along is never left); p is on or in the box, so both are >= 0 but for rounding.
     // Few operations: on llvmpipe every one costs fill rate.
     let inv = 1.0 / select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
-    return cut(0.5 * frame.box_extent.xyz * abs(inv), p * inv, start, seg);
+    var exit: vec2<f32>;
+    if CROPPED {
+        let faces = frame.crop_half.xyz * abs(inv);
+        exit = exits(faces, faces, (p - frame.crop_center.xyz) * inv, start);
+    } else {
+        let faces = 0.5 * frame.box_extent.xyz * abs(inv);
+        exit = exits(faces, faces, p * inv, start);
+    }
+    for (var i = 0u; i < PLANES; i++) {
+        let n = frame.planes[i];
+        // Leaving the kept side along dir where dot(n, dir) < 0, against it where > 0.
+        let nd = dot(n.xyz, dir);
+        let s = max(dot(n.xyz, p) - n.w, 0.0) / max(abs(nd), 1e-20);
+        exit = min(exit, vec2<f32>(select(3.4e38, s, nd < 0.0), select(3.4e38, s, nd > 0.0)));
+    }
+    return half_or_exit(exit, seg);
 }
 
-// The reach, from the box's faces lying `faces - w` ahead and `faces + w` behind per axis and
-// the ray beginning `start` behind.
-fn cut(faces: vec3<f32>, w: vec3<f32>, start: f32, seg: f32) -> vec2<f32> {
-    let ahead = faces - w;
-    let behind = faces + w;
-    let exit = vec2<f32>(
-        min(ahead.x, min(ahead.y, ahead.z)),
-        min(min(behind.x, min(behind.y, behind.z)), start),
-    );
+// How far the region's faces lie ahead (x) and behind (y): `ahead - w` and `behind + w` per
+// axis, and the ray beginning `start` behind.
+fn exits(ahead: vec3<f32>, behind: vec3<f32>, w: vec3<f32>, start: f32) -> vec2<f32> {
+    let a = ahead - w;
+    let b = behind + w;
+    return vec2<f32>(min(a.x, min(a.y, a.z)), min(min(b.x, min(b.y, b.z)), start));
+}
+
+// Half a segment each way, or to the region's face where the neighbouring slice that way lies
+// outside it.
+fn half_or_exit(exit: vec2<f32>, seg: f32) -> vec2<f32> {
     return select(vec2<f32>(0.5 * seg), exit, exit < vec2<f32>(seg));
 }
 
 // `reach(p, l, seg, ...)` for the light vector l (light comes from beyond the box), from the
-// frame's face distances (`light_faces`, `light_inv`): light fragments are about as many as eye
-// fragments, and this saves each of them, and each eye fragment's midpoint estimator, three
-// divisions.
+// frame's face distances (`light_faces`, `light_behind`, `light_inv`, `plane_light`): light
+// fragments are about as many as eye fragments, and this saves each of them, and each eye
+// fragment's midpoint estimator, three divisions.
 fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
-    return cut(frame.light_faces.xyz, p * frame.light_inv.xyz, 3.4e38, seg);
+    var exit = exits(frame.light_faces.xyz, frame.light_behind.xyz, p * frame.light_inv.xyz, 3.4e38);
+    for (var i = 0u; i < PLANES; i++) {
+        let n = frame.planes[i];
+        let k = frame.plane_light[i / 4u][i % 4u];
+        let h = max(dot(n.xyz, p) - n.w, 0.0);
+        exit = min(exit, vec2<f32>(select(3.4e38, -h * k, k < 0.0), select(3.4e38, h * k, k > 0.0)));
+    }
+    return half_or_exit(exit, seg);
 }
 
 // Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).

@@ -6,6 +6,7 @@
 pub mod app;
 pub mod bench;
 pub mod caps;
+pub mod cut;
 pub mod distributed;
 pub mod error;
 pub mod gpu;

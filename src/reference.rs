@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::cut::Region;
 use crate::scene::Scene;
 use crate::transfer::TransferFunction;
 use crate::volume::Volume;
@@ -32,32 +33,13 @@ impl FloatImage {
     }
 }
 
-/// Where the ray `o + s d` is inside the box `[-e/2, e/2]`: `(s_in, s_out)`, or None.
-fn box_hit(o: DVec3, d: DVec3, e: DVec3) -> Option<(f64, f64)> {
-    let (mut t0, mut t1) = (0.0f64, f64::MAX);
-    for a in 0..3 {
-        let h = e[a] * 0.5;
-        if d[a].abs() < 1e-300 {
-            if o[a] < -h || o[a] > h {
-                return None;
-            }
-            continue;
-        }
-        let (mut ta, mut tb) = ((-h - o[a]) / d[a], (h - o[a]) / d[a]);
-        if ta > tb {
-            std::mem::swap(&mut ta, &mut tb);
-        }
-        t0 = t0.max(ta);
-        t1 = t1.min(tb);
-    }
-    (t1 > t0).then_some((t0, t1))
-}
-
-/// The volume, TF and box with the lookups both integrals need.
+/// The volume, TF, box and kept region with the lookups both integrals need.
 struct Field<'a> {
     vol: &'a Volume,
     tf: &'a TransferFunction,
     e: DVec3,
+    /// Outside it nothing absorbs or emits, for the eye and for the light (the scene's cut).
+    kept: Region,
 }
 
 impl Field<'_> {
@@ -75,15 +57,16 @@ impl Field<'_> {
         (s.rgb, s.sigma())
     }
 
-    /// Optical depth from p to where the ray toward the light leaves the box.
+    /// Optical depth along the ray from p toward the light, over the part of it in the kept
+    /// region (p itself may lie outside it: a table node beyond the cut).
     fn optical_depth(&self, p: DVec3, l: DVec3, h: f64) -> f64 {
-        let Some((_, s1)) = box_hit(p, l, self.e) else {
+        let Some((s0, s1)) = self.kept.ray(p, l) else {
             return 0.0;
         };
-        let n = (s1 / h).ceil().max(1.0) as usize;
-        let step = s1 / n as f64;
+        let n = ((s1 - s0) / h).ceil().max(1.0) as usize;
+        let step = (s1 - s0) / n as f64;
         (0..n)
-            .map(|k| self.at(p + l * ((k as f64 + 0.5) * step)).1)
+            .map(|k| self.at(p + l * (s0 + (k as f64 + 0.5) * step)).1)
             .sum::<f64>()
             * step
     }
@@ -173,10 +156,12 @@ pub fn render_job(
     height: u32,
     job: &Job,
 ) -> Option<FloatImage> {
+    let e = DVec3::from_array(vol.extent());
     let f = Field {
         vol,
         tf,
-        e: DVec3::from_array(vol.extent()),
+        e,
+        kept: scene.cut.region(e),
     };
     let h = vol.min_voxel_size() * STEP_FRACTION;
     let l = scene.light.dir();
@@ -196,7 +181,7 @@ pub fn render_job(
             let d = cam.ray_dir(x, y, width, height);
             let mut c = DVec3::ZERO;
             let mut te = 1.0f64;
-            if let Some((s0, s1)) = box_hit(eye, d, f.e) {
+            if let Some((s0, s1)) = f.kept.ray(eye, d) {
                 let n = ((s1 - s0) / h).ceil().max(1.0) as usize;
                 let step = (s1 - s0) / n as f64;
                 for k in 0..n {

@@ -2,6 +2,8 @@
 
 use glam::{DMat4, DVec3};
 
+use crate::cut::Cut;
+
 /// Orbit camera around the origin (degrees, world units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
@@ -101,6 +103,8 @@ pub struct Scene {
     pub shadows: bool,
     /// Background colour behind the volume (linear RGB); black by default.
     pub background: [f64; 3],
+    /// The kept region: outside it nothing absorbs or emits (default: the whole volume).
+    pub cut: Cut,
 }
 
 impl Default for Scene {
@@ -111,6 +115,7 @@ impl Default for Scene {
             ambient: 0.2,
             shadows: true,
             background: [0.0; 3],
+            cut: Cut::default(),
         }
     }
 }

@@ -4,6 +4,7 @@ use glam::DVec3;
 
 use rayon::prelude::*;
 
+use crate::cut::Region;
 use crate::scene::box_corners;
 
 /// One vertex of slice geometry: world position plus the index of the slice it belongs to
@@ -166,7 +167,7 @@ impl SliceStack {
 
     /// Recomputes in place, reusing the allocations (the viewer rebuilds whenever the axis moves).
     pub fn rebuild(&mut self, e: DVec3, sweep: DVec3, count: u32) {
-        self.rebuild_boxes(e, &[(-0.5 * e, 0.5 * e)], sweep, count);
+        self.rebuild_boxes(e, &[(-0.5 * e, 0.5 * e)], &[], sweep, count);
     }
 
     /// Like [`SliceStack::rebuild`], but each slice is cut from the sub-box `clip` only, and the
@@ -174,14 +175,23 @@ impl SliceStack {
     /// them (same spacing, same picture), and empty space costs nothing. `skipped` tells how
     /// many leading slices were dropped; `count` is then the slices left.
     pub fn rebuild_clipped(&mut self, e: DVec3, clip: (DVec3, DVec3), sweep: DVec3, count: u32) {
-        self.rebuild_boxes(e, &[clip], sweep, count);
+        self.rebuild_boxes(e, &[clip], &[], sweep, count);
     }
 
     /// Like [`SliceStack::rebuild_clipped`] for a set of disjoint boxes (the visible bricks): a
     /// slice is the pieces cut from every box it meets. Boxes that touch must share their faces
     /// to the last bit: the pieces then share their edges' vertices, and the rasteriser covers
     /// every pixel of the slice once. A plane through a shared face belongs to the box above it.
-    pub fn rebuild_boxes(&mut self, e: DVec3, boxes: &[(DVec3, DVec3)], sweep: DVec3, count: u32) {
+    /// Each piece is then cut by the clip half-spaces `planes` (`n . p >= d`, see
+    /// [`Region::clip_polygon`]), and slices left without a piece at either end are dropped.
+    pub fn rebuild_boxes(
+        &mut self,
+        e: DVec3,
+        boxes: &[(DVec3, DVec3)],
+        planes: &[(DVec3, f64)],
+        sweep: DVec3,
+        count: u32,
+    ) {
         let s = sweep.normalize();
         let count = count.max(1);
         let (lo, hi) = box_corners(e)
@@ -215,15 +225,24 @@ impl SliceStack {
             (Some(f), Some(l)) => (f as u32, l as u32),
             _ => (count, count - 1),
         };
+        let clip = Region {
+            lo: DVec3::splat(f64::MIN),
+            hi: DVec3::splat(f64::MAX),
+            planes: planes.to_vec(),
+            cropped: false,
+        };
         // Cut the slices in parallel, then lay them out in order.
-        let cut: Vec<(Vec<DVec3>, Vec<u32>)> = (first..=last)
+        let mut cut: Vec<(Vec<DVec3>, Vec<u32>)> = (first..=last)
             .into_par_iter()
             .map(|i| {
                 let t = plane(i);
                 let (mut corners, mut ends) = (Vec::new(), Vec::new());
                 for &k in &by_slice[i as usize] {
                     let (blo, bhi) = boxes[k as usize];
-                    let poly = cut_aabb(blo, bhi, s, t);
+                    let mut poly = cut_aabb(blo, bhi, s, t);
+                    if !planes.is_empty() {
+                        poly = clip.clip_polygon(&poly);
+                    }
                     if poly.len() >= 3 {
                         corners.extend(poly);
                         ends.push(corners.len() as u32);
@@ -232,6 +251,16 @@ impl SliceStack {
                 (corners, ends)
             })
             .collect();
+        // A plane may leave the first or last slices with nothing: they are not drawn.
+        let mut first = first;
+        if !planes.is_empty() {
+            let lead = cut.iter().take_while(|c| c.1.is_empty()).count();
+            cut.drain(..lead);
+            while cut.last().is_some_and(|c| c.1.is_empty()) {
+                cut.pop();
+            }
+            first += lead as u32;
+        }
         self.vertices.clear();
         self.slice_start.clear();
         self.slice_start.push(0);
@@ -304,12 +333,15 @@ impl SliceStack {
     }
 }
 
+/// Bit patterns of what a stack was built from: box, sweep, count, box set id, clip planes.
+type StackKey = ([u64; 3], [u64; 3], u32, u64, Vec<u64>);
+
 /// A slice stack kept while what it was built from stays: the box, the sweep, the count and the
 /// box set (by id). Frame setup updates it; the GPU copy is uploaded only when `version` moves.
 #[derive(Clone, Debug)]
 pub struct KeptStack {
     pub stack: SliceStack,
-    key: Option<([u64; 3], [u64; 3], u32, u64)>,
+    key: Option<StackKey>,
     /// Counts the rebuilds.
     pub version: u64,
 }
@@ -326,12 +358,26 @@ impl Default for KeptStack {
 
 impl KeptStack {
     /// Makes the stack hold `count` slices of the box `e` along `sweep`, cut from the boxes of
-    /// `visible`; nothing is done when those are what it was built from (bit for bit).
-    pub fn update(&mut self, e: DVec3, visible: &BoxSet, sweep: DVec3, count: u32) {
+    /// `visible` and by `region`'s planes; nothing is done when those are what it was built from
+    /// (bit for bit).
+    pub fn update(
+        &mut self,
+        e: DVec3,
+        visible: &BoxSet,
+        region: &Region,
+        sweep: DVec3,
+        count: u32,
+    ) {
         let bits = |v: DVec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
-        let key = (bits(e), bits(sweep), count, visible.id);
-        if self.key != Some(key) {
-            self.stack.rebuild_boxes(e, &visible.boxes, sweep, count);
+        let planes = region
+            .planes
+            .iter()
+            .flat_map(|(n, d)| bits(*n).into_iter().chain([d.to_bits()]))
+            .collect();
+        let key = (bits(e), bits(sweep), count, visible.id, planes);
+        if self.key.as_ref() != Some(&key) {
+            self.stack
+                .rebuild_boxes(e, &visible.boxes, &region.planes, sweep, count);
             self.key = Some(key);
             self.version += 1;
         }

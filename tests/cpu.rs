@@ -766,7 +766,7 @@ fn brick_pieces_tile_each_slice_without_cracks_or_overlaps() {
     ] {
         let whole = SliceStack::new(e, axis, 40);
         let mut cut = SliceStack::new(e, axis, 40);
-        cut.rebuild_boxes(e, &boxes, axis, 40);
+        cut.rebuild_boxes(e, &boxes, &[], axis, 40);
         assert_eq!((cut.count, cut.skipped), (whole.count, whole.skipped));
         for i in 0..cut.count as usize {
             let (a, w) = (cut.area(i), whole.area(i));

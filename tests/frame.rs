@@ -6,7 +6,7 @@ use glam::DVec3;
 use mspp::caps::DeviceCaps;
 use mspp::error::Error;
 use mspp::plan::{BlendOrder, Pass, Step};
-use mspp::render::boxes::{Boxes, Cut};
+use mspp::render::boxes::{Boxes, SliceSource};
 use mspp::render::cache::BoundedCache;
 use mspp::render::frame::{decide, footprint, FrameRequest, FrameSetup, Purpose};
 use mspp::slicer::KeptStack;
@@ -99,7 +99,7 @@ fn a_frame_is_decided_whole_on_the_cpu() {
     let s = f.slicing.sweep;
     assert!((s.length() - 1.0).abs() < 1e-12 && s.dot(forward) > 0.0);
     assert_eq!(f.requested, 64);
-    assert_eq!(f.cut, Cut::Visible(EmptySpace::Bricks));
+    assert_eq!(f.source, SliceSource::Visible(EmptySpace::Bricks));
     assert!(f.plan.slices > 0 && f.plan.slices <= 64);
     assert_eq!(f.plan.m, 4);
     assert_eq!(f.variant.layout, f.plan.shadow.map(|p| p.layout));
@@ -292,9 +292,9 @@ fn pre_integrated_slabs_are_refused() {
     )
     .unwrap();
     assert!(
-        matches!(f.cut, Cut::Around { reach, .. } if reach > 0.0),
+        matches!(f.source, SliceSource::Around { reach, .. } if reach > 0.0),
         "{:?}",
-        f.cut
+        f.source
     );
 }
 
@@ -430,8 +430,8 @@ fn light_only_frames_draw_light_passes_cut_to_their_layers() {
     )
     .unwrap();
     assert_eq!(
-        f.cut,
-        Cut::Layers {
+        f.source,
+        SliceSource::Layers {
             layers,
             grain: EmptySpace::Bricks
         }
@@ -453,7 +453,7 @@ fn light_only_frames_draw_light_passes_cut_to_their_layers() {
         Purpose::LightOnly { layers: None },
     )
     .unwrap();
-    assert_eq!(own.cut, Cut::Visible(EmptySpace::Bricks));
+    assert_eq!(own.source, SliceSource::Visible(EmptySpace::Bricks));
     let p = slab.part.unwrap();
     assert_eq!(own.uniforms.clip_z[2..], [face(p.lit.0), face(p.lit.1)]);
 }

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use mspp::cut::{ClipPlane, Cut};
 use mspp::volume::formats::{self, LoadOptions};
 use mspp::volume::raw::{embedded_default, parse_dims};
 use mspp::volume::synthetic;
@@ -64,9 +65,21 @@ pub struct SceneArgs {
     /// Ambient term a in [0, 1].
     #[arg(long, default_value_t = 0.2)]
     pub ambient: f64,
-    /// TF preset (synthetic, ct-bone, ct-skin, mri, gray, opaque) or a JSON file.
+    /// TF preset (synthetic, ct-bone, ct-skin, mri, gray, opaque) or a JSON file (one the
+    /// viewer saved carries its cut too, used unless --crop, --crop-voxels or --clip is given).
     #[arg(long)]
     pub tf: Option<String>,
+    /// Keep only X0,X1,Y0,Y1,Z0,Z1 of the volume: fractions along its index axes (0..1, each
+    /// pair ascending). Outside, nothing absorbs or emits, for the eye and for the light.
+    #[arg(long, conflicts_with = "crop_voxels")]
+    pub crop: Option<String>,
+    /// The crop in voxels: I0,I1,J0,J1,K0,K1, voxel faces (0..dims along each index axis).
+    #[arg(long)]
+    pub crop_voxels: Option<String>,
+    /// A clip plane PX,PY,PZ,NX,NY,NZ: a point and a normal in texture coordinates (0..1 across
+    /// the volume along each index axis), keeping the side the normal points to. Up to six.
+    #[arg(long, allow_hyphen_values = true)]
+    pub clip: Vec<String>,
 }
 
 fn floats<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
@@ -149,7 +162,8 @@ impl VolumeArgs {
 }
 
 impl SceneArgs {
-    pub fn scene(&self, shadows: bool) -> Result<Scene> {
+    /// The scene of these flags for `vol` (whose dims a crop in voxels is given in).
+    pub fn scene(&self, shadows: bool, vol: &Volume) -> Result<Scene> {
         let c = floats::<3>(&self.camera, "--camera")?;
         let l = floats::<2>(&self.light, "--light")?;
         if c[2] <= 0.0 {
@@ -174,13 +188,55 @@ impl SceneArgs {
             },
             ambient: self.ambient,
             shadows,
+            cut: self.cut(vol.whole_dims())?,
             ..Scene::default()
         })
+    }
+
+    /// The kept region: --crop or --crop-voxels and every --clip, else the cut a --tf file
+    /// saved by the viewer carries, else the whole volume. Each bad value is one error naming
+    /// its option.
+    pub fn cut(&self, dims: [u32; 3]) -> Result<Cut> {
+        let flags = self.crop.is_some() || self.crop_voxels.is_some() || !self.clip.is_empty();
+        if !flags {
+            if let Some(cut) = self.tf.as_deref().and_then(saved_cut) {
+                return Ok(cut);
+            }
+        }
+        let crop = match (&self.crop, &self.crop_voxels) {
+            (Some(c), _) => floats::<6>(c, "--crop")?,
+            (None, Some(v)) => {
+                let f = floats::<6>(v, "--crop-voxels")?;
+                std::array::from_fn(|i| f[i] / dims[i / 2] as f64)
+            }
+            (None, None) => Cut::default().crop,
+        };
+        let what = if self.crop_voxels.is_some() {
+            "--crop-voxels"
+        } else {
+            "--crop"
+        };
+        let mut cut = Cut::new(crop, &[]).context(what)?;
+        for (i, c) in self.clip.iter().enumerate() {
+            let v = floats::<6>(c, "--clip")?;
+            let plane = ClipPlane::new([v[0], v[1], v[2]], [v[3], v[4], v[5]])
+                .with_context(|| format!("--clip '{c}'"))?;
+            cut.push(plane)
+                .with_context(|| format!("--clip '{c}' (the {}th)", i + 1))?;
+        }
+        Ok(cut)
     }
 
     pub fn tf(&self, vol: &Volume) -> Result<TransferFunction> {
         Ok(TransferFunction::for_volume(self.tf.as_deref(), vol)?)
     }
+}
+
+/// The cut a TF file the viewer saved carries (`"cut"` beside the TF's `"points"`), if it is
+/// a readable JSON file with one.
+fn saved_cut(tf: &str) -> Option<Cut> {
+    let text = std::fs::read_to_string(tf).ok()?;
+    Cut::from_tf_json(&text).ok().flatten()
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {

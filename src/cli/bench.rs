@@ -170,7 +170,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     }
     let vol = a.volume.load()?;
     let tf = a.scene.tf(&vol)?;
-    let scene = a.scene.scene(true)?;
+    let scene = a.scene.scene(true, &vol)?;
     let ctx = GpuContext::headless(AdapterPreference::from_env_or(
         AdapterPreference::HighPerformance,
     ))?;

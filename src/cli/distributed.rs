@@ -78,7 +78,7 @@ mod with_mpi {
             cluster.agree(r)?;
         }
         let tf = agreed(cluster, scene.tf(&vol))?;
-        let scene = agreed(cluster, scene.scene(shadows))?;
+        let scene = agreed(cluster, scene.scene(shadows, &vol))?;
         let mut settings = settings;
         if settings.slices == SliceCount::Auto {
             // `auto` probes the whole volume's picture, which no rank has: every rank draws the

@@ -98,7 +98,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     let shadows = on_off(&a.shadows)?;
     let vol = a.volume.load()?;
     let tf = a.scene.tf(&vol)?;
-    let scene = a.scene.scene(shadows)?;
+    let scene = a.scene.scene(shadows, &vol)?;
     if a.method == "reference" {
         if w == 0 || h == 0 || w > 16384 || h > 16384 {
             bail!("image size {w}x{h} is out of range (1..=16384 per side)");

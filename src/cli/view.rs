@@ -95,7 +95,7 @@ impl Shell {
     fn start(&mut self, el: &ActiveEventLoop) -> Result<Running> {
         let vol = self.args.volume.load()?;
         let tf = self.args.scene.tf(&vol)?;
-        let scene = self.args.scene.scene(true)?;
+        let scene = self.args.scene.scene(true, &vol)?;
         let (ww, wh) = super::args::parse_size(&self.args.window)?;
         if ww == 0 || wh == 0 {
             anyhow::bail!("--window {ww}x{wh} must be at least 1x1");

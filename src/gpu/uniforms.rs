@@ -2,6 +2,9 @@
 //! whose layout is checked at compile time, and the pipeline-overridable constants a frame's
 //! pipelines are specialised with ([`Variant`]).
 
+use glam::DVec3;
+
+use crate::cut::{Region, MAX_PLANES};
 use crate::plan::ShadowLayout;
 
 /// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.
@@ -30,28 +33,73 @@ pub struct FrameUniforms {
     pub group: [u32; 4],
     /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
     pub light_rect: [f32; 4],
-    /// The distance along the light vector l from a world point p to the box's faces ahead is
-    /// `light_faces - p * light_inv` per axis, behind `light_faces + p * light_inv`:
-    /// xyz `(e / 2) / |l|` and `1 / l` (a huge distance and 0 where l has no component).
+    /// The distance along the light vector l from a world point p to the crop box's faces ahead
+    /// is `light_faces - p * light_inv` per axis, behind `light_behind + p * light_inv`: xyz
+    /// `h / |l| +- c / l` for the crop box's half size h and centre c, and `1 / l` (a huge
+    /// distance and 0 where l has no component). Without a crop, c = 0 and both are `(e/2) / |l|`.
     pub light_faces: [f32; 4],
+    pub light_behind: [f32; 4],
     pub light_inv: [f32; 4],
+    /// The crop box in world coordinates: centre and half size (xyz).
+    pub crop_center: [f32; 4],
+    pub crop_half: [f32; 4],
+    /// The clip half-spaces `n . p >= d` in world coordinates: xyz the unit normal n, w d (the
+    /// first `Variant::planes` are the frame's).
+    pub planes: [[f32; 4]; MAX_PLANES],
+    /// `1 / (n . l)` per plane, four a row (0 where the light runs along the plane).
+    pub plane_light: [[f32; 4]; 2],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 12 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 23 * 16);
+
+/// The per-frame light-side constants of [`FrameUniforms`] for a light vector and kept region.
+pub struct LightBox {
+    pub faces: [f32; 4],
+    pub behind: [f32; 4],
+    pub inv: [f32; 4],
+    pub planes: [[f32; 4]; 2],
+}
 
 impl FrameUniforms {
-    /// `light_faces` and `light_inv` for the unit light vector `l` and the box extent `e`.
-    pub fn light_box(l: [f32; 3], e: [f32; 3]) -> ([f32; 4], [f32; 4]) {
-        let mut faces = [0.0; 4];
-        let mut inv = [0.0; 4];
+    /// The light's distances to the crop box's faces and planes (see `light_faces`).
+    pub fn light_box(l: DVec3, region: &Region) -> LightBox {
+        let lf = l.as_vec3().to_array();
+        let h = (0.5 * (region.hi - region.lo)).as_vec3().to_array();
+        let c = (0.5 * (region.lo + region.hi)).as_vec3().to_array();
+        let mut b = LightBox {
+            faces: [0.0; 4],
+            behind: [0.0; 4],
+            inv: [0.0; 4],
+            planes: [[0.0; 4]; 2],
+        };
         for a in 0..3 {
-            if l[a].abs() > 1e-12 {
-                faces[a] = 0.5 * e[a] / l[a].abs();
-                inv[a] = 1.0 / l[a];
+            if lf[a].abs() > 1e-12 {
+                let inv = 1.0 / lf[a];
+                b.faces[a] = h[a] / lf[a].abs() + c[a] * inv;
+                b.behind[a] = h[a] / lf[a].abs() - c[a] * inv;
+                b.inv[a] = inv;
             } else {
-                faces[a] = f32::MAX;
+                b.faces[a] = f32::MAX;
+                b.behind[a] = f32::MAX;
             }
         }
-        (faces, inv)
+        for (i, (n, _)) in region.planes.iter().enumerate() {
+            let nl = n.dot(l);
+            b.planes[i / 4][i % 4] = if nl.abs() > 1e-9 {
+                (1.0 / nl) as f32
+            } else {
+                0.0
+            };
+        }
+        b
+    }
+
+    /// The region's planes as `FrameUniforms::planes`.
+    pub fn planes(region: &Region) -> [[f32; 4]; MAX_PLANES] {
+        let mut p = [[0.0; 4]; MAX_PLANES];
+        for (q, (n, d)) in p.iter_mut().zip(&region.planes) {
+            *q = [n.x as f32, n.y as f32, n.z as f32, *d as f32];
+        }
+        p
     }
 }
 
@@ -76,6 +124,10 @@ pub struct Variant {
     pub seeded: bool,
     /// Samples keep to a slab's z ranges (`Frame.clip_z`).
     pub clipped: bool,
+    /// Segments are cut at the crop box (`Frame.crop_center`, `crop_half`), not the volume's.
+    pub cropped: bool,
+    /// Clip planes segments are cut at (`Frame.planes`), 0 to [`MAX_PLANES`].
+    pub planes: u32,
 }
 
 impl Variant {
@@ -89,9 +141,11 @@ impl Variant {
     }
 
     /// The values of the shaders' `override` constants.
-    pub fn constants(&self) -> [(&'static str, f64); 8] {
+    pub fn constants(&self) -> [(&'static str, f64); 10] {
         let l = self.layout;
         [
+            ("CROPPED", self.cropped as u32 as f64),
+            ("PLANES", self.planes as f64),
             ("PREINTEGRATED", self.preintegrated as u32 as f64),
             ("SEEDED", self.seeded as u32 as f64),
             ("CLIPPED", self.clipped as u32 as f64),

@@ -1,11 +1,12 @@
-//! What slices are cut from, on the CPU: the bricks a TF makes visible, their boxes, the visible
-//! bounds as one box, and (made when a frame first needs them) the boxes grown by a
-//! pre-integrated slab's reach and a slab's boxes cut to voxel layers. Frame setup picks one of
-//! these ([`Cut`]); nothing here touches the GPU.
+//! What slices are cut from, on the CPU: the bricks a TF makes visible and the scene's cut keeps,
+//! their boxes, the visible bounds as one box, and (made when a frame first needs them) the boxes
+//! grown by a pre-integrated slab's reach and a slab's boxes cut to voxel layers. Frame setup
+//! picks one of these ([`SliceSource`]); nothing here touches the GPU.
 
 use glam::DVec3;
 
 use super::cache::BoundedCache;
+use crate::cut::{Cut, Region};
 use crate::occupancy::Bricks;
 use crate::settings::EmptySpace;
 use crate::slicer::BoxSet;
@@ -14,7 +15,7 @@ use crate::volume::Volume;
 
 /// Which boxes a frame's slices are cut from (frame setup decides).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Cut {
+pub enum SliceSource {
     /// What the TF makes visible, at the grain asked for.
     Visible(EmptySpace),
     /// The same grown by `reach` (pre-integrated slabs reach that far past their slice).
@@ -32,9 +33,14 @@ const AROUND_KEPT: usize = 4;
 /// Layer-cut boxes kept per layer range (a slab's frames ask for two or three).
 const LAYERS_KEPT: usize = 4;
 
-/// The volume's visible bricks and the boxes cut from them, for the current TF.
+/// The volume's visible bricks and the boxes cut from them, for the current TF and cut.
 pub struct Boxes {
     bricks: Bricks,
+    /// The volume's box `[-e/2, e/2]` (the whole volume's, for a slab).
+    extent: DVec3,
+    /// What the scene keeps, and that in world coordinates.
+    cut: Cut,
+    region: Region,
     /// The layers a slab keeps lit (its own and the margins), where the volume is a slab.
     lit: Option<(u32, u32)>,
     bricks_boxes: BoxSet,
@@ -47,8 +53,12 @@ pub struct Boxes {
 impl Boxes {
     /// The boxes of `vol` under `tf`.
     pub fn new(vol: &Volume, tf: &TransferFunction) -> Self {
+        let extent = DVec3::from_array(vol.extent());
         let mut b = Boxes {
             bricks: Bricks::new(vol),
+            extent,
+            cut: Cut::default(),
+            region: Region::whole(extent),
             lit: vol.part.map(|p| p.lit),
             bricks_boxes: BoxSet::new(Vec::new()),
             bounds_box: BoxSet::new(Vec::new()),
@@ -65,8 +75,22 @@ impl Boxes {
         self.cut_boxes();
     }
 
-    /// The smallest box holding every visible point (of a slab: of its own part, until
-    /// [`Boxes::set_bounds`] gives it the whole's).
+    /// The boxes for what `cut` keeps (nothing is done where it is the cut they are for).
+    pub fn set_cut(&mut self, cut: &Cut) {
+        if *cut != self.cut {
+            self.cut = *cut;
+            self.region = cut.region(self.extent);
+            self.cut_boxes();
+        }
+    }
+
+    /// The kept region the boxes are cut to.
+    pub fn region(&self) -> &Region {
+        &self.region
+    }
+
+    /// The smallest box holding every visible point, whatever the cut (of a slab: of its own
+    /// part, until [`Boxes::set_bounds`] gives it the whole's).
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         self.bricks.bounds()
     }
@@ -78,10 +102,10 @@ impl Boxes {
         self.cut_boxes();
     }
 
-    /// The boxes slices are cut from, for the bricks' visible set and bounds; a slab's bounds
-    /// box is cut to the slab (its bricks lie in it already).
+    /// The boxes slices are cut from, for the bricks' visible set and bounds and the cut; a
+    /// slab's bounds box is cut to the slab (its bricks lie in it already).
     fn cut_boxes(&mut self) {
-        self.bricks_boxes = BoxSet::new(self.bricks.boxes());
+        self.bricks_boxes = BoxSet::new(kept(&self.region, self.bricks.boxes()));
         let own = self.lit.map(|(lo, hi)| self.bricks.layer_box(lo, hi));
         let bounds = self.bricks.bounds().and_then(|(lo, hi)| match own {
             Some((a, b)) => {
@@ -90,36 +114,40 @@ impl Boxes {
             }
             None => Some((lo, hi)),
         });
+        let bounds = bounds.and_then(|(lo, hi)| self.region.bounds_within(lo, hi));
         self.bounds_box = BoxSet::new(bounds.into_iter().collect());
         self.around.clear();
         self.layered.clear();
     }
 
-    /// The boxes `cut` names, and the box their samples can reach (what the light buffers fit
-    /// and the footprint covers); None where nothing is visible.
-    pub fn cut(&mut self, cut: Cut) -> (&BoxSet, Option<(DVec3, DVec3)>) {
+    /// The boxes `source` names, and the box their samples can reach (what is visible and
+    /// kept: what the light buffers fit and the footprint covers); None where nothing is.
+    pub fn boxes(&mut self, source: SliceSource) -> (&BoxSet, Option<(DVec3, DVec3)>) {
         let grain = |g: EmptySpace, bricks, bounds| match g {
             EmptySpace::Bricks => bricks,
             EmptySpace::Bounds => bounds,
         };
-        match cut {
-            Cut::Visible(g) => (
+        let region = &self.region;
+        let within =
+            |b: Option<(DVec3, DVec3)>| b.and_then(|(lo, hi)| region.bounds_within(lo, hi));
+        match source {
+            SliceSource::Visible(g) => (
                 grain(g, &self.bricks_boxes, &self.bounds_box),
-                self.bricks.bounds(),
+                within(self.bricks.bounds()),
             ),
-            Cut::Around { reach, grain: g } => {
-                let clip = self.bricks.bounds_within(reach);
+            SliceSource::Around { reach, grain: g } => {
+                let clip = within(self.bricks.bounds_within(reach));
                 let bricks = &self.bricks;
                 let (a, b) = self.around.get_or_insert_with(reach.to_bits(), || {
                     (
-                        BoxSet::new(bricks.boxes_within(reach)),
-                        BoxSet::new(bricks.bounds_within(reach).into_iter().collect()),
+                        BoxSet::new(kept(region, bricks.boxes_within(reach))),
+                        BoxSet::new(within(bricks.bounds_within(reach)).into_iter().collect()),
                     )
                 });
                 (grain(g, a, b), clip)
             }
-            Cut::Layers { layers, grain: g } => {
-                let clip = self.bricks.bounds();
+            SliceSource::Layers { layers, grain: g } => {
+                let clip = within(self.bricks.bounds());
                 let (a, b) = self.bricks.layer_box(layers.0, layers.1);
                 let from = grain(g, &self.bricks_boxes, &self.bounds_box);
                 let set = self.layered.get_or_insert_with((layers, g), || {
@@ -135,4 +163,16 @@ impl Boxes {
             }
         }
     }
+}
+
+/// The boxes cut to the crop box, less those the cut keeps nothing of.
+fn kept(region: &Region, boxes: Vec<(DVec3, DVec3)>) -> Vec<(DVec3, DVec3)> {
+    if region.is_whole() {
+        return boxes;
+    }
+    boxes
+        .into_iter()
+        .filter_map(|(lo, hi)| region.crop_box(lo, hi))
+        .filter(|(lo, hi)| !region.excludes_box(*lo, *hi))
+        .collect()
 }

@@ -7,7 +7,7 @@
 
 use glam::{DMat4, DVec3};
 
-use super::boxes::{Boxes, Cut};
+use super::boxes::{Boxes, SliceSource};
 use crate::caps::DeviceCaps;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
@@ -76,7 +76,7 @@ pub struct FrameSetup {
     /// Slices asked for across the whole box (the plan draws those that meet what is visible).
     pub requested: u32,
     /// What the slices were cut from.
-    pub cut: Cut,
+    pub source: SliceSource,
     /// The box every sample lies in (what the light buffers fit and the footprint covers);
     /// empty where nothing is visible.
     pub clip: (DVec3, DVec3),
@@ -155,11 +155,13 @@ pub fn decide(
     let vol = req.volume;
     let e = DVec3::from_array(vol.extent());
     let reach = slab_reach(req, slicing.sweep, requested);
-    let cut = cut_for(req, reach)?;
-    let (cut_from, clip) = boxes.cut(cut);
-    // Nothing visible: an empty clip box gives no slices and the frame is just cleared.
+    let source = source_for(req, reach)?;
+    boxes.set_cut(&req.scene.cut);
+    let region = boxes.region().clone();
+    let (cut_from, clip) = boxes.boxes(source);
+    // Nothing visible or kept: an empty clip box gives no slices and the frame is just cleared.
     let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
-    stack.update(e, cut_from, slicing.sweep, requested);
+    stack.update(e, cut_from, &region, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
     let light = light_projection_aabb(l, clip.0, clip.1);
@@ -195,8 +197,7 @@ pub fn decide(
     let lit = plan.shadow.is_some();
     let clip_z = slab_clip(req, &light, light_px, slicing.sweep, lit)?;
     let seeded = seeded(req.incoming, light_px, lit)?;
-    let (light_faces, light_inv) =
-        FrameUniforms::light_box(l.as_vec3().to_array(), e.as_vec3().to_array());
+    let lb = FrameUniforms::light_box(l, &region);
     let (tex_scale, tex_offset) = texture_scale(vol, e);
     let uniforms = FrameUniforms {
         clip_from_world: mat(clip_from_world),
@@ -227,8 +228,13 @@ pub fn decide(
             }
             None => [1.0; 4],
         },
-        light_faces,
-        light_inv,
+        light_faces: lb.faces,
+        light_behind: lb.behind,
+        light_inv: lb.inv,
+        crop_center: v4(0.5 * (region.lo + region.hi), 0.0),
+        crop_half: v4(0.5 * (region.hi - region.lo), 0.0),
+        planes: FrameUniforms::planes(&region),
+        plane_light: lb.planes,
     };
     let variant = Variant {
         layout: plan.shadow.map(|p| p.layout),
@@ -236,11 +242,13 @@ pub fn decide(
         preintegrated: s.integration == Integration::Preintegrated,
         seeded,
         clipped: vol.part.is_some(),
+        cropped: region.cropped,
+        planes: region.planes.len() as u32,
     };
     Ok(FrameSetup {
         slicing: *slicing,
         requested,
-        cut,
+        source,
         clip,
         plan,
         uniforms,
@@ -278,16 +286,16 @@ fn slab_reach(req: &FrameRequest, sweep: DVec3, requested: u32) -> f64 {
 /// Which boxes the slices are cut from: the visible ones, grown by a slab's reach, or (a slab's
 /// light-only frame) cut to the layers it keeps. Pre-integrated slabs of a distributed render
 /// are refused: they would reach past the slab's halo.
-fn cut_for(req: &FrameRequest, reach: f64) -> Result<Cut> {
+fn source_for(req: &FrameRequest, reach: f64) -> Result<SliceSource> {
     let grain: EmptySpace = req.settings.empty_space;
     let part = req.volume.part;
     match (req.purpose.layers(), part, reach == 0.0) {
-        (Some(layers), Some(_), true) => Ok(Cut::Layers { layers, grain }),
-        (_, _, true) => Ok(Cut::Visible(grain)),
+        (Some(layers), Some(_), true) => Ok(SliceSource::Layers { layers, grain }),
+        (_, _, true) => Ok(SliceSource::Visible(grain)),
         (_, Some(_), false) => Err(Error::Distributed(
             "pre-integrated slabs reach past a slab's halo: use --integration point".into(),
         )),
-        (_, None, false) => Ok(Cut::Around { reach, grain }),
+        (_, None, false) => Ok(SliceSource::Around { reach, grain }),
     }
 }
 
