@@ -436,3 +436,111 @@ fn a_4d_file_renders_its_first_volume_with_a_note() {
     );
     assert!(out.exists());
 }
+
+/// Bad cuts (issue 20): malformed numbers, a zero normal, a crop pair out of order or outside
+/// 0..1, a seventh plane, both crop forms at once: one error line naming the option, a non-zero
+/// exit, and no picture written.
+#[test]
+fn bad_cuts_get_one_error_line_naming_the_option() {
+    let seven: Vec<&str> = (0..7)
+        .flat_map(|_| ["--clip", "0.5,0.5,0.5,1,0,0"])
+        .collect();
+    let cases: Vec<(Vec<&str>, &str, &str)> = vec![
+        (vec!["--crop", "0,1,0,1,0"], "--crop", "6 comma-separated"),
+        (vec!["--crop", "0,1,0,x,0,1"], "--crop", "numbers"),
+        (vec!["--crop", "0.5,0.5,0,1,0,1"], "--crop", "keeps nothing"),
+        (vec!["--crop", "0,1,0.8,0.2,0,1"], "--crop", "crop y"),
+        (vec!["--crop", "0,1.5,0,1,0,1"], "--crop", "within 0..1"),
+        (vec!["--crop", "-0.1,1,0,1,0,1"], "--crop", "within 0..1"),
+        (
+            vec!["--crop-voxels", "0,80,0,10,0,10"],
+            "--crop-voxels",
+            "within 0..1",
+        ),
+        (
+            vec!["--crop", "0,1,0,1,0,1", "--crop-voxels", "0,8,0,8,0,8"],
+            "--crop-voxels",
+            "not both",
+        ),
+        (vec!["--clip", "0.5,0.5,0.5,0,0,0"], "--clip", "zero"),
+        (vec!["--clip", "1,2,3"], "--clip", "6 comma-separated"),
+        (vec!["--clip", "0.5,0.5,nan,1,0,0"], "--clip", "finite"),
+        (seven, "--clip", "seventh"),
+    ];
+    for (k, (flags, option, want)) in cases.into_iter().enumerate() {
+        let out = tmp(&format!("cut-{k}.png"));
+        let _ = std::fs::remove_file(&out);
+        let mut a = vec![
+            "render",
+            "synth:sphere",
+            "--synth-size",
+            "16",
+            "--size",
+            "16x16",
+        ];
+        a.extend(flags.iter());
+        a.extend(["--out", out.to_str().unwrap()]);
+        let (ok, _, stderr) = mspp(&a);
+        assert!(!ok, "{flags:?} must fail");
+        let line = error_line(&stderr);
+        assert!(
+            line.contains(option) && line.contains(want),
+            "{flags:?}: got '{line}', want '{option}' and '{want}'"
+        );
+        assert!(!out.exists(), "{flags:?}: a picture was written");
+    }
+}
+
+/// A cut from the command line renders (and one saved beside a TF is used, unless the flags
+/// give another).
+#[test]
+fn cuts_from_the_command_line_and_from_a_saved_tf() {
+    if !has_gpu() {
+        return;
+    }
+    let run = |extra: &[&str], name: &str| {
+        let out = tmp(name);
+        let mut a = vec![
+            "render",
+            "synth:sphere",
+            "--synth-size",
+            "24",
+            "--size",
+            "32x32",
+            "--slices",
+            "64",
+        ];
+        a.extend(extra);
+        a.extend(["--out", out.to_str().unwrap()]);
+        let (ok, _, stderr) = mspp(&a);
+        assert!(ok, "{extra:?}: {stderr}");
+        assert_eq!(stderr, "", "{extra:?}: a successful run printed on stderr");
+        image::open(&out).unwrap().to_rgb8()
+    };
+    let whole = run(&[], "cut-whole.png");
+    let crop = run(&["--crop", "0,0.5,0,1,0,1"], "cut-crop.png");
+    let voxels = run(&["--crop-voxels", "0,12,0,24,0,24"], "cut-voxels.png");
+    let clip = run(&["--clip", "0.5,0.5,0.5,-1,0,0"], "cut-clip.png");
+    assert_ne!(whole, crop);
+    assert_eq!(crop, voxels, "12 of 24 voxels is half");
+    // A plane at x = 0.5 keeping x < 0.5 is that crop, but for rounding where the plane's
+    // cut and the light buffer's fit are computed apart from the crop's.
+    let d = mspp::metrics::max_diff(&crop, &clip);
+    assert!(d <= 3, "a plane where the crop ends: {d} levels apart");
+    let cut = mspp::cut::Cut::new([0.0, 0.5, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
+    let tf = tmp("cut-tf.json");
+    let gray = mspp::TransferFunction::preset("synthetic").unwrap();
+    std::fs::write(&tf, cut.tf_json(&gray)).unwrap();
+    let tfs = tf.to_str().unwrap();
+    assert_eq!(run(&["--tf", "synthetic"], "cut-preset.png"), whole);
+    assert_eq!(
+        run(&["--tf", tfs], "cut-saved.png"),
+        crop,
+        "the saved cut is used"
+    );
+    assert_eq!(
+        run(&["--tf", tfs, "--crop", "0,1,0,1,0,1"], "cut-flag.png"),
+        whole,
+        "flags win over the saved cut"
+    );
+}

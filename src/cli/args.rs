@@ -71,10 +71,10 @@ pub struct SceneArgs {
     pub tf: Option<String>,
     /// Keep only X0,X1,Y0,Y1,Z0,Z1 of the volume: fractions along its index axes (0..1, each
     /// pair ascending). Outside, nothing absorbs or emits, for the eye and for the light.
-    #[arg(long, conflicts_with = "crop_voxels")]
+    #[arg(long, allow_hyphen_values = true)]
     pub crop: Option<String>,
     /// The crop in voxels: I0,I1,J0,J1,K0,K1, voxel faces (0..dims along each index axis).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub crop_voxels: Option<String>,
     /// A clip plane PX,PY,PZ,NX,NY,NZ: a point and a normal in texture coordinates (0..1 across
     /// the volume along each index axis), keeping the side the normal points to. Up to six.
@@ -204,7 +204,8 @@ impl SceneArgs {
             }
         }
         let crop = match (&self.crop, &self.crop_voxels) {
-            (Some(c), _) => floats::<6>(c, "--crop")?,
+            (Some(_), Some(_)) => bail!("--crop-voxels: give --crop or --crop-voxels, not both"),
+            (Some(c), None) => floats::<6>(c, "--crop")?,
             (None, Some(v)) => {
                 let f = floats::<6>(v, "--crop-voxels")?;
                 std::array::from_fn(|i| f[i] / dims[i / 2] as f64)
