@@ -303,10 +303,6 @@ impl Volume {
         Ok(())
     }
 
-    pub fn voxel_count(&self) -> usize {
-        self.values.len()
-    }
-
     /// Normalises the values again, as if by the default rule over physical extremes `(lo, hi)`
     /// (a slab normalised by its own extremes, given the whole volume's): 8-bit data on its own
     /// scale keeps 0..255, anything else maps lo..hi (lo..lo + 1 when constant) to 0..1.
