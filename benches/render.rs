@@ -22,7 +22,7 @@ fn main() {
         }
     };
     let device = ctx.adapter_name();
-    let vol = mspp::volume::raw::embedded_default();
+    let vol = mspp::volume::formats::raw::embedded_default();
     let tf = TransferFunction::default_for(vol.modality);
     let mut r = Renderer::new(ctx, 128, 128).expect("renderer");
     r.set_volume(&vol).expect("volume");

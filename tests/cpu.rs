@@ -8,8 +8,8 @@ use mspp::gpu::shaders;
 use mspp::scene::{half_angle_axis, orbit_dir};
 use mspp::slicer::{cut_box, SliceStack};
 use mspp::transfer::{TransferFunction, DREF};
+use mspp::volume::formats::raw::{load_raw, parse_scivis_name};
 use mspp::volume::formats::LoadOptions as RawOptions;
-use mspp::volume::raw::{load_raw, parse_scivis_name};
 use mspp::volume::{synthetic, Volume, VoxelType};
 use mspp::{Error, Scene};
 
@@ -206,7 +206,7 @@ fn trilinear_sampling_clamps_to_edge_voxels() {
 
 #[test]
 fn embedded_default_is_upright_mri() {
-    let v = mspp::volume::raw::embedded_default();
+    let v = mspp::volume::formats::raw::embedded_default();
     assert_eq!(v.dims, [128, 128, 84]);
     // Stored head-down; after the flip the top of the head (empty air above it) is at high y.
     let row_mean = |y: usize| {
@@ -562,7 +562,8 @@ fn loading_reports_its_progress_in_bytes() {
     let p = temp_file("p_64x64x64_uint8.raw", &vec![3u8; 64 * 64 * 64]);
     let read = std::sync::atomic::AtomicU64::new(0);
     let v =
-        mspp::volume::raw::load_raw_with_progress(&p, &RawOptions::default(), Some(&read)).unwrap();
+        mspp::volume::formats::raw::load_raw_with_progress(&p, &RawOptions::default(), Some(&read))
+            .unwrap();
     assert_eq!(v.dims, [64, 64, 64]);
     assert_eq!(
         read.load(std::sync::atomic::Ordering::Relaxed),
@@ -572,7 +573,7 @@ fn loading_reports_its_progress_in_bytes() {
 
 #[test]
 fn the_default_tf_follows_what_the_data_says_it_is() {
-    use mspp::volume::raw::modality_from_name;
+    use mspp::volume::formats::raw::modality_from_name;
     use mspp::volume::Modality;
     assert_eq!(modality_from_name("cranium_ct"), Modality::Ct);
     assert_eq!(modality_from_name("head-CT-2"), Modality::Ct);
@@ -582,7 +583,7 @@ fn the_default_tf_follows_what_the_data_says_it_is() {
     assert_eq!(modality_from_name("octopus"), Modality::Unknown);
     assert_eq!(synthetic::blobs_over_floor(8).modality, Modality::Synthetic);
     assert_eq!(
-        mspp::volume::raw::embedded_default().modality,
+        mspp::volume::formats::raw::embedded_default().modality,
         Modality::Mri
     );
     let preset = |p| TransferFunction::preset(p).unwrap();
@@ -605,7 +606,9 @@ fn the_default_tf_follows_what_the_data_says_it_is() {
 /// A small volume with structure at several scales, and TFs that show parts of it.
 fn brick_cases() -> Vec<(Volume, TransferFunction)> {
     let vol = synthetic::blobs_over_floor(37); // not a multiple of the brick size
-    let mri = mspp::volume::raw::embedded_default().downsample(2).unwrap();
+    let mri = mspp::volume::formats::raw::embedded_default()
+        .downsample(2)
+        .unwrap();
     let band = |lo: f64| {
         TransferFunction::new(vec![
             [0.0, 1.0, 1.0, 1.0, 0.0],

@@ -89,7 +89,7 @@ fn check_in_process(vol: &Volume, tf: &TransferFunction, s: &RenderSettings, cas
 
 #[test]
 fn slabs_drawn_in_turn_make_the_one_process_picture() {
-    let vol = mspp::volume::raw::embedded_default();
+    let vol = mspp::volume::formats::raw::embedded_default();
     let tf = TransferFunction::for_volume(None, &vol).unwrap();
     let s = RenderSettings {
         slices: SliceCount::Fixed(128),
@@ -102,7 +102,7 @@ fn slabs_drawn_in_turn_make_the_one_process_picture() {
 /// attachments), the paper's variant, bounds instead of bricks, and no early termination.
 #[test]
 fn every_light_layout_crosses_the_cuts() {
-    let vol = mspp::volume::raw::embedded_default();
+    let vol = mspp::volume::formats::raw::embedded_default();
     let tf = TransferFunction::for_volume(None, &vol).unwrap();
     let base = RenderSettings {
         slices: SliceCount::Fixed(96),
@@ -139,7 +139,7 @@ fn opaque_and_synthetic_volumes_cross_the_cuts() {
         ..RenderSettings::default()
     };
     check_in_process(&vol, &tf, &s, &[CASES[1], CASES[4], CASES[9]]);
-    let head = mspp::volume::raw::embedded_default();
+    let head = mspp::volume::formats::raw::embedded_default();
     let opaque = TransferFunction::preset("opaque").unwrap();
     check_in_process(&head, &opaque, &s, &[CASES[0], CASES[3]]);
 }

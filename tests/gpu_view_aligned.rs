@@ -25,7 +25,7 @@ fn view_aligned_matches_ground_truth_and_improves_with_slices() {
     };
     for (name, vol) in [
         ("blobs", blobs()),
-        ("mri", mspp::volume::raw::embedded_default()),
+        ("mri", mspp::volume::formats::raw::embedded_default()),
     ] {
         let tf = TransferFunction::default_for(vol.modality);
         let truth = reference(&format!("{name}-noshadow"), &vol, &tf, &scene);

@@ -41,7 +41,9 @@ fn fingerprints() {
     }
     let vols = [
         mspp::volume::synthetic::blobs_over_floor(48),
-        mspp::volume::raw::embedded_default().downsample(2).unwrap(),
+        mspp::volume::formats::raw::embedded_default()
+            .downsample(2)
+            .unwrap(),
     ];
     // Front to back (the default scene) and back to front (light behind the volume).
     let scenes = [

@@ -20,8 +20,8 @@ use crate::methods::{FrameStats, LightPrecision, Method, RenderSettings, SliceCo
 use crate::renderer::{PendingFrame, Renderer, View};
 use crate::scene::{Camera, Light, Scene};
 use crate::transfer::{TransferFunction, PRESETS};
+use crate::volume::formats::raw::{parse_dims, parse_scivis_name};
 use crate::volume::formats::{self, LoadOptions};
-use crate::volume::raw::{parse_dims, parse_scivis_name};
 use crate::volume::Volume;
 use display::{Display, DISPLAY_FORMAT};
 use jobs::{JobCounts, Loader, TruthKey, TruthWorker, Waker};

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use mspp::volume::formats::raw::{embedded_default, parse_dims};
 use mspp::volume::formats::{self, LoadOptions};
-use mspp::volume::raw::{embedded_default, parse_dims};
 use mspp::volume::synthetic;
 use mspp::{Camera, Light, Scene, TransferFunction, Volume};
 

@@ -78,6 +78,8 @@ impl Volume {
             "units",
             if m.hounsfield {
                 "Hounsfield".into()
+            } else if !m.units.is_empty() {
+                m.units.clone()
             } else {
                 "as stored".into()
             },

@@ -2,7 +2,6 @@
 
 mod facts;
 pub mod formats;
-pub mod raw;
 pub mod slab;
 pub mod synthetic;
 
@@ -144,6 +143,9 @@ pub struct Meta {
     pub space: String,
     /// Physical values are Hounsfield units (a DICOM CT, or `--hu`).
     pub hounsfield: bool,
+    /// What the physical values measure where the file says and it is not HU (an RT Dose
+    /// grid's `Gy`); empty where it does not say.
+    pub units: String,
     /// DICOM: the series shown, and how many others the folder holds.
     pub series: Option<String>,
     pub other_series: usize,

@@ -94,7 +94,9 @@ pub fn reference(key: &str, vol: &Volume, tf: &TransferFunction, scene: &Scene) 
 
 /// The embedded MRI head, halved (64x64x42) so its shadowed ground truth takes seconds.
 pub fn small_mri() -> Volume {
-    mspp::volume::raw::embedded_default().downsample(2).unwrap()
+    mspp::volume::formats::raw::embedded_default()
+        .downsample(2)
+        .unwrap()
 }
 
 pub fn blobs() -> Volume {

@@ -4,10 +4,16 @@
 //! ImageOrientationPatient), not by file name or instance number; the spacing comes from
 //! PixelSpacing and the positions, with an error where slices are missing, repeated or unevenly
 //! spaced. Values are the modality's (RescaleSlope and RescaleIntercept per slice, signed or
-//! unsigned); a CT's are Hounsfield units. Multi-frame files are a series in themselves. Pixel
-//! data is decoded by dicom-pixeldata with its pure-Rust codecs (uncompressed, deflate, RLE, JPEG
-//! baseline, extended and lossless, JPEG 2000), JPEG-LS by pure_jpegls (dicom-pixeldata has it
-//! only through C CharLS); other syntaxes (HTJ2K, JPEG XL, video) get one error naming them.
+//! unsigned); a CT's are Hounsfield units. Multi-frame files are a series in themselves, their
+//! frames placed by their functional groups or, in an RT Dose grid, by GridFrameOffsetVector
+//! (scaled by DoseGridScaling, in Gy where DoseUnits says so).
+//!
+//! Uncompressed pixel data (Pixel Data of 8, 16 or 32 bits allocated, Float and Double Float
+//! Pixel Data) is plain bytes, read where the file holds them through the shared data path,
+//! only BitsStored of each value kept as DICOM readers do. Compressed pixel data is decoded by
+//! dicom-pixeldata with its pure-Rust codecs (deflate, RLE, JPEG baseline, extended and
+//! lossless, JPEG 2000), JPEG-LS by pure_jpegls (dicom-pixeldata has it only through C CharLS);
+//! other syntaxes (HTJ2K, JPEG XL, video) get one error naming them.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -17,9 +23,11 @@ use dicom_dictionary_std::tags;
 use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions};
 use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
 
-use super::{bad, finish_values, io, Decoded, LoadOptions, MAX_DATA_BYTES};
+use super::decode::{read_volume, Data, Header, Plane, PlaneDecoder};
+use super::dicom_lengths::{self, Pixels};
+use super::options::LoadOptions;
+use super::stream::{bad, io, Encoding, Layout, Offset, MAX_DATA_BYTES};
 use crate::error::Result;
-use crate::volume::slab::Slab;
 use crate::volume::{Meta, Modality, Volume, VoxelType, MAX_VOXELS};
 
 /// Files of a folder past this many are not looked at (a folder of a whole archive).
@@ -52,7 +60,7 @@ pub fn syntax_name(uid: &str) -> String {
     }
 }
 
-/// What one file says of its place in a series.
+/// What one file says of its place in a series and of its pixels.
 struct Slice {
     path: PathBuf,
     series: String,
@@ -71,8 +79,221 @@ struct Slice {
     description: String,
     instance: i64,
     rescale: (f64, f64),
-    /// A multi-frame file's per-frame positions (its functional groups), one per frame.
+    /// A multi-frame file's per-frame positions (its functional groups, or an RT Dose grid's
+    /// offsets), one per frame.
     frame_positions: Vec<Option<[f64; 3]>>,
+    /// A multi-frame file's per-frame rescales, one per frame, where its functional groups
+    /// give them.
+    frame_rescales: Vec<(f64, f64)>,
+    /// What the values measure where the file says (an RT Dose grid's "Gy").
+    units: String,
+    /// How its pixel data can be read as plain bytes; None where a codec must decode it.
+    native: Option<Native>,
+}
+
+/// Uncompressed pixel data: where it lies and how its values are stored.
+#[derive(Clone, Copy, Debug)]
+struct Native {
+    pixels: Pixels,
+    dtype: VoxelType,
+    /// BitsStored, where below the values' width (16 or 32 bits allocated).
+    bits: Option<u32>,
+    big_endian: bool,
+}
+
+/// The syntaxes whose pixel data is native: plain values, possibly in a deflated data set.
+const UNCOMPRESSED: [&str; 4] = [
+    "1.2.840.10008.1.2",
+    "1.2.840.10008.1.2.1",
+    "1.2.840.10008.1.2.2",
+    "1.2.840.10008.1.2.1.99",
+];
+
+/// How a file's pixel data is read as plain bytes, where it can be: an uncompressed syntax, one
+/// greyscale sample a pixel (MONOCHROME1 or 2: no palette or colour to apply), and Pixel Data
+/// of 8, 16 or 32 bits with its BitsStored, HighBit and PixelRepresentation (what
+/// dicom-pixeldata requires of it too), or Float or Double Float Pixel Data. Anything else is
+/// left to dicom-pixeldata, which says what is wrong.
+fn native(obj: &InMemDicomObject, syntax: &str, pixels: Option<Pixels>) -> Option<Native> {
+    let pixels = pixels?;
+    let monochrome = matches!(
+        text(obj, tags::PHOTOMETRIC_INTERPRETATION).as_str(),
+        "MONOCHROME1" | "MONOCHROME2"
+    );
+    if !UNCOMPRESSED.contains(&syntax)
+        || int(obj, tags::SAMPLES_PER_PIXEL) != Some(1)
+        || !monochrome
+    {
+        return None;
+    }
+    let allocated = int(obj, tags::BITS_ALLOCATED)?;
+    let (dtype, bits) = match pixels.element {
+        0x0008 => (VoxelType::F32, None),
+        0x0009 => (VoxelType::F64, None),
+        _ => {
+            let stored = int(obj, tags::BITS_STORED)?;
+            int(obj, tags::HIGH_BIT)?;
+            let signed = match int(obj, tags::PIXEL_REPRESENTATION)? {
+                0 => false,
+                1 => true,
+                _ => return None,
+            };
+            let dtype = match (allocated, signed) {
+                (8, false) => VoxelType::U8,
+                (8, true) => VoxelType::I8,
+                (16, false) => VoxelType::U16,
+                (16, true) => VoxelType::I16,
+                (32, false) => VoxelType::U32,
+                (32, true) => VoxelType::I32,
+                _ => return None,
+            };
+            // dicom-pixeldata keeps BitsStored of 16-bit values and all 8 of 8-bit ones.
+            let bits = (allocated > 8 && (1..allocated).contains(&stored)).then_some(stored as u32);
+            (dtype, bits)
+        }
+    };
+    Some(Native {
+        pixels,
+        dtype,
+        bits,
+        big_endian: syntax == "1.2.840.10008.1.2.2",
+    })
+}
+
+/// The slice normal of an orientation (rows, columns, and their cross product at unit length:
+/// the direction cosines are decimal strings, not exactly orthonormal); axial where none.
+fn axes_of(orientation: Option<[f64; 6]>) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let o = orientation.unwrap_or([1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    let (r, c) = ([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
+    let n = cross(r, c);
+    let len = dot(n, n).sqrt();
+    let n = if len > 0.0 {
+        n.map(|v| v / len)
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    (r, c, n)
+}
+
+/// A multi-frame file's frame positions: its per-frame functional groups' where it has one a
+/// frame, else an RT Dose grid's GridFrameOffsetVector from its ImagePositionPatient along the
+/// normal (DICOM PS3.3 C.8.8.3.2: offsets relative to the first frame where the first is 0,
+/// else to the patient origin along the normal); none otherwise.
+fn frame_positions(
+    obj: &InMemDicomObject,
+    per_frame: &[&InMemDicomObject],
+    frames: u32,
+    position: Option<[f64; 3]>,
+    orientation: Option<[f64; 6]>,
+) -> Vec<Option<[f64; 3]>> {
+    let three = |v: Vec<f64>| (v.len() >= 3).then(|| [v[0], v[1], v[2]]);
+    if frames <= 1 {
+        return Vec::new();
+    }
+    if per_frame.len() == frames as usize {
+        return per_frame
+            .iter()
+            .map(|f| {
+                item(f, tags::PLANE_POSITION_SEQUENCE)
+                    .and_then(|p| floats(p, tags::IMAGE_POSITION_PATIENT).and_then(three))
+            })
+            .collect();
+    }
+    let offsets =
+        floats(obj, tags::GRID_FRAME_OFFSET_VECTOR).filter(|o| o.len() == frames as usize);
+    let (Some(offsets), Some(p)) = (offsets, position) else {
+        return Vec::new();
+    };
+    let (_, _, n) = axes_of(orientation);
+    let base = if offsets[0] == 0.0 { 0.0 } else { dot(p, n) };
+    offsets
+        .iter()
+        .map(|o| Some(std::array::from_fn(|i| p[i] + (o - base) * n[i])))
+        .collect()
+}
+
+/// An RT Dose grid's DoseGridScaling (stored values to dose) applied to a rescale.
+fn dose_scaled(obj: &InMemDicomObject, (slope, intercept): (f64, f64)) -> (f64, f64) {
+    match floats(obj, tags::DOSE_GRID_SCALING)
+        .and_then(|v| v.first().copied())
+        .filter(|g| g.is_finite() && *g != 0.0)
+    {
+        Some(g) => (slope * g, intercept * g),
+        None => (slope, intercept),
+    }
+}
+
+/// Reads a file's header (up to its pixel data); an error where it is not a DICOM image.
+fn header(path: &Path) -> Result<Slice> {
+    let pixels = dicom_lengths::check(path)?;
+    let obj = crate::guard::catch(path, || {
+        OpenFileOptions::new()
+            .read_until(tags::PIXEL_DATA)
+            .open_file(path)
+            .map_err(|e| bad(path, format!("cannot read DICOM: {e}")))
+    })?;
+    let no_image = || bad(path, "not a DICOM file with an image (no rows and columns)");
+    let rows = int(&obj, tags::ROWS).ok_or_else(no_image)? as u32;
+    let cols = int(&obj, tags::COLUMNS).ok_or_else(no_image)? as u32;
+    let three = |v: Vec<f64>| (v.len() >= 3).then(|| [v[0], v[1], v[2]]);
+    let frames = int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as u32;
+    let per_frame: Vec<&InMemDicomObject> = obj
+        .element_opt(tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE)
+        .ok()
+        .flatten()
+        .and_then(|e| e.items())
+        .map(|items| items.iter().collect())
+        .unwrap_or_default();
+    let first_frame = per_frame.first().copied();
+    let position = floats(&obj, tags::IMAGE_POSITION_PATIENT).and_then(three);
+    let orientation = grouped(&obj, first_frame, tags::PLANE_ORIENTATION_SEQUENCE, |o| {
+        floats(o, tags::IMAGE_ORIENTATION_PATIENT)
+            .filter(|v| v.len() >= 6)
+            .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]])
+    });
+    let measures = |get: &dyn Fn(&InMemDicomObject) -> Option<f64>| {
+        grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, get)
+    };
+    let syntax = obj
+        .meta()
+        .transfer_syntax()
+        .trim_end_matches('\0')
+        .to_string();
+    Ok(Slice {
+        path: path.to_path_buf(),
+        series: text(&obj, tags::SERIES_INSTANCE_UID),
+        rows,
+        cols,
+        frames,
+        position,
+        orientation,
+        pixel_spacing: grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, |o| {
+            floats(o, tags::PIXEL_SPACING)
+                .filter(|v| v.len() >= 2)
+                .map(|v| [v[0], v[1]])
+        }),
+        between: measures(&|o| {
+            floats(o, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied())
+        }),
+        thickness: measures(&|o| floats(o, tags::SLICE_THICKNESS).and_then(|v| v.first().copied())),
+        frame_positions: frame_positions(&obj, &per_frame, frames, position, orientation),
+        frame_rescales: per_frame
+            .iter()
+            .map(|f| dose_scaled(&obj, rescale_of(&obj, Some(f))))
+            .collect(),
+        modality: text(&obj, tags::MODALITY),
+        bits: int(&obj, tags::BITS_ALLOCATED).unwrap_or(16) as u16,
+        signed: int(&obj, tags::PIXEL_REPRESENTATION).unwrap_or(0) == 1,
+        description: text(&obj, tags::SERIES_DESCRIPTION),
+        instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
+        rescale: dose_scaled(&obj, rescale_of(&obj, first_frame)),
+        units: match text(&obj, tags::DOSE_UNITS).as_str() {
+            "GY" => "Gy".into(),
+            _ => String::new(),
+        },
+        native: native(&obj, &syntax, pixels),
+        syntax,
+    })
 }
 
 /// The first item of a sequence.
@@ -116,78 +337,6 @@ fn text(obj: &InMemDicomObject, tag: dicom_object::Tag) -> String {
 fn int(obj: &InMemDicomObject, tag: dicom_object::Tag) -> Option<i64> {
     obj.element_opt(tag).ok().flatten()?.to_int::<i64>().ok()
 }
-
-/// Reads a file's header (up to its pixel data); an error where it is not a DICOM image.
-fn header(path: &Path) -> Result<Slice> {
-    super::dicom_lengths::check(path)?;
-    let obj = crate::guard::catch(path, || {
-        OpenFileOptions::new()
-            .read_until(tags::PIXEL_DATA)
-            .open_file(path)
-            .map_err(|e| bad(path, format!("cannot read DICOM: {e}")))
-    })?;
-    let no_image = || bad(path, "not a DICOM file with an image (no rows and columns)");
-    let rows = int(&obj, tags::ROWS).ok_or_else(no_image)? as u32;
-    let cols = int(&obj, tags::COLUMNS).ok_or_else(no_image)? as u32;
-    let three = |v: Vec<f64>| (v.len() >= 3).then(|| [v[0], v[1], v[2]]);
-    let frames = int(&obj, tags::NUMBER_OF_FRAMES).unwrap_or(1).max(1) as u32;
-    let per_frame: Vec<&InMemDicomObject> = obj
-        .element_opt(tags::PER_FRAME_FUNCTIONAL_GROUPS_SEQUENCE)
-        .ok()
-        .flatten()
-        .and_then(|e| e.items())
-        .map(|items| items.iter().collect())
-        .unwrap_or_default();
-    let first_frame = per_frame.first().copied();
-    let position_of =
-        |o: &InMemDicomObject| floats(o, tags::IMAGE_POSITION_PATIENT).and_then(three);
-    let frame_positions = if frames > 1 && per_frame.len() == frames as usize {
-        per_frame
-            .iter()
-            .map(|f| item(f, tags::PLANE_POSITION_SEQUENCE).and_then(position_of))
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let measures = |get: &dyn Fn(&InMemDicomObject) -> Option<f64>| {
-        grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, get)
-    };
-    Ok(Slice {
-        path: path.to_path_buf(),
-        series: text(&obj, tags::SERIES_INSTANCE_UID),
-        rows,
-        cols,
-        frames,
-        position: position_of(&obj),
-        orientation: grouped(&obj, first_frame, tags::PLANE_ORIENTATION_SEQUENCE, |o| {
-            floats(o, tags::IMAGE_ORIENTATION_PATIENT)
-                .filter(|v| v.len() >= 6)
-                .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]])
-        }),
-        pixel_spacing: grouped(&obj, first_frame, tags::PIXEL_MEASURES_SEQUENCE, |o| {
-            floats(o, tags::PIXEL_SPACING)
-                .filter(|v| v.len() >= 2)
-                .map(|v| [v[0], v[1]])
-        }),
-        between: measures(&|o| {
-            floats(o, tags::SPACING_BETWEEN_SLICES).and_then(|v| v.first().copied())
-        }),
-        thickness: measures(&|o| floats(o, tags::SLICE_THICKNESS).and_then(|v| v.first().copied())),
-        frame_positions,
-        modality: text(&obj, tags::MODALITY),
-        syntax: obj
-            .meta()
-            .transfer_syntax()
-            .trim_end_matches('\0')
-            .to_string(),
-        bits: int(&obj, tags::BITS_ALLOCATED).unwrap_or(16) as u16,
-        signed: int(&obj, tags::PIXEL_REPRESENTATION).unwrap_or(0) == 1,
-        description: text(&obj, tags::SERIES_DESCRIPTION),
-        instance: int(&obj, tags::INSTANCE_NUMBER).unwrap_or(0),
-        rescale: rescale_of(&obj, first_frame),
-    })
-}
-
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -404,8 +553,19 @@ fn jpegls_frame(
         .collect())
 }
 
-pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    let (folder, chosen_file) = if path.is_dir() {
+/// Opens a file whole (for a codec), its codestreams checked before any frame is decoded.
+fn open(p: &Path) -> Result<DefaultDicomObject> {
+    let obj = crate::guard::catch(p, || {
+        dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
+    })?;
+    check_codestreams(p, &obj, &syntax_name(obj.meta().transfer_syntax()))?;
+    Ok(obj)
+}
+
+/// The headers of the series' folder (at most [`MAX_FILES`] files, the DICOM images among
+/// them) and the folder; a chosen file that is no DICOM image is an error naming why.
+fn read_headers(path: &Path) -> Result<(PathBuf, Option<PathBuf>, Vec<Slice>)> {
+    let (folder, chosen) = if path.is_dir() {
         (path.to_path_buf(), None)
     } else {
         (
@@ -421,8 +581,8 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         .take(MAX_FILES)
         .collect();
     files.sort();
-    let mut slices: Vec<Slice> = files.iter().filter_map(|f| header(f).ok()).collect();
-    if let Some(f) = &chosen_file {
+    let slices: Vec<Slice> = files.iter().filter_map(|f| header(f).ok()).collect();
+    if let Some(f) = &chosen {
         if !slices.iter().any(|s| &s.path == f) {
             return Err(header(f)
                 .err()
@@ -432,37 +592,51 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     if slices.is_empty() {
         return Err(bad(&folder, "no DICOM images in this folder"));
     }
-    // Series: the one asked for, the chosen file's, or the largest.
+    Ok((folder, chosen, slices))
+}
+
+/// The series to show: the one asked for, the chosen file's, or the largest (by frames); and
+/// how many others the folder holds.
+fn choose_series(
+    slices: &[Slice],
+    folder: &Path,
+    chosen: Option<&Path>,
+    opts: &LoadOptions,
+) -> Result<(String, usize)> {
     let mut by_series: BTreeMap<String, usize> = BTreeMap::new();
-    for s in &slices {
+    for s in slices {
         *by_series.entry(s.series.clone()).or_default() += s.frames as usize;
     }
-    let series = match (&opts.series, &chosen_file) {
-        (Some(uid), _) => {
-            if !by_series.contains_key(uid) {
-                return Err(bad(
-                    &folder,
-                    format!(
-                        "no series {uid} here (series: {})",
-                        by_series.keys().cloned().collect::<Vec<_>>().join(", ")
-                    ),
-                ));
-            }
-            uid.clone()
+    let others = by_series.len().saturating_sub(1);
+    if let Some(uid) = &opts.series {
+        if !by_series.contains_key(uid) {
+            return Err(bad(
+                folder,
+                format!(
+                    "no series {uid} here (series: {})",
+                    by_series.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ));
         }
-        (None, Some(f)) => slices.iter().find(|s| &s.path == f).unwrap().series.clone(),
-        (None, None) => by_series
+        return Ok((uid.clone(), others));
+    }
+    let series = match chosen.and_then(|f| slices.iter().find(|s| s.path == f)) {
+        Some(s) => s.series.clone(),
+        None => by_series
             .iter()
             .max_by_key(|(uid, n)| (**n, std::cmp::Reverse((*uid).clone())))
             .map(|(uid, _)| uid.clone())
-            .unwrap(),
+            .unwrap_or_default(),
     };
-    let others = by_series.len() - 1;
-    slices.retain(|s| s.series == series);
-    // What decoding will allocate, before it does: within a volume's limits, and within what
-    // the file's bytes can expand to (a 1 kB file declaring 65535x65535 frames is hostile).
+    Ok((series, others))
+}
+
+/// What decoding will allocate, before it does: within a volume's limits, and within what the
+/// files' bytes can expand to (a 1 kB file declaring 65535x65535 frames is hostile); and one
+/// slice size in the series.
+fn check_sizes(slices: &[Slice], folder: &Path) -> Result<()> {
     let mut voxels_total = 0u64;
-    for s in &slices {
+    for s in slices {
         let size = std::fs::metadata(&s.path).map_err(io(&s.path))?.len();
         let pixels = (s.rows as u64 * s.cols as u64).saturating_mul(s.frames as u64);
         let bytes = pixels.saturating_mul((s.bits as u64).div_ceil(8).max(1));
@@ -475,29 +649,40 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
                 ),
             ));
         }
-        voxels_total += pixels;
+        voxels_total = voxels_total.saturating_add(pixels);
     }
     if voxels_total > MAX_VOXELS || voxels_total * 4 > MAX_DATA_BYTES {
         return Err(bad(
-            &folder,
+            folder,
             format!("the series' {voxels_total} voxels pass the limit of {MAX_VOXELS}"),
         ));
     }
-    let first = &slices[0];
-    let (rows, cols) = (first.rows, first.cols);
+    let (rows, cols) = (slices[0].rows, slices[0].cols);
     if let Some(s) = slices.iter().find(|s| (s.rows, s.cols) != (rows, cols)) {
         return Err(bad(
             &s.path,
             format!("a {}x{} slice in a series of {cols}x{rows}", s.cols, s.rows),
         ));
     }
+    Ok(())
+}
+
+/// The series' facts for `mspp info`: its syntax, stored type, units, the other series.
+fn series_meta(slices: &[Slice], series: &str, others: usize, opts: &LoadOptions) -> Meta {
+    let first = &slices[0];
+    let stored = match first.native.map(|n| n.dtype) {
+        Some(t @ (VoxelType::F32 | VoxelType::F64)) => t.name().to_string(),
+        _ => format!("{}int{}", if first.signed { "" } else { "u" }, first.bits),
+    };
     let mut meta = Meta {
         format: "DICOM".into(),
         compression: syntax_name(&first.syntax),
-        series: Some(series.clone()),
+        series: Some(series.to_string()),
         other_series: others,
-        stored: format!("{}int{}", if first.signed { "" } else { "u" }, first.bits),
+        stored,
         space: "LPS (patient)".into(),
+        units: first.units.clone(),
+        hounsfield: first.modality == "CT",
         ..Meta::default()
     };
     if others > 0 && opts.series.is_none() {
@@ -512,7 +697,171 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             }
         ));
     }
-    let hu = first.modality == "CT";
+    meta
+}
+
+/// The series' planes in z order, each a file and a frame of it, and their spacing; the first
+/// plane's position into `meta`. A multi-frame file's frames are placed by their positions
+/// where it gives them all, else kept in stored order at the spacing its header gives.
+fn place(
+    slices: &[Slice],
+    folder: &Path,
+    n: [f64; 3],
+    meta: &mut Meta,
+) -> Result<(Vec<(usize, u32)>, f64)> {
+    let first = &slices[0];
+    let header_gap = first.between.or(first.thickness).filter(|v| *v > 0.0);
+    if slices.len() == 1 && first.frames > 1 {
+        let s = first;
+        let placed = !s.frame_positions.is_empty() && s.frame_positions.iter().all(Option::is_some);
+        if !placed {
+            let sz = header_gap.unwrap_or_else(|| {
+                meta.notes
+                    .push("a multi-frame file without slice spacing: 1 mm used".into());
+                1.0
+            });
+            meta.origin = s.position;
+            return Ok(((0..s.frames).map(|f| (0, f)).collect(), sz));
+        }
+        let pos: Vec<Option<f64>> = s
+            .frame_positions
+            .iter()
+            .map(|p| p.map(|p| dot(p, n)))
+            .collect();
+        let tie: Vec<i64> = (0..pos.len() as i64).collect();
+        let paths = vec![s.path.as_path(); pos.len()];
+        let (order, sz) = order_planes(&s.path, &paths, &pos, &tie, header_gap, "frame")?;
+        meta.origin = s.frame_positions[order[0]];
+        return Ok((order.into_iter().map(|f| (0, f as u32)).collect(), sz));
+    }
+    if let Some(s) = slices.iter().find(|s| s.frames > 1) {
+        return Err(bad(
+            &s.path,
+            "a multi-frame file inside a series of several files",
+        ));
+    }
+    let pos: Vec<Option<f64>> = slices
+        .iter()
+        .map(|s| s.position.map(|p| dot(p, n)))
+        .collect();
+    let tie: Vec<i64> = slices.iter().map(|s| s.instance).collect();
+    let paths: Vec<&Path> = slices.iter().map(|s| s.path.as_path()).collect();
+    let (order, sz) = order_planes(folder, &paths, &pos, &tie, header_gap, "slice")?;
+    meta.origin = slices[order[0]].position;
+    Ok((order.into_iter().map(|i| (i, 0)).collect(), sz))
+}
+
+/// Native pixel data in every file of the series, stored alike: each plane's bytes, where they
+/// lie, with its rescale. None where any file needs a codec.
+fn native_planes(slices: &[Slice], planes: &[(usize, u32)]) -> Result<Option<Vec<Plane>>> {
+    let Some(kind) = slices[0].native else {
+        return Ok(None);
+    };
+    let alike = |n: &Native| {
+        (
+            n.dtype,
+            n.bits,
+            n.big_endian,
+            n.pixels.deflated_at.is_some(),
+        ) == (
+            kind.dtype,
+            kind.bits,
+            kind.big_endian,
+            kind.pixels.deflated_at.is_some(),
+        )
+    };
+    if !slices.iter().all(|s| s.native.as_ref().is_some_and(alike)) {
+        return Ok(None);
+    }
+    let mut out = Vec::with_capacity(planes.len());
+    for &(i, frame) in planes {
+        let s = &slices[i];
+        let Some(Native { pixels, dtype, .. }) = s.native else {
+            return Ok(None);
+        };
+        let plane = s.rows as u64 * s.cols as u64 * dtype.bytes() as u64;
+        let need = plane * s.frames as u64;
+        if (pixels.len as u64) < need {
+            return Err(bad(
+                &s.path,
+                format!(
+                    "its pixel data holds {} bytes, {} frames of {}x{} {} need {need}",
+                    pixels.len,
+                    s.frames,
+                    s.cols,
+                    s.rows,
+                    dtype.name()
+                ),
+            ));
+        }
+        let at = pixels.at + frame as u64 * plane;
+        let layout = match pixels.deflated_at {
+            // In the inflated data set, which starts where the deflate stream does.
+            Some(start) => Layout {
+                byte_skip: at,
+                ..Layout::at(Offset::At(start), Encoding::Deflate, plane, dtype)
+            },
+            None => Layout::at(Offset::At(at), Encoding::Raw, plane, dtype),
+        };
+        let rescale = if s.frame_rescales.len() == s.frames as usize && s.frames > 1 {
+            s.frame_rescales[frame as usize]
+        } else {
+            s.rescale
+        };
+        out.push(Plane {
+            file: s.path.clone(),
+            layout,
+            rescale,
+        });
+    }
+    Ok(Some(out))
+}
+
+/// Compressed pixel data (or any a codec must read): each plane's frame decoded by
+/// dicom-pixeldata (or pure_jpegls), each file opened once, its progress counted as its frames
+/// are decoded.
+fn codec_planes<'a>(
+    slices: &'a [Slice],
+    planes: Vec<(usize, u32)>,
+    progress: Option<&'a AtomicU64>,
+) -> PlaneDecoder<'a> {
+    let mut opened: Option<(usize, DefaultDicomObject)> = None;
+    Box::new(move |z| {
+        let &(i, frame) = planes
+            .get(z as usize)
+            .ok_or_else(|| bad(&slices[0].path, format!("no plane {z} in the series")))?;
+        let s = &slices[i];
+        let obj = match opened.take() {
+            Some((j, obj)) if j == i => obj,
+            _ => open(&s.path)?,
+        };
+        let v = frame_values(&s.path, &obj, frame);
+        opened = Some((i, obj));
+        let v = v?;
+        let voxels = s.rows as u64 * s.cols as u64;
+        if v.len() as u64 != voxels {
+            return Err(bad(
+                &s.path,
+                format!("pixel data holds {} of {voxels} values", v.len()),
+            ));
+        }
+        if let (Some(p), Ok(m)) = (progress, std::fs::metadata(&s.path)) {
+            // The file's share of its frames.
+            let share = |k: u64| m.len() * k / s.frames as u64;
+            let f = frame as u64;
+            p.fetch_add(share(f + 1) - share(f), Ordering::Relaxed);
+        }
+        Ok((v, VoxelType::F32))
+    })
+}
+
+pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    let (folder, chosen, mut slices) = read_headers(path)?;
+    let (series, others) = choose_series(&slices, &folder, chosen.as_deref(), opts)?;
+    slices.retain(|s| s.series == series);
+    check_sizes(&slices, &folder)?;
+    let mut meta = series_meta(&slices, &series, others, opts);
+    let first = &slices[0];
     let modality = match first.modality.as_str() {
         "CT" => Modality::Ct,
         "MR" => Modality::Mri,
@@ -522,125 +871,11 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         meta.notes.push("no PixelSpacing: 1 mm used".into());
         [1.0, 1.0]
     });
-    // PixelSpacing is (row spacing, column spacing): y then x.
-    let (sx, sy) = (dy, dx);
-    let voxels = rows as u64 * cols as u64;
-    let mut values: Vec<f32> = Vec::new();
-    let mut add = |v: Vec<f32>, at: &Path| -> Result<()> {
-        if v.len() as u64 != voxels {
-            return Err(bad(
-                at,
-                format!("pixel data holds {} of {voxels} values", v.len()),
-            ));
-        }
-        if values.len() as u64 + voxels > MAX_VOXELS
-            || (values.len() as u64 + voxels) * 4 > MAX_DATA_BYTES
-        {
-            return Err(bad(at, format!("the series passes {MAX_VOXELS} voxels")));
-        }
-        values.extend(v);
-        Ok(())
-    };
-    // Opened once a file: its codestreams checked there, before any frame is decoded.
-    let open = |p: &Path| {
-        let obj = crate::guard::catch(p, || {
-            dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
-        })?;
-        check_codestreams(p, &obj, &syntax_name(obj.meta().transfer_syntax()))?;
-        Ok::<_, crate::error::Error>(obj)
-    };
-    let count = |p: &Path| {
-        if let (Some(pr), Ok(m)) = (progress, std::fs::metadata(p)) {
-            pr.fetch_add(m.len(), Ordering::Relaxed);
-        }
-    };
-    let o = first.orientation.unwrap_or([1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
-    let (r, c) = ([o[0], o[1], o[2]], [o[3], o[4], o[5]]);
-    // Unit length: the direction cosines are decimal strings, not exactly orthonormal.
-    let n = cross(r, c);
-    let len = dot(n, n).sqrt();
-    let n = if len > 0.0 {
-        n.map(|v| v / len)
-    } else {
-        [0.0, 0.0, 1.0]
-    };
-    let header_gap = first.between.or(first.thickness).filter(|v| *v > 0.0);
-    let nz;
-    let sz;
-    let part;
-    if slices.len() == 1 && first.frames > 1 {
-        // A multi-frame file: its frames placed by their functional groups' positions where
-        // it has them, else in stored order at the spacing its header gives.
-        let s = &slices[0];
-        let placed = !s.frame_positions.is_empty() && s.frame_positions.iter().all(Option::is_some);
-        let order: Vec<usize> = if placed {
-            let pos: Vec<Option<f64>> = s
-                .frame_positions
-                .iter()
-                .map(|p| p.map(|p| dot(p, n)))
-                .collect();
-            let tie: Vec<i64> = (0..pos.len() as i64).collect();
-            let paths = vec![s.path.as_path(); pos.len()];
-            let (order, gap) = order_planes(&s.path, &paths, &pos, &tie, header_gap, "frame")?;
-            sz = gap;
-            meta.origin = s.frame_positions[order[0]];
-            order
-        } else {
-            sz = header_gap.unwrap_or_else(|| {
-                meta.notes
-                    .push("a multi-frame file without slice spacing: 1 mm used".into());
-                1.0
-            });
-            meta.origin = s.position;
-            (0..s.frames as usize).collect()
-        };
-        let obj = open(&s.path)?;
-        let (keep, slab) = layers(&order, [cols, rows, s.frames], opts)?;
-        for &f in keep {
-            add(frame_values(&s.path, &obj, f as u32)?, &s.path)?;
-        }
-        count(&s.path);
-        nz = slab.map_or(s.frames, |p| p.count);
-        part = slab;
-    } else {
-        if let Some(s) = slices.iter().find(|s| s.frames > 1) {
-            return Err(bad(
-                &s.path,
-                "a multi-frame file inside a series of several files",
-            ));
-        }
-        let pos: Vec<Option<f64>> = slices
-            .iter()
-            .map(|s| s.position.map(|p| dot(p, n)))
-            .collect();
-        let tie: Vec<i64> = slices.iter().map(|s| s.instance).collect();
-        let paths: Vec<&Path> = slices.iter().map(|s| s.path.as_path()).collect();
-        let (order, gap) = order_planes(&folder, &paths, &pos, &tie, header_gap, "slice")?;
-        sz = gap;
-        // A slab's files alone are decoded (every header was read to order them).
-        let (keep, slab) = layers(&order, [cols, rows, slices.len() as u32], opts)?;
-        for &i in keep {
-            let s = &slices[i];
-            let obj = open(&s.path)?;
-            add(frame_values(&s.path, &obj, 0)?, &s.path)?;
-            count(&s.path);
-        }
-        nz = slab.map_or(slices.len() as u32, |p| p.count);
-        part = slab;
-        meta.origin = slices[order[0]].position;
-    }
+    let (r, c, n) = axes_of(first.orientation);
+    let (planes, sz) = place(&slices, &folder, n, &mut meta)?;
     if first.orientation.is_some() {
         meta.directions = Some([r, c, n]);
     }
-    let name = if first.description.is_empty() {
-        folder
-            .file_name()
-            .map(|n| n.to_string_lossy().to_string())
-            .unwrap_or_else(|| "dicom".into())
-    } else {
-        first.description.clone()
-    };
-    meta.hounsfield = hu;
     let per_slice = slices.iter().any(|s| s.rescale != first.rescale);
     if per_slice {
         let span = |f: fn(&Slice) -> f64| {
@@ -657,43 +892,39 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             span(|s| s.rescale.1)
         ));
     }
-    let d = Decoded {
-        name,
-        dims: [cols, rows, nz],
-        spacing: [sx, sy, sz],
+    let native = native_planes(&slices, &planes)?;
+    let kind = native.as_ref().and(first.native);
+    let h = Header {
+        name: if first.description.is_empty() {
+            folder
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_else(|| "dicom".into())
+        } else {
+            first.description.clone()
+        },
+        // PixelSpacing is (row spacing, column spacing): y then x.
+        dims: [first.cols, first.rows, planes.len() as u32],
+        spacing: [dy, dx, sz],
+        // Modality values: no 8-bit scale of their own.
         dtype: VoxelType::F32,
-        big_endian: false,
-        // The values are rescaled already (per slice); this is for `mspp info`.
+        big_endian: kind.is_some_and(|k| k.big_endian),
+        // Each plane is rescaled by its own; this is for `mspp info`.
         rescale: if per_slice { (1.0, 0.0) } else { first.rescale },
+        bits: kind.and_then(|k| k.bits),
         modality,
         meta,
-        part,
     };
-    let mut v = finish_values(d, values, opts)?;
+    let data = match native {
+        Some(planes) => Data::Planes(planes),
+        None => Data::Codec(codec_planes(&slices, planes, progress)),
+    };
+    let mut v = read_volume(&folder, h, data, opts, progress)?;
     if per_slice {
         // No one rescale maps the physical range back to the stored one.
         v.meta.stored_range = None;
     }
     Ok(v)
-}
-
-/// The planes (in order) of the slab `opts.part` asks for, of a series `dims` in size, and
-/// the slab; every plane where no part is asked for.
-fn layers<'a>(
-    order: &'a [usize],
-    dims: [u32; 3],
-    opts: &LoadOptions,
-) -> Result<(&'a [usize], Option<Slab>)> {
-    match opts.part {
-        Some((k, parts)) => {
-            let s = Slab::part(dims, k, parts)?;
-            Ok((
-                &order[s.first as usize..(s.first + s.count) as usize],
-                Some(s),
-            ))
-        }
-        None => Ok((order, None)),
-    }
 }
 
 /// Orders image planes along the slice normal and measures their spacing: plane `i` lies at

@@ -3,18 +3,33 @@
 //! a 4 GB element costs 4 GB of memory and seconds (the fuzzing found it). This walks the
 //! elements (file meta group, then the data set in its transfer syntax; sequences and their
 //! items, encapsulated pixel data fragments) seeking past values, and refuses a length past the
-//! end of what holds it, or nesting deeper than any real file.
+//! end of what holds it, or nesting deeper than any real file. On the way it notes where the
+//! data set's native (uncompressed) pixel data lies, for the reader to read it directly.
 
 use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::{bad, io};
+use super::stream::{bad, io, MAX_DATA_BYTES};
 use crate::error::Result;
 
 const UNDEFINED: u32 = 0xFFFF_FFFF;
 /// Sequences nest a few levels in real files; past this it is a hostile file (and the
 /// parser's recursion would overflow the stack).
 const MAX_DEPTH: u32 = 32;
+
+/// Where a file's native pixel data lies: the data set's Pixel Data (7FE0,0010), Float Pixel
+/// Data (7FE0,0008) or Double Float Pixel Data (7FE0,0009) element of a defined length.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pixels {
+    /// The element (0x0010, 0x0008 or 0x0009 of group 0x7FE0).
+    pub element: u16,
+    /// Where its value starts: a file offset, or in a deflated file an offset into the
+    /// inflated data set.
+    pub at: u64,
+    pub len: u32,
+    /// A deflated file's data set: the file offset its deflate stream starts at.
+    pub deflated_at: Option<u64>,
+}
 
 struct Walk<'a, R> {
     r: R,
@@ -23,6 +38,8 @@ struct Walk<'a, R> {
     little: bool,
     /// The bytes walked in all (the file, or the inflated data set).
     size: u64,
+    /// The first native pixel data element met at the top level.
+    pixels: Option<Pixels>,
 }
 
 enum End {
@@ -160,6 +177,15 @@ impl<R: Read + Seek> Walk<'_, R> {
                 (None, self.u32(l))
             };
             let pixel_data = (group, elem) == (0x7FE0, 0x0010);
+            let native = group == 0x7FE0 && matches!(elem, 0x0008 | 0x0009 | 0x0010);
+            if native && depth == 0 && len != UNDEFINED && self.pixels.is_none() {
+                self.pixels = Some(Pixels {
+                    element: elem,
+                    at: self.pos()?,
+                    len,
+                    deflated_at: None,
+                });
+            }
             // The VR the parser will read the value as: the file's, or the dictionary's.
             let vr = vr.or_else(|| self.dictionary_vr(group, elem));
             let unit = value_unit(vr);
@@ -236,8 +262,8 @@ fn long_length(vr: [u8; 2]) -> bool {
 }
 
 /// Checks `path` (see the module doc); Ok where the lengths fit, whatever else is wrong (the
-/// parser reports that).
-pub fn check(path: &Path) -> Result<()> {
+/// parser reports that), with where its native pixel data lies if it has any.
+pub fn check(path: &Path) -> Result<Option<Pixels>> {
     let file = std::fs::File::open(path).map_err(io(path))?;
     let size = file.metadata().map_err(io(path))?.len();
     let mut r = BufReader::new(file);
@@ -298,7 +324,8 @@ pub fn check(path: &Path) -> Result<()> {
     if syntax == "1.2.840.10008.1.2.1.99" {
         // Deflated: the data set is a raw deflate stream; walk it inflated, up to what a
         // volume may hold (a deflate bomb stops there, as in the other readers).
-        let limit = super::MAX_DATA_BYTES.min(size.saturating_mul(1100) + (1 << 20));
+        let deflated_at = r.stream_position().map_err(io(path))?;
+        let limit = MAX_DATA_BYTES.min(size.saturating_mul(1100) + (1 << 20));
         let mut data = Vec::new();
         flate2::read::DeflateDecoder::new(r)
             .take(limit)
@@ -314,9 +341,13 @@ pub fn check(path: &Path) -> Result<()> {
             explicit,
             little,
             size: end,
+            pixels: None,
         };
         w.elements(end, 0, false)?;
-        return Ok(());
+        return Ok(w.pixels.map(|p| Pixels {
+            deflated_at: Some(deflated_at),
+            ..p
+        }));
     }
     let mut w = Walk {
         r,
@@ -324,7 +355,8 @@ pub fn check(path: &Path) -> Result<()> {
         explicit,
         little,
         size,
+        pixels: None,
     };
     w.elements(size, 0, false)?;
-    Ok(())
+    Ok(w.pixels)
 }

@@ -7,29 +7,17 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
-use super::{
-    bad, beside, data_bytes, finish, named, pattern_files, read_data, read_files, read_head,
-    spacing_or_one, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
+use super::decode::{read_volume, spacing_or_one, Data, Header};
+use super::detect::named;
+use super::options::LoadOptions;
+use super::stream::{
+    bad, beside, data_bytes, pattern_files, read_head, Encoding, Layout, Offset, MAX_HEADER,
 };
 use crate::error::Result;
-use crate::volume::slab::Slab;
 use crate::volume::{Meta, Volume, VoxelType};
 
-const KEYS: &[&str] = &[
-    "ObjectType",
-    "NDims",
-    "DimSize",
-    "ElementType",
-    "ElementDataFile",
-];
-
 /// Whether the first bytes of a file read like a MetaImage header.
-pub fn looks_like(head: &[u8]) -> bool {
-    let text = String::from_utf8_lossy(head);
-    let first = text.lines().next().unwrap_or("").trim_start();
-    KEYS.iter()
-        .any(|k| first.starts_with(k) && first[k.len()..].trim_start().starts_with('='))
-}
+pub use super::detect::looks_like_metaimage as looks_like;
 
 fn element(t: &str) -> Option<VoxelType> {
     Some(match t {
@@ -47,9 +35,49 @@ fn element(t: &str) -> Option<VoxelType> {
     })
 }
 
-pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+/// A MetaImage header as written: its `Key = Value` fields (the first of a key counts, any
+/// case), where LOCAL data starts, and the files after `ElementDataFile = LIST`.
+struct Fields {
+    path: PathBuf,
+    fields: Vec<(String, String)>,
+    data_at: Option<u64>,
+    list: Vec<PathBuf>,
+}
+
+impl Fields {
+    fn get(&self, k: &str) -> Option<&str> {
+        self.fields
+            .iter()
+            .find(|(f, _)| f.eq_ignore_ascii_case(k))
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn need(&self, k: &str) -> Result<&str> {
+        self.get(k)
+            .ok_or_else(|| bad(&self.path, format!("MetaImage header has no {k}")))
+    }
+
+    fn truthy(&self, k: &str) -> bool {
+        self.get(k)
+            .is_some_and(|v| v.eq_ignore_ascii_case("true") || v == "1")
+    }
+
+    fn nums(&self, k: &str) -> Result<Option<Vec<f64>>> {
+        self.get(k)
+            .map(|v| {
+                v.split_whitespace()
+                    .map(|x| x.parse::<f64>())
+                    .collect::<std::result::Result<Vec<_>, _>>()
+                    .map_err(|_| bad(&self.path, format!("MetaImage {k} '{v}' is not numbers")))
+            })
+            .transpose()
+    }
+}
+
+/// Tokenises the header: `Key = Value` lines up to ElementDataFile, which ends it (LOCAL data
+/// follows; a LIST's file names, one a line, follow it).
+fn parse(path: &Path) -> Result<Fields> {
     let head = read_head(path)?;
-    // `Key = Value` lines up to ElementDataFile, which ends the header (LOCAL data follows).
     let mut fields: Vec<(String, String)> = Vec::new();
     let mut pos = 0usize;
     let mut data_at: Option<u64> = None;
@@ -59,8 +87,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             .iter()
             .position(|&b| b == b'\n')
             .map(|e| pos + e);
-        let line_end = end.unwrap_or(head.len());
-        let line = String::from_utf8_lossy(&head[pos..line_end])
+        let line = String::from_utf8_lossy(&head[pos..end.unwrap_or(head.len())])
             .trim_end_matches('\r')
             .to_string();
         pos = end.map_or(head.len(), |e| e + 1);
@@ -79,7 +106,6 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         if last {
             data_at = Some(pos as u64);
             if v.starts_with("LIST") {
-                // One file name a line after it.
                 let rest = String::from_utf8_lossy(&head[pos.min(head.len())..]).to_string();
                 list = rest
                     .lines()
@@ -94,31 +120,27 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             return Err(bad(path, "the MetaImage header runs past 1 MiB"));
         }
     }
-    let get = |k: &str| {
-        fields
-            .iter()
-            .find(|(f, _)| f.eq_ignore_ascii_case(k))
-            .map(|(_, v)| v.as_str())
-    };
-    let need = |k: &str| get(k).ok_or_else(|| bad(path, format!("MetaImage header has no {k}")));
-    let truthy = |k: &str| get(k).is_some_and(|v| v.eq_ignore_ascii_case("true") || v == "1");
-    let nums = |k: &str| -> Result<Option<Vec<f64>>> {
-        get(k)
-            .map(|v| {
-                v.split_whitespace()
-                    .map(|x| x.parse::<f64>())
-                    .collect::<std::result::Result<Vec<_>, _>>()
-                    .map_err(|_| bad(path, format!("MetaImage {k} '{v}' is not numbers")))
-            })
-            .transpose()
-    };
-    let ndims: usize = need("NDims")?
+    Ok(Fields {
+        path: path.to_path_buf(),
+        fields,
+        data_at,
+        list,
+    })
+}
+
+/// The image's shape: its NDims, DimSize, element type and channels a voxel.
+fn shape(f: &Fields) -> Result<(usize, Vec<f64>, VoxelType, u64)> {
+    let path = f.path.as_path();
+    let ndims: usize = f
+        .need("NDims")?
         .parse()
         .map_err(|_| bad(path, "MetaImage NDims is not a whole number"))?;
     if !(1..=4).contains(&ndims) {
         return Err(bad(path, format!("MetaImage NDims {ndims} (1 to 4)")));
     }
-    let size = nums("DimSize")?.ok_or_else(|| bad(path, "MetaImage header has no DimSize"))?;
+    let size = f
+        .nums("DimSize")?
+        .ok_or_else(|| bad(path, "MetaImage header has no DimSize"))?;
     if size.len() != ndims
         || size
             .iter()
@@ -129,9 +151,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             format!("MetaImage DimSize {size:?} for NDims {ndims}"),
         ));
     }
-    let t = need("ElementType")?;
+    let t = f.need("ElementType")?;
     let dtype = element(t).ok_or_else(|| bad(path, format!("MetaImage ElementType {t}")))?;
-    let channels: u64 = match get("ElementNumberOfChannels") {
+    let channels: u64 = match f.get("ElementNumberOfChannels") {
         Some(c) => c
             .parse()
             .ok()
@@ -139,12 +161,17 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             .ok_or_else(|| bad(path, format!("MetaImage ElementNumberOfChannels {c}")))?,
         None => 1,
     };
-    let mut meta = Meta {
-        format: "MetaImage".into(),
-        stored: dtype.name().into(),
-        space: get("AnatomicalOrientation").unwrap_or("").to_string(),
-        ..Meta::default()
-    };
+    Ok((ndims, size, dtype, channels))
+}
+
+/// The header's facts: dims, spacing and (into `meta`) orientation, origin and notes.
+fn facts(
+    f: &Fields,
+    ndims: usize,
+    size: &[f64],
+    channels: u64,
+    meta: &mut Meta,
+) -> Result<([u32; 3], [f64; 3])> {
     let mut dims = [1u32; 3];
     for (j, d) in size.iter().take(3).enumerate() {
         dims[j] = *d as u32;
@@ -159,39 +186,117 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         meta.notes
             .push(format!("{channels} channels a voxel: the first is shown"));
     }
-    let sp = nums("ElementSpacing")?.or(nums("ElementSize")?);
+    let sp = f.nums("ElementSpacing")?.or(f.nums("ElementSize")?);
     let mut spacing = [1.0; 3];
     if let Some(s) = sp {
         for (j, v) in s.iter().take(3.min(ndims)).enumerate() {
             spacing[j] = v.abs();
         }
     }
-    let spacing = spacing_or_one(spacing, &mut meta);
-    let tm = nums("TransformMatrix")?
-        .or(nums("Rotation")?)
-        .or(nums("Orientation")?);
+    let spacing = spacing_or_one(spacing, meta);
+    let tm = f
+        .nums("TransformMatrix")?
+        .or(f.nums("Rotation")?)
+        .or(f.nums("Orientation")?);
     if let Some(m) = tm.filter(|m| m.len() == 9 && ndims == 3) {
         meta.directions = Some([[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]);
     }
-    if let Some(o) = nums("Offset")?.or(nums("Position")?).or(nums("Origin")?) {
+    if let Some(o) = f
+        .nums("Offset")?
+        .or(f.nums("Position")?)
+        .or(f.nums("Origin")?)
+    {
         if o.len() == 3 {
             meta.origin = Some([o[0], o[1], o[2]]);
         }
     }
-    let big_endian = truthy("BinaryDataByteOrderMSB") || truthy("ElementByteOrderMSB");
-    let enc = if truthy("CompressedData") {
+    Ok((dims, spacing))
+}
+
+/// Where the first volume's elements are (`slices` of them along z, every channel): LOCAL
+/// after the header, a data file, a LIST of files, or a `%d` pattern.
+fn data(f: Fields, layout: Layout, header_size: i64, slices: u32) -> Result<Data<'static>> {
+    let path = f.path.as_path();
+    let df = f.need("ElementDataFile")?;
+    let offset_for = |local: Option<u64>| match header_size {
+        -1 => Offset::FromEnd,
+        h => Offset::At(local.unwrap_or(0) + h as u64),
+    };
+    let parts: Vec<&str> = df.split_whitespace().collect();
+    if df == "LOCAL" {
+        let at = f
+            .data_at
+            .ok_or_else(|| bad(path, "MetaImage LOCAL data: header not ended"))?;
+        let layout = Layout {
+            offset: offset_for(Some(at)),
+            ..layout
+        };
+        return Ok(Data::Stream {
+            file: path.to_path_buf(),
+            layout,
+        });
+    }
+    let layout = Layout {
+        offset: offset_for(None),
+        ..layout
+    };
+    let listed = df.starts_with("LIST") || (parts.len() >= 3 && parts[0].contains('%'));
+    if !listed {
+        return Ok(Data::Stream {
+            file: beside(path, df),
+            layout,
+        });
+    }
+    let files: Vec<PathBuf> = if df.starts_with("LIST") {
+        // One file a slice (or a volume, with `LIST 3D`): the first volume's worth.
+        let per = if df.contains("3D") { slices } else { 1 };
+        let need_files = (slices / per.max(1)) as usize;
+        let files: Vec<PathBuf> = f.list.iter().take(need_files).cloned().collect();
+        if files.len() < need_files {
+            return Err(bad(
+                path,
+                format!("MetaImage LIST names {} of {need_files} files", files.len()),
+            ));
+        }
+        files
+    } else {
+        let num = |s: &str| {
+            s.parse::<i64>()
+                .map_err(|_| bad(path, format!("MetaImage ElementDataFile '{df}'")))
+        };
+        let step = parts.get(3).map(|s| num(s)).transpose()?.unwrap_or(1);
+        let files = pattern_files(path, parts[0], num(parts[1])?, num(parts[2])?, step)?;
+        files.into_iter().take(slices as usize).collect()
+    };
+    Ok(Data::Files { files, layout })
+}
+
+pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    let f = parse(path)?;
+    let (ndims, size, dtype, channels) = shape(&f)?;
+    let mut meta = Meta {
+        format: "MetaImage".into(),
+        stored: dtype.name().into(),
+        space: f.get("AnatomicalOrientation").unwrap_or("").to_string(),
+        ..Meta::default()
+    };
+    let (dims, spacing) = facts(&f, ndims, &size, channels, &mut meta)?;
+    let big_endian = f.truthy("BinaryDataByteOrderMSB") || f.truthy("ElementByteOrderMSB");
+    let enc = if f.truthy("CompressedData") {
         Encoding::Zlib
     } else {
         Encoding::Raw
     };
     meta.compression = enc.name().into();
-    if get("BinaryData").is_some_and(|v| v.eq_ignore_ascii_case("false")) {
+    if f.get("BinaryData")
+        .is_some_and(|v| v.eq_ignore_ascii_case("false"))
+    {
         return Err(bad(
             path,
             "MetaImage with BinaryData = False (text voxels) is not read",
         ));
     }
-    let header_size: i64 = match get("HeaderSize") {
+    let header_size: i64 = match f.get("HeaderSize") {
         Some(h) => h
             .parse()
             .ok()
@@ -199,73 +304,16 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             .ok_or_else(|| bad(path, format!("MetaImage HeaderSize {h}")))?,
         None => 0,
     };
-    // The whole first volume, every channel; the first channel is picked below.
-    let full = [dims[0], dims[1], dims[2].saturating_mul(channels as u32)];
-    let want = data_bytes(path, full, dtype)?;
-    let df = need("ElementDataFile")?;
-    let offset_for = |local: Option<u64>| match header_size {
-        -1 => Offset::FromEnd,
-        h => Offset::At(local.unwrap_or(0) + h as u64),
-    };
-    let at_ = |offset| Layout::at(offset, enc, want, dtype);
-    let parts: Vec<&str> = df.split_whitespace().collect();
-    // A slab's layers alone, where the data is one stream of one channel.
-    let mut windowed: Option<Slab> = None;
-    let mut one_stream = |l: Layout| -> Layout {
-        if channels == 1 {
-            if let Some((w, s)) = l.window(dims, opts) {
-                windowed = Some(s);
-                return w;
-            }
-        }
-        l
-    };
-    let bytes = if df == "LOCAL" {
-        let at = data_at.ok_or_else(|| bad(path, "MetaImage LOCAL data: header not ended"))?;
-        read_data(path, path, &one_stream(at_(offset_for(Some(at)))), progress)?
-    } else if df.starts_with("LIST") || (parts.len() >= 3 && parts[0].contains('%')) {
-        let files: Vec<PathBuf> = if df.starts_with("LIST") {
-            // One file a slice (or a volume, with `LIST 3D`): the first volume's worth.
-            let per = if df.contains("3D") { full[2] } else { 1 };
-            let need_files = (full[2] / per.max(1)) as usize;
-            let files: Vec<PathBuf> = list.into_iter().take(need_files).collect();
-            if files.len() < need_files {
-                return Err(bad(
-                    path,
-                    format!("MetaImage LIST names {} of {need_files} files", files.len()),
-                ));
-            }
-            files
-        } else {
-            let num = |s: &str| {
-                s.parse::<i64>()
-                    .map_err(|_| bad(path, format!("MetaImage ElementDataFile '{df}'")))
-            };
-            let step = parts.get(3).map(|s| num(s)).transpose()?.unwrap_or(1);
-            let files = pattern_files(path, parts[0], num(parts[1])?, num(parts[2])?, step)?;
-            files.into_iter().take(full[2] as usize).collect()
-        };
-        read_files(path, &files, &at_(offset_for(None)), progress)?
-    } else {
-        read_data(
-            path,
-            &beside(path, df),
-            &one_stream(at_(offset_for(None))),
-            progress,
-        )?
-    };
-    let dims = windowed.map_or(dims, |s| s.dims());
-    let bytes = if channels > 1 {
-        let b = dtype.bytes();
-        bytes
-            .chunks_exact(b * channels as usize)
-            .flat_map(|c| c[..b].to_vec())
-            .collect()
-    } else {
-        bytes
+    // The whole first volume, every channel; the first channel is picked from it.
+    let slices = dims[2].saturating_mul(channels as u32);
+    let want = data_bytes(path, [dims[0], dims[1], slices], dtype)?;
+    let c = channels;
+    let layout = Layout {
+        pick: (c > 1).then(|| [c, c * dims[0] as u64, c * dims[0] as u64 * dims[1] as u64]),
+        ..Layout::at(Offset::At(0), enc, want, dtype)
     };
     let (name, modality) = named(path);
-    let d = Decoded {
+    let h = Header {
         modality,
         name,
         dims,
@@ -273,8 +321,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         dtype,
         big_endian,
         rescale: (1.0, 0.0),
+        bits: None,
         meta,
-        part: windowed,
     };
-    finish(d, &bytes, opts)
+    let data = data(f, layout, header_size, slices)?;
+    read_volume(path, h, data, opts, progress)
 }

@@ -8,10 +8,10 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
-use super::{
-    bad, data_bytes, finish, io, named, spacing_or_one, Decoded, Encoding, Layout, LoadOptions,
-    Offset,
-};
+use super::decode::{read_volume, spacing_or_one, Data, Header as Facts};
+use super::detect::named;
+use super::options::LoadOptions;
+use super::stream::{bad, data_bytes, io, Encoding, Layout, Offset};
 use crate::error::Result;
 use crate::volume::{Meta, Volume, VoxelType};
 
@@ -54,6 +54,12 @@ struct Header {
     descrip: String,
 }
 
+/// The first `N` bytes of `b` (which has at least that many: the header's length is checked
+/// before any field is read).
+fn array<const N: usize>(b: &[u8]) -> [u8; N] {
+    std::array::from_fn(|i| b[i])
+}
+
 fn parse(path: &Path, h: &[u8]) -> Result<Header> {
     if h.len() < 348 {
         return Err(bad(
@@ -61,8 +67,8 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
             format!("a NIfTI header has 348 or 540 bytes, this file {}", h.len()),
         ));
     }
-    let size_le = i32::from_le_bytes(h[0..4].try_into().unwrap());
-    let size_be = i32::from_be_bytes(h[0..4].try_into().unwrap());
+    let size_le = i32::from_le_bytes(array(&h[0..4]));
+    let size_be = i32::from_be_bytes(array(&h[0..4]));
     let (version, be) = match (size_le, size_be) {
         (348, _) => (1, false),
         (_, 348) => (1, true),
@@ -90,7 +96,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
         }) as i64
     };
     let i32_at = |o: usize| {
-        let a: [u8; 4] = h[o..o + 4].try_into().unwrap();
+        let a: [u8; 4] = array(&h[o..o + 4]);
         (if be {
             i32::from_be_bytes(a)
         } else {
@@ -98,7 +104,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
         }) as i64
     };
     let i64_at = |o: usize| {
-        let a: [u8; 8] = h[o..o + 8].try_into().unwrap();
+        let a: [u8; 8] = array(&h[o..o + 8]);
         if be {
             i64::from_be_bytes(a)
         } else {
@@ -109,7 +115,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
     // 0.9570000171661377), what the writer meant, so its spacing matches the same volume's
     // in any other format.
     let f32_at = |o: usize| {
-        let a: [u8; 4] = h[o..o + 4].try_into().unwrap();
+        let a: [u8; 4] = array(&h[o..o + 4]);
         let x = if be {
             f32::from_be_bytes(a)
         } else {
@@ -118,7 +124,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
         x.to_string().parse::<f64>().unwrap_or(x as f64)
     };
     let f64_at = |o: usize| {
-        let a: [u8; 8] = h[o..o + 8].try_into().unwrap();
+        let a: [u8; 8] = array(&h[o..o + 8]);
         if be {
             f64::from_be_bytes(a)
         } else {
@@ -145,7 +151,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
             quatern: [f32_at(256), f32_at(260), f32_at(264)],
             qoffset: [f32_at(268), f32_at(272), f32_at(276)],
             srow: std::array::from_fn(|r| std::array::from_fn(|c| f32_at(280 + 16 * r + 4 * c))),
-            magic: h[344..348].try_into().unwrap(),
+            magic: array(&h[344..348]),
             descrip: text(148, 80),
         }
     } else {
@@ -163,7 +169,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
             quatern: [f64_at(352), f64_at(360), f64_at(368)],
             qoffset: [f64_at(376), f64_at(384), f64_at(392)],
             srow: std::array::from_fn(|r| std::array::from_fn(|c| f64_at(400 + 32 * r + 8 * c))),
-            magic: h[4..8].try_into().unwrap(),
+            magic: array(&h[4..8]),
             descrip: text(240, 80),
         }
     })
@@ -254,10 +260,9 @@ fn quaternion_rows(q: [f64; 3], qfac: f64) -> [[f64; 3]; 3] {
     })
 }
 
-pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    let (hdr_path, img) = pair(path);
-    let (head, gz) = head_of(&hdr_path, 540)?;
-    let h = parse(&hdr_path, &head)?;
+/// The header's facts: which file holds the image (and whether its magic says one file or a
+/// pair), the dims, stored type, spacing, rescale, orientation and notes.
+fn facts(hdr_path: &Path, h: &Header) -> Result<(bool, Facts)> {
     let single = match h.version {
         1 => &h.magic[..3] == b"n+1",
         _ => &h.magic[..3] == b"n+2",
@@ -268,7 +273,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     };
     if !single && !pair_magic {
         return Err(bad(
-            &hdr_path,
+            hdr_path,
             format!(
                 "NIfTI magic {:?} is neither single-file nor pair",
                 String::from_utf8_lossy(&h.magic)
@@ -277,14 +282,14 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     }
     let ndim = h.dims[0];
     if !(1..=7).contains(&ndim) {
-        return Err(bad(&hdr_path, format!("NIfTI dim[0] = {ndim} (1 to 7)")));
+        return Err(bad(hdr_path, format!("NIfTI dim[0] = {ndim} (1 to 7)")));
     }
     let size = |i: usize| if (i as i64) <= ndim { h.dims[i] } else { 1 };
     let mut dims = [1u32; 3];
     for (j, d) in dims.iter_mut().enumerate() {
         let v = size(j + 1);
         if v < 1 || v > u32::MAX as i64 {
-            return Err(bad(&hdr_path, format!("NIfTI dim[{}] = {v}", j + 1)));
+            return Err(bad(hdr_path, format!("NIfTI dim[{}] = {v}", j + 1)));
         }
         *d = v as u32;
     }
@@ -295,7 +300,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     // Saturating: hostile dims must not overflow (nor wrap to a small count).
     let later: i64 = (4..=7).fold(1i64, |a, i| a.saturating_mul(size(i).max(1)));
     if (4..=7).any(|i| size(i) < 1) {
-        return Err(bad(&hdr_path, "NIfTI dims past the third are below 1"));
+        return Err(bad(hdr_path, "NIfTI dims past the third are below 1"));
     }
     if later > 1 {
         meta.notes.push(format!(
@@ -304,7 +309,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     }
     let dtype = datatype(h.datatype).map_err(|what| {
         bad(
-            &hdr_path,
+            hdr_path,
             format!(
                 "NIfTI datatype {} ({what}) is not a scalar type mspp reads",
                 h.datatype
@@ -321,6 +326,28 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     } else {
         (1.0, 0.0)
     };
+    orientation(h, &mut meta);
+    if !h.descrip.is_empty() {
+        meta.notes.push(format!("description: {}", h.descrip));
+    }
+    let (name, modality) = named(hdr_path);
+    let facts = Facts {
+        modality,
+        name,
+        dims,
+        spacing,
+        dtype,
+        big_endian: h.big_endian,
+        rescale,
+        bits: None,
+        meta,
+    };
+    Ok((single, facts))
+}
+
+/// The index axes' world directions and the first voxel's position: the sform where it is
+/// set, else the qform.
+fn orientation(h: &Header, meta: &mut Meta) {
     if h.sform_code > 0 {
         let col = |c: usize| {
             let v = [h.srow[0][c], h.srow[1][c], h.srow[2][c]];
@@ -339,10 +366,14 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         meta.origin = Some(h.qoffset);
         meta.space = "RAS (qform)".into();
     }
-    if !h.descrip.is_empty() {
-        meta.notes.push(format!("description: {}", h.descrip));
-    }
-    let want = data_bytes(&hdr_path, dims, dtype)?;
+}
+
+pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    let (hdr_path, img) = pair(path);
+    let (head, gz) = head_of(&hdr_path, 540)?;
+    let h = parse(&hdr_path, &head)?;
+    let (single, mut facts) = facts(&hdr_path, &h)?;
+    let want = data_bytes(&hdr_path, facts.dims, facts.dtype)?;
     let (data_file, offset) = if single {
         if !h.vox_offset.is_finite() || h.vox_offset < 0.0 || h.vox_offset > 1e12 {
             return Err(bad(&hdr_path, format!("NIfTI vox_offset {}", h.vox_offset)));
@@ -368,33 +399,18 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     } else {
         Encoding::Raw
     };
-    meta.compression = enc.name().into();
+    facts.meta.compression = enc.name().into();
     // Through gzip the offset counts decompressed bytes: a byte skip after decompression.
     let layout = match enc {
         Encoding::Gzip => Layout {
             byte_skip: offset,
-            ..Layout::at(Offset::At(0), enc, want, dtype)
+            ..Layout::at(Offset::At(0), enc, want, facts.dtype)
         },
-        _ => Layout::at(Offset::At(offset), enc, want, dtype),
+        _ => Layout::at(Offset::At(offset), enc, want, facts.dtype),
     };
-    // A slab's layers alone where the stream can address them.
-    let (layout, slab) = match layout.window(dims, opts) {
-        Some((l, s)) => (l, Some(s)),
-        None => (layout, None),
+    let data = Data::Stream {
+        file: data_file,
+        layout,
     };
-    let dims = slab.map_or(dims, |s| s.dims());
-    let bytes = super::read_data(&hdr_path, &data_file, &layout, progress)?;
-    let (name, modality) = named(&hdr_path);
-    let d = Decoded {
-        modality,
-        name,
-        dims,
-        spacing,
-        dtype,
-        big_endian: h.big_endian,
-        rescale,
-        meta,
-        part: slab,
-    };
-    finish(d, &bytes, opts)
+    read_volume(&hdr_path, facts, data, opts, progress)
 }

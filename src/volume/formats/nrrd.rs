@@ -7,12 +7,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 
-use super::{
-    bad, beside, data_bytes, finish, named, pattern_files, read_data, read_files, read_head,
-    spacing_or_one, Decoded, Encoding, Layout, LoadOptions, Offset, MAX_HEADER,
+use super::decode::{read_volume, spacing_or_one, Data, Header};
+use super::detect::named;
+use super::options::LoadOptions;
+use super::stream::{
+    bad, beside, data_bytes, pattern_files, read_head, Encoding, Layout, Offset, MAX_HEADER,
 };
 use crate::error::Result;
-use crate::volume::slab::Slab;
 use crate::volume::{Meta, Volume, VoxelType};
 
 fn scalar(t: &str) -> Option<VoxelType> {
@@ -95,39 +96,65 @@ fn spatial_kind(k: &str) -> bool {
     )
 }
 
-pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    let bytes_head = read_head(path)?;
-    // The header ends at the first empty line (attached data follows it) or at the end of a
-    // detached header.
+/// A NRRD header as written: its fields in order (the last of a name counts), where attached
+/// data starts, and the files a `data file: LIST` names.
+struct Fields {
+    path: PathBuf,
+    fields: Vec<(String, String)>,
+    attached_at: Option<u64>,
+    list: Option<Vec<PathBuf>>,
+}
+
+impl Fields {
+    fn get(&self, k: &str) -> Option<&str> {
+        self.fields
+            .iter()
+            .rev()
+            .find(|(f, _)| f == k)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn need(&self, k: &str) -> Result<&str> {
+        self.get(k)
+            .ok_or_else(|| bad(&self.path, format!("NRRD header has no '{k}'")))
+    }
+}
+
+/// The header's lines: up to the first empty line (attached data follows it) or the end of a
+/// detached header. Returns them and where attached data would start.
+fn lines(path: &Path, head: &[u8]) -> Result<(Vec<String>, Option<u64>)> {
     let mut pos = 0usize;
     let mut lines: Vec<String> = Vec::new();
-    let mut attached_at: Option<u64> = None;
-    while pos < bytes_head.len() {
-        let end = bytes_head[pos..]
+    while pos < head.len() {
+        let end = head[pos..]
             .iter()
             .position(|&b| b == b'\n')
             .map(|e| pos + e);
-        let line_end = end.unwrap_or(bytes_head.len());
-        let raw_line = &bytes_head[pos..line_end];
-        let line = std::str::from_utf8(raw_line)
+        let line = std::str::from_utf8(&head[pos..end.unwrap_or(head.len())])
             .map_err(|_| bad(path, "the NRRD header is not text"))?
             .trim_end_matches('\r');
-        pos = end.map_or(bytes_head.len(), |e| e + 1);
+        pos = end.map_or(head.len(), |e| e + 1);
         if line.is_empty() {
-            attached_at = Some(pos as u64);
-            break;
+            return Ok((lines, Some(pos as u64)));
         }
         lines.push(line.to_string());
         if pos > MAX_HEADER {
             return Err(bad(path, "the NRRD header runs past 1 MiB"));
         }
     }
+    Ok((lines, None))
+}
+
+/// Tokenises the header: its magic line, then `field: value` lines (comments and `key:=value`
+/// pairs skipped).
+fn parse(path: &Path) -> Result<Fields> {
+    let (lines, attached_at) = lines(path, &read_head(path)?)?;
     let magic = lines.first().map(String::as_str).unwrap_or("");
     if !magic.starts_with("NRRD000") {
         return Err(bad(path, "not a NRRD file (no NRRD000X magic line)"));
     }
     let mut fields: Vec<(String, String)> = Vec::new();
-    let mut list_files: Option<Vec<PathBuf>> = None;
+    let mut list: Option<Vec<PathBuf>> = None;
     let mut i = 1;
     while i < lines.len() {
         let l = &lines[i];
@@ -150,36 +177,38 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         let v = v.trim().to_string();
         if (k == "data file" || k == "datafile") && v.starts_with("LIST") {
             // The rest of the header's lines are the files.
-            let files = lines[i..].iter().map(|f| beside(path, f.trim())).collect();
-            list_files = Some(files);
+            list = Some(lines[i..].iter().map(|f| beside(path, f.trim())).collect());
             i = lines.len();
         }
         fields.push((k, v));
     }
-    let get = |k: &str| {
-        fields
-            .iter()
-            .rev()
-            .find(|(f, _)| f == k)
-            .map(|(_, v)| v.as_str())
-    };
-    let need = |k: &str| get(k).ok_or_else(|| bad(path, format!("NRRD header has no '{k}'")));
-    let dtype = scalar(need("type")?).ok_or_else(|| {
+    Ok(Fields {
+        path: path.to_path_buf(),
+        fields,
+        attached_at,
+        list,
+    })
+}
+
+/// The stored type, the axes' sizes and their kinds.
+fn shape(f: &Fields) -> Result<(VoxelType, Vec<u64>, Vec<String>)> {
+    let path = f.path.as_path();
+    let t = f.need("type")?;
+    let dtype = scalar(t).ok_or_else(|| {
         bad(
             path,
-            format!(
-                "NRRD type '{}' is not a scalar type mspp reads",
-                need("type").unwrap_or("")
-            ),
+            format!("NRRD type '{t}' is not a scalar type mspp reads"),
         )
     })?;
-    let dim: usize = need("dimension")?
+    let dim: usize = f
+        .need("dimension")?
         .parse()
         .map_err(|_| bad(path, "NRRD dimension is not a whole number"))?;
     if !(1..=16).contains(&dim) {
         return Err(bad(path, format!("NRRD dimension {dim} (1 to 16 axes)")));
     }
-    let sizes: Vec<u64> = need("sizes")?
+    let sizes: Vec<u64> = f
+        .need("sizes")?
         .split_whitespace()
         .map(|x| x.parse::<u64>())
         .collect::<std::result::Result<_, _>>()
@@ -190,29 +219,40 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             format!("NRRD sizes {sizes:?} do not give {dim} axes of at least 1"),
         ));
     }
-    let kinds: Vec<String> = get("kinds")
+    let kinds: Vec<String> = f
+        .get("kinds")
         .map(|k| k.split_whitespace().map(str::to_string).collect())
         .unwrap_or_else(|| vec!["domain".into(); dim]);
     if kinds.len() != dim {
         return Err(bad(path, "NRRD kinds do not match its dimension"));
     }
-    let per_axis = |k: &str| -> Result<Option<Vec<f64>>> {
-        match get(k) {
-            None => Ok(None),
-            Some(v) => {
-                let xs: Vec<f64> = v
-                    .split_whitespace()
-                    .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
-                    .collect();
-                if xs.len() != dim {
-                    return Err(bad(path, format!("NRRD {k} do not match its dimension")));
-                }
-                Ok(Some(xs))
+    Ok((dtype, sizes, kinds))
+}
+
+/// The volume's axes: the spatial ones of size > 1 (at most three), in file order, with their
+/// spacing and directions (into `meta`, with the origin); any other axis is sampled at 0, with
+/// a note. Returns the kept axes, their sizes and spacings.
+fn axes(
+    f: &Fields,
+    sizes: &[u64],
+    kinds: &[String],
+    meta: &mut Meta,
+) -> Result<(Vec<usize>, [u32; 3], [f64; 3])> {
+    let (path, dim) = (f.path.as_path(), sizes.len());
+    let spacings: Option<Vec<f64>> = match f.get("spacings") {
+        None => None,
+        Some(v) => {
+            let xs: Vec<f64> = v
+                .split_whitespace()
+                .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
+                .collect();
+            if xs.len() != dim {
+                return Err(bad(path, "NRRD spacings do not match its dimension"));
             }
+            Some(xs)
         }
     };
-    let spacings = per_axis("spacings")?;
-    let directions = match get("space directions") {
+    let directions = match f.get("space directions") {
         Some(v) => {
             let d = vectors(path, v)?;
             if d.len() != dim {
@@ -225,20 +265,6 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         }
         None => None,
     };
-    let mut meta = Meta {
-        format: "NRRD".into(),
-        stored: dtype.name().into(),
-        space: get("space").unwrap_or("").to_string(),
-        ..Meta::default()
-    };
-    // The volume's axes: the spatial ones of size > 1 (at most three), in file order; any other
-    // axis is sampled at 0.
-    let mut strides = vec![1u64; dim];
-    for a in 1..dim {
-        strides[a] = strides[a - 1].saturating_mul(sizes[a - 1]);
-    }
-    // Saturating: hostile sizes must not wrap around to a small count.
-    let total: u64 = sizes.iter().fold(1u64, |a, &b| a.saturating_mul(b));
     let mut keep: Vec<usize> = Vec::new();
     for a in 0..dim {
         let component = !spatial_kind(&kinds[a])
@@ -284,15 +310,21 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     if have_dirs {
         meta.directions = Some(dirs);
     }
-    if let Some(o) = get("space origin") {
+    if let Some(o) = f.get("space origin") {
         if let Some(v) = vector(path, o)? {
             if v.len() == 3 {
                 meta.origin = Some([v[0], v[1], v[2]]);
             }
         }
     }
-    let spacing = spacing_or_one(spacing, &mut meta);
-    let enc = match need("encoding")?.to_ascii_lowercase().as_str() {
+    Ok((keep, dims, spacing_or_one(spacing, meta)))
+}
+
+/// How the samples are stored: the encoding, the byte order, and the line and byte skips
+/// (a byte skip of -1 as [`Offset::FromEnd`]).
+fn encoding(f: &Fields, dtype: VoxelType) -> Result<(Encoding, bool, u64, Option<u64>)> {
+    let path = f.path.as_path();
+    let enc = match f.need("encoding")?.to_ascii_lowercase().as_str() {
         "raw" => Encoding::Raw,
         "gzip" | "gz" => Encoding::Gzip,
         "bzip2" | "bz2" => Encoding::Bzip2,
@@ -305,26 +337,19 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             ))
         }
     };
-    meta.compression = enc.name().into();
-    let big_endian = match get("endian") {
+    let big_endian = match f.get("endian") {
         Some("big") => true,
         Some("little") | None => false,
         Some(e) => return Err(bad(path, format!("NRRD endian '{e}'"))),
     };
-    if get("endian").is_none()
-        && dtype.bytes() > 1
-        && matches!(
-            enc,
-            Encoding::Raw | Encoding::Gzip | Encoding::Bzip2 | Encoding::Hex
-        )
-    {
+    if f.get("endian").is_none() && dtype.bytes() > 1 && enc != Encoding::Ascii {
         return Err(bad(
             path,
             "NRRD data of more than one byte needs an 'endian' field",
         ));
     }
     let skip_num = |k: &str| -> Result<i64> {
-        get(k)
+        f.get(k)
             .map(|v| {
                 v.parse::<i64>()
                     .map_err(|_| bad(path, format!("NRRD {k} '{v}'")))
@@ -333,16 +358,75 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
             .map(|v| v.unwrap_or(0))
     };
     let line_skip = skip_num("line skip")?.max(0) as u64;
-    let byte_skip = skip_num("byte skip")?;
-    if byte_skip < -1 {
-        return Err(bad(path, format!("NRRD byte skip {byte_skip}")));
+    let byte_skip = match skip_num("byte skip")? {
+        -1 => None,
+        b if b < -1 => return Err(bad(path, format!("NRRD byte skip {b}"))),
+        b => Some(b as u64),
+    };
+    Ok((enc, big_endian, line_skip, byte_skip))
+}
+
+/// Where the samples are: attached after the header, in the data file it names, or in the
+/// files of a list or a `FORMAT MIN MAX STEP` pattern.
+fn data(f: Fields, layout: Layout, byte_skip: Option<u64>) -> Result<Data<'static>> {
+    let path = f.path.as_path();
+    let data_file = f.get("data file").or(f.get("datafile"));
+    if let Some(files) = f.list.clone() {
+        return Ok(Data::Files { files, layout });
     }
-    // Everything the file holds is read, then the kept axes gathered.
+    let Some(df) = data_file else {
+        let at = f
+            .attached_at
+            .ok_or_else(|| bad(path, "NRRD header has no data file and no data after it"))?;
+        let offset = byte_skip.map_or(Offset::FromEnd, |_| Offset::At(at));
+        let layout = Layout { offset, ..layout };
+        return Ok(Data::Stream {
+            file: path.to_path_buf(),
+            layout,
+        });
+    };
+    let parts: Vec<&str> = df.split_whitespace().collect();
+    if parts.len() >= 4 && parts[0].contains('%') {
+        let num = |s: &str| {
+            s.parse::<i64>()
+                .map_err(|_| bad(path, format!("NRRD data file '{df}'")))
+        };
+        let files = pattern_files(
+            path,
+            parts[0],
+            num(parts[1])?,
+            num(parts[2])?,
+            num(parts[3])?,
+        )?;
+        return Ok(Data::Files { files, layout });
+    }
+    Ok(Data::Stream {
+        file: beside(path, df),
+        layout,
+    })
+}
+
+pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    let f = parse(path)?;
+    let (dtype, sizes, kinds) = shape(&f)?;
+    let mut meta = Meta {
+        format: "NRRD".into(),
+        stored: dtype.name().into(),
+        space: f.get("space").unwrap_or("").to_string(),
+        ..Meta::default()
+    };
+    let (keep, dims, spacing) = axes(&f, &sizes, &kinds, &mut meta)?;
+    let (enc, big_endian, line_skip, byte_skip) = encoding(&f, dtype)?;
+    meta.compression = enc.name().into();
+    // Every sample the file holds is read, then the kept axes picked (the others at index 0).
+    // Ascii data is read as numbers, f32.
     let read_type = if enc == Encoding::Ascii {
         VoxelType::F32
     } else {
         dtype
     };
+    // Saturating: hostile sizes must not wrap around to a small count.
+    let total: u64 = sizes.iter().fold(1u64, |a, &b| a.saturating_mul(b));
     let count_dims = [
         u32::try_from(total).map_err(|_| bad(path, "NRRD holds over 2^32 samples"))?,
         1,
@@ -350,90 +434,22 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     ];
     let want =
         data_bytes(path, count_dims, dtype)? / dtype.bytes() as u64 * read_type.bytes() as u64;
-    let (offset, skip) = if byte_skip == -1 {
-        (Offset::FromEnd, 0)
-    } else {
-        (Offset::At(0), byte_skip as u64)
-    };
-    let layout = |offset| Layout {
-        offset,
+    let pick = (keep.len() != sizes.len()).then(|| {
+        let stride = |a: usize| sizes[..a].iter().product::<u64>();
+        let s = |j: usize| keep.get(j).map_or(0, |&a| stride(a));
+        [s(0), s(1), s(2)]
+    });
+    let layout = Layout {
+        offset: byte_skip.map_or(Offset::FromEnd, |_| Offset::At(0)),
         line_skip,
-        byte_skip: skip,
+        byte_skip: byte_skip.unwrap_or(0),
         enc,
         want,
         dtype: read_type,
-    };
-    // A slab's layers alone, where the data is one stream of exactly the kept axes.
-    let mut windowed: Option<Slab> = None;
-    let mut one_stream = |l: Layout| -> Layout {
-        if keep.len() == dim {
-            if let Some((w, s)) = l.window(dims, opts) {
-                windowed = Some(s);
-                return w;
-            }
-        }
-        l
-    };
-    let data_file = get("data file").or(get("datafile"));
-    let bytes = match (data_file, list_files) {
-        (_, Some(files)) => read_files(path, &files, &layout(offset), progress)?,
-        (Some(df), None) => {
-            let parts: Vec<&str> = df.split_whitespace().collect();
-            if parts.len() >= 4 && parts[0].contains('%') {
-                let num = |s: &str| {
-                    s.parse::<i64>()
-                        .map_err(|_| bad(path, format!("NRRD data file '{df}'")))
-                };
-                let files = pattern_files(
-                    path,
-                    parts[0],
-                    num(parts[1])?,
-                    num(parts[2])?,
-                    num(parts[3])?,
-                )?;
-                read_files(path, &files, &layout(offset), progress)?
-            } else {
-                read_data(
-                    path,
-                    &beside(path, df),
-                    &one_stream(layout(offset)),
-                    progress,
-                )?
-            }
-        }
-        (None, None) => {
-            let at = attached_at
-                .ok_or_else(|| bad(path, "NRRD header has no data file and no data after it"))?;
-            let offset = if byte_skip == -1 {
-                Offset::FromEnd
-            } else {
-                Offset::At(at)
-            };
-            read_data(path, path, &one_stream(layout(offset)), progress)?
-        }
-    };
-    let dims = windowed.map_or(dims, |s| s.dims());
-    let bytes = if keep.len() == dim {
-        bytes
-    } else {
-        // Gather the kept axes (the others at index 0).
-        let b = read_type.bytes();
-        let n = dims.iter().map(|&d| d as usize).product::<usize>();
-        let mut out = Vec::with_capacity(n * b);
-        let st: Vec<u64> = keep.iter().map(|&a| strides[a]).collect();
-        let s = |j: usize| st.get(j).copied().unwrap_or(0);
-        for z in 0..dims[2] as u64 {
-            for y in 0..dims[1] as u64 {
-                for x in 0..dims[0] as u64 {
-                    let idx = (x * s(0) + y * s(1) + z * s(2)) as usize * b;
-                    out.extend_from_slice(&bytes[idx..idx + b]);
-                }
-            }
-        }
-        out
+        pick,
     };
     let (name, modality) = named(path);
-    let d = Decoded {
+    let h = Header {
         modality,
         name,
         dims,
@@ -441,11 +457,9 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         dtype: read_type,
         big_endian: big_endian && enc != Encoding::Ascii,
         rescale: (1.0, 0.0),
-        meta: Meta {
-            stored: dtype.name().into(),
-            ..meta
-        },
-        part: windowed,
+        bits: None,
+        meta,
     };
-    finish(d, &bytes, opts)
+    let data = data(f, layout, byte_skip)?;
+    read_volume(path, h, data, opts, progress)
 }

@@ -3,6 +3,8 @@
 //! multi-sample page with a note. Spacing from ImageJ's description (`spacing=`, `unit=`) and
 //! the pages' X/YResolution where present.
 
+use std::fs::File;
+use std::io::BufReader;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -10,9 +12,11 @@ use ::tiff::decoder::{Decoder, DecodingResult, Limits};
 use ::tiff::tags::Tag;
 use ::tiff::ColorType;
 
-use super::{bad, finish_values, io, named, spacing_or_one, Decoded, LoadOptions, MAX_DATA_BYTES};
+use super::decode::{read_volume, spacing_or_one, Data, Header};
+use super::detect::named;
+use super::options::LoadOptions;
+use super::stream::{bad, io, MAX_DATA_BYTES};
 use crate::error::Result;
-use crate::volume::slab::Slab;
 use crate::volume::{Meta, Volume, VoxelType, MAX_VOXELS};
 
 /// A page's samples per pixel, from its colour type.
@@ -75,7 +79,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
 /// count is refused here with one error line. IFDs are followed until a repeat or the end.
 fn check_ifds(path: &Path) -> Result<()> {
     use std::io::{Read, Seek, SeekFrom};
-    let mut f = std::io::BufReader::new(std::fs::File::open(path).map_err(io(path))?);
+    let mut f = BufReader::new(File::open(path).map_err(io(path))?);
     let size = f.get_ref().metadata().map_err(io(path))?.len();
     let mut head = [0u8; 16];
     if f.read_exact(&mut head[..8]).is_err() {
@@ -99,7 +103,7 @@ fn check_ifds(path: &Path) -> Result<()> {
         }
     };
     let u64_at = |b: &[u8]| {
-        let a: [u8; 8] = b[..8].try_into().unwrap();
+        let a: [u8; 8] = std::array::from_fn(|i| b[i]);
         if little {
             u64::from_le_bytes(a)
         } else {
@@ -131,7 +135,7 @@ fn check_ifds(path: &Path) -> Result<()> {
             u16_at(&n) as u64
         };
         let entry = if big { 20 } else { 12 };
-        if next + count * entry > size {
+        if next.saturating_add(count.saturating_mul(entry)) > size {
             return Err(bad(
                 path,
                 format!("a TIFF directory of {count} entries runs past the file"),
@@ -175,22 +179,9 @@ fn check_ifds(path: &Path) -> Result<()> {
     Ok(())
 }
 
-fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    check_ifds(path)?;
-    let file = std::fs::File::open(path).map_err(io(path))?;
-    let size = file.metadata().map_err(io(path))?.len();
-    let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
-    let mut limits = Limits::default();
-    // One page at a time: at most what a volume may hold, and what the file can expand to
-    // (deflate's ratio tops out near 1032:1; a page past 2048x its file is a bomb).
-    limits.decoding_buffer_size =
-        MAX_DATA_BYTES.min(size.saturating_mul(2048) + (16 << 20)) as usize;
-    limits.intermediate_buffer_size = 256 << 20;
-    let mut dec = Decoder::new(std::io::BufReader::new(file))
-        .map_err(tiff_err)?
-        .with_limits(limits);
-    let (w, h) = dec.dimensions().map_err(tiff_err)?;
-    let (spp, bits) = samples(dec.colortype().map_err(tiff_err)?);
+/// The pages' compression, the first page's ImageJ description and resolution: the meta and
+/// spacing the stack's first directory gives.
+fn facts(dec: &mut Decoder<BufReader<File>>, spp: u16) -> (Meta, [f64; 3]) {
     let mut meta = Meta {
         format: "TIFF".into(),
         ..Meta::default()
@@ -214,7 +205,7 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
     let desc = dec
         .get_tag_ascii_string(Tag::ImageDescription)
         .unwrap_or_default();
-    let res = |dec: &mut Decoder<_>, t: Tag| -> Option<f64> {
+    let mut res = |t: Tag| -> Option<f64> {
         match dec.find_tag(t).ok().flatten()? {
             ::tiff::decoder::ifd::Value::Rational(n, d) if n > 0 && d > 0 => {
                 Some(d as f64 / n as f64)
@@ -222,94 +213,15 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
             _ => None,
         }
     };
-    let (sx, sy) = (
-        res(&mut dec, Tag::XResolution),
-        res(&mut dec, Tag::YResolution),
-    );
+    let (sx, sy) = (res(Tag::XResolution), res(Tag::YResolution));
     let is_imagej = desc.starts_with("ImageJ=");
-    // A slab decodes its own pages alone: the pages are counted first (directories only).
-    let slab = match opts.part {
-        Some((k, parts)) => {
-            let f = std::fs::File::open(path).map_err(io(path))?;
-            let mut d = Decoder::new(std::io::BufReader::new(f)).map_err(tiff_err)?;
-            let mut n = 1u32;
-            while d.more_images() {
-                d.next_image().map_err(tiff_err)?;
-                n += 1;
-            }
-            Some(Slab::part([w, h, n], k, parts)?)
-        }
-        None => None,
-    };
-    let wanted = |page: u32| slab.is_none_or(|s| (s.first..s.first + s.count).contains(&page));
-    let mut values: Vec<f32> = Vec::new();
-    let mut stored = None;
-    let mut pages = 0u32;
-    let page_voxels = w as u64 * h as u64;
-    loop {
-        if !wanted(pages) {
-            pages += 1;
-            if !dec.more_images() {
-                break;
-            }
-            dec.next_image().map_err(tiff_err)?;
-            continue;
-        }
-        let (pw, ph) = dec.dimensions().map_err(tiff_err)?;
-        if (pw, ph) != (w, h) {
-            return Err(bad(
-                path,
-                format!("TIFF page {pages} is {pw}x{ph}, the first {w}x{h}"),
-            ));
-        }
-        if (pages as u64 + 1) * page_voxels > MAX_VOXELS {
-            return Err(bad(
-                path,
-                format!("the TIFF stack passes {MAX_VOXELS} voxels"),
-            ));
-        }
-        let (v, t) = page_values(dec.read_image().map_err(tiff_err)?, spp as usize);
-        if v.len() as u64 != page_voxels {
-            return Err(bad(
-                path,
-                format!(
-                    "TIFF page {pages} holds {} of {page_voxels} pixels",
-                    v.len()
-                ),
-            ));
-        }
-        if stored.is_some_and(|s| s != t) {
-            return Err(bad(
-                path,
-                format!("TIFF page {pages} has another sample type"),
-            ));
-        }
-        stored = Some(t);
-        values.extend(v);
-        pages += 1;
-        if let Some(p) = progress {
-            // Pages decode whole: progress in the file's share of them (an estimate).
-            p.store(
-                size.min(size / 1.max(pages as u64 + 1) * pages as u64),
-                Ordering::Relaxed,
-            );
-        }
-        if !dec.more_images() {
-            break;
-        }
-        dec.next_image().map_err(tiff_err)?;
-    }
-    let _ = bits;
-    let stored = stored.unwrap_or(VoxelType::U8);
-    meta.stored = stored.name().into();
     let z = if is_imagej {
         imagej(&desc, "spacing").and_then(|s| s.parse::<f64>().ok())
     } else {
         None
     };
-    let xy = [sx, sy];
     let spacing = if is_imagej || z.is_some() {
-        [xy[0].unwrap_or(1.0), xy[1].unwrap_or(1.0), z.unwrap_or(1.0)]
+        [sx.unwrap_or(1.0), sy.unwrap_or(1.0), z.unwrap_or(1.0)]
     } else {
         [1.0; 3]
     };
@@ -317,17 +229,94 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
         meta.space = format!("units: {u}");
     }
     let spacing = spacing_or_one(spacing, &mut meta);
+    (meta, spacing)
+}
+
+/// The stack's pages, counted through their directories alone (nothing decoded).
+fn count_pages(path: &Path) -> Result<u32> {
+    let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
+    let f = File::open(path).map_err(io(path))?;
+    let mut d = Decoder::new(BufReader::new(f)).map_err(tiff_err)?;
+    let mut n = 1u32;
+    while d.more_images() {
+        d.next_image().map_err(tiff_err)?;
+        n += 1;
+    }
+    Ok(n)
+}
+
+fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
+    check_ifds(path)?;
+    let file = File::open(path).map_err(io(path))?;
+    let size = file.metadata().map_err(io(path))?.len();
+    let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
+    let mut limits = Limits::default();
+    // One page at a time: at most what a volume may hold, and what the file can expand to
+    // (deflate's ratio tops out near 1032:1; a page past 2048x its file is a bomb).
+    limits.decoding_buffer_size =
+        MAX_DATA_BYTES.min(size.saturating_mul(2048) + (16 << 20)) as usize;
+    limits.intermediate_buffer_size = 256 << 20;
+    let mut dec = Decoder::new(BufReader::new(file))
+        .map_err(tiff_err)?
+        .with_limits(limits);
+    let (w, h) = dec.dimensions().map_err(tiff_err)?;
+    let (spp, _) = samples(dec.colortype().map_err(tiff_err)?);
+    let (meta, spacing) = facts(&mut dec, spp);
+    let pages = count_pages(path)?;
+    let page_voxels = w as u64 * h as u64;
+    if pages as u64 * page_voxels > MAX_VOXELS {
+        return Err(bad(
+            path,
+            format!("the TIFF stack passes {MAX_VOXELS} voxels"),
+        ));
+    }
     let (name, modality) = named(path);
-    let d = Decoded {
+    let header = Header {
         modality,
         name,
-        dims: [w, h, slab.map_or(pages, |s| s.count)],
+        dims: [w, h, pages],
         spacing,
-        dtype: stored,
+        // The pages say their sample type when decoded: the first decoded decides.
+        dtype: VoxelType::U8,
         big_endian: false,
         rescale: (1.0, 0.0),
+        bits: None,
         meta,
-        part: slab,
     };
-    finish_values(d, values, opts)
+    // Pages are decoded in order, those before the one asked for skipped (directories only).
+    let (mut at, mut stored) = (0u32, None);
+    let decode = move |page: u32| -> Result<(Vec<f32>, VoxelType)> {
+        while at < page {
+            dec.next_image().map_err(tiff_err)?;
+            at += 1;
+        }
+        let (pw, ph) = dec.dimensions().map_err(tiff_err)?;
+        if (pw, ph) != (w, h) {
+            return Err(bad(
+                path,
+                format!("TIFF page {page} is {pw}x{ph}, the first {w}x{h}"),
+            ));
+        }
+        let (v, t) = page_values(dec.read_image().map_err(tiff_err)?, spp as usize);
+        if v.len() as u64 != page_voxels {
+            return Err(bad(
+                path,
+                format!("TIFF page {page} holds {} of {page_voxels} pixels", v.len()),
+            ));
+        }
+        if stored.is_some_and(|s| s != t) {
+            return Err(bad(
+                path,
+                format!("TIFF page {page} has another sample type"),
+            ));
+        }
+        stored = Some(t);
+        if let Some(p) = progress {
+            // Pages decode whole: progress in the file's share of them (an estimate).
+            let done = page as u64 + 1;
+            p.store(size.min(size / (done + 1) * done), Ordering::Relaxed);
+        }
+        Ok((v, t))
+    };
+    read_volume(path, header, Data::Codec(Box::new(decode)), opts, progress)
 }
