@@ -5,20 +5,19 @@ encoders, imagecodecs), and a manifest (manifest.json) with each file's expected
 only rerun to change the set (scripts/fixtures.sh sets up its tools).
 
 Every written file is read back with a second tool where one exists (pydicom's decoders, nibabel,
-SimpleITK), so the expected values are what the format's own readers say, not what we meant."""
+SimpleITK), so the expected values are what the format's own readers say, not what we meant.
+
+`fixtures.py OUT --new` writes only the fixtures added since the set was last written (those of
+new_dicom_files, which need only pydicom and numpy) and merges them into OUT's manifest: every
+other file keeps its committed bytes (a full run writes new UIDs into every DICOM file)."""
 
 import json
 import os
 import shutil
 import sys
 
-import imagecodecs
-import nibabel as nib
-import nrrd
 import numpy as np
 import pydicom
-import SimpleITK as sitk
-import tifffile
 from pydicom.dataset import Dataset, FileMetaDataset
 from pydicom.encaps import encapsulate
 from pydicom.uid import (
@@ -36,7 +35,7 @@ from pydicom.uid import (
     generate_uid,
 )
 
-OUT = sys.argv[1] if len(sys.argv) > 1 else "tests/fixtures/formats"
+OUT = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("--") else "tests/fixtures/formats"
 NX, NY, NZ = 11, 9, 7  # odd and unequal, so a swapped axis cannot pass
 manifest = []
 
@@ -544,15 +543,165 @@ def dicom_files():
            stored="int16", hounsfield=True)
 
 
+# ---------------------------------------------------------------- DICOM read as plain bytes
+RT_DOSE = "1.2.840.10008.5.1.4.1.1.481.2"
+
+
+def field(nx, ny, nz):
+    """base()'s ramp and blob on another grid, indexed [x, y, z]: 0..1."""
+    x, y, z = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
+    ramp = (x + 2 * y + 3 * z) / (nx - 1 + 2 * (ny - 1) + 3 * (nz - 1))
+    blob = np.exp(-((x - 0.6 * nx) ** 2 + (y - 0.3 * ny) ** 2 + (z - 0.6 * nz) ** 2) / 6.0)
+    return 0.6 * ramp + 0.4 * blob
+
+
+def rt_dose(name, offsets, ipp, syntax=ImplicitVRLittleEndian, scaling=1.3e-5):
+    """An RT Dose grid: one multi-frame file of 12x9 frames (x, y) of uint32, placed by
+    GridFrameOffsetVector `offsets` from ImagePositionPatient `ipp`, x DoseGridScaling (Gy)."""
+    nx, ny = 12, 9
+    dose = np.round(field(nx, ny, len(offsets)) * 3.5e9).astype("<u4")  # past 2^31: unsigned
+    meta = FileMetaDataset()
+    meta.MediaStorageSOPClassUID = RT_DOSE
+    meta.MediaStorageSOPInstanceUID = generate_uid()
+    meta.TransferSyntaxUID = syntax
+    ds = Dataset()
+    ds.file_meta = meta
+    ds.SOPClassUID = RT_DOSE
+    ds.SOPInstanceUID = meta.MediaStorageSOPInstanceUID
+    ds.StudyInstanceUID = generate_uid()
+    ds.SeriesInstanceUID = generate_uid()
+    ds.Modality = "RTDOSE"
+    ds.PatientName = "Fixture^Dose"
+    ds.PatientID = "0"
+    ds.SeriesDescription = "fixture RTDOSE"
+    ds.InstanceNumber = 1
+    ds.ImagePositionPatient = [float(v) for v in ipp]
+    ds.ImageOrientationPatient = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    ds.PixelSpacing = [2.0, 3.0]  # rows 2 mm apart (y), columns 3 mm (x)
+    ds.Rows, ds.Columns = ny, nx
+    ds.NumberOfFrames = len(offsets)
+    ds.FrameIncrementPointer = 0x3004000C
+    ds.GridFrameOffsetVector = [float(o) for o in offsets]
+    ds.DoseGridScaling = scaling
+    ds.DoseUnits = "GY"
+    ds.DoseType = "PHYSICAL"
+    ds.DoseSummationType = "PLAN"
+    ds.SamplesPerPixel = 1
+    ds.PhotometricInterpretation = "MONOCHROME2"
+    ds.BitsAllocated = 32
+    ds.BitsStored = 32
+    ds.HighBit = 31
+    ds.PixelRepresentation = 0
+    ds.PixelData = np.ascontiguousarray(dose.transpose(2, 1, 0)).tobytes()  # [frame, y, x]
+    # A folder of its own: a DICOM file is read with its folder's series.
+    os.makedirs(f"{OUT}/{name}", exist_ok=True)
+    path = f"{OUT}/{name}/dose.dcm"
+    ds.save_as(path, implicit_vr=syntax == ImplicitVRLittleEndian, little_endian=True,
+               enforce_file_format=True)
+    back = pydicom.dcmread(path)
+    assert (back.pixel_array.transpose(2, 1, 0) == dose).all()
+    return dose * float(back.DoseGridScaling), path
+
+
+def new_dicom_files():
+    # RT Dose, offsets relative to the first frame (the first is 0) and running down the normal:
+    # the frames' z order is the reverse of their stored order.
+    rel = [-2.5 * k for k in range(NZ)]
+    dose, _ = rt_dose("dcm_rtdose", rel, [-20.0, 15.0, 4.0])
+    record("dcm_rtdose", "dcm_rtdose/dose.dcm", dose[:, :, ::-1], dims=(12, 9, NZ),
+           spacing=[3.0, 2.0, 2.5], stored="uint32", rescale=[1.3e-5, 0], hounsfield=False,
+           origin=[-20.0, 15.0, 4.0 - 2.5 * (NZ - 1)], format="DICOM")
+    # Offsets along the normal from the patient origin (the first is not 0), explicit VR.
+    ab = [-40.0 + 2.5 * k for k in range(NZ)]
+    dose, _ = rt_dose("dcm_rtdose_absolute", ab, [-20.0, 15.0, -40.0], ExplicitVRLittleEndian)
+    record("dcm_rtdose_absolute", "dcm_rtdose_absolute/dose.dcm", dose, dims=(12, 9, NZ),
+           spacing=[3.0, 2.0, 2.5], stored="uint32", rescale=[1.3e-5, 0], hounsfield=False,
+           origin=[-20.0, 15.0, -40.0])
+    rt_dose("dcm_rtdose_uneven", [0, 2.5, 5.0, 9.0, 10.0, 12.5, 15.0], [-20.0, 15.0, 4.0])
+    refuse("dcm_rtdose_uneven", "dcm_rtdose_uneven/dose.dcm", "unevenly spaced frames")
+
+    zs = [1.25 * k for k in range(NZ)]
+    # A 32-bit signed CT series, past 16 bits, with a slope and an intercept.
+    ct = stored("<i4", -70000, 70000)
+    save(series_dir("dcm_ct_int32", ct, zs, signed=True, bits=32, slope=0.25, intercept=-1024.0))
+    assert (read_series(f"{OUT}/dcm_ct_int32") == ct).all()
+    record("dcm_ct_int32", "dcm_ct_int32", 0.25 * ct - 1024.0, spacing=[0.6, 0.7, 1.25],
+           stored="int32", rescale=[0.25, -1024], hounsfield=True)
+
+    # 12 bits stored in 16, signed, the 4 bits above them garbage (as real scanners leave them):
+    # the values are the low 12 bits, sign-extended from bit 11.
+    v12 = stored("<i2", -2048, 2047)
+    garbage = (np.arange(v12.size).reshape(v12.shape) * 7 % 16).astype("<u2") << 12
+    raw12 = ((v12.astype("<i4") & 0xFFF).astype("<u2") | garbage).view("<i2")
+    pairs = series_dir("dcm_ct_12bit", raw12, zs, signed=True)
+    for ds, _ in pairs:
+        ds.BitsStored = 12
+        ds.HighBit = 11
+    save(pairs)
+    got = read_series(f"{OUT}/dcm_ct_12bit").astype("<i4")
+    assert (((got & 0xFFF) ^ 0x800) - 0x800 == v12).all()
+    record("dcm_ct_12bit", "dcm_ct_12bit", v12, spacing=[0.6, 0.7, 1.25], stored="int16",
+           hounsfield=True)
+
+    # 8 bits, implicit VR: an odd pixel count (11x9), the pixel data padded to an even length.
+    mr8 = stored("u1", 0, 255)
+    save(series_dir("dcm_mr_u8", mr8, zs, modality="MR", bits=8, sop_class=MR_IMAGE),
+         syntax=ImplicitVRLittleEndian)
+    assert (read_series(f"{OUT}/dcm_mr_u8") == mr8).all()
+    record("dcm_mr_u8", "dcm_mr_u8", mr8, spacing=[0.6, 0.7, 1.25], stored="uint8",
+           hounsfield=False)
+
+    # Float Pixel Data (little endian) and Double Float Pixel Data (big endian): the Floating
+    # Point Image Pixel module, with no BitsStored, HighBit or PixelRepresentation.
+    for name, dtype, tag, syntax in [
+            ("dcm_float", "<f4", "FloatPixelData", ExplicitVRLittleEndian),
+            ("dcm_double_be", "<f8", "DoubleFloatPixelData", ExplicitVRBigEndian)]:
+        f = stored(dtype, -2.5, 7.25) * 1.001  # not integers
+        pairs = series_dir(name, f.astype("<u2"), zs, modality="MR", sop_class=MR_IMAGE)
+        order = ">" if syntax == ExplicitVRBigEndian else "<"
+        for k, (ds, path) in enumerate(pairs):
+            for t in ["BitsStored", "HighBit", "PixelRepresentation", "PixelData"]:
+                delattr(ds, t)
+            ds.BitsAllocated = 8 * np.dtype(dtype).itemsize
+            setattr(ds, tag, np.ascontiguousarray(f[:, :, k].T).astype(order + dtype[1:]).tobytes())
+            ds.file_meta.TransferSyntaxUID = syntax
+            ds.save_as(path, implicit_vr=False, little_endian=order == "<",
+                       enforce_file_format=True)
+        assert (read_series(f"{OUT}/{name}") == f).all()
+        record(name, name, f, spacing=[0.6, 0.7, 1.25],
+               stored="float32" if dtype == "<f4" else "float64", hounsfield=False)
+
+
+def tools():
+    """The other formats' writers, needed for a full run only."""
+    global imagecodecs, nib, nrrd, sitk, tifffile
+    import imagecodecs
+    import nibabel as nib
+    import nrrd
+    import SimpleITK as sitk
+    import tifffile
+
+
 def main():
-    if os.path.exists(OUT):
-        shutil.rmtree(OUT)
-    os.makedirs(OUT)
-    nrrd_files()
-    metaimage_files()
-    nifti_files()
-    tiff_files()
-    dicom_files()
+    new_only = "--new" in sys.argv[2:]
+    if new_only:
+        # The committed manifest, its entries for the new fixtures replaced.
+        with open(f"{OUT}/manifest.json") as fh:
+            kept = json.load(fh)
+        new_dicom_files()
+        names = {e["name"] for e in manifest}
+        manifest[:0] = [e for e in kept if e["name"] not in names]
+    else:
+        tools()
+        if os.path.exists(OUT):
+            shutil.rmtree(OUT)
+        os.makedirs(OUT)
+        nrrd_files()
+        metaimage_files()
+        nifti_files()
+        tiff_files()
+        dicom_files()
+        new_dicom_files()
     with open(f"{OUT}/manifest.json", "w") as fh:
         json.dump(manifest, fh, indent=1)
         fh.write("\n")

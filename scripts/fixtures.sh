@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Rewrites tests/fixtures/formats with the formats' own tools (scripts/fixtures.py says what and
 # why), installed from PyPI into a virtual environment (target/fixtures-venv). Only needed to
-# change the fixtures: the tests read the committed files.
+# change the fixtures: the tests read the committed files. `--new` writes only the fixtures added
+# last (pydicom and numpy), keeping every other file's bytes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=target/fixtures-venv
@@ -10,4 +11,4 @@ if [ ! -x "$venv/bin/python" ]; then
   "$venv/bin/pip" install -q numpy pydicom nibabel tifffile pynrrd SimpleITK imagecodecs \
     pylibjpeg pylibjpeg-openjpeg pylibjpeg-libjpeg pyjpegls
 fi
-"$venv/bin/python" scripts/fixtures.py tests/fixtures/formats
+"$venv/bin/python" scripts/fixtures.py tests/fixtures/formats "$@"

@@ -8,6 +8,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use mspp::volume::formats::{self, LoadOptions};
+use mspp::volume::Modality;
 use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction, Volume};
 
 fn root() -> PathBuf {
@@ -234,6 +235,40 @@ fn fixtures_load_as_their_tools_read_them() {
         } else {
             assert!(m.notes.is_empty(), "{ctx}: unexpected notes {:?}", m.notes);
         }
+    }
+}
+
+/// RT Dose grids (issue 19): one multi-frame file of 32-bit unsigned values, its frames placed
+/// by GridFrameOffsetVector (offsets from the first frame where the first is 0, else along the
+/// normal from the patient origin) and scaled by DoseGridScaling into Gy. The two fixtures hold
+/// the same field, the relative one stored top down: its lowest layer is its last frame.
+#[test]
+fn rt_dose_grids_are_placed_by_their_frame_offsets_in_gray() {
+    let load = |name: &str| {
+        open(
+            &fixtures().join(name).join("dose.dcm"),
+            &LoadOptions::default(),
+        )
+    };
+    let (rel, abs) = (load("dcm_rtdose"), load("dcm_rtdose_absolute"));
+    for (v, lowest) in [(&rel, -11.0), (&abs, -40.0)] {
+        assert_eq!(v.dims, [12, 9, 7]);
+        assert_eq!(v.spacing, [3.0, 2.0, 2.5]);
+        assert_eq!(v.meta.origin, Some([-20.0, 15.0, lowest]));
+        assert_eq!(v.meta.units, "Gy");
+        assert_eq!(v.meta.rescale, Some((1.3e-5, 0.0)));
+        assert_eq!(v.modality, Modality::Unknown);
+        assert!(!v.meta.hounsfield);
+        assert!(v.facts().contains(&("units", "Gy".to_string())));
+        // Past 2^31 stored: read unsigned.
+        assert!(v.meta.stored_range.unwrap().1 > 2f64.powi(31));
+    }
+    let (a, b) = (physical(&rel), physical(&abs));
+    let layer = 12 * 9;
+    for z in 0..7 {
+        let flipped = &b[(6 - z) * layer..(7 - z) * layer];
+        let m = max_diff(&a[z * layer..(z + 1) * layer], flipped);
+        assert!(m < 1e-6 * (rel.range.1 - rel.range.0), "layer {z}: {m}");
     }
 }
 
