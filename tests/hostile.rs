@@ -2,8 +2,11 @@
 //! targets found worth keeping) replayed on stable Rust, with a fixed number of seeded random
 //! mutations of each file; and hand-made hostile files (sizes past the limits, a gzip bomb,
 //! truncations, corrupt streams) that must each get one error line. The readers run without
-//! the panic guard here, so a panic is a failure, not an error line.
+//! the panic guard here, so a panic is a failure, not an error line. A counting allocator
+//! measures what a reader allocates before it refuses a file that declares too much.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use mspp::volume::formats::{self, load_bytes, load_bytes_with, LoadOptions};
@@ -215,20 +218,211 @@ fn gzip(data: &[u8]) -> Vec<u8> {
     e.finish().unwrap()
 }
 
+/// The system allocator, counting each thread's heap bytes in use and their peak: libtest runs
+/// tests on parallel threads, and a count per thread sees its own test's allocations alone.
+struct Counting;
+
+thread_local! {
+    // Signed: a thread may free what another allocated, and its count then goes below where it
+    // started, never above.
+    static LIVE: Cell<i64> = const { Cell::new(0) };
+    static PEAK: Cell<i64> = const { Cell::new(0) };
+}
+
+fn count(bytes: i64) {
+    let _ = LIVE.try_with(|live| {
+        let now = live.get() + bytes;
+        live.set(now);
+        let _ = PEAK.try_with(|peak| peak.set(peak.get().max(now)));
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            count(layout.size() as i64);
+        }
+        p
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc_zeroed(layout) };
+        if !p.is_null() {
+            count(layout.size() as i64);
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) };
+        count(-(layout.size() as i64));
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            count(new_size as i64 - layout.size() as i64);
+        }
+        p
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// What `f` returns, and the most heap this thread held at once while it ran beyond what it
+/// held before.
+fn peak_during<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    let start = LIVE.with(Cell::get);
+    PEAK.with(|p| p.set(start));
+    let r = f();
+    (r, (PEAK.with(Cell::get) - start).max(0) as u64)
+}
+
+/// The most a reader may allocate before refusing a file that declares more than a volume may
+/// hold: 16 MiB. Before its size checks a reader holds the file's header alone (a text header
+/// is read up to 1 MiB and a byte, a NIfTI header is 540 bytes, a DICOM file's elements are
+/// what its few kB hold) and the error; what the files below declare is 4 GiB and more, and a
+/// stream read reserves up to 64 MiB ahead of its data, so a check that moved after the read
+/// (or a reservation sized by the header) passes the bound.
+const BEFORE_REFUSING: u64 = 16 << 20;
+
+fn refused_before_allocating(what: &str, name: &str, data: &[u8], want: &str) {
+    let (r, peak) = peak_during(|| load_bytes(name, data));
+    let e = match r {
+        Ok(v) => panic!("{what}: loaded {:?}", v.dims),
+        Err(e) => e.to_string(),
+    };
+    eprintln!("{what}: {peak} bytes at most before its error");
+    assert!(
+        peak < BEFORE_REFUSING,
+        "{what}: {peak} bytes allocated before its error {e:?}"
+    );
+    assert!(!e.contains('\n'), "{what}: {e:?}");
+    assert!(e.contains(want), "{what}: {e:?} lacks {want:?}");
+}
+
+/// A NIfTI-1 file (its 348-byte header, 4 bytes of extension flag, 16 bytes of data) that
+/// declares `dims` of `datatype`.
+fn nifti(dims: [i16; 3], datatype: i16) -> Vec<u8> {
+    let mut h = vec![0u8; 368];
+    h[0..4].copy_from_slice(&348i32.to_le_bytes());
+    for (i, d) in [3, dims[0], dims[1], dims[2], 1, 1, 1, 1]
+        .iter()
+        .enumerate()
+    {
+        h[40 + 2 * i..42 + 2 * i].copy_from_slice(&d.to_le_bytes());
+    }
+    h[70..72].copy_from_slice(&datatype.to_le_bytes());
+    for i in 0..4 {
+        h[76 + 4 * i..80 + 4 * i].copy_from_slice(&1f32.to_le_bytes());
+    }
+    h[108..112].copy_from_slice(&352f32.to_le_bytes());
+    h[344..348].copy_from_slice(b"n+1\0");
+    h
+}
+
+/// A fixture's DICOM slice with its Rows and Columns (explicit VR little endian US elements)
+/// set to 65535: 65535x65535 16-bit pixels, 8 GiB, in a file of a few kB.
+fn huge_dicom() -> Vec<u8> {
+    let fx = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/formats");
+    let mut d = std::fs::read(fx.join("dcm_ct_signed/IMG0000")).unwrap();
+    for elem in [0x10u8, 0x11] {
+        let tag = [0x28, 0x00, elem, 0x00, b'U', b'S', 0x02, 0x00];
+        let at = d
+            .windows(8)
+            .position(|w| w == tag)
+            .expect("the fixture has Rows and Columns");
+        d[at + 8..at + 10].copy_from_slice(&[0xff, 0xff]);
+    }
+    d
+}
+
+/// A one-page TIFF declaring a 65536x65536 page (4 GiB of 8-bit pixels) in 200 bytes.
+fn huge_tiff() -> Vec<u8> {
+    let side = 65536u32;
+    let mut t = b"II*\0".to_vec();
+    t.extend_from_slice(&8u32.to_le_bytes());
+    let entries: [(u16, u16, u32); 8] = [
+        (256, 4, side), // ImageWidth
+        (257, 4, side), // ImageLength
+        (258, 3, 8),    // BitsPerSample
+        (259, 3, 1),    // Compression: none
+        (262, 3, 1),    // PhotometricInterpretation: black is zero
+        (273, 4, 200),  // StripOffsets
+        (278, 4, side), // RowsPerStrip
+        (279, 4, 16),   // StripByteCounts
+    ];
+    t.extend_from_slice(&(entries.len() as u16).to_le_bytes());
+    for (tag, kind, value) in entries {
+        t.extend_from_slice(&tag.to_le_bytes());
+        t.extend_from_slice(&kind.to_le_bytes());
+        t.extend_from_slice(&1u32.to_le_bytes());
+        t.extend_from_slice(&value.to_le_bytes());
+    }
+    t.extend_from_slice(&0u32.to_le_bytes());
+    t.resize(216, 0);
+    t
+}
+
 #[test]
 fn declared_sizes_are_checked_before_anything_is_allocated() {
     let big = "type: uint16\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\nendian: big";
-    one_error("NRRD of 2 PB", "a.nrrd", &nrrd(big, &[0; 16]), "2^32");
+    refused_before_allocating("NRRD of 2 PB", "a.nrrd", &nrrd(big, &[0; 16]), "2^32");
     let over =
-        "type: double\ndimension: 3\nsizes: 4294967295 4294967295 4294967295\nencoding: gzip";
-    one_error("NRRD past u64", "a.nrrd", &nrrd(over, &gzip(&[0; 64])), "");
+        "type: double\ndimension: 3\nsizes: 4294967295 4294967295 4294967295\nencoding: gzip\nendian: little";
+    let small = gzip(&[0; 64]);
+    refused_before_allocating(
+        "NRRD past u64",
+        "a.nrrd",
+        &nrrd(over, &small),
+        "2^32 samples",
+    );
+    let voxels = "type: uint8\ndimension: 3\nsizes: 2048 1024 1024\nencoding: gzip";
+    refused_before_allocating(
+        "NRRD of 2^31 voxels",
+        "a.nrrd",
+        &nrrd(voxels, &small),
+        "too large",
+    );
+    let bytes = "type: double\ndimension: 3\nsizes: 1024 1024 1024\nencoding: gzip\nendian: little";
+    refused_before_allocating(
+        "NRRD of 8 GiB (2^30 doubles)",
+        "a.nrrd",
+        &nrrd(bytes, &small),
+        "over the 4294967296 a volume may",
+    );
+    let mha = b"NDims = 3\nDimSize = 60000 60000 60000\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n\0\0\0\0";
+    refused_before_allocating("MetaImage of 864 TB", "a.mha", mha, "too large");
+    let mha = b"NDims = 3\nDimSize = 1024 1024 1024\nElementType = MET_DOUBLE\nCompressedData = True\nElementDataFile = LOCAL\nx\x9c\x03\0\0\0\0\x01";
+    refused_before_allocating("MetaImage of 8 GiB", "a.mha", mha, "over the");
+    let n = nifti([2048, 1024, 1024], 2);
+    refused_before_allocating("NIfTI of 2^31 voxels", "a.nii", &n, "too large");
+    let n = nifti([1024, 1024, 1024], 64);
+    refused_before_allocating("NIfTI of 8 GiB", "a.nii", &n, "over the");
+    refused_before_allocating(
+        "DICOM of 65535x65535 pixels",
+        "a.dcm",
+        &huge_dicom(),
+        "declares 65535x65535x1 pixels of 16 bits",
+    );
+    refused_before_allocating("TIFF of a 4 GiB page", "a.tif", &huge_tiff(), "passes");
     // Uncompressed: the file must hold what the header says.
     let short = "type: float\ndimension: 3\nsizes: 64 64 64\nencoding: raw\nendian: little";
-    one_error("short raw NRRD", "a.nrrd", &nrrd(short, &[0; 1000]), "");
+    one_error(
+        "short raw NRRD",
+        "a.nrrd",
+        &nrrd(short, &[0; 1000]),
+        "the header declares 1048576",
+    );
     let zero = "type: uint8\ndimension: 3\nsizes: 0 4 4\nencoding: raw";
-    one_error("NRRD of size 0", "a.nrrd", &nrrd(zero, &[]), "");
-    let mha = b"NDims = 3\nDimSize = 60000 60000 60000\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n\0\0\0\0";
-    one_error("MetaImage of 864 TB", "a.mha", mha, "too large");
+    one_error(
+        "NRRD of size 0",
+        "a.nrrd",
+        &nrrd(zero, &[]),
+        "do not give 3 axes of at least 1",
+    );
 }
 
 /// A gzip bomb: 200 MB of zeros in a ~200 kB stream under a header declaring 64^3 bytes. The
@@ -264,6 +458,9 @@ fn truncated_files_get_one_error_line() {
         "dcm_ct_j2k/IMG0000",
         "dcm_ct_jpeg_lossless/IMG0000",
         "dcm_mr_deflate/IMG0000",
+        "dcm_rtdose/dose.dcm",
+        "dcm_ct_int32/IMG0000",
+        "dcm_double_be/IMG0000",
     ];
     for f in files {
         let data = std::fs::read(fx.join(f)).unwrap();
