@@ -98,13 +98,14 @@ pub(crate) fn read_volume(
         }
         Data::Codec(mut decode_plane) => {
             let (range, part) = planes_of(h.dims, opts.part)?;
-            let mut values = Vec::new();
+            let (mut values, mut stored) = (Vec::new(), None);
             for z in range {
                 let (v, t) = decode_plane(z as u32)?;
-                if values.is_empty() {
-                    h.dtype = t;
-                }
+                stored.get_or_insert(t);
                 values.extend(v);
+            }
+            if let Some(t) = stored {
+                h.dtype = t;
             }
             (values, part)
         }

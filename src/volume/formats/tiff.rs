@@ -264,7 +264,7 @@ fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result
     let (meta, spacing) = facts(&mut dec, spp);
     let pages = count_pages(path)?;
     let page_voxels = w as u64 * h as u64;
-    if pages as u64 * page_voxels > MAX_VOXELS {
+    if (pages as u64).saturating_mul(page_voxels) > MAX_VOXELS {
         return Err(bad(
             path,
             format!("the TIFF stack passes {MAX_VOXELS} voxels"),
