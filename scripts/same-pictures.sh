@@ -25,7 +25,10 @@ trap 'git worktree remove --force "$tree" 2>/dev/null || true' EXIT
 # The base may predate the fingerprint test: give it this one (less the settings it predates,
 # when they are not in its RenderSettings).
 cp tests/pictures.rs "$tree/tests/pictures.rs"
-grep -q "pub terminate" "$tree/src/methods/mod.rs" || sed -i '/newer-only/d' "$tree/tests/pictures.rs"
+settings="$tree/src/settings.rs"; [ -e "$settings" ] || settings="$tree/src/methods/mod.rs"
+grep -q "pub terminate" "$settings" || sed -i '/newer-only/d' "$tree/tests/pictures.rs"
+# Before the readers moved into formats/, the embedded volume was volume::raw's.
+[ -e "$tree/src/volume/formats/raw.rs" ] || sed -i 's/volume::formats::raw::/volume::raw::/g' "$tree/tests/pictures.rs"
 (cd "$tree" && env "${old[@]}" CARGO_TARGET_DIR="$PWD/../same-pictures-target" \
   MSPP_PICTURES_OUT="$out/base.txt" MSPP_PICTURES_DIR="$out/base" \
   cargo test --release -q --test pictures fingerprints -- --ignored >/dev/null)
