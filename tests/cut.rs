@@ -2,10 +2,11 @@
 //! rays, bounds, boxes left out), its checks and JSON, the slice stack and frame setup under a
 //! cut, and the ground truth's cut.
 
+mod common;
+
 use glam::DVec3;
 use mspp::cut::{ClipPlane, Cut, Region, MAX_PLANES};
-use mspp::render::boxes::Boxes;
-use mspp::render::frame::{decide, FrameRequest, Purpose};
+use mspp::render::frame::{FrameRequest, Purpose};
 use mspp::slicer::{cut_aabb, BoxSet, KeptStack, SliceStack};
 use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction};
 
@@ -347,28 +348,18 @@ fn slices_cut_by_planes_lie_in_the_region_and_none_is_left_empty() {
 fn frame_setup_fits_the_light_and_the_boxes_to_what_is_kept() {
     let vol = mspp::volume::synthetic::blobs_over_floor(32);
     let tf = TransferFunction::preset("synthetic").unwrap();
-    let caps = mspp::caps::DeviceCaps {
-        max_color_attachments: 8,
-        max_color_attachment_bytes_per_sample: 128,
-        max_texture_2d: 8192,
-        max_texture_3d: 4096,
-        float32_blendable: true,
-        float32_filterable: true,
-        timestamps: true,
-    };
     let s = RenderSettings {
         method: Method::Mspp,
         slices: SliceCount::Fixed(64),
         ..RenderSettings::default()
     };
-    let mut boxes = Boxes::new(&vol, &tf);
-    let mut at = |cut: Cut| {
+    let at = |cut: Cut| {
         let scene = Scene {
             cut,
             ..Scene::default()
         };
         let req = FrameRequest {
-            caps: &caps,
+            caps: &common::LAVAPIPE,
             volume: &vol,
             scene: &scene,
             settings: &s,
@@ -376,9 +367,7 @@ fn frame_setup_fits_the_light_and_the_boxes_to_what_is_kept() {
             incoming: None,
             purpose: Purpose::Picture,
         };
-        let slicing = req.slicing();
-        let mut stack = KeptStack::default();
-        let f = decide(&req, &slicing, 64, &mut boxes, &mut stack).unwrap();
+        let (f, stack) = common::frame_setup(&req, &tf).unwrap();
         (f, stack.stack.vertices.len())
     };
     let (whole, tris) = at(Cut::default());

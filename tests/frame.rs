@@ -2,39 +2,20 @@
 //! count, what slices are cut from, the plan, the uniforms and the pipeline variant), and every
 //! one of its refusals.
 
+mod common;
+
+use common::{LAVAPIPE, SMALL};
+
 use glam::DVec3;
 use mspp::caps::DeviceCaps;
 use mspp::error::Error;
 use mspp::plan::{BlendOrder, Pass, Step};
-use mspp::render::boxes::{Boxes, SliceSource};
+use mspp::render::boxes::SliceSource;
 use mspp::render::cache::BoundedCache;
-use mspp::render::frame::{decide, footprint, FrameRequest, FrameSetup, Purpose};
-use mspp::slicer::KeptStack;
+use mspp::render::frame::{footprint, FrameRequest, FrameSetup, Purpose};
 use mspp::{
     EmptySpace, Integration, LightPrecision, Method, RenderSettings, Scene, SliceCount,
     TransferFunction, Volume,
-};
-
-/// lavapipe's limits (the machine CI runs on).
-const LAVAPIPE: DeviceCaps = DeviceCaps {
-    max_color_attachments: 8,
-    max_color_attachment_bytes_per_sample: 128,
-    max_texture_2d: 8192,
-    max_texture_3d: 4096,
-    float32_blendable: true,
-    float32_filterable: true,
-    timestamps: true,
-};
-
-/// A WebGPU-default device: 32 bytes per sample, no f32 blending or filtering.
-const SMALL: DeviceCaps = DeviceCaps {
-    max_color_attachments: 8,
-    max_color_attachment_bytes_per_sample: 32,
-    max_texture_2d: 2048,
-    max_texture_3d: 2048,
-    float32_blendable: false,
-    float32_filterable: false,
-    timestamps: false,
 };
 
 fn blobs() -> (Volume, TransferFunction) {
@@ -71,10 +52,7 @@ fn setup(
         incoming,
         purpose,
     };
-    let slicing = req.slicing();
-    let n = req.slice_count(&slicing, |nyquist| Ok(nyquist / 2))?;
-    let mut boxes = Boxes::new(vol, tf);
-    decide(&req, &slicing, n, &mut boxes, &mut KeptStack::default())
+    common::frame_setup(&req, tf).map(|f| f.0)
 }
 
 fn picture(s: &RenderSettings) -> mspp::Result<FrameSetup> {

@@ -58,7 +58,11 @@ fn cuts() -> Vec<(&'static str, Cut)> {
 
 /// Cut scenes are as close to their ground truth as the uncut scene is to its own, at the same
 /// slice count, with shadows and without: every method, on the MRI head (half size) and the
-/// blobs over a floor. Measured on lavapipe: the cut PSNRs lie within about 1 dB of the uncut.
+/// blobs over a floor. Measured on lavapipe at 256 slices: the MRI's cut pictures 0.5-3.7 dB
+/// closer than its uncut one (less to draw); the blobs' 2.1-15 dB closer, but for the oblique
+/// plane without shadows, 2.4 dB farther: it cuts the thin floor, whose new edge is slicing's
+/// silhouette (rays that cross the kept floor between two slices meet no sample), as the
+/// floor's own edges are. Hence 3 dB.
 #[test]
 fn cut_scenes_match_their_ground_truth_as_uncut_ones_do() {
     let Some(ctx) = gpu() else { return };
@@ -144,8 +148,8 @@ fn mspp_agrees_with_half_angle_under_cuts() {
 
 /// The cut removes matter: the volume with its cut-away voxels set to zero, drawn without a
 /// cut, is the cut volume's picture but within a voxel of the cut (where trilinear samples
-/// blend the zeros in). Measured on lavapipe (MRI head, half size, MSPP, 256 slices): about
-/// 36 dB with an oblique plane, 41 with a crop.
+/// blend the zeros in). Measured on lavapipe (MRI head, half size, MSPP, 256 slices): 54.4 dB
+/// with a crop, 55.7 with an oblique plane, where the uncut picture is 28-33 dB away.
 #[test]
 fn a_cut_is_the_volume_with_the_cut_matter_set_to_zero() {
     let Some(ctx) = gpu() else { return };

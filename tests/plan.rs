@@ -7,27 +7,9 @@ use mspp::plan::{
 };
 use mspp::{LightPrecision, Method, MsppVariant, RenderSettings};
 
-/// lavapipe's limits (the machine CI runs on).
-const LAVAPIPE: DeviceCaps = DeviceCaps {
-    max_color_attachments: 8,
-    max_color_attachment_bytes_per_sample: 128,
-    max_texture_2d: 8192,
-    max_texture_3d: 4096,
-    float32_blendable: true,
-    float32_filterable: true,
-    timestamps: true,
-};
+mod common;
 
-/// A WebGPU-default device: 32 bytes per sample, no f32 blending.
-const SMALL: DeviceCaps = DeviceCaps {
-    max_color_attachments: 8,
-    max_color_attachment_bytes_per_sample: 32,
-    max_texture_2d: 8192,
-    max_texture_3d: 2048,
-    float32_blendable: false,
-    float32_filterable: false,
-    timestamps: false,
-};
+use common::{LAVAPIPE, SMALL};
 
 fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) -> PlanInput {
     PlanInput {

@@ -149,3 +149,39 @@ pub fn assert_shows_something(img: &RgbImage) {
         "the picture is (nearly) one colour {first:?}: {differing} of {total} pixels differ"
     );
 }
+
+/// lavapipe's limits (the machine CI runs on), for CPU tests of plans and frame setup.
+pub const LAVAPIPE: mspp::caps::DeviceCaps = mspp::caps::DeviceCaps {
+    max_color_attachments: 8,
+    max_color_attachment_bytes_per_sample: 128,
+    max_texture_2d: 8192,
+    max_texture_3d: 4096,
+    float32_blendable: true,
+    float32_filterable: true,
+    timestamps: true,
+};
+
+/// A WebGPU-default device: 32 bytes per sample, no f32 blending or filtering.
+pub const SMALL: mspp::caps::DeviceCaps = mspp::caps::DeviceCaps {
+    max_color_attachments: 8,
+    max_color_attachment_bytes_per_sample: 32,
+    max_texture_2d: 2048,
+    max_texture_3d: 2048,
+    float32_blendable: false,
+    float32_filterable: false,
+    timestamps: false,
+};
+
+/// What `View::begin` decides for the frame `req` asks for, on the CPU: the slice count settled
+/// (`auto` taking half the Nyquist count), the boxes made for its volume under `tf`.
+pub fn frame_setup(
+    req: &mspp::render::frame::FrameRequest,
+    tf: &TransferFunction,
+) -> mspp::Result<(mspp::render::frame::FrameSetup, mspp::slicer::KeptStack)> {
+    let slicing = req.slicing();
+    let n = req.slice_count(&slicing, |nyquist| Ok(nyquist / 2))?;
+    let mut boxes = mspp::render::boxes::Boxes::new(req.volume, tf);
+    let mut stack = mspp::slicer::KeptStack::default();
+    let f = mspp::render::frame::decide(req, &slicing, n, &mut boxes, &mut stack)?;
+    Ok((f, stack))
+}
