@@ -6,6 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use mspp::cut::{ClipPlane, Cut};
 use mspp::distributed::render_in_process;
 use mspp::scene::{Camera, Light};
 use mspp::settings::{EmptySpace, MsppVariant, SliceCount};
@@ -67,21 +68,36 @@ fn max_and_over(a: &image::RgbImage, b: &image::RgbImage) -> (u8, usize) {
 }
 
 fn check_in_process(vol: &Volume, tf: &TransferFunction, s: &RenderSettings, cases: &[Case]) {
+    check_cut_in_process(vol, tf, s, cases, &Cut::default());
+}
+
+fn check_cut_in_process(
+    vol: &Volume,
+    tf: &TransferFunction,
+    s: &RenderSettings,
+    cases: &[Case],
+    cut: &Cut,
+) {
     let Some(ctx) = common::gpu() else { return };
     let size = [160u32, 120];
     for &(cam, light) in cases {
-        let sc = scene(cam, light);
+        let sc = Scene {
+            cut: *cut,
+            ..scene(cam, light)
+        };
         let mut r = common::renderer(&ctx, vol, tf, (size[0], size[1]));
         r.render(&sc, s).unwrap();
         let one = r.read_rgb8().unwrap();
-        // The picture must show something the slabs can get wrong.
-        assert!(one.pixels().filter(|p| p.0 != [0, 0, 0]).count() > 1000);
+        // The picture must show something the slabs can get wrong (a cut shows less).
+        let least = if cut.is_whole() { 1000 } else { 300 };
+        let shown = one.pixels().filter(|p| p.0 != [0, 0, 0]).count();
+        assert!(shown > least, "camera {cam:?} light {light:?} {cut:?}: {shown} pixels");
         for k in [2, 3, 4] {
             let img = render_in_process(&ctx, vol, tf, &sc, s, size, k).unwrap();
             let (d, n) = max_and_over(&one, &img);
             assert!(
                 d <= MAX_LEVELS,
-                "camera {cam:?} light {light:?}, {k} slabs, {s:?}: max diff {d} ({n} values)"
+                "camera {cam:?} light {light:?}, {k} slabs, {s:?}, {cut:?}: max diff {d} ({n} values)"
             );
         }
     }
@@ -96,6 +112,40 @@ fn slabs_drawn_in_turn_make_the_one_process_picture() {
         ..RenderSettings::default()
     };
     check_in_process(&vol, &tf, &s, CASES);
+}
+
+/// Cuts across the slabs (issue 20): a crop that leaves the top slabs empty (they pass the light
+/// on), a crop along the cuts, an oblique plane through all of them, and several planes; the
+/// slabs' picture is the one-process picture.
+#[test]
+fn cuts_cross_the_slabs() {
+    let vol = mspp::volume::formats::raw::embedded_default();
+    let tf = TransferFunction::for_volume(None, &vol).unwrap();
+    let s = RenderSettings {
+        slices: SliceCount::Fixed(96),
+        ..RenderSettings::default()
+    };
+    let plane = |p: [f64; 3], n: [f64; 3]| ClipPlane::new(p, n).unwrap();
+    let cases = &[CASES[0], CASES[1], CASES[3], CASES[7]];
+    for cut in [
+        Cut::new([0.0, 1.0, 0.0, 1.0, 0.0, 0.45], &[]).unwrap(),
+        Cut::new([0.2, 0.7, 0.0, 1.0, 0.0, 1.0], &[]).unwrap(),
+        Cut::new(
+            [0.0, 1.0, 0.0, 1.0, 0.0, 1.0],
+            &[plane([0.5, 0.5, 0.5], [0.3, 0.4, 1.0])],
+        )
+        .unwrap(),
+        Cut::new(
+            [0.0, 1.0, 0.1, 0.9, 0.0, 1.0],
+            &[
+                plane([0.5, 0.5, 0.5], [1.0, 0.0, 0.6]),
+                plane([0.5, 0.6, 0.5], [0.0, -1.0, 0.2]),
+            ],
+        )
+        .unwrap(),
+    ] {
+        check_cut_in_process(&vol, &tf, &s, cases, &cut);
+    }
 }
 
 /// Every light layout seeds from the incoming map: half-angle, packed prefix (m past the
