@@ -73,6 +73,9 @@ override CLIPPED: bool = false;
 // samples stand for, as the box cut does.
 override CROPPED: bool = false;
 override PLANES: u32 = 0u;
+// The planes' polygons are whole and fragments outside a plane are dropped here instead
+// (`CutBy::Fragments`, kept to measure what cutting the polygons saves).
+override DISCARD: bool = false;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
@@ -200,6 +203,20 @@ fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
         exit = min(exit, vec2<f32>(select(3.4e38, -h * k, k < 0.0), select(3.4e38, h * k, k > 0.0)));
     }
     return half_or_exit(exit, seg);
+}
+
+// Whether a fragment lies beyond a clip plane, where its polygon was not cut (DISCARD).
+fn cut_away(p: vec3<f32>) -> bool {
+    if !DISCARD {
+        return false;
+    }
+    for (var i = 0u; i < PLANES; i++) {
+        let n = frame.planes[i];
+        if dot(n.xyz, p) < n.w {
+            return true;
+        }
+    }
+    return false;
 }
 
 // Whether world height z lies outside [range.x, range.y) of a slab (never for a whole volume).

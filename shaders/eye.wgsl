@@ -58,7 +58,7 @@ fn transmittance(world: vec3<f32>, k: u32) -> f32 {
 @fragment
 fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
     // A slab's slices reach into its light margins; its eye samples stay in its own part.
-    if outside(f.world.z, frame.clip_z.xy) {
+    if outside(f.world.z, frame.clip_z.xy) || cut_away(f.world) {
         discard;
     }
     // The eye segment this sample stands for: d / |s.dir|, per pixel.

@@ -271,6 +271,30 @@ impl std::str::FromStr for Integration {
     }
 }
 
+/// How a frame keeps to the cut's clip planes. Both draw the same picture (an exact test either
+/// way; the crop box always cuts the geometry, a box cut of a box); `Fragments` is kept to
+/// measure what cutting the slice polygons saves (docs/results.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CutBy {
+    /// Slice polygons cut by the planes on the CPU: no fragment outside the kept region.
+    Geometry,
+    /// Whole polygons; fragments outside a plane are dropped by the shaders.
+    Fragments,
+}
+
+impl std::str::FromStr for CutBy {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "geometry" => Ok(CutBy::Geometry),
+            "fragments" => Ok(CutBy::Fragments),
+            _ => Err(Error::Parse(format!(
+                "unknown cut mode '{s}' (geometry, fragments)"
+            ))),
+        }
+    }
+}
+
 /// What one frame is asked to draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -287,6 +311,7 @@ pub struct RenderSettings {
     /// Early ray termination: opaque pixels are not shaded again (front-to-back frames only).
     pub terminate: bool,
     pub integration: Integration,
+    pub cut_by: CutBy,
 }
 
 impl Default for RenderSettings {
@@ -302,6 +327,7 @@ impl Default for RenderSettings {
             empty_space: EmptySpace::Bricks,
             terminate: true,
             integration: Integration::Point,
+            cut_by: CutBy::Geometry,
         }
     }
 }

@@ -463,3 +463,38 @@ fn cuts_that_could_break_the_slicing_do_not() {
         psnr(&img, &truth)
     );
 }
+
+/// Dropping fragments beyond the planes (whole polygons) draws what cutting the polygons does:
+/// the same samples, but where a polygon's cut edge and the plane test round apart at a pixel
+/// centre (measured: at most one level in a few pixels).
+#[test]
+fn dropping_fragments_draws_what_cutting_polygons_does() {
+    let Some(ctx) = gpu() else { return };
+    let vol = small_mri();
+    let tf = TransferFunction::default_for(vol.modality);
+    for (what, c) in cuts().into_iter().skip(1) {
+        let sc = Scene {
+            cut: c,
+            ..Scene::default()
+        };
+        for method in [Method::HalfAngle, Method::Mspp] {
+            let s = settings(method, 128, 4);
+            let (geometry, _) = render(&ctx, &vol, &tf, &sc, &s);
+            let fragments = RenderSettings {
+                cut_by: mspp::settings::CutBy::Fragments,
+                ..s
+            };
+            let (dropped, _) = render(&ctx, &vol, &tf, &sc, &fragments);
+            let off = geometry
+                .as_raw()
+                .iter()
+                .zip(dropped.as_raw())
+                .filter(|(a, b)| a.abs_diff(**b) > 1)
+                .count();
+            assert!(
+                off * 2000 <= geometry.as_raw().len(),
+                "{what} {method:?}: {off} values more than a level apart"
+            );
+        }
+    }
+}

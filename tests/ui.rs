@@ -632,3 +632,97 @@ fn a_dropped_folder_opens_as_a_series() {
         assert_eq!(h.state().app.volume().dims, [11, 9, 7]);
     }
 }
+
+/// The cut in the viewer (issue 20): shown, its crop face dragged in the 3D view (a preview
+/// while dragging, then the full frame), a plane added, flipped, aligned with the view, moved by
+/// its slider, turned by its handle and removed; the cut saved beside the TF and loaded back.
+#[test]
+fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
+    let Some(mut h) = viewer(blobs(), (1000.0, 1100.0)) else {
+        return;
+    };
+    let before = h.state().app.picture().unwrap();
+    h.get_by_label("cut").click();
+    h.run();
+    h.get_by_label("show the cut and drag its handles in the view").click();
+    h.run();
+    assert!(h.state().app.model().show_cut);
+    let at = |h: &Harness<'static, Viewer>, name: &str| {
+        h.state()
+            .app
+            .cut_handles()
+            .into_iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no handle '{name}'"))
+            .1
+    };
+    // Drag the upper x face toward the lower one: the crop shrinks, a preview draws meanwhile.
+    let (hi, lo) = (at(&h, "upper x face"), at(&h, "lower x face"));
+    let to = hi + (lo - hi) * 0.5;
+    h.drag_at(hi);
+    h.run();
+    h.hover_at(hi + (to - hi) * 0.5);
+    h.run();
+    assert!(h.state().app.interacting(), "a handle drag draws the preview");
+    h.drop_at(to);
+    h.run();
+    wait_for(&mut h, "the full-quality frame", |v| !v.app.interacting());
+    let crop = h.state().app.model().scene.cut.crop;
+    assert!(crop[1] < 0.8 && crop[1] > 0.2, "x now ends at {}", crop[1]);
+    assert_eq!(
+        h.state().app.model().scene.camera,
+        mspp::Camera::default(),
+        "a handle drag does not orbit"
+    );
+    let cropped = h.state().app.picture().unwrap();
+    assert!(max_diff(&before, &cropped) > 10, "the crop must show");
+    // A plane: added facing the view, flipped, moved, turned, removed.
+    h.get_by_label("add plane").click();
+    h.run();
+    let n0 = h.state().app.model().scene.cut.planes()[0].normal;
+    h.get_by_label("flip").click();
+    h.run();
+    let n1 = h.state().app.model().scene.cut.planes()[0].normal;
+    assert_eq!(n1, n0.map(|v| -v), "flip turns the normal round");
+    h.get_by_label("align with view").click();
+    h.run();
+    assert_eq!(h.state().app.model().scene.cut.planes()[0].normal, n0);
+    let offset = h.get_by_role_and_label(egui::accesskit::Role::Slider, "offset").rect();
+    drag(
+        &mut h,
+        egui::pos2(offset.center().x, offset.center().y),
+        egui::pos2(offset.right() - 2.0, offset.center().y),
+        2,
+    );
+    let p = h.state().app.model().scene.cut.planes()[0];
+    assert!(p.point != [0.5; 3], "the slider moves the plane along its normal");
+    let tip = at(&h, "plane 1 normal");
+    drag(&mut h, tip, tip + egui::vec2(60.0, -30.0), 3);
+    assert_ne!(
+        h.state().app.model().scene.cut.planes()[0].normal,
+        p.normal,
+        "dragging the normal's tip turns the plane"
+    );
+    wait_for(&mut h, "the full-quality frame", |v| !v.app.interacting());
+    let planed = h.state().app.picture().unwrap();
+    assert!(max_diff(&cropped, &planed) > 10, "the plane must show");
+    // Saved beside the TF, and loaded back after a reset.
+    let dir = temp_dir("cut");
+    let file = dir.join("tf-and-cut.json");
+    let saved = h.state().app.model().scene.cut;
+    h.get_by_label("TF file").click();
+    h.run();
+    h.get_by_label("TF file").type_text(file.to_str().unwrap());
+    h.run();
+    h.get_by_label("save TF").click();
+    h.run();
+    h.get_by_label("reset cut").click();
+    h.run();
+    assert!(h.state().app.model().scene.cut.is_whole());
+    h.get_by_label("load TF").click();
+    h.run();
+    assert_eq!(h.state().app.model().scene.cut, saved, "{}", h.state().app.status());
+    h.get_by_label("remove").click();
+    h.run();
+    assert!(h.state().app.model().scene.cut.planes().is_empty());
+}

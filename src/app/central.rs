@@ -1,6 +1,7 @@
 //! The central view: the 3D picture (orbit by dragging, zoom with the wheel), the light dial, the
 //! slice wireframe, and the compared picture beside it.
 
+use super::cut_tool::{self, CutDrag, Projection};
 use super::{App, Compare, Model};
 
 /// A drag that started on a picture: which of camera or light it orbits, and where the pointer
@@ -24,8 +25,11 @@ impl App {
             ((size.x * ppp) as u32).max(1),
             ((size.y * ppp) as u32).max(1),
         ];
-        // Anything dragged (the view, a slider, a TF point) draws the cheap preview.
-        self.interacting = self.widgets.orbit.is_some() || ctx.dragged_id().is_some();
+        // Anything dragged (the view, a cut handle, a slider, a TF point) draws the cheap
+        // preview.
+        self.interacting = self.widgets.orbit.is_some()
+            || self.widgets.cut_drag.is_some()
+            || ctx.dragged_id().is_some();
         if let Err(e) = self.render(&ctx, full) {
             self.status = format!("error: {e}");
         }
@@ -33,13 +37,20 @@ impl App {
         let (main, second) = (self.main_display.is_some(), self.side_display.is_some());
         self.picture_rects.clear();
         let mut pictures = Vec::new();
+        let mut main_rect = None;
         ui.horizontal(|ui| {
             if main {
                 let (rect, resp) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
                 self.picture_rects.push((rect, false));
                 interact(ui, &mut self.model, &resp);
                 pictures.push(resp.rect);
+                main_rect = Some(resp.rect);
                 light_dial(ui, &resp.rect, &self.model.scene);
+                if self.model.show_cut {
+                    let proj = Projection::new(&self.model.scene.camera, resp.rect);
+                    let e = glam::DVec3::from_array(self.volume.extent());
+                    cut_tool::paint(&ui.painter_at(resp.rect), &self.model.scene.cut, e, &proj);
+                }
                 if let Some(lines) = &wire {
                     let p = ui.painter_at(resp.rect);
                     let map = |q: [f32; 2]| {
@@ -96,7 +107,12 @@ impl App {
                 Compare::Off => {}
             }
         });
-        orbit(ui, &mut self.model, &pictures, &mut self.widgets.orbit);
+        let handles = main_rect.filter(|_| self.model.show_cut).map(|rect| {
+            let e = glam::DVec3::from_array(self.volume.extent());
+            (Projection::new(&self.model.scene.camera, rect), e, self.volume.dims)
+        });
+        let drags = (&mut self.widgets.orbit, &mut self.widgets.cut_drag);
+        orbit(ui, &mut self.model, &pictures, drags, handles.as_ref());
     }
 
     /// The first pass's slice polygons in view coordinates (0..1), for the wireframe overlay.
@@ -121,20 +137,47 @@ impl App {
     }
 }
 
+/// The main picture's projection, the volume's extent and dims, where the cut's handles show.
+type CutHandles = (Projection, glam::DVec3, [u32; 3]);
+
 /// Drags that start on one of the `pictures` orbit the camera (left) or the light (right or
-/// shift). The drag follows this frame's pointer events themselves, in order, so a press, moves
-/// and a release that arrive within one frame (a fast flick, or a busy frame) still orbit by all
-/// of it.
-fn orbit(ui: &egui::Ui, model: &mut Model, pictures: &[egui::Rect], orbit: &mut Option<Orbit>) {
+/// shift); a left press on one of the cut's handles (where they show) drags that instead. The
+/// drag follows this frame's pointer events themselves, in order, so a press, moves and a
+/// release that arrive within one frame (a fast flick, or a busy frame) still move by all of it.
+fn orbit(
+    ui: &egui::Ui,
+    model: &mut Model,
+    pictures: &[egui::Rect],
+    (orbit, cut_drag): (&mut Option<Orbit>, &mut Option<CutDrag>),
+    handles: Option<&CutHandles>,
+) {
     ui.input(|i| {
         for e in &i.events {
             match *e {
                 egui::Event::PointerButton {
                     pos,
+                    button: egui::PointerButton::Primary,
+                    pressed: true,
+                    ..
+                } if orbit.is_none()
+                    && cut_drag.is_none()
+                    && handles.is_some_and(|(p, ext, _)| {
+                        cut_tool::grab(&model.scene.cut, *ext, p, pos).is_some()
+                    }) =>
+                {
+                    let (p, ext, _) = handles.expect("checked above");
+                    let handle = cut_tool::grab(&model.scene.cut, *ext, p, pos).expect("checked");
+                    *cut_drag = Some(CutDrag { handle, last: pos });
+                }
+                egui::Event::PointerButton {
+                    pos,
                     button: button @ (egui::PointerButton::Primary | egui::PointerButton::Secondary),
                     pressed: true,
                     modifiers,
-                } if orbit.is_none() && pictures.iter().any(|r| r.contains(pos)) => {
+                } if orbit.is_none()
+                    && cut_drag.is_none()
+                    && pictures.iter().any(|r| r.contains(pos)) =>
+                {
                     let light = button == egui::PointerButton::Secondary || modifiers.shift;
                     *orbit = Some(Orbit { button, light, last: pos });
                 }
@@ -142,6 +185,15 @@ fn orbit(ui: &egui::Ui, model: &mut Model, pictures: &[egui::Rect], orbit: &mut 
                 | egui::Event::PointerButton {
                     pos, pressed: false, ..
                 } => {
+                    if let (Some(d), Some((p, ext, dims))) = (cut_drag.as_mut(), handles) {
+                        let (from, camera) = (d.last, model.scene.camera);
+                        d.last = pos;
+                        let cut = &mut model.scene.cut;
+                        cut_tool::drag(cut, (*ext, *dims), &camera, p, d.handle, (from, pos));
+                    }
+                    if let egui::Event::PointerButton { pressed: false, .. } = *e {
+                        *cut_drag = None;
+                    }
                     if let Some(o) = orbit.as_mut() {
                         let d = pos - o.last;
                         o.last = pos;
@@ -157,7 +209,10 @@ fn orbit(ui: &egui::Ui, model: &mut Model, pictures: &[egui::Rect], orbit: &mut 
                         }
                     }
                 }
-                egui::Event::PointerGone => *orbit = None,
+                egui::Event::PointerGone => {
+                    *orbit = None;
+                    *cut_drag = None;
+                }
                 _ => {}
             }
         }

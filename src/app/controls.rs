@@ -26,10 +26,12 @@ impl App {
         ui.separator();
         self.method_controls(ui);
         ui.separator();
+        self.cut_controls(ui);
+        ui.separator();
         let m = &mut self.model;
         self.widgets.tf_editor.ui(
             ui,
-            &mut m.tf,
+            (&mut m.tf, &mut m.scene.cut),
             &mut m.tf_preset,
             &self.histogram,
             &self.volume,
@@ -38,7 +40,7 @@ impl App {
         ui.separator();
         self.compare_controls(ui);
         ui.separator();
-        ui.label("left-drag: camera · right/shift-drag: light");
+        ui.label("left-drag: camera · right/shift-drag: light · drag a cut handle: the cut");
         ui.label("wheel: zoom · double-click or R: reset · S: screenshot");
         self.stats_panel(ui);
     }

@@ -6,6 +6,7 @@
 pub mod browser;
 mod central;
 mod controls;
+mod cut_tool;
 pub mod display;
 pub mod jobs;
 pub mod tf_editor;
@@ -70,6 +71,8 @@ pub struct Model {
     pub show_difference: bool,
     pub show_wireframe: bool,
     pub show_attenuation: bool,
+    /// The crop box's and planes' outlines and handles in the 3D view.
+    pub show_cut: bool,
 }
 
 impl Model {
@@ -159,6 +162,8 @@ struct Widgets {
     open_path: String,
     /// A drag on a picture in progress.
     orbit: Option<central::Orbit>,
+    /// A drag of one of the cut's handles in progress.
+    cut_drag: Option<cut_tool::CutDrag>,
 }
 
 /// What the views show: the model (every choice their pictures are made of) at the size and
@@ -269,6 +274,7 @@ impl App {
             show_difference: false,
             show_wireframe: false,
             show_attenuation: false,
+            show_cut: false,
         };
         model.set_tf(init.tf, &volume);
         Ok(App {

@@ -3,6 +3,7 @@
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke};
 
+use crate::cut::Cut;
 use crate::transfer::{TransferFunction, PRESETS};
 
 /// Editor state that is not the TF itself.
@@ -28,11 +29,11 @@ fn from_screen(r: Rect, p: Pos2) -> (f64, f64) {
 
 impl TfEditor {
     /// Draws the editor; returns true when the TF changed. `preset` names the TF while it is
-    /// unedited.
+    /// unedited. The scene's cut is saved beside the TF, and a file that carries one restores it.
     pub fn ui(
         &mut self,
         ui: &mut egui::Ui,
-        tf: &mut TransferFunction,
+        (tf, cut): (&mut TransferFunction, &mut Cut),
         preset: &mut String,
         histogram: &[u64],
         vol: &crate::volume::Volume,
@@ -42,7 +43,7 @@ impl TfEditor {
         changed |= self.canvas(ui, tf, histogram);
         ui.label("drag points (value, opacity) · double-click to add");
         changed |= self.selected_point(ui, tf);
-        changed |= self.files(ui, tf, preset, status);
+        changed |= self.files(ui, (tf, cut), preset, status);
         // An edited TF is no longer its preset.
         if changed && TransferFunction::preset_for(preset, vol).ok().as_ref() != Some(tf) {
             *preset = "custom".into();
@@ -199,31 +200,36 @@ impl TfEditor {
         changed
     }
 
-    /// Saving and loading the TF as JSON; true when one was loaded.
+    /// Saving and loading the TF (and the cut beside it) as JSON; true when one was loaded.
     fn files(
         &mut self,
         ui: &mut egui::Ui,
-        tf: &mut TransferFunction,
+        (tf, cut): (&mut TransferFunction, &mut Cut),
         preset: &mut String,
         status: &mut String,
     ) -> bool {
         let mut changed = false;
         ui.horizontal(|ui| {
+            let l = ui.label("TF file");
             ui.add(
                 egui::TextEdit::singleline(&mut self.path)
                     .hint_text("tf.json")
                     .desired_width(110.0),
-            );
+            )
+            .labelled_by(l.id);
             if ui.button("save TF").clicked() {
-                *status = match tf.save(std::path::Path::new(&self.path)) {
+                *status = match std::fs::write(&self.path, cut.tf_json(tf)) {
                     Ok(()) => format!("saved {}", self.path),
-                    Err(e) => format!("error: {e}"),
+                    Err(e) => format!("error: {}: {e}", self.path),
                 };
             }
             if ui.button("load TF").clicked() {
-                match TransferFunction::load(std::path::Path::new(&self.path)) {
-                    Ok(t) => {
+                match load(&self.path) {
+                    Ok((t, c)) => {
                         *tf = t;
+                        if let Some(c) = c {
+                            *cut = c;
+                        }
                         *preset = "custom".into();
                         self.selected = None;
                         changed = true;
@@ -235,6 +241,16 @@ impl TfEditor {
         });
         changed
     }
+}
+
+/// A TF file and the cut it carries, if any.
+fn load(path: &str) -> crate::Result<(TransferFunction, Option<Cut>)> {
+    let tf = TransferFunction::load(std::path::Path::new(path))?;
+    let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
+        path: path.into(),
+        source,
+    })?;
+    Ok((tf, Cut::from_tf_json(&text)?))
 }
 
 /// The volume's histogram on a log scale, so thin tissue classes show beside the air peak.

@@ -83,6 +83,10 @@ pub struct BenchArgs {
     /// Early ray termination in every configuration, on | off.
     #[arg(long, default_value = "on")]
     pub early_termination: String,
+    /// How every configuration keeps to the cut's planes: geometry or fragments (see `mspp
+    /// render`).
+    #[arg(long, default_value = "geometry")]
+    pub cut_by: String,
     /// Make the charts and tables from this CSV of an earlier run instead of timing again.
     #[arg(long)]
     pub from_csv: Option<PathBuf>,
@@ -133,6 +137,7 @@ impl BenchArgs {
             base: RenderSettings {
                 empty_space: self.empty_space.parse()?,
                 terminate: on_off(&self.early_termination)?,
+                cut_by: self.cut_by.parse()?,
                 ..RenderSettings::default()
             },
         })

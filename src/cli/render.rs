@@ -50,6 +50,10 @@ pub struct RenderArgs {
     /// slab integrated over the TF between its two ends; two samples, no wood grain).
     #[arg(long, default_value = "point")]
     pub integration: String,
+    /// How the cut's clip planes are kept: geometry (slice polygons cut on the CPU) or fragments
+    /// (whole polygons, fragments outside dropped); the same picture, kept to compare costs.
+    #[arg(long, default_value = "geometry")]
+    pub cut_by: String,
     /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
     /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
     #[arg(long, default_value = "on")]
@@ -89,6 +93,7 @@ impl RenderArgs {
             empty_space: self.empty_space.parse()?,
             terminate: on_off(&self.early_termination)?,
             integration: self.integration.parse()?,
+            cut_by: self.cut_by.parse()?,
         })
     }
 }

@@ -62,7 +62,7 @@ pub fn light_source(attachments: u32, fused: bool) -> String {
     }
     s.push_str("};\n\n@fragment\nfn fs_light(f: SliceFragment) -> LightOut {\n");
     s.push_str(
-        "    if outside(f.world.z, frame.clip_z.zw) {\n        discard;\n    }\n    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n",
+        "    if outside(f.world.z, frame.clip_z.zw) || cut_away(f.world) {\n        discard;\n    }\n    let tr = slice_transmittance(f.world);\n    if tr >= 1.0 {\n        discard;\n    }\n",
     );
     s.push_str("    let j = f.slice % frame.group.x;\n    var o: LightOut;\n");
     for a in 0..attachments {

@@ -128,6 +128,8 @@ pub struct Variant {
     pub cropped: bool,
     /// Clip planes segments are cut at (`Frame.planes`), 0 to [`MAX_PLANES`].
     pub planes: u32,
+    /// Fragments outside a plane are dropped (`CutBy::Fragments`: the polygons are whole).
+    pub discard: bool,
 }
 
 impl Variant {
@@ -141,9 +143,10 @@ impl Variant {
     }
 
     /// The values of the shaders' `override` constants.
-    pub fn constants(&self) -> [(&'static str, f64); 10] {
+    pub fn constants(&self) -> [(&'static str, f64); 11] {
         let l = self.layout;
         [
+            ("DISCARD", self.discard as u32 as f64),
             ("CROPPED", self.cropped as u32 as f64),
             ("PLANES", self.planes as f64),
             ("PREINTEGRATED", self.preintegrated as u32 as f64),

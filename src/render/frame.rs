@@ -8,13 +8,15 @@
 use glam::{DMat4, DVec3};
 
 use super::boxes::{Boxes, SliceSource};
+use crate::cut::Region;
 use crate::caps::DeviceCaps;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
 use crate::scene::{half_angle_axis, light_projection_aabb, voxels_along, LightProjection, Scene};
 use crate::settings::{
-    EmptySpace, Integration, Method, RenderSettings, ShadowEstimator, SliceCount, MAX_SLICES,
+    CutBy, EmptySpace, Integration, Method, RenderSettings, ShadowEstimator, SliceCount,
+    MAX_SLICES,
 };
 use crate::slicer::KeptStack;
 use crate::transfer::{DREF, LUT_SIZE};
@@ -161,7 +163,15 @@ pub fn decide(
     let (cut_from, clip) = boxes.boxes(source);
     // Nothing visible or kept: an empty clip box gives no slices and the frame is just cleared.
     let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
-    stack.update(e, cut_from, &region, slicing.sweep, requested);
+    let discard = s.cut_by == CutBy::Fragments && !region.planes.is_empty();
+    let polygons_cut_by = match discard {
+        true => Region {
+            planes: Vec::new(),
+            ..region.clone()
+        },
+        false => region.clone(),
+    };
+    stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
     let light = light_projection_aabb(l, clip.0, clip.1);
@@ -244,6 +254,7 @@ pub fn decide(
         clipped: vol.part.is_some(),
         cropped: region.cropped,
         planes: region.planes.len() as u32,
+        discard,
     };
     Ok(FrameSetup {
         slicing: *slicing,
