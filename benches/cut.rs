@@ -11,6 +11,9 @@ use mspp::render::boxes::{Boxes, SliceSource};
 use mspp::slicer::KeptStack;
 use mspp::{EmptySpace, Scene, TransferFunction};
 
+/// The planes of the k-th rebuild (each moved a little from the last).
+type Planes = Box<dyn Fn(usize) -> Vec<ClipPlane>>;
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--test");
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -60,15 +63,20 @@ fn main() {
             })
             .collect::<Vec<_>>()
     };
-    let cases: [(&str, Box<dyn Fn(usize) -> Vec<ClipPlane>>); 3] = [
+    let cases: [(&str, Planes); 3] = [
         ("no plane (the crop box only)", Box::new(|_| Vec::new())),
         (
             "one oblique plane",
-            Box::new(|k| vec![ClipPlane::new([0.5 + 0.01 * k as f64, 0.5, 0.5], [1.0, 0.0, 0.3]).unwrap()]),
+            Box::new(|k| {
+                vec![ClipPlane::new([0.5 + 0.01 * k as f64, 0.5, 0.5], [1.0, 0.0, 0.3]).unwrap()]
+            }),
         ),
         ("six planes around the centre", Box::new(six)),
     ];
-    println!("# {} {:?}, 256 slices along the half-angle axis", vol.name, vol.dims);
+    println!(
+        "# {} {:?}, 256 slices along the half-angle axis",
+        vol.name, vol.dims
+    );
     for (name, planes) in &cases {
         let mut times = Vec::new();
         let mut tris = 0;

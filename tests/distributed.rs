@@ -91,7 +91,10 @@ fn check_cut_in_process(
         // The picture must show something the slabs can get wrong (a cut shows less).
         let least = if cut.is_whole() { 1000 } else { 300 };
         let shown = one.pixels().filter(|p| p.0 != [0, 0, 0]).count();
-        assert!(shown > least, "camera {cam:?} light {light:?} {cut:?}: {shown} pixels");
+        assert!(
+            shown > least,
+            "camera {cam:?} light {light:?} {cut:?}: {shown} pixels"
+        );
         for k in [2, 3, 4] {
             let img = render_in_process(&ctx, vol, tf, &sc, s, size, k).unwrap();
             let (d, n) = max_and_over(&one, &img);
@@ -488,6 +491,51 @@ mod mpirun {
                 let _ = std::fs::remove_file(&out);
             }
             let _ = std::fs::remove_file(&one);
+        }
+    }
+
+    /// The cut from the command line across ranks (issue 20): a crop that leaves the upper
+    /// slabs empty and an oblique plane, 3 ranks, against one process.
+    #[test]
+    fn mpirun_cuts_equal_the_one_process_picture() {
+        if common::gpu().is_none() {
+            return;
+        }
+        let vol = head();
+        for cut in [
+            &["--crop", "0,1,0,1,0,0.45"][..],
+            &[
+                "--clip",
+                "0.5,0.5,0.5,0.3,0.4,1",
+                "--crop",
+                "0.1,0.9,0,1,0,1",
+            ][..],
+        ] {
+            let common = [&["--slices", "96", "--size", "160x120"][..], cut].concat();
+            let one = tmp("cut-one.png");
+            let o = mspp(&[&["render", &vol][..], &common, &["--out", &one]].concat());
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let out = tmp("cut-k3.png");
+            let o = mpirun(
+                3,
+                &[
+                    &["render", &vol][..],
+                    &common,
+                    &["--distributed", "--out", &out],
+                ]
+                .concat(),
+            );
+            assert!(
+                o.status.success() && o.stderr.is_empty(),
+                "{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let (a, b) = (
+                image::open(&one).unwrap().to_rgb8(),
+                image::open(&out).unwrap().to_rgb8(),
+            );
+            let (d, n) = max_and_over(&a, &b);
+            assert!(d <= MAX_LEVELS, "{cut:?}: max diff {d} ({n} values)");
         }
     }
 

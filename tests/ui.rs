@@ -644,7 +644,8 @@ fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
     let before = h.state().app.picture().unwrap();
     h.get_by_label("cut").click();
     h.run();
-    h.get_by_label("show the cut and drag its handles in the view").click();
+    h.get_by_label("show the cut and drag its handles in the view")
+        .click();
     h.run();
     assert!(h.state().app.model().show_cut);
     let at = |h: &Harness<'static, Viewer>, name: &str| {
@@ -663,7 +664,10 @@ fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
     h.run();
     h.hover_at(hi + (to - hi) * 0.5);
     h.run();
-    assert!(h.state().app.interacting(), "a handle drag draws the preview");
+    assert!(
+        h.state().app.interacting(),
+        "a handle drag draws the preview"
+    );
     h.drop_at(to);
     h.run();
     wait_for(&mut h, "the full-quality frame", |v| !v.app.interacting());
@@ -687,7 +691,9 @@ fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
     h.get_by_label("align with view").click();
     h.run();
     assert_eq!(h.state().app.model().scene.cut.planes()[0].normal, n0);
-    let offset = h.get_by_role_and_label(egui::accesskit::Role::Slider, "offset").rect();
+    let offset = h
+        .get_by_role_and_label(egui::accesskit::Role::Slider, "offset")
+        .rect();
     drag(
         &mut h,
         egui::pos2(offset.center().x, offset.center().y),
@@ -695,7 +701,10 @@ fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
         2,
     );
     let p = h.state().app.model().scene.cut.planes()[0];
-    assert!(p.point != [0.5; 3], "the slider moves the plane along its normal");
+    assert!(
+        p.point != [0.5; 3],
+        "the slider moves the plane along its normal"
+    );
     let tip = at(&h, "plane 1 normal");
     drag(&mut h, tip, tip + egui::vec2(60.0, -30.0), 3);
     assert_ne!(
@@ -721,7 +730,12 @@ fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
     assert!(h.state().app.model().scene.cut.is_whole());
     h.get_by_label("load TF").click();
     h.run();
-    assert_eq!(h.state().app.model().scene.cut, saved, "{}", h.state().app.status());
+    assert_eq!(
+        h.state().app.model().scene.cut,
+        saved,
+        "{}",
+        h.state().app.status()
+    );
     h.get_by_label("remove").click();
     h.run();
     assert!(h.state().app.model().scene.cut.planes().is_empty());

@@ -109,7 +109,11 @@ impl App {
         });
         let handles = main_rect.filter(|_| self.model.show_cut).map(|rect| {
             let e = glam::DVec3::from_array(self.volume.extent());
-            (Projection::new(&self.model.scene.camera, rect), e, self.volume.dims)
+            (
+                Projection::new(&self.model.scene.camera, rect),
+                e,
+                self.volume.dims,
+            )
         });
         let drags = (&mut self.widgets.orbit, &mut self.widgets.cut_drag);
         orbit(ui, &mut self.model, &pictures, drags, handles.as_ref());

@@ -175,7 +175,9 @@ pub(super) fn drag(
             let Some(p) = cut.plane_mut(i) else { return };
             let (c, n) = world_plane(p, e);
             let c = c + n * proj.along(c, n, to - from);
-            p.point = (c / e + 0.5).clamp(DVec3::splat(-0.5), DVec3::splat(1.5)).to_array();
+            p.point = (c / e + 0.5)
+                .clamp(DVec3::splat(-0.5), DVec3::splat(1.5))
+                .to_array();
         }
         Handle::Turn(i) => {
             let Some(p) = cut.plane_mut(i) else { return };
@@ -309,7 +311,10 @@ impl App {
                 }
                 ui.horizontal(|ui| {
                     let room = cut.planes().len() < MAX_PLANES;
-                    if ui.add_enabled(room, egui::Button::new("add plane")).clicked() {
+                    if ui
+                        .add_enabled(room, egui::Button::new("add plane"))
+                        .clicked()
+                    {
                         // Through the centre, facing the viewer: it keeps the far half.
                         let p = ClipPlane::new([0.5; 3], texture_normal(forward, e))
                             .expect("a unit normal");

@@ -8,15 +8,14 @@
 use glam::{DMat4, DVec3};
 
 use super::boxes::{Boxes, SliceSource};
-use crate::cut::Region;
 use crate::caps::DeviceCaps;
+use crate::cut::Region;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
 use crate::scene::{half_angle_axis, light_projection_aabb, voxels_along, LightProjection, Scene};
 use crate::settings::{
-    CutBy, EmptySpace, Integration, Method, RenderSettings, ShadowEstimator, SliceCount,
-    MAX_SLICES,
+    CutBy, EmptySpace, Integration, Method, RenderSettings, ShadowEstimator, SliceCount, MAX_SLICES,
 };
 use crate::slicer::KeptStack;
 use crate::transfer::{DREF, LUT_SIZE};
