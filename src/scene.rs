@@ -105,6 +105,11 @@ pub struct Scene {
     pub background: [f64; 3],
     /// The kept region: outside it nothing absorbs or emits (default: the whole volume).
     pub cut: Cut,
+    /// Local shading amount S in [0, 1] (the scene model's "Local shading"; 0: none).
+    pub shading: f64,
+    /// Soft shadows' spread R >= 0 in world units: a shadow edge's standard deviation after the
+    /// light has crossed one world unit (the scene model's "Soft shadows"; 0: hard shadows).
+    pub soft_shadows: f64,
 }
 
 impl Default for Scene {
@@ -116,7 +121,30 @@ impl Default for Scene {
             shadows: true,
             background: [0.0; 3],
             cut: Cut::default(),
+            shading: 0.0,
+            soft_shadows: 0.0,
         }
+    }
+}
+
+impl Scene {
+    /// The scene's own numbers against the model's ranges: ambient and shading in [0, 1], a
+    /// finite spread R >= 0 (one error naming what is wrong).
+    pub fn check(&self) -> crate::Result<()> {
+        let bad = |what: &str| Err(crate::Error::Parse(what.to_string()));
+        if !(0.0..=1.0).contains(&self.ambient) {
+            return bad(&format!("ambient {} must lie in [0, 1]", self.ambient));
+        }
+        if !(0.0..=1.0).contains(&self.shading) {
+            return bad(&format!("shading {} must lie in [0, 1]", self.shading));
+        }
+        if !(self.soft_shadows.is_finite() && self.soft_shadows >= 0.0) {
+            return bad(&format!(
+                "soft-shadow spread {} must be a finite number >= 0 (world units)",
+                self.soft_shadows
+            ));
+        }
+        Ok(())
     }
 }
 

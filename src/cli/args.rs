@@ -65,6 +65,14 @@ pub struct SceneArgs {
     /// Ambient term a in [0, 1].
     #[arg(long, default_value_t = 0.2)]
     pub ambient: f64,
+    /// Local shading S in [0, 1]: surfaces lit by their gradient (Blinn-Phong), blended with the
+    /// volumetric light by edge strength (0: none).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub shading: f64,
+    /// Soft shadows: R >= 0, the spread (world units) of a shadow edge after the light crossed
+    /// one world unit, the box's longest side (0: hard shadows).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub soft_shadows: f64,
     /// TF preset (synthetic, ct-bone, ct-skin, mri, gray, opaque) or a JSON file (one the
     /// viewer saved carries its cut too, used unless --crop, --crop-voxels or --clip is given).
     #[arg(long)]
@@ -175,6 +183,15 @@ impl SceneArgs {
         if !(0.0..=1.0).contains(&self.ambient) {
             bail!("--ambient must be in [0, 1]");
         }
+        if !(0.0..=1.0).contains(&self.shading) {
+            bail!("--shading {} must be in [0, 1]", self.shading);
+        }
+        if !(self.soft_shadows.is_finite() && self.soft_shadows >= 0.0) {
+            bail!(
+                "--soft-shadows {} must be a finite spread >= 0 (world units)",
+                self.soft_shadows
+            );
+        }
         Ok(Scene {
             camera: Camera {
                 azimuth: c[0],
@@ -189,6 +206,8 @@ impl SceneArgs {
             ambient: self.ambient,
             shadows,
             cut: self.cut(vol.whole_dims())?,
+            shading: self.shading,
+            soft_shadows: self.soft_shadows,
             ..Scene::default()
         })
     }
