@@ -14,7 +14,7 @@ struct Frame {
     sweep: vec4<f32>,
     // xyz: unit vector toward the light; w: light segment d / |s.l|.
     light_dir: vec4<f32>,
-    // x: ambient a, y: 1 / dref, z: TF table entries - 1, w: unused.
+    // x: ambient a, y: 1 / dref, z: TF table entries - 1, w: the shading amount S.
     params: vec4<f32>,
     // Volume texture coordinates of a world point: world * volume_scale + volume_offset (xyz).
     // The whole volume's texture: 1 / e and 0.5; a slab's maps the whole box onto its layers.
@@ -23,7 +23,8 @@ struct Frame {
     // World z a slab's eye samples (xy) and light samples (zw) keep, [lo, hi): its own part,
     // and that with the light margins beside it (`volume::slab`). Unbounded for a whole volume.
     clip_z: vec4<f32>,
-    // x: slices per pass m; yzw: unused.
+    // x: slices per pass m; y: the light channel soft shadows blur; zw: texels between a blur's
+    // taps along x and y.
     group: vec4<u32>,
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
     // when the light buffers share a render pass with the larger eye buffer.
@@ -41,6 +42,11 @@ struct Frame {
     planes: array<vec4<f32>, 6>,
     // 1 / dot(n, l) per plane, four a row (0: the light runs along the plane).
     plane_light: array<vec4<f32>, 2>,
+    // xyz: a voxel's size along each axis in world units (the gradient's step), w: the least.
+    voxel: vec4<f32>,
+    // Soft shadows' blur kernel: xy the sampled Gaussian's parameter along the light buffer's x
+    // and y (texels), zw its radius.
+    blur: vec4<f32>,
 };
 
 const MODE_HALF_ANGLE: u32 = 0u;
@@ -76,6 +82,10 @@ override PLANES: u32 = 0u;
 // The planes' polygons are whole and fragments outside a plane are dropped here instead
 // (`CutBy::Fragments`, kept to measure what cutting the polygons saves).
 override DISCARD: bool = false;
+// Local shading (the scene's S > 0, in params.w): the eye pass takes gradients, from the
+// gradient texture where it can (GRADIENT_TEXTURE), else from six volume samples.
+override SHADING: bool = false;
+override GRADIENT_TEXTURE: bool = false;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
@@ -90,6 +100,9 @@ override DISCARD: bool = false;
 // The TF's integrals over value (`transfer::PreintTable`): rgb = integral of colour times
 // extinction, a = integral of extinction.
 @group(1) @binding(4) var preint_table: texture_1d<f32>;
+// Half the difference of each voxel's neighbours per axis (`volume_texture::gradient_texture`;
+// a 1x1x1 stand-in unless a frame shades by it).
+@group(1) @binding(5) var gradient_tex: texture_3d<f32>;
 
 struct SliceVertex {
     @location(0) pos: vec3<f32>,

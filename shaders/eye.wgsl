@@ -103,16 +103,96 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         let r = reach(f.world, dir, seg, to_eye);
         alpha = 1.0 - exp(-sigma * (r.x + r.y));
     }
-    var light = 1.0;
+    var t = 1.0;
     if SHADOWS {
-        var t = transmittance(lit, f.slice);
+        t = transmittance(lit, f.slice);
         if MIDPOINT {
             // Midpoint estimator: the light crosses the part of the sample's own light segment
             // toward the light (half of it, or to the box) before it reaches the sample.
             t *= exp(-sigma * light_reach(lit, frame.light_dir.w).x);
         }
-        let a = frame.params.x;
+    }
+    let a = frame.params.x;
+    if SHADING {
+        // Local shading: the received light's diffuse factor and the white highlight.
+        let s = shade(f.world, dir);
+        let light = a + (1.0 - a) * t * s.x;
+        let highlight = (1.0 - a) * t * s.y;
+        return vec4<f32>((rgb * light + vec3<f32>(highlight)) * alpha, alpha);
+    }
+    var light = 1.0;
+    if SHADOWS {
         light = a + (1.0 - a) * t;
     }
     return vec4<f32>(rgb * (light * alpha), alpha);
+}
+
+// Whether a world point lies in the kept region (the crop box, the volume's own box without a
+// crop, and the planes): the gradient counts values outside it as 0.
+fn kept(p: vec3<f32>) -> bool {
+    var centre = vec3<f32>(0.0);
+    var half = 0.5 * frame.box_extent.xyz;
+    if CROPPED {
+        centre = frame.crop_center.xyz;
+        half = frame.crop_half.xyz;
+    }
+    if any(abs(p - centre) > half) {
+        return false;
+    }
+    for (var i = 0u; i < PLANES; i++) {
+        let n = frame.planes[i];
+        if dot(n.xyz, p) < n.w {
+            return false;
+        }
+    }
+    return true;
+}
+
+// The cut volume's value at p: the normalised value inside the kept region, 0 outside.
+fn kept_density(p: vec3<f32>) -> f32 {
+    return select(0.0, density(p), kept(p));
+}
+
+// The cut volume's gradient at p (world units): central differences one voxel apart. The
+// gradient texture holds them exactly where every sample lies a voxel inside the volume's
+// centres and the kept region; nearer, the six samples, with what is cut away taken as 0.
+fn gradient(p: vec3<f32>) -> vec3<f32> {
+    let h = frame.voxel.xyz;
+    if GRADIENT_TEXTURE {
+        let inner = all(abs(p) <= 0.5 * frame.box_extent.xyz - 1.5 * h);
+        var kept_all = true;
+        if CROPPED || PLANES > 0u {
+            kept_all = kept(p + vec3<f32>(h.x, 0.0, 0.0)) && kept(p - vec3<f32>(h.x, 0.0, 0.0))
+                && kept(p + vec3<f32>(0.0, h.y, 0.0)) && kept(p - vec3<f32>(0.0, h.y, 0.0))
+                && kept(p + vec3<f32>(0.0, 0.0, h.z)) && kept(p - vec3<f32>(0.0, 0.0, h.z));
+        }
+        if inner && kept_all {
+            let t = p * frame.volume_scale.xyz + frame.volume_offset.xyz;
+            return textureSampleLevel(gradient_tex, volume_sampler, t, 0.0).xyz / h;
+        }
+    }
+    return vec3<f32>(
+        kept_density(p + vec3<f32>(h.x, 0.0, 0.0)) - kept_density(p - vec3<f32>(h.x, 0.0, 0.0)),
+        kept_density(p + vec3<f32>(0.0, h.y, 0.0)) - kept_density(p - vec3<f32>(0.0, h.y, 0.0)),
+        kept_density(p + vec3<f32>(0.0, 0.0, h.z)) - kept_density(p - vec3<f32>(0.0, 0.0, h.z)),
+    ) / (2.0 * h);
+}
+
+// The scene model's local shading at p seen along dir: the gradient by central differences one
+// voxel apart (world units), its edge strength as the weight w = S min(1, q / q0), the normal out
+// of dense matter; returns the diffuse factor (1 - w) + w kd max(0, n.l) and the highlight
+// w ks max(0, n.hv)^shininess. Where the gradient vanishes (uniform matter) w is 0: unshaded.
+fn shade(p: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
+    let g = gradient(p);
+    let len = length(g);
+    let w = frame.params.w * min(1.0, len * frame.voxel.w / SHADE_Q0);
+    if w <= 0.0 {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let n = -g / len;
+    let l = frame.light_dir.xyz;
+    let hv = normalize(l - dir);
+    let diffuse = (1.0 - w) + w * SHADE_KD * max(0.0, dot(n, l));
+    let highlight = w * SHADE_KS * pow(max(0.0, dot(n, hv)), SHADE_SHININESS);
+    return vec2<f32>(diffuse, highlight);
 }

@@ -93,6 +93,17 @@ impl Light {
     }
 }
 
+/// The scene model's local-shading constants ("Local shading (gradient)"): one definition for
+/// the shaders (written into them) and the ground truth.
+pub mod shading {
+    /// Edge strength (value change over a voxel) at which shading takes its full weight.
+    pub const Q0: f64 = 1.0 / 32.0;
+    /// Diffuse and specular (white highlight) coefficients, and the highlight's exponent.
+    pub const KD: f64 = 1.0;
+    pub const KS: f64 = 0.2;
+    pub const SHININESS: f64 = 20.0;
+}
+
 /// Everything about a picture except the volume, TF and method.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scene {
@@ -190,6 +201,12 @@ pub fn voxels_along(s: DVec3, dims: [u32; 3]) -> f64 {
 /// Orthographic projection along `-l` fitted tightly around the axis-aligned box `[lo, hi]` (the
 /// visible part of the volume; see [`LightProjection`]).
 pub fn light_projection_aabb(l: DVec3, blo: DVec3, bhi: DVec3) -> LightProjection {
+    light_projection_around(l, blo, bhi, 0.0)
+}
+
+/// [`light_projection_aabb`] reaching `margin` world units further on every side across the
+/// light (soft shadows spread past the box's shadow).
+pub fn light_projection_around(l: DVec3, blo: DVec3, bhi: DVec3, margin: f64) -> LightProjection {
     let centre = 0.5 * (blo + bhi);
     let fwd = -l.normalize();
     // Any up not parallel to the light works; pick the axis least aligned with it.
@@ -206,7 +223,7 @@ pub fn light_projection_aabb(l: DVec3, blo: DVec3, bhi: DVec3) -> LightProjectio
         hi = hi.max(p);
     }
     // A small margin keeps bilinear lookups at the footprint's rim inside cleared texels.
-    let m = 0.01;
+    let m = 0.01 + margin;
     let proj = DMat4::orthographic_rh(
         lo.x - m,
         hi.x + m,

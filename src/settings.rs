@@ -295,6 +295,30 @@ impl std::str::FromStr for CutBy {
     }
 }
 
+/// Where local shading's gradient comes from. Both give the model's central differences
+/// (the texture's are exact a voxel inside the box and the cut, where the shader takes them;
+/// nearer, it takes the six samples).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Gradient {
+    /// Six volume samples per shaded fragment.
+    OnTheFly,
+    /// One lookup of a precomputed RGBA f16 texture of central differences (8 bytes a voxel).
+    Texture,
+}
+
+impl std::str::FromStr for Gradient {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "fly" | "on-the-fly" => Ok(Gradient::OnTheFly),
+            "texture" => Ok(Gradient::Texture),
+            _ => Err(Error::Parse(format!(
+                "unknown gradient '{s}' (fly, texture)"
+            ))),
+        }
+    }
+}
+
 /// What one frame is asked to draw.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -312,6 +336,7 @@ pub struct RenderSettings {
     pub terminate: bool,
     pub integration: Integration,
     pub cut_by: CutBy,
+    pub gradient: Gradient,
 }
 
 impl Default for RenderSettings {
@@ -328,6 +353,7 @@ impl Default for RenderSettings {
             terminate: true,
             integration: Integration::Point,
             cut_by: CutBy::Geometry,
+            gradient: Gradient::OnTheFly,
         }
     }
 }

@@ -20,6 +20,12 @@ use mspp::{Method, RenderSettings, Scene, TransferFunction, Volume};
 /// value may round the other way but never by two.
 const MAX_LEVELS: u8 = 1;
 
+/// The same with local shading: a slab maps world z to its own layers of the texture, so its
+/// trilinear weights round apart from the whole volume's in the last bits; a gradient (two
+/// samples a voxel apart, over two voxels) and the highlight's 20th power amplify that (measured
+/// on the MRI head: 2 levels in 3 of 57,600 values, every other value within one).
+const MAX_LEVELS_SHADED: u8 = 2;
+
 fn scene(cam: (f64, f64), light: (f64, f64)) -> Scene {
     Scene {
         camera: Camera {
@@ -68,21 +74,24 @@ fn max_and_over(a: &image::RgbImage, b: &image::RgbImage) -> (u8, usize) {
 }
 
 fn check_in_process(vol: &Volume, tf: &TransferFunction, s: &RenderSettings, cases: &[Case]) {
-    check_cut_in_process(vol, tf, s, cases, &Cut::default());
+    check_cut_in_process(vol, tf, s, cases, &Scene::default());
 }
 
+/// The cases with `base`'s cut and shading.
 fn check_cut_in_process(
     vol: &Volume,
     tf: &TransferFunction,
     s: &RenderSettings,
     cases: &[Case],
-    cut: &Cut,
+    base: &Scene,
 ) {
     let Some(ctx) = common::gpu() else { return };
     let size = [160u32, 120];
+    let cut = &base.cut;
     for &(cam, light) in cases {
         let sc = Scene {
             cut: *cut,
+            shading: base.shading,
             ..scene(cam, light)
         };
         let mut r = common::renderer(&ctx, vol, tf, (size[0], size[1]));
@@ -95,11 +104,16 @@ fn check_cut_in_process(
             shown > least,
             "camera {cam:?} light {light:?} {cut:?}: {shown} pixels"
         );
+        let bound = if sc.shading > 0.0 {
+            MAX_LEVELS_SHADED
+        } else {
+            MAX_LEVELS
+        };
         for k in [2, 3, 4] {
             let img = render_in_process(&ctx, vol, tf, &sc, s, size, k).unwrap();
             let (d, n) = max_and_over(&one, &img);
             assert!(
-                d <= MAX_LEVELS,
+                d <= bound,
                 "camera {cam:?} light {light:?}, {k} slabs, {s:?}, {cut:?}: max diff {d} ({n} values)"
             );
         }
@@ -147,8 +161,37 @@ fn cuts_cross_the_slabs() {
         )
         .unwrap(),
     ] {
-        check_cut_in_process(&vol, &tf, &s, cases, &cut);
+        let base = Scene {
+            cut,
+            ..Scene::default()
+        };
+        check_cut_in_process(&vol, &tf, &s, cases, &base);
     }
+}
+
+/// Shading across the slabs (issue 21): a gradient at an eye sample reads a voxel past it,
+/// which the slab's light margins already hold; with a cut too. Soft shadows are refused
+/// (tests/frame.rs).
+#[test]
+fn shading_crosses_the_cuts() {
+    let vol = mspp::volume::formats::raw::embedded_default();
+    let tf = TransferFunction::for_volume(None, &vol).unwrap();
+    let s = RenderSettings {
+        slices: SliceCount::Fixed(96),
+        ..RenderSettings::default()
+    };
+    let shaded = Scene {
+        shading: 1.0,
+        ..Scene::default()
+    };
+    check_cut_in_process(&vol, &tf, &s, &[CASES[0], CASES[3], CASES[7]], &shaded);
+    let cut = Cut::new(
+        [0.0, 1.0, 0.0, 1.0, 0.0, 1.0],
+        &[ClipPlane::new([0.5, 0.5, 0.5], [0.2, 0.3, 1.0]).unwrap()],
+    )
+    .unwrap();
+    let both = Scene { cut, ..shaded };
+    check_cut_in_process(&vol, &tf, &s, &[CASES[0], CASES[1]], &both);
 }
 
 /// Every light layout seeds from the incoming map: half-angle, packed prefix (m past the

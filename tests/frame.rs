@@ -277,6 +277,85 @@ fn pre_integrated_slabs_are_refused() {
 }
 
 #[test]
+fn soft_shadowed_slabs_and_bad_scene_numbers_are_refused() {
+    let (vol, tf) = blobs();
+    let slab = vol.slab(0, 2).unwrap();
+    let soft = Scene {
+        soft_shadows: 0.05,
+        ..Scene::default()
+    };
+    let s = mspp_at(64, 4);
+    let e = setup(&LAVAPIPE, &slab, &tf, &soft, &s, None, Purpose::Picture).unwrap_err();
+    assert!(
+        matches!(&e, Error::Distributed(m) if m.contains("soft shadows")),
+        "{e}"
+    );
+    // The whole volume takes them; an unlit slab frame has no light to couple.
+    assert!(setup(&LAVAPIPE, &vol, &tf, &soft, &s, None, Purpose::Picture).is_ok());
+    let dark = Scene {
+        shadows: false,
+        ..soft
+    };
+    assert!(setup(&LAVAPIPE, &slab, &tf, &dark, &s, None, Purpose::Picture).is_ok());
+    for (what, scene) in [
+        ("shading", Scene { shading: 1.5, ..Scene::default() }),
+        ("shading", Scene { shading: f64::NAN, ..Scene::default() }),
+        ("spread", Scene { soft_shadows: -0.1, ..Scene::default() }),
+        ("spread", Scene { soft_shadows: f64::INFINITY, ..Scene::default() }),
+        ("ambient", Scene { ambient: -0.5, ..Scene::default() }),
+    ] {
+        let e = setup(&LAVAPIPE, &vol, &tf, &scene, &s, None, Purpose::Picture).unwrap_err();
+        assert!(e.to_string().contains(what), "{what}: {e}");
+    }
+}
+
+#[test]
+fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
+    let (vol, tf) = blobs();
+    let at = |r: f64, s: RenderSettings| {
+        let scene = Scene {
+            soft_shadows: r,
+            ..Scene::default()
+        };
+        setup(&LAVAPIPE, &vol, &tf, &scene, &s, None, Purpose::Picture).unwrap()
+    };
+    let hard = at(0.0, mspp_at(128, 4));
+    let soft = at(0.05, mspp_at(128, 4));
+    let wide = at(0.2, mspp_at(128, 4));
+    assert_eq!(hard.plan.shadow.unwrap().blurs, 0);
+    assert_eq!(hard.uniforms.blur, [0.0; 4]);
+    let size = |f: &FrameSetup| f.plan.shadow.unwrap().size;
+    assert!(size(&soft)[0] > size(&hard)[0] && size(&wide)[0] > size(&soft)[0]);
+    // A blur's variance is the model's R^2 m d / |s.l|, in texels: wider spreads, wider kernels
+    // or more blurs.
+    let kernel = |f: &FrameSetup| {
+        let b = f.uniforms.blur;
+        let sp = f.plan.shadow.unwrap();
+        (b[0], sp.blurs)
+    };
+    assert!(soft.plan.shadow.unwrap().blurs >= 1);
+    assert!(kernel(&wide).0 * (kernel(&wide).1 as f32).sqrt() > kernel(&soft).0 * (kernel(&soft).1 as f32).sqrt());
+    // Half-angle blurs after every slice, by one slice's spread: a narrower kernel than m = 4's.
+    let has = at(
+        0.05,
+        RenderSettings {
+            method: Method::HalfAngle,
+            ..mspp_at(128, 4)
+        },
+    );
+    assert!(has.uniforms.blur[0] < soft.uniforms.blur[0]);
+    // The kernels hold the variance asked for, even a narrow one.
+    for v in [0.01, 0.3, 1.0, 4.0, 20.0] {
+        let (s, r) = mspp::render::frame::gaussian_for(v);
+        let r = r as i32;
+        let w: Vec<f64> = (-r..=r).map(|i| (-((i * i) as f64) / (2.0 * s * s)).exp()).collect();
+        let sum: f64 = w.iter().sum();
+        let var: f64 = (-r..=r).zip(&w).map(|(i, w)| w * (i * i) as f64).sum::<f64>() / sum;
+        assert!((var - v).abs() < 1e-6 * v.max(1.0), "variance {var} for {v}");
+    }
+}
+
+#[test]
 fn slab_margins_too_thin_for_the_light_texels_are_refused() {
     let (vol, tf) = blobs();
     let slab = vol.slab(1, 2).unwrap();

@@ -28,6 +28,7 @@ fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) ->
         front_to_back: false,
         footprint: [0, 0, 128, 128],
         seeded: false,
+        blurs: 0,
     }
 }
 
@@ -199,7 +200,7 @@ fn no_pass_reads_what_it_writes_and_light_comes_before_its_eye_pass() {
                         let (a, b) = reads.unwrap();
                         assert!(a != *into && b != *into, "m={m}: {pass:?}");
                     }
-                    Pass::Clear | Pass::Terminate | Pass::Seed { .. } => {}
+                    Pass::Clear | Pass::Terminate | Pass::Seed { .. } | Pass::BlurX { .. } => {}
                 }
             }
         }
@@ -480,7 +481,7 @@ fn a_seeded_frame_starts_its_light_from_the_incoming_map() {
         let seeded: Vec<usize> = lead
             .iter()
             .filter_map(|s| match s {
-                Step::Pass(Pass::Seed { into }) => Some(*into),
+                Step::Pass(Pass::Seed { into, .. }) => Some(*into),
                 _ => None,
             })
             .collect();
@@ -527,4 +528,71 @@ fn a_seeded_frame_starts_its_light_from_the_incoming_map() {
         ..input(Method::Mspp, MsppVariant::Prefix, false, 20, 4)
     });
     assert!(p.passes().all(|x| !matches!(x, Pass::Seed { .. })));
+}
+
+
+/// Soft shadows (issue 21): the light is blurred between slices (half-angle) or between groups
+/// of m (MSPP, both variants): `blurs` times a blur along x into the scratch set and a blurred
+/// seed back, after every light step but the last; the light pass after a blurred seed builds on
+/// it; a packed set's eye pass finds the blurred light where it reads the light reaching its first
+/// slice; layered sets' seed layer takes a copy; no pass reads what it writes.
+#[test]
+fn soft_shadows_blur_between_slices_and_groups() {
+    use mspp::plan::SeedFrom;
+    for (method, variant, m) in [
+        (Method::HalfAngle, MsppVariant::Prefix, 1),
+        (Method::Mspp, MsppVariant::Prefix, 4),
+        (Method::Mspp, MsppVariant::Prefix, 8),
+        (Method::Mspp, MsppVariant::Prefix, 12),
+        (Method::Mspp, MsppVariant::Paper, 4),
+    ] {
+        for blurs in [1, 3] {
+            let n = 40;
+            let hard = plan(input(method, variant, true, n, m));
+            let p = plan(PlanInput {
+                blurs,
+                ..input(method, variant, true, n, m)
+            });
+            let what = format!("{method:?} {variant:?} m={m} blurs={blurs}");
+            let sp = p.shadow.unwrap();
+            let scratch = sp.scratch().expect("a scratch set");
+            assert_eq!(scratch, sp.layout.sets(), "{what}");
+            let steps = n.div_ceil(m) - 1;
+            let packed = sp.layout == ShadowLayout::PrefixPacked;
+            let blur_x = p.passes().filter(|x| matches!(x, Pass::BlurX { .. })).count() as u32;
+            let seeds = p
+                .passes()
+                .filter(|x| matches!(x, Pass::Seed { from: SeedFrom::Blurred, .. }))
+                .count() as u32;
+            assert_eq!(blur_x, steps * blurs, "{what}");
+            assert_eq!(seeds, steps * blurs + packed as u32 * steps, "{what}");
+            assert_eq!(p.final_light, hard.final_light, "{what}");
+            // Read before written: a blurred seed follows its blur; a light pass after a blurred
+            // seed does not clear it.
+            let mut since_blur = false;
+            let mut seeded = false;
+            for st in &p.steps {
+                let Step::Pass(pass) = st else { continue };
+                match pass {
+                    Pass::BlurX { from } => {
+                        assert_ne!(*from, scratch, "{what}");
+                        since_blur = true;
+                    }
+                    Pass::Seed { into, from: SeedFrom::Blurred } => {
+                        assert!(since_blur, "{what}: a blurred seed without its blur");
+                        assert_ne!(*into, scratch, "{what}");
+                        seeded = true;
+                    }
+                    Pass::Light { clear, .. } => {
+                        if seeded {
+                            assert!(!clear || matches!(variant, MsppVariant::Paper), "{what}");
+                        }
+                        seeded = false;
+                        since_blur = false;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
 }

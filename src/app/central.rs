@@ -237,7 +237,9 @@ fn interact(ui: &egui::Ui, model: &mut Model, resp: &egui::Response) {
 }
 
 /// A small dial in the view's corner: the arrow points where the light comes from, as seen
-/// from the camera; hollow when the light is behind the volume (facing the camera).
+/// from the camera; hollow when the light is behind the volume (facing the camera). With soft
+/// shadows a ring around its tip shows the spread: how far a shadow edge widens across the
+/// volume (R after one world unit, on the dial's scale of one unit to its radius).
 fn light_dial(ui: &egui::Ui, rect: &egui::Rect, scene: &crate::scene::Scene) {
     let (f, right, up) = scene.camera.basis();
     let l = scene.light.dir();
@@ -251,6 +253,14 @@ fn light_dial(ui: &egui::Ui, rect: &egui::Rect, scene: &crate::scene::Scene) {
         p.circle_stroke(tip, 5.0, egui::Stroke::new(2.0, colour));
     } else {
         p.circle_filled(tip, 5.0, colour);
+    }
+    if scene.soft_shadows > 0.0 {
+        let spread = (26.0 * scene.soft_shadows as f32).clamp(0.0, 26.0);
+        p.circle_stroke(
+            tip,
+            5.0 + spread,
+            egui::Stroke::new(1.0, colour.gamma_multiply(0.6)),
+        );
     }
     p.text(
         c + egui::vec2(0.0, 32.0),

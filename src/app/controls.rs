@@ -108,9 +108,16 @@ impl App {
                 );
                 s.light_res = Some(r);
             }
+            if scene.shadows {
+                ui.add(
+                    egui::Slider::new(&mut scene.soft_shadows, 0.0..=0.5)
+                        .text("soft shadows (spread)"),
+                );
+            }
         } else {
             ui.label("view-aligned slicing draws no shadows");
         }
+        ui.add(egui::Slider::new(&mut scene.shading, 0.0..=1.0).text("shading"));
         ui.add(egui::Slider::new(&mut scene.ambient, 0.0..=1.0).text("ambient"));
     }
 

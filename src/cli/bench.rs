@@ -87,6 +87,10 @@ pub struct BenchArgs {
     /// render`).
     #[arg(long, default_value = "geometry")]
     pub cut_by: String,
+    /// Where --shading takes its gradients in every configuration: fly or texture (see `mspp
+    /// render`).
+    #[arg(long, default_value = "fly")]
+    pub gradient: String,
     /// Make the charts and tables from this CSV of an earlier run instead of timing again.
     #[arg(long)]
     pub from_csv: Option<PathBuf>,
@@ -138,6 +142,7 @@ impl BenchArgs {
                 empty_space: self.empty_space.parse()?,
                 terminate: on_off(&self.early_termination)?,
                 cut_by: self.cut_by.parse()?,
+                gradient: self.gradient.parse()?,
                 ..RenderSettings::default()
             },
         })

@@ -54,6 +54,10 @@ pub struct RenderArgs {
     /// (whole polygons, fragments outside dropped); the same picture, kept to compare costs.
     #[arg(long, default_value = "geometry")]
     pub cut_by: String,
+    /// Where --shading takes its gradients: fly (six volume samples a fragment) or texture (a
+    /// precomputed texture of central differences, 8 bytes a voxel); the same picture.
+    #[arg(long, default_value = "fly")]
+    pub gradient: String,
     /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
     /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
     #[arg(long, default_value = "on")]
@@ -94,6 +98,7 @@ impl RenderArgs {
             terminate: on_off(&self.early_termination)?,
             integration: self.integration.parse()?,
             cut_by: self.cut_by.parse()?,
+            gradient: self.gradient.parse()?,
         })
     }
 }

@@ -4,7 +4,7 @@
 use crate::gpu::pipelines::{LightKey, Mask, Pipelines, Variant};
 use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
 use crate::gpu::GpuContext;
-use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, Step};
+use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, SeedFrom, Step};
 use crate::slicer::SliceStack;
 
 /// What recording a frame needs: the shared pipelines and bind groups, and one view's targets.
@@ -182,6 +182,7 @@ impl<'a> Recorder<'a> {
             format,
             seed,
             incoming: false,
+            blurred: false,
             eye,
             mask,
             variant: self.variant,
@@ -248,7 +249,8 @@ impl<'a> Recorder<'a> {
                 (*light_into, *light_reads, light),
             ),
             Pass::Terminate => self.terminate_pass(enc, stamp, &mut d),
-            Pass::Seed { into } => self.seed_pass(enc, stamp, &mut d, *into),
+            Pass::Seed { into, from } => self.seed_pass(enc, stamp, &mut d, *into, *from),
+            Pass::BlurX { from } => self.blur_pass(enc, stamp, &mut d, *from),
             Pass::Fold { into, reads, first } => {
                 self.fold_pass(enc, stamp, &mut d, *into, *reads, *first)
             }
@@ -433,19 +435,30 @@ impl<'a> Recorder<'a> {
         d.draw(&mut pass, 0..3);
     }
 
+    /// Every attached layer of set `into` from the incoming map, or from the scratch buffer
+    /// blurred along y.
     fn seed_pass(
         &mut self,
         enc: &mut wgpu::CommandEncoder,
         stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
         d: &mut Draws,
         into: usize,
+        from: SeedFrom,
     ) {
         let t = self.targets();
         let target = &t.sets[into];
         let k = target.attachments.len() as u32;
         let key = LightKey {
-            incoming: true,
+            incoming: from == SeedFrom::Incoming,
+            blurred: from == SeedFrom::Blurred,
             ..self.light_key(k, target.texture.format(), true, None, Mask::None)
+        };
+        let reads = match from {
+            SeedFrom::Incoming => self.no_light_group,
+            SeedFrom::Blurred => {
+                let scratch = t.sets.len() - 1;
+                t.group((scratch, scratch))
+            }
         };
         let pipe = self.pipelines.light(self.ctx, key).clone();
         let attachments: Vec<_> = target
@@ -461,7 +474,37 @@ impl<'a> Recorder<'a> {
         });
         confine(&mut pass, t.size);
         pass.set_pipeline(&pipe);
-        self.bind(&mut pass, self.no_light_group);
+        self.bind(&mut pass, reads);
+        d.draw(&mut pass, 0..3);
+    }
+
+    /// Soft shadows: the blur channel of set `from`, blurred along x, into the scratch buffer
+    /// (the frame's last set).
+    fn blur_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+        from: usize,
+    ) {
+        let t = self.targets();
+        let scratch = &t.sets[t.sets.len() - 1];
+        let pipe = self
+            .pipelines
+            .blur(self.ctx, scratch.texture.format(), self.variant)
+            .clone();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("light blur pass"),
+            color_attachments: &[Some(attachment(
+                &scratch.attachments[0],
+                wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+            ))],
+            ..Default::default()
+        });
+        confine(&mut pass, t.size);
+        pass.set_pipeline(&pipe);
+        self.bind(&mut pass, t.group((from, from)));
         d.draw(&mut pass, 0..3);
     }
 

@@ -71,6 +71,8 @@ pub struct LightKey {
     pub seed: bool,
     /// The full-screen draw of the incoming light map (`Pass::Seed`).
     pub incoming: bool,
+    /// The full-screen draw of the scratch buffer blurred along y (soft shadows' `Pass::Seed`).
+    pub blurred: bool,
     /// The eye buffer's format, in a render pass shared with an eye pass.
     pub eye: Option<wgpu::TextureFormat>,
     pub mask: Mask,
@@ -111,6 +113,7 @@ pub struct Pipelines {
     eye: HashMap<EyeKey, wgpu::RenderPipeline>,
     light: HashMap<LightKey, wgpu::RenderPipeline>,
     fold: HashMap<(bool, wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
+    blur: HashMap<(wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
 
@@ -213,6 +216,7 @@ impl Pipelines {
                     tex_entry(2, wgpu::TextureViewDimension::D1, false),
                     sampler_entry(3),
                     tex_entry(4, wgpu::TextureViewDimension::D1, false),
+                    tex_entry(5, wgpu::TextureViewDimension::D3, true),
                 ],
             });
             let light_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -260,6 +264,7 @@ impl Pipelines {
                 eye: HashMap::new(),
                 light: HashMap::new(),
                 fold: HashMap::new(),
+                blur: HashMap::new(),
                 display: HashMap::new(),
             })
         })
@@ -349,6 +354,7 @@ impl Pipelines {
             format,
             seed,
             incoming,
+            blurred,
             eye,
             mask,
             variant,
@@ -386,6 +392,12 @@ impl Pipelines {
                     "fs_incoming",
                     format!("light seed from the incoming map x{attachments}"),
                 )
+            } else if blurred {
+                (
+                    "vs_fullscreen",
+                    "fs_seed_blur",
+                    format!("light seed blurred along y x{attachments}"),
+                )
             } else if seed {
                 (
                     "vs_fullscreen",
@@ -404,7 +416,7 @@ impl Pipelines {
                     module,
                     entry: (vs, fs),
                     targets: &t,
-                    vertices: !(seed || incoming),
+                    vertices: !(seed || incoming || blurred),
                     mask,
                     variant: Some(variant),
                 },
@@ -444,6 +456,40 @@ impl Pipelines {
                     },
                 )
             })
+    }
+
+    /// Soft shadows' blur along the light buffer's x, into the scratch buffer of `format` (from
+    /// the one-attachment light module, which holds `fs_blur_x`).
+    pub fn blur(
+        &mut self,
+        ctx: &GpuContext,
+        format: wgpu::TextureFormat,
+        variant: Variant,
+    ) -> &wgpu::RenderPipeline {
+        let module = self.light_modules.entry((1, false)).or_insert_with(|| {
+            module(ctx, "light1.wgsl", shaders::light_source(1, false))
+        });
+        let layout = &self.slice_layout;
+        self.blur.entry((format, variant)).or_insert_with(|| {
+            let t = [Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })];
+            Self::pipeline(
+                ctx,
+                PipelineDesc {
+                    label: format!("light blur along x {variant:?}"),
+                    layout,
+                    module,
+                    entry: ("vs_fullscreen", "fs_blur_x"),
+                    targets: &t,
+                    vertices: false,
+                    mask: Mask::None,
+                    variant: Some(variant),
+                },
+            )
+        })
     }
 
     pub fn display(

@@ -18,9 +18,16 @@ pub use crate::caps::MAX_LIGHT_ATTACHMENTS;
 /// `common.wgsl` after the constants it shares with the Rust side, written in from their one
 /// definition.
 fn common() -> String {
+    use crate::scene::shading;
     format!(
-        "// Generated: transfer::ALPHA_MAX.\nconst ALPHA_MAX: f32 = {:?};\n{COMMON}",
-        crate::transfer::ALPHA_MAX as f32
+        "// Generated: transfer::ALPHA_MAX, scene::shading.\nconst ALPHA_MAX: f32 = {:?};\n\
+         const SHADE_Q0: f32 = {:?};\nconst SHADE_KD: f32 = {:?};\nconst SHADE_KS: f32 = {:?};\n\
+         const SHADE_SHININESS: f32 = {:?};\n{COMMON}",
+        crate::transfer::ALPHA_MAX as f32,
+        shading::Q0 as f32,
+        shading::KD as f32,
+        shading::KS as f32,
+        shading::SHININESS as f32,
     )
 }
 
@@ -45,8 +52,9 @@ pub fn terminate_source() -> String {
 }
 
 /// The light-pass module for `attachments` render targets: `fs_light` (slices), `fs_seed`
-/// (copies the previous pass's light into every channel) and `fs_incoming` (the incoming light
-/// map into every channel), all writing a `LightOut`. `fused`
+/// (copies the previous pass's light into every channel), `fs_incoming` (the incoming light
+/// map into every channel) and `fs_seed_blur` (soft shadows' scratch buffer blurred along y into
+/// every channel), all writing a `LightOut`; and `fs_blur_x` (light.wgsl's, one output). `fused`
 /// leaves location 0 to the eye buffer (a render pass shared with an eye pass), the light
 /// buffers at 1..=attachments.
 pub fn light_source(attachments: u32, fused: bool) -> String {
@@ -75,6 +83,11 @@ pub fn light_source(attachments: u32, fused: bool) -> String {
     }
     s.push_str("    return o;\n}\n\n@fragment\nfn fs_incoming(@builtin(position) p: vec4<f32>) -> LightOut {\n");
     s.push_str("    let t = vec4<f32>(textureLoad(incoming, vec2<i32>(p.xy), 0).r);\n    var o: LightOut;\n");
+    for a in 0..attachments {
+        writeln!(s, "    o.o{a} = t;").unwrap();
+    }
+    s.push_str("    return o;\n}\n\n@fragment\nfn fs_seed_blur(@builtin(position) p: vec4<f32>) -> LightOut {\n");
+    s.push_str("    let t = vec4<f32>(blurred(vec2<i32>(p.xy), 1u, 0u));\n    var o: LightOut;\n");
     for a in 0..attachments {
         writeln!(s, "    o.o{a} = t;").unwrap();
     }

@@ -193,11 +193,14 @@ struct ShadowKey {
     layout: ShadowLayout,
     layers: u32,
     format: LightFormat,
+    /// Soft shadows' scratch buffer is the last set.
+    scratch: bool,
 }
 
 /// The light textures of a shadow plan and the bind groups that read them. The sets are the
 /// plan's (`ShadowPlan::sets`): half-angle the one light buffer; prefix A and B, ping-ponged by
-/// pass parity; paper the light buffers and the two attenuation buffers.
+/// pass parity; paper the light buffers and the two attenuation buffers; with soft shadows, a
+/// scratch buffer last (half of each blur).
 pub struct ShadowTargets {
     key: ShadowKey,
     /// Light-buffer texels in use (this frame's), from the origin.
@@ -237,6 +240,10 @@ impl ShadowTargets {
                 ]
             }
         };
+        let mut sets = sets;
+        if plan.scratch().is_some() {
+            sets.push(set("blur scratch", light_texture_format(plan.format, 1), 1, 0));
+        }
         debug_assert_eq!(sets.len(), plan.sets());
         let mut groups = Vec::with_capacity(sets.len() * sets.len());
         for cur in &sets {
@@ -250,6 +257,7 @@ impl ShadowTargets {
                 layout,
                 layers,
                 format: plan.format,
+                scratch: plan.scratch().is_some(),
             },
             size: plan.size,
             canvas,
@@ -265,6 +273,7 @@ impl ShadowTargets {
             layout: plan.layout,
             layers: plan.layout.layers(m),
             format: plan.format,
+            scratch: plan.scratch().is_some(),
         };
         key == self.key && plan::keeps(self.canvas, canvas, plan.layout.shared())
     }

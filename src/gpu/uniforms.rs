@@ -28,8 +28,9 @@ pub struct FrameUniforms {
     pub volume_offset: [f32; 4],
     /// World z kept by eye samples (xy) and light samples (zw), `[lo, hi)`.
     pub clip_z: [f32; 4],
-    /// x: slices per pass m; yzw: unused (what a frame's shaders are specialised for is in
-    /// their pipelines, `pipelines::Variant`).
+    /// x: slices per pass m; y: the light channel soft shadows blur
+    /// (`ShadowLayout::last_channel`); zw: texels between a blur's taps along x and y (what a
+    /// frame's shaders are specialised for is in their pipelines, `Variant`).
     pub group: [u32; 4],
     /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
     pub light_rect: [f32; 4],
@@ -48,8 +49,13 @@ pub struct FrameUniforms {
     pub planes: [[f32; 4]; MAX_PLANES],
     /// `1 / (n . l)` per plane, four a row (0 where the light runs along the plane).
     pub plane_light: [[f32; 4]; 2],
+    /// xyz: a voxel's size along each axis in world units (the gradient's step), w: the least.
+    pub voxel: [f32; 4],
+    /// Soft shadows' blur kernel: xy the Gaussian's parameter in texels along the light buffer's
+    /// x and y, zw the radius in texels (`render::frame::SoftBlur`).
+    pub blur: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 23 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 25 * 16);
 
 /// The per-frame light-side constants of [`FrameUniforms`] for a light vector and kept region.
 pub struct LightBox {
@@ -130,6 +136,10 @@ pub struct Variant {
     pub planes: u32,
     /// Fragments outside a plane are dropped (`CutBy::Fragments`: the polygons are whole).
     pub discard: bool,
+    /// The eye pass shades by the gradient (the scene's shading S > 0).
+    pub shading: bool,
+    /// ... taking it from the gradient texture where it can (`Gradient::Texture`).
+    pub gradient_texture: bool,
 }
 
 impl Variant {
@@ -143,9 +153,11 @@ impl Variant {
     }
 
     /// The values of the shaders' `override` constants.
-    pub fn constants(&self) -> [(&'static str, f64); 11] {
+    pub fn constants(&self) -> [(&'static str, f64); 13] {
         let l = self.layout;
         [
+            ("GRADIENT_TEXTURE", self.gradient_texture as u32 as f64),
+            ("SHADING", self.shading as u32 as f64),
             ("DISCARD", self.discard as u32 as f64),
             ("CROPPED", self.cropped as u32 as f64),
             ("PLANES", self.planes as f64),

@@ -95,53 +95,96 @@ impl VolumeTexture {
                 bytemuck::cast_slice(&h).to_vec(),
             )
         };
-        let bpp = format.block_copy_size(None).unwrap_or(1);
-        let [nx, ny, nz] = vol.dims;
-        let size = wgpu::Extent3d {
-            width: nx,
-            height: ny,
-            depth_or_array_layers: nz,
-        };
-        let texture = ctx.scoped(|| {
-            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("volume"),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
-            ctx.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &data,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(nx * bpp),
-                    rows_per_image: Some(ny),
-                },
-                size,
-            );
-            Ok(texture)
-        })?;
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("volume view"),
-            ..Default::default()
-        });
-        Ok(VolumeTexture {
-            texture,
-            view,
-            format,
-            dims: vol.dims,
-            bytes: data.len() as u64,
-        })
+        texture_3d(ctx, "volume", vol.dims, format, &data)
     }
+}
+
+/// The volume's central differences for local shading (`Gradient::Texture`): per voxel and
+/// axis half the difference of its two neighbours (clamped at the edges), as RGBA f16. Sampled
+/// trilinearly a voxel or more inside the box and the cut, this is exactly the central
+/// difference of trilinear samples the model takes (a shift by one voxel keeps the weights),
+/// over one voxel: one lookup instead of six.
+pub fn gradient_texture(ctx: &GpuContext, vol: &Volume) -> Result<VolumeTexture> {
+    use rayon::prelude::*;
+    let [nx, ny, nz] = vol.dims.map(|d| d as usize);
+    let at = |x: usize, y: usize, z: usize| vol.values[x + nx * (y + ny * z)];
+    let texels: Vec<[half::f16; 4]> = (0..nx * ny * nz)
+        .into_par_iter()
+        .map(|i| {
+            let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+            let d = |a: f32, b: f32| half::f16::from_f32(0.5 * (a - b));
+            [
+                d(at((x + 1).min(nx - 1), y, z), at(x.saturating_sub(1), y, z)),
+                d(at(x, (y + 1).min(ny - 1), z), at(x, y.saturating_sub(1), z)),
+                d(at(x, y, (z + 1).min(nz - 1)), at(x, y, z.saturating_sub(1))),
+                half::f16::ZERO,
+            ]
+        })
+        .collect();
+    texture_3d(
+        ctx,
+        "volume gradient",
+        vol.dims,
+        wgpu::TextureFormat::Rgba16Float,
+        bytemuck::cast_slice(&texels),
+    )
+}
+
+/// A filterable 3D texture of `dims` texels of `format`, holding `data`.
+pub fn texture_3d(
+    ctx: &GpuContext,
+    label: &str,
+    dims: [u32; 3],
+    format: wgpu::TextureFormat,
+    data: &[u8],
+) -> Result<VolumeTexture> {
+    check_fits(dims, ctx.caps.max_texture_3d)?;
+    let bpp = format.block_copy_size(None).unwrap_or(1);
+    let [nx, ny, nz] = dims;
+    let size = wgpu::Extent3d {
+        width: nx,
+        height: ny,
+        depth_or_array_layers: nz,
+    };
+    let texture = ctx.scoped(|| {
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(nx * bpp),
+                rows_per_image: Some(ny),
+            },
+            size,
+        );
+        Ok(texture)
+    })?;
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some(&format!("{label} view")),
+        ..Default::default()
+    });
+    Ok(VolumeTexture {
+        texture,
+        view,
+        format,
+        dims,
+        bytes: data.len() as u64,
+    })
 }
 
 /// The TF as a 1D table of RGBA f32, read with `textureLoad` and interpolated in the shader.

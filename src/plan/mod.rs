@@ -9,7 +9,7 @@ mod mspp;
 mod steps;
 mod view_aligned;
 
-pub use steps::{LayerRef, LightRef, Pass, Reads, ShadowLayout, Step};
+pub use steps::{LayerRef, LightRef, Pass, Reads, SeedFrom, ShadowLayout, Step};
 
 use crate::caps::{DeviceCaps, LightFormat};
 use crate::error::Result;
@@ -65,16 +65,20 @@ pub struct ShadowPlan {
     pub format: LightFormat,
     /// Light-buffer texels in use, from the origin.
     pub size: [u32; 2],
+    /// Blurs per blurring step (soft shadows: between slices, or between groups of m), each a
+    /// [`Pass::BlurX`] and a blurred [`Pass::Seed`]; 0 for hard shadows.
+    pub blurs: u32,
 }
 
 impl ShadowPlan {
-    /// Light sets the layout uses.
+    /// Light sets the layout uses, the scratch buffer of soft shadows' blurs last.
     pub fn sets(&self) -> usize {
-        match self.layout {
-            ShadowLayout::HalfAngle => 1,
-            ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked => 2,
-            ShadowLayout::Paper { .. } => 3,
-        }
+        self.layout.sets() + (self.blurs > 0) as usize
+    }
+
+    /// The scratch buffer's set (soft shadows).
+    pub fn scratch(&self) -> Option<usize> {
+        (self.blurs > 0).then(|| self.layout.sets())
     }
 }
 
@@ -99,6 +103,8 @@ pub struct PlanInput {
     /// The light entering the volume is a map, not 1: the light sets start from it
     /// (`Pass::Seed`) instead of being cleared.
     pub seeded: bool,
+    /// Soft shadows: blurs per blurring step (see [`ShadowPlan::blurs`]); 0 for hard shadows.
+    pub blurs: u32,
 }
 
 /// A pixel whose accumulated opacity reaches this is not shaded again (early ray termination).
@@ -149,18 +155,21 @@ impl FramePlan {
                 layout: layout(caps, i, m, format),
                 format,
                 size: i.light,
+                // The floor measures fragments: no blurs for it.
+                blurs: if s.method == Method::Floor { 0 } else { i.blurs },
             })
         } else {
             None
         };
         let layout = shadow.map(|s| s.layout);
+        let blur = shadow.and_then(|sp| sp.scratch().map(|scratch| Blur { scratch, times: sp.blurs }));
         let mut steps = if n == 0 {
             vec![Step::Pass(Pass::Clear)]
         } else {
             match s.method {
                 Method::ViewAligned => view_aligned::steps(n),
-                Method::HalfAngle => half_angle::steps(n, layout),
-                Method::Mspp => mspp::steps(n, m, s.variant, layout),
+                Method::HalfAngle => half_angle::steps(n, layout, blur),
+                Method::Mspp => mspp::steps(n, m, s.variant, layout, blur),
                 Method::Floor => mspp::floor_steps(n, layout),
             }
         };
@@ -251,6 +260,49 @@ impl FramePlan {
     /// The name the stats give the method.
     pub fn method_name(&self) -> &'static str {
         self.method.label(self.variant)
+    }
+}
+
+/// Soft shadows' blurring step: `times` blurs (each a [`Pass::BlurX`] into the scratch set and a
+/// blurred [`Pass::Seed`] back), so the blur's kernel stays short however wide the spread.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Blur {
+    pub scratch: usize,
+    pub times: u32,
+}
+
+impl Blur {
+    /// The steps that blur the light of set `from` into set `into` (its attached layers, and
+    /// by copies the layers before them, as the seed layer of prefix MSPP's layered sets).
+    pub fn steps(self, layout: ShadowLayout, from: usize, into: usize) -> Vec<Step> {
+        let mut v = Vec::new();
+        for k in 0..self.times {
+            v.push(Step::Pass(Pass::BlurX {
+                from: if k == 0 { from } else { into },
+            }));
+            v.push(Step::Pass(Pass::Seed {
+                into,
+                from: SeedFrom::Blurred,
+            }));
+        }
+        // A packed eye pass reads the light reaching its first slice from the set before: that
+        // set takes the blurred light too (its own slices' light is spent).
+        if layout == ShadowLayout::PrefixPacked && from != into {
+            v.push(Step::Pass(Pass::Seed {
+                into: from,
+                from: SeedFrom::Blurred,
+            }));
+        }
+        for layer in 0..layout.first_attached() {
+            v.push(Step::Copy {
+                from: LayerRef {
+                    set: into,
+                    layer: layout.first_attached(),
+                },
+                to: LayerRef { set: into, layer },
+            });
+        }
+        v
     }
 }
 
@@ -353,7 +405,10 @@ fn seeded(steps: Vec<Step>, layout: ShadowLayout) -> Vec<Step> {
     };
     let mut out: Vec<Step> = Vec::new();
     for &into in sets {
-        out.push(Step::Pass(Pass::Seed { into }));
+        out.push(Step::Pass(Pass::Seed {
+            into,
+            from: SeedFrom::Incoming,
+        }));
         // Layers below the first attached one (the seed layer of a layered set, which copies
         // fill) take the seed by a copy.
         for layer in 0..layout.first_attached() {

@@ -8,6 +8,7 @@
 //! and a fold pass into the attenuation ping-pong: 3 passes per group.
 
 use super::steps::{LayerRef, Pass, ShadowLayout, Step};
+use super::Blur;
 use crate::settings::MsppVariant;
 
 /// Geometry nodes of `m` slices: `[0, m), [m, 2m), ...`, the last one short.
@@ -16,15 +17,24 @@ fn groups(n: u32, m: u32) -> impl Iterator<Item = std::ops::Range<u32>> {
 }
 
 /// The passes for `n` slices in groups of `m`, with the light buffers of `layout` or without
-/// shadows (one eye pass per group).
-pub fn steps(n: u32, m: u32, variant: MsppVariant, layout: Option<ShadowLayout>) -> Vec<Step> {
+/// shadows (one eye pass per group). Soft shadows blur the light between groups: once per group,
+/// by m slices' spread, where the seed of the next group is made.
+pub fn steps(
+    n: u32,
+    m: u32,
+    variant: MsppVariant,
+    layout: Option<ShadowLayout>,
+    blur: Option<Blur>,
+) -> Vec<Step> {
     let Some(layout) = layout else {
         return groups(n, m).map(|r| Step::eye(r, None)).collect();
     };
     match (variant, layout) {
-        (MsppVariant::Prefix, ShadowLayout::PrefixLayered { shared: true }) => shared(n, m, layout),
-        (MsppVariant::Prefix, _) => prefix(n, m, layout),
-        (MsppVariant::Paper, _) => paper(n, m),
+        (MsppVariant::Prefix, ShadowLayout::PrefixLayered { shared: true }) => {
+            shared(n, m, layout, blur)
+        }
+        (MsppVariant::Prefix, _) => prefix(n, m, layout, blur),
+        (MsppVariant::Paper, _) => paper(n, m, blur),
     }
 }
 
@@ -52,10 +62,17 @@ fn seed_by_copies(v: &mut Vec<Step>, m: u32, layout: ShadowLayout, from: usize, 
 /// prefix with separate passes: per group a light pass into set g % 2 (seeded from the other
 /// set: by layer copies with one slice per layer, else by a full-screen draw; packed channels
 /// cannot be copied alone), then the eye pass reading it.
-fn prefix(n: u32, m: u32, layout: ShadowLayout) -> Vec<Step> {
+fn prefix(n: u32, m: u32, layout: ShadowLayout, blur: Option<Blur>) -> Vec<Step> {
     let mut v = Vec::new();
     for (g, r) in groups(n, m).enumerate() {
         let p = g % 2;
+        if let (true, Some(b)) = (g > 0, blur) {
+            // Soft shadows: the blur seeds the set; the light pass builds on it.
+            v.extend(b.steps(layout, 1 - p, p));
+            v.push(Step::light(p, Some((1 - p, 1 - p)), false, false, r.clone()));
+            v.push(Step::eye(r, Some(prefix_eye_reads(layout, p))));
+            continue;
+        }
         let copy = g > 0 && layout.seed_layer();
         if copy {
             seed_by_copies(&mut v, m, layout, 1 - p, p);
@@ -76,14 +93,17 @@ fn prefix(n: u32, m: u32, layout: ShadowLayout) -> Vec<Step> {
 /// prefix, one slice per layer, G groups in G + 1 render passes: group 0's light pass, then group
 /// g's eye pass together with group g + 1's light pass into the other set (which group g's eye
 /// pass does not read), then the last group's eye pass.
-fn shared(n: u32, m: u32, layout: ShadowLayout) -> Vec<Step> {
+fn shared(n: u32, m: u32, layout: ShadowLayout, blur: Option<Blur>) -> Vec<Step> {
     let gs: Vec<_> = groups(n, m).collect();
     let mut v = vec![Step::light(0, Some((1, 1)), true, false, gs[0].clone())];
     for (g, eye) in gs.iter().enumerate() {
         let p = g % 2;
         match gs.get(g + 1) {
             Some(light) => {
-                seed_by_copies(&mut v, m, layout, p, 1 - p);
+                match blur {
+                    Some(b) => v.extend(b.steps(layout, p, 1 - p)),
+                    None => seed_by_copies(&mut v, m, layout, p, 1 - p),
+                }
                 // Both draws read set p alone.
                 v.push(Step::Pass(Pass::EyeAndLight {
                     eye: eye.clone(),
@@ -102,8 +122,9 @@ fn shared(n: u32, m: u32, layout: ShadowLayout) -> Vec<Step> {
 
 /// paper: per group a fresh light pass into set 0, the eye pass reading it with the attenuation
 /// so far (set 1 + g % 2), and the fold into the other attenuation set.
-fn paper(n: u32, m: u32) -> Vec<Step> {
+fn paper(n: u32, m: u32, blur: Option<Blur>) -> Vec<Step> {
     let mut v = Vec::new();
+    let last = n.div_ceil(m) as usize - 1;
     for (g, r) in groups(n, m).enumerate() {
         let p = g % 2;
         let reads = Some((0, 1 + p));
@@ -114,6 +135,11 @@ fn paper(n: u32, m: u32) -> Vec<Step> {
             reads,
             first: g == 0,
         }));
+        // Soft shadows: the attenuation carried to the next group is blurred in place.
+        if let (true, Some(b)) = (g < last, blur) {
+            let att = 1 + (1 - p);
+            v.extend(b.steps(ShadowLayout::Paper { channels: 1 }, att, att));
+        }
     }
     v
 }

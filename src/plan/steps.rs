@@ -60,6 +60,27 @@ impl ShadowLayout {
     pub fn shared(self) -> bool {
         matches!(self, ShadowLayout::PrefixLayered { shared: true })
     }
+
+    /// Light sets the layout uses (half-angle: the one buffer; prefix: A and B; paper: the
+    /// light buffers and the two attenuation buffers).
+    pub fn sets(self) -> usize {
+        match self {
+            ShadowLayout::HalfAngle => 1,
+            ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked => 2,
+            ShadowLayout::Paper { .. } => 3,
+        }
+    }
+
+    /// The channel of a light set whose light has crossed every slice of its pass, for `m`
+    /// slices per pass: what soft shadows blur (layer m of a layered prefix set, the last
+    /// channel of a packed one, the one buffer or attenuation buffer).
+    pub fn last_channel(self, m: u32) -> u32 {
+        match self {
+            ShadowLayout::PrefixLayered { .. } => m,
+            ShadowLayout::PrefixPacked => m - 1,
+            ShadowLayout::HalfAngle | ShadowLayout::Paper { .. } => 0,
+        }
+    }
 }
 
 /// A layer of one of the light textures: `set` indexes the frame's light sets (half-angle: the one
@@ -120,9 +141,22 @@ pub enum Pass {
         reads: Reads,
         first: bool,
     },
-    /// Every layer of set `into` set to the light entering the volume (one full-screen draw):
-    /// a slab behind others in a distributed render starts its light from theirs.
-    Seed { into: usize },
+    /// Every attached layer of set `into` set to one light map (one full-screen draw): the
+    /// light entering the volume (a slab behind others starts its light from theirs), or the
+    /// scratch buffer blurred across the light's y (soft shadows, after [`Pass::BlurX`]).
+    Seed { into: usize, from: SeedFrom },
+    /// Soft shadows: the light after the last slices of set `from` (the frame's blur channel)
+    /// blurred along the light buffer's x, into the scratch buffer.
+    BlurX { from: usize },
+}
+
+/// What a [`Pass::Seed`] fills a light set with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SeedFrom {
+    /// The incoming light map (`View::set_incoming_light`).
+    Incoming,
+    /// The scratch buffer blurred along y: with [`Pass::BlurX`] before it, one Gaussian blur.
+    Blurred,
 }
 
 impl Pass {
@@ -137,7 +171,7 @@ impl Pass {
                 seed_draw, slices, ..
             } => *seed_draw as u32 + n(slices),
             Pass::EyeAndLight { eye, light, .. } => n(eye) + n(light),
-            Pass::Fold { .. } | Pass::Seed { .. } => 1,
+            Pass::Fold { .. } | Pass::Seed { .. } | Pass::BlurX { .. } => 1,
         }
     }
 }

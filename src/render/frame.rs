@@ -13,9 +13,12 @@ use crate::cut::Region;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
-use crate::scene::{half_angle_axis, light_projection_aabb, voxels_along, LightProjection, Scene};
+use crate::scene::{
+    half_angle_axis, light_projection_around, voxels_along, LightProjection, Scene,
+};
 use crate::settings::{
-    CutBy, EmptySpace, Integration, Method, RenderSettings, ShadowEstimator, SliceCount, MAX_SLICES,
+    CutBy, EmptySpace, Gradient, Integration, Method, RenderSettings, ShadowEstimator, SliceCount,
+    MAX_SLICES,
 };
 use crate::slicer::KeptStack;
 use crate::transfer::{DREF, LUT_SIZE};
@@ -141,9 +144,9 @@ impl FrameRequest<'_> {
 }
 
 /// Decides the frame for `requested` slices: cuts its slices from `boxes` into `stack` (kept
-/// while its inputs stay) and plans it. Refuses bad settings, a light-buffer size the device
-/// cannot hold, pre-integrated slabs, slab margins too thin for the light texels and an incoming
-/// light map of another size than the light buffer.
+/// while its inputs stay) and plans it. Refuses bad settings or scene numbers, a light-buffer
+/// size the device cannot hold, pre-integrated slabs and soft-shadowed slabs, slab margins too
+/// thin for the light texels and an incoming light map of another size than the light buffer.
 pub fn decide(
     req: &FrameRequest,
     slicing: &Slicing,
@@ -153,8 +156,19 @@ pub fn decide(
 ) -> Result<FrameSetup> {
     let s = req.settings;
     s.check(req.caps)?;
+    req.scene.check()?;
     let vol = req.volume;
     let e = DVec3::from_array(vol.extent());
+    if vol.part.is_some() && req.scene.soft_shadows > 0.0 && s.lit(req.scene.shadows) {
+        // Diffusion couples the slabs across the light: each would wait for the whole light
+        // of the slabs before it (its blur reaches past their margins), which the exclusive
+        // product scan of hard shadows cannot give.
+        return Err(Error::Distributed(
+            "soft shadows couple the slabs across the light: not offered with --distributed \
+             (use --soft-shadows 0)"
+                .into(),
+        ));
+    }
     let reach = slab_reach(req, slicing.sweep, requested);
     let source = source_for(req, reach)?;
     boxes.set_cut(&req.scene.cut);
@@ -173,20 +187,35 @@ pub fn decide(
     stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
-    let light = light_projection_aabb(l, clip.0, clip.1);
-    let light_px = match s.lit(req.scene.shadows) {
-        true => light_size(
-            &light,
-            clip_voxels(vol, clip),
-            s.light_res,
-            req.caps.max_texture_2d,
-        ),
+    let lit = s.lit(req.scene.shadows);
+    // Soft shadows spread the light past the box's shadow: the light buffer reaches as far.
+    let margin = match lit {
+        true => soft_margin(req.scene.soft_shadows, clip, l),
+        false => 0.0,
+    };
+    let light = light_projection_around(l, clip.0, clip.1, margin);
+    let light_px = match lit {
+        true => {
+            let bare = light_projection_around(l, clip.0, clip.1, 0.0);
+            let grow = [0, 1].map(|r| {
+                let w = 2.0 / bare.light_from_world.row(r).truncate().length();
+                (w + 2.0 * margin) / w
+            });
+            light_size(
+                &bare,
+                clip_voxels(vol, clip),
+                s.light_res,
+                req.caps.max_texture_2d,
+                grow,
+            )
+        }
         false => [1, 1],
     };
     let clip_from_world = req
         .scene
         .camera
         .clip_from_world(req.image[0] as f64 / req.image[1] as f64);
+    let blur = soft_blur(req, &light, light_px, slicing.sweep, spacing);
     let mut plan = FramePlan::new(
         req.caps,
         &PlanInput {
@@ -198,6 +227,7 @@ pub fn decide(
             front_to_back: slicing.order == BlendOrder::FrontToBack,
             footprint: footprint(clip_from_world, clip.0, clip.1, req.image),
             seeded: req.incoming.is_some(),
+            blurs: blur.times,
         },
     )?;
     if let Purpose::LightOnly { .. } = req.purpose {
@@ -219,12 +249,17 @@ pub fn decide(
             req.scene.ambient as f32,
             (1.0 / DREF) as f32,
             (LUT_SIZE - 1) as f32,
-            0.0,
+            req.scene.shading as f32,
         ],
         volume_scale: v4(tex_scale, 0.0),
         volume_offset: v4(tex_offset, 0.0),
         clip_z,
-        group: [plan.m, 0, 0, 0],
+        group: [
+            plan.m,
+            plan.shadow.map_or(0, |sp| sp.layout.last_channel(plan.m)),
+            blur.stride[0],
+            blur.stride[1],
+        ],
         light_rect: match plan.shadow {
             Some(sp) => {
                 let c = plan::light_canvas(sp.size, req.caps.max_texture_2d);
@@ -244,6 +279,8 @@ pub fn decide(
         crop_half: v4(0.5 * (region.hi - region.lo), 0.0),
         planes: FrameUniforms::planes(&region),
         plane_light: lb.planes,
+        voxel: voxel_size(vol, e),
+        blur: blur.kernel,
     };
     let variant = Variant {
         layout: plan.shadow.map(|p| p.layout),
@@ -254,6 +291,8 @@ pub fn decide(
         cropped: region.cropped,
         planes: region.planes.len() as u32,
         discard,
+        shading: req.scene.shading > 0.0,
+        gradient_texture: req.scene.shading > 0.0 && s.gradient == Gradient::Texture,
     };
     Ok(FrameSetup {
         slicing: *slicing,
@@ -315,6 +354,123 @@ fn clip_voxels(vol: &Volume, clip: (DVec3, DVec3)) -> [f64; 3] {
     let frac = (clip.1 - clip.0) / e;
     let dims = vol.whole_dims();
     [0, 1, 2].map(|i| dims[i] as f64 * frac[i])
+}
+
+/// Soft shadows: how far the light buffer reaches past the box's shadow, `4 R sqrt(u_max)`
+/// world units for the light's longest path `u_max` through the box (as the ground truth's
+/// grid), so a blur draws its full light from there.
+/// Past one footprint's width the margin stops growing: a spread that wide leaves shadows so
+/// thin that the light there is 1 within what the buffer's texels resolve, and the buffer (and
+/// every blur over it) would otherwise grow as R squared.
+fn soft_margin(r: f64, clip: (DVec3, DVec3), l: DVec3) -> f64 {
+    match r > 0.0 {
+        true => (4.0 * r * sweep_extent(clip.1 - clip.0, l).sqrt())
+            .min((clip.1 - clip.0).max_element()),
+        false => 0.0,
+    }
+}
+
+/// The most taps a blur's kernel reaches to either side; a wider spread takes several blurs.
+pub const MAX_BLUR_RADIUS: u32 = 16;
+
+/// The most blurs per blurring step; a spread wider still spaces the kernel's taps apart (the
+/// variance holds; the blur is then a coarser sampled Gaussian, for spreads of many texels a
+/// slice, where the light is smooth).
+pub const MAX_BLURS: u32 = 4;
+
+/// Soft shadows' blurs: how many per blurring step, and the kernel each uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SoftBlur {
+    /// Blurs per step (0: hard shadows).
+    pub times: u32,
+    /// xy: the kernel's Gaussian parameter in taps along the light buffer's x and y, zw its
+    /// radius in taps (`FrameUniforms::blur`).
+    pub kernel: [f32; 4],
+    /// Texels between the kernel's taps along x and y (`FrameUniforms::group.zw`).
+    pub stride: [u32; 2],
+}
+
+/// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
+/// variance `R^2 d / |s.l|` across it: half-angle blurs after each slice, MSPP after each group
+/// of m (m slices' variance; the paper's variant too). In texels of the light buffer along its x
+/// and y, split into as many blurs as keep each kernel within [`MAX_BLUR_RADIUS`], each kernel
+/// a sampled Gaussian whose own variance is the one asked (a narrow kernel's samples would give
+/// less).
+fn soft_blur(
+    req: &FrameRequest,
+    light: &LightProjection,
+    light_px: [u32; 2],
+    sweep: DVec3,
+    spacing: f64,
+) -> SoftBlur {
+    let s = req.settings;
+    let r = req.scene.soft_shadows;
+    let none = SoftBlur {
+        times: 0,
+        kernel: [0.0; 4],
+        stride: [1, 1],
+    };
+    if r <= 0.0 || !s.lit(req.scene.shadows) {
+        return none;
+    }
+    let slices = match s.method {
+        Method::Mspp => s.spp.max(1) as f64,
+        Method::HalfAngle => 1.0,
+        Method::ViewAligned | Method::Floor => return none,
+    };
+    let l = req.scene.light.dir();
+    let variance = r * r * slices * spacing / sweep.dot(l).abs().max(1e-6);
+    let texel = [0, 1].map(|a| {
+        2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64)
+    });
+    let v = [0, 1].map(|a| variance / (texel[a] * texel[a]));
+    // A kernel reaching three standard deviations within the radius.
+    let per_blur = (MAX_BLUR_RADIUS as f64 / 3.0).powi(2);
+    let times = ((v[0].max(v[1]) / per_blur).ceil() as u32).clamp(1, MAX_BLURS);
+    // Past that, taps `stride` texels apart: the variance in taps is the texels' over stride^2.
+    let stride = [0, 1].map(|a| {
+        ((v[a] / times as f64 / per_blur).sqrt().ceil() as u32).max(1)
+    });
+    let k = [0, 1].map(|a| gaussian_for(v[a] / times as f64 / (stride[a] * stride[a]) as f64));
+    SoftBlur {
+        times,
+        kernel: [k[0].0 as f32, k[1].0 as f32, k[0].1 as f32, k[1].1 as f32],
+        stride,
+    }
+}
+
+/// The parameter s and radius of a sampled, normalised Gaussian `exp(-i^2 / (2 s^2))`,
+/// `|i| <= radius`, whose variance is `v` texels^2 (by bisection: the variance grows with s).
+pub fn gaussian_for(v: f64) -> (f64, u32) {
+    let radius = |s: f64| ((3.0 * s).ceil() as u32).clamp(1, MAX_BLUR_RADIUS);
+    let variance = |s: f64| {
+        let r = radius(s) as i32;
+        let (mut sum, mut moment) = (0.0, 0.0);
+        for i in -r..=r {
+            let w = (-((i * i) as f64) / (2.0 * s * s)).exp();
+            sum += w;
+            moment += w * (i * i) as f64;
+        }
+        moment / sum
+    };
+    let (mut lo, mut hi) = (1e-3, MAX_BLUR_RADIUS as f64 / 3.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if variance(mid) < v {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let s = 0.5 * (lo + hi);
+    (s, radius(s))
+}
+
+/// A voxel's size along each axis in world units (of the whole volume's grid), and the least.
+fn voxel_size(vol: &Volume, e: DVec3) -> [f32; 4] {
+    let d = vol.whole_dims();
+    let h = DVec3::new(e.x / d[0] as f64, e.y / d[1] as f64, e.z / d[2] as f64);
+    v4(h, h.min_element())
 }
 
 /// Texture coordinates `world * scale + offset`: the whole box onto the whole texture, or a
@@ -393,19 +549,20 @@ fn seeded(incoming: Option<[u32; 2]>, light_px: [u32; 2], lit: bool) -> Result<b
     }
 }
 
-/// Light-buffer size: one texel per voxel the footprint spans as seen from the light, or that
-/// shape scaled so its longest side is `res` (checked to lie in `1..=max_texture_2d` by
-/// [`RenderSettings::check`]).
+/// Light-buffer size: one texel per voxel the footprint spans as seen from the light (grown by
+/// `grow` per axis, for a margin around it), or that shape scaled so its longest side is `res`
+/// (checked to lie in `1..=max_texture_2d` by [`RenderSettings::check`]).
 pub fn light_size(
     proj: &LightProjection,
     voxels: [f64; 3],
     res: Option<u32>,
     max_texture_2d: u32,
+    grow: [f64; 2],
 ) -> [u32; 2] {
     let max = max_texture_2d;
     let (w, h) = proj.voxels_across(voxels);
     // The projection adds a rim; one texel more per side keeps a texel per voxel.
-    let (w, h) = (w + 2.0, h + 2.0);
+    let (w, h) = ((w + 2.0) * grow[0], (h + 2.0) * grow[1]);
     let scale = match res {
         Some(r) => r as f64 / w.max(h),
         None => 1.0,

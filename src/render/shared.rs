@@ -19,6 +19,8 @@ use crate::volume::Volume;
 pub(super) struct VolumeResources {
     pub volume: Arc<Volume>,
     pub texture: VolumeTexture,
+    /// Its central differences, made when a frame first shades by them (`Gradient::Texture`).
+    pub gradient: Option<VolumeTexture>,
     /// Group 1 of every slice pass: volume, TF table, samplers.
     pub group: wgpu::BindGroup,
     /// What slices are cut from, for the current TF.
@@ -43,6 +45,8 @@ pub struct Shared {
     pub(super) generation: u64,
     /// A 1x1 light map of 1: the incoming light of a view that is not a slab behind others.
     pub(super) white: wgpu::Texture,
+    /// A 1x1x1 gradient bound where the volume has none made.
+    no_gradient: VolumeTexture,
 }
 
 impl Shared {
@@ -82,6 +86,13 @@ impl Shared {
             &no_light.array,
         );
         let white = light_map_texture(&ctx, &[1.0], [1, 1]);
+        let no_gradient = crate::gpu::volume_texture::texture_3d(
+            &ctx,
+            "no gradient",
+            [1, 1, 1],
+            wgpu::TextureFormat::Rgba16Float,
+            &[0; 8],
+        )?;
         Ok(Shared {
             ctx,
             pipelines,
@@ -95,6 +106,7 @@ impl Shared {
             _no_light: no_light,
             generation: 0,
             white,
+            no_gradient,
         })
     }
 
@@ -105,9 +117,22 @@ impl Shared {
     /// Uploads a volume for every view (the CPU copy is shared, not cloned).
     pub fn set_volume(&mut self, vol: Arc<Volume>) -> Result<()> {
         let texture = VolumeTexture::new(&self.ctx, &vol)?;
+        let group = self.volume_group(&texture, &self.no_gradient);
+        self.volume = Some(VolumeResources {
+            boxes: Boxes::new(&vol, &self.tf_cpu),
+            volume: vol,
+            texture,
+            gradient: None,
+            group,
+        });
+        self.generation += 1;
+        Ok(())
+    }
+
+    /// Group 1 for a volume texture and its gradient.
+    fn volume_group(&self, texture: &VolumeTexture, gradient: &VolumeTexture) -> wgpu::BindGroup {
         let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
-        let group = self
-            .ctx
+        self.ctx
             .device
             .create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("volume bind group"),
@@ -118,15 +143,21 @@ impl Shared {
                     entry(2, wgpu::BindingResource::TextureView(&self.tf.view)),
                     entry(3, wgpu::BindingResource::Sampler(&self.light_sampler)),
                     entry(4, wgpu::BindingResource::TextureView(&self.preint.view)),
+                    entry(5, wgpu::BindingResource::TextureView(&gradient.view)),
                 ],
-            });
-        self.volume = Some(VolumeResources {
-            boxes: Boxes::new(&vol, &self.tf_cpu),
-            volume: vol,
-            texture,
-            group,
-        });
-        self.generation += 1;
+            })
+    }
+
+    /// Makes the volume's gradient texture where a frame shades by it (one upload, kept).
+    pub(super) fn ensure_gradient(&mut self) -> Result<()> {
+        let Some(v) = self.volume.as_ref().filter(|v| v.gradient.is_none()) else {
+            return Ok(());
+        };
+        let gradient = crate::gpu::volume_texture::gradient_texture(&self.ctx, &v.volume)?;
+        let group = self.volume_group(&v.texture, &gradient);
+        let v = self.volume.as_mut().expect("checked above");
+        v.gradient = Some(gradient);
+        v.group = group;
         Ok(())
     }
 
@@ -169,6 +200,9 @@ impl Shared {
         let mut v = Vec::new();
         if let Some(vol) = &self.volume {
             v.push(("volume texture".to_string(), vol.texture.bytes));
+            if let Some(g) = &vol.gradient {
+                v.push(("volume gradient".to_string(), g.bytes));
+            }
         }
         v.push(("transfer function".to_string(), self.tf.bytes));
         v.push(("pre-integration table".to_string(), self.preint.bytes));

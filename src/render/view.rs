@@ -270,6 +270,9 @@ impl View {
             };
             let boxes = &mut shared.volume.as_mut().expect("checked above").boxes;
             let mut setup = frame::decide(&req, &slicing, requested, boxes, &mut geometry.kept)?;
+            if setup.variant.gradient_texture {
+                shared.ensure_gradient()?;
+            }
             geometry.upload(&ctx);
             self.prepare_targets(shared, &setup.plan);
             if let Some(t) = self
