@@ -23,8 +23,7 @@ struct Frame {
     // World z a slab's eye samples (xy) and light samples (zw) keep, [lo, hi): its own part,
     // and that with the light margins beside it (`volume::slab`). Unbounded for a whole volume.
     clip_z: vec4<f32>,
-    // x: slices per pass m; y: the light channel soft shadows blur; zw: texels between a blur's
-    // taps along x and y.
+    // x: slices per pass m; y: the light channel soft shadows blur; zw: unused.
     group: vec4<u32>,
     // xy: light-buffer texels in use (from the origin), zw: the light textures' size. They differ
     // when the light buffers share a render pass with the larger eye buffer.
@@ -44,9 +43,13 @@ struct Frame {
     plane_light: array<vec4<f32>, 2>,
     // xyz: a voxel's size along each axis in world units (the gradient's step), w: the least.
     voxel: vec4<f32>,
-    // Soft shadows' blur kernel: xy the sampled Gaussian's parameter along the light buffer's x
-    // and y (texels), zw its radius.
+    // Soft shadows' blur (`render::frame::SoftBlur`): a narrow axis's sampled Gaussian, xy its
+    // parameter along the light buffer's x and y (texels), zw its radius; a wide axis's
+    // recursive filter (B, a1, a2, a3; B = 0: narrow) per axis; xy: positions past the end a
+    // wide filter runs on, z and w: the row and column buffers' strides.
     blur: vec4<f32>,
+    blur_iir: array<vec4<f32>, 2>,
+    blur_line: vec4<u32>,
 };
 
 const MODE_HALF_ANGLE: u32 = 0u;

@@ -58,37 +58,11 @@ fn seed_value(p: vec4<f32>) -> f32 {
     return light_texel(seed_src, vec2<i32>(p.xy), frame.group.x - 1u);
 }
 
-// Soft shadows: channel c of `seed_src` at texel p, or full light beyond the part in use (the
-// model's I = 1 far from the box across the light; the light buffer's margin keeps what the
-// blur reaches from there unshadowed).
-fn light_at(p: vec2<i32>, c: u32) -> f32 {
-    let used = vec2<i32>(frame.light_rect.xy);
-    if any(p < vec2<i32>(0)) || any(p >= used) {
-        return 1.0;
-    }
-    return light_texel(seed_src, p, c);
-}
+// Soft shadows: the blur's column buffer (`shaders/blur.wgsl`), which the blurred seed writes
+// back into a light set.
+@group(2) @binding(2) var<storage, read> blurred_light: array<f32>;
 
-// Channel c of `seed_src` blurred along the light buffer's x (axis 0) or y (1) by the frame's
-// sampled Gaussian (`FrameUniforms::blur`: its parameter and radius in taps per axis, normalised
-// here; `group.zw`: texels between taps).
-fn blurred(p: vec2<i32>, axis: u32, c: u32) -> f32 {
-    let s = select(frame.blur.x, frame.blur.y, axis == 1u);
-    let r = i32(select(frame.blur.z, frame.blur.w, axis == 1u));
-    let stride = i32(select(frame.group.z, frame.group.w, axis == 1u));
-    let step = select(vec2<i32>(stride, 0), vec2<i32>(0, stride), axis == 1u);
-    var sum = 0.0;
-    var total = 0.0;
-    for (var i = -r; i <= r; i++) {
-        let w = exp(-f32(i * i) / (2.0 * s * s));
-        sum += w * light_at(p + step * i, c);
-        total += w;
-    }
-    return sum / total;
-}
-
-// Soft shadows' first half of a blur: the frame's blur channel along x, into the scratch buffer.
-@fragment
-fn fs_blur_x(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    return vec4<f32>(blurred(vec2<i32>(p.xy), 0u, frame.group.y));
+// The blurred light at texel p (the column buffer is column-major).
+fn blurred_at(p: vec2<i32>) -> f32 {
+    return blurred_light[u32(p.x) * frame.blur_line.w + u32(p.y)];
 }

@@ -12,7 +12,7 @@ use mspp::error::Error;
 use mspp::plan::{BlendOrder, Pass, Step};
 use mspp::render::boxes::SliceSource;
 use mspp::render::cache::BoundedCache;
-use mspp::render::frame::{footprint, FrameRequest, FrameSetup, Purpose};
+use mspp::render::frame::{self, footprint, FrameRequest, FrameSetup, Purpose};
 use mspp::{
     EmptySpace, Integration, LightPrecision, Method, RenderSettings, Scene, SliceCount,
     TransferFunction, Volume,
@@ -298,11 +298,41 @@ fn soft_shadowed_slabs_and_bad_scene_numbers_are_refused() {
     };
     assert!(setup(&LAVAPIPE, &slab, &tf, &dark, &s, None, Purpose::Picture).is_ok());
     for (what, scene) in [
-        ("shading", Scene { shading: 1.5, ..Scene::default() }),
-        ("shading", Scene { shading: f64::NAN, ..Scene::default() }),
-        ("spread", Scene { soft_shadows: -0.1, ..Scene::default() }),
-        ("spread", Scene { soft_shadows: f64::INFINITY, ..Scene::default() }),
-        ("ambient", Scene { ambient: -0.5, ..Scene::default() }),
+        (
+            "shading",
+            Scene {
+                shading: 1.5,
+                ..Scene::default()
+            },
+        ),
+        (
+            "shading",
+            Scene {
+                shading: f64::NAN,
+                ..Scene::default()
+            },
+        ),
+        (
+            "spread",
+            Scene {
+                soft_shadows: -0.1,
+                ..Scene::default()
+            },
+        ),
+        (
+            "spread",
+            Scene {
+                soft_shadows: f64::INFINITY,
+                ..Scene::default()
+            },
+        ),
+        (
+            "ambient",
+            Scene {
+                ambient: -0.5,
+                ..Scene::default()
+            },
+        ),
     ] {
         let e = setup(&LAVAPIPE, &vol, &tf, &scene, &s, None, Purpose::Picture).unwrap_err();
         assert!(e.to_string().contains(what), "{what}: {e}");
@@ -324,18 +354,41 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     let wide = at(0.2, mspp_at(128, 4));
     assert_eq!(hard.plan.shadow.unwrap().blurs, 0);
     assert_eq!(hard.uniforms.blur, [0.0; 4]);
+    assert_eq!(hard.uniforms.blur_iir, [[0.0; 4]; 2]);
     let size = |f: &FrameSetup| f.plan.shadow.unwrap().size;
     assert!(size(&soft)[0] > size(&hard)[0] && size(&wide)[0] > size(&soft)[0]);
-    // A blur's variance is the model's R^2 m d / |s.l|, in texels: wider spreads, wider kernels
-    // or more blurs.
-    let kernel = |f: &FrameSetup| {
-        let b = f.uniforms.blur;
-        let sp = f.plan.shadow.unwrap();
-        (b[0], sp.blurs)
+    // A blur's variance along the light buffer's x is the model's R^2 m d / |s.l| in texels:
+    // a sampled kernel's where narrow, the recursive filter's where wide.
+    let variance = |f: &FrameSetup| {
+        let u = &f.uniforms;
+        assert_eq!(f.plan.shadow.unwrap().blurs, 1);
+        let iir = u.blur_iir[0].map(f64::from);
+        if iir[0] > 0.0 {
+            assert!(
+                u.blur_line[0] > 0,
+                "a recursive filter runs past the line's end"
+            );
+            return frame::recursive_variance(iir, u.blur_line[0] as f64 / 4.0);
+        }
+        let (s, r) = (u.blur[0] as f64, u.blur[2] as i32);
+        let w: Vec<f64> = (-r..=r)
+            .map(|i| (-((i * i) as f64) / (2.0 * s * s)).exp())
+            .collect();
+        let sum: f64 = w.iter().sum();
+        (-r..=r)
+            .zip(&w)
+            .map(|(i, w)| w * (i * i) as f64)
+            .sum::<f64>()
+            / sum
     };
-    assert!(soft.plan.shadow.unwrap().blurs >= 1);
-    assert!(kernel(&wide).0 * (kernel(&wide).1 as f32).sqrt() > kernel(&soft).0 * (kernel(&soft).1 as f32).sqrt());
-    // Half-angle blurs after every slice, by one slice's spread: a narrower kernel than m = 4's.
+    assert!(
+        variance(&wide) > 4.0 * variance(&soft),
+        "R^2: {} {}",
+        variance(&wide),
+        variance(&soft)
+    );
+    // Half-angle blurs after every slice, by one slice's spread: a quarter of m = 4's (on its
+    // light buffer, which differs a little in texels).
     let has = at(
         0.05,
         RenderSettings {
@@ -343,15 +396,30 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
             ..mspp_at(128, 4)
         },
     );
-    assert!(has.uniforms.blur[0] < soft.uniforms.blur[0]);
+    assert!(variance(&has) < 0.5 * variance(&soft));
+    // The recursive filters hold the variance asked for.
+    for v in [9.5, 40.0, 400.0, 4000.0] {
+        let (c, sigma) = frame::recursive_for(v);
+        let got = frame::recursive_variance(c, sigma);
+        assert!((got - v).abs() < 1e-3 * v, "variance {got} for {v}");
+    }
     // The kernels hold the variance asked for, even a narrow one.
     for v in [0.01, 0.3, 1.0, 4.0, 20.0] {
         let (s, r) = mspp::render::frame::gaussian_for(v);
         let r = r as i32;
-        let w: Vec<f64> = (-r..=r).map(|i| (-((i * i) as f64) / (2.0 * s * s)).exp()).collect();
+        let w: Vec<f64> = (-r..=r)
+            .map(|i| (-((i * i) as f64) / (2.0 * s * s)).exp())
+            .collect();
         let sum: f64 = w.iter().sum();
-        let var: f64 = (-r..=r).zip(&w).map(|(i, w)| w * (i * i) as f64).sum::<f64>() / sum;
-        assert!((var - v).abs() < 1e-6 * v.max(1.0), "variance {var} for {v}");
+        let var: f64 = (-r..=r)
+            .zip(&w)
+            .map(|(i, w)| w * (i * i) as f64)
+            .sum::<f64>()
+            / sum;
+        assert!(
+            (var - v).abs() < 1e-6 * v.max(1.0),
+            "variance {var} for {v}"
+        );
     }
 }
 

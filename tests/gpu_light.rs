@@ -8,7 +8,9 @@ mod common;
 use common::*;
 use mspp::cut::{ClipPlane, Cut};
 use mspp::metrics::max_diff;
-use mspp::{Light, Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction, Volume};
+use mspp::{
+    Light, Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction, Volume,
+};
 
 fn settings(method: Method, n: u32, m: u32) -> RenderSettings {
     RenderSettings {
@@ -44,7 +46,10 @@ fn edge_width(att: &image::GrayImage, world_per_texel: f64) -> f64 {
     let row: Vec<f64> = (0..att.width())
         .map(|x| att.get_pixel(x, y)[0] as f64 / 255.0)
         .collect();
-    let (lo, hi) = (row.iter().cloned().fold(1.0, f64::min), row.iter().cloned().fold(0.0, f64::max));
+    let (lo, hi) = (
+        row.iter().cloned().fold(1.0, f64::min),
+        row.iter().cloned().fold(0.0, f64::max),
+    );
     let at = |f: f64| {
         let level = lo + f * (hi - lo);
         // The first texel from the dark side where the light passes `level`, interpolated.
@@ -67,8 +72,9 @@ fn edge_width(att: &image::GrayImage, world_per_texel: f64) -> f64 {
 
 /// The blur spreads a shadow edge as the model's diffusion does: between the quartiles of a
 /// Gaussian's integral lie 1.349 standard deviations, and the deviation after the light crossed
-/// depth u behind the plate is R sqrt(u). Half-angle and MSPP, two spreads; with R = 0 the edge
-/// stays within a few texels.
+/// depth u behind the plate is R sqrt(u). Half-angle and MSPP, two spreads, on the light buffer
+/// of the volume's resolution (sampled kernels) and a finer one (512 texels: recursive filters
+/// past a few texels' variance); with R = 0 the edge stays within a few texels.
 #[test]
 fn the_blur_spreads_a_shadow_edge_as_the_diffusion_does() {
     let Some(ctx) = gpu() else { return };
@@ -83,7 +89,16 @@ fn the_blur_spreads_a_shadow_edge_as_the_diffusion_does() {
         ..Scene::default()
     };
     let mut r = renderer(&ctx, &vol, &tf, SIZE);
-    for s in [settings(Method::HalfAngle, 96, 1), settings(Method::Mspp, 96, 4)] {
+    let fine = |s: RenderSettings| RenderSettings {
+        light_res: Some(512),
+        ..s
+    };
+    for s in [
+        settings(Method::HalfAngle, 96, 1),
+        settings(Method::Mspp, 96, 4),
+        fine(settings(Method::HalfAngle, 96, 1)),
+        fine(settings(Method::Mspp, 96, 4)),
+    ] {
         let mut widths = Vec::new();
         for spread in [0.0, 0.05, 0.1] {
             let sc = Scene {
@@ -94,7 +109,11 @@ fn the_blur_spreads_a_shadow_edge_as_the_diffusion_does() {
             let att = r.read_attenuation().unwrap().expect("a shadowed frame");
             let [w, _] = st.light_size.unwrap();
             // The light buffer spans the box's footprint and its margin across x.
-            let margin = if spread > 0.0 { 4.0 * spread * 1.0f64.sqrt() } else { 0.0 };
+            let margin = if spread > 0.0 {
+                4.0 * spread * 1.0f64.sqrt()
+            } else {
+                0.0
+            };
             let world = (1.0 + 0.02 + 2.0 * margin) / w as f64;
             widths.push((spread, edge_width(&att, world), world));
         }
@@ -103,14 +122,20 @@ fn the_blur_spreads_a_shadow_edge_as_the_diffusion_does() {
         for &(spread, width, texel) in &widths {
             let want = 1.349 * spread * u.sqrt();
             if spread == 0.0 {
-                assert!(width < 4.0 * texel, "{:?} hard edge {width:.4} wide", s.method);
+                assert!(
+                    width < 4.0 * texel,
+                    "{:?} {:?} hard edge {width:.4} wide",
+                    s.method,
+                    s.light_res
+                );
             } else {
                 let sharp = widths[0].1;
                 let got = (width * width - sharp * sharp).max(0.0).sqrt();
                 assert!(
                     (got - want).abs() < 0.15 * want,
-                    "{:?} R = {spread}: edge {got:.4} wide, the diffusion's {want:.4}",
-                    s.method
+                    "{:?} {:?} R = {spread}: edge {got:.4} wide, the diffusion's {want:.4}",
+                    s.method,
+                    s.light_res
                 );
             }
         }
@@ -168,7 +193,10 @@ fn shading_holds_where_the_gradient_vanishes_or_is_cut() {
     // faces are where values fall to 0 outside, so the samples within a voxel of a face are
     // shaded: the pictures differ there alone (measured: 24.6 dB apart at 64 slices).
     let psnr = mspp::metrics::psnr(&a, &b);
-    assert!(psnr > 20.0 && a != b, "uniform cube: {psnr:.1} dB shaded against plain");
+    assert!(
+        psnr > 20.0 && a != b,
+        "uniform cube: {psnr:.1} dB shaded against plain"
+    );
     // A cut face through the dense head: brighter shaded than black.
     let head = small_mri();
     let htf = TransferFunction::default_for(head.modality);
@@ -183,8 +211,19 @@ fn shading_holds_where_the_gradient_vanishes_or_is_cut() {
         ..Scene::default()
     };
     let (img, _) = render(&ctx, &head, &htf, &face, &s);
-    let (unshaded, _) = render(&ctx, &head, &htf, &Scene { shading: 0.0, ..face }, &s);
-    let mean = |i: &image::RgbImage| i.as_raw().iter().map(|&v| v as f64).sum::<f64>() / i.as_raw().len() as f64;
+    let (unshaded, _) = render(
+        &ctx,
+        &head,
+        &htf,
+        &Scene {
+            shading: 0.0,
+            ..face
+        },
+        &s,
+    );
+    let mean = |i: &image::RgbImage| {
+        i.as_raw().iter().map(|&v| v as f64).sum::<f64>() / i.as_raw().len() as f64
+    };
     assert!(
         mean(&img) > 0.5 * mean(&unshaded),
         "the cut face went dark: {:.1} shaded, {:.1} unshaded",
@@ -217,7 +256,10 @@ fn shading_holds_where_the_gradient_vanishes_or_is_cut() {
             d <= 6 && off * 100 <= fly.as_raw().len(),
             "{d} levels, {off} values over one"
         );
-        assert!(st.buffers.iter().any(|b| b.0 == "volume gradient"), "counted in the GPU bytes");
+        assert!(
+            st.buffers.iter().any(|b| b.0 == "volume gradient"),
+            "counted in the GPU bytes"
+        );
     }
 }
 

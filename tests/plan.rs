@@ -200,7 +200,7 @@ fn no_pass_reads_what_it_writes_and_light_comes_before_its_eye_pass() {
                         let (a, b) = reads.unwrap();
                         assert!(a != *into && b != *into, "m={m}: {pass:?}");
                     }
-                    Pass::Clear | Pass::Terminate | Pass::Seed { .. } | Pass::BlurX { .. } => {}
+                    Pass::Clear | Pass::Terminate | Pass::Seed { .. } => {}
                 }
             }
         }
@@ -530,10 +530,9 @@ fn a_seeded_frame_starts_its_light_from_the_incoming_map() {
     assert!(p.passes().all(|x| !matches!(x, Pass::Seed { .. })));
 }
 
-
 /// Soft shadows (issue 21): the light is blurred between slices (half-angle) or between groups
-/// of m (MSPP, both variants): `blurs` times a blur along x into the scratch set and a blurred
-/// seed back, after every light step but the last; the light pass after a blurred seed builds on
+/// of m (MSPP, both variants): `blurs` times a blur into the blur buffers and a blurred seed
+/// back, after every light step but the last; the light pass after a blurred seed builds on
 /// it; a packed set's eye pass finds the blurred light where it reads the light reaching its first
 /// slice; layered sets' seed layer takes a copy; no pass reads what it writes.
 #[test]
@@ -555,14 +554,26 @@ fn soft_shadows_blur_between_slices_and_groups() {
             });
             let what = format!("{method:?} {variant:?} m={m} blurs={blurs}");
             let sp = p.shadow.unwrap();
-            let scratch = sp.scratch().expect("a scratch set");
-            assert_eq!(scratch, sp.layout.sets(), "{what}");
+            assert!(sp.blurred() && !hard.shadow.unwrap().blurred(), "{what}");
+            assert_eq!(
+                sp.sets(),
+                hard.shadow.unwrap().sets(),
+                "{what}: no set more"
+            );
             let steps = n.div_ceil(m) - 1;
             let packed = sp.layout == ShadowLayout::PrefixPacked;
-            let blur_x = p.passes().filter(|x| matches!(x, Pass::BlurX { .. })).count() as u32;
+            let blur_x = p.blur_count();
             let seeds = p
                 .passes()
-                .filter(|x| matches!(x, Pass::Seed { from: SeedFrom::Blurred, .. }))
+                .filter(|x| {
+                    matches!(
+                        x,
+                        Pass::Seed {
+                            from: SeedFrom::Blurred,
+                            ..
+                        }
+                    )
+                })
                 .count() as u32;
             assert_eq!(blur_x, steps * blurs, "{what}");
             assert_eq!(seeds, steps * blurs + packed as u32 * steps, "{what}");
@@ -572,15 +583,21 @@ fn soft_shadows_blur_between_slices_and_groups() {
             let mut since_blur = false;
             let mut seeded = false;
             for st in &p.steps {
-                let Step::Pass(pass) = st else { continue };
-                match pass {
-                    Pass::BlurX { from } => {
-                        assert_ne!(*from, scratch, "{what}");
+                let pass = match st {
+                    Step::Pass(pass) => pass,
+                    Step::Blur { from } => {
+                        assert!(*from < sp.sets(), "{what}");
                         since_blur = true;
+                        continue;
                     }
-                    Pass::Seed { into, from: SeedFrom::Blurred } => {
+                    Step::Copy { .. } => continue,
+                };
+                match pass {
+                    Pass::Seed {
+                        from: SeedFrom::Blurred,
+                        ..
+                    } => {
                         assert!(since_blur, "{what}: a blurred seed without its blur");
-                        assert_ne!(*into, scratch, "{what}");
                         seeded = true;
                     }
                     Pass::Light { clear, .. } => {

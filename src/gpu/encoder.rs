@@ -1,11 +1,13 @@
 //! Records a frame plan: one render pass or copy per step, in order, counting what it records so
 //! tests can hold it against the plan.
 
-use crate::gpu::pipelines::{LightKey, Mask, Pipelines, Variant};
+use crate::gpu::pipelines::{Axis, BlurFilter, LightKey, Mask, Pipelines, Variant};
 use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
 use crate::gpu::GpuContext;
 use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, SeedFrom, Step};
 use crate::slicer::SliceStack;
+
+use crate::gpu::shaders::{BLUR_LINES, BLUR_TILE};
 
 /// What recording a frame needs: the shared pipelines and bind groups, and one view's targets.
 pub struct Recorder<'a> {
@@ -33,6 +35,8 @@ pub struct Recorder<'a> {
     /// The termination mask and the bind group that reads the eye buffer, where the plan
     /// terminates rays.
     pub mask: Option<(&'a wgpu::TextureView, &'a wgpu::BindGroup)>,
+    /// How soft shadows' blur runs along the light buffer's rows and its columns.
+    pub blur: [BlurFilter; 2],
 }
 
 /// Passes and draw calls recorded.
@@ -129,6 +133,7 @@ impl<'a> Recorder<'a> {
                     rec.passes += 1;
                 }
                 Step::Copy { from, to } => self.copy(&mut enc, *from, *to),
+                Step::Blur { from } => self.blur(&mut enc, *from),
             }
         }
         (enc, rec)
@@ -250,7 +255,6 @@ impl<'a> Recorder<'a> {
             ),
             Pass::Terminate => self.terminate_pass(enc, stamp, &mut d),
             Pass::Seed { into, from } => self.seed_pass(enc, stamp, &mut d, *into, *from),
-            Pass::BlurX { from } => self.blur_pass(enc, stamp, &mut d, *from),
             Pass::Fold { into, reads, first } => {
                 self.fold_pass(enc, stamp, &mut d, *into, *reads, *first)
             }
@@ -435,8 +439,7 @@ impl<'a> Recorder<'a> {
         d.draw(&mut pass, 0..3);
     }
 
-    /// Every attached layer of set `into` from the incoming map, or from the scratch buffer
-    /// blurred along y.
+    /// Every attached layer of set `into` from the incoming map, or soft shadows' blurred light.
     fn seed_pass(
         &mut self,
         enc: &mut wgpu::CommandEncoder,
@@ -456,8 +459,8 @@ impl<'a> Recorder<'a> {
         let reads = match from {
             SeedFrom::Incoming => self.no_light_group,
             SeedFrom::Blurred => {
-                let scratch = t.sets.len() - 1;
-                t.group((scratch, scratch))
+                let b = t.blur.as_ref().expect("a plan that blurs has blur buffers");
+                &b.seed_group
             }
         };
         let pipe = self.pipelines.light(self.ctx, key).clone();
@@ -478,34 +481,36 @@ impl<'a> Recorder<'a> {
         d.draw(&mut pass, 0..3);
     }
 
-    /// Soft shadows: the blur channel of set `from`, blurred along x, into the scratch buffer
-    /// (the frame's last set).
-    fn blur_pass(
-        &mut self,
-        enc: &mut wgpu::CommandEncoder,
-        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
-        d: &mut Draws,
-        from: usize,
-    ) {
+    /// Soft shadows: the blur channel of set `from` blurred along the light buffer's rows, then
+    /// its columns, into the blur buffers (one compute pass; an invocation a line).
+    fn blur(&mut self, enc: &mut wgpu::CommandEncoder, from: usize) {
         let t = self.targets();
-        let scratch = &t.sets[t.sets.len() - 1];
-        let pipe = self
-            .pipelines
-            .blur(self.ctx, scratch.texture.format(), self.variant)
-            .clone();
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            timestamp_writes: stamp,
-            label: Some("light blur pass"),
-            color_attachments: &[Some(attachment(
-                &scratch.attachments[0],
-                wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-            ))],
-            ..Default::default()
+        let b = t.blur.as_ref().expect("a plan that blurs has blur buffers");
+        let channels = self.variant.layout.map_or(1, |l| l.channels());
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("light blur"),
+            timestamp_writes: None,
         });
-        confine(&mut pass, t.size);
-        pass.set_pipeline(&pipe);
-        self.bind(&mut pass, t.group((from, from)));
-        d.draw(&mut pass, 0..3);
+        pass.set_bind_group(0, self.frame_group, &[]);
+        // The rows, then the columns; the workgroup sizes are blur.wgsl's.
+        let lines = [t.size[1], t.size[0]];
+        let halves = [Axis::Rows, Axis::Cols].into_iter().zip(self.blur);
+        for (((axis, filter), group), n) in halves.zip(b.groups(from)).zip(lines) {
+            let pipe = self
+                .pipelines
+                .blur(self.ctx, axis, filter, channels)
+                .clone();
+            pass.set_pipeline(&pipe);
+            pass.set_bind_group(2, group, &[]);
+            match filter {
+                BlurFilter::Recursive => pass.dispatch_workgroups(n.div_ceil(BLUR_LINES), 1, 1),
+                BlurFilter::Kernel => pass.dispatch_workgroups(
+                    t.size[0].div_ceil(BLUR_TILE),
+                    t.size[1].div_ceil(BLUR_TILE),
+                    1,
+                ),
+            }
+        }
     }
 
     fn fold_pass(

@@ -71,12 +71,27 @@ pub struct LightKey {
     pub seed: bool,
     /// The full-screen draw of the incoming light map (`Pass::Seed`).
     pub incoming: bool,
-    /// The full-screen draw of the scratch buffer blurred along y (soft shadows' `Pass::Seed`).
+    /// The full-screen draw of soft shadows' blurred light (`Pass::Seed` after a blur).
     pub blurred: bool,
     /// The eye buffer's format, in a render pass shared with an eye pass.
     pub eye: Option<wgpu::TextureFormat>,
     pub mask: Mask,
     pub variant: Variant,
+}
+
+/// The halves of soft shadows' blur: along the light buffer's rows, then its columns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Axis {
+    Rows,
+    Cols,
+}
+
+/// How one half of the blur runs (blur.wgsl): a sampled kernel, an invocation a texel (narrow
+/// spreads), or the recursive filter, an invocation a line (whatever the spread).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BlurFilter {
+    Kernel,
+    Recursive,
 }
 
 /// What [`Pipelines::pipeline`] builds.
@@ -99,8 +114,12 @@ pub struct Pipelines {
     pub frame_layout: wgpu::BindGroupLayout,
     /// Group 1: the shared volume, TF table and samplers.
     pub volume_layout: wgpu::BindGroupLayout,
-    /// Group 2: two light-array views.
+    /// Group 2: two light-array views and soft shadows' blurred light.
     pub light_layout: wgpu::BindGroupLayout,
+    /// Group 2 of the blur: a light set, the blur's input and output buffers.
+    pub blur_layout: wgpu::BindGroupLayout,
+    blur_pipeline_layout: wgpu::PipelineLayout,
+    blur_module: wgpu::ShaderModule,
     pub display_layout: wgpu::BindGroupLayout,
     slice_layout: wgpu::PipelineLayout,
     display_pipeline_layout: wgpu::PipelineLayout,
@@ -113,7 +132,8 @@ pub struct Pipelines {
     eye: HashMap<EyeKey, wgpu::RenderPipeline>,
     light: HashMap<LightKey, wgpu::RenderPipeline>,
     fold: HashMap<(bool, wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
-    blur: HashMap<(wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
+    /// The blur's halves (rows or columns) by the light sets' channels.
+    blur: HashMap<(Axis, BlurFilter, u32), wgpu::ComputePipeline>,
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
 
@@ -140,6 +160,23 @@ fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGrou
         visibility,
         ty: wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn storage_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    read_only: bool,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
             has_dynamic_offset: false,
             min_binding_size: None,
         },
@@ -199,11 +236,14 @@ impl Pipelines {
     pub fn new(ctx: &GpuContext) -> Result<Self> {
         ctx.scoped(|| {
             let d = &ctx.device;
-            let vs_fs = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+            // The frame's uniforms are the blur's too (a compute pass).
+            let all = wgpu::ShaderStages::VERTEX
+                | wgpu::ShaderStages::FRAGMENT
+                | wgpu::ShaderStages::COMPUTE;
             let frame_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("frame bind group layout"),
                 entries: &[
-                    uniform_entry(0, vs_fs),
+                    uniform_entry(0, all),
                     tex_entry(1, wgpu::TextureViewDimension::D2, true),
                 ],
             });
@@ -224,7 +264,25 @@ impl Pipelines {
                 entries: &[
                     tex_entry(0, wgpu::TextureViewDimension::D2Array, true),
                     tex_entry(1, wgpu::TextureViewDimension::D2Array, true),
+                    storage_entry(2, wgpu::ShaderStages::FRAGMENT, true),
                 ],
+            });
+            let blur_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("blur bind group layout"),
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ..tex_entry(0, wgpu::TextureViewDimension::D2Array, true)
+                    },
+                    storage_entry(1, wgpu::ShaderStages::COMPUTE, true),
+                    storage_entry(2, wgpu::ShaderStages::COMPUTE, false),
+                ],
+            });
+            // Group 1 (the volume) unused: the blur reads only the frame and light.
+            let blur_pipeline_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("blur pipeline layout"),
+                bind_group_layouts: &[Some(&frame_layout), None, Some(&blur_layout)],
+                immediate_size: 0,
             });
             let display_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("display bind group layout"),
@@ -251,12 +309,15 @@ impl Pipelines {
             Ok(Pipelines {
                 eye_module: module(ctx, "eye.wgsl", shaders::eye_source()),
                 fold_module: module(ctx, "fold.wgsl", shaders::fold_source()),
+                blur_module: module(ctx, "blur.wgsl", shaders::blur_source()),
                 display_module: module(ctx, "display.wgsl", shaders::display_source()),
                 terminate_module: module(ctx, "terminate.wgsl", shaders::terminate_source()),
                 terminate: None,
                 frame_layout,
                 volume_layout,
                 light_layout,
+                blur_layout,
+                blur_pipeline_layout,
                 display_layout,
                 slice_layout,
                 display_pipeline_layout,
@@ -458,38 +519,38 @@ impl Pipelines {
             })
     }
 
-    /// Soft shadows' blur along the light buffer's x, into the scratch buffer of `format` (from
-    /// the one-attachment light module, which holds `fs_blur_x`).
+    /// One half of soft shadows' blur (`shaders/blur.wgsl`) for light sets of `channels`.
     pub fn blur(
         &mut self,
         ctx: &GpuContext,
-        format: wgpu::TextureFormat,
-        variant: Variant,
-    ) -> &wgpu::RenderPipeline {
-        let module = self.light_modules.entry((1, false)).or_insert_with(|| {
-            module(ctx, "light1.wgsl", shaders::light_source(1, false))
-        });
-        let layout = &self.slice_layout;
-        self.blur.entry((format, variant)).or_insert_with(|| {
-            let t = [Some(wgpu::ColorTargetState {
-                format,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })];
-            Self::pipeline(
-                ctx,
-                PipelineDesc {
-                    label: format!("light blur along x {variant:?}"),
-                    layout,
-                    module,
-                    entry: ("vs_fullscreen", "fs_blur_x"),
-                    targets: &t,
-                    vertices: false,
-                    mask: Mask::None,
-                    variant: Some(variant),
-                },
-            )
-        })
+        axis: Axis,
+        filter: BlurFilter,
+        channels: u32,
+    ) -> &wgpu::ComputePipeline {
+        let (layout, module) = (&self.blur_pipeline_layout, &self.blur_module);
+        self.blur
+            .entry((axis, filter, channels))
+            .or_insert_with(|| {
+                let entry = match (filter, axis) {
+                    (BlurFilter::Recursive, Axis::Rows) => "blur_rows",
+                    (BlurFilter::Recursive, Axis::Cols) => "blur_cols",
+                    (BlurFilter::Kernel, Axis::Rows) => "kernel_rows",
+                    (BlurFilter::Kernel, Axis::Cols) => "kernel_cols",
+                };
+                let constants = [("CHANNELS", channels as f64)];
+                ctx.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(&format!("light {entry} x{channels}")),
+                        layout: Some(layout),
+                        module,
+                        entry_point: Some(entry),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: &constants,
+                            ..Default::default()
+                        },
+                        cache: None,
+                    })
+            })
     }
 
     pub fn display(

@@ -12,6 +12,7 @@ pub const FOLD: &str = include_str!("../../shaders/fold.wgsl");
 pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
 pub const TERMINATE: &str = include_str!("../../shaders/terminate.wgsl");
 pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
+pub const BLUR: &str = include_str!("../../shaders/blur.wgsl");
 
 pub use crate::caps::MAX_LIGHT_ATTACHMENTS;
 
@@ -39,6 +40,22 @@ pub fn fold_source() -> String {
     format!("{}\n{FOLD}", common())
 }
 
+/// Lines (rows or columns) a workgroup of soft shadows' recursive blur takes: on a CPU's SIMD
+/// lanes (lavapipe: 8 wide) a few rounds of them.
+pub const BLUR_LINES: u32 = 32;
+/// The side of a square of texels a workgroup of the kernel blur takes.
+pub const BLUR_TILE: u32 = 8;
+
+/// Soft shadows' compute blur (rows and columns of a light buffer), with the workgroup sizes
+/// the encoder dispatches by written in.
+pub fn blur_source() -> String {
+    format!(
+        "{}\n// Generated: gpu::shaders::BLUR_LINES, BLUR_TILE.\nconst BLUR_LINES: u32 = {BLUR_LINES}u;\n\
+         const BLUR_TILE: u32 = {BLUR_TILE}u;\n{BLUR}",
+        common()
+    )
+}
+
 pub fn display_source() -> String {
     DISPLAY.to_string()
 }
@@ -53,8 +70,8 @@ pub fn terminate_source() -> String {
 
 /// The light-pass module for `attachments` render targets: `fs_light` (slices), `fs_seed`
 /// (copies the previous pass's light into every channel), `fs_incoming` (the incoming light
-/// map into every channel) and `fs_seed_blur` (soft shadows' scratch buffer blurred along y into
-/// every channel), all writing a `LightOut`; and `fs_blur_x` (light.wgsl's, one output). `fused`
+/// map into every channel) and `fs_seed_blur` (soft shadows' blurred light into every
+/// channel), all writing a `LightOut`. `fused`
 /// leaves location 0 to the eye buffer (a render pass shared with an eye pass), the light
 /// buffers at 1..=attachments.
 pub fn light_source(attachments: u32, fused: bool) -> String {
@@ -87,7 +104,7 @@ pub fn light_source(attachments: u32, fused: bool) -> String {
         writeln!(s, "    o.o{a} = t;").unwrap();
     }
     s.push_str("    return o;\n}\n\n@fragment\nfn fs_seed_blur(@builtin(position) p: vec4<f32>) -> LightOut {\n");
-    s.push_str("    let t = vec4<f32>(blurred(vec2<i32>(p.xy), 1u, 0u));\n    var o: LightOut;\n");
+    s.push_str("    let t = vec4<f32>(blurred_at(vec2<i32>(p.xy)));\n    var o: LightOut;\n");
     for a in 0..attachments {
         writeln!(s, "    o.o{a} = t;").unwrap();
     }
@@ -103,6 +120,7 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("display".to_string(), display_source()),
         ("terminate".to_string(), terminate_source()),
         ("blit".to_string(), BLIT.to_string()),
+        ("blur".to_string(), blur_source()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));

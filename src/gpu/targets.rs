@@ -2,6 +2,7 @@
 //! passes) and the light textures of a shadow plan (kept while they serve the next frame's plan).
 
 use crate::caps::{EyeFormat, LightFormat};
+use crate::gpu::pipelines::Pipelines;
 use crate::gpu::GpuContext;
 use crate::plan::{self, ShadowLayout, ShadowPlan};
 
@@ -163,13 +164,14 @@ impl LightSet {
     }
 }
 
-/// Bind group of two light-array views (`cur`, `prev` in the shaders).
+/// Bind group of two light-array views (`cur`, `prev` in the shaders) and soft shadows' blurred
+/// light (`blurred_light`: the blur's column buffer, or any storage buffer where nothing blurs).
 pub fn light_bind_group(
     ctx: &GpuContext,
     layout: &wgpu::BindGroupLayout,
     label: &str,
-    cur: &wgpu::TextureView,
-    prev: &wgpu::TextureView,
+    (cur, prev): (&wgpu::TextureView, &wgpu::TextureView),
+    blurred: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
     ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(label),
@@ -183,8 +185,109 @@ pub fn light_bind_group(
                 binding: 1,
                 resource: wgpu::BindingResource::TextureView(prev),
             },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: blurred.as_entire_binding(),
+            },
         ],
     })
+}
+
+/// A storage buffer of `floats` f32s (soft shadows' blur buffers; 1 float where a binding needs
+/// one and nothing blurs).
+pub fn float_buffer(ctx: &GpuContext, label: &str, floats: u64) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: 4 * floats.max(1),
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    })
+}
+
+/// Soft shadows' blur buffers: the light blurred along rows (row-major, each row with the
+/// recursive filter's slack), then along columns (column-major), which the blurred seed reads.
+/// `groups[set]` blurs the rows of light set `set`; `cols` the columns.
+pub struct BlurBuffers {
+    rows: wgpu::Buffer,
+    cols: wgpu::Buffer,
+    groups: Vec<wgpu::BindGroup>,
+    cols_group: wgpu::BindGroup,
+    /// The light group of the blurred seed: the column buffer, and a 1x1 set for the light views
+    /// (the seed writes a light set, so it can bind none).
+    pub seed_group: wgpu::BindGroup,
+    _seed_views: LightSet,
+}
+
+impl BlurBuffers {
+    fn new(ctx: &GpuContext, pipelines: &Pipelines, sets: &[LightSet], canvas: [u32; 2]) -> Self {
+        let layout = &pipelines.blur_layout;
+        let [row, col] = plan::blur_strides(canvas).map(u64::from);
+        let rows = float_buffer(ctx, "blur rows", row * canvas[1] as u64);
+        let cols = float_buffer(ctx, "blur columns", col * canvas[0] as u64);
+        let group = |label: &str, src: &wgpu::TextureView, input: &wgpu::Buffer, out| {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(src),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: input.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::Buffer(out),
+                    },
+                ],
+            })
+        };
+        // Rows read the light set (their buffer input unused: the column buffer stands in).
+        let groups = sets
+            .iter()
+            .map(|s| {
+                let label = format!("blur rows of {}", s.label);
+                group(&label, &s.array, &cols, rows.as_entire_buffer_binding())
+            })
+            .collect();
+        let cols_group = group(
+            "blur columns",
+            &sets[0].array,
+            &rows,
+            cols.as_entire_buffer_binding(),
+        );
+        let format = sets[0].texture.format();
+        let views = LightSet::new(ctx, "blurred seed's views", format, [1, 1], 1, 0);
+        let seed_group = light_bind_group(
+            ctx,
+            &pipelines.light_layout,
+            "blurred light",
+            (&views.array, &views.array),
+            &cols,
+        );
+        BlurBuffers {
+            rows,
+            cols,
+            groups,
+            cols_group,
+            seed_group,
+            _seed_views: views,
+        }
+    }
+
+    /// The bind groups of the two halves of a blur of set `from`: rows, then columns.
+    pub fn groups(&self, from: usize) -> [&wgpu::BindGroup; 2] {
+        [&self.groups[from], &self.cols_group]
+    }
+
+    fn bytes(&self) -> [(String, u64); 2] {
+        [
+            ("blur rows".to_string(), self.rows.size()),
+            ("blur columns".to_string(), self.cols.size()),
+        ]
+    }
 }
 
 /// What a set of light textures was made for: equal keys, interchangeable textures.
@@ -193,14 +296,14 @@ struct ShadowKey {
     layout: ShadowLayout,
     layers: u32,
     format: LightFormat,
-    /// Soft shadows' scratch buffer is the last set.
-    scratch: bool,
+    /// Soft shadows' blur buffers.
+    blurred: bool,
 }
 
 /// The light textures of a shadow plan and the bind groups that read them. The sets are the
 /// plan's (`ShadowPlan::sets`): half-angle the one light buffer; prefix A and B, ping-ponged by
-/// pass parity; paper the light buffers and the two attenuation buffers; with soft shadows, a
-/// scratch buffer last (half of each blur).
+/// pass parity; paper the light buffers and the two attenuation buffers; with soft shadows, the
+/// blur's buffers beside them.
 pub struct ShadowTargets {
     key: ShadowKey,
     /// Light-buffer texels in use (this frame's), from the origin.
@@ -210,12 +313,15 @@ pub struct ShadowTargets {
     pub sets: Vec<LightSet>,
     /// `groups[cur * sets + prev]` binds set `cur` as `cur` and set `prev` as `prev`.
     groups: Vec<wgpu::BindGroup>,
+    pub blur: Option<BlurBuffers>,
+    /// What the light groups bind as blurred light where nothing blurs.
+    _no_blur: Option<wgpu::Buffer>,
 }
 
 impl ShadowTargets {
     pub fn new(
         ctx: &GpuContext,
-        bgl: &wgpu::BindGroupLayout,
+        pipelines: &Pipelines,
         plan: &ShadowPlan,
         m: u32,
         canvas: [u32; 2],
@@ -240,16 +346,23 @@ impl ShadowTargets {
                 ]
             }
         };
-        let mut sets = sets;
-        if plan.scratch().is_some() {
-            sets.push(set("blur scratch", light_texture_format(plan.format, 1), 1, 0));
-        }
         debug_assert_eq!(sets.len(), plan.sets());
+        let blur = plan
+            .blurred()
+            .then(|| BlurBuffers::new(ctx, pipelines, &sets, canvas));
+        let no_blur = blur
+            .is_none()
+            .then(|| float_buffer(ctx, "no blurred light", 1));
+        let blurred = blur
+            .as_ref()
+            .map_or_else(|| no_blur.as_ref().unwrap(), |b| &b.cols);
         let mut groups = Vec::with_capacity(sets.len() * sets.len());
         for cur in &sets {
             for prev in &sets {
                 let label = format!("lights ({} | {})", cur.label, prev.label);
-                groups.push(light_bind_group(ctx, bgl, &label, &cur.array, &prev.array));
+                let views = (&cur.array, &prev.array);
+                let bgl = &pipelines.light_layout;
+                groups.push(light_bind_group(ctx, bgl, &label, views, blurred));
             }
         }
         ShadowTargets {
@@ -257,12 +370,14 @@ impl ShadowTargets {
                 layout,
                 layers,
                 format: plan.format,
-                scratch: plan.scratch().is_some(),
+                blurred: plan.blurred(),
             },
             size: plan.size,
             canvas,
             sets,
             groups,
+            blur,
+            _no_blur: no_blur,
         }
     }
 
@@ -273,7 +388,7 @@ impl ShadowTargets {
             layout: plan.layout,
             layers: plan.layout.layers(m),
             format: plan.format,
-            scratch: plan.scratch().is_some(),
+            blurred: plan.blurred(),
         };
         key == self.key && plan::keeps(self.canvas, canvas, plan.layout.shared())
     }
@@ -284,9 +399,8 @@ impl ShadowTargets {
     }
 
     pub fn bytes(&self) -> Vec<(String, u64)> {
-        self.sets
-            .iter()
-            .map(|s| (s.label.to_string(), s.bytes))
+        let sets = self.sets.iter().map(|s| (s.label.to_string(), s.bytes));
+        sets.chain(self.blur.iter().flat_map(|b| b.bytes()))
             .collect()
     }
 }

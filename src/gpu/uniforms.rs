@@ -29,8 +29,8 @@ pub struct FrameUniforms {
     /// World z kept by eye samples (xy) and light samples (zw), `[lo, hi)`.
     pub clip_z: [f32; 4],
     /// x: slices per pass m; y: the light channel soft shadows blur
-    /// (`ShadowLayout::last_channel`); zw: texels between a blur's taps along x and y (what a
-    /// frame's shaders are specialised for is in their pipelines, `Variant`).
+    /// (`ShadowLayout::last_channel`); zw: unused (what a frame's shaders are specialised for is
+    /// in their pipelines, `Variant`).
     pub group: [u32; 4],
     /// xy: light-buffer texels in use (from the origin), zw: the light textures' size.
     pub light_rect: [f32; 4],
@@ -51,11 +51,16 @@ pub struct FrameUniforms {
     pub plane_light: [[f32; 4]; 2],
     /// xyz: a voxel's size along each axis in world units (the gradient's step), w: the least.
     pub voxel: [f32; 4],
-    /// Soft shadows' blur kernel: xy the Gaussian's parameter in texels along the light buffer's
-    /// x and y, zw the radius in texels (`render::frame::SoftBlur`).
+    /// Soft shadows' blur (`render::frame::SoftBlur`): a narrow axis's sampled Gaussian, xy its
+    /// parameter in texels along the light buffer's x and y, zw its radius; per axis a wide
+    /// axis's recursive filter `(B, a1, a2, a3)` (B = 0: the axis is narrow); `blur_line`: xy
+    /// the positions past the end a wide filter runs on, z and w the row and column buffers'
+    /// strides.
     pub blur: [f32; 4],
+    pub blur_iir: [[f32; 4]; 2],
+    pub blur_line: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 25 * 16);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 28 * 16);
 
 /// The per-frame light-side constants of [`FrameUniforms`] for a light vector and kept region.
 pub struct LightBox {

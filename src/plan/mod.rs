@@ -44,6 +44,16 @@ pub fn light_canvas(size: [u32; 2], max_texture_2d: u32) -> [u32; 2] {
     size.map(|x| x.next_multiple_of(LIGHT_CANVAS_STEP).min(max_texture_2d))
 }
 
+/// Positions past a line's end soft shadows' recursive blur may run on (the blur buffers'
+/// slack), and so the widest spread it takes, a quarter of that in texels.
+pub const MAX_BLUR_PAD: u32 = 1024;
+
+/// The strides of soft shadows' blur buffers for light textures of `canvas` texels: rows
+/// (row-major, a row and its slack) and columns (column-major).
+pub fn blur_strides(canvas: [u32; 2]) -> [u32; 2] {
+    canvas.map(|c| c + MAX_BLUR_PAD)
+}
+
 /// Whether textures of `have` texels can serve a frame that needs `need`: they hold it and are not
 /// too large for it; `exact` when they must match (attachments of a shared render pass).
 pub fn keeps(have: [u32; 2], need: [u32; 2], exact: bool) -> bool {
@@ -66,19 +76,19 @@ pub struct ShadowPlan {
     /// Light-buffer texels in use, from the origin.
     pub size: [u32; 2],
     /// Blurs per blurring step (soft shadows: between slices, or between groups of m), each a
-    /// [`Pass::BlurX`] and a blurred [`Pass::Seed`]; 0 for hard shadows.
+    /// [`Step::Blur`] and a blurred [`Pass::Seed`]; 0 for hard shadows.
     pub blurs: u32,
 }
 
 impl ShadowPlan {
-    /// Light sets the layout uses, the scratch buffer of soft shadows' blurs last.
+    /// Light sets the layout uses.
     pub fn sets(&self) -> usize {
-        self.layout.sets() + (self.blurs > 0) as usize
+        self.layout.sets()
     }
 
-    /// The scratch buffer's set (soft shadows).
-    pub fn scratch(&self) -> Option<usize> {
-        (self.blurs > 0).then(|| self.layout.sets())
+    /// Whether the frame blurs its light (soft shadows; the targets then hold blur buffers).
+    pub fn blurred(&self) -> bool {
+        self.blurs > 0
     }
 }
 
@@ -156,13 +166,19 @@ impl FramePlan {
                 format,
                 size: i.light,
                 // The floor measures fragments: no blurs for it.
-                blurs: if s.method == Method::Floor { 0 } else { i.blurs },
+                blurs: if s.method == Method::Floor {
+                    0
+                } else {
+                    i.blurs
+                },
             })
         } else {
             None
         };
         let layout = shadow.map(|s| s.layout);
-        let blur = shadow.and_then(|sp| sp.scratch().map(|scratch| Blur { scratch, times: sp.blurs }));
+        let blur = shadow
+            .filter(|sp| sp.blurred())
+            .map(|sp| Blur { times: sp.blurs });
         let mut steps = if n == 0 {
             vec![Step::Pass(Pass::Clear)]
         } else {
@@ -207,7 +223,7 @@ impl FramePlan {
     pub fn passes(&self) -> impl Iterator<Item = &Pass> {
         self.steps.iter().filter_map(|s| match s {
             Step::Pass(p) => Some(p),
-            Step::Copy { .. } => None,
+            Step::Copy { .. } | Step::Blur { .. } => None,
         })
     }
 
@@ -220,7 +236,18 @@ impl FramePlan {
     }
 
     pub fn copy_count(&self) -> u32 {
-        self.steps.len() as u32 - self.pass_count()
+        self.steps
+            .iter()
+            .filter(|s| matches!(s, Step::Copy { .. }))
+            .count() as u32
+    }
+
+    /// Soft shadows' blurs (compute passes).
+    pub fn blur_count(&self) -> u32 {
+        self.steps
+            .iter()
+            .filter(|s| matches!(s, Step::Blur { .. }))
+            .count() as u32
     }
 
     /// The frame's light passes alone (and the copies and folds between them): what a slab of
@@ -263,11 +290,10 @@ impl FramePlan {
     }
 }
 
-/// Soft shadows' blurring step: `times` blurs (each a [`Pass::BlurX`] into the scratch set and a
-/// blurred [`Pass::Seed`] back), so the blur's kernel stays short however wide the spread.
+/// Soft shadows' blurring step: `times` blurs (each a [`Step::Blur`] into the blur buffers and a
+/// blurred [`Pass::Seed`] back).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Blur {
-    pub scratch: usize,
     pub times: u32,
 }
 
@@ -277,9 +303,9 @@ impl Blur {
     pub fn steps(self, layout: ShadowLayout, from: usize, into: usize) -> Vec<Step> {
         let mut v = Vec::new();
         for k in 0..self.times {
-            v.push(Step::Pass(Pass::BlurX {
+            v.push(Step::Blur {
                 from: if k == 0 { from } else { into },
-            }));
+            });
             v.push(Step::Pass(Pass::Seed {
                 into,
                 from: SeedFrom::Blurred,

@@ -69,7 +69,13 @@ fn prefix(n: u32, m: u32, layout: ShadowLayout, blur: Option<Blur>) -> Vec<Step>
         if let (true, Some(b)) = (g > 0, blur) {
             // Soft shadows: the blur seeds the set; the light pass builds on it.
             v.extend(b.steps(layout, 1 - p, p));
-            v.push(Step::light(p, Some((1 - p, 1 - p)), false, false, r.clone()));
+            v.push(Step::light(
+                p,
+                Some((1 - p, 1 - p)),
+                false,
+                false,
+                r.clone(),
+            ));
             v.push(Step::eye(r, Some(prefix_eye_reads(layout, p))));
             continue;
         }

@@ -142,12 +142,9 @@ pub enum Pass {
         first: bool,
     },
     /// Every attached layer of set `into` set to one light map (one full-screen draw): the
-    /// light entering the volume (a slab behind others starts its light from theirs), or the
-    /// scratch buffer blurred across the light's y (soft shadows, after [`Pass::BlurX`]).
+    /// light entering the volume (a slab behind others starts its light from theirs), or soft
+    /// shadows' blurred light (after a [`Step::Blur`]).
     Seed { into: usize, from: SeedFrom },
-    /// Soft shadows: the light after the last slices of set `from` (the frame's blur channel)
-    /// blurred along the light buffer's x, into the scratch buffer.
-    BlurX { from: usize },
 }
 
 /// What a [`Pass::Seed`] fills a light set with.
@@ -155,7 +152,7 @@ pub enum Pass {
 pub enum SeedFrom {
     /// The incoming light map (`View::set_incoming_light`).
     Incoming,
-    /// The scratch buffer blurred along y: with [`Pass::BlurX`] before it, one Gaussian blur.
+    /// The blurred light a [`Step::Blur`] left in the blur buffers.
     Blurred,
 }
 
@@ -171,12 +168,13 @@ impl Pass {
                 seed_draw, slices, ..
             } => *seed_draw as u32 + n(slices),
             Pass::EyeAndLight { eye, light, .. } => n(eye) + n(light),
-            Pass::Fold { .. } | Pass::Seed { .. } | Pass::BlurX { .. } => 1,
+            Pass::Fold { .. } | Pass::Seed { .. } => 1,
         }
     }
 }
 
-/// One step of a frame: a render pass, or a copy between light layers (no pass, no draw).
+/// One step of a frame: a render pass, a copy between light layers, or a blur (no render pass,
+/// no draw).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Step {
     Pass(Pass),
@@ -184,6 +182,12 @@ pub enum Step {
     Copy {
         from: LayerRef,
         to: LayerRef,
+    },
+    /// Soft shadows: the light after the last slices of set `from` (the frame's blur channel)
+    /// blurred across the light, along its rows and then its columns, into the blur buffers
+    /// (a compute pass; a blurred [`Pass::Seed`] writes it back).
+    Blur {
+        from: usize,
     },
 }
 

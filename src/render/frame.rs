@@ -11,6 +11,7 @@ use super::boxes::{Boxes, SliceSource};
 use crate::caps::DeviceCaps;
 use crate::cut::Region;
 use crate::error::{Error, Result};
+use crate::gpu::pipelines::BlurFilter;
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
 use crate::scene::{
@@ -89,16 +90,22 @@ pub struct FrameSetup {
     /// puts in the size of the light textures it keeps ([`FrameSetup::set_light_canvas`]).
     pub uniforms: FrameUniforms,
     pub variant: Variant,
+    /// Soft shadows' blur (none where `times` is 0).
+    pub blur: SoftBlur,
     /// Behind the volume, where the picture is resolved.
     pub background: [f64; 3],
 }
 
 impl FrameSetup {
-    /// The light textures' size, where it is larger than planned (kept from an earlier frame).
+    /// The light textures' size, where it is larger than planned (kept from an earlier frame),
+    /// and the blur buffers' strides that follow from it.
     pub fn set_light_canvas(&mut self, canvas: [u32; 2]) {
         if self.plan.shadow.is_some() {
             self.uniforms.light_rect[2] = canvas[0] as f32;
             self.uniforms.light_rect[3] = canvas[1] as f32;
+            let [rows, cols] = plan::blur_strides(canvas);
+            self.uniforms.blur_line[2] = rows;
+            self.uniforms.blur_line[3] = cols;
         }
     }
 }
@@ -187,30 +194,7 @@ pub fn decide(
     stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
-    let lit = s.lit(req.scene.shadows);
-    // Soft shadows spread the light past the box's shadow: the light buffer reaches as far.
-    let margin = match lit {
-        true => soft_margin(req.scene.soft_shadows, clip, l),
-        false => 0.0,
-    };
-    let light = light_projection_around(l, clip.0, clip.1, margin);
-    let light_px = match lit {
-        true => {
-            let bare = light_projection_around(l, clip.0, clip.1, 0.0);
-            let grow = [0, 1].map(|r| {
-                let w = 2.0 / bare.light_from_world.row(r).truncate().length();
-                (w + 2.0 * margin) / w
-            });
-            light_size(
-                &bare,
-                clip_voxels(vol, clip),
-                s.light_res,
-                req.caps.max_texture_2d,
-                grow,
-            )
-        }
-        false => [1, 1],
-    };
+    let (light, light_px) = light_for(req, clip, s.lit(req.scene.shadows));
     let clip_from_world = req
         .scene
         .camera
@@ -257,8 +241,8 @@ pub fn decide(
         group: [
             plan.m,
             plan.shadow.map_or(0, |sp| sp.layout.last_channel(plan.m)),
-            blur.stride[0],
-            blur.stride[1],
+            0,
+            0,
         ],
         light_rect: match plan.shadow {
             Some(sp) => {
@@ -281,6 +265,15 @@ pub fn decide(
         plane_light: lb.planes,
         voxel: voxel_size(vol, e),
         blur: blur.kernel,
+        blur_iir: blur.iir,
+        blur_line: match plan.shadow {
+            Some(sp) => {
+                let c = plan::light_canvas(sp.size, req.caps.max_texture_2d);
+                let [rows, cols] = plan::blur_strides(c);
+                [blur.pad[0], blur.pad[1], rows, cols]
+            }
+            None => [0; 4],
+        },
     };
     let variant = Variant {
         layout: plan.shadow.map(|p| p.layout),
@@ -302,6 +295,7 @@ pub fn decide(
         plan,
         uniforms,
         variant,
+        blur,
         background: req.scene.background,
     })
 }
@@ -364,38 +358,74 @@ fn clip_voxels(vol: &Volume, clip: (DVec3, DVec3)) -> [f64; 3] {
 /// every blur over it) would otherwise grow as R squared.
 fn soft_margin(r: f64, clip: (DVec3, DVec3), l: DVec3) -> f64 {
     match r > 0.0 {
-        true => (4.0 * r * sweep_extent(clip.1 - clip.0, l).sqrt())
-            .min((clip.1 - clip.0).max_element()),
+        true => {
+            (4.0 * r * sweep_extent(clip.1 - clip.0, l).sqrt()).min((clip.1 - clip.0).max_element())
+        }
         false => 0.0,
     }
 }
 
-/// The most taps a blur's kernel reaches to either side; a wider spread takes several blurs.
-pub const MAX_BLUR_RADIUS: u32 = 16;
+/// Variance (texels^2) up to which an axis of a blur is a sampled kernel; wider, a recursive
+/// filter, whose cost does not grow with the spread.
+pub const NARROW_VARIANCE: f64 = 9.0;
 
-/// The most blurs per blurring step; a spread wider still spaces the kernel's taps apart (the
-/// variance holds; the blur is then a coarser sampled Gaussian, for spreads of many texels a
-/// slice, where the light is smooth).
-pub const MAX_BLURS: u32 = 4;
-
-/// Soft shadows' blurs: how many per blurring step, and the kernel each uses.
+/// Soft shadows' blur: whether there is one, and its uniforms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SoftBlur {
-    /// Blurs per step (0: hard shadows).
+    /// Blurs per blurring step (0: hard shadows, 1: soft).
     pub times: u32,
-    /// xy: the kernel's Gaussian parameter in taps along the light buffer's x and y, zw its
-    /// radius in taps (`FrameUniforms::blur`).
+    /// A narrow axis's sampled Gaussian: xy its parameter, zw its radius (`FrameUniforms::blur`).
     pub kernel: [f32; 4],
-    /// Texels between the kernel's taps along x and y (`FrameUniforms::group.zw`).
-    pub stride: [u32; 2],
+    /// A wide axis's recursive filter `(B, a1, a2, a3)`; B = 0 where the axis is narrow.
+    pub iir: [[f32; 4]; 2],
+    /// Positions past each line's end the recursive filter runs on.
+    pub pad: [u32; 2],
+}
+
+impl SoftBlur {
+    /// How each half (rows, columns) runs: the recursive filter where it has coefficients.
+    pub fn filters(&self) -> [BlurFilter; 2] {
+        self.iir.map(|c| match c[0] > 0.0 {
+            true => BlurFilter::Recursive,
+            false => BlurFilter::Kernel,
+        })
+    }
+}
+
+/// The light buffer's projection around the kept box `clip` and its size in texels: widened
+/// where soft shadows spread the light past the box's shadow, at the texel size of the bare
+/// box (the spread costs texels, not sharpness); 1x1 where nothing is lit.
+fn light_for(req: &FrameRequest, clip: (DVec3, DVec3), lit: bool) -> (LightProjection, [u32; 2]) {
+    let s = req.settings;
+    let l = req.scene.light.dir();
+    let margin = match lit {
+        true => soft_margin(req.scene.soft_shadows, clip, l),
+        false => 0.0,
+    };
+    let light = light_projection_around(l, clip.0, clip.1, margin);
+    if !lit {
+        return (light, [1, 1]);
+    }
+    let bare = light_projection_around(l, clip.0, clip.1, 0.0);
+    let grow = [0, 1].map(|r| {
+        let w = 2.0 / bare.light_from_world.row(r).truncate().length();
+        (w + 2.0 * margin) / w
+    });
+    let px = light_size(
+        &bare,
+        clip_voxels(req.volume, clip),
+        s.light_res,
+        req.caps.max_texture_2d,
+        grow,
+    );
+    (light, px)
 }
 
 /// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
 /// variance `R^2 d / |s.l|` across it: half-angle blurs after each slice, MSPP after each group
 /// of m (m slices' variance; the paper's variant too). In texels of the light buffer along its x
-/// and y, split into as many blurs as keep each kernel within [`MAX_BLUR_RADIUS`], each kernel
-/// a sampled Gaussian whose own variance is the one asked (a narrow kernel's samples would give
-/// less).
+/// and y; each axis a sampled Gaussian whose own variance is the one asked (a narrow kernel's
+/// samples would give less), or past [`NARROW_VARIANCE`] a recursive filter tuned to it.
 fn soft_blur(
     req: &FrameRequest,
     light: &LightProjection,
@@ -408,7 +438,8 @@ fn soft_blur(
     let none = SoftBlur {
         times: 0,
         kernel: [0.0; 4],
-        stride: [1, 1],
+        iir: [[0.0; 4]; 2],
+        pad: [0, 0],
     };
     if r <= 0.0 || !s.lit(req.scene.shadows) {
         return none;
@@ -420,29 +451,30 @@ fn soft_blur(
     };
     let l = req.scene.light.dir();
     let variance = r * r * slices * spacing / sweep.dot(l).abs().max(1e-6);
-    let texel = [0, 1].map(|a| {
-        2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64)
-    });
-    let v = [0, 1].map(|a| variance / (texel[a] * texel[a]));
-    // A kernel reaching three standard deviations within the radius.
-    let per_blur = (MAX_BLUR_RADIUS as f64 / 3.0).powi(2);
-    let times = ((v[0].max(v[1]) / per_blur).ceil() as u32).clamp(1, MAX_BLURS);
-    // Past that, taps `stride` texels apart: the variance in taps is the texels' over stride^2.
-    let stride = [0, 1].map(|a| {
-        ((v[a] / times as f64 / per_blur).sqrt().ceil() as u32).max(1)
-    });
-    let k = [0, 1].map(|a| gaussian_for(v[a] / times as f64 / (stride[a] * stride[a]) as f64));
-    SoftBlur {
-        times,
-        kernel: [k[0].0 as f32, k[1].0 as f32, k[0].1 as f32, k[1].1 as f32],
-        stride,
+    let texel = [0, 1]
+        .map(|a| 2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64));
+    let mut b = SoftBlur { times: 1, ..none };
+    for a in 0..2 {
+        // The widest the buffers' slack lets a recursive filter run on.
+        let v = (variance / (texel[a] * texel[a])).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));
+        if v <= NARROW_VARIANCE {
+            let (param, radius) = gaussian_for(v);
+            b.kernel[a] = param as f32;
+            b.kernel[2 + a] = radius as f32;
+        } else {
+            let (coeffs, sigma) = recursive_for(v);
+            b.iir[a] = coeffs.map(|c| c as f32);
+            b.pad[a] = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
+        }
     }
+    b
 }
 
 /// The parameter s and radius of a sampled, normalised Gaussian `exp(-i^2 / (2 s^2))`,
 /// `|i| <= radius`, whose variance is `v` texels^2 (by bisection: the variance grows with s).
 pub fn gaussian_for(v: f64) -> (f64, u32) {
-    let radius = |s: f64| ((3.0 * s).ceil() as u32).clamp(1, MAX_BLUR_RADIUS);
+    const MAX_RADIUS: u32 = 16;
+    let radius = |s: f64| ((3.0 * s).ceil() as u32).clamp(1, MAX_RADIUS);
     let variance = |s: f64| {
         let r = radius(s) as i32;
         let (mut sum, mut moment) = (0.0, 0.0);
@@ -453,17 +485,69 @@ pub fn gaussian_for(v: f64) -> (f64, u32) {
         }
         moment / sum
     };
-    let (mut lo, mut hi) = (1e-3, MAX_BLUR_RADIUS as f64 / 3.0);
+    let s = bisect(1e-3, MAX_RADIUS as f64 / 3.0, |s| variance(s) < v);
+    (s, radius(s))
+}
+
+/// Young and van Vliet's recursive Gaussian `(B, a1, a2, a3)` for the parameter sigma (texels):
+/// `w[i] = B x[i] + a1 w[i-1] + a2 w[i-2] + a3 w[i-3]`, then the same backward.
+pub fn young_van_vliet(sigma: f64) -> [f64; 4] {
+    let q = if sigma >= 2.5 {
+        0.98711 * sigma - 0.96330
+    } else {
+        3.97156 - 4.14554 * (1.0 - 0.26891 * sigma).max(0.0).sqrt()
+    };
+    let b0 = 1.57825 + 2.44413 * q + 1.4281 * q * q + 0.422205 * q * q * q;
+    let b1 = 2.44413 * q + 2.85619 * q * q + 1.26661 * q * q * q;
+    let b2 = -(1.4281 * q * q + 1.26661 * q * q * q);
+    let b3 = 0.422205 * q * q * q;
+    [1.0 - (b1 + b2 + b3) / b0, b1 / b0, b2 / b0, b3 / b0]
+}
+
+/// The variance of the forward-and-backward recursive filter's impulse response (numerically).
+pub fn recursive_variance(c: [f64; 4], sigma: f64) -> f64 {
+    let half = (10.0 * sigma).ceil() as usize + 16;
+    let n = 2 * half + 1;
+    let mut w = vec![0.0; n];
+    for i in 0..n {
+        let x = if i == half { 1.0 } else { 0.0 };
+        let at = |k: usize| if i >= k { w[i - k] } else { 0.0 };
+        w[i] = c[0] * x + c[1] * at(1) + c[2] * at(2) + c[3] * at(3);
+    }
+    let mut y = vec![0.0; n];
+    for i in (0..n).rev() {
+        let at = |k: usize| if i + k < n { y[i + k] } else { 0.0 };
+        y[i] = c[0] * w[i] + c[1] * at(1) + c[2] * at(2) + c[3] * at(3);
+    }
+    let total: f64 = y.iter().sum();
+    let mean: f64 = y.iter().enumerate().map(|(i, v)| i as f64 * v).sum::<f64>() / total;
+    y.iter()
+        .enumerate()
+        .map(|(i, v)| (i as f64 - mean).powi(2) * v)
+        .sum::<f64>()
+        / total
+}
+
+/// The recursive filter whose impulse response has variance `v` texels^2 (its parameter tuned
+/// by bisection: Young and van Vliet's formula is a few percent off), and that parameter.
+pub fn recursive_for(v: f64) -> ([f64; 4], f64) {
+    let sigma = bisect(0.5, 4.0 * v.sqrt() + 4.0, |s| {
+        recursive_variance(young_van_vliet(s), s) < v
+    });
+    (young_van_vliet(sigma), sigma)
+}
+
+/// The point between lo and hi where `below` turns false (it is true below it).
+fn bisect(mut lo: f64, mut hi: f64, below: impl Fn(f64) -> bool) -> f64 {
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if variance(mid) < v {
+        if below(mid) {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    let s = 0.5 * (lo + hi);
-    (s, radius(s))
+    0.5 * (lo + hi)
 }
 
 /// A voxel's size along each axis in world units (of the whole volume's grid), and the least.

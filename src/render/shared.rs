@@ -40,7 +40,7 @@ pub struct Shared {
     pub(super) volume: Option<VolumeResources>,
     /// Bound as group 2 where a pass reads no light buffers.
     pub(super) no_light_group: wgpu::BindGroup,
-    _no_light: LightSet,
+    _no_light: (LightSet, wgpu::Buffer),
     /// Counts the volumes uploaded (what a cached result was computed for).
     pub(super) generation: u64,
     /// A 1x1 light map of 1: the incoming light of a view that is not a slab behind others.
@@ -78,12 +78,13 @@ impl Shared {
             1,
             0,
         );
+        let no_blur = targets::float_buffer(&ctx, "no blurred light", 1);
         let no_light_group = targets::light_bind_group(
             &ctx,
             &pipelines.light_layout,
             "no light buffers",
-            &no_light.array,
-            &no_light.array,
+            (&no_light.array, &no_light.array),
+            &no_blur,
         );
         let white = light_map_texture(&ctx, &[1.0], [1, 1]);
         let no_gradient = crate::gpu::volume_texture::texture_3d(
@@ -103,7 +104,7 @@ impl Shared {
             light_sampler,
             volume: None,
             no_light_group,
-            _no_light: no_light,
+            _no_light: (no_light, no_blur),
             generation: 0,
             white,
             no_gradient,

@@ -392,6 +392,7 @@ impl View {
                 (Some(m), Some(g)) if plan.terminate => Some((&m.1, g)),
                 _ => None,
             },
+            blur: f.setup.blur.filters(),
         }
         .record(plan, steps, f.recorded.passes)
     }
@@ -484,7 +485,7 @@ impl View {
             None => {
                 self.shadows = Some(ShadowTargets::new(
                     ctx,
-                    &shared.pipelines.light_layout,
+                    &shared.pipelines,
                     sp,
                     plan.m,
                     canvas,
