@@ -8,6 +8,7 @@ mod common;
 use common::*;
 use mspp::cut::{ClipPlane, Cut};
 use mspp::metrics::max_diff;
+use mspp::render::frame::SOFT_MARGIN_SPREADS;
 use mspp::{
     Light, Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction, Volume,
 };
@@ -110,7 +111,7 @@ fn the_blur_spreads_a_shadow_edge_as_the_diffusion_does() {
             let [w, _] = st.light_size.unwrap();
             // The light buffer spans the box's footprint and its margin across x.
             let margin = if spread > 0.0 {
-                4.0 * spread * 1.0f64.sqrt()
+                SOFT_MARGIN_SPREADS * spread * 1.0f64.sqrt()
             } else {
                 0.0
             };

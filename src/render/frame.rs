@@ -194,7 +194,8 @@ pub fn decide(
     stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
-    let (light, light_px) = light_for(req, clip, s.lit(req.scene.shadows));
+    let step = spacing / slicing.sweep.dot(l).abs().max(1e-6);
+    let (light, light_px) = light_for(req, clip, step, s.lit(req.scene.shadows));
     let clip_from_world = req
         .scene
         .camera
@@ -350,20 +351,27 @@ fn clip_voxels(vol: &Volume, clip: (DVec3, DVec3)) -> [f64; 3] {
     [0, 1, 2].map(|i| dims[i] as f64 * frac[i])
 }
 
-/// Soft shadows: how far the light buffer reaches past the box's shadow, `4 R sqrt(u_max)`
-/// world units for the light's longest path `u_max` through the box (as the ground truth's
-/// grid), so a blur draws its full light from there.
+/// Spreads (standard deviations) the light buffer's margin reaches ([`soft_margin`]).
+pub const SOFT_MARGIN_SPREADS: f64 = 3.0;
+
+/// Soft shadows: how far the light buffer reaches past the box's shadow, `3 R sqrt(u_max)`
+/// world units for the light's longest path `u_max` through the box: three of the widest
+/// spread, past which a shadow edge keeps under 0.14% of its depth (erfc(3 / sqrt 2) / 2), under
+/// half an 8-bit level, so what diffused further and would come back is below what shows.
 /// Past one footprint's width the margin stops growing: a spread that wide leaves shadows so
 /// thin that the light there is 1 within what the buffer's texels resolve, and the buffer (and
 /// every blur over it) would otherwise grow as R squared.
 fn soft_margin(r: f64, clip: (DVec3, DVec3), l: DVec3) -> f64 {
     match r > 0.0 {
         true => {
-            (4.0 * r * sweep_extent(clip.1 - clip.0, l).sqrt()).min((clip.1 - clip.0).max_element())
+            (SOFT_MARGIN_SPREADS * r * sweep_extent(clip.1 - clip.0, l).sqrt()).min((clip.1 - clip.0).max_element())
         }
         false => 0.0,
     }
 }
+
+/// The fewest texels across a soft-shadowed light buffer, however wide the spread.
+const MIN_SOFT_TEXELS: u32 = 16;
 
 /// Variance (texels^2) up to which an axis of a blur is a sampled kernel; wider, a recursive
 /// filter, whose cost does not grow with the spread.
@@ -392,10 +400,17 @@ impl SoftBlur {
     }
 }
 
-/// The light buffer's projection around the kept box `clip` and its size in texels: widened
-/// where soft shadows spread the light past the box's shadow, at the texel size of the bare
-/// box (the spread costs texels, not sharpness); 1x1 where nothing is lit.
-fn light_for(req: &FrameRequest, clip: (DVec3, DVec3), lit: bool) -> (LightProjection, [u32; 2]) {
+/// The light buffer's projection around the kept box `clip` and its size in texels; 1x1 where
+/// nothing is lit. Soft shadows widen it past the box's shadow (as far as the light spreads)
+/// and, unless a resolution is asked for, coarsen its texels to half the spread across one
+/// slice (`step` world units along the light): the model blurs every shadow that much before
+/// the next slice reads it, so finer texels would hold what no sample can see.
+fn light_for(
+    req: &FrameRequest,
+    clip: (DVec3, DVec3),
+    step: f64,
+    lit: bool,
+) -> (LightProjection, [u32; 2]) {
     let s = req.settings;
     let l = req.scene.light.dir();
     let margin = match lit {
@@ -411,13 +426,20 @@ fn light_for(req: &FrameRequest, clip: (DVec3, DVec3), lit: bool) -> (LightProje
         let w = 2.0 / bare.light_from_world.row(r).truncate().length();
         (w + 2.0 * margin) / w
     });
-    let px = light_size(
+    let mut px = light_size(
         &bare,
         clip_voxels(req.volume, clip),
         s.light_res,
         req.caps.max_texture_2d,
         grow,
     );
+    let texel = 0.5 * req.scene.soft_shadows * step.sqrt();
+    if s.light_res.is_none() && texel > 0.0 {
+        for (a, n) in px.iter_mut().enumerate() {
+            let across = 2.0 / light.light_from_world.row(a).truncate().length();
+            *n = (*n).min(((across / texel).ceil() as u32).max(MIN_SOFT_TEXELS));
+        }
+    }
     (light, px)
 }
 
