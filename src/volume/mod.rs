@@ -386,8 +386,10 @@ impl Volume {
         for a in 0..3 {
             let n = self.dims[a] as usize;
             let x = (t[a] * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
-            let xf = x.floor();
-            i0[a] = xf as usize;
+            // x >= 0: truncation is its floor, without a call into libm (the ground truth
+            // samples billions of times).
+            i0[a] = x as usize;
+            let xf = i0[a] as f64;
             i1[a] = (i0[a] + 1).min(n - 1);
             f[a] = x - xf;
         }

@@ -1,0 +1,175 @@
+//! The volume under its TF within the cut, as the ground truth reads it: extinction and colour at
+//! a world point, optical depth along a segment, and which bricks the TF leaves clear (skipped
+//! without sampling: there the extinction is exactly zero, so the integrals do not change).
+
+use glam::DVec3;
+
+use crate::cut::{Cut, Region};
+use crate::transfer::TransferFunction;
+use crate::volume::Volume;
+
+/// Sample cells per brick side of the clear-brick map: small enough to follow a skull's shell,
+/// large enough that the map is a few thousand flags.
+const CLEAR_BRICK: usize = 8;
+
+/// The volume, TF, box and kept region with the lookups every integral of the truth needs.
+pub struct Field<'a> {
+    pub vol: &'a Volume,
+    pub tf: &'a TransferFunction,
+    /// The box is `[-e/2, e/2]`.
+    pub e: DVec3,
+    /// Outside it nothing absorbs or emits, for the eye and for the light (the scene's cut).
+    pub kept: Region,
+    clear: ClearBricks,
+}
+
+impl<'a> Field<'a> {
+    pub fn new(vol: &'a Volume, tf: &'a TransferFunction, cut: &Cut) -> Self {
+        let e = DVec3::from_array(vol.extent());
+        Field {
+            vol,
+            tf,
+            e,
+            kept: cut.region(e),
+            clear: ClearBricks::new(vol, tf),
+        }
+    }
+
+    /// Texture coordinate of world point p (`t = p / e + 0.5`).
+    pub fn tex(&self, p: DVec3) -> [f64; 3] {
+        [
+            p.x / self.e.x + 0.5,
+            p.y / self.e.y + 0.5,
+            p.z / self.e.z + 0.5,
+        ]
+    }
+
+    /// `(rgb, sigma)` at world point p, inside the kept region (the caller's care).
+    pub fn at(&self, p: DVec3) -> ([f64; 3], f64) {
+        let t = self.tex(p);
+        if self.clear.is_clear(self.vol, t) {
+            return ([0.0; 3], 0.0);
+        }
+        let s = self.tf.eval(self.vol.sample(t));
+        (s.rgb, s.sigma())
+    }
+
+    /// Extinction at world point p, inside the kept region (the caller's care): the TF's
+    /// alpha alone, as [`TransferFunction::eval`] computes it, and no logarithm where it is 0.
+    pub fn sigma(&self, p: DVec3) -> f64 {
+        let t = self.tex(p);
+        if self.clear.is_clear(self.vol, t) {
+            return 0.0;
+        }
+        let alpha = alpha_at(&self.tf.points, self.vol.sample(t));
+        if alpha <= 0.0 {
+            return 0.0;
+        }
+        crate::transfer::Sample {
+            rgb: [0.0; 3],
+            alpha,
+        }
+        .sigma()
+    }
+
+    /// Optical depth along `o + s dir` for `s` in `[0, len]`, over the part of it in the kept
+    /// region, by the midpoint rule in steps of at most `h`.
+    pub fn optical_depth(&self, o: DVec3, dir: DVec3, len: f64, h: f64) -> f64 {
+        if len <= 0.0 {
+            return 0.0;
+        }
+        let Some((s0, s1)) = self.kept.ray(o, dir) else {
+            return 0.0;
+        };
+        let (s0, s1) = (s0.max(0.0), s1.min(len));
+        if s1 <= s0 {
+            return 0.0;
+        }
+        let n = ((s1 - s0) / h).ceil().max(1.0) as usize;
+        let step = (s1 - s0) / n as f64;
+        (0..n)
+            .map(|k| self.sigma(o + dir * (s0 + (k as f64 + 0.5) * step)))
+            .sum::<f64>()
+            * step
+    }
+}
+
+/// The TF's alpha at v, the arithmetic of [`TransferFunction::eval`] without the colours.
+fn alpha_at(p: &[[f64; 5]], v: f64) -> f64 {
+    let last = p.len() - 1;
+    if v <= p[0][0] {
+        return p[0][4];
+    }
+    if v >= p[last][0] {
+        return p[last][4];
+    }
+    let i = p.partition_point(|q| q[0] <= v);
+    let (a, b) = (&p[i - 1], &p[i]);
+    let t = if b[0] > a[0] {
+        (v - a[0]) / (b[0] - a[0])
+    } else {
+        1.0
+    };
+    a[4] + (b[4] - a[4]) * t
+}
+
+/// Bricks of trilinear sample cells in which the TF's alpha is zero for every value the cell's
+/// samples can take: a sample there has extinction exactly 0.
+struct ClearBricks {
+    grid: [usize; 3],
+    clear: Vec<bool>,
+}
+
+impl ClearBricks {
+    fn new(vol: &Volume, tf: &TransferFunction) -> Self {
+        let n = vol.dims.map(|d| d as usize);
+        let grid = n.map(|d| d.div_ceil(CLEAR_BRICK));
+        let mut clear = Vec::with_capacity(grid[0] * grid[1] * grid[2]);
+        for bz in 0..grid[2] {
+            for by in 0..grid[1] {
+                for bx in 0..grid[0] {
+                    // A sample whose lower voxel is i reads voxels i and i + 1 (clamped): a
+                    // brick of lower voxels [b B, (b + 1) B) reads b B ..= (b + 1) B.
+                    let span = |b: usize, a: usize| {
+                        b * CLEAR_BRICK..=((b + 1) * CLEAR_BRICK).min(n[a] - 1)
+                    };
+                    let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+                    for z in span(bz, 2) {
+                        for y in span(by, 1) {
+                            for x in span(bx, 0) {
+                                let v = vol.at(x, y, z);
+                                lo = lo.min(v);
+                                hi = hi.max(v);
+                            }
+                        }
+                    }
+                    clear.push(transparent(tf, lo as f64, hi as f64));
+                }
+            }
+        }
+        ClearBricks { grid, clear }
+    }
+
+    /// Whether the trilinear sample at texture coordinate t lies in a clear brick (the lower
+    /// voxel found as [`Volume::sample`] finds it).
+    fn is_clear(&self, vol: &Volume, t: [f64; 3]) -> bool {
+        let mut b = [0usize; 3];
+        for a in 0..3 {
+            let n = vol.dims[a] as usize;
+            let x = (t[a] * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+            b[a] = x as usize / CLEAR_BRICK;
+        }
+        self.clear[b[0] + self.grid[0] * (b[1] + self.grid[1] * b[2])]
+    }
+}
+
+/// Whether alpha is zero over all of `[lo, hi]`: piecewise linear and never negative, it is
+/// greatest at the ends or at a control point between them.
+fn transparent(tf: &TransferFunction, lo: f64, hi: f64) -> bool {
+    tf.eval(lo).alpha <= 0.0
+        && tf.eval(hi).alpha <= 0.0
+        && !tf
+            .points
+            .iter()
+            .any(|p| p[0] >= lo && p[0] <= hi && p[4] > 0.0)
+}

@@ -1,0 +1,636 @@
+//! The ground truth's light: one solver for hard and soft shadows. It marches once through the
+//! volume along the light on a grid that follows it (nodes across the light, steps along `-l`),
+//! solving the scene model's `dI/du = -sigma I + (R^2 / 2) laplacian_across(I)` by a symmetric
+//! split per step (half a blur, the step's attenuation, half a blur: second order in the step).
+//! R = 0 leaves the blur out: I is then the hard shadows' transmittance `Tl`. Planes of I across
+//! the light are stored every few steps; an eye sample reads the two planes around it,
+//! interpolated bilinearly across the light, and carries each to itself along its own light
+//! line through the matter between (see [`LightField::at`]).
+
+use glam::DVec3;
+use half::f16;
+use rayon::prelude::*;
+
+use super::{Field, Fineness, Job};
+use crate::scene::box_corners;
+
+/// Stored planes above this many bytes as f32 are kept as f16 instead (relative error 2^-11,
+/// an eighth of an 8-bit level at full light): a 301x370x316 volume's field stays a few
+/// hundred MB.
+const F32_STORE_LIMIT: usize = 256 << 20;
+/// Kernel taps below this weight are dropped (and the rest renormalised, so a field of ones
+/// stays ones): far below what thousands of steps could raise to an 8-bit level.
+const KERNEL_CUTOFF: f64 = 1e-10;
+/// The largest error a hard shadow's read of a plane may have (in light, 1 the unshadowed):
+/// a quarter of an 8-bit level.
+pub const READ_TOLERANCE: f64 = 1.0 / 256.0;
+
+/// The light's frame: `x = a.p`, `y = b.p` across the light, depth `u = f.p` along its travel
+/// (`f = -l`), and the grid's nodes at `(x0 + i dx, y0 + j dx)`.
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    a: DVec3,
+    b: DVec3,
+    f: DVec3,
+    x0: f64,
+    y0: f64,
+    dx: f64,
+    nx: usize,
+    ny: usize,
+    /// Where the light enters the kept region's bounds, the step, and the planes' spacing.
+    u0: f64,
+    h: f64,
+    dp: f64,
+}
+
+impl Frame {
+    fn world(&self, x: f64, y: f64, u: f64) -> DVec3 {
+        self.a * x + self.b * y + self.f * u
+    }
+
+    /// Nodes `[i0, i1) x [j0, j1)` holding the rectangle `[xa, xb] x [ya, yb]` and `extra`
+    /// nodes beyond it on every side, within the grid.
+    fn nodes(&self, r: [f64; 4], extra: usize) -> [usize; 4] {
+        let lo =
+            |v: f64, o: f64| (((v - o) / self.dx).floor().max(0.0) as usize).saturating_sub(extra);
+        let hi = |v: f64, o: f64, n: usize| {
+            (((v - o) / self.dx).ceil().max(0.0) as usize + 1 + extra).min(n)
+        };
+        [
+            lo(r[0], self.x0),
+            hi(r[1], self.x0, self.nx),
+            lo(r[2], self.y0),
+            hi(r[3], self.y0, self.ny),
+        ]
+    }
+}
+
+/// Where one stored plane's nodes lie in the grid, and where they start in the store.
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    i0: usize,
+    j0: usize,
+    w: usize,
+    h: usize,
+    offset: usize,
+}
+
+/// The stored planes' values.
+enum Store {
+    F32(Vec<f32>),
+    F16(Vec<f16>),
+}
+
+impl Store {
+    fn get(&self, i: usize) -> f64 {
+        match self {
+            Store::F32(v) => v[i] as f64,
+            Store::F16(v) => v[i].to_f64(),
+        }
+    }
+
+    fn put(&mut self, src: &[f64]) {
+        match self {
+            Store::F32(v) => v.extend(src.iter().map(|&x| optical(x) as f32)),
+            Store::F16(v) => v.extend(src.iter().map(|&x| f16::from_f64(optical(x)))),
+        }
+    }
+}
+
+/// What the solver built, for reports: the grid, the steps and the store.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightStats {
+    /// Nodes across the light, per axis, and the node spacing (world units).
+    pub nodes: [usize; 2],
+    pub dx: f64,
+    /// Steps along the light, and their length.
+    pub steps: usize,
+    pub h: f64,
+    pub planes: usize,
+    /// Bytes the stored planes take, and whether they are f16 (else f32).
+    pub bytes: usize,
+    pub f16: bool,
+}
+
+/// The light reaching each point, `I(p)` of the scene model (`Tl(p)` when R = 0), solved once.
+pub struct LightField<'f> {
+    field: &'f Field<'f>,
+    l: DVec3,
+    frame: Frame,
+    planes: Vec<Plane>,
+    store: Store,
+    stats: LightStats,
+    /// How far behind p a read may go back (see [`LightField::at`]).
+    reach: f64,
+}
+
+impl<'f> LightField<'f> {
+    /// Solves the light toward `l` (normalised here) with soft-shadow spread `spread` (R, world
+    /// units; 0: hard shadows) at `fine`ness; None when the job was cancelled.
+    pub fn new(
+        field: &'f Field<'f>,
+        l: DVec3,
+        spread: f64,
+        fine: Fineness,
+        job: &Job,
+    ) -> Option<Self> {
+        let l = l.normalize();
+        let vox = field.vol.min_voxel_size();
+        let (dx, h) = (fine.across * vox, fine.step * vox);
+        let k = fine.steps_per_plane.max(1) as usize;
+        let f = -l;
+        // Any pair across the light works; start from the world axis least along it.
+        let seed = if f.y.abs() < 0.9 { DVec3::Y } else { DVec3::Z };
+        let a = seed.cross(f).normalize();
+        let b = f.cross(a);
+        let mut frame = Frame {
+            a,
+            b,
+            f,
+            x0: 0.0,
+            y0: 0.0,
+            dx,
+            nx: 0,
+            ny: 0,
+            u0: 0.0,
+            h,
+            dp: h * k as f64,
+        };
+        let Some((lo, hi)) = field.kept.bounds_within(-0.5 * field.e, 0.5 * field.e) else {
+            // Nothing is kept: nothing casts a shadow, and nothing is seen.
+            return Some(Self::empty(field, l, frame));
+        };
+        let (mut ulo, mut uhi) = (f64::MAX, f64::MIN);
+        for c in box_corners(hi - lo) {
+            let u = f.dot(c + 0.5 * (lo + hi));
+            ulo = ulo.min(u);
+            uhi = uhi.max(u);
+        }
+        frame.u0 = ulo;
+        let foot = section(&frame, lo, hi, ulo, uhi).expect("the box meets its own depth range");
+        // The model's reach past the footprint, two nodes for the bilinear reads beside it.
+        let margin = 4.0 * spread * (uhi - ulo).sqrt() + 2.0 * dx;
+        frame.x0 = foot[0] - margin;
+        frame.y0 = foot[2] - margin;
+        frame.nx = ((foot[1] - foot[0] + 2.0 * margin) / dx).ceil() as usize + 1;
+        frame.ny = ((foot[3] - foot[2] + 2.0 * margin) / dx).ceil() as usize + 1;
+        let steps = (((uhi - ulo) / h).ceil().max(1.0) as usize).div_ceil(k) * k;
+        let planes = plane_rects(&frame, lo, hi, steps / k + 1);
+        let total: usize = planes.iter().map(|p| p.w * p.h).sum();
+        let store = if total * 4 <= F32_STORE_LIMIT {
+            Store::F32(Vec::with_capacity(total))
+        } else {
+            Store::F16(Vec::with_capacity(total))
+        };
+        let stats = LightStats {
+            nodes: [frame.nx, frame.ny],
+            dx,
+            steps,
+            h,
+            planes: planes.len(),
+            bytes: total * if matches!(store, Store::F32(_)) { 4 } else { 2 },
+            f16: matches!(store, Store::F16(_)),
+        };
+        let mut lf = LightField {
+            field,
+            l,
+            frame,
+            planes,
+            store,
+            stats,
+            // The diffusion over the way back, variance R^2 d, below (dx / 8)^2.
+            reach: if spread > 0.0 {
+                (dx / 8.0 / spread).powi(2)
+            } else {
+                f64::INFINITY
+            },
+        };
+        let march = March::new(&lf, lo, hi, spread, margin);
+        march.run(&mut lf, job)?;
+        Some(lf)
+    }
+
+    fn empty(field: &'f Field<'f>, l: DVec3, frame: Frame) -> Self {
+        LightField {
+            field,
+            l,
+            frame,
+            planes: Vec::new(),
+            store: Store::F32(Vec::new()),
+            stats: LightStats {
+                nodes: [0, 0],
+                dx: frame.dx,
+                steps: 0,
+                h: frame.h,
+                planes: 0,
+                bytes: 0,
+                f16: false,
+            },
+            reach: f64::INFINITY,
+        }
+    }
+
+    pub fn stats(&self) -> LightStats {
+        self.stats
+    }
+
+    /// The light reaching world point p (inside the kept region). The two planes around the
+    /// depth one plane's spacing behind p (toward the light) are read at p's place across the
+    /// light and carried to p along its own light line through the matter between (exactly, in
+    /// the march's steps), blended linearly in depth. So the matter just before p shadows it as
+    /// finely as the steps, whatever the grid's spacing: a dense surface's light, falling
+    /// within a voxel, is not smeared across nodes. The planes were stored blurred by the
+    /// diffusion over one spacing ([`March::run`]); the blend interpolates the rest linearly.
+    ///
+    /// Where a read would err by more than [`READ_TOLERANCE`] (the nodes straddle a shadow's
+    /// edge or a dense surface's entry: their second differences say), earlier planes are
+    /// read instead, as far back as the diffusion over the extra way stays below an eighth of
+    /// a node's spacing (all the way to where the light enters for hard shadows, where the
+    /// light is all ones): the edge is then marched exactly along p's own line.
+    pub fn at(&self, p: DVec3) -> f64 {
+        self.within(p, READ_TOLERANCE)
+    }
+
+    /// [`LightField::at`] with reads allowed to err by `tol` (an eye sample behind much matter
+    /// matters less: see `Eye::ray`).
+    pub fn within(&self, p: DVec3, tol: f64) -> f64 {
+        let fr = &self.frame;
+        if self.planes.len() < 2 {
+            return 1.0;
+        }
+        let (x, y, u) = (fr.a.dot(p), fr.b.dot(p), fr.f.dot(p));
+        let s = (u - fr.dp - fr.u0) / fr.dp;
+        if s <= 0.0 {
+            return self.carried(0, 1.0, p, u);
+        }
+        let k = (s.floor() as usize).min(self.planes.len() - 2);
+        let t = (s - k as f64).min(1.0);
+        let (ra, ea) = self.read(k, x, y);
+        let (rb, eb) = self.read(k + 1, x, y);
+        if eb > tol && ea <= tol && u - (fr.u0 + k as f64 * fr.dp) <= self.reach {
+            return self.carried(k, ra, p, u);
+        }
+        if ea > tol {
+            // Back in strides that grow (what casts an edge is often several planes back; a
+            // read costs a few steps of march).
+            let (mut j, mut stride) = (k, 1);
+            while j > 0 && u - (fr.u0 + j.saturating_sub(stride) as f64 * fr.dp) <= self.reach {
+                j = j.saturating_sub(stride);
+                stride += stride / 2 + 1;
+                let (r, e) = if j == 0 {
+                    (1.0, 0.0)
+                } else {
+                    self.read(j, x, y)
+                };
+                if e <= tol {
+                    return self.carried(j, r, p, u);
+                }
+            }
+        }
+        let ub = fr.u0 + (k + 1) as f64 * fr.dp;
+        // From the later plane to p, then from the earlier plane to the later one.
+        let near = self.field.optical_depth(p, self.l, u - ub, fr.h);
+        let far = self
+            .field
+            .optical_depth(p + self.l * (u - ub), self.l, fr.dp, fr.h);
+        let ia = ra * (-(near + far)).exp();
+        let ib = rb * (-near).exp();
+        ((1.0 - t) * ia + t * ib).clamp(0.0, 1.0)
+    }
+
+    /// Plane k's light `r` at p's line carried to p (depth u) through the matter between.
+    fn carried(&self, k: usize, r: f64, p: DVec3, u: f64) -> f64 {
+        let fr = &self.frame;
+        let uk = fr.u0 + k as f64 * fr.dp;
+        r * (-self.field.optical_depth(p, self.l, u - uk, fr.h)).exp()
+    }
+
+    /// Plane k at `(x, y)` across the light: `-ln I` read bilinearly (exact where the light
+    /// falls exponentially across, as it does into a dense surface), and an estimate of the
+    /// read's error in light: the largest second difference at the cell's corners along x or
+    /// y, over 4, times I (a bilinear read's error for a smooth field is an eighth of the two
+    /// axes' second differences together). A plane holds the nodes around the kept bounds'
+    /// part near it, two more on every side: a point read beyond them is a light line that has
+    /// not yet met the kept bounds there (they are convex, and it meets them later, at the
+    /// point that reads), whose light is still 1.
+    fn read(&self, k: usize, x: f64, y: f64) -> (f64, f64) {
+        let p = self.planes[k];
+        let fr = &self.frame;
+        let (gx, gy) = ((x - fr.x0) / fr.dx - p.i0 as f64, (y - fr.y0) / fr.dx - p.j0 as f64);
+        let outside = |g: f64, n: usize| g < 0.0 || g > (n - 1) as f64;
+        if outside(gx, p.w) || outside(gy, p.h) {
+            return (1.0, 0.0);
+        }
+        let cell = |g: f64, n: usize| {
+            let i = (g.floor() as usize).min(n.saturating_sub(2));
+            (i as isize, (g - i as f64).min(1.0))
+        };
+        let (i, tx) = cell(gx, p.w);
+        let (j, ty) = cell(gy, p.h);
+        let at = |a: isize, b: isize| {
+            let a = a.clamp(0, p.w as isize - 1) as usize;
+            let b = b.clamp(0, p.h as isize - 1) as usize;
+            self.store.get(p.offset + a + p.w * b)
+        };
+        let mut curv: f64 = 0.0;
+        for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+            let c = at(a, b);
+            curv = curv
+                .max((at(a - 1, b) - 2.0 * c + at(a + 1, b)).abs())
+                .max((at(a, b - 1) - 2.0 * c + at(a, b + 1)).abs());
+        }
+        let r0 = at(i, j) + (at(i + 1, j) - at(i, j)) * tx;
+        let r1 = at(i, j + 1) + (at(i + 1, j + 1) - at(i, j + 1)) * tx;
+        let v = (-(r0 + (r1 - r0) * ty)).exp();
+        (v, v * curv / 4.0)
+    }
+}
+
+/// `-ln I`, what the planes hold (I is never 0 in the march; the floor only guards the log).
+fn optical(x: f64) -> f64 {
+    -x.max(1e-300).ln()
+}
+
+/// The bounds across the light (`[x0, x1, y0, y1]`) of the part of the box `[lo, hi]` at depths
+/// `ua..ub`: its corners there and where its edges cross the two depths. None where the depths
+/// miss the box.
+fn section(fr: &Frame, lo: DVec3, hi: DVec3, ua: f64, ub: f64) -> Option<[f64; 4]> {
+    let c = box_corners(hi - lo).map(|p| p + 0.5 * (lo + hi));
+    let u = c.map(|p| fr.f.dot(p));
+    let mut r = [f64::MAX, f64::MIN, f64::MAX, f64::MIN];
+    let mut any = false;
+    let mut add = |p: DVec3| {
+        let (x, y) = (fr.a.dot(p), fr.b.dot(p));
+        r = [r[0].min(x), r[1].max(x), r[2].min(y), r[3].max(y)];
+        any = true;
+    };
+    for i in 0..8 {
+        if (ua..=ub).contains(&u[i]) {
+            add(c[i]);
+        }
+        for bit in [1, 2, 4] {
+            let j = i | bit;
+            if j == i {
+                continue;
+            }
+            for w in [ua, ub] {
+                if (u[i] - w) * (u[j] - w) < 0.0 {
+                    add(c[i] + (c[j] - c[i]) * ((w - u[i]) / (u[j] - u[i])));
+                }
+            }
+        }
+    }
+    any.then_some(r)
+}
+
+/// Each stored plane's nodes: those around the kept bounds' part that reads it (depths from a
+/// plane's spacing before it to two after), two nodes more on every side (the read's check).
+fn plane_rects(fr: &Frame, lo: DVec3, hi: DVec3, count: usize) -> Vec<Plane> {
+    let mut offset = 0;
+    (0..count)
+        .map(|k| {
+            let u = fr.u0 + k as f64 * fr.dp;
+            let [i0, i1, j0, j1] = match section(fr, lo, hi, u - fr.dp, u + 2.0 * fr.dp) {
+                Some(r) => fr.nodes(r, 2),
+                None => [0, 2.min(fr.nx), 0, 2.min(fr.ny)],
+            };
+            let p = Plane {
+                i0,
+                j0,
+                w: i1 - i0,
+                h: j1 - j0,
+                offset,
+            };
+            offset += p.w * p.h;
+            p
+        })
+        .collect()
+}
+
+/// The march's state: I on every node, each node's kept depths, the blur kernels.
+struct March {
+    frame: Frame,
+    lo: DVec3,
+    hi: DVec3,
+    margin: f64,
+    /// Per node, the depths `[u_in, u_out]` where its light line is in the kept region (empty
+    /// where it misses it): a step attenuates only over its part inside.
+    kept: Vec<(f64, f64)>,
+    /// Half a step's blur and a whole step's (two halves merged where no plane is stored
+    /// between them: the discrete kernels compose exactly); empty without blur.
+    half: Vec<f64>,
+    full: Vec<f64>,
+    /// The diffusion over a plane's spacing, applied to each stored plane (an eye sample reads
+    /// the planes about that far behind itself).
+    look: Vec<f64>,
+}
+
+impl March {
+    fn new(lf: &LightField, lo: DVec3, hi: DVec3, spread: f64, margin: f64) -> Self {
+        let fr = lf.frame;
+        let start = fr.u0 - 1.0;
+        let kept = (0..fr.nx * fr.ny)
+            .into_par_iter()
+            .map(|n| {
+                let (x, y) = node_xy(&fr, n);
+                match lf.field.kept.ray(fr.world(x, y, start), fr.f) {
+                    Some((s0, s1)) => (start + s0, start + s1),
+                    None => (f64::MAX, f64::MIN),
+                }
+            })
+            .collect();
+        // Diffusing for a time tau spreads a Gaussian of variance R^2 tau; in nodes squared.
+        let t = spread * spread * 0.5 * fr.h / (fr.dx * fr.dx);
+        let blur = spread > 0.0;
+        March {
+            frame: fr,
+            lo,
+            hi,
+            margin,
+            kept,
+            half: if blur {
+                discrete_gaussian(t)
+            } else {
+                Vec::new()
+            },
+            full: if blur {
+                discrete_gaussian(2.0 * t)
+            } else {
+                Vec::new()
+            },
+            look: if blur {
+                discrete_gaussian(spread * spread * fr.dp / (fr.dx * fr.dx))
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// Steps through the volume, storing every `dp / h`-th state; None when cancelled.
+    fn run(&self, lf: &mut LightField, job: &Job) -> Option<()> {
+        let fr = self.frame;
+        let k = (fr.dp / fr.h).round() as usize;
+        let blur = !self.half.is_empty();
+        let mut state = vec![1.0f64; fr.nx * fr.ny];
+        let mut scratch = vec![1.0f64; fr.nx * fr.ny];
+        let mut ahead = if self.look.is_empty() {
+            Vec::new()
+        } else {
+            state.clone()
+        };
+        store_plane(lf, 0, &state);
+        for m in 0..lf.stats.steps {
+            if job.cancelled() {
+                return None;
+            }
+            let (um, un) = (fr.u0 + m as f64 * fr.h, fr.u0 + (m + 1) as f64 * fr.h);
+            // Everything not yet within the margin of what the light has crossed is still 1.
+            let so_far =
+                section(&fr, self.lo, self.hi, fr.u0, un).expect("the march is in the box");
+            let active = fr.nodes(
+                [
+                    so_far[0] - self.margin,
+                    so_far[1] + self.margin,
+                    so_far[2] - self.margin,
+                    so_far[3] + self.margin,
+                ],
+                0,
+            );
+            if blur {
+                let kern = if m % k == 0 { &self.half } else { &self.full };
+                blur_rect(&mut state, &mut scratch, fr.nx, active, kern);
+            }
+            self.attenuate(lf.field, &mut state, active, um, un);
+            if (m + 1) % k == 0 {
+                if blur {
+                    blur_rect(&mut state, &mut scratch, fr.nx, active, &self.half);
+                }
+                if !self.look.is_empty() {
+                    ahead.copy_from_slice(&state);
+                    blur_rect(&mut ahead, &mut scratch, fr.nx, active, &self.look);
+                    store_plane(lf, (m + 1) / k, &ahead);
+                } else {
+                    store_plane(lf, (m + 1) / k, &state);
+                }
+            }
+        }
+        Some(())
+    }
+
+    /// One step's attenuation `exp(-sigma len)` on every active node, over the part of the
+    /// step `[um, un]` where its line is kept (sigma at that part's middle).
+    fn attenuate(&self, field: &Field, state: &mut [f64], r: [usize; 4], um: f64, un: f64) {
+        let fr = &self.frame;
+        let nx = fr.nx;
+        state[r[2] * nx..r[3] * nx]
+            .par_chunks_mut(nx)
+            .enumerate()
+            .for_each(|(jj, row)| {
+                let j = r[2] + jj;
+                for (i, v) in row.iter_mut().enumerate().take(r[1]).skip(r[0]) {
+                    let (uin, uout) = self.kept[i + nx * j];
+                    let (a, b) = (um.max(uin), un.min(uout));
+                    if b <= a {
+                        continue;
+                    }
+                    let p = fr.world(
+                        fr.x0 + i as f64 * fr.dx,
+                        fr.y0 + j as f64 * fr.dx,
+                        0.5 * (a + b),
+                    );
+                    let sigma = field.sigma(p);
+                    if sigma > 0.0 {
+                        *v *= (-sigma * (b - a)).exp();
+                    }
+                }
+            });
+    }
+}
+
+fn node_xy(fr: &Frame, n: usize) -> (f64, f64) {
+    let (i, j) = (n % fr.nx, n / fr.nx);
+    (fr.x0 + i as f64 * fr.dx, fr.y0 + j as f64 * fr.dx)
+}
+
+fn store_plane(lf: &mut LightField, k: usize, state: &[f64]) {
+    let p = lf.planes[k];
+    for j in p.j0..p.j0 + p.h {
+        let row = lf.frame.nx * j;
+        lf.store.put(&state[row + p.i0..row + p.i0 + p.w]);
+    }
+}
+
+/// The discrete Gaussian `e^-t I_n(t)` (I_n the modified Bessel function): the exact solution,
+/// after a time t in nodes squared, of diffusion with the Laplacian's central differences, so
+/// its variance is exactly t at any t, small or large. Taps `-r..=r`, centre at index r.
+pub fn discrete_gaussian(t: f64) -> Vec<f64> {
+    if t <= 0.0 {
+        return vec![1.0];
+    }
+    let ln_half = (0.5 * t).ln();
+    let tap = |n: usize| {
+        // Sum over k of (t/2)^(2k+n) / (k! (k+n)!) e^-t, each term from the last in logs.
+        let mut ln_term = n as f64 * ln_half - (1..=n).map(|i| (i as f64).ln()).sum::<f64>() - t;
+        let mut sum = 0.0;
+        for k in 0.. {
+            let term = ln_term.exp();
+            sum += term;
+            if k as f64 > 0.5 * t && term < 1e-17 * sum.max(1e-300) {
+                break;
+            }
+            ln_term += 2.0 * ln_half - ((k + 1) as f64).ln() - ((k + 1 + n) as f64).ln();
+        }
+        sum
+    };
+    let mut side = vec![tap(0)];
+    loop {
+        let w = tap(side.len());
+        if w < KERNEL_CUTOFF || side.len() > 100_000 {
+            break;
+        }
+        side.push(w);
+    }
+    let mut k: Vec<f64> = side.iter().rev().chain(&side[1..]).copied().collect();
+    let total: f64 = k.iter().sum();
+    k.iter_mut().for_each(|w| *w /= total);
+    k
+}
+
+/// Blurs the nodes `[i0, i1) x [j0, j1)` of the row-major field `v` (rows of `nx`) by the
+/// kernel along x, then along y, reading 1 beyond the rectangle (the light far from the box).
+fn blur_rect(v: &mut [f64], scratch: &mut [f64], nx: usize, r: [usize; 4], kern: &[f64]) {
+    let [i0, i1, j0, j1] = r;
+    if i1 <= i0 || j1 <= j0 {
+        return;
+    }
+    let rad = kern.len() / 2;
+    let w = i1 - i0;
+    v[j0 * nx..j1 * nx].par_chunks_mut(nx).for_each_init(
+        || vec![1.0f64; w + 2 * rad],
+        |line, row| {
+            line[rad..rad + w].copy_from_slice(&row[i0..i1]);
+            for (o, out) in row[i0..i1].iter_mut().enumerate() {
+                *out = kern.iter().zip(&line[o..]).map(|(k, x)| k * x).sum();
+            }
+        },
+    );
+    scratch[j0 * nx..j1 * nx].copy_from_slice(&v[j0 * nx..j1 * nx]);
+    let src = &*scratch;
+    v[j0 * nx..j1 * nx]
+        .par_chunks_mut(nx)
+        .enumerate()
+        .for_each(|(jj, row)| {
+            let j = j0 + jj;
+            let out = &mut row[i0..i1];
+            out.fill(0.0);
+            for (t, kw) in kern.iter().enumerate() {
+                let jr = j as isize + t as isize - rad as isize;
+                if jr < j0 as isize || jr >= j1 as isize {
+                    out.iter_mut().for_each(|o| *o += kw);
+                } else {
+                    let s = &src[jr as usize * nx + i0..jr as usize * nx + i1];
+                    out.iter_mut().zip(s).for_each(|(o, x)| *o += kw * x);
+                }
+            }
+        });
+}

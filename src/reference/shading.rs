@@ -1,0 +1,67 @@
+//! Local shading as the scene model defines it: the gradient of the cut volume's normalised
+//! value by central differences one voxel apart, its edge strength and normal, and the received
+//! light and highlight they give (Blinn-Phong, blended in by edge strength).
+
+use glam::DVec3;
+
+use super::Field;
+
+/// Edge strength (value change over one voxel) at which shading takes its full weight.
+pub const Q0: f64 = 1.0 / 32.0;
+/// Diffuse and specular coefficients and the shininess of the highlight.
+pub const KD: f64 = 1.0;
+pub const KS: f64 = 0.2;
+pub const SHININESS: i32 = 20;
+
+/// The gradient (per world unit) of the normalised value at world point p: central differences
+/// one voxel apart along each axis, each value trilinear (clamped at the edges) and 0 outside
+/// the kept region.
+pub fn gradient(f: &Field, p: DVec3) -> DVec3 {
+    let mut g = DVec3::ZERO;
+    for a in 0..3 {
+        let mut d = DVec3::ZERO;
+        d[a] = f.e[a] / f.vol.dims[a] as f64;
+        let v = |q: DVec3| {
+            if f.kept.contains(q) {
+                f.vol.sample(f.tex(q))
+            } else {
+                0.0
+            }
+        };
+        g[a] = (v(p + d) - v(p - d)) / (2.0 * d[a]);
+    }
+    g
+}
+
+/// The received light and highlight at one sample, given the light I reaching it.
+#[derive(Clone, Copy, Debug)]
+pub struct Shading {
+    /// Ambient `a`, shading amount `S`, the unit vector toward the light, and the smallest
+    /// voxel side (edge strength is the change over it).
+    pub ambient: f64,
+    pub amount: f64,
+    pub l: DVec3,
+    pub voxel: f64,
+}
+
+impl Shading {
+    /// `(L, Hs)` at world point p seen along `dir`, with light `i` reaching it: without shading
+    /// (S = 0) `L = a + (1 - a) I` and no highlight, no gradient taken.
+    pub fn at(&self, f: &Field, p: DVec3, dir: DVec3, i: f64) -> (f64, f64) {
+        let (a, lit) = (self.ambient, (1.0 - self.ambient) * i);
+        if self.amount <= 0.0 {
+            return (a + lit, 0.0);
+        }
+        let g = gradient(f, p);
+        let len = g.length();
+        let w = self.amount * (len * self.voxel / Q0).min(1.0);
+        if w <= 0.0 {
+            return (a + lit, 0.0);
+        }
+        let n = -g / len;
+        let diffuse = KD * n.dot(self.l).max(0.0);
+        let hv = (self.l - dir).normalize_or_zero();
+        let spec = KS * n.dot(hv).max(0.0).powi(SHININESS);
+        (a + lit * ((1.0 - w) + w * diffuse), lit * w * spec)
+    }
+}
