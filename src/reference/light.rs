@@ -316,7 +316,10 @@ impl<'f> LightField<'f> {
     fn read(&self, k: usize, x: f64, y: f64) -> (f64, f64) {
         let p = self.planes[k];
         let fr = &self.frame;
-        let (gx, gy) = ((x - fr.x0) / fr.dx - p.i0 as f64, (y - fr.y0) / fr.dx - p.j0 as f64);
+        let (gx, gy) = (
+            (x - fr.x0) / fr.dx - p.i0 as f64,
+            (y - fr.y0) / fr.dx - p.j0 as f64,
+        );
         let outside = |g: f64, n: usize| g < 0.0 || g > (n - 1) as f64;
         if outside(gx, p.w) || outside(gy, p.h) {
             return (1.0, 0.0);
