@@ -1,5 +1,5 @@
-//! Local shading and soft shadows on the GPU (issue 21): the blur's spread against a Gaussian's,
-//! MSPP with one slice per pass equal to half-angle, where shading must not break (uniform
+//! Local shading and soft shadows on the GPU (issue 21): each method against the ground truth,
+//! the blur's spread against a Gaussian's, MSPP with one slice per pass equal to half-angle, where shading must not break (uniform
 //! matter, the volume's edge, a cut face) and where soft shadows must not (the half-angle flip,
 //! light along the view, a spread wider than the volume, m = 32).
 
@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use mspp::cut::{ClipPlane, Cut};
-use mspp::metrics::max_diff;
+use mspp::metrics::{max_diff, psnr};
 use mspp::render::frame::SOFT_MARGIN_SPREADS;
 use mspp::{
     Light, Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction, Volume,
@@ -309,4 +309,70 @@ fn soft_shadows_hold_where_slicing_could_break() {
     let (packed, st) = render(&ctx, &vol, &tf, &soft, &settings(Method::Mspp, 256, 32));
     assert_eq!(st.spp, 32);
     assert_shows_something(&packed);
+}
+
+/// Each method against the ground truth with local shading and with soft shadows of two
+/// spreads, on the blobs over their floor and the halved MRI head: nearer the truth with every
+/// doubling of the slices, within the bound at 256, and MSPP's group blur (m = 4) within the
+/// issue's loss of half-angle's per-slice blur. View-aligned draws no shadows: shaded only.
+#[test]
+fn shaded_and_soft_shadowed_methods_match_the_truth_and_improve_with_slices() {
+    let Some(ctx) = gpu() else { return };
+    let lights = [
+        ("S 1", 1.0, 0.0, SHADED_MIN_PSNR),
+        ("R 0.05", 0.0, 0.05, SOFT_MIN_PSNR),
+        ("R 0.2", 0.0, 0.2, SOFT_MIN_PSNR),
+    ];
+    for (name, vol) in [("blobs", blobs()), ("mri/2", small_mri())] {
+        let tf = TransferFunction::default_for(vol.modality);
+        let mut r = renderer(&ctx, &vol, &tf, SIZE);
+        for (light, shading, soft, min) in lights {
+            let lit = Scene {
+                shading,
+                soft_shadows: soft,
+                ..Scene::default()
+            };
+            let truth = reference(&format!("{name} {light}"), &vol, &tf, &lit);
+            let unlit = Scene {
+                shadows: false,
+                ..lit
+            };
+            let unlit_truth = (shading > 0.0)
+                .then(|| reference(&format!("{name} {light} unshadowed"), &vol, &tf, &unlit));
+            let mut at_256 = Vec::new();
+            for (method, m) in [
+                (Method::HalfAngle, 1),
+                (Method::Mspp, 4),
+                (Method::ViewAligned, 1),
+            ] {
+                let (sc, truth) = match (method, &unlit_truth) {
+                    (Method::ViewAligned, Some(t)) => (unlit, t),
+                    (Method::ViewAligned, None) => continue,
+                    _ => (lit, &truth),
+                };
+                let mut last = 0.0;
+                for n in [64, 128, 256] {
+                    r.render(&sc, &settings(method, n, m)).unwrap();
+                    let p = psnr(&r.read_rgb8().unwrap(), truth);
+                    eprintln!("{name} {light} {method:?} m={m} N={n}: {p:.2} dB");
+                    assert!(
+                        p > last,
+                        "{name} {light} {method:?}: PSNR fell from {last:.2} to {p:.2} at N={n}"
+                    );
+                    last = p;
+                }
+                assert!(
+                    last >= min,
+                    "{name} {light} {method:?}: {last:.2} dB at N=256, want {min}"
+                );
+                at_256.push(last);
+            }
+            assert!(
+                at_256[1] >= at_256[0] - SOFT_GROUP_MAX_LOSS_DB,
+                "{name} {light}: MSPP m=4 {:.2} dB, half-angle {:.2}",
+                at_256[1],
+                at_256[0]
+            );
+        }
+    }
 }

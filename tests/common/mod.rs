@@ -23,6 +23,17 @@ pub const LIGHT_ALONG_VIEW_MIN_PSNR: f64 = 27.0;
 /// Half-angle and MSPP compute the same discretisation; they differ only by f16 rounding of the
 /// light products in another order, and 8-bit output rounding (issue 3: "a few levels").
 pub const SAME_MODEL_MAX_DIFF: u8 = 3;
+/// Local shading (S = 1) at N = 256 against the ground truth (issue 21): the shadowed bound's
+/// causes plus the gradient's, which the GPU takes by trilinear central differences of the
+/// filtered texture (measured on lavapipe: blobs 39.6 dB, the halved MRI 60.9).
+pub const SHADED_MIN_PSNR: f64 = 36.0;
+/// Soft shadows at N = 256 against the ground truth (issue 21): the shadowed bound's causes plus
+/// the blur's split (one blur a slice or a group) and its sampled or recursive Gaussian on the
+/// light buffer's texels.
+pub const SOFT_MIN_PSNR: f64 = 32.0;
+/// MSPP's soft shadows blur once per group of m slices (m times one slice's variance): the
+/// issue's bound on what that costs against half-angle at N = 256, m <= 4.
+pub const SOFT_GROUP_MAX_LOSS_DB: f64 = 3.0;
 /// Small images keep CI fast on two cores.
 pub const SIZE: (u32, u32) = (128, 128);
 
