@@ -1,11 +1,11 @@
 // Soft shadows' blur of a light buffer across the light: a Gaussian along the light buffer's x
 // (`blur_rows`: one invocation a row, from a light set's blur channel into the row buffer), then
 // along its y (`blur_cols`: one a column, from the row buffer into the column buffer, which the
-// blurred seed pass writes back into a light set). Wide Gaussians run as a recursive filter
-// (Young and van Vliet: three taps forward, three back, whatever the spread; an invocation a
-// line), narrow ones as a sampled kernel (an invocation a texel). Beyond the part in use the
+// blurred seed pass writes back into a light set), an invocation a line. Gaussians run as
+// Young and van Vliet's recursive filter (three taps forward, three back, whatever the spread),
+// spreads under about a texel as three taps of the same variance. Beyond the part in use the
 // light is 1 (the model's I = 1 far from the box).
-// Rust prepends common.wgsl and BLUR_LINES, BLUR_TILE (the encoder's workgroup sizes).
+// Rust prepends common.wgsl and BLUR_LINES (the encoder's workgroup size).
 
 @group(2) @binding(0) var blur_src: texture_2d_array<f32>;
 @group(2) @binding(1) var<storage, read> blur_in: array<f32>;
@@ -33,31 +33,27 @@ fn out_index(axis: u32, line: i32, i: i32) -> u32 {
     return u32(line) * stride + u32(i);
 }
 
-// Narrow: the sampled Gaussian `exp(-k^2 / (2 s^2))`, |k| <= r, normalised, at position i of a
-// line. Its weights come by two products a tap (w(k + 1) = w(k) q(k), q(k + 1) = q(k) c), not an
-// exp each.
-fn kernel_at(axis: u32, line: i32, i: i32) {
-    let s = select(frame.blur.x, frame.blur.y, axis == 1u);
-    let r = i32(select(frame.blur.z, frame.blur.w, axis == 1u));
-    let h = 0.5 / (s * s);
-    var w = exp(-f32(r * r) * h);
-    var q = exp(f32(2 * r - 1) * h);
-    let c = exp(-2.0 * h);
-    var sum = 0.0;
-    var total = 0.0;
-    for (var k = -r; k <= r; k++) {
-        sum += w * line_in(axis, line, i + k);
-        total += w;
-        w *= q;
-        q *= c;
+// Narrow: three taps (a, 1 - 2a, a) along the line, the inputs held in registers as they pass.
+fn three_taps(axis: u32, line: i32, n: i32) {
+    let a = select(frame.blur.x, frame.blur.y, axis == 1u);
+    var before = line_in(axis, line, -1);
+    var here = line_in(axis, line, 0);
+    for (var i = 0; i < n; i++) {
+        let after = line_in(axis, line, i + 1);
+        blur_out[out_index(axis, line, i)] = a * (before + after) + (1.0 - 2.0 * a) * here;
+        before = here;
+        here = after;
     }
-    blur_out[out_index(axis, line, i)] = sum / total;
 }
 
 fn blur_line(axis: u32, line: i32) {
     let used = vec2<i32>(frame.light_rect.xy);
     let n = select(used.x, used.y, axis == 1u);
     let iir = frame.blur_iir[axis];
+    if iir.x <= 0.0 {
+        three_taps(axis, line, n);
+        return;
+    }
     // Wide: forward over the line and `pad` more positions of full light, then back from there
     // (what lies past the pad is full light: the filter's state there is 1).
     let pad = i32(select(frame.blur_line.x, frame.blur_line.y, axis == 1u));
@@ -84,8 +80,8 @@ fn blur_line(axis: u32, line: i32) {
     }
 }
 
-// A line an invocation: neighbouring invocations run along neighbouring lines (rows: rows apart
-// in memory; columns: side by side).
+// A line an invocation (the recursive filter runs along it; rows are rows apart in memory,
+// columns side by side).
 @compute @workgroup_size(BLUR_LINES)
 fn blur_rows(@builtin(global_invocation_id) id: vec3<u32>) {
     if i32(id.x) < i32(frame.light_rect.y) {
@@ -97,21 +93,5 @@ fn blur_rows(@builtin(global_invocation_id) id: vec3<u32>) {
 fn blur_cols(@builtin(global_invocation_id) id: vec3<u32>) {
     if i32(id.x) < i32(frame.light_rect.x) {
         blur_line(1u, i32(id.x));
-    }
-}
-
-// A texel an invocation, the grid of the light buffer in use (x along rows, y along columns):
-// neighbouring invocations read neighbouring texels.
-@compute @workgroup_size(BLUR_TILE, BLUR_TILE)
-fn kernel_rows(@builtin(global_invocation_id) id: vec3<u32>) {
-    if f32(id.x) < frame.light_rect.x && f32(id.y) < frame.light_rect.y {
-        kernel_at(0u, i32(id.y), i32(id.x));
-    }
-}
-
-@compute @workgroup_size(BLUR_TILE, BLUR_TILE)
-fn kernel_cols(@builtin(global_invocation_id) id: vec3<u32>) {
-    if f32(id.x) < frame.light_rect.x && f32(id.y) < frame.light_rect.y {
-        kernel_at(1u, i32(id.x), i32(id.y));
     }
 }

@@ -169,9 +169,18 @@ fn bad_input_gets_one_error_line_and_nonzero_exit() {
             "unknown transfer-function preset",
         ),
         (vec!["synth:sphere", "--size", "0x10"], "image size 0x10"),
-        (vec!["synth:sphere", "--shading", "1.5"], "--shading 1.5 must be in [0, 1]"),
-        (vec!["synth:sphere", "--shading", "-0.1"], "--shading -0.1 must be in [0, 1]"),
-        (vec!["synth:sphere", "--shading", "nan"], "--shading NaN must be in [0, 1]"),
+        (
+            vec!["synth:sphere", "--shading", "1.5"],
+            "--shading 1.5 must be in [0, 1]",
+        ),
+        (
+            vec!["synth:sphere", "--shading", "-0.1"],
+            "--shading -0.1 must be in [0, 1]",
+        ),
+        (
+            vec!["synth:sphere", "--shading", "nan"],
+            "--shading NaN must be in [0, 1]",
+        ),
         (
             vec!["synth:sphere", "--soft-shadows", "-1"],
             "--soft-shadows -1 must be a finite spread >= 0",
@@ -184,7 +193,10 @@ fn bad_input_gets_one_error_line_and_nonzero_exit() {
             vec!["synth:sphere", "--soft-shadows", "inf"],
             "--soft-shadows inf must be a finite spread",
         ),
-        (vec!["synth:sphere", "--shading", "x"], "invalid value 'x' for '--shading"),
+        (
+            vec!["synth:sphere", "--shading", "x"],
+            "invalid value 'x' for '--shading",
+        ),
     ];
     if gpu {
         cases.extend([

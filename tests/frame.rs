@@ -358,7 +358,7 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     let size = |f: &FrameSetup| f.plan.shadow.unwrap().size;
     assert!(size(&soft)[0] > size(&hard)[0] && size(&wide)[0] > size(&soft)[0]);
     // A blur's variance along the light buffer's x is the model's R^2 m d / |s.l| in texels:
-    // a sampled kernel's where narrow, the recursive filter's where wide.
+    // three taps' where narrow, the recursive filter's where wide.
     let variance = |f: &FrameSetup| {
         let u = &f.uniforms;
         assert_eq!(f.plan.shadow.unwrap().blurs, 1);
@@ -370,16 +370,9 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
             );
             return frame::recursive_variance(iir, u.blur_line[0] as f64 / 4.0);
         }
-        let (s, r) = (u.blur[0] as f64, u.blur[2] as i32);
-        let w: Vec<f64> = (-r..=r)
-            .map(|i| (-((i * i) as f64) / (2.0 * s * s)).exp())
-            .collect();
-        let sum: f64 = w.iter().sum();
-        (-r..=r)
-            .zip(&w)
-            .map(|(i, w)| w * (i * i) as f64)
-            .sum::<f64>()
-            / sum
+        // Three taps (a, 1 - 2a, a): variance 2a.
+        assert!(u.blur[0] > 0.0 && u.blur[0] <= (frame::NARROW_VARIANCE / 2.0) as f32);
+        2.0 * u.blur[0] as f64
     };
     assert!(
         variance(&wide) > 4.0 * variance(&soft),
@@ -398,29 +391,14 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     );
     assert!(variance(&has) < 0.5 * variance(&soft));
     // The recursive filters hold the variance asked for.
-    for v in [9.5, 40.0, 400.0, 4000.0] {
+    assert!(frame::NARROW_VARIANCE <= 2.0 / 3.0);
+    for v in [frame::NARROW_VARIANCE, 1.0, 9.5, 40.0, 400.0, 4000.0] {
         let (c, sigma) = frame::recursive_for(v);
         let got = frame::recursive_variance(c, sigma);
         assert!((got - v).abs() < 1e-3 * v, "variance {got} for {v}");
     }
-    // The kernels hold the variance asked for, even a narrow one.
-    for v in [0.01, 0.3, 1.0, 4.0, 20.0] {
-        let (s, r) = mspp::render::frame::gaussian_for(v);
-        let r = r as i32;
-        let w: Vec<f64> = (-r..=r)
-            .map(|i| (-((i * i) as f64) / (2.0 * s * s)).exp())
-            .collect();
-        let sum: f64 = w.iter().sum();
-        let var: f64 = (-r..=r)
-            .zip(&w)
-            .map(|(i, w)| w * (i * i) as f64)
-            .sum::<f64>()
-            / sum;
-        assert!(
-            (var - v).abs() < 1e-6 * v.max(1.0),
-            "variance {var} for {v}"
-        );
-    }
+    // Three taps hold their variance exactly with weights >= 0 up to 2/3 texels^2; the
+    // recursive filter takes over from there.
 }
 
 #[test]

@@ -74,7 +74,7 @@ fn edge_width(att: &image::GrayImage, world_per_texel: f64) -> f64 {
 /// The blur spreads a shadow edge as the model's diffusion does: between the quartiles of a
 /// Gaussian's integral lie 1.349 standard deviations, and the deviation after the light crossed
 /// depth u behind the plate is R sqrt(u). Half-angle and MSPP, two spreads, on the light buffer
-/// of the volume's resolution (sampled kernels) and a finer one (512 texels: recursive filters
+/// of the volume's resolution (three taps where the spread is under a texel) and a finer one (512 texels: recursive filters
 /// past a few texels' variance); with R = 0 the edge stays within a few texels.
 #[test]
 fn the_blur_spreads_a_shadow_edge_as_the_diffusion_does() {

@@ -1,13 +1,13 @@
 //! Records a frame plan: one render pass or copy per step, in order, counting what it records so
 //! tests can hold it against the plan.
 
-use crate::gpu::pipelines::{Axis, BlurFilter, LightKey, Mask, Pipelines, Variant};
+use crate::gpu::pipelines::{Axis, LightKey, Mask, Pipelines, Variant};
 use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
 use crate::gpu::GpuContext;
 use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, SeedFrom, Step};
 use crate::slicer::SliceStack;
 
-use crate::gpu::shaders::{BLUR_LINES, BLUR_TILE};
+use crate::gpu::shaders::BLUR_LINES;
 
 /// What recording a frame needs: the shared pipelines and bind groups, and one view's targets.
 pub struct Recorder<'a> {
@@ -35,8 +35,6 @@ pub struct Recorder<'a> {
     /// The termination mask and the bind group that reads the eye buffer, where the plan
     /// terminates rays.
     pub mask: Option<(&'a wgpu::TextureView, &'a wgpu::BindGroup)>,
-    /// How soft shadows' blur runs along the light buffer's rows and its columns.
-    pub blur: [BlurFilter; 2],
 }
 
 /// Passes and draw calls recorded.
@@ -492,24 +490,17 @@ impl<'a> Recorder<'a> {
             timestamp_writes: None,
         });
         pass.set_bind_group(0, self.frame_group, &[]);
-        // The rows, then the columns; the workgroup sizes are blur.wgsl's.
+        // A row an invocation, then a column; the workgroup size is blur.wgsl's.
         let lines = [t.size[1], t.size[0]];
-        let halves = [Axis::Rows, Axis::Cols].into_iter().zip(self.blur);
-        for (((axis, filter), group), n) in halves.zip(b.groups(from)).zip(lines) {
-            let pipe = self
-                .pipelines
-                .blur(self.ctx, axis, filter, channels)
-                .clone();
+        for ((axis, group), n) in [Axis::Rows, Axis::Cols]
+            .into_iter()
+            .zip(b.groups(from))
+            .zip(lines)
+        {
+            let pipe = self.pipelines.blur(self.ctx, axis, channels).clone();
             pass.set_pipeline(&pipe);
             pass.set_bind_group(2, group, &[]);
-            match filter {
-                BlurFilter::Recursive => pass.dispatch_workgroups(n.div_ceil(BLUR_LINES), 1, 1),
-                BlurFilter::Kernel => pass.dispatch_workgroups(
-                    t.size[0].div_ceil(BLUR_TILE),
-                    t.size[1].div_ceil(BLUR_TILE),
-                    1,
-                ),
-            }
+            pass.dispatch_workgroups(n.div_ceil(BLUR_LINES), 1, 1);
         }
     }
 

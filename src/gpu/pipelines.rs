@@ -86,14 +86,6 @@ pub enum Axis {
     Cols,
 }
 
-/// How one half of the blur runs (blur.wgsl): a sampled kernel, an invocation a texel (narrow
-/// spreads), or the recursive filter, an invocation a line (whatever the spread).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum BlurFilter {
-    Kernel,
-    Recursive,
-}
-
 /// What [`Pipelines::pipeline`] builds.
 struct PipelineDesc<'a> {
     label: String,
@@ -133,7 +125,7 @@ pub struct Pipelines {
     light: HashMap<LightKey, wgpu::RenderPipeline>,
     fold: HashMap<(bool, wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
     /// The blur's halves (rows or columns) by the light sets' channels.
-    blur: HashMap<(Axis, BlurFilter, u32), wgpu::ComputePipeline>,
+    blur: HashMap<(Axis, u32), wgpu::ComputePipeline>,
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
 
@@ -520,37 +512,27 @@ impl Pipelines {
     }
 
     /// One half of soft shadows' blur (`shaders/blur.wgsl`) for light sets of `channels`.
-    pub fn blur(
-        &mut self,
-        ctx: &GpuContext,
-        axis: Axis,
-        filter: BlurFilter,
-        channels: u32,
-    ) -> &wgpu::ComputePipeline {
+    pub fn blur(&mut self, ctx: &GpuContext, axis: Axis, channels: u32) -> &wgpu::ComputePipeline {
         let (layout, module) = (&self.blur_pipeline_layout, &self.blur_module);
-        self.blur
-            .entry((axis, filter, channels))
-            .or_insert_with(|| {
-                let entry = match (filter, axis) {
-                    (BlurFilter::Recursive, Axis::Rows) => "blur_rows",
-                    (BlurFilter::Recursive, Axis::Cols) => "blur_cols",
-                    (BlurFilter::Kernel, Axis::Rows) => "kernel_rows",
-                    (BlurFilter::Kernel, Axis::Cols) => "kernel_cols",
-                };
-                let constants = [("CHANNELS", channels as f64)];
-                ctx.device
-                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some(&format!("light {entry} x{channels}")),
-                        layout: Some(layout),
-                        module,
-                        entry_point: Some(entry),
-                        compilation_options: wgpu::PipelineCompilationOptions {
-                            constants: &constants,
-                            ..Default::default()
-                        },
-                        cache: None,
-                    })
-            })
+        self.blur.entry((axis, channels)).or_insert_with(|| {
+            let entry = match axis {
+                Axis::Rows => "blur_rows",
+                Axis::Cols => "blur_cols",
+            };
+            let constants = [("CHANNELS", channels as f64)];
+            ctx.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(&format!("light {entry} x{channels}")),
+                    layout: Some(layout),
+                    module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
+                    cache: None,
+                })
+        })
     }
 
     pub fn display(

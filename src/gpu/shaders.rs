@@ -40,18 +40,15 @@ pub fn fold_source() -> String {
     format!("{}\n{FOLD}", common())
 }
 
-/// Lines (rows or columns) a workgroup of soft shadows' recursive blur takes: on a CPU's SIMD
+/// Lines (rows or columns) a workgroup of soft shadows' blur takes: on a CPU's SIMD
 /// lanes (lavapipe: 8 wide) a few rounds of them.
 pub const BLUR_LINES: u32 = 32;
-/// The side of a square of texels a workgroup of the kernel blur takes.
-pub const BLUR_TILE: u32 = 8;
 
-/// Soft shadows' compute blur (rows and columns of a light buffer), with the workgroup sizes
+/// Soft shadows' compute blur (rows and columns of a light buffer), with the workgroup size
 /// the encoder dispatches by written in.
 pub fn blur_source() -> String {
     format!(
-        "{}\n// Generated: gpu::shaders::BLUR_LINES, BLUR_TILE.\nconst BLUR_LINES: u32 = {BLUR_LINES}u;\n\
-         const BLUR_TILE: u32 = {BLUR_TILE}u;\n{BLUR}",
+        "{}\n// Generated: gpu::shaders::BLUR_LINES.\nconst BLUR_LINES: u32 = {BLUR_LINES}u;\n{BLUR}",
         common()
     )
 }

@@ -11,7 +11,6 @@ use super::boxes::{Boxes, SliceSource};
 use crate::caps::DeviceCaps;
 use crate::cut::Region;
 use crate::error::{Error, Result};
-use crate::gpu::pipelines::BlurFilter;
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
 use crate::scene::{
@@ -90,8 +89,6 @@ pub struct FrameSetup {
     /// puts in the size of the light textures it keeps ([`FrameSetup::set_light_canvas`]).
     pub uniforms: FrameUniforms,
     pub variant: Variant,
-    /// Soft shadows' blur (none where `times` is 0).
-    pub blur: SoftBlur,
     /// Behind the volume, where the picture is resolved.
     pub background: [f64; 3],
 }
@@ -265,7 +262,7 @@ pub fn decide(
         planes: FrameUniforms::planes(&region),
         plane_light: lb.planes,
         voxel: voxel_size(vol, e),
-        blur: blur.kernel,
+        blur: [blur.taps[0], blur.taps[1], 0.0, 0.0],
         blur_iir: blur.iir,
         blur_line: match plan.shadow {
             Some(sp) => {
@@ -296,7 +293,6 @@ pub fn decide(
         plan,
         uniforms,
         variant,
-        blur,
         background: req.scene.background,
     })
 }
@@ -363,9 +359,8 @@ pub const SOFT_MARGIN_SPREADS: f64 = 3.0;
 /// every blur over it) would otherwise grow as R squared.
 fn soft_margin(r: f64, clip: (DVec3, DVec3), l: DVec3) -> f64 {
     match r > 0.0 {
-        true => {
-            (SOFT_MARGIN_SPREADS * r * sweep_extent(clip.1 - clip.0, l).sqrt()).min((clip.1 - clip.0).max_element())
-        }
+        true => (SOFT_MARGIN_SPREADS * r * sweep_extent(clip.1 - clip.0, l).sqrt())
+            .min((clip.1 - clip.0).max_element()),
         false => 0.0,
     }
 }
@@ -373,31 +368,24 @@ fn soft_margin(r: f64, clip: (DVec3, DVec3), l: DVec3) -> f64 {
 /// The fewest texels across a soft-shadowed light buffer, however wide the spread.
 const MIN_SOFT_TEXELS: u32 = 16;
 
-/// Variance (texels^2) up to which an axis of a blur is a sampled kernel; wider, a recursive
-/// filter, whose cost does not grow with the spread.
-pub const NARROW_VARIANCE: f64 = 9.0;
+/// Variance (texels^2) up to which an axis of a blur is three taps `(a, 1 - 2a, a)`, `a = v / 2`
+/// (exact variance, weights >= 0 up to 2/3); wider, Young and van Vliet's recursive filter,
+/// which holds its variance from about 0.37 texels^2 up and costs the same at any spread
+/// (measured on lavapipe, the head CT at 800x600, MSPP m = 8: a 17-tap sampled kernel an
+/// invocation a texel took 230 ms of blurs a frame where the recursive filter takes 30-50).
+pub const NARROW_VARIANCE: f64 = 0.5;
 
 /// Soft shadows' blur: whether there is one, and its uniforms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SoftBlur {
     /// Blurs per blurring step (0: hard shadows, 1: soft).
     pub times: u32,
-    /// A narrow axis's sampled Gaussian: xy its parameter, zw its radius (`FrameUniforms::blur`).
-    pub kernel: [f32; 4],
+    /// A narrow axis's side weight a of three taps `(a, 1 - 2a, a)` (`FrameUniforms::blur`).
+    pub taps: [f32; 2],
     /// A wide axis's recursive filter `(B, a1, a2, a3)`; B = 0 where the axis is narrow.
     pub iir: [[f32; 4]; 2],
     /// Positions past each line's end the recursive filter runs on.
     pub pad: [u32; 2],
-}
-
-impl SoftBlur {
-    /// How each half (rows, columns) runs: the recursive filter where it has coefficients.
-    pub fn filters(&self) -> [BlurFilter; 2] {
-        self.iir.map(|c| match c[0] > 0.0 {
-            true => BlurFilter::Recursive,
-            false => BlurFilter::Kernel,
-        })
-    }
 }
 
 /// The light buffer's projection around the kept box `clip` and its size in texels; 1x1 where
@@ -446,8 +434,8 @@ fn light_for(
 /// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
 /// variance `R^2 d / |s.l|` across it: half-angle blurs after each slice, MSPP after each group
 /// of m (m slices' variance; the paper's variant too). In texels of the light buffer along its x
-/// and y; each axis a sampled Gaussian whose own variance is the one asked (a narrow kernel's
-/// samples would give less), or past [`NARROW_VARIANCE`] a recursive filter tuned to it.
+/// and y; each axis three taps of that variance or, past [`NARROW_VARIANCE`], a recursive filter
+/// tuned to it.
 fn soft_blur(
     req: &FrameRequest,
     light: &LightProjection,
@@ -459,7 +447,7 @@ fn soft_blur(
     let r = req.scene.soft_shadows;
     let none = SoftBlur {
         times: 0,
-        kernel: [0.0; 4],
+        taps: [0.0; 2],
         iir: [[0.0; 4]; 2],
         pad: [0, 0],
     };
@@ -480,9 +468,7 @@ fn soft_blur(
         // The widest the buffers' slack lets a recursive filter run on.
         let v = (variance / (texel[a] * texel[a])).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));
         if v <= NARROW_VARIANCE {
-            let (param, radius) = gaussian_for(v);
-            b.kernel[a] = param as f32;
-            b.kernel[2 + a] = radius as f32;
+            b.taps[a] = (v / 2.0) as f32;
         } else {
             let (coeffs, sigma) = recursive_for(v);
             b.iir[a] = coeffs.map(|c| c as f32);
@@ -490,25 +476,6 @@ fn soft_blur(
         }
     }
     b
-}
-
-/// The parameter s and radius of a sampled, normalised Gaussian `exp(-i^2 / (2 s^2))`,
-/// `|i| <= radius`, whose variance is `v` texels^2 (by bisection: the variance grows with s).
-pub fn gaussian_for(v: f64) -> (f64, u32) {
-    const MAX_RADIUS: u32 = 16;
-    let radius = |s: f64| ((3.0 * s).ceil() as u32).clamp(1, MAX_RADIUS);
-    let variance = |s: f64| {
-        let r = radius(s) as i32;
-        let (mut sum, mut moment) = (0.0, 0.0);
-        for i in -r..=r {
-            let w = (-((i * i) as f64) / (2.0 * s * s)).exp();
-            sum += w;
-            moment += w * (i * i) as f64;
-        }
-        moment / sum
-    };
-    let s = bisect(1e-3, MAX_RADIUS as f64 / 3.0, |s| variance(s) < v);
-    (s, radius(s))
 }
 
 /// Young and van Vliet's recursive Gaussian `(B, a1, a2, a3)` for the parameter sigma (texels):

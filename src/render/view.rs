@@ -392,7 +392,6 @@ impl View {
                 (Some(m), Some(g)) if plan.terminate => Some((&m.1, g)),
                 _ => None,
             },
-            blur: f.setup.blur.filters(),
         }
         .record(plan, steps, f.recorded.passes)
     }
