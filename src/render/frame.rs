@@ -464,9 +464,9 @@ fn soft_blur(
     let texel = [0, 1]
         .map(|a| 2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64));
     let mut b = SoftBlur { times: 1, ..none };
-    for a in 0..2 {
+    for (a, t) in texel.into_iter().enumerate() {
         // The widest the buffers' slack lets a recursive filter run on.
-        let v = (variance / (texel[a] * texel[a])).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));
+        let v = (variance / (t * t)).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));
         if v <= NARROW_VARIANCE {
             b.taps[a] = (v / 2.0) as f32;
         } else {
