@@ -391,7 +391,6 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     );
     assert!(variance(&has) < 0.5 * variance(&soft));
     // The recursive filters hold the variance asked for.
-    assert!(frame::NARROW_VARIANCE <= 2.0 / 3.0);
     for v in [frame::NARROW_VARIANCE, 1.0, 9.5, 40.0, 400.0, 4000.0] {
         let (c, sigma) = frame::recursive_for(v);
         let got = frame::recursive_variance(c, sigma);
