@@ -455,8 +455,13 @@ fn flip_sweep(
     Ok(())
 }
 
+/// The grid's soft-shadow spread: wide enough that the penumbrae show at a tile's size.
+const GRID_SOFT_SHADOWS: f64 = 0.1;
+
 /// Rows: view-aligned (no shadows), half-angle, MSPP prefix m=4, MSPP paper m=4; columns: 32, 64,
-/// 128, 256 slices; each shadowed tile with its final attenuation buffer as an inset.
+/// 128, 256 slices; each shadowed tile with its final attenuation buffer as an inset. A last row
+/// shows the light: MSPP m=4 at 256 slices hard-shadowed, shaded (S = 1), soft-shadowed
+/// (R = [`GRID_SOFT_SHADOWS`]) and both.
 fn grid(r: &mut Renderer, scene: &Scene, integrations: &[Integration], path: &Path) -> Result<()> {
     let (w, h) = r.size();
     // The four methods' rows, again for each further integration (point sampling's wood grain
@@ -473,22 +478,49 @@ fn grid(r: &mut Renderer, scene: &Scene, integrations: &[Integration], path: &Pa
         })
         .collect();
     let cols = [32u32, 64, 128, 256];
+    let lights = [
+        (0.0, 0.0),
+        (1.0, 0.0),
+        (0.0, GRID_SOFT_SHADOWS),
+        (1.0, GRID_SOFT_SHADOWS),
+    ];
     let mut out = image::RgbImage::from_pixel(
         w * cols.len() as u32,
-        h * rows.len() as u32,
+        h * (rows.len() + 1) as u32,
         image::Rgb([40, 40, 40]),
     );
-    for (i, (method, variant, integration)) in rows.iter().enumerate() {
-        for (j, &n) in cols.iter().enumerate() {
+    let tiles = rows
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &(method, variant, integration))| {
+            cols.iter()
+                .enumerate()
+                .map(move |(j, &n)| (i, j, *scene, (method, variant, integration, n)))
+        });
+    let light_row = lights.iter().enumerate().map(|(j, &(shading, soft))| {
+        let sc = Scene {
+            shading,
+            soft_shadows: soft,
+            ..*scene
+        };
+        (
+            rows.len(),
+            j,
+            sc,
+            (Method::Mspp, MsppVariant::Prefix, Integration::Point, 256),
+        )
+    });
+    for (i, j, scene, (method, variant, integration, n)) in tiles.chain(light_row) {
+        {
             let s = RenderSettings {
-                method: *method,
-                variant: *variant,
-                integration: *integration,
+                method,
+                variant,
+                integration,
                 spp: 4,
                 slices: SliceCount::Fixed(n),
                 ..Default::default()
             };
-            r.render(scene, &s)?;
+            r.render(&scene, &s)?;
             let mut tile = r.read_rgb8()?;
             if let Some(att) = r.read_attenuation()? {
                 let iw = (w / 3).max(1);

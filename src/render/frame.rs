@@ -374,7 +374,10 @@ const MIN_SOFT_TEXELS: u32 = 16;
 /// (measured on lavapipe, the head CT at 800x600, MSPP m = 8: a 17-tap sampled kernel an
 /// invocation a texel took 230 ms of blurs a frame where the recursive filter takes 30-50).
 pub const NARROW_VARIANCE: f64 = 0.5;
-const _: () = assert!(NARROW_VARIANCE <= 2.0 / 3.0, "three taps' weights stay >= 0");
+const _: () = assert!(
+    NARROW_VARIANCE <= 2.0 / 3.0,
+    "three taps' weights stay >= 0"
+);
 
 /// Soft shadows' blur: whether there is one, and its uniforms.
 #[derive(Clone, Copy, Debug, PartialEq)]
