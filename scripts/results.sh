@@ -54,3 +54,10 @@ a=(--slices auto,nyquist --spp 8 --methods view-aligned,half-angle,mspp --mspp-v
 $mspp bench $ct "${s[@]}" "${a[@]}" --csv $out/auto-ct.csv
 $mspp bench "${a[@]}" --csv $out/auto-mri.csv
 $mspp bench synth:blobs "${a[@]}" --csv $out/auto-blobs.csv
+# Issue 20: the cut's cost and accuracy. Issue 21: what the new referee moved (against a build
+# before it, when one is given as OLD_MSPP), local shading's and soft shadows' cost and accuracy.
+bash scripts/cut-cost.sh
+bash scripts/cut-accuracy.sh
+[ -n "${OLD_MSPP:-}" ] && bash scripts/referee-moved.sh "$OLD_MSPP"
+bash scripts/light-cost.sh
+bash scripts/light-accuracy.sh
