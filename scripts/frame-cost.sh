@@ -58,8 +58,9 @@ for i, v in enumerate(variants):
     print(f"{name}: {st.median(ms[i]):.1f} ms, {st.median(ratios):.3f}x the first "
           f"({' '.join(f'{x:.2f}' for x in ratios)}), light buffer {rows[-1][3]}, "
           f"GPU bytes {rows[-1][4]}")
-with open(path, "w") as f:
-    f.write("device,variant,median_ms,ratio_to_first,light_buffer,gpu_bytes\n")
+with open(path, "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["device", "variant", "median_ms", "ratio_to_first", "light_buffer", "gpu_bytes"])
     for name, m, r, l, g in rows:
-        f.write(f"{device.replace(',', ';')},{name},{m:.1f},{r:.3f},{l},{g}\n")
+        w.writerow([device, name, f"{m:.1f}", f"{r:.3f}", l, g])
 PY
