@@ -4,7 +4,8 @@
 # MSPP m = 4 converging on the blobs and the head CT as well (light-NAME-SCENE.csv); the image
 # grids with their light row on the MRI head and the CT (grid-light-mri.png, grid-light-ct.png);
 # then what MSPP saves against half-angle at the same error (light-same-error.md).
-#   scripts/light-accuracy.sh [FRAMES]
+#   scripts/light-accuracy.sh [FRAMES]   (LIGHTS="shaded soft-0.05 soft-0.2": which to run;
+#   GRIDS=0: no grids)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -14,6 +15,7 @@ mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 ct=(../shared/data/cranium_ct_256x256x108_uint16.raw --spacing 0.957,0.957,1.5 --tf ct-bone)
 for light in "shaded|--shading 1" "soft-0.05|--soft-shadows 0.05" "soft-0.2|--soft-shadows 0.2"; do
   name=${light%%|*}
+  [[ " ${LIGHTS:-shaded soft-0.05 soft-0.2} " == *" $name "* ]] || continue
   read -r -a flags <<< "${light#*|}"
   $mspp bench "${flags[@]}" --slices 32,64,128,256,512 --spp 2,4,8,16 --methods half-angle,mspp \
     --mspp-variant prefix --shadows on --frames "$frames" --warmup 2 --rounds 3 --accuracy \
@@ -25,18 +27,23 @@ for light in "shaded|--shading 1" "soft-0.05|--soft-shadows 0.05" "soft-0.2|--so
       --rounds 1 --accuracy --csv $out/light-$name-$scene.csv
   done
 done
+if [ "${GRIDS:-1}" = 1 ]; then
 $mspp bench --size 256x256 --camera 30,20,2.3 --methods view-aligned --slices 16 --shadows off \
   --frames 1 --warmup 0 --csv /tmp/mspp-grid.csv --grid $out/grid-light-mri.png
 $mspp bench "${ct[@]}" --camera 180,70,2.6 --light 220,40 --size 256x256 --methods view-aligned \
   --slices 16 --shadows off --frames 1 --warmup 0 --csv /tmp/mspp-grid.csv \
   --grid $out/grid-light-ct.png
+fi
 python3 - $out <<'PY'
 # MSPP's time at 512 slices against half-angle's at the same error (half-angle's time
 # interpolated in log time between the slice counts bracketing MSPP's PSNR).
 import csv, math, sys
 out = sys.argv[1]
 lines = ["| light | m | MSPP dB | MSPP ms | half-angle ms at that dB | speed-up |", "|---|---|---|---|---|---|"]
+import os
 for name in ["shaded", "soft-0.05", "soft-0.2"]:
+    if not os.path.exists(f"{out}/light-{name}.csv"):
+        continue
     rows = list(csv.DictReader(open(f"{out}/light-{name}.csv")))
     ha = sorted((float(r["psnr_db"]), float(r["median_ms"])) for r in rows if r["method"] == "half-angle")
     for r in rows:

@@ -233,7 +233,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         eprintln!("wrote {}", p.display());
     }
     if let Some(p) = &a.chart {
-        charts(&rows, &g.shadows, p, &device)?;
+        charts(&rows, &g.shadows, p, &light_label(&device, &scene))?;
     }
     if let Some(p) = &a.tables {
         let head = format!("{device}, {w}x{h}, timed by {timer}");
@@ -280,6 +280,19 @@ fn timed_rows(
 }
 
 /// Speed against accuracy, time and memory against slices, with and without shadows.
+/// The charts' device label, with the scene's shading and soft shadows where they are on (a
+/// chart of shaded frames must say so).
+fn light_label(device: &str, scene: &Scene) -> String {
+    let mut label = device.to_string();
+    if scene.shading > 0.0 {
+        label += &format!("; shading {}", scene.shading);
+    }
+    if scene.soft_shadows > 0.0 {
+        label += &format!("; soft shadows R {}", scene.soft_shadows);
+    }
+    label
+}
+
 fn charts(rows: &[bench::BenchRow], shadows: &[bool], p: &Path, device: &str) -> Result<()> {
     for &sh in shadows {
         let tag = if sh { "shadows" } else { "noshadows" };
