@@ -1,8 +1,8 @@
 //! The ground truth's new parts on the CPU: local shading's gradient and normals against
 //! analytic fields, the light solver's blur against a Gaussian's exact spread, hard shadows
 //! against the exact optical depth, the cut (cut-away matter casts no shadow), the truth's
-//! convergence (halving the light's fineness moves no 8-bit level by more than one), and
-//! cancelling.
+//! convergence (halving the light's fineness moves no 8-bit level by more than one; two on the
+//! blobs' soft shadows, at a sharp face), and cancelling.
 
 mod common;
 
@@ -387,24 +387,26 @@ fn hard_shadow_truth_is_converged() {
     }
 }
 
-/// What halving moves with soft shadows, measured (the model asks for 1; not met yet: a dense
-/// surface's light falls within a voxel, and the blur couples nodes that see it at different
-/// depths). A regression bound, a level above each measurement.
-///
-/// Measured further (blobs, R 0.2, 128^2): the error is first order in the planes' spacing
-/// `dp = step * steps_per_plane` (1 voxel by default) and barely depends on the spacing across
-/// or the step at a given dp: against dp = 1/16 voxel, dp = 1, 1/2, 1/4, 1/8 differ by 32, 24,
-/// 12, 4 levels (R 0.05: 28, 23, 14, 5; the halved MRI: 10, 5, 2, 1). At small dp the spacing
-/// across matters for small R (blobs, R 0.05, dp 1/8: across 1/2 voxel against 1, 20 levels).
+/// What halving the light's fineness moves with soft shadows, at most (the model asks for 1).
+/// The halved MRI head meets it. The blobs miss it by a level at the floor's edge (54 pixels of
+/// 16384 at R 0.05, 8 at R 0.2): the floor meets the box's side there, so light enters its dense
+/// matter through a sharp face, and the layer in which the blur draws light off sideways into
+/// the matter (`(R^2 / 2) sin^2 t / cos t` thick, t the light's angle to the face's normal:
+/// 0.06 voxel at R 0.05) converges at first order in the spacing across. Measured on the
+/// blobs, R 0.05, against a grid 1/8 voxel across: 2 levels at 1/2 voxel (the default there),
+/// 1 at 1/4; with the floor kept off the box's sides, halving moves 2 at 3 pixels only (R 0.2:
+/// 1).
+/// Before the reads marched patches (each sample carried along its own line from planes a
+/// voxel or two back, the blur over that way missed): 11, 16, 2 and 5.
 const SOFT_HALVING_BOUNDS: [(&str, f64, u8); 4] = [
-    ("blobs", 0.05, 12),
-    ("blobs", 0.2, 17),
-    ("MRI", 0.05, 3),
-    ("MRI", 0.2, 6),
+    ("blobs", 0.05, 2),
+    ("blobs", 0.2, 2),
+    ("MRI", 0.05, 1),
+    ("MRI", 0.2, 1),
 ];
 
 #[test]
-fn soft_shadow_truth_converges_within_its_measured_bound() {
+fn soft_shadow_truth_converges() {
     let blobs = common::blobs();
     let syn = TransferFunction::preset("synthetic").unwrap();
     let mri = common::small_mri();
@@ -450,7 +452,7 @@ fn without_matter_the_light_is_one() {
 #[test]
 fn a_cancelled_truth_stops_promptly() {
     // Cancelled before it starts: no picture. Cancelled while the light is solved (the embedded
-    // MRI with soft shadows, 4.8 s of work on two cores): back well within a second (measured
+    // MRI with soft shadows, 4 s of work on two cores): back well within a second (measured
     // a few ms after the cancel).
     let vol = mspp::volume::formats::raw::embedded_default();
     let tf = TransferFunction::for_volume(None, &vol).unwrap();

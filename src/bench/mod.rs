@@ -375,7 +375,7 @@ pub fn cached_truth(
         v.to_bits().hash(&mut h);
     }
     let key = format!(
-        "v2|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}",
+        "v3|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}",
         vol.name,
         vol.dims,
         vol.spacing,

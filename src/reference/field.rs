@@ -72,6 +72,30 @@ impl<'a> Field<'a> {
         .sigma()
     }
 
+    /// The largest extinction any sample can take (world units): the TF's alpha over the range
+    /// of the volume's values, at its ends and at the TF's points within it.
+    pub fn sigma_max(&self) -> f64 {
+        let (lo, hi) = self
+            .vol
+            .values
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let (lo, hi) = (lo as f64, hi as f64);
+        let alpha = self
+            .tf
+            .points
+            .iter()
+            .filter(|p| p[0] >= lo && p[0] <= hi)
+            .map(|p| p[4])
+            .chain([alpha_at(&self.tf.points, lo), alpha_at(&self.tf.points, hi)])
+            .fold(0.0f64, f64::max);
+        crate::transfer::Sample {
+            rgb: [0.0; 3],
+            alpha,
+        }
+        .sigma()
+    }
+
     /// Optical depth along `o + s dir` for `s` in `[0, len]`, over the part of it in the kept
     /// region, by the midpoint rule in steps of at most `h`.
     pub fn optical_depth(&self, o: DVec3, dir: DVec3, len: f64, h: f64) -> f64 {

@@ -3,9 +3,12 @@
 //! solving the scene model's `dI/du = -sigma I + (R^2 / 2) laplacian_across(I)` by a symmetric
 //! split per step (half a blur, the step's attenuation, half a blur: second order in the step).
 //! R = 0 leaves the blur out: I is then the hard shadows' transmittance `Tl`. Planes of I across
-//! the light are stored every few steps; an eye sample reads the two planes around it,
-//! interpolated bilinearly across the light, and carries each to itself along its own light
-//! line through the matter between (see [`LightField::at`]).
+//! the light are stored every few steps. A hard shadow's eye sample reads the two planes around
+//! it, interpolated bilinearly across the light, and carries each to itself along its own light
+//! line through the matter between (see [`LightField::at`]). A soft shadow's sample reads them
+//! where they are smooth enough to interpolate, and elsewhere runs the march itself from an
+//! earlier plane on a small patch of the grid moved so that its own line is a node (see
+//! [`LightField::within`]); its grid is finer across where the matter is dense.
 
 use glam::DVec3;
 use half::f16;
@@ -24,6 +27,26 @@ const KERNEL_CUTOFF: f64 = 1e-10;
 /// The largest error a hard shadow's read of a plane may have (in light, 1 the unshadowed):
 /// a quarter of an 8-bit level.
 pub const READ_TOLERANCE: f64 = 1.0 / 256.0;
+/// Soft shadows: the grid across the light is made finer than `Fineness::across`, down to
+/// [`SOFT_FINEST`] of it, by what brings the densest matter's optical depth across a voxel to
+/// this (at the default fineness: across a node spacing). Light entering dense matter
+/// obliquely is drawn off sideways into it by the blur, in a layer `(R^2 / 2) sin^2(t) /
+/// cos(t)` thick (t the angle between the light and the surface's normal: a twentieth to a
+/// tenth of a voxel at R = 0.05 on 64^3, t 45 to 60 degrees); a grid too coarse for the layer draws off too little, by a
+/// fraction of about half the optical depth a spacing spans, which halves with the spacing.
+pub const SOFT_DEPTH_ACROSS: f64 = 0.5;
+/// The finest the soft-shadow grid is made across, as a fraction of `Fineness::across` (the
+/// march's cost grows as the cube of the inverse spacing).
+pub const SOFT_FINEST: f64 = 0.5;
+/// Soft shadows: a read starts its patch (see [`LightField::patch`]) at most as far back as the
+/// blur over the way spreads a node's light over this many nodes squared (variance): by then
+/// what a plane's interpolation missed between its nodes is spread over them (measured: 1
+/// loses the blobs' convergence, 4 costs the MRI twice the time for nothing).
+const SOFT_REACH_VARIANCE: f64 = 2.0;
+/// A patch reaches this many standard deviations of the blur over its way, and a node more.
+const PATCH_SPAN: f64 = 3.5;
+/// Entries of [`Kernels::part`] per step.
+const PART_TABLE: usize = 32;
 
 /// The light's frame: `x = a.p`, `y = b.p` across the light, depth `u = f.p` along its travel
 /// (`f = -l`), and the grid's nodes at `(x0 + i dx, y0 + j dx)`.
@@ -120,8 +143,19 @@ pub struct LightField<'f> {
     planes: Vec<Plane>,
     store: Store,
     stats: LightStats,
-    /// How far behind p a read may go back (see [`LightField::at`]).
+    /// Soft shadows' reads (None for hard shadows).
+    soft: Option<Soft>,
+}
+
+/// What a soft shadow's read needs: the spread, the blurs of a step and of parts of a step,
+/// and how far back a read may start its patch.
+struct Soft {
+    spread: f64,
+    kernels: Kernels,
+    /// How far behind p a patch may start (world units), and the patch's largest radius in
+    /// nodes (what the stored planes hold beyond the kept bounds' part).
     reach: f64,
+    radius: usize,
 }
 
 impl<'f> LightField<'f> {
@@ -136,7 +170,13 @@ impl<'f> LightField<'f> {
     ) -> Option<Self> {
         let l = l.normalize();
         let vox = field.vol.min_voxel_size();
-        let (dx, h) = (fine.across * vox, fine.step * vox);
+        let (mut dx, h) = (fine.across * vox, fine.step * vox);
+        if spread > 0.0 {
+            // Finer by what brings the densest matter's optical depth across a voxel to
+            // SOFT_DEPTH_ACROSS (the same at every fineness, so that halving halves it).
+            let depth = field.sigma_max() * vox;
+            dx *= (SOFT_DEPTH_ACROSS / depth.max(1e-300)).clamp(SOFT_FINEST, 1.0);
+        }
         let k = fine.steps_per_plane.max(1) as usize;
         let f = -l;
         // Any pair across the light works; start from the world axis least along it.
@@ -175,7 +215,14 @@ impl<'f> LightField<'f> {
         frame.nx = ((foot[1] - foot[0] + 2.0 * margin) / dx).ceil() as usize + 1;
         frame.ny = ((foot[3] - foot[2] + 2.0 * margin) / dx).ceil() as usize + 1;
         let steps = (((uhi - ulo) / h).ceil().max(1.0) as usize).div_ceil(k) * k;
-        let planes = plane_rects(&frame, lo, hi, steps / k + 1);
+        let soft = (spread > 0.0).then(|| Soft::new(spread, &frame, uhi - ulo));
+        let planes = plane_rects(
+            &frame,
+            lo,
+            hi,
+            steps / k + 1,
+            soft.as_ref().map_or((0.0, 0), |s| (s.reach, s.radius)),
+        );
         let total: usize = planes.iter().map(|p| p.w * p.h).sum();
         let store = if total * 4 <= F32_STORE_LIMIT {
             Store::F32(Vec::with_capacity(total))
@@ -198,12 +245,7 @@ impl<'f> LightField<'f> {
             planes,
             store,
             stats,
-            // The diffusion over the way back, variance R^2 d, below (dx / 8)^2.
-            reach: if spread > 0.0 {
-                (dx / 8.0 / spread).powi(2)
-            } else {
-                f64::INFINITY
-            },
+            soft,
         };
         let march = March::new(&lf, lo, hi, spread, margin);
         march.run(&mut lf, job)?;
@@ -226,7 +268,7 @@ impl<'f> LightField<'f> {
                 bytes: 0,
                 f16: false,
             },
-            reach: f64::INFINITY,
+            soft: None,
         }
     }
 
@@ -239,24 +281,37 @@ impl<'f> LightField<'f> {
     /// light and carried to p along its own light line through the matter between (exactly, in
     /// the march's steps), blended linearly in depth. So the matter just before p shadows it as
     /// finely as the steps, whatever the grid's spacing: a dense surface's light, falling
-    /// within a voxel, is not smeared across nodes. The planes were stored blurred by the
-    /// diffusion over one spacing ([`March::run`]); the blend interpolates the rest linearly.
+    /// within a voxel, is not smeared across nodes.
     ///
     /// Where a read would err by more than [`READ_TOLERANCE`] (the nodes straddle a shadow's
     /// edge or a dense surface's entry: their second differences say), earlier planes are
-    /// read instead, as far back as the diffusion over the extra way stays below an eighth of
-    /// a node's spacing (all the way to where the light enters for hard shadows, where the
+    /// read instead, as far back as need be (all the way to where the light enters, where the
     /// light is all ones): the edge is then marched exactly along p's own line.
+    ///
+    /// Soft shadows read otherwise: see [`LightField::within`].
     pub fn at(&self, p: DVec3) -> f64 {
         self.within(p, READ_TOLERANCE)
     }
 
     /// [`LightField::at`] with reads allowed to err by `tol` (an eye sample behind much matter
     /// matters less: see `Eye::ray`).
+    ///
+    /// Soft shadows: carried along p's line alone, the light would miss what the blur moves
+    /// between lines on the way (light drawn off sideways into dense matter, a shadow's edge
+    /// widening), a first-order error in the way. Where the planes around p read smoothly
+    /// (4-point interpolation across the light, linear along it, each within its estimated
+    /// error) `-ln I` is read from them; elsewhere (a dense surface's entry, an edge sharper than
+    /// the nodes resolve) from [`LightField::patch`]: the march itself from the latest plane
+    /// that reads smoothly at p (as far back as [`SOFT_REACH_VARIANCE`] allows), on the grid
+    /// moved so that p's line is one of its nodes. Nothing is interpolated then but a smooth
+    /// plane.
     pub fn within(&self, p: DVec3, tol: f64) -> f64 {
         let fr = &self.frame;
         if self.planes.len() < 2 {
             return 1.0;
+        }
+        if let Some(soft) = &self.soft {
+            return self.soft_within(soft, p, tol);
         }
         let (x, y, u) = (fr.a.dot(p), fr.b.dot(p), fr.f.dot(p));
         let s = (u - fr.dp - fr.u0) / fr.dp;
@@ -267,14 +322,14 @@ impl<'f> LightField<'f> {
         let t = (s - k as f64).min(1.0);
         let (ra, ea) = self.read(k, x, y);
         let (rb, eb) = self.read(k + 1, x, y);
-        if eb > tol && ea <= tol && u - (fr.u0 + k as f64 * fr.dp) <= self.reach {
+        if eb > tol && ea <= tol {
             return self.carried(k, ra, p, u);
         }
         if ea > tol {
             // Back in strides that grow (what casts an edge is often several planes back; a
             // read costs a few steps of march).
             let (mut j, mut stride) = (k, 1);
-            while j > 0 && u - (fr.u0 + j.saturating_sub(stride) as f64 * fr.dp) <= self.reach {
+            while j > 0 {
                 j = j.saturating_sub(stride);
                 stride += stride / 2 + 1;
                 let (r, e) = if j == 0 {
@@ -296,6 +351,203 @@ impl<'f> LightField<'f> {
         let ia = ra * (-(near + far)).exp();
         let ib = rb * (-near).exp();
         ((1.0 - t) * ia + t * ib).clamp(0.0, 1.0)
+    }
+
+    fn soft_within(&self, soft: &Soft, p: DVec3, tol: f64) -> f64 {
+        let fr = &self.frame;
+        let (x, y, u) = (fr.a.dot(p), fr.b.dot(p), fr.f.dot(p));
+        let n = self.planes.len();
+        let s = ((u - fr.u0) / fr.dp).max(0.0);
+        let k = (s.floor() as usize).min(n - 2);
+        let t = (s - k as f64).min(1.0);
+        let (lk, ek) = self.read_cubic(k, x, y);
+        let (lk1, ek1) = self.read_cubic(k + 1, x, y);
+        let v = (-((1.0 - t) * lk + t * lk1)).exp();
+        // Linear along the light: at most an eighth of the second difference off. Before plane
+        // 0 the light is 1; beyond the last plane it is taken as going on straight.
+        let before = if k == 0 {
+            0.0
+        } else {
+            self.read_cubic(k - 1, x, y).0
+        };
+        let after = if k + 2 < n {
+            self.read_cubic(k + 2, x, y).0
+        } else {
+            2.0 * lk1 - lk
+        };
+        let along = (lk1 - 2.0 * lk + before)
+            .abs()
+            .max((after - 2.0 * lk1 + lk).abs());
+        if v * (ek.max(ek1) + along / 8.0) <= tol {
+            return v.clamp(0.0, 1.0);
+        }
+        let mut j = k;
+        if v * ek > tol {
+            // Back in strides that grow, as for hard shadows.
+            let mut stride = 1;
+            while j > 0 {
+                let next = j.saturating_sub(stride);
+                if u - (fr.u0 + next as f64 * fr.dp) > soft.reach {
+                    break;
+                }
+                j = next;
+                stride += stride / 2 + 1;
+                if j == 0 {
+                    break;
+                }
+                let (lj, ej) = self.read_cubic(j, x, y);
+                if (-lj).exp() * ej <= tol {
+                    break;
+                }
+            }
+        }
+        self.patch(soft, j, p, u - (fr.u0 + j as f64 * fr.dp))
+            .clamp(0.0, 1.0)
+    }
+
+    /// The march itself from plane j to p (`len` behind it along the light) on a patch of the
+    /// grid moved across the light so that p's line is a node: the patch's nodes start with
+    /// plane j read at them ([`LightField::read_cubic`]), then take the march's steps (aligned
+    /// with its own: planes lie on step boundaries, the blur and attenuation as
+    /// [`March::run`]'s) and a last part of a step to p's depth. The patch reaches
+    /// [`PATCH_SPAN`] standard deviations of the blur over `len` and a node more; beyond its
+    /// edge the edge's values are taken (what lies that far from p moves its light by a few
+    /// parts in 10^4 of the difference).
+    fn patch(&self, soft: &Soft, j: usize, p: DVec3, len: f64) -> f64 {
+        let fr = &self.frame;
+        let (x, y) = (fr.a.dot(p), fr.b.dot(p));
+        let var = soft.spread * soft.spread * len / (fr.dx * fr.dx);
+        let r = ((PATCH_SPAN * var.sqrt()).ceil() as usize + 1).min(soft.radius);
+        let side = 2 * r + 1;
+        let offset = |i: usize| (i as f64 - r as f64) * fr.dx;
+        let ks = &soft.kernels;
+        PATCH.with(|cell| {
+            let mut buf = cell.borrow_mut();
+            let Patch { v, tmp, kept } = &mut *buf;
+            v.clear();
+            kept.clear();
+            for jj in 0..side {
+                for ii in 0..side {
+                    let (ox, oy) = (offset(ii), offset(jj));
+                    v.push(if j == 0 {
+                        1.0
+                    } else {
+                        (-self.read_cubic(j, x + ox, y + oy).0).exp()
+                    });
+                    // Where the node's line is kept, as distances from its point at p's depth
+                    // toward the light.
+                    let q = p + fr.a * ox + fr.b * oy;
+                    kept.push(
+                        self.field
+                            .kept
+                            .ray(q, self.l)
+                            .unwrap_or((f64::MAX, f64::MIN)),
+                    );
+                }
+            }
+            tmp.resize(side * side, 0.0);
+            if len <= 0.0 {
+                return v[r * side + r];
+            }
+            let whole = ((len / fr.h) * (1.0 + 1e-12)).floor() as usize;
+            let f = len / fr.h - whole as f64;
+            let f = if f < 1e-9 { 0.0 } else { f };
+            let steps = whole + usize::from(f > 0.0);
+            let partial = ks.partial(f);
+            for m in 0..steps {
+                // The step's distances back from p's depth: [sb, sa].
+                let sa = len - m as f64 * fr.h;
+                let sb = (sa - fr.h).max(0.0);
+                if m == whole {
+                    // The last part of a step: the whole step before it closes with its half.
+                    if m > 0 {
+                        blur_clamped(v, tmp, side, &ks.half);
+                    }
+                    blur_clamped(v, tmp, side, &partial);
+                } else if m == 0 {
+                    blur_clamped(v, tmp, side, &ks.half);
+                } else {
+                    blur_clamped(v, tmp, side, &ks.full);
+                }
+                for (node, val) in v.iter_mut().enumerate() {
+                    let (s0, s1) = kept[node];
+                    let (a, b) = (sb.max(s0), sa.min(s1));
+                    if b <= a {
+                        continue;
+                    }
+                    let q = p
+                        + fr.a * offset(node % side)
+                        + fr.b * offset(node / side)
+                        + self.l * (0.5 * (a + b));
+                    let sigma = self.field.sigma(q);
+                    if sigma > 0.0 {
+                        *val *= (-sigma * (b - a)).exp();
+                    }
+                }
+            }
+            blur_clamped(v, tmp, side, if f > 0.0 { &partial } else { &ks.half });
+            v[r * side + r]
+        })
+    }
+
+    /// Plane k's `-ln I` at `(x, y)` across the light by 4-point Lagrange interpolation along
+    /// each axis (exact for cubics), held within the 4 x 4 nodes' range, and an estimate of its
+    /// error: along each axis `|w(t)| / 24` times the largest fourth difference there, `w(t) =
+    /// (t + 1) t (t - 1) (t - 2)` the interpolation's own error factor.
+    fn read_cubic(&self, k: usize, x: f64, y: f64) -> (f64, f64) {
+        let p = self.planes[k];
+        let fr = &self.frame;
+        let (gx, gy) = (
+            (x - fr.x0) / fr.dx - p.i0 as f64,
+            (y - fr.y0) / fr.dx - p.j0 as f64,
+        );
+        let outside = |g: f64, n: usize| g < 0.0 || g > (n - 1) as f64;
+        if outside(gx, p.w) || outside(gy, p.h) {
+            return (0.0, 0.0);
+        }
+        let cell = |g: f64, n: usize| {
+            let i = (g.floor() as usize).min(n.saturating_sub(2));
+            (i as isize, (g - i as f64).min(1.0))
+        };
+        let (i, tx) = cell(gx, p.w);
+        let (j, ty) = cell(gy, p.h);
+        let at = |a: isize, b: isize| {
+            let a = a.clamp(0, p.w as isize - 1) as usize;
+            let b = b.clamp(0, p.h as isize - 1) as usize;
+            self.store.get(p.offset + a + p.w * b)
+        };
+        let lagrange = |t: f64| {
+            [
+                -t * (t - 1.0) * (t - 2.0) / 6.0,
+                (t + 1.0) * (t - 1.0) * (t - 2.0) / 2.0,
+                -(t + 1.0) * t * (t - 2.0) / 2.0,
+                (t + 1.0) * t * (t - 1.0) / 6.0,
+            ]
+        };
+        let (wx, wy) = (lagrange(tx), lagrange(ty));
+        let (mut v, mut lo, mut hi) = (0.0, f64::MAX, f64::MIN);
+        for (b, wb) in wy.iter().enumerate() {
+            let mut row = 0.0;
+            for (a, wa) in wx.iter().enumerate() {
+                let c = at(i - 1 + a as isize, j - 1 + b as isize);
+                lo = lo.min(c);
+                hi = hi.max(c);
+                row += wa * c;
+            }
+            v += wb * row;
+        }
+        let d4 = |f: &dyn Fn(isize) -> f64, c: isize| {
+            (f(c - 2) - 4.0 * f(c - 1) + 6.0 * f(c) - 4.0 * f(c + 1) + f(c + 2)).abs()
+        };
+        let (mut ex, mut ey): (f64, f64) = (0.0, 0.0);
+        for o in -1..=2 {
+            let row = |a: isize| at(a, j + o);
+            let col = |b: isize| at(i + o, b);
+            ex = ex.max(d4(&row, i)).max(d4(&row, i + 1));
+            ey = ey.max(d4(&col, j)).max(d4(&col, j + 1));
+        }
+        let omega = |t: f64| ((t + 1.0) * t * (t - 1.0) * (t - 2.0)).abs() / 24.0;
+        (v.clamp(lo, hi).max(0.0), omega(tx) * ex + omega(ty) * ey)
     }
 
     /// Plane k's light `r` at p's line carried to p (depth u) through the matter between.
@@ -387,14 +639,17 @@ fn section(fr: &Frame, lo: DVec3, hi: DVec3, ua: f64, ub: f64) -> Option<[f64; 4
 }
 
 /// Each stored plane's nodes: those around the kept bounds' part that reads it (depths from a
-/// plane's spacing before it to two after), two nodes more on every side (the read's check).
-fn plane_rects(fr: &Frame, lo: DVec3, hi: DVec3, count: usize) -> Vec<Plane> {
+/// plane's spacing before it to two after), two nodes more on every side (the read's check);
+/// for soft shadows also as far on as a patch may start back (`soft.0`), as many nodes more
+/// as a patch reaches (`soft.1`).
+fn plane_rects(fr: &Frame, lo: DVec3, hi: DVec3, count: usize, soft: (f64, usize)) -> Vec<Plane> {
     let mut offset = 0;
     (0..count)
         .map(|k| {
             let u = fr.u0 + k as f64 * fr.dp;
-            let [i0, i1, j0, j1] = match section(fr, lo, hi, u - fr.dp, u + 2.0 * fr.dp) {
-                Some(r) => fr.nodes(r, 2),
+            let sec = section(fr, lo, hi, u - fr.dp, u + 2.0 * fr.dp + soft.0);
+            let [i0, i1, j0, j1] = match sec {
+                Some(r) => fr.nodes(r, 2 + soft.1),
                 None => [0, 2.min(fr.nx), 0, 2.min(fr.ny)],
             };
             let p = Plane {
@@ -423,9 +678,6 @@ struct March {
     /// between them: the discrete kernels compose exactly); empty without blur.
     half: Vec<f64>,
     full: Vec<f64>,
-    /// The diffusion over a plane's spacing, applied to each stored plane (an eye sample reads
-    /// the planes about that far behind itself).
-    look: Vec<f64>,
 }
 
 impl March {
@@ -461,26 +713,17 @@ impl March {
             } else {
                 Vec::new()
             },
-            look: if blur {
-                discrete_gaussian(spread * spread * fr.dp / (fr.dx * fr.dx))
-            } else {
-                Vec::new()
-            },
         }
     }
 
-    /// Steps through the volume, storing every `dp / h`-th state; None when cancelled.
+    /// Steps through the volume, storing every `dp / h`-th state (as it is: soft shadows' reads
+    /// march on from a plane themselves, see [`LightField::patch`]); None when cancelled.
     fn run(&self, lf: &mut LightField, job: &Job) -> Option<()> {
         let fr = self.frame;
         let k = (fr.dp / fr.h).round() as usize;
         let blur = !self.half.is_empty();
         let mut state = vec![1.0f64; fr.nx * fr.ny];
         let mut scratch = vec![1.0f64; fr.nx * fr.ny];
-        let mut ahead = if self.look.is_empty() {
-            Vec::new()
-        } else {
-            state.clone()
-        };
         store_plane(lf, 0, &state);
         for m in 0..lf.stats.steps {
             if job.cancelled() {
@@ -508,13 +751,7 @@ impl March {
                 if blur {
                     blur_rect(&mut state, &mut scratch, fr.nx, active, &self.half);
                 }
-                if !self.look.is_empty() {
-                    ahead.copy_from_slice(&state);
-                    blur_rect(&mut ahead, &mut scratch, fr.nx, active, &self.look);
-                    store_plane(lf, (m + 1) / k, &ahead);
-                } else {
-                    store_plane(lf, (m + 1) / k, &state);
-                }
+                store_plane(lf, (m + 1) / k, &state);
             }
         }
         Some(())
@@ -563,6 +800,105 @@ fn store_plane(lf: &mut LightField, k: usize, state: &[f64]) {
     }
 }
 
+/// A patch's blurs: half a step's and a whole step's (`t` and `2 t`, nodes squared), and half
+/// the blur of `f` of a step for `f = i / PART_TABLE`, all as long as the last.
+struct Kernels {
+    half: Vec<f64>,
+    full: Vec<f64>,
+    part: Vec<Vec<f64>>,
+}
+
+impl Kernels {
+    fn new(t: f64) -> Self {
+        let mut part: Vec<Vec<f64>> = (0..=PART_TABLE)
+            .map(|i| discrete_gaussian(t * i as f64 / PART_TABLE as f64))
+            .collect();
+        let len = part[PART_TABLE].len();
+        for k in &mut part {
+            let pad = (len - k.len()) / 2;
+            let mut p = vec![0.0; pad];
+            p.extend_from_slice(k);
+            p.resize(len, 0.0);
+            *k = p;
+        }
+        Kernels {
+            half: discrete_gaussian(t),
+            full: discrete_gaussian(2.0 * t),
+            part,
+        }
+    }
+
+    /// Half the blur of `f` of a step (`0 <= f <= 1`): the table's two kernels around it,
+    /// blended (so its variance is exactly `f` times half a step's).
+    fn partial(&self, f: f64) -> Vec<f64> {
+        let x = f.clamp(0.0, 1.0) * PART_TABLE as f64;
+        let i = (x.floor() as usize).min(PART_TABLE - 1);
+        let w = x - i as f64;
+        self.part[i]
+            .iter()
+            .zip(&self.part[i + 1])
+            .map(|(a, b)| a + (b - a) * w)
+            .collect()
+    }
+}
+
+impl Soft {
+    /// For spread R on the grid `fr`, the light crossing `depth` of the kept bounds.
+    fn new(spread: f64, fr: &Frame, depth: f64) -> Self {
+        let r2 = spread * spread;
+        let reach = (SOFT_REACH_VARIANCE * fr.dx * fr.dx / r2).min(depth + fr.dp);
+        // A patch starts at most a plane's spacing before the reach.
+        let var = r2 * (reach + fr.dp) / (fr.dx * fr.dx);
+        Soft {
+            spread,
+            kernels: Kernels::new(r2 * 0.5 * fr.h / (fr.dx * fr.dx)),
+            reach,
+            radius: (PATCH_SPAN * var.sqrt()).ceil() as usize + 1,
+        }
+    }
+}
+
+/// A patch's buffers, one set per thread.
+#[derive(Default)]
+struct Patch {
+    v: Vec<f64>,
+    tmp: Vec<f64>,
+    kept: Vec<(f64, f64)>,
+}
+
+thread_local! {
+    static PATCH: std::cell::RefCell<Patch> = std::cell::RefCell::new(Patch::default());
+}
+
+/// Blurs the square `side x side` field `v` by `kern` along both axes, the edge's values taken
+/// beyond it.
+fn blur_clamped(v: &mut [f64], tmp: &mut [f64], side: usize, kern: &[f64]) {
+    if kern.len() == 1 {
+        return;
+    }
+    let rad = kern.len() / 2;
+    let at = |i: usize, k: usize| (i + k).saturating_sub(rad).min(side - 1);
+    for j in 0..side {
+        let row = &v[j * side..(j + 1) * side];
+        for i in 0..side {
+            tmp[j * side + i] = kern
+                .iter()
+                .enumerate()
+                .map(|(k, w)| w * row[at(i, k)])
+                .sum();
+        }
+    }
+    for j in 0..side {
+        for i in 0..side {
+            v[j * side + i] = kern
+                .iter()
+                .enumerate()
+                .map(|(k, w)| w * tmp[at(j, k) * side + i])
+                .sum();
+        }
+    }
+}
+
 /// The discrete Gaussian `e^-t I_n(t)` (I_n the modified Bessel function): the exact solution,
 /// after a time t in nodes squared, of diffusion with the Laplacian's central differences, so
 /// its variance is exactly t at any t, small or large. Taps `-r..=r`, centre at index r.
@@ -608,31 +944,52 @@ fn blur_rect(v: &mut [f64], scratch: &mut [f64], nx: usize, r: [usize; 4], kern:
     }
     let rad = kern.len() / 2;
     let w = i1 - i0;
+    // The kernel is symmetric: each pair of taps adds its weight times the two values it
+    // takes, whole rows at a time.
     v[j0 * nx..j1 * nx].par_chunks_mut(nx).for_each_init(
         || vec![1.0f64; w + 2 * rad],
         |line, row| {
             line[rad..rad + w].copy_from_slice(&row[i0..i1]);
-            for (o, out) in row[i0..i1].iter_mut().enumerate() {
-                *out = kern.iter().zip(&line[o..]).map(|(k, x)| k * x).sum();
+            let out = &mut row[i0..i1];
+            let mid = kern[rad];
+            out.iter_mut()
+                .zip(&line[rad..rad + w])
+                .for_each(|(o, x)| *o = mid * x);
+            for (t, &kw) in kern.iter().enumerate().take(rad) {
+                let (a, b) = (&line[t..t + w], &line[2 * rad - t..2 * rad - t + w]);
+                out.iter_mut()
+                    .zip(a.iter().zip(b))
+                    .for_each(|(o, (x, y))| *o += kw * (x + y));
             }
         },
     );
     scratch[j0 * nx..j1 * nx].copy_from_slice(&v[j0 * nx..j1 * nx]);
     let src = &*scratch;
+    let row_of = |jr: isize| -> Option<&[f64]> {
+        (jr >= j0 as isize && jr < j1 as isize)
+            .then(|| &src[jr as usize * nx + i0..jr as usize * nx + i1])
+    };
     v[j0 * nx..j1 * nx]
         .par_chunks_mut(nx)
         .enumerate()
         .for_each(|(jj, row)| {
-            let j = j0 + jj;
+            let j = (j0 + jj) as isize;
             let out = &mut row[i0..i1];
-            out.fill(0.0);
-            for (t, kw) in kern.iter().enumerate() {
-                let jr = j as isize + t as isize - rad as isize;
-                if jr < j0 as isize || jr >= j1 as isize {
-                    out.iter_mut().for_each(|o| *o += kw);
-                } else {
-                    let s = &src[jr as usize * nx + i0..jr as usize * nx + i1];
-                    out.iter_mut().zip(s).for_each(|(o, x)| *o += kw * x);
+            let mid = kern[rad];
+            let centre = row_of(j).expect("the row itself is inside");
+            out.iter_mut().zip(centre).for_each(|(o, x)| *o = mid * x);
+            for (t, &kw) in kern.iter().enumerate().take(rad) {
+                let off = (rad - t) as isize;
+                match (row_of(j - off), row_of(j + off)) {
+                    (Some(a), Some(b)) => out
+                        .iter_mut()
+                        .zip(a.iter().zip(b))
+                        .for_each(|(o, (x, y))| *o += kw * (x + y)),
+                    (Some(a), None) | (None, Some(a)) => out
+                        .iter_mut()
+                        .zip(a)
+                        .for_each(|(o, x)| *o += kw * (x + 1.0)),
+                    (None, None) => out.iter_mut().for_each(|o| *o += 2.0 * kw),
                 }
             }
         });
