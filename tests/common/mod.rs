@@ -28,9 +28,16 @@ pub const SAME_MODEL_MAX_DIFF: u8 = 3;
 /// filtered texture (measured on lavapipe: blobs 39.6 dB, the halved MRI 60.9).
 pub const SHADED_MIN_PSNR: f64 = 36.0;
 /// Soft shadows at N = 256 against the ground truth (issue 21): the shadowed bound's causes plus
-/// the blur's split (one blur a slice or a group) and its sampled or recursive Gaussian on the
-/// light buffer's texels.
-pub const SOFT_MIN_PSNR: f64 = 32.0;
+/// the blur's split (one blur a slice or a group) and its recursive Gaussian on the light
+/// buffer's texels (measured on lavapipe: blobs 37.1 dB at R 0.05, 38.3 at R 0.2; the halved MRI
+/// 58.6 and 48.0).
+pub const SOFT_MIN_PSNR: f64 = 34.0;
+/// A wide spread's plateau: the light buffer is blurred along the slice, which the half-angle
+/// tilts against the light, so a blur mixes light from depths a texel's tilt apart, an error per
+/// unit of the light's path that more slices do not shrink (the halved MRI at R 0.2: 45.6, 48.1,
+/// 48.0, 47.9 dB at 64-512 slices; with the light along the view, no tilt, 50.8, 60.5, 64.5,
+/// 63.2). Past 128 slices such a scene may stay within this of its last PSNR instead of rising.
+pub const SOFT_PLATEAU_DB: f64 = 0.5;
 /// MSPP's soft shadows blur once per group of m slices (m times one slice's variance): the
 /// issue's bound on what that costs against half-angle at N = 256, m <= 4.
 pub const SOFT_GROUP_MAX_LOSS_DB: f64 = 3.0;
