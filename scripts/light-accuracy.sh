@@ -35,19 +35,24 @@ $mspp bench "${ct[@]}" --camera 180,70,2.6 --light 220,40 --size 256x256 --metho
   --grid $out/grid-light-ct.png
 fi
 python3 - $out <<'PY'
-# MSPP's time at 512 slices against half-angle's at the same error (half-angle's time
-# interpolated in log time between the slice counts bracketing MSPP's PSNR).
+# MSPP's time at 256 and 512 slices against half-angle's at the same error (half-angle's time on its
+# front, interpolated in log time between the points bracketing MSPP's PSNR).
 import csv, math, sys
 out = sys.argv[1]
-lines = ["| light | m | MSPP dB | MSPP ms | half-angle ms at that dB | speed-up |", "|---|---|---|---|---|---|"]
+lines = ["| light | m | slices | MSPP dB | MSPP ms | half-angle ms at that dB | speed-up |", "|---|---|---|---|---|---|---|"]
 import os
 for name in ["shaded", "soft-0.05", "soft-0.2"]:
     if not os.path.exists(f"{out}/light-{name}.csv"):
         continue
     rows = list(csv.DictReader(open(f"{out}/light-{name}.csv")))
-    ha = sorted((float(r["psnr_db"]), float(r["median_ms"])) for r in rows if r["method"] == "half-angle")
+    # Half-angle's front: by time, each point more accurate than every faster one.
+    ha = []
+    for t, p in sorted((float(r["median_ms"]), float(r["psnr_db"])) for r in rows
+                       if r["method"] == "half-angle"):
+        if not ha or p > ha[-1][0]:
+            ha.append((p, t))
     for r in rows:
-        if r["method"] != "mspp" or r["slices"] != "512":
+        if r["method"] != "mspp" or r["slices"] not in ("256", "512"):
             continue
         p, t = float(r["psnr_db"]), float(r["median_ms"])
         at = None
@@ -55,9 +60,14 @@ for name in ["shaded", "soft-0.05", "soft-0.2"]:
             if p0 <= p <= p1 and p1 > p0:
                 f = (p - p0) / (p1 - p0)
                 at = math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
-        sp = f"{at / t:.2f}x" if at else "beyond half-angle's range"
-        hs = f"{at:.1f}" if at else "-"
-        lines.append(f"| {name} | {r['spp']} | {p:.2f} | {t:.1f} | {hs} | {sp} |")
+        if at:
+            sp, hs = f"{at / t:.2f}x", f"{at:.1f}"
+        elif p > ha[-1][0]:
+            # Past half-angle's best: faster than half-angle at any error it reaches.
+            sp, hs = f"> {ha[-1][1] / t:.2f}x", f"> {ha[-1][1]:.1f} (its best, {ha[-1][0]:.2f} dB)"
+        else:
+            sp, hs = "below half-angle's range", "-"
+        lines.append(f"| {name} | {r['spp']} | {r['slices']} | {p:.2f} | {t:.1f} | {hs} | {sp} |")
 open(f"{out}/light-same-error.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 PY
