@@ -490,11 +490,9 @@ impl<'f> LightField<'f> {
         })
     }
 
-    /// Plane k's `-ln I` at `(x, y)` across the light by 4-point Lagrange interpolation along
-    /// each axis (exact for cubics), held within the 4 x 4 nodes' range, and an estimate of its
-    /// error: along each axis `|w(t)| / 24` times the largest fourth difference there, `w(t) =
-    /// (t + 1) t (t - 1) (t - 2)` the interpolation's own error factor.
-    fn read_cubic(&self, k: usize, x: f64, y: f64) -> (f64, f64) {
+    /// Where `(x, y)` across the light falls among plane k's nodes: the cell's first node
+    /// `(i, j)` and the fractions `(tx, ty)` within it; None beyond the plane's nodes.
+    fn locate(&self, k: usize, x: f64, y: f64) -> Option<(isize, f64, isize, f64)> {
         let p = self.planes[k];
         let fr = &self.frame;
         let (gx, gy) = (
@@ -503,7 +501,7 @@ impl<'f> LightField<'f> {
         );
         let outside = |g: f64, n: usize| g < 0.0 || g > (n - 1) as f64;
         if outside(gx, p.w) || outside(gy, p.h) {
-            return (0.0, 0.0);
+            return None;
         }
         let cell = |g: f64, n: usize| {
             let i = (g.floor() as usize).min(n.saturating_sub(2));
@@ -511,11 +509,26 @@ impl<'f> LightField<'f> {
         };
         let (i, tx) = cell(gx, p.w);
         let (j, ty) = cell(gy, p.h);
-        let at = |a: isize, b: isize| {
-            let a = a.clamp(0, p.w as isize - 1) as usize;
-            let b = b.clamp(0, p.h as isize - 1) as usize;
-            self.store.get(p.offset + a + p.w * b)
+        Some((i, tx, j, ty))
+    }
+
+    /// Plane k's stored value at node `(a, b)`, the nearest of its nodes beyond them.
+    fn node(&self, k: usize, a: isize, b: isize) -> f64 {
+        let p = self.planes[k];
+        let a = a.clamp(0, p.w as isize - 1) as usize;
+        let b = b.clamp(0, p.h as isize - 1) as usize;
+        self.store.get(p.offset + a + p.w * b)
+    }
+
+    /// Plane k's `-ln I` at `(x, y)` across the light by 4-point Lagrange interpolation along
+    /// each axis (exact for cubics), held within the 4 x 4 nodes' range, and an estimate of its
+    /// error: along each axis `|w(t)| / 24` times the largest fourth difference there, `w(t) =
+    /// (t + 1) t (t - 1) (t - 2)` the interpolation's own error factor.
+    fn read_cubic(&self, k: usize, x: f64, y: f64) -> (f64, f64) {
+        let Some((i, tx, j, ty)) = self.locate(k, x, y) else {
+            return (0.0, 0.0);
         };
+        let at = |a: isize, b: isize| self.node(k, a, b);
         let lagrange = |t: f64| {
             [
                 -t * (t - 1.0) * (t - 2.0) / 6.0,
@@ -566,27 +579,10 @@ impl<'f> LightField<'f> {
     /// not yet met the kept bounds there (they are convex, and it meets them later, at the
     /// point that reads), whose light is still 1.
     fn read(&self, k: usize, x: f64, y: f64) -> (f64, f64) {
-        let p = self.planes[k];
-        let fr = &self.frame;
-        let (gx, gy) = (
-            (x - fr.x0) / fr.dx - p.i0 as f64,
-            (y - fr.y0) / fr.dx - p.j0 as f64,
-        );
-        let outside = |g: f64, n: usize| g < 0.0 || g > (n - 1) as f64;
-        if outside(gx, p.w) || outside(gy, p.h) {
+        let Some((i, tx, j, ty)) = self.locate(k, x, y) else {
             return (1.0, 0.0);
-        }
-        let cell = |g: f64, n: usize| {
-            let i = (g.floor() as usize).min(n.saturating_sub(2));
-            (i as isize, (g - i as f64).min(1.0))
         };
-        let (i, tx) = cell(gx, p.w);
-        let (j, ty) = cell(gy, p.h);
-        let at = |a: isize, b: isize| {
-            let a = a.clamp(0, p.w as isize - 1) as usize;
-            let b = b.clamp(0, p.h as isize - 1) as usize;
-            self.store.get(p.offset + a + p.w * b)
-        };
+        let at = |a: isize, b: isize| self.node(k, a, b);
         let mut curv: f64 = 0.0;
         for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
             let c = at(a, b);
