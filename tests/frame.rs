@@ -357,6 +357,31 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     assert_eq!(hard.uniforms.blur_iir, [[0.0; 4]; 2]);
     let size = |f: &FrameSetup| f.plan.shadow.unwrap().size;
     assert!(size(&soft)[0] > size(&hard)[0] && size(&wide)[0] > size(&soft)[0]);
+    // A wide spread coarsens the texels to about half the spread across one slice (a whole
+    // number of them across; what the model blurs before the next slice reads it), unless a
+    // resolution is asked for; a narrow one keeps a texel per voxel.
+    let texel = |f: &FrameSetup| {
+        let m = f.uniforms.light_from_world;
+        let row = (m[0][0] as f64).hypot(m[1][0] as f64).hypot(m[2][0] as f64);
+        2.0 / row / size(f)[0] as f64
+    };
+    let step = |f: &FrameSetup| f.uniforms.light_dir[3] as f64;
+    let huge = at(1.0, mspp_at(128, 4));
+    let half_spread = 0.5 * 1.0 * step(&huge).sqrt();
+    assert!(
+        texel(&huge) <= half_spread && texel(&huge) > 0.9 * half_spread,
+        "texel {} for half a slice's spread {half_spread}",
+        texel(&huge)
+    );
+    assert!((texel(&soft) - texel(&hard)).abs() < 0.05 * texel(&hard));
+    let asked = at(
+        1.0,
+        RenderSettings {
+            light_res: Some(200),
+            ..mspp_at(128, 4)
+        },
+    );
+    assert_eq!(size(&asked)[0].max(size(&asked)[1]), 200);
     // A blur's variance along the light buffer's x is the model's R^2 m d / |s.l| in texels:
     // three taps' where narrow, the recursive filter's where wide.
     let variance = |f: &FrameSetup| {

@@ -394,7 +394,7 @@ pub struct SoftBlur {
 
 /// The light buffer's projection around the kept box `clip` and its size in texels; 1x1 where
 /// nothing is lit. Soft shadows widen it past the box's shadow (as far as the light spreads)
-/// and, unless a resolution is asked for, coarsen its texels to half the spread across one
+/// and, unless a resolution is asked for, coarsen its texels to about half the spread across one
 /// slice (`step` world units along the light): the model blurs every shadow that much before
 /// the next slice reads it, so finer texels would hold what no sample can see.
 fn light_for(
