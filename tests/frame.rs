@@ -352,7 +352,7 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     let hard = at(0.0, mspp_at(128, 4));
     let soft = at(0.05, mspp_at(128, 4));
     let wide = at(0.2, mspp_at(128, 4));
-    assert_eq!(hard.plan.shadow.unwrap().blurs, 0);
+    assert!(!hard.plan.shadow.unwrap().blurred);
     assert_eq!(hard.uniforms.blur, [0.0; 4]);
     assert_eq!(hard.uniforms.blur_iir, [[0.0; 4]; 2]);
     let size = |f: &FrameSetup| f.plan.shadow.unwrap().size;
@@ -386,7 +386,7 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     // three taps' where narrow, the recursive filter's where wide.
     let variance = |f: &FrameSetup| {
         let u = &f.uniforms;
-        assert_eq!(f.plan.shadow.unwrap().blurs, 1);
+        assert!(f.plan.shadow.unwrap().blurred);
         let iir = u.blur_iir[0].map(f64::from);
         if iir[0] > 0.0 {
             assert!(

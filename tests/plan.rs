@@ -28,7 +28,7 @@ fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) ->
         front_to_back: false,
         footprint: [0, 0, 128, 128],
         seeded: false,
-        blurs: 0,
+        blurred: false,
     }
 }
 
@@ -531,7 +531,7 @@ fn a_seeded_frame_starts_its_light_from_the_incoming_map() {
 }
 
 /// Soft shadows (issue 21): the light is blurred between slices (half-angle) or between groups
-/// of m (MSPP, both variants): `blurs` times a blur into the blur buffers and a blurred seed
+/// of m (MSPP, both variants): a blur into the blur buffers and a blurred seed
 /// back, after every light step but the last; the light pass after a blurred seed builds on
 /// it; a packed set's eye pass finds the blurred light where it reads the light reaching its first
 /// slice; layered sets' seed layer takes a copy; no pass reads what it writes.
@@ -545,70 +545,68 @@ fn soft_shadows_blur_between_slices_and_groups() {
         (Method::Mspp, MsppVariant::Prefix, 12),
         (Method::Mspp, MsppVariant::Paper, 4),
     ] {
-        for blurs in [1, 3] {
-            let n = 40;
-            let hard = plan(input(method, variant, true, n, m));
-            let p = plan(PlanInput {
-                blurs,
-                ..input(method, variant, true, n, m)
-            });
-            let what = format!("{method:?} {variant:?} m={m} blurs={blurs}");
-            let sp = p.shadow.unwrap();
-            assert!(sp.blurred() && !hard.shadow.unwrap().blurred(), "{what}");
-            assert_eq!(
-                sp.sets(),
-                hard.shadow.unwrap().sets(),
-                "{what}: no set more"
-            );
-            let steps = n.div_ceil(m) - 1;
-            let packed = sp.layout == ShadowLayout::PrefixPacked;
-            let blur_x = p.blur_count();
-            let seeds = p
-                .passes()
-                .filter(|x| {
-                    matches!(
-                        x,
-                        Pass::Seed {
-                            from: SeedFrom::Blurred,
-                            ..
-                        }
-                    )
-                })
-                .count() as u32;
-            assert_eq!(blur_x, steps * blurs, "{what}");
-            assert_eq!(seeds, steps * blurs + packed as u32 * steps, "{what}");
-            assert_eq!(p.final_light, hard.final_light, "{what}");
-            // Read before written: a blurred seed follows its blur; a light pass after a blurred
-            // seed does not clear it.
-            let mut since_blur = false;
-            let mut seeded = false;
-            for st in &p.steps {
-                let pass = match st {
-                    Step::Pass(pass) => pass,
-                    Step::Blur { from } => {
-                        assert!(*from < sp.sets(), "{what}");
-                        since_blur = true;
-                        continue;
-                    }
-                    Step::Copy { .. } => continue,
-                };
-                match pass {
+        let n = 40;
+        let hard = plan(input(method, variant, true, n, m));
+        let p = plan(PlanInput {
+            blurred: true,
+            ..input(method, variant, true, n, m)
+        });
+        let what = format!("{method:?} {variant:?} m={m}");
+        let sp = p.shadow.unwrap();
+        assert!(sp.blurred && !hard.shadow.unwrap().blurred, "{what}");
+        assert_eq!(
+            sp.sets(),
+            hard.shadow.unwrap().sets(),
+            "{what}: no set more"
+        );
+        let steps = n.div_ceil(m) - 1;
+        let packed = sp.layout == ShadowLayout::PrefixPacked;
+        let blur_x = p.blur_count();
+        let seeds = p
+            .passes()
+            .filter(|x| {
+                matches!(
+                    x,
                     Pass::Seed {
                         from: SeedFrom::Blurred,
                         ..
-                    } => {
-                        assert!(since_blur, "{what}: a blurred seed without its blur");
-                        seeded = true;
                     }
-                    Pass::Light { clear, .. } => {
-                        if seeded {
-                            assert!(!clear || matches!(variant, MsppVariant::Paper), "{what}");
-                        }
-                        seeded = false;
-                        since_blur = false;
-                    }
-                    _ => {}
+                )
+            })
+            .count() as u32;
+        assert_eq!(blur_x, steps, "{what}");
+        assert_eq!(seeds, steps + packed as u32 * steps, "{what}");
+        assert_eq!(p.final_light, hard.final_light, "{what}");
+        // Read before written: a blurred seed follows its blur; a light pass after a blurred
+        // seed does not clear it.
+        let mut since_blur = false;
+        let mut seeded = false;
+        for st in &p.steps {
+            let pass = match st {
+                Step::Pass(pass) => pass,
+                Step::Blur { from } => {
+                    assert!(*from < sp.sets(), "{what}");
+                    since_blur = true;
+                    continue;
                 }
+                Step::Copy { .. } => continue,
+            };
+            match pass {
+                Pass::Seed {
+                    from: SeedFrom::Blurred,
+                    ..
+                } => {
+                    assert!(since_blur, "{what}: a blurred seed without its blur");
+                    seeded = true;
+                }
+                Pass::Light { clear, .. } => {
+                    if seeded {
+                        assert!(!clear || matches!(variant, MsppVariant::Paper), "{what}");
+                    }
+                    seeded = false;
+                    since_blur = false;
+                }
+                _ => {}
             }
         }
     }

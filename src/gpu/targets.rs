@@ -173,24 +173,15 @@ pub fn light_bind_group(
     (cur, prev): (&wgpu::TextureView, &wgpu::TextureView),
     blurred: &wgpu::Buffer,
 ) -> wgpu::BindGroup {
-    ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
+    ctx.bind_group(
+        label,
         layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(cur),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::TextureView(prev),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: blurred.as_entire_binding(),
-            },
+        &[
+            wgpu::BindingResource::TextureView(cur),
+            wgpu::BindingResource::TextureView(prev),
+            blurred.as_entire_binding(),
         ],
-    })
+    )
 }
 
 /// A storage buffer of `floats` f32s (soft shadows' blur buffers; 1 float where a binding needs
@@ -225,24 +216,15 @@ impl BlurBuffers {
         let rows = float_buffer(ctx, "blur rows", row * canvas[1] as u64);
         let cols = float_buffer(ctx, "blur columns", col * canvas[0] as u64);
         let group = |label: &str, src: &wgpu::TextureView, input: &wgpu::Buffer, out| {
-            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(label),
+            ctx.bind_group(
+                label,
                 layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(src),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: input.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::Buffer(out),
-                    },
+                &[
+                    wgpu::BindingResource::TextureView(src),
+                    input.as_entire_binding(),
+                    wgpu::BindingResource::Buffer(out),
                 ],
-            })
+            )
         };
         // Rows read the light set (their buffer input unused: the column buffer stands in).
         let groups = sets
@@ -348,7 +330,7 @@ impl ShadowTargets {
         };
         debug_assert_eq!(sets.len(), plan.sets());
         let blur = plan
-            .blurred()
+            .blurred
             .then(|| BlurBuffers::new(ctx, pipelines, &sets, canvas));
         let no_blur = blur
             .is_none()
@@ -370,7 +352,7 @@ impl ShadowTargets {
                 layout,
                 layers,
                 format: plan.format,
-                blurred: plan.blurred(),
+                blurred: plan.blurred,
             },
             size: plan.size,
             canvas,
@@ -388,7 +370,7 @@ impl ShadowTargets {
             layout: plan.layout,
             layers: plan.layout.layers(m),
             format: plan.format,
-            blurred: plan.blurred(),
+            blurred: plan.blurred,
         };
         key == self.key && plan::keeps(self.canvas, canvas, plan.layout.shared())
     }

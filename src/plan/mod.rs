@@ -75,20 +75,15 @@ pub struct ShadowPlan {
     pub format: LightFormat,
     /// Light-buffer texels in use, from the origin.
     pub size: [u32; 2],
-    /// Blurs per blurring step (soft shadows: between slices, or between groups of m), each a
-    /// [`Step::Blur`] and a blurred [`Pass::Seed`]; 0 for hard shadows.
-    pub blurs: u32,
+    /// Soft shadows: the light is blurred between slices, or between groups of m (each time a
+    /// [`Step::Blur`] and a blurred [`Pass::Seed`]); the targets then hold blur buffers.
+    pub blurred: bool,
 }
 
 impl ShadowPlan {
     /// Light sets the layout uses.
     pub fn sets(&self) -> usize {
         self.layout.sets()
-    }
-
-    /// Whether the frame blurs its light (soft shadows; the targets then hold blur buffers).
-    pub fn blurred(&self) -> bool {
-        self.blurs > 0
     }
 }
 
@@ -113,8 +108,8 @@ pub struct PlanInput {
     /// The light entering the volume is a map, not 1: the light sets start from it
     /// (`Pass::Seed`) instead of being cleared.
     pub seeded: bool,
-    /// Soft shadows: blurs per blurring step (see [`ShadowPlan::blurs`]); 0 for hard shadows.
-    pub blurs: u32,
+    /// Soft shadows: the light is blurred as it travels ([`ShadowPlan::blurred`]).
+    pub blurred: bool,
 }
 
 /// A pixel whose accumulated opacity reaches this is not shaded again (early ray termination).
@@ -166,19 +161,13 @@ impl FramePlan {
                 format,
                 size: i.light,
                 // The floor measures fragments: no blurs for it.
-                blurs: if s.method == Method::Floor {
-                    0
-                } else {
-                    i.blurs
-                },
+                blurred: i.blurred && s.method != Method::Floor,
             })
         } else {
             None
         };
         let layout = shadow.map(|s| s.layout);
-        let blur = shadow
-            .filter(|sp| sp.blurred())
-            .map(|sp| Blur { times: sp.blurs });
+        let blur = shadow.filter(|sp| sp.blurred).map(|_| Blur);
         let mut steps = if n == 0 {
             vec![Step::Pass(Pass::Clear)]
         } else {
@@ -290,27 +279,37 @@ impl FramePlan {
     }
 }
 
-/// Soft shadows' blurring step: `times` blurs (each a [`Step::Blur`] into the blur buffers and a
-/// blurred [`Pass::Seed`] back).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Blur {
-    pub times: u32,
+/// The copies that give the layers of `set` below its first attached one (the seed layer of a
+/// layered set) what a seed pass wrote into that one.
+fn copy_seed_below(v: &mut Vec<Step>, layout: ShadowLayout, set: usize) {
+    let seeded = LayerRef {
+        set,
+        layer: layout.first_attached(),
+    };
+    for layer in 0..layout.first_attached() {
+        v.push(Step::Copy {
+            from: seeded,
+            to: LayerRef { set, layer },
+        });
+    }
 }
+
+/// Soft shadows' blurring step: a [`Step::Blur`] into the blur buffers and a blurred
+/// [`Pass::Seed`] back (the blur's filter holds any spread in one go).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Blur;
 
 impl Blur {
     /// The steps that blur the light of set `from` into set `into` (its attached layers, and
     /// by copies the layers before them, as the seed layer of prefix MSPP's layered sets).
     pub fn steps(self, layout: ShadowLayout, from: usize, into: usize) -> Vec<Step> {
-        let mut v = Vec::new();
-        for k in 0..self.times {
-            v.push(Step::Blur {
-                from: if k == 0 { from } else { into },
-            });
-            v.push(Step::Pass(Pass::Seed {
+        let mut v = vec![
+            Step::Blur { from },
+            Step::Pass(Pass::Seed {
                 into,
                 from: SeedFrom::Blurred,
-            }));
-        }
+            }),
+        ];
         // A packed eye pass reads the light reaching its first slice from the set before: that
         // set takes the blurred light too (its own slices' light is spent).
         if layout == ShadowLayout::PrefixPacked && from != into {
@@ -319,15 +318,7 @@ impl Blur {
                 from: SeedFrom::Blurred,
             }));
         }
-        for layer in 0..layout.first_attached() {
-            v.push(Step::Copy {
-                from: LayerRef {
-                    set: into,
-                    layer: layout.first_attached(),
-                },
-                to: LayerRef { set: into, layer },
-            });
-        }
+        copy_seed_below(&mut v, layout, into);
         v
     }
 }
@@ -437,15 +428,7 @@ fn seeded(steps: Vec<Step>, layout: ShadowLayout) -> Vec<Step> {
         }));
         // Layers below the first attached one (the seed layer of a layered set, which copies
         // fill) take the seed by a copy.
-        for layer in 0..layout.first_attached() {
-            out.push(Step::Copy {
-                from: LayerRef {
-                    set: into,
-                    layer: layout.first_attached(),
-                },
-                to: LayerRef { set: into, layer },
-            });
-        }
+        copy_seed_below(&mut out, layout, into);
     }
     let mut first_light = true;
     for mut st in steps {

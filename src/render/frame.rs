@@ -209,7 +209,7 @@ pub fn decide(
             front_to_back: slicing.order == BlendOrder::FrontToBack,
             footprint: footprint(clip_from_world, clip.0, clip.1, req.image),
             seeded: req.incoming.is_some(),
-            blurs: blur.times,
+            blurred: blur.on,
         },
     )?;
     if let Purpose::LightOnly { .. } = req.purpose {
@@ -382,8 +382,8 @@ const _: () = assert!(
 /// Soft shadows' blur: whether there is one, and its uniforms.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SoftBlur {
-    /// Blurs per blurring step (0: hard shadows, 1: soft).
-    pub times: u32,
+    /// Whether the light is blurred (soft shadows where the method draws light).
+    pub on: bool,
     /// A narrow axis's side weight a of three taps `(a, 1 - 2a, a)` (`FrameUniforms::blur`).
     pub taps: [f32; 2],
     /// A wide axis's recursive filter `(B, a1, a2, a3)`; B = 0 where the axis is narrow.
@@ -450,7 +450,7 @@ fn soft_blur(
     let s = req.settings;
     let r = req.scene.soft_shadows;
     let none = SoftBlur {
-        times: 0,
+        on: false,
         taps: [0.0; 2],
         iir: [[0.0; 4]; 2],
         pad: [0, 0],
@@ -467,7 +467,7 @@ fn soft_blur(
     let variance = r * r * slices * spacing / sweep.dot(l).abs().max(1e-6);
     let texel = [0, 1]
         .map(|a| 2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64));
-    let mut b = SoftBlur { times: 1, ..none };
+    let mut b = SoftBlur { on: true, ..none };
     for (a, t) in texel.into_iter().enumerate() {
         // The widest the buffers' slack lets a recursive filter run on.
         let v = (variance / (t * t)).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));

@@ -132,21 +132,18 @@ impl Shared {
 
     /// Group 1 for a volume texture and its gradient.
     fn volume_group(&self, texture: &VolumeTexture, gradient: &VolumeTexture) -> wgpu::BindGroup {
-        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
-        self.ctx
-            .device
-            .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("volume bind group"),
-                layout: &self.pipelines.volume_layout,
-                entries: &[
-                    entry(0, wgpu::BindingResource::TextureView(&texture.view)),
-                    entry(1, wgpu::BindingResource::Sampler(&self.volume_sampler)),
-                    entry(2, wgpu::BindingResource::TextureView(&self.tf.view)),
-                    entry(3, wgpu::BindingResource::Sampler(&self.light_sampler)),
-                    entry(4, wgpu::BindingResource::TextureView(&self.preint.view)),
-                    entry(5, wgpu::BindingResource::TextureView(&gradient.view)),
-                ],
-            })
+        self.ctx.bind_group(
+            "volume bind group",
+            &self.pipelines.volume_layout,
+            &[
+                wgpu::BindingResource::TextureView(&texture.view),
+                wgpu::BindingResource::Sampler(&self.volume_sampler),
+                wgpu::BindingResource::TextureView(&self.tf.view),
+                wgpu::BindingResource::Sampler(&self.light_sampler),
+                wgpu::BindingResource::TextureView(&self.preint.view),
+                wgpu::BindingResource::TextureView(&gradient.view),
+            ],
+        )
     }
 
     /// Makes the volume's gradient texture where a frame shades by it (one upload, kept).
@@ -254,21 +251,12 @@ pub(super) fn frame_bind_group(
         label: Some("incoming light view"),
         ..Default::default()
     });
-    shared
-        .ctx
-        .device
-        .create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame bind group"),
-            layout: &shared.pipelines.frame_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&view),
-                },
-            ],
-        })
+    shared.ctx.bind_group(
+        "frame bind group",
+        &shared.pipelines.frame_layout,
+        &[
+            buffer.as_entire_binding(),
+            wgpu::BindingResource::TextureView(&view),
+        ],
+    )
 }

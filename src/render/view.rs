@@ -594,23 +594,14 @@ impl View {
     fn eye_group(&mut self, shared: &Shared) -> &wgpu::BindGroup {
         let (eye, uniforms) = (&self.eye.view, &self.display_uniforms);
         self.display_group.get_or_insert_with(|| {
-            shared
-                .ctx
-                .device
-                .create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("eye buffer bind group"),
-                    layout: &shared.pipelines.display_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: wgpu::BindingResource::TextureView(eye),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: uniforms.as_entire_binding(),
-                        },
-                    ],
-                })
+            shared.ctx.bind_group(
+                "eye buffer bind group",
+                &shared.pipelines.display_layout,
+                &[
+                    wgpu::BindingResource::TextureView(eye),
+                    uniforms.as_entire_binding(),
+                ],
+            )
         })
     }
 
