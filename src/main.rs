@@ -25,6 +25,8 @@ enum Command {
     View(Box<cli::view::ViewArgs>),
     /// What a volume file holds: format, dims, type, spacing, ranges, modality, orientation.
     Info(Box<cli::info::InfoArgs>),
+    /// One 2D slice (axial, coronal, sagittal or across an index axis) to PNG, a pixel a voxel.
+    Slice(Box<cli::slice::SliceArgs>),
 }
 
 fn main() {
@@ -46,6 +48,7 @@ fn main() {
         Some(Command::Bench(a)) if a.distributed => cli::distributed::bench(&a),
         Some(Command::Bench(a)) => cli::bench::run(&a),
         Some(Command::Info(a)) => cli::info::run(&a),
+        Some(Command::Slice(a)) => cli::slice::run(&a),
         None => {
             let a = cli::view::ViewArgs::parse_from_defaults();
             cli::view::run(&a)

@@ -5,4 +5,5 @@ pub mod bench;
 pub mod distributed;
 pub mod info;
 pub mod render;
+pub mod slice;
 pub mod view;

@@ -97,6 +97,17 @@ impl Volume {
             ),
             None => line("orientation", "not given".into()),
         }
+        line(
+            "anatomy",
+            match super::orient::Anatomy::of(m) {
+                Some(a) => {
+                    let toward: Vec<String> =
+                        a.axes.iter().map(|x| x.toward().to_string()).collect();
+                    format!("{} (index axes run toward {})", a.code(), toward.join(", "))
+                }
+                None => "unknown (slices and views use the index axes)".into(),
+            },
+        );
         if let Some(o) = m.origin {
             line("origin", triple(o));
         }

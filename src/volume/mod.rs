@@ -2,6 +2,7 @@
 
 mod facts;
 pub mod formats;
+pub mod orient;
 pub mod slab;
 pub mod synthetic;
 
@@ -466,6 +467,50 @@ impl Volume {
                     self.values[x + nx * (y + ny * z)] = old[sx + nx * (sy + ny * sz)];
                 }
             }
+        }
+    }
+
+    /// The volume with its index axes permuted and mirrored: new axis k is old axis
+    /// `axes[k].0`, reversed where `axes[k].1` (exact, no resampling). The file's directions
+    /// follow, so the anatomy stays true; a slab's part does not survive (whole volumes only).
+    pub fn reoriented(&self, axes: [(usize, bool); 3]) -> Volume {
+        let old = self.dims.map(|d| d as usize);
+        let dims: [u32; 3] = axes.map(|(a, _)| self.dims[a]);
+        let n = dims.map(|d| d as usize);
+        let mut values = Vec::with_capacity(self.values.len());
+        let mut src = [0usize; 3];
+        for z in 0..n[2] {
+            for y in 0..n[1] {
+                for x in 0..n[0] {
+                    for (k, c) in [x, y, z].into_iter().enumerate() {
+                        let (a, flip) = axes[k];
+                        src[a] = if flip { old[a] - 1 - c } else { c };
+                    }
+                    values.push(self.values[src[0] + old[0] * (src[1] + old[1] * src[2])]);
+                }
+            }
+        }
+        let mut meta = self.meta.clone();
+        if let Some(d) = meta.directions {
+            meta.directions = Some(axes.map(|(a, flip)| d[a].map(|c| if flip { -c } else { c })));
+            // The first voxel moves to the far end of each mirrored axis.
+            if let Some(o) = meta.origin.as_mut() {
+                for &(a, _) in axes.iter().filter(|x| x.1) {
+                    let far = (old[a] - 1) as f64 * self.spacing[a];
+                    (0..3).for_each(|k| o[k] += far * d[a][k]);
+                }
+            }
+        }
+        Volume {
+            name: self.name.clone(),
+            dims,
+            spacing: axes.map(|(a, _)| self.spacing[a]),
+            source_type: self.source_type,
+            modality: self.modality,
+            range: self.range,
+            values,
+            meta,
+            part: None,
         }
     }
 

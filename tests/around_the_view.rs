@@ -1,0 +1,251 @@
+//! What users do around the 3D view, end to end: `mspp slice` against the voxels it shows, the
+//! anatomy read from a file's header, and a volume shown the way a radiologist expects.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mspp::volume::orient::{Anatomy, SliceAxis, SliceLayout};
+use mspp::volume::Meta;
+
+fn mspp(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
+        .args(args)
+        .env("MSPP_ADAPTER", "cpu")
+        .output()
+        .expect("run mspp");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mspp-around-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// The `error:` line of stderr: exactly one.
+fn error_line(stderr: &str) -> String {
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("error: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
+    lines[0].to_string()
+}
+
+const DIMS: [usize; 3] = [3, 4, 5];
+
+/// Every voxel its own value (all distinct, all < 256).
+fn value(x: usize, y: usize, z: usize) -> u8 {
+    (4 * (1 + x + 3 * y + 12 * z)) as u8
+}
+
+/// A 3x4x5 uint8 NRRD in LPS whose index axes run toward R (x), S (y, 2 mm) and A (z): every
+/// anatomical plane needs its axes swapped and mirrored.
+fn oblique_nrrd() -> PathBuf {
+    let p = tmp("axes.nrrd");
+    let mut bytes = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 3 4 5\n\
+space: left-posterior-superior\nspace directions: (-1,0,0) (0,0,2) (0,-1,0)\n\
+space origin: (0,0,0)\nencoding: raw\n\n"
+        .to_vec();
+    for z in 0..DIMS[2] {
+        for y in 0..DIMS[1] {
+            for x in 0..DIMS[0] {
+                bytes.push(value(x, y, z));
+            }
+        }
+    }
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn slice(file: &Path, extra: &[&str]) -> image::GrayImage {
+    let out = tmp(&format!(
+        "slice-{}.png",
+        extra.join("_").replace([',', '-'], "")
+    ));
+    let mut args = vec![
+        "slice",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (ok, stdout, stderr) = mspp(&args);
+    assert!(ok, "{stderr}");
+    assert!(stdout.is_empty() && stderr.is_empty(), "{stdout}{stderr}");
+    image::open(&out).unwrap().to_luma8()
+}
+
+/// Each plane shows its voxels in radiological layout: axial from the feet (R on the left, A
+/// up), coronal from the front (R left, S up), sagittal from the left (A left, S up). The
+/// expected voxels are written out by hand from the header, not by the library's layout.
+#[test]
+fn slice_shows_the_voxels_of_its_plane_in_radiological_layout() {
+    let f = oblique_nrrd();
+    let w = ["--window", "0,255"];
+    // Axial: across y's plane; columns toward L = x reversed, rows toward P = z reversed.
+    let img = slice(&f, &["--axis", "axial", "--index", "2", w[0], w[1]]);
+    assert_eq!(img.dimensions(), (3, 5));
+    for (c, r, p) in img.enumerate_pixels() {
+        assert_eq!(
+            p[0],
+            value(2 - c as usize, 2, 4 - r as usize),
+            "axial ({c},{r})"
+        );
+    }
+    // Coronal: across z; columns toward L = x reversed, rows toward I = y reversed.
+    let img = slice(&f, &["--axis", "coronal", "--index", "1", w[0], w[1]]);
+    assert_eq!(img.dimensions(), (3, 4));
+    for (c, r, p) in img.enumerate_pixels() {
+        assert_eq!(
+            p[0],
+            value(2 - c as usize, 3 - r as usize, 1),
+            "coronal ({c},{r})"
+        );
+    }
+    // Sagittal: across x; columns toward P = z reversed, rows toward I = y reversed.
+    let img = slice(&f, &["--axis", "sagittal", "--index", "0", w[0], w[1]]);
+    assert_eq!(img.dimensions(), (5, 4));
+    for (c, r, p) in img.enumerate_pixels() {
+        assert_eq!(
+            p[0],
+            value(0, 3 - r as usize, 4 - c as usize),
+            "sagittal ({c},{r})"
+        );
+    }
+    // An index plane: the other two axes in index order, unmirrored.
+    let img = slice(&f, &["--axis", "z", "--index", "3", w[0], w[1]]);
+    assert_eq!(img.dimensions(), (3, 4));
+    for (c, r, p) in img.enumerate_pixels() {
+        assert_eq!(p[0], value(c as usize, r as usize, 3), "z ({c},{r})");
+    }
+}
+
+/// The window is physical and linear, clamped: 8 (the least value) to 72 maps value v to
+/// round(255 (v - 8) / 64), clamped to 0..255.
+#[test]
+fn slice_window_is_linear_and_clamped() {
+    let f = oblique_nrrd();
+    let img = slice(&f, &["--axis", "z", "--index", "0", "--window", "8,72"]);
+    for (c, r, p) in img.enumerate_pixels() {
+        let v = value(c as usize, r as usize, 0) as f64;
+        let want = (255.0 * (v - 8.0) / 64.0).round().clamp(0.0, 255.0) as u8;
+        assert_eq!(p[0], want, "({c},{r}) of value {v}");
+    }
+    // The default window is the range the volume was loaded with: 8..240 for uint8 is 0..255.
+    let img = slice(&f, &["--axis", "z", "--index", "0"]);
+    assert_eq!(img.get_pixel(0, 0)[0], value(0, 0, 0));
+}
+
+/// `--aspect` scales to the spacing: the coronal plane's rows are 2 mm apart, so 4 rows of
+/// voxels become 8 pixel rows.
+#[test]
+fn slice_aspect_follows_the_spacing() {
+    let f = oblique_nrrd();
+    let img = slice(&f, &["--axis", "coronal", "--aspect"]);
+    assert_eq!(img.dimensions(), (3, 8));
+}
+
+#[test]
+fn slice_refuses_bad_options_with_one_line() {
+    let f = oblique_nrrd();
+    let out = tmp("bad.png");
+    let o = out.to_str().unwrap();
+    let fs = f.to_str().unwrap();
+    for (args, want) in [
+        (vec!["--axis", "up"], "unknown slice axis"),
+        (vec!["--index", "9"], "out of range"),
+        (vec!["--window", "5,1"], "LO < HI"),
+        (vec!["--window", "bone"], "Hounsfield"),
+        (vec!["--window", "wide"], "LO,HI"),
+    ] {
+        let mut a = vec!["slice", fs, "--out", o];
+        a.extend(args.iter());
+        let (ok, _, stderr) = mspp(&a);
+        assert!(!ok, "{args:?} was accepted");
+        let line = error_line(&stderr);
+        assert!(line.contains(want), "{args:?}: {line}");
+    }
+}
+
+fn meta(space: &str, dirs: [[f64; 3]; 3]) -> Meta {
+    Meta {
+        format: "NIfTI-1".into(),
+        space: space.into(),
+        directions: Some(dirs),
+        ..Meta::default()
+    }
+}
+
+/// Spaces are told apart (RAS negates x and y), oblique axes snap to the nearest patient axis,
+/// and scanner coordinates or a degenerate matrix mean nothing anatomical.
+#[test]
+fn anatomy_reads_the_patient_space() {
+    let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    assert_eq!(
+        Anatomy::of(&meta("LPS (patient)", id)).unwrap().code(),
+        "LPS"
+    );
+    assert_eq!(Anatomy::of(&meta("RAS (sform)", id)).unwrap().code(), "RAS");
+    let tilted = [[0.0, 0.9, 0.1], [0.2, 0.1, -0.95], [0.98, 0.0, 0.1]];
+    assert_eq!(Anatomy::of(&meta("LPS", tilted)).unwrap().code(), "PIL");
+    assert!(Anatomy::of(&meta("scanner-xyz", id)).is_none());
+    assert!(Anatomy::of(&meta("LPS", [[1.0, 0.0, 0.0]; 3])).is_none());
+    assert!(Anatomy::of(&Meta::default()).is_none());
+}
+
+/// A layout's pixel and voxel maps are inverses, for every plane of an anatomy with every
+/// axis swapped and mirrored (the crosshair of linked views relies on it).
+#[test]
+fn slice_layout_pixel_and_voxel_are_inverse() {
+    let an = Anatomy::of(&meta(
+        "LPS",
+        [[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
+    ));
+    let dims = [3, 4, 5];
+    for axis in [
+        SliceAxis::Axial,
+        SliceAxis::Coronal,
+        SliceAxis::Sagittal,
+        SliceAxis::Index(1),
+    ] {
+        let l = SliceLayout::new(axis, dims, [1.0, 2.0, 1.0], an.as_ref());
+        let (w, h) = l.size();
+        for i in 0..l.count() {
+            for r in 0..h {
+                for c in 0..w {
+                    let v = l.voxel(i, c, r);
+                    assert_eq!(l.pixel(v), (c, r, i), "{axis:?}");
+                }
+            }
+        }
+    }
+}
+
+/// Shown as a radiologist expects, a volume's index axes become the patient's Left, Superior
+/// and Anterior (world +X, +Y up, +Z toward the eye at azimuth 0), whatever order and sense the
+/// file stored them in; exactly, voxel for voxel.
+#[test]
+fn display_orientation_puts_superior_up_and_the_face_toward_the_eye() {
+    let dirs = [[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]; // toward A, R, I
+    let an = Anatomy::of(&meta("LPS", dirs)).unwrap();
+    assert_eq!(an.code(), "ARI");
+    let values: Vec<f32> = (0..60).map(|i| i as f32 / 59.0).collect();
+    let mut vol = mspp::Volume::from_normalized("t", [3, 4, 5], [1.0, 2.0, 3.0], values).unwrap();
+    vol.meta = meta("LPS", dirs);
+    let r = vol.reoriented(an.display_axes());
+    assert_eq!(r.dims, [4, 5, 3]);
+    assert_eq!(r.spacing, [2.0, 3.0, 1.0]);
+    assert_eq!(Anatomy::of(&r.meta).unwrap().code(), "LSA");
+    for z in 0..3 {
+        for y in 0..5 {
+            for x in 0..4 {
+                assert_eq!(r.at(x, y, z), vol.at(z, 3 - x, 4 - y), "({x},{y},{z})");
+            }
+        }
+    }
+}
