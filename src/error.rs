@@ -70,6 +70,8 @@ pub enum Error {
     UnknownPreset(String, String),
     #[error("{0}")]
     Parse(String),
+    #[error("session: {0}")]
+    Session(String),
     #[error("no GPU adapter found (install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers`)")]
     NoAdapter,
     #[error("could not open the GPU device: {0}")]

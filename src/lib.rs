@@ -17,6 +17,7 @@ pub mod plan;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod session;
 pub mod settings;
 pub mod slicer;
 pub mod transfer;

@@ -2,7 +2,7 @@
 
 mod cli;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(
@@ -39,11 +39,22 @@ fn main() {
     {
         std::env::set_var("NODEVICE_SELECT", "1");
     }
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(c) => c,
+        Err(e) => e.exit(),
+    };
+    // Which flags were given, for those that override a session's values.
+    let given = |name: &str| {
+        matches
+            .subcommand_matches(name)
+            .map(cli::setup::Given::new)
+            .unwrap_or_default()
+    };
     let result = match cli.command {
         // --distributed renders across the ranks of mpirun.
         Some(Command::Render(a)) if a.distributed => cli::distributed::render(&a),
-        Some(Command::Render(a)) => cli::render::run(&a),
+        Some(Command::Render(a)) => cli::render::run(&a, &given("render")),
         Some(Command::View(a)) => cli::view::run(&a),
         Some(Command::Bench(a)) if a.distributed => cli::distributed::bench(&a),
         Some(Command::Bench(a)) => cli::bench::run(&a),
@@ -63,7 +74,13 @@ fn main() {
             std::process::exit(1);
         }
         // One line: the error and its causes.
-        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        // A cause its error already quotes (an I/O error's text) is not said twice.
+        let mut chain: Vec<String> = Vec::new();
+        for c in e.chain().map(|c| c.to_string()) {
+            if !chain.last().is_some_and(|l| l.ends_with(&c)) {
+                chain.push(c);
+            }
+        }
         eprintln!("error: {}", chain.join(": "));
         std::process::exit(1);
     }

@@ -1,11 +1,13 @@
 //! Camera, light and the world box exactly as the scene model defines them, plus the transforms built from them.
 
 use glam::{DMat4, DVec3};
+use serde::{Deserialize, Serialize};
 
 use crate::cut::Cut;
 
 /// Orbit camera around the origin (degrees, world units).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Camera {
     pub azimuth: f64,
     pub elevation: f64,
@@ -72,7 +74,8 @@ impl Camera {
 }
 
 /// One white directional light; `dir()` points TOWARD the light.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Light {
     pub azimuth: f64,
     pub elevation: f64,
@@ -105,7 +108,8 @@ pub mod shading {
 }
 
 /// Everything about a picture except the volume, TF and method.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Scene {
     pub camera: Camera,
     pub light: Light,

@@ -4,13 +4,16 @@
 //! plans a pass.
 
 use crate::caps::{DeviceCaps, LightFormat};
+use serde::{Deserialize, Serialize};
+
 use crate::error::{Error, Result};
 
 /// Most slices a stack may have: far past where more slices stop paying (see docs/results.md),
 /// and small enough that geometry stays a few MB.
 pub const MAX_SLICES: u32 = 8192;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// View-aligned 3D-texture slicing: one pass, no shadows (Fig. 1 (3)).
     ViewAligned,
@@ -70,7 +73,8 @@ impl std::str::FromStr for Method {
 }
 
 /// How MSPP carries light through a pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum MsppVariant {
     /// Running products in the light pass: an eye fragment reads one texel; 2 passes per group,
     /// or 1 where a group's eye pass shares a render pass with the next group's light pass.
@@ -94,7 +98,8 @@ impl std::str::FromStr for MsppVariant {
 }
 
 /// Light reaching an eye sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum ShadowEstimator {
     /// The light buffer after the earlier slices, as the paper does.
     Plain,
@@ -125,12 +130,15 @@ impl std::str::FromStr for ShadowEstimator {
 }
 
 /// Storage of the light buffers, as asked for; [`LightPrecision::format`] settles it for a device.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum LightPrecision {
     /// f32 where the adapter blends and filters it, else f16.
     Auto,
     Unorm8,
+    #[serde(rename = "f16")]
     Float16,
+    #[serde(rename = "f32")]
     Float32,
 }
 
@@ -176,7 +184,8 @@ impl LightPrecision {
 }
 
 /// Slice count: fixed, or chosen for the frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
 pub enum SliceCount {
     /// Where more slices stop paying for this volume, TF, view and method: the smallest N (a
     /// power of two from 32) whose picture lies within one 8-bit level RMS of 2N's, found by
@@ -194,6 +203,19 @@ impl std::fmt::Display for SliceCount {
             SliceCount::Nyquist => write!(f, "nyquist"),
             SliceCount::Fixed(n) => write!(f, "{n}"),
         }
+    }
+}
+
+impl From<SliceCount> for String {
+    fn from(s: SliceCount) -> String {
+        s.to_string()
+    }
+}
+
+impl TryFrom<String> for SliceCount {
+    type Error = Error;
+    fn try_from(s: String) -> Result<Self> {
+        s.parse()
     }
 }
 
@@ -216,7 +238,8 @@ impl std::str::FromStr for SliceCount {
 /// What slices are cut from: what the TF can make visible, at two grains. Both give the same
 /// picture (only fragments the TF makes transparent are left out); `Bounds` is kept to measure what
 /// the bricks save.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum EmptySpace {
     /// The visible bricks (8^3 voxels each).
     Bricks,
@@ -238,7 +261,8 @@ impl std::str::FromStr for EmptySpace {
 }
 
 /// How a slice's sample stands for the slab of volume around it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Integration {
     /// One sample at the slice, the slab it stands for (half a spacing either side, cut at the
     /// box) taken as uniform (the paper's, but for the cut).
@@ -274,7 +298,8 @@ impl std::str::FromStr for Integration {
 /// How a frame keeps to the cut's clip planes. Both draw the same picture (an exact test either
 /// way; the crop box always cuts the geometry, a box cut of a box); `Fragments` is kept to
 /// measure what cutting the slice polygons saves (docs/results.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum CutBy {
     /// Slice polygons cut by the planes on the CPU: no fragment outside the kept region.
     Geometry,
@@ -298,11 +323,13 @@ impl std::str::FromStr for CutBy {
 /// Where local shading's gradient comes from. Both give the model's central differences
 /// (the texture's are exact a voxel inside the box and the cut, where the shader takes them;
 /// nearer, it takes the six samples).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Gradient {
     /// Six volume samples per shaded fragment.
+    #[serde(rename = "fly")]
     OnTheFly,
     /// One lookup of a precomputed RGBA f16 texture of central differences (8 bytes a voxel).
+    #[serde(rename = "texture")]
     Texture,
 }
 
@@ -320,7 +347,8 @@ impl std::str::FromStr for Gradient {
 }
 
 /// What one frame is asked to draw.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
     pub method: Method,
     pub slices: SliceCount,

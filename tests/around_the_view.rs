@@ -7,6 +7,8 @@ use std::process::Command;
 use mspp::volume::orient::{Anatomy, SliceAxis, SliceLayout};
 use mspp::volume::Meta;
 
+mod common;
+
 fn mspp(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
         .args(args)
@@ -247,5 +249,160 @@ fn display_orientation_puts_superior_up_and_the_face_toward_the_eye() {
                 assert_eq!(r.at(x, y, z), vol.at(z, 3 - x, 4 - y), "({x},{y},{z})");
             }
         }
+    }
+}
+
+/// `render --save-session` then `render --session` draws the same picture; a flag given over a
+/// session overrides it; `--save-session` on that writes the override.
+#[test]
+fn render_session_round_trip_and_overrides() {
+    if !common::has_gpu() {
+        common::skipped("no GPU adapter");
+        return;
+    }
+    let s = tmp("round.json");
+    let (a, b, c) = (tmp("round-a.png"), tmp("round-b.png"), tmp("round-c.png"));
+    let p = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let base = [
+        "render",
+        "synth:blobs",
+        "--synth-size",
+        "24",
+        "--size",
+        "64x48",
+        "--slices",
+        "48",
+        "--camera",
+        "20,25,3",
+        "--shading",
+        "0.3",
+        "--crop",
+        "0,1,0,1,0,0.7",
+    ];
+    let mut args: Vec<String> = base.iter().map(|x| x.to_string()).collect();
+    args.extend(["--save-session".into(), p(&s), "--out".into(), p(&a)]);
+    let (ok, _, e) = mspp(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok, "{e}");
+    let (ok, _, e) = mspp(&["render", "--session", &p(&s), "--out", &p(&b)]);
+    assert!(ok && e.is_empty(), "{e}");
+    let (ia, ib) = (
+        image::open(&a).unwrap().to_rgb8(),
+        image::open(&b).unwrap().to_rgb8(),
+    );
+    assert_eq!(ia.dimensions(), (64, 48));
+    assert_eq!(mspp::metrics::max_diff(&ia, &ib), 0);
+    // Another camera over the session: another picture, and the new session says so.
+    let s2 = tmp("round2.json");
+    let (ok, _, e) = mspp(&[
+        "render",
+        "--session",
+        &p(&s),
+        "--camera",
+        "120,25,3",
+        "--save-session",
+        &p(&s2),
+        "--out",
+        &p(&c),
+    ]);
+    assert!(ok, "{e}");
+    let ic = image::open(&c).unwrap().to_rgb8();
+    assert!(mspp::metrics::max_diff(&ia, &ic) > 20);
+    let s2 = mspp::session::Session::load(&s2).unwrap();
+    assert_eq!(s2.scene.camera.azimuth, 120.0);
+    assert_eq!(s2.scene.shading, 0.3);
+    assert_eq!(s2.settings.slices, mspp::SliceCount::Fixed(48));
+    assert_eq!(s2.scene.cut.crop[5], 0.7);
+}
+
+/// A bad session file: one error line naming what is wrong, never a picture.
+#[test]
+fn bad_session_files_get_one_error_line() {
+    if !common::has_gpu() {
+        common::skipped("no GPU adapter");
+        return;
+    }
+    let good = tmp("good.json");
+    let (ok, _, e) = mspp(&[
+        "render",
+        "synth:sphere",
+        "--synth-size",
+        "8",
+        "--size",
+        "8x8",
+        "--method",
+        "mspp",
+        "--save-session",
+        good.to_str().unwrap(),
+        "--out",
+        tmp("g.png").to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    let text = std::fs::read_to_string(&good).unwrap();
+    // A raw file the session names, then changed under it.
+    let raw = tmp("vol_4x4x4_uint8.raw");
+    std::fs::write(&raw, vec![7u8; 64]).unwrap();
+    let raw_session = tmp("raw.json");
+    let (ok, _, e) = mspp(&[
+        "render",
+        raw.to_str().unwrap(),
+        "--size",
+        "8x8",
+        "--save-session",
+        raw_session.to_str().unwrap(),
+        "--out",
+        tmp("r.png").to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    std::fs::write(&raw, vec![9u8; 64]).unwrap();
+    let moved = tmp("moved.json");
+    std::fs::write(&moved, text.replace("synth:sphere", "/no/such/volume.nrrd")).unwrap();
+    let cases: Vec<(String, &str)> = vec![
+        (
+            text.replace("\"mspp_session\": 1", "\"mspp_session\": 2"),
+            "session version 2",
+        ),
+        (
+            text.replace("\"ambient\"", "\"glow\": 1, \"ambient\""),
+            "unknown field `glow`",
+        ),
+        (text[..text.len() / 2].to_string(), "bad JSON"),
+        ("[1, 2]".into(), "no \"mspp_session\""),
+        (
+            text.replace("\"shading\": 0.0", "\"shading\": 3.0"),
+            "shading",
+        ),
+        (
+            text.replace("\"layout\": \"3d\"", "\"layout\": \"5d\""),
+            "unknown layout",
+        ),
+    ];
+    for (i, (body, want)) in cases.iter().enumerate() {
+        let f = tmp(&format!("bad{i}.json"));
+        std::fs::write(&f, body).unwrap();
+        let (ok, _, e) = mspp(&[
+            "render",
+            "--session",
+            f.to_str().unwrap(),
+            "--out",
+            tmp("x.png").to_str().unwrap(),
+        ]);
+        assert!(!ok, "case {i} was accepted");
+        let line = error_line(&e);
+        assert!(line.contains(want), "case {i}: {line}");
+    }
+    for (f, want) in [
+        (moved, "is missing"),
+        (raw_session, "changed since the session was saved"),
+    ] {
+        let (ok, _, e) = mspp(&[
+            "render",
+            "--session",
+            f.to_str().unwrap(),
+            "--out",
+            tmp("x.png").to_str().unwrap(),
+        ]);
+        assert!(!ok);
+        let line = error_line(&e);
+        assert!(line.contains(want), "{line}");
     }
 }

@@ -23,12 +23,20 @@ struct Viewer {
 fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
     let ctx = common::gpu()?;
     let tf = TransferFunction::default_for(vol.modality);
+    let vol_name = vol.name.clone();
+    let synth_size = vol.dims.iter().copied().max().unwrap_or(64);
     let app = App::new(AppInit {
         ctx,
         volume: vol,
         tf,
         scene: Scene::default(),
         settings: Default::default(),
+        // What the tests' volumes are (a saved session names it).
+        source: mspp::session::Source {
+            path: Some(format!("synth:{}", vol_name)),
+            synth_size,
+            ..Default::default()
+        },
         waker: Arc::new(|| {}),
     })
     .expect("the app starts");
@@ -739,4 +747,67 @@ fn the_cut_is_dragged_in_the_view_and_edited_in_the_panel() {
     h.get_by_label("remove").click();
     h.run();
     assert!(h.state().app.model().scene.cut.planes().is_empty());
+}
+
+/// Saved in the viewer, a session renders the viewer's 3D picture from the command line (within
+/// one level: the same renderer on the same device, so in fact equal); opened again it puts
+/// back what was changed since; a bad session file leaves the state as it was and says why.
+#[test]
+fn a_session_saved_in_the_viewer_renders_its_picture_and_opens_again() {
+    let Some(mut h) = viewer(blobs(), (900.0, 640.0)) else {
+        return;
+    };
+    {
+        let m = h.state_mut().app.model_mut();
+        m.settings.slices = mspp::SliceCount::Fixed(96);
+        m.settings.method = Method::HalfAngle;
+        m.scene.shading = 0.4;
+        m.orbit_camera(40.0, -25.0);
+    }
+    h.run();
+    wait_for(&mut h, "the full frame", |v| !v.app.refining());
+    let dir = temp_dir("session");
+    let file = dir.join("s.json");
+    h.get_by_label("session").click();
+    h.run();
+    h.get_by_label("session").type_text(file.to_str().unwrap());
+    h.run();
+    h.get_by_label("save session").click();
+    h.run();
+    assert_eq!(
+        h.state().app.status(),
+        format!("saved session {}", file.display())
+    );
+    let shown = h.state().app.picture().unwrap();
+    let out = dir.join("cli.png");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_mspp"))
+        .args(["render", "--session", file.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    common::assert_shows_something(&shown);
+    let cli = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(cli.dimensions(), shown.dimensions());
+    assert!(max_diff(&shown, &cli) <= 1, "{}", max_diff(&shown, &cli));
+
+    let saved = h.state().app.model().clone();
+    h.state_mut().app.model_mut().orbit_camera(-80.0, 10.0);
+    h.state_mut().app.model_mut().scene.shading = 0.0;
+    h.get_by_label("open session").click();
+    h.run();
+    assert_eq!(h.state().app.model().scene, saved.scene);
+    assert_eq!(h.state().app.model().settings, saved.settings);
+
+    std::fs::write(&file, "{\"mspp_session\": 9}").unwrap();
+    h.state_mut().app.model_mut().scene.ambient = 0.7;
+    h.get_by_label("open session").click();
+    h.run();
+    let status = h.state().app.status().to_string();
+    assert!(status.contains("session version 9"), "{status}");
+    assert_eq!(h.state().app.model().scene.ambient, 0.7);
 }

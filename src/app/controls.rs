@@ -1,7 +1,7 @@
 //! The side panel: file, method and slicing controls, the TF editor, compare and debug views, and
 //! what the last frame cost.
 
-use super::{App, Compare, RawForm};
+use super::{App, Compare};
 use crate::settings::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
 
 impl App {
@@ -236,6 +236,28 @@ impl App {
                 self.browse(&start);
             }
         });
+        ui.horizontal(|ui| {
+            let l = ui.label("session");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.widgets.session_path)
+                    .hint_text("mspp-session.json")
+                    .desired_width(150.0),
+            )
+            .labelled_by(l.id);
+            let p = std::path::PathBuf::from(match self.widgets.session_path.trim() {
+                "" => "mspp-session.json",
+                p => p,
+            });
+            if ui.button("save session").clicked() {
+                self.save_session(&p);
+            }
+            if ui
+                .add_enabled(!loading, egui::Button::new("open session"))
+                .clicked()
+            {
+                self.open_session(&p);
+            }
+        });
         if let Some(b) = self.widgets.browser.as_mut() {
             let picked = b.ui(ui);
             let close = ui.button("close the browser").clicked();
@@ -265,9 +287,9 @@ impl App {
                 keep = !ui.button("cancel").clicked();
             });
             if submit {
-                match RawForm::options(&form) {
+                match form.source() {
                     Ok(o) => {
-                        self.start_load(&form.path.clone(), o);
+                        self.start_load(o, None);
                         keep = false;
                     }
                     Err(e) => self.status = format!("error: {e}"),

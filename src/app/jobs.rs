@@ -2,7 +2,7 @@
 //! far), and the CPU ground truth on one worker thread where a newer request cancels the one
 //! running, so at most one runs and the picture it finishes belongs to the latest request.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, TryRecvError};
 use std::sync::{Arc, Condvar, Mutex};
@@ -10,7 +10,8 @@ use std::thread::JoinHandle;
 
 use crate::error::Result;
 use crate::render::key::PictureKey;
-use crate::volume::formats::{self, LoadOptions};
+use crate::session::Source;
+use crate::volume::formats;
 use crate::volume::Volume;
 
 /// Called from a worker when it has something for the UI (the window wakes its event loop).
@@ -25,20 +26,22 @@ pub struct Loader {
 }
 
 impl Loader {
-    pub fn start(path: &Path, opts: LoadOptions, waker: Waker) -> Loader {
+    /// Starts reading what `source` names (a file's bytes counted for the progress bar).
+    pub fn start(source: Source, waker: Waker) -> Loader {
         let (tx, rx) = channel();
         let read = Arc::new(AtomicU64::new(0));
-        let total = formats::total_bytes(path);
-        let (p, counter) = (path.to_path_buf(), read.clone());
+        let path = PathBuf::from(source.path.clone().unwrap_or_default());
+        let total = formats::total_bytes(&path);
+        let counter = read.clone();
         std::thread::Builder::new()
             .name("mspp loader".into())
             .spawn(move || {
-                let _ = tx.send(formats::open(&p, &opts, Some(&counter)));
+                let _ = tx.send(source.open(None, Some(&counter)));
                 waker();
             })
             .expect("spawn the loader thread");
         Loader {
-            path: path.to_path_buf(),
+            path,
             read,
             total,
             rx,

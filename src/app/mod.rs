@@ -21,10 +21,11 @@ use crate::render::key::PictureKey;
 use crate::render::FrameStats;
 use crate::render::{PendingFrame, Renderer, View};
 use crate::scene::{Camera, Light, Scene};
+use crate::session::{ContentCheck, Orient, Session, Source, ViewState, SESSION_VERSION};
 use crate::settings::{LightPrecision, Method, RenderSettings, SliceCount};
 use crate::transfer::{TransferFunction, PRESETS};
+use crate::volume::formats;
 use crate::volume::formats::raw::{parse_dims, parse_scivis_name};
-use crate::volume::formats::{self, LoadOptions};
 use crate::volume::Volume;
 use display::{Display, DISPLAY_FORMAT};
 use jobs::{JobCounts, Loader, TruthWorker, Waker};
@@ -133,8 +134,8 @@ pub struct RawForm {
 }
 
 impl RawForm {
-    /// The form's answers as load options.
-    pub fn options(&self) -> Result<LoadOptions> {
+    /// The form's answers as what to load, checked.
+    pub fn source(&self) -> Result<Source> {
         let bad = || Error::Parse(format!("spacing '{}' must be SX,SY,SZ", self.spacing));
         let spacing: Vec<f64> = self
             .spacing
@@ -143,11 +144,13 @@ impl RawForm {
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad())?;
         let spacing: [f64; 3] = spacing.try_into().map_err(|_| bad())?;
-        Ok(LoadOptions {
-            dims: Some(parse_dims(&self.dims)?),
-            dtype: Some(self.dtype.parse()?),
+        parse_dims(&self.dims)?;
+        self.dtype.parse::<crate::volume::VoxelType>()?;
+        Ok(Source {
+            dims: Some(self.dims.trim().to_string()),
+            dtype: Some(self.dtype.trim().to_string()),
             spacing: Some(spacing),
-            ..LoadOptions::default()
+            ..Source::file(&self.path, Orient::Anatomical)
         })
     }
 }
@@ -160,6 +163,8 @@ struct Widgets {
     raw_form: Option<RawForm>,
     /// The path typed into the open field.
     open_path: String,
+    /// The path typed into the session field.
+    session_path: String,
     /// A drag on a picture in progress.
     orbit: Option<central::Orbit>,
     /// A drag of one of the cut's handles in progress.
@@ -223,6 +228,8 @@ pub struct AppInit {
     pub tf: TransferFunction,
     pub scene: Scene,
     pub settings: RenderSettings,
+    /// Where the volume came from (what a saved session names).
+    pub source: Source,
     /// Wakes the window from a worker thread.
     pub waker: Waker,
 }
@@ -243,6 +250,10 @@ pub struct App {
     picture_rects: Vec<(egui::Rect, bool)>,
     widgets: Widgets,
     loader: Option<Loader>,
+    /// What the loader reads, and the session to apply once it is there.
+    loading: Option<(Source, Option<Session>)>,
+    /// Where the shown volume came from.
+    source: Source,
     truth: TruthWorker,
     shown: Shown,
     rendered: Option<RenderKey>,
@@ -289,6 +300,8 @@ impl App {
             picture_rects: Vec::new(),
             widgets: Widgets::default(),
             loader: None,
+            loading: None,
+            source: init.source,
             truth: TruthWorker::new(init.waker.clone()),
             shown: Shown::default(),
             rendered: None,
@@ -388,7 +401,7 @@ impl App {
         let headerless = matches!(formats::detect(path), Ok(formats::Format::Raw));
         if !headerless || parse_scivis_name(path).is_some() {
             self.widgets.raw_form = None;
-            self.start_load(path, LoadOptions::default());
+            self.start_load(Source::file(path, Orient::Anatomical), None);
         } else {
             self.widgets.raw_form = Some(RawForm {
                 path: path.to_path_buf(),
@@ -400,13 +413,83 @@ impl App {
         }
     }
 
-    fn start_load(&mut self, path: &Path, opts: LoadOptions) {
+    /// Loads `source` on a worker; `session` (if any) is applied once it is there.
+    fn start_load(&mut self, source: Source, session: Option<Session>) {
         if self.loader.is_some() {
             self.status = "a volume is still loading".into();
             return;
         }
-        self.status = format!("loading {}…", path.display());
-        self.loader = Some(Loader::start(path, opts, self.waker.clone()));
+        self.status = format!(
+            "loading {}…",
+            source.path.as_deref().unwrap_or("the embedded volume")
+        );
+        self.loader = Some(Loader::start(source.clone(), self.waker.clone()));
+        self.loading = Some((source, session));
+    }
+
+    /// The session of what is shown: the volume's source and content, TF, scene, settings and
+    /// the 3D view's size.
+    pub fn session(&self) -> Session {
+        let (w, h) = self.renderer.size();
+        Session {
+            mspp_session: SESSION_VERSION,
+            volume: self.source.clone(),
+            content: Some(ContentCheck::of(&self.volume)),
+            transfer_function: self.model.tf.clone(),
+            scene: self.model.scene,
+            settings: self.model.settings,
+            size: [w, h],
+            view: ViewState::default(),
+        }
+    }
+
+    /// Writes [`App::session`] to `path`; the status line says how it went.
+    pub fn save_session(&mut self, path: &Path) {
+        self.status = match self.session().save(path) {
+            Ok(()) => format!("saved session {}", path.display()),
+            Err(e) => format!("error: {e}"),
+        };
+    }
+
+    /// Opens a session: at once where it is of the volume shown, else after its volume loads.
+    /// A bad file, or a missing or changed volume, leaves everything as it was and says why.
+    pub fn open_session(&mut self, path: &Path) {
+        let s = match Session::load(path) {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = format!("error: {e}");
+                return;
+            }
+        };
+        let mut source = s.volume.clone();
+        if let Some(p) = s.volume_path(path) {
+            if !p.exists() {
+                self.status = format!(
+                    "error: session {}: its volume {} is missing",
+                    path.display(),
+                    p.display()
+                );
+                return;
+            }
+            source.path = Some(p.display().to_string());
+        }
+        let same = source == self.source
+            && s.content
+                .as_ref()
+                .is_none_or(|c| c.verify(&self.volume, "").is_ok());
+        if same {
+            let v = self.volume.clone();
+            self.apply_session(&s, &v);
+            self.status = format!("opened session {}", path.display());
+        } else {
+            self.start_load(source, Some(s));
+        }
+    }
+
+    fn apply_session(&mut self, s: &Session, vol: &Volume) {
+        self.model.scene = s.scene;
+        self.model.settings = s.settings;
+        self.model.set_tf(s.transfer_function.clone(), vol);
     }
 
     /// Opens the file browser at `dir`.
@@ -515,7 +598,12 @@ impl App {
     fn poll_jobs(&mut self, ctx: &egui::Context, out: &mut Output) {
         if let Some(res) = self.loader.as_ref().and_then(Loader::poll) {
             self.loader = None;
+            let (source, session) = self.loading.take().unwrap_or_default();
             let res = res.and_then(|v| {
+                // A session's volume must be the one it saw; else the current state stays.
+                if let Some(check) = session.as_ref().and_then(|s| s.content.as_ref()) {
+                    check.verify(&v, source.path.as_deref().unwrap_or("(embedded)"))?;
+                }
                 let v = Arc::new(v);
                 let (shared, _) = self.renderer.parts();
                 shared.set_volume(v.clone()).map(|_| v)
@@ -524,10 +612,14 @@ impl App {
                 Ok(v) => {
                     self.status = format!("loaded {} {:?}", v.name, v.dims);
                     self.histogram = v.histogram(128);
-                    self.model.set_tf(
-                        TransferFunction::for_volume(None, &v).expect("presets are valid"),
-                        &v,
-                    );
+                    self.source = source;
+                    match &session {
+                        Some(s) => self.apply_session(s, &v),
+                        None => self.model.set_tf(
+                            TransferFunction::for_volume(None, &v).expect("presets are valid"),
+                            &v,
+                        ),
+                    }
                     out.title = Some(format!("mspp — {}", v.name));
                     self.volume = v;
                     self.generation += 1;

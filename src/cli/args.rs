@@ -1,13 +1,9 @@
 //! Command-line flags shared by `render`, `bench` and `view`: which volume, how to read it, the scene.
 
-use std::path::PathBuf;
-
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use mspp::cut::{ClipPlane, Cut};
-use mspp::volume::formats::raw::{embedded_default, parse_dims};
-use mspp::volume::formats::{self, LoadOptions};
-use mspp::volume::synthetic;
+use mspp::session::{Orient, Source};
 use mspp::{Camera, Light, Scene, TransferFunction, Volume};
 
 /// The volume to load and how.
@@ -48,6 +44,11 @@ pub struct VolumeArgs {
     /// Voxels along the longest side of a synthetic volume.
     #[arg(long, default_value_t = 64)]
     pub synth_size: u32,
+    /// How the volume is placed in the world: index (its index axes along X, Y, Z; the
+    /// default but in the viewer) or anatomical (where the file gives the patient's
+    /// orientation: superior up, the face toward the eye at azimuth 0; the viewer's default).
+    #[arg(long)]
+    pub orient: Option<String>,
 }
 
 /// Camera, light and TF.
@@ -120,52 +121,92 @@ impl VolumeArgs {
     /// Slab k of K of the volume (`--distributed`): a file's own layers read alone where its
     /// format allows, a built-in volume cut in memory. Nothing said.
     pub fn load_part(&self, part: Option<(u32, u32)>) -> Result<Volume> {
-        if self.downsample == 0 {
-            return Err(mspp::Error::BadDownsample(0).into());
-        }
-        let vol = match self.volume.as_deref() {
-            None => embedded_default().downsample(self.downsample)?,
-            Some(s) if s.starts_with("synth:") => {
-                let name = &s[6..];
-                if self.synth_size == 0 || self.synth_size > 1024 {
-                    bail!("--synth-size must be in 1..=1024");
-                }
-                synthetic::by_name(name, self.synth_size)
-                    .with_context(|| {
-                        format!(
-                            "unknown synthetic volume '{name}' (known: {})",
-                            synthetic::NAMES.join(", ")
-                        )
-                    })?
-                    .downsample(self.downsample)?
-            }
-            Some(path) => {
-                let opts = LoadOptions {
-                    dims: self.dims.as_deref().map(parse_dims).transpose()?,
-                    dtype: self.dtype.as_deref().map(str::parse).transpose()?,
-                    spacing: self
-                        .spacing
-                        .as_deref()
-                        .map(|s| floats::<3>(s, "--spacing"))
-                        .transpose()?,
-                    range: self
-                        .range
-                        .as_deref()
-                        .map(|s| floats::<2>(s, "--range").map(|r| (r[0], r[1])))
-                        .transpose()?,
-                    big_endian: self.big_endian,
-                    downsample: Some(self.downsample),
-                    hu: self.hu,
-                    series: self.series.clone(),
-                    part,
-                };
-                return Ok(formats::open(&PathBuf::from(path), &opts, None)?);
-            }
-        };
-        Ok(match part {
-            Some((k, n)) => vol.slab(k, n)?,
-            None => vol,
+        Ok(self.source()?.open(part, None)?)
+    }
+
+    /// These options as a session records them.
+    pub fn source(&self) -> Result<Source> {
+        Ok(Source {
+            path: self.volume.clone(),
+            dims: self.dims.clone(),
+            dtype: self.dtype.clone(),
+            big_endian: self.big_endian,
+            spacing: self
+                .spacing
+                .as_deref()
+                .map(|s| floats::<3>(s, "--spacing"))
+                .transpose()?,
+            range: self
+                .range
+                .as_deref()
+                .map(|s| floats::<2>(s, "--range"))
+                .transpose()?,
+            hu: self.hu,
+            series: self.series.clone(),
+            downsample: self.downsample,
+            synth_size: self.synth_size,
+            orient: self.orient.as_deref().unwrap_or("index").parse()?,
         })
+    }
+
+    /// The options a session recorded, its volume at `path` (resolved) where it has a file.
+    pub fn from_source(s: &Source, path: Option<&std::path::Path>) -> VolumeArgs {
+        let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+        VolumeArgs {
+            volume: path
+                .map(|p| p.display().to_string())
+                .or_else(|| s.path.clone()),
+            dims: s.dims.clone(),
+            dtype: s.dtype.clone(),
+            spacing: s.spacing.as_ref().map(|v| list(v)),
+            range: s.range.as_ref().map(|v| list(v)),
+            big_endian: s.big_endian,
+            hu: s.hu,
+            series: s.series.clone(),
+            downsample: s.downsample.max(1),
+            synth_size: if s.synth_size == 0 { 64 } else { s.synth_size },
+            orient: Some(
+                match s.orient {
+                    Orient::Index => "index",
+                    Orient::Anatomical => "anatomical",
+                }
+                .into(),
+            ),
+        }
+    }
+
+    /// Takes every reading option the command line gave from `v`.
+    pub fn merge_given(&mut self, v: &VolumeArgs, given: &super::setup::Given) {
+        if given.has("dims") {
+            self.dims.clone_from(&v.dims);
+        }
+        if given.has("dtype") {
+            self.dtype.clone_from(&v.dtype);
+        }
+        if given.has("spacing") {
+            self.spacing.clone_from(&v.spacing);
+        }
+        if given.has("range") {
+            self.range.clone_from(&v.range);
+        }
+        if given.has("big_endian") {
+            self.big_endian = v.big_endian;
+        }
+        if given.has("hu") {
+            self.hu = v.hu;
+        }
+        if given.has("series") {
+            self.series.clone_from(&v.series);
+        }
+        if given.has("downsample") {
+            self.downsample = v.downsample;
+        }
+        if given.has("synth_size") {
+            self.synth_size = v.synth_size;
+        }
+        if given.has("orient") {
+            self.orient.clone_from(&v.orient);
+        }
     }
 }
 

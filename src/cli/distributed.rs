@@ -165,13 +165,20 @@ mod with_mpi {
 
     fn render_on(cluster: &Cluster, a: &RenderArgs) -> Result<()> {
         let parsed = (|| -> Result<_> {
-            if a.method == "reference" {
+            if a.session.is_some() || a.save_session.is_some() {
+                bail!("--session and --save-session are not offered with --distributed");
+            }
+            if a.how.method == "reference" {
                 bail!("--distributed draws slices on GPUs: the reference renderer runs alone");
             }
             if a.attenuation_out.is_some() {
                 bail!("--attenuation-out shows one light buffer: not offered with --distributed");
             }
-            Ok((parse_size(&a.size)?, on_off(&a.shadows)?, a.settings()?))
+            Ok((
+                parse_size(&a.how.size)?,
+                on_off(&a.how.shadows)?,
+                a.how.settings()?,
+            ))
         })();
         let (size, shadows, settings) = agreed(cluster, parsed)?;
         let mut r = join(

@@ -5,5 +5,6 @@ pub mod bench;
 pub mod distributed;
 pub mod info;
 pub mod render;
+pub mod setup;
 pub mod slice;
 pub mod view;

@@ -8,7 +8,8 @@ use mspp::gpu::volume_texture::{check_cap, texture_bytes};
 use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::{LightPrecision, MsppVariant, RenderSettings, Renderer, ShadowEstimator};
 
-use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+use super::args::{on_off, SceneArgs, VolumeArgs};
+use super::setup::{Given, Setup};
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -16,6 +17,38 @@ pub struct RenderArgs {
     pub volume: VolumeArgs,
     #[command(flatten)]
     pub scene: SceneArgs,
+    #[command(flatten)]
+    pub how: MethodArgs,
+    /// Print passes, draw calls and GPU memory.
+    #[arg(long)]
+    pub stats: bool,
+    /// Also write the final light attenuation buffer (as seen from the light) here.
+    #[arg(long)]
+    pub attenuation_out: Option<PathBuf>,
+    /// Render across the ranks of `mpirun -n K mspp render ... --distributed` (a build with
+    /// `--features mpi`): slab k of the volume on rank k, shadows exact across the slabs; rank
+    /// 0 writes the picture (and --stats per rank).
+    #[arg(long)]
+    pub distributed: bool,
+    /// Refuse a volume whose GPU texture takes more bytes than this (per process; per rank
+    /// with --distributed, where each holds its slab).
+    #[arg(long)]
+    pub max_volume_bytes: Option<u64>,
+    /// Start from this session (a file the viewer or --save-session wrote): its volume, TF,
+    /// camera, light, cut and settings; any flag given as well overrides the session's value.
+    #[arg(long)]
+    pub session: Option<PathBuf>,
+    /// Also write the session of this command line here (open it with `mspp view --session`).
+    #[arg(long)]
+    pub save_session: Option<PathBuf>,
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// How a picture is drawn: method, slices, light storage, size (shared by `render` and
+/// `movie`).
+#[derive(Args, Debug, Clone)]
+pub struct MethodArgs {
     /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
     #[arg(long, default_value = "mspp")]
     pub method: String,
@@ -65,26 +98,9 @@ pub struct RenderArgs {
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]
     pub size: String,
-    /// Print passes, draw calls and GPU memory.
-    #[arg(long)]
-    pub stats: bool,
-    /// Also write the final light attenuation buffer (as seen from the light) here.
-    #[arg(long)]
-    pub attenuation_out: Option<PathBuf>,
-    /// Render across the ranks of `mpirun -n K mspp render ... --distributed` (a build with
-    /// `--features mpi`): slab k of the volume on rank k, shadows exact across the slabs; rank
-    /// 0 writes the picture (and --stats per rank).
-    #[arg(long)]
-    pub distributed: bool,
-    /// Refuse a volume whose GPU texture takes more bytes than this (per process; per rank
-    /// with --distributed, where each holds its slab).
-    #[arg(long)]
-    pub max_volume_bytes: Option<u64>,
-    #[arg(long)]
-    pub out: PathBuf,
 }
 
-impl RenderArgs {
+impl MethodArgs {
     pub fn settings(&self) -> Result<RenderSettings> {
         Ok(RenderSettings {
             method: self.method.parse()?,
@@ -103,13 +119,20 @@ impl RenderArgs {
     }
 }
 
-pub fn run(a: &RenderArgs) -> Result<()> {
-    let (w, h) = parse_size(&a.size)?;
-    let shadows = on_off(&a.shadows)?;
-    let vol = a.volume.load()?;
-    let tf = a.scene.tf(&vol)?;
-    let scene = a.scene.scene(shadows, &vol)?;
-    if a.method == "reference" {
+pub fn run(a: &RenderArgs, given: &Given) -> Result<()> {
+    let setup = Setup::resolve(&a.volume, &a.scene, &a.how, a.session.as_deref(), given)?;
+    if let Some(p) = &a.save_session {
+        setup.session()?.save(p)?;
+    }
+    let Setup {
+        vol,
+        tf,
+        scene,
+        settings,
+        size: (w, h),
+        ..
+    } = setup;
+    let Some(settings) = settings else {
         if w == 0 || h == 0 || w > 16384 || h > 16384 {
             bail!("image size {w}x{h} is out of range (1..=16384 per side)");
         }
@@ -123,9 +146,8 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             );
         }
         return Ok(());
-    }
-    let settings = a.settings()?;
-    if shadows && !settings.lit(shadows) {
+    };
+    if scene.shadows && !settings.lit(true) {
         eprintln!("note: view-aligned slicing draws no shadows; rendering without them");
     }
     let ctx = GpuContext::headless(AdapterPreference::from_env_or(

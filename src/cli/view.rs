@@ -34,6 +34,10 @@ pub struct ViewArgs {
     /// Slice count to start with: auto, nyquist or a number (the panel changes it).
     #[arg(long, default_value = "auto")]
     pub slices: String,
+    /// Open this session (one the viewer saved, or `mspp render --save-session` wrote): its
+    /// volume, TF, camera, light, cut and settings.
+    #[arg(long)]
+    pub session: Option<std::path::PathBuf>,
 }
 
 impl ViewArgs {
@@ -93,9 +97,45 @@ pub fn run(args: &ViewArgs) -> Result<()> {
 
 impl Shell {
     fn start(&mut self, el: &ActiveEventLoop) -> Result<Running> {
-        let vol = self.args.volume.load()?;
-        let tf = self.args.scene.tf(&vol)?;
-        let scene = self.args.scene.scene(true, &vol)?;
+        // The viewer shows a volume as a radiologist expects unless told otherwise.
+        let mut va = self.args.volume.clone();
+        va.orient.get_or_insert_with(|| "anatomical".into());
+        let (vol, tf, scene, settings, source) = match &self.args.session {
+            Some(path) => {
+                let sess = mspp::session::Session::load(path)?;
+                let args = VolumeArgs::from_source(&sess.volume, sess.volume_path(path).as_deref());
+                if let Some(p) = sess.volume_path(path).filter(|p| !p.exists()) {
+                    anyhow::bail!(
+                        "session {}: its volume {} is missing",
+                        path.display(),
+                        p.display()
+                    );
+                }
+                let vol = args.load()?;
+                if let Some(c) = &sess.content {
+                    c.verify(&vol, args.volume.as_deref().unwrap_or("(embedded)"))
+                        .with_context(|| path.display().to_string())?;
+                }
+                let source = args.source()?;
+                (
+                    vol,
+                    sess.transfer_function,
+                    sess.scene,
+                    sess.settings,
+                    source,
+                )
+            }
+            None => {
+                let vol = va.load()?;
+                let tf = self.args.scene.tf(&vol)?;
+                let scene = self.args.scene.scene(true, &vol)?;
+                let settings = mspp::RenderSettings {
+                    slices: self.args.slices.parse()?,
+                    ..Default::default()
+                };
+                (vol, tf, scene, settings, va.source()?)
+            }
+        };
         let (ww, wh) = super::args::parse_size(&self.args.window)?;
         if ww == 0 || wh == 0 {
             anyhow::bail!("--window {ww}x{wh} must be at least 1x1");
@@ -147,10 +187,8 @@ impl Shell {
             volume: vol,
             tf,
             scene,
-            settings: mspp::RenderSettings {
-                slices: self.args.slices.parse()?,
-                ..Default::default()
-            },
+            settings,
+            source,
             waker: Arc::new(move || {
                 let _ = proxy.send_event(());
             }),

@@ -1,0 +1,253 @@
+//! One scene from the command line and, where given, a session file: the session's values
+//! first, every flag given on the command line over them. `render` and `movie` read it; both
+//! can write the result back as a session.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use clap::parser::ValueSource;
+use mspp::session::{ContentCheck, Session, Source, ViewState, SESSION_VERSION};
+use mspp::{Camera, RenderSettings, Scene, TransferFunction, Volume};
+
+use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+use super::render::MethodArgs;
+
+/// Which flags the command line gave (rather than left to their defaults).
+#[derive(Default)]
+pub struct Given(Option<clap::ArgMatches>);
+
+impl Given {
+    pub fn new(m: &clap::ArgMatches) -> Given {
+        Given(Some(m.clone()))
+    }
+
+    pub fn has(&self, id: &str) -> bool {
+        self.0.as_ref().is_some_and(|m| {
+            m.try_contains_id(id).unwrap_or(false)
+                && m.value_source(id) == Some(ValueSource::CommandLine)
+        })
+    }
+}
+
+/// A scene ready to draw, and where it came from.
+pub struct Setup {
+    pub vol: Volume,
+    pub tf: TransferFunction,
+    pub scene: Scene,
+    /// None for `--method reference` (the CPU ground truth).
+    pub settings: Option<RenderSettings>,
+    pub size: (u32, u32),
+    pub source: Source,
+    pub view: ViewState,
+}
+
+impl Setup {
+    /// The scene of the flags over the session at `session`, if any.
+    pub fn resolve(
+        v: &VolumeArgs,
+        s: &SceneArgs,
+        m: &MethodArgs,
+        session: Option<&Path>,
+        given: &Given,
+    ) -> Result<Setup> {
+        let sess = session.map(Session::load).transpose()?;
+        let (vol, source) = match (&sess, session) {
+            (Some(sess), Some(path)) => volume_of_session(sess, path, v, given)?,
+            _ => (v.load()?, v.source()?),
+        };
+        let flag_settings = match m.method.as_str() {
+            "reference" => None,
+            _ => Some(m.settings()?),
+        };
+        let shadows = on_off(&m.shadows)?;
+        let flag_scene = s.scene(shadows, &vol)?;
+        let size = parse_size(&m.size)?;
+        let Some(sess) = sess else {
+            return Ok(Setup {
+                tf: s.tf(&vol)?,
+                vol,
+                scene: flag_scene,
+                settings: flag_settings,
+                size,
+                source,
+                view: ViewState::default(),
+            });
+        };
+        let tf = match given.has("tf") {
+            true => s.tf(&vol)?,
+            false => sess.transfer_function.clone(),
+        };
+        let mut scene = sess.scene;
+        let f = flag_scene;
+        let over = |id: &str| given.has(id);
+        if over("camera") {
+            let fov = scene.camera.fov_y;
+            scene.camera = Camera {
+                fov_y: fov,
+                ..f.camera
+            };
+        }
+        if over("fov") {
+            scene.camera.fov_y = f.camera.fov_y;
+        }
+        if over("light") {
+            scene.light = f.light;
+        }
+        if over("ambient") {
+            scene.ambient = f.ambient;
+        }
+        if over("shading") {
+            scene.shading = f.shading;
+        }
+        if over("soft_shadows") {
+            scene.soft_shadows = f.soft_shadows;
+        }
+        if over("shadows") {
+            scene.shadows = f.shadows;
+        }
+        if over("crop") || over("crop_voxels") || over("clip") {
+            scene.cut = f.cut;
+        }
+        let settings = match (m.method.as_str(), over("method")) {
+            ("reference", true) => None,
+            _ => Some(session_settings(sess.settings, m, given)?),
+        };
+        Ok(Setup {
+            vol,
+            tf,
+            scene,
+            settings,
+            size: if over("size") {
+                size
+            } else {
+                (sess.size[0], sess.size[1])
+            },
+            source,
+            view: sess.view.clone(),
+        })
+    }
+
+    /// The session of this setup (the volume checked by its content).
+    pub fn session(&self) -> Result<Session> {
+        let Some(settings) = self.settings else {
+            bail!(
+                "--save-session: the reference renderer is not a setting the viewer has; save \
+                 the session of a GPU method"
+            );
+        };
+        Ok(Session {
+            mspp_session: SESSION_VERSION,
+            volume: self.source.clone(),
+            content: Some(ContentCheck::of(&self.vol)),
+            transfer_function: self.tf.clone(),
+            scene: self.scene,
+            settings,
+            size: [self.size.0, self.size.1],
+            view: self.view.clone(),
+        })
+    }
+}
+
+/// The session's settings with every method flag the command line gave over them.
+fn session_settings(base: RenderSettings, m: &MethodArgs, given: &Given) -> Result<RenderSettings> {
+    let f = m.settings().or_else(|e| {
+        // A flag left at its default cannot be wrong; one given is parsed below with its name.
+        if m.method == "reference" {
+            Ok(base)
+        } else {
+            Err(e)
+        }
+    })?;
+    let mut r = base;
+    let over = |id: &str| given.has(id);
+    if over("method") {
+        r.method = f.method;
+    }
+    if over("slices") {
+        r.slices = f.slices;
+    }
+    if over("spp") {
+        r.spp = f.spp;
+    }
+    if over("mspp_variant") {
+        r.variant = f.variant;
+    }
+    if over("shadow_estimator") {
+        r.estimator = f.estimator;
+    }
+    if over("light_res") {
+        r.light_res = f.light_res;
+    }
+    if over("light_precision") {
+        r.light_precision = f.light_precision;
+    }
+    if over("empty_space") {
+        r.empty_space = f.empty_space;
+    }
+    if over("early_termination") {
+        r.terminate = f.terminate;
+    }
+    if over("integration") {
+        r.integration = f.integration;
+    }
+    if over("cut_by") {
+        r.cut_by = f.cut_by;
+    }
+    if over("gradient") {
+        r.gradient = f.gradient;
+    }
+    Ok(r)
+}
+
+/// The session's volume, unless the command line names another; its content checked against
+/// what the session saw where it was read the same way.
+fn volume_of_session(
+    sess: &Session,
+    path: &Path,
+    v: &VolumeArgs,
+    given: &Given,
+) -> Result<(Volume, Source)> {
+    if given.has("volume") {
+        return Ok((v.load()?, v.source()?));
+    }
+    let mut args = VolumeArgs::from_source(&sess.volume, sess.volume_path(path).as_deref());
+    // Reading options given on the command line apply to the session's volume.
+    let options = [
+        "dims",
+        "dtype",
+        "spacing",
+        "range",
+        "big_endian",
+        "hu",
+        "series",
+        "downsample",
+        "synth_size",
+        "orient",
+    ];
+    let reread = options.iter().any(|id| given.has(id));
+    if reread {
+        args.merge_given(v, given);
+    }
+    let what = args.volume.clone().unwrap_or_else(|| "(embedded)".into());
+    if let Some(p) = sess.volume_path(path) {
+        if !p.exists() {
+            bail!(
+                "session {}: its volume {} is missing",
+                path.display(),
+                p.display()
+            );
+        }
+    }
+    let vol = args
+        .load()
+        .with_context(|| format!("session {}: its volume", path.display()))?;
+    if let (Some(check), false) = (&sess.content, reread) {
+        check
+            .verify(&vol, &what)
+            .with_context(|| format!("{}", path.display()))?;
+    }
+    let mut source = args.source()?;
+    // Keep the path as the session names it, relative to the session where it was.
+    source.path.clone_from(&args.volume);
+    Ok((vol, source))
+}

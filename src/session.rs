@@ -1,0 +1,403 @@
+//! Sessions: everything a person set up around a volume (where it came from and how it was
+//! read, TF, camera, light, cut, shading, method settings, layout, window and crosshair) as one
+//! versioned JSON file, so that the viewer, `mspp render` and `mspp movie` open the same scene.
+//! The volume is named by path, with a content check that says when the file changed.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::{Error, Result};
+use crate::settings::RenderSettings;
+use crate::transfer::TransferFunction;
+use crate::volume::Volume;
+use crate::Scene;
+
+/// The one session format this build reads and writes.
+pub const SESSION_VERSION: u32 = 1;
+
+/// Where the volume came from and how it was read: the command line's volume options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Source {
+    /// A file or DICOM folder (relative to the session file where it lies below or beside it),
+    /// `synth:NAME`, or none for the embedded MRI head.
+    pub path: Option<String>,
+    /// Headerless raw: dims `NXxNYxNZ`, voxel type, byte order.
+    pub dims: Option<String>,
+    pub dtype: Option<String>,
+    pub big_endian: bool,
+    pub spacing: Option<[f64; 3]>,
+    /// Physical values mapped to 0..1.
+    pub range: Option<[f64; 2]>,
+    pub hu: bool,
+    pub series: Option<String>,
+    /// Block averaging (1: none).
+    pub downsample: u32,
+    /// Voxels along a synthetic volume's longest side.
+    pub synth_size: u32,
+    /// Whether the volume is shown as a radiologist expects (`anatomical`: superior up, the
+    /// face toward the eye) or in its index axes (`index`).
+    pub orient: Orient,
+}
+
+impl Default for Source {
+    /// The embedded MRI head, as read with no options.
+    fn default() -> Self {
+        Source {
+            path: None,
+            dims: None,
+            dtype: None,
+            big_endian: false,
+            spacing: None,
+            range: None,
+            hu: false,
+            series: None,
+            downsample: 1,
+            synth_size: 64,
+            orient: Orient::Index,
+        }
+    }
+}
+
+impl Source {
+    /// A file read with its header's values, placed as `orient` says.
+    pub fn file(path: &Path, orient: Orient) -> Source {
+        Source {
+            path: Some(path.display().to_string()),
+            orient,
+            ..Source::default()
+        }
+    }
+}
+
+impl Source {
+    /// The volume these options read: the embedded MRI head, a synthetic volume or a file
+    /// (slab k of K where `part` says, read alone where its format allows), downsampled and
+    /// placed as `orient` says; `read` counts a file's bytes as they come.
+    pub fn open(
+        &self,
+        part: Option<(u32, u32)>,
+        read: Option<&std::sync::atomic::AtomicU64>,
+    ) -> Result<Volume> {
+        use crate::volume::formats::{self, raw, LoadOptions};
+        let n = self.downsample;
+        if n == 0 {
+            return Err(Error::BadDownsample(0));
+        }
+        if part.is_some() && self.orient == Orient::Anatomical {
+            return Err(Error::Parse(
+                "--orient anatomical: slabs on ranks keep the index axes (give --orient index)"
+                    .into(),
+            ));
+        }
+        let vol = match self.path.as_deref() {
+            None => raw::embedded_default().downsample(n)?,
+            Some(s) if s.starts_with("synth:") => {
+                let name = &s[6..];
+                if self.synth_size == 0 || self.synth_size > 1024 {
+                    return Err(Error::Parse("--synth-size must be in 1..=1024".into()));
+                }
+                crate::volume::synthetic::by_name(name, self.synth_size)
+                    .ok_or_else(|| {
+                        Error::Parse(format!(
+                            "unknown synthetic volume '{name}' (known: {})",
+                            crate::volume::synthetic::NAMES.join(", ")
+                        ))
+                    })?
+                    .downsample(n)?
+            }
+            Some(path) => {
+                let opts = LoadOptions {
+                    dims: self.dims.as_deref().map(raw::parse_dims).transpose()?,
+                    dtype: self.dtype.as_deref().map(str::parse).transpose()?,
+                    spacing: self.spacing,
+                    range: self.range.map(|[a, b]| (a, b)),
+                    big_endian: self.big_endian,
+                    downsample: Some(n),
+                    hu: self.hu,
+                    series: self.series.clone(),
+                    part,
+                };
+                return Ok(self
+                    .orient
+                    .apply(formats::open(Path::new(path), &opts, read)?));
+            }
+        };
+        Ok(match part {
+            Some((k, parts)) => vol.slab(k, parts)?,
+            None => self.orient.apply(vol),
+        })
+    }
+}
+
+/// How a volume's index axes are placed in the world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Orient {
+    /// Index axes along world X, Y, Z, as the scene model places them.
+    #[default]
+    Index,
+    /// Where the file gives the patient's orientation: the index axes permuted and mirrored to
+    /// the patient's Left, Superior and Anterior (world X, Y up, Z toward the eye at azimuth
+    /// 0); else as `Index`.
+    Anatomical,
+}
+
+impl std::str::FromStr for Orient {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "index" => Ok(Orient::Index),
+            "anatomical" => Ok(Orient::Anatomical),
+            _ => Err(Error::Parse(format!(
+                "unknown orientation '{s}' (index, anatomical)"
+            ))),
+        }
+    }
+}
+
+impl Orient {
+    /// `vol` placed in the world this way.
+    pub fn apply(self, vol: Volume) -> Volume {
+        match (self, crate::volume::orient::Anatomy::of(&vol.meta)) {
+            (Orient::Anatomical, Some(a)) if vol.part.is_none() => {
+                let axes = a.display_axes();
+                if axes == [(0, false), (1, false), (2, false)] {
+                    vol
+                } else {
+                    vol.reoriented(axes)
+                }
+            }
+            _ => vol,
+        }
+    }
+}
+
+/// What the loaded volume was: its dims and a SHA-256 of its normalised values (so a changed
+/// file, or the same file read with other options, is noticed, whatever its format).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContentCheck {
+    pub dims: [u32; 3],
+    pub sha256: String,
+}
+
+impl ContentCheck {
+    pub fn of(vol: &Volume) -> ContentCheck {
+        let mut h = Sha256::new();
+        for d in vol.dims {
+            h.update(d.to_le_bytes());
+        }
+        // f32 is little-endian on every target wgpu runs on; bytes are hashed as stored.
+        h.update(bytemuck::cast_slice::<f32, u8>(&vol.values));
+        let digest = h.finalize();
+        ContentCheck {
+            dims: vol.dims,
+            sha256: digest.iter().map(|b| format!("{b:02x}")).collect(),
+        }
+    }
+
+    /// An error naming what changed, where `vol` is not what the session saw.
+    pub fn verify(&self, vol: &Volume, what: &str) -> Result<()> {
+        let now = ContentCheck::of(vol);
+        if now.dims != self.dims {
+            return Err(Error::Session(format!(
+                "the volume {what} changed since the session was saved: it is {}x{}x{}, the session's was {}x{}x{}",
+                now.dims[0], now.dims[1], now.dims[2], self.dims[0], self.dims[1], self.dims[2]
+            )));
+        }
+        if now.sha256 != self.sha256 {
+            return Err(Error::Session(format!(
+                "the volume {what} changed since the session was saved (same dims, other voxel values)"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The viewer's arrangement: which views, and the 2D views' window and crosshair.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ViewState {
+    /// `3d`, `quad`, `axial`, `coronal` or `sagittal`.
+    pub layout: String,
+    /// The slice views' grey window LO,HI in physical units (None: the volume's range).
+    pub window: Option<[f64; 2]>,
+    /// The voxel the slice views cross at (None: the middle).
+    pub crosshair: Option<[u32; 3]>,
+}
+
+impl Default for ViewState {
+    fn default() -> Self {
+        ViewState {
+            layout: "3d".into(),
+            window: None,
+            crosshair: None,
+        }
+    }
+}
+
+/// Layouts a session may name.
+pub const LAYOUTS: [&str; 5] = ["3d", "quad", "axial", "coronal", "sagittal"];
+
+/// One session file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Session {
+    /// The format's version: [`SESSION_VERSION`].
+    pub mspp_session: u32,
+    pub volume: Source,
+    /// What the loaded volume was (None: not checked).
+    #[serde(default)]
+    pub content: Option<ContentCheck>,
+    pub transfer_function: TransferFunction,
+    pub scene: Scene,
+    pub settings: RenderSettings,
+    /// The 3D picture's size in pixels, WxH.
+    pub size: [u32; 2],
+    #[serde(default)]
+    pub view: ViewState,
+}
+
+impl Session {
+    /// Reads and checks a session file: one error naming the file and what is wrong.
+    pub fn load(path: &Path) -> Result<Session> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Session::from_json(&text).map_err(|e| match e {
+            Error::Session(m) => Error::Session(format!("{}: {m}", path.display())),
+            e => e,
+        })
+    }
+
+    /// Parses and checks session JSON (the version first, so a newer file says so rather than
+    /// naming a field it does not know).
+    pub fn from_json(text: &str) -> Result<Session> {
+        let v: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| Error::Session(format!("not a session file (bad JSON: {e})")))?;
+        match v.get("mspp_session").map(|x| x.as_u64()) {
+            None => {
+                return Err(Error::Session(
+                    "not a session file (no \"mspp_session\" version)".into(),
+                ))
+            }
+            Some(Some(n)) if n == SESSION_VERSION as u64 => {}
+            Some(n) => {
+                return Err(Error::Session(format!(
+                    "session version {} is not one this build reads (it reads {SESSION_VERSION})",
+                    n.map_or("?".to_string(), |n| n.to_string())
+                )))
+            }
+        }
+        let s: Session = serde_json::from_value(v).map_err(|e| Error::Session(e.to_string()))?;
+        s.check()?;
+        s.transfer_function
+            .validate()
+            .map_err(|e| Error::Session(e.to_string()))?;
+        Ok(s)
+    }
+
+    /// The values a session may hold, as the command line checks its flags.
+    pub fn check(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::Session(m));
+        let sc = &self.scene;
+        let c = &sc.camera;
+        let finite = [
+            c.azimuth,
+            c.elevation,
+            c.distance,
+            c.fov_y,
+            sc.light.azimuth,
+            sc.light.elevation,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite || c.distance <= 0.0 || !(c.fov_y > 0.0 && c.fov_y < 180.0) {
+            return bad("camera: angles finite, distance > 0, fov in (0, 180)".into());
+        }
+        if !(0.0..=1.0).contains(&sc.ambient) || !(0.0..=1.0).contains(&sc.shading) {
+            return bad("ambient and shading must be in [0, 1]".into());
+        }
+        if !(sc.soft_shadows.is_finite() && sc.soft_shadows >= 0.0) {
+            return bad("soft_shadows must be a finite spread >= 0".into());
+        }
+        if !sc.background.iter().all(|v| (0.0..=1.0).contains(v)) {
+            return bad("background must be in [0, 1]".into());
+        }
+        let [w, h] = self.size;
+        if w == 0 || h == 0 || w > 16384 || h > 16384 {
+            return bad(format!("size {w}x{h} is out of range (1..=16384 per side)"));
+        }
+        if !LAYOUTS.contains(&self.view.layout.as_str()) {
+            return bad(format!(
+                "unknown layout '{}' ({})",
+                self.view.layout,
+                LAYOUTS.join(", ")
+            ));
+        }
+        if let Some([lo, hi]) = self.view.window {
+            crate::volume::orient::Window::new(lo, hi)
+                .map_err(|e| Error::Session(e.to_string()))?;
+        }
+        if self.volume.downsample == 0 {
+            return bad("volume downsample must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a session always serialises")
+    }
+
+    /// Writes the session, its volume path made relative to the session file's folder where
+    /// the volume lies inside it (so a folder of both can be moved or sent).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut s = self.clone();
+        if let Some(p) = s
+            .volume
+            .path
+            .as_deref()
+            .filter(|p| !p.starts_with("synth:"))
+        {
+            s.volume.path = Some(relative_to(Path::new(p), path));
+        }
+        std::fs::write(path, s.to_json() + "\n").map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// The volume's path as the session file at `session` names it, resolved (relative paths
+    /// are relative to the session's folder); None for the embedded or a synthetic volume.
+    pub fn volume_path(&self, session: &Path) -> Option<PathBuf> {
+        let p = self.volume.path.as_deref()?;
+        if p.starts_with("synth:") {
+            return None;
+        }
+        let p = Path::new(p);
+        Some(if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            session.parent().unwrap_or(Path::new(".")).join(p)
+        })
+    }
+}
+
+/// `file` as seen from the folder of `session`: relative where it lies inside that folder,
+/// else absolute.
+fn relative_to(file: &Path, session: &Path) -> String {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let f = abs(file);
+    let dir = abs(session)
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    match f.strip_prefix(&dir) {
+        Ok(rel) => rel.display().to_string(),
+        Err(_) => f.display().to_string(),
+    }
+}
