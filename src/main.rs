@@ -25,6 +25,8 @@ enum Command {
     View(Box<cli::view::ViewArgs>),
     /// What a volume file holds: format, dims, type, spacing, ranges, modality, orientation.
     Info(Box<cli::info::InfoArgs>),
+    /// A turntable movie (camera or light orbiting) to PNGs, a GIF or an MP4.
+    Movie(Box<cli::movie::MovieArgs>),
     /// One 2D slice (axial, coronal, sagittal or across an index axis) to PNG, a pixel a voxel.
     Slice(Box<cli::slice::SliceArgs>),
 }
@@ -60,6 +62,7 @@ fn main() {
         Some(Command::Bench(a)) => cli::bench::run(&a),
         Some(Command::Info(a)) => cli::info::run(&a),
         Some(Command::Slice(a)) => cli::slice::run(&a),
+        Some(Command::Movie(a)) => cli::movie::run(&a, &given("movie")),
         None => {
             let a = cli::view::ViewArgs::parse_from_defaults();
             cli::view::run(&a)

@@ -406,3 +406,134 @@ fn bad_session_files_get_one_error_line() {
         assert!(line.contains(want), "{line}");
     }
 }
+
+/// A turntable: a folder of PNGs whose first frame is `render`'s picture of the same scene and
+/// whose frames turn; a GIF of as many frames; the light orbiting moves the shadows.
+#[test]
+fn movie_writes_pngs_and_a_gif_of_a_turning_scene() {
+    if !common::has_gpu() {
+        common::skipped("no GPU adapter");
+        return;
+    }
+    let scene = [
+        "synth:blobs",
+        "--synth-size",
+        "24",
+        "--size",
+        "48x36",
+        "--slices",
+        "48",
+        "--camera",
+        "10,30,3",
+    ];
+    let dir = tmp("movie-pngs");
+    let mut a = vec!["movie"];
+    a.extend(scene);
+    a.extend([
+        "--frames",
+        "4",
+        "--degrees",
+        "90",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let (ok, out, e) = mspp(&a);
+    assert!(ok && out.is_empty() && e.is_empty(), "{out}{e}");
+    let frame = |k: u32| {
+        image::open(dir.join(format!("frame_{k:04}.png")))
+            .unwrap()
+            .to_rgb8()
+    };
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 4);
+    // Frame 3 of 4 over 90 degrees is the camera at 10 + 67.5 degrees.
+    for (k, az) in [(0, "10,30,3"), (3, "77.5,30,3")] {
+        let png = tmp(&format!("movie-still-{k}.png"));
+        let mut r = vec!["render"];
+        r.extend(&scene[..scene.len() - 1]);
+        r.extend([az, "--out", png.to_str().unwrap()]);
+        let (ok, _, e) = mspp(&r);
+        assert!(ok, "{e}");
+        let still = image::open(&png).unwrap().to_rgb8();
+        assert_eq!(mspp::metrics::max_diff(&frame(k), &still), 0, "frame {k}");
+    }
+    assert!(mspp::metrics::max_diff(&frame(0), &frame(2)) > 20);
+
+    let gif = tmp("movie.gif");
+    let mut a = vec!["movie"];
+    a.extend(scene);
+    a.extend([
+        "--orbit",
+        "light",
+        "--frames",
+        "3",
+        "--out",
+        gif.to_str().unwrap(),
+    ]);
+    let (ok, _, e) = mspp(&a);
+    assert!(ok, "{e}");
+    use image::AnimationDecoder;
+    let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    let frames = dec.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), 3);
+    assert_eq!(frames[0].buffer().dimensions(), (48, 36));
+    let (f0, f1) = (frames[0].buffer(), frames[1].buffer());
+    let moved = f0.pixels().zip(f1.pixels()).filter(|(a, b)| a != b).count();
+    assert!(
+        moved > 100,
+        "the light turned, the shadows moved: {moved} pixels"
+    );
+}
+
+/// MP4 needs ffmpeg: without it on PATH, one error line before any frame is drawn; bad movie
+/// options get one line each.
+#[test]
+fn movie_refuses_mp4_without_ffmpeg_and_bad_options() {
+    let empty = tmp("no-tools");
+    std::fs::create_dir_all(&empty).unwrap();
+    let mp4 = tmp("m.mp4");
+    let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
+        .args([
+            "movie",
+            "synth:sphere",
+            "--synth-size",
+            "8",
+            "--size",
+            "8x8",
+            "--frames",
+            "2",
+        ])
+        .arg("--out")
+        .arg(&mp4)
+        .env("PATH", &empty)
+        .env("MSPP_ADAPTER", "cpu")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let line = error_line(&String::from_utf8_lossy(&out.stderr));
+    assert!(line.contains("needs ffmpeg on PATH"), "{line}");
+    assert!(!mp4.exists());
+    let gif = tmp("bad.gif");
+    for (args, want) in [
+        (vec!["--orbit", "sun"], "--orbit"),
+        (vec!["--frames", "0"], "--frames"),
+        (vec!["--fps", "0"], "--fps"),
+        (vec!["--degrees", "inf"], "--degrees"),
+    ] {
+        let mut a = vec![
+            "movie",
+            "synth:sphere",
+            "--synth-size",
+            "8",
+            "--out",
+            gif.to_str().unwrap(),
+        ];
+        a.extend(args.iter());
+        let (ok, _, e) = mspp(&a);
+        assert!(!ok, "{args:?}");
+        let line = error_line(&e);
+        assert!(line.contains(want), "{args:?}: {line}");
+    }
+}

@@ -4,6 +4,7 @@ pub mod args;
 pub mod bench;
 pub mod distributed;
 pub mod info;
+pub mod movie;
 pub mod render;
 pub mod setup;
 pub mod slice;
