@@ -8,7 +8,7 @@ use std::process::{Child, Command, Stdio};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{Renderer, Scene};
+use mspp::{Renderer, Scene, SliceCount};
 
 use super::args::{SceneArgs, VolumeArgs};
 use super::render::MethodArgs;
@@ -28,7 +28,7 @@ pub struct MovieArgs {
     /// What turns: camera or light (about the vertical axis, from the scene's azimuth).
     #[arg(long, default_value = "camera")]
     pub orbit: String,
-    /// Frames in the movie.
+    /// Frames in the movie (a slice count `auto` is decided on the first and kept).
     #[arg(long, default_value_t = 60)]
     pub frames: u32,
     /// Degrees turned over the whole movie (360: a loop, its last frame one step short of the
@@ -200,7 +200,12 @@ pub fn run(a: &MovieArgs, given: &Given) -> Result<()> {
         let scene = frame_scene(&setup.scene, light, a.degrees, k, a.frames);
         let img = match &mut renderer {
             Some((r, settings)) => {
-                r.render(&scene, settings)?;
+                let st = r.render(&scene, settings)?;
+                // `auto` is decided on the first frame and kept: every frame as fine as the
+                // first, and no probe renders per frame.
+                if !matches!(settings.slices, SliceCount::Fixed(_)) {
+                    settings.slices = SliceCount::Fixed(st.slices);
+                }
                 r.read_rgb8()?
             }
             None => mspp::reference::render(&setup.vol, &setup.tf, &scene, w, h).to_rgb8(),
