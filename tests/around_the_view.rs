@@ -537,3 +537,45 @@ fn movie_refuses_mp4_without_ffmpeg_and_bad_options() {
         assert!(line.contains(want), "{args:?}: {line}");
     }
 }
+
+/// The viewer's slice views draw on the GPU from the uploaded volume texture what `mspp slice`
+/// writes from the voxels: at a pixel a voxel, every plane of the swapped and mirrored file,
+/// within one level (the GPU's float window against the CPU's rounding).
+#[test]
+fn gpu_slice_views_show_the_voxels_slice_writes() {
+    let Some(ctx) = common::gpu() else {
+        common::skipped("no GPU adapter");
+        return;
+    };
+    let vol = mspp::volume::formats::open(&oblique_nrrd(), &Default::default(), None).unwrap();
+    let mut r = mspp::Renderer::new(ctx, 8, 8).unwrap();
+    r.set_volume(&vol).unwrap();
+    let painter =
+        mspp::render::slice_view::SlicePainter::new(r.shared(), wgpu::TextureFormat::Rgba8Unorm);
+    let target = painter.target(r.context(), "test slice view");
+    let window = mspp::volume::orient::Window::new(10.0, 200.0).unwrap();
+    for axis in [
+        SliceAxis::Axial,
+        SliceAxis::Coronal,
+        SliceAxis::Sagittal,
+        SliceAxis::Index(0),
+    ] {
+        let layout = SliceLayout::of(axis, &vol);
+        for index in 0..layout.count() {
+            let u =
+                mspp::gpu::uniforms::SliceViewUniforms::new(&layout, index, window.affine(&vol));
+            let img = painter
+                .picture(r.shared(), &target, &u, layout.size())
+                .unwrap();
+            let want = layout.values(&vol, index).unwrap();
+            for (i, p) in img.pixels().enumerate() {
+                let w = window.grey(&vol, want[i]);
+                assert!(
+                    p[0].abs_diff(w) <= 1,
+                    "{axis:?} {index} pixel {i}: {} vs {w}",
+                    p[0]
+                );
+            }
+        }
+    }
+}

@@ -817,7 +817,7 @@ fn brick_pieces_tile_each_slice_without_cracks_or_overlaps() {
 /// Every `Pod` uniform block is exactly the size of the WGSL struct it mirrors, as naga lays it out.
 #[test]
 fn uniform_blocks_match_their_wgsl_structs() {
-    use mspp::gpu::uniforms::{DisplayUniforms, FrameUniforms};
+    use mspp::gpu::uniforms::{DisplayUniforms, FrameUniforms, SliceViewUniforms};
     let size_of = |src: &str, name: &str| {
         let m = shaders::validate(name, src).unwrap();
         let mut layouter = naga::proc::Layouter::default();
@@ -836,6 +836,10 @@ fn uniform_blocks_match_their_wgsl_structs() {
     assert_eq!(
         size_of(&shaders::display_source(), "Display"),
         std::mem::size_of::<DisplayUniforms>()
+    );
+    assert_eq!(
+        size_of(shaders::SLICE, "SliceView"),
+        std::mem::size_of::<SliceViewUniforms>()
     );
 }
 

@@ -13,6 +13,7 @@ pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
 pub const TERMINATE: &str = include_str!("../../shaders/terminate.wgsl");
 pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 pub const BLUR: &str = include_str!("../../shaders/blur.wgsl");
+pub const SLICE: &str = include_str!("../../shaders/slice.wgsl");
 
 pub use crate::caps::MAX_LIGHT_ATTACHMENTS;
 
@@ -118,6 +119,7 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("terminate".to_string(), terminate_source()),
         ("blit".to_string(), BLIT.to_string()),
         ("blur".to_string(), blur_source()),
+        ("slice".to_string(), SLICE.to_string()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));

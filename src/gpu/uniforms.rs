@@ -122,6 +122,45 @@ pub struct DisplayUniforms {
 }
 const _: () = assert!(std::mem::size_of::<DisplayUniforms>() == 16);
 
+/// One 2D slice view's plane and window. Mirrors `struct SliceView` in `shaders/slice.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SliceViewUniforms {
+    /// Texture coordinates of the picture's top-left corner, and the steps across and down
+    /// the whole picture.
+    pub origin: [f32; 4],
+    pub across: [f32; 4],
+    pub down: [f32; 4],
+    /// `grey = value * window[0] + window[1]`.
+    pub window: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<SliceViewUniforms>() == 64);
+
+impl SliceViewUniforms {
+    /// Slice `index` of `layout` (the whole plane, voxel faces at the picture's edges), through
+    /// a window's affine map of normalised values to grey.
+    pub fn new(
+        layout: &crate::volume::orient::SliceLayout,
+        index: u32,
+        affine: (f64, f64),
+    ) -> Self {
+        let mut origin = [0f32; 4];
+        let mut across = [0f32; 4];
+        let mut down = [0f32; 4];
+        origin[layout.normal] = (index as f32 + 0.5) / layout.dims[layout.normal] as f32;
+        for (a, v) in [(layout.across, &mut across), (layout.down, &mut down)] {
+            origin[a.axis] = if a.flip { 1.0 } else { 0.0 };
+            v[a.axis] = if a.flip { -1.0 } else { 1.0 };
+        }
+        SliceViewUniforms {
+            origin,
+            across,
+            down,
+            window: [affine.0 as f32, affine.1 as f32, 0.0, 0.0],
+        }
+    }
+}
+
 /// What a slice pipeline's shaders are specialised for: the pipeline-overridable constants of
 /// `shaders/common.wgsl`, from the frame plan. llvmpipe runs both sides of a branch on a uniform,
 /// so one shader for every mode paid for all of them (an eye pass three times its own cost).

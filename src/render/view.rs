@@ -99,7 +99,7 @@ pub(super) fn check_size(ctx: &GpuContext, w: u32, h: u32) -> Result<()> {
     Ok(())
 }
 
-fn uniform_buffer(ctx: &GpuContext, label: &str, size: usize) -> wgpu::Buffer {
+pub(super) fn uniform_buffer(ctx: &GpuContext, label: &str, size: usize) -> wgpu::Buffer {
     ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size: size as u64,

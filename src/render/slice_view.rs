@@ -1,0 +1,158 @@
+//! The 2D slice views' GPU side: one plane of the uploaded volume texture drawn in grey through a
+//! window, into a picture the viewer shows. Reads the volume the 3D views read (no second
+//! upload); one pipeline for every view, a uniform buffer each.
+
+use super::shared::Shared;
+use super::view::uniform_buffer;
+use crate::error::{Error, Result};
+use crate::gpu::pipelines::{module, uniform_entry};
+use crate::gpu::uniforms::SliceViewUniforms;
+use crate::gpu::GpuContext;
+
+/// The slice pipeline (built once, for one picture format).
+pub struct SlicePainter {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+/// One slice view's inputs on the GPU.
+pub struct SliceTarget {
+    uniforms: wgpu::Buffer,
+    group: wgpu::BindGroup,
+}
+
+impl SlicePainter {
+    pub fn new(shared: &Shared, format: wgpu::TextureFormat) -> SlicePainter {
+        let ctx = shared.context();
+        let d = &ctx.device;
+        let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("slice view bind group layout"),
+            entries: &[uniform_entry(0, wgpu::ShaderStages::FRAGMENT)],
+        });
+        let pipeline_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("slice view pipeline layout"),
+            bind_group_layouts: &[Some(&layout), Some(&shared.pipelines.volume_layout)],
+            immediate_size: 0,
+        });
+        let m = module(
+            ctx,
+            "slice view shader",
+            crate::gpu::shaders::SLICE.to_string(),
+        );
+        let pipeline = d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("slice view pipeline"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &m,
+                entry_point: Some("vs_slice"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &m,
+                entry_point: Some("fs_slice"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        SlicePainter { pipeline, layout }
+    }
+
+    /// A view's uniform buffer and its bind group.
+    pub fn target(&self, ctx: &GpuContext, label: &str) -> SliceTarget {
+        let uniforms = uniform_buffer(ctx, label, std::mem::size_of::<SliceViewUniforms>());
+        let group = ctx.bind_group(label, &self.layout, &[uniforms.as_entire_binding()]);
+        SliceTarget { uniforms, group }
+    }
+
+    /// Draws `u` into `picture` (submitted; not waited for).
+    pub fn draw(
+        &self,
+        shared: &Shared,
+        target: &SliceTarget,
+        picture: &wgpu::TextureView,
+        u: &SliceViewUniforms,
+    ) -> Result<()> {
+        let ctx = shared.context();
+        let volume = shared
+            .volume
+            .as_ref()
+            .ok_or_else(|| Error::Gpu("no volume to draw a slice of".into()))?;
+        ctx.queue
+            .write_buffer(&target.uniforms, 0, bytemuck::bytes_of(u));
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("slice view"),
+            });
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("slice view pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: picture,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &target.group, &[]);
+            pass.set_bind_group(1, &volume.group, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        ctx.queue.submit([enc.finish()]);
+        Ok(())
+    }
+}
+
+impl SlicePainter {
+    /// Draws `u` at `w` x `h` and reads it back as grey (tests, benches; the viewer shows its
+    /// pictures without reading them). The painter must be for `Rgba8Unorm`.
+    pub fn picture(
+        &self,
+        shared: &Shared,
+        target: &SliceTarget,
+        u: &SliceViewUniforms,
+        (w, h): (u32, u32),
+    ) -> Result<image::GrayImage> {
+        let ctx = shared.context();
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("slice view picture"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("slice view picture view"),
+            ..Default::default()
+        });
+        self.draw(shared, target, &view, u)?;
+        let bytes = crate::gpu::readback::read_texture(ctx, &texture, 0, w, h)?;
+        let grey = bytes.chunks_exact(4).map(|p| p[0]).collect();
+        Ok(image::GrayImage::from_raw(w, h, grey).expect("one grey a pixel"))
+    }
+}
