@@ -57,7 +57,7 @@ fn main() {
         // --distributed renders across the ranks of mpirun.
         Some(Command::Render(a)) if a.distributed => cli::distributed::render(&a),
         Some(Command::Render(a)) => cli::render::run(&a, &given("render")),
-        Some(Command::View(a)) => cli::view::run(&a),
+        Some(Command::View(a)) => cli::view::run(&a, &given("view")),
         Some(Command::Bench(a)) if a.distributed => cli::distributed::bench(&a),
         Some(Command::Bench(a)) => cli::bench::run(&a),
         Some(Command::Info(a)) => cli::info::run(&a),
@@ -65,7 +65,7 @@ fn main() {
         Some(Command::Movie(a)) => cli::movie::run(&a, &given("movie")),
         None => {
             let a = cli::view::ViewArgs::parse_from_defaults();
-            cli::view::run(&a)
+            cli::view::run(&a, &Default::default())
         }
     };
     if let Err(e) = result {

@@ -55,6 +55,38 @@ impl Camera {
         (f + px * r + py * u).normalize()
     }
 
+    /// The distance at which the world boxes `boxes` (what is visible of the volume) fill
+    /// `fill` (0..1) of the picture's height or width, whichever they reach first, seen from
+    /// this camera's direction with this field of view, at `aspect` (width / height). Never
+    /// closer than the depth range allows.
+    pub fn framed_distance(&self, boxes: &[(DVec3, DVec3)], aspect: f64, fill: f64) -> f64 {
+        let (f, r, u) = self.basis();
+        let t = (self.fov_y.to_radians() / 2.0).tan() * fill.clamp(0.05, 1.0);
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
+        let mut d: f64 = 0.0;
+        let corners = boxes.iter().flat_map(|&(lo, hi)| {
+            (0..8).map(move |k| {
+                DVec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                )
+            })
+        });
+        for c in corners {
+            // A corner's depth from the eye is c.f + d: it fits where |c.u| <= t (c.f + d) and
+            // |c.r| <= t aspect (c.f + d).
+            d = d
+                .max(c.dot(u).abs() / t - c.dot(f))
+                .max(c.dot(r).abs() / (t * aspect) - c.dot(f));
+        }
+        d.max(0.87 + 0.05)
+    }
+
     /// Near and far planes that hold the whole unit-diagonal box (half-diagonal at most sqrt(3)/2).
     pub fn depth_range(&self) -> (f64, f64) {
         let r = 0.87;

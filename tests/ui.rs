@@ -37,6 +37,8 @@ fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
             synth_size,
             ..Default::default()
         },
+        view: Default::default(),
+        frame: false,
         waker: Arc::new(|| {}),
     })
     .expect("the app starts");

@@ -4,6 +4,9 @@
 use super::cut_tool::{self, CutDrag, Projection};
 use super::{App, Compare, Model};
 
+/// How much of the 3D view's height or width a framed volume fills.
+const FRAME_FILL: f64 = 0.9;
+
 /// A drag that started on a picture: which of camera or light it orbits, and where the pointer
 /// was last.
 #[derive(Clone, Copy, Debug)]
@@ -14,13 +17,15 @@ pub(super) struct Orbit {
 }
 
 impl App {
-    pub(super) fn central(&mut self, ui: &mut egui::Ui) {
+    /// The 3D view (and the compared picture beside it) in the space `ui` has.
+    pub(super) fn central_3d(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         let ppp = ctx.pixels_per_point();
         let avail = ui.available_size();
         let side = self.model.compare != Compare::Off;
         let w = if side { avail.x / 2.0 - 4.0 } else { avail.x };
         let size = egui::vec2(w.max(1.0), avail.y.max(1.0));
+        let mut reset = false;
         let full = [
             ((size.x * ppp) as u32).max(1),
             ((size.y * ppp) as u32).max(1),
@@ -33,6 +38,21 @@ impl App {
         if let Err(e) = self.render(&ctx, full) {
             self.status = format!("error: {e}");
         }
+        // A new volume, a reset or a named view: the bricks the TF shows framed to fill most
+        // of the view (the next frame draws it).
+        if self.reframe {
+            let mut bricks = crate::occupancy::Bricks::new(&self.volume);
+            bricks.set_tf(&self.volume, &self.model.tf);
+            let mut boxes = bricks.boxes();
+            if boxes.is_empty() {
+                let e = glam::DVec3::from_array(self.volume.extent()) * 0.5;
+                boxes.push((-e, e));
+            }
+            let c = &mut self.model.scene.camera;
+            c.distance = c.framed_distance(&boxes, (size.x / size.y) as f64, FRAME_FILL);
+            self.reframe = false;
+            ctx.request_repaint();
+        }
         let wire = self.model.show_wireframe.then(|| self.wireframe());
         let (main, second) = (self.main_display.is_some(), self.side_display.is_some());
         self.picture_rects.clear();
@@ -42,7 +62,7 @@ impl App {
             if main {
                 let (rect, resp) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
                 self.picture_rects.push((rect, false));
-                interact(ui, &mut self.model, &resp);
+                interact(ui, &mut self.model, &resp, &mut reset);
                 pictures.push(resp.rect);
                 main_rect = Some(resp.rect);
                 light_dial(ui, &resp.rect, &self.model.scene);
@@ -51,6 +71,8 @@ impl App {
                     let e = glam::DVec3::from_array(self.volume.extent());
                     cut_tool::paint(&ui.painter_at(resp.rect), &self.model.scene.cut, e, &proj);
                 }
+                let proj = Projection::new(&self.model.scene.camera, resp.rect);
+                self.paint_planes(&ui.painter_at(resp.rect), &proj);
                 if let Some(lines) = &wire {
                     let p = ui.painter_at(resp.rect);
                     let map = |q: [f32; 2]| {
@@ -85,7 +107,7 @@ impl App {
                         let (rect, resp) =
                             ui.allocate_exact_size(size, egui::Sense::click_and_drag());
                         self.picture_rects.push((rect, true));
-                        interact(ui, &mut self.model, &resp);
+                        interact(ui, &mut self.model, &resp, &mut reset);
                         pictures.push(resp.rect);
                     }
                 }
@@ -115,6 +137,9 @@ impl App {
                 self.volume.dims,
             )
         });
+        if reset {
+            self.reset_view();
+        }
         let drags = (&mut self.widgets.orbit, &mut self.widgets.cut_drag);
         orbit(ui, &mut self.model, &pictures, drags, handles.as_ref());
     }
@@ -224,9 +249,9 @@ fn orbit(
 }
 
 /// The wheel zooms over a picture; a double-click resets the view.
-fn interact(ui: &egui::Ui, model: &mut Model, resp: &egui::Response) {
+fn interact(ui: &egui::Ui, model: &mut Model, resp: &egui::Response, reset: &mut bool) {
     if resp.double_clicked() {
-        model.reset_view();
+        *reset = true;
     }
     if resp.hovered() {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);

@@ -26,6 +26,8 @@ impl App {
         ui.separator();
         self.method_controls(ui);
         ui.separator();
+        self.slice_controls(ui);
+        ui.separator();
         self.cut_controls(ui);
         ui.separator();
         let m = &mut self.model;

@@ -163,13 +163,7 @@ pub(super) fn drag(
             let mut u = DVec3::ZERO;
             u[axis] = 1.0;
             let d = proj.along(c, u, to - from) / e[axis];
-            let gap = 1.0 / dims[axis] as f64;
-            let (lo, hi) = (cut.crop[2 * axis], cut.crop[2 * axis + 1]);
-            if upper {
-                cut.crop[2 * axis + 1] = (hi + d).clamp(lo + gap, 1.0);
-            } else {
-                cut.crop[2 * axis] = (lo + d).clamp(0.0, hi - gap);
-            }
+            cut.move_face(axis, upper, d, dims);
         }
         Handle::Move(i) => {
             let Some(p) = cut.plane_mut(i) else { return };

@@ -9,12 +9,16 @@ pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 /// An offscreen picture the window shows.
 pub struct Display {
-    _texture: wgpu::Texture,
+    texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     pub size: [u32; 2],
 }
 
 impl Display {
+    pub fn texture(&self) -> &wgpu::Texture {
+        &self.texture
+    }
+
     /// Makes `slot` a display texture of `size`; true when it was (re)made.
     pub fn ensure(slot: &mut Option<Display>, size: [u32; 2], ctx: &GpuContext) -> bool {
         if slot.as_ref().map(|d| d.size) == Some(size) {
@@ -31,7 +35,10 @@ impl Display {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: DISPLAY_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            // Copied out only by tests (the viewer shows it where it is).
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
@@ -39,7 +46,7 @@ impl Display {
             ..Default::default()
         });
         *slot = Some(Display {
-            _texture: texture,
+            texture,
             view,
             size,
         });

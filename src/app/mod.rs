@@ -9,6 +9,7 @@ mod controls;
 mod cut_tool;
 pub mod display;
 pub mod jobs;
+pub mod slices;
 pub mod tf_editor;
 
 use std::path::{Path, PathBuf};
@@ -230,6 +231,10 @@ pub struct AppInit {
     pub settings: RenderSettings,
     /// Where the volume came from (what a saved session names).
     pub source: Source,
+    /// The layout, slice views' window and crosshair.
+    pub view: ViewState,
+    /// Frame the volume in the first frame (the camera's distance chosen to fill the view).
+    pub frame: bool,
     /// Wakes the window from a worker thread.
     pub waker: Waker,
 }
@@ -254,6 +259,10 @@ pub struct App {
     loading: Option<(Source, Option<Session>)>,
     /// Where the shown volume came from.
     source: Source,
+    /// The 2D slice views.
+    slices: slices::Slices,
+    /// The camera's distance is set to frame the volume at the next frame.
+    reframe: bool,
     truth: TruthWorker,
     shown: Shown,
     rendered: Option<RenderKey>,
@@ -288,7 +297,9 @@ impl App {
             show_cut: false,
         };
         model.set_tf(init.tf, &volume);
-        Ok(App {
+        let mut slices = slices::Slices::new(&volume);
+        apply_view(&mut slices, &init.view, &volume);
+        let mut app = App {
             model,
             histogram: volume.histogram(128),
             volume,
@@ -302,6 +313,8 @@ impl App {
             loader: None,
             loading: None,
             source: init.source,
+            slices,
+            reframe: false,
             truth: TruthWorker::new(init.waker.clone()),
             shown: Shown::default(),
             rendered: None,
@@ -312,7 +325,11 @@ impl App {
             status: String::new(),
             max_spp,
             waker: init.waker,
-        })
+        };
+        if init.frame {
+            app.go_home();
+        }
+        Ok(app)
     }
 
     pub fn model(&self) -> &Model {
@@ -427,6 +444,36 @@ impl App {
         self.loading = Some((source, session));
     }
 
+    /// The camera and light back where a volume opens, the volume framed.
+    pub fn reset_view(&mut self) {
+        self.model.reset_view();
+        self.go_home();
+    }
+
+    /// The camera to the volume's home direction, where it has one, and framed.
+    fn go_home(&mut self) {
+        if let Some((az, el)) = self.volume.meta.home {
+            let c = &mut self.model.scene.camera;
+            (c.azimuth, c.elevation) = (az, el);
+            // The light keeps the default's place beside the eye (90 degrees to its right).
+            let d = (
+                Light::default().azimuth - Camera::default().azimuth,
+                Light::default().elevation,
+            );
+            self.model.scene.light.azimuth = (az + d.0).rem_euclid(360.0);
+            self.model.scene.light.elevation = d.1;
+        }
+        self.reframe = true;
+    }
+
+    /// The camera looking from direction (az, el), the volume framed.
+    pub fn look_from(&mut self, azimuth: f64, elevation: f64) {
+        let c = &mut self.model.scene.camera;
+        c.azimuth = azimuth;
+        c.elevation = elevation;
+        self.reframe = true;
+    }
+
     /// The session of what is shown: the volume's source and content, TF, scene, settings and
     /// the 3D view's size.
     pub fn session(&self) -> Session {
@@ -439,7 +486,11 @@ impl App {
             scene: self.model.scene,
             settings: self.model.settings,
             size: [w, h],
-            view: ViewState::default(),
+            view: ViewState {
+                layout: self.slices.layout.name().into(),
+                window: Some([self.slices.window.lo, self.slices.window.hi]),
+                crosshair: Some(self.slices.crosshair),
+            },
         }
     }
 
@@ -490,6 +541,7 @@ impl App {
         self.model.scene = s.scene;
         self.model.settings = s.settings;
         self.model.set_tf(s.transfer_function.clone(), vol);
+        apply_view(&mut self.slices, &s.view, vol);
     }
 
     /// Opens the file browser at `dir`.
@@ -586,7 +638,7 @@ impl App {
             )
         });
         if r {
-            self.model.reset_view();
+            self.reset_view();
         }
         if s {
             self.screenshot(None);
@@ -613,6 +665,11 @@ impl App {
                     self.status = format!("loaded {} {:?}", v.name, v.dims);
                     self.histogram = v.histogram(128);
                     self.source = source;
+                    self.slices.reset_for(&v);
+                    if session.is_none() {
+                        self.volume = v.clone();
+                        self.go_home();
+                    }
                     match &session {
                         Some(s) => self.apply_session(s, &v),
                         None => self.model.set_tf(
@@ -829,6 +886,11 @@ impl App {
     /// The GPU pictures of the last UI frame and where they go (points): the window draws them
     /// before egui paints the panels and overlays around and over them.
     pub fn pictures(&self) -> Vec<(egui::Rect, &wgpu::TextureView)> {
+        let slices = self
+            .slices
+            .rects
+            .iter()
+            .filter_map(|&(rect, k)| self.slices.display(k).map(|d| (rect, &d.view)));
         self.picture_rects
             .iter()
             .filter_map(|&(rect, side)| {
@@ -839,11 +901,49 @@ impl App {
                 };
                 d.as_ref().map(|d| (rect, &d.view))
             })
+            .chain(slices)
             .collect()
+    }
+
+    /// The slice views' state (layout, crosshair, window).
+    pub fn slices(&self) -> &slices::Slices {
+        &self.slices
+    }
+
+    pub fn slices_mut(&mut self) -> &mut slices::Slices {
+        &mut self.slices
+    }
+
+    /// Slice view k's picture as shown (read back from the GPU; tests), where it is shown.
+    pub fn slice_picture(&self, k: usize) -> Result<Option<image::GrayImage>> {
+        let Some(d) = self.slices.display(k) else {
+            return Ok(None);
+        };
+        let ctx = self.renderer.context();
+        let bytes = crate::gpu::readback::read_texture(ctx, d.texture(), 0, d.size[0], d.size[1])?;
+        let grey = bytes.chunks_exact(4).map(|p| p[0]).collect();
+        Ok(image::GrayImage::from_raw(d.size[0], d.size[1], grey))
     }
 
     /// Whether a full-quality frame is still being drawn.
     pub fn refining(&self) -> bool {
         self.refine.is_some()
+    }
+}
+
+/// A session's layout, window and crosshair onto the slice views (a layout a session checked
+/// always parses; anything missing stays as it was).
+fn apply_view(sl: &mut slices::Slices, v: &ViewState, vol: &Volume) {
+    if let Ok(l) = v.layout.parse() {
+        sl.layout = l;
+    }
+    if let Some(w) = v
+        .window
+        .and_then(|[lo, hi]| crate::volume::orient::Window::new(lo, hi).ok())
+    {
+        sl.window = w;
+    }
+    if let Some(c) = v.crosshair {
+        sl.set_crosshair(c, vol.dims);
     }
 }

@@ -38,6 +38,10 @@ pub struct ViewArgs {
     /// volume, TF, camera, light, cut and settings.
     #[arg(long)]
     pub session: Option<std::path::PathBuf>,
+    /// What the window shows: 3d (the 3D view alone), quad (3D, axial, coronal, sagittal),
+    /// or one slice view large: axial, coronal, sagittal (default: 3d, or the session's).
+    #[arg(long)]
+    pub layout: Option<String>,
 }
 
 impl ViewArgs {
@@ -72,17 +76,20 @@ struct Running {
 
 struct Shell {
     args: ViewArgs,
+    frame: bool,
     running: Option<Running>,
     error: Option<anyhow::Error>,
     proxy: EventLoopProxy<()>,
 }
 
-pub fn run(args: &ViewArgs) -> Result<()> {
+pub fn run(args: &ViewArgs, given: &super::setup::Given) -> Result<()> {
     let event_loop = EventLoop::<()>::with_user_event()
         .build()
         .context("cannot open a window (no display?)")?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let mut shell = Shell {
+        // Framed to fill the view unless a camera was asked for.
+        frame: args.session.is_none() && !given.has("camera"),
         args: args.clone(),
         running: None,
         error: None,
@@ -100,7 +107,7 @@ impl Shell {
         // The viewer shows a volume as a radiologist expects unless told otherwise.
         let mut va = self.args.volume.clone();
         va.orient.get_or_insert_with(|| "anatomical".into());
-        let (vol, tf, scene, settings, source) = match &self.args.session {
+        let (vol, tf, scene, settings, source, mut view) = match &self.args.session {
             Some(path) => {
                 let sess = mspp::session::Session::load(path)?;
                 let args = VolumeArgs::from_source(&sess.volume, sess.volume_path(path).as_deref());
@@ -123,6 +130,7 @@ impl Shell {
                     sess.scene,
                     sess.settings,
                     source,
+                    sess.view,
                 )
             }
             None => {
@@ -133,9 +141,14 @@ impl Shell {
                     slices: self.args.slices.parse()?,
                     ..Default::default()
                 };
-                (vol, tf, scene, settings, va.source()?)
+                let view = mspp::session::ViewState::default();
+                (vol, tf, scene, settings, va.source()?, view)
             }
         };
+        if let Some(l) = &self.args.layout {
+            l.parse::<mspp::app::slices::Layout>()?;
+            view.layout.clone_from(l);
+        }
         let (ww, wh) = super::args::parse_size(&self.args.window)?;
         if ww == 0 || wh == 0 {
             anyhow::bail!("--window {ww}x{wh} must be at least 1x1");
@@ -189,6 +202,8 @@ impl Shell {
             scene,
             settings,
             source,
+            view,
+            frame: self.frame,
             waker: Arc::new(move || {
                 let _ = proxy.send_event(());
             }),

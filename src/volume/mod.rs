@@ -152,6 +152,9 @@ pub struct Meta {
     pub other_series: usize,
     /// Facts a person should hear once (a 4-D file's first volume, a dropped axis ...).
     pub notes: Vec<String>,
+    /// A camera direction (azimuth, elevation, degrees) that shows what the volume is, where one
+    /// is known: the viewer opens and resets there (the embedded head: its face, three-quarter).
+    pub home: Option<(f64, f64)>,
 }
 
 /// What a volume's values measure, as far as its source says: it picks the default TF.

@@ -158,5 +158,7 @@ pub fn embedded_default() -> Volume {
     v.flip(1);
     v.modality = Modality::Mri;
     v.meta.format = "raw (embedded)".into();
+    // The face looks toward -X: a three-quarter view of it, from a little above.
+    v.meta.home = Some((300.0, 15.0));
     v
 }
