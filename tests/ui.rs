@@ -204,7 +204,18 @@ fn keys_reset_the_view_and_quit() {
     h.run();
     h.key_press(egui::Key::R);
     h.run();
-    assert_eq!(h.state().app.model().scene.camera, mspp::Camera::default());
+    // Reset: the default direction, the volume framed to fill the view (not the default
+    // distance), and the same camera again after another orbit and zoom.
+    let home = h.state().app.model().scene.camera;
+    let d = mspp::Camera::default();
+    assert_eq!((home.azimuth, home.elevation), (d.azimuth, d.elevation));
+    assert!((home.distance - d.distance).abs() > 0.01, "{home:?}");
+    h.state_mut().app.model_mut().orbit_camera(-70.0, 20.0);
+    h.state_mut().app.model_mut().zoom(3.0);
+    h.run();
+    h.key_press(egui::Key::R);
+    h.run();
+    assert_eq!(h.state().app.model().scene.camera, home);
     assert!(!h.state().out.quit);
     h.key_press(egui::Key::Q);
     h.run();
@@ -617,9 +628,12 @@ fn the_browser_lists_formats_and_opens_a_dicom_folder_with_its_facts() {
     h.get_by_label("open this folder as a DICOM series").click();
     h.run();
     wait_for(&mut h, "the loader", |v| !v.app.loading());
+    // Shown as a radiologist expects: index axes toward the patient's left, superior, anterior.
     let v = h.state().app.volume();
-    assert_eq!((v.dims, v.meta.format.as_str()), ([11, 9, 7], "DICOM"));
-    h.get_by_label("volume: fixture CT 11x9x7").click();
+    assert_eq!((v.dims, v.meta.format.as_str()), ([11, 7, 9], "DICOM"));
+    let an = mspp::volume::orient::Anatomy::of(&v.meta).unwrap();
+    assert_eq!(an.code(), "LSA");
+    h.get_by_label("volume: fixture CT 11x7x9").click();
     h.run();
     h.get_by_label("Hounsfield");
     h.get_by_label("slope 1, intercept -1024");
@@ -634,12 +648,14 @@ fn a_dropped_folder_opens_as_a_series() {
     let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
         return;
     };
-    for (path, format) in [(series, "DICOM"), (nrrd, "NRRD")] {
+    // The DICOM series is shown as a radiologist expects (its axes to L, S, A); the NRRD says no
+    // patient space and keeps its index axes.
+    for (path, format, dims) in [(series, "DICOM", [11, 7, 9]), (nrrd, "NRRD", [11, 9, 7])] {
         h.input_mut().dropped_files.push(Arc::new(Dropped(path)));
         h.run();
         wait_for(&mut h, "the loader", |v| !v.app.loading());
         assert_eq!(h.state().app.volume().meta.format, format);
-        assert_eq!(h.state().app.volume().dims, [11, 9, 7]);
+        assert_eq!(h.state().app.volume().dims, dims);
     }
 }
 
@@ -805,6 +821,26 @@ fn a_session_saved_in_the_viewer_renders_its_picture_and_opens_again() {
     assert_eq!(h.state().app.model().scene, saved.scene);
     assert_eq!(h.state().app.model().settings, saved.settings);
 
+    // The layout, the slice views' window and the crosshair go with the session too.
+    h.get_by_label("quad").click();
+    h.run();
+    {
+        let sl = h.state_mut().app.slices_mut();
+        sl.crosshair = [3, 20, 7];
+        sl.window = mspp::volume::orient::Window::new(0.1, 0.6).unwrap();
+    }
+    h.get_by_label("save session").click();
+    h.run();
+    h.get_by_label("3d").click();
+    h.state_mut().app.slices_mut().crosshair = [1, 1, 1];
+    h.run();
+    h.get_by_label("open session").click();
+    h.run();
+    let sl = h.state().app.slices();
+    assert_eq!(sl.layout.name(), "quad");
+    assert_eq!(sl.crosshair, [3, 20, 7]);
+    assert_eq!((sl.window.lo, sl.window.hi), (0.1, 0.6));
+
     std::fs::write(&file, "{\"mspp_session\": 9}").unwrap();
     h.state_mut().app.model_mut().scene.ambient = 0.7;
     h.get_by_label("open session").click();
@@ -812,4 +848,209 @@ fn a_session_saved_in_the_viewer_renders_its_picture_and_opens_again() {
     let status = h.state().app.status().to_string();
     assert!(status.contains("session version 9"), "{status}");
     assert_eq!(h.state().app.model().scene.ambient, 0.7);
+}
+
+fn press(
+    h: &Harness<'static, Viewer>,
+    pos: egui::Pos2,
+    button: egui::PointerButton,
+    pressed: bool,
+) {
+    h.event(egui::Event::PointerButton {
+        pos,
+        button,
+        pressed,
+        modifiers: Default::default(),
+    });
+}
+
+/// The layouts: 3D alone, 2x2 with the three slice views, one slice view large; each slice
+/// view shows a picture of its plane, and the 3D view is where the layout puts it.
+#[test]
+fn layouts_place_the_3d_view_and_the_slice_views() {
+    let Some(mut h) = viewer(blobs(), (1000.0, 700.0)) else {
+        return;
+    };
+    let count = |h: &Harness<'static, Viewer>| h.state().app.pictures().len();
+    assert_eq!(count(&h), 1);
+    for (button, layout, pictures, slices) in [
+        ("quad", "quad", 4, vec![0, 1, 2]),
+        ("axial", "axial", 1, vec![0]),
+        ("sagittal", "sagittal", 1, vec![2]),
+        ("3d", "3d", 1, vec![]),
+    ] {
+        h.get_by_label(button).click();
+        h.run();
+        wait_for(&mut h, "the full frame", |v| !v.app.refining());
+        let app = &h.state().app;
+        assert_eq!(app.slices().layout.name(), layout);
+        assert_eq!(count(&h), pictures, "{layout}");
+        for k in 0..3 {
+            assert_eq!(
+                app.slice_rect(k).is_some(),
+                slices.contains(&k),
+                "{layout} view {k}"
+            );
+        }
+        for &k in &slices {
+            let img = app.slice_picture(k).unwrap().unwrap();
+            let (lo, hi) = img
+                .pixels()
+                .fold((255, 0), |(a, b), p| (a.min(p[0]), b.max(p[0])));
+            assert!(
+                hi > lo + 50,
+                "{layout} view {k} shows its plane: {lo}..{hi}"
+            );
+            // At the voxels' physical aspect (the blobs' voxels are cubes).
+            let r = app.slice_rect(k).unwrap();
+            let layout = mspp::volume::orient::SliceLayout::of(
+                mspp::app::slices::VIEW_AXES[k],
+                app.volume(),
+            );
+            let (w, hh) = layout.size();
+            let want = w as f32 / hh as f32;
+            assert!((r.width() / r.height() - want).abs() < 0.02, "{layout:?}");
+        }
+    }
+}
+
+/// A click in one slice view moves the crosshair; the other views follow (their slices change),
+/// the wheel steps the clicked view's slice, and a right-drag changes the window.
+#[test]
+fn the_crosshair_links_the_views_and_a_right_drag_windows() {
+    let Some(mut h) = viewer(blobs(), (1000.0, 700.0)) else {
+        return;
+    };
+    h.get_by_label("quad").click();
+    h.run();
+    let before: Vec<_> = (0..3)
+        .map(|k| h.state().app.slice_picture(k).unwrap().unwrap())
+        .collect();
+    let start = h.state().app.slices().crosshair;
+    // Click three quarters across and a quarter down the axial view.
+    let r = h.state().app.slice_rect(0).unwrap();
+    let at = r.min + egui::vec2(0.75 * r.width(), 0.25 * r.height());
+    h.hover_at(at);
+    h.run();
+    press(&h, at, egui::PointerButton::Primary, true);
+    h.run();
+    press(&h, at, egui::PointerButton::Primary, false);
+    h.run();
+    let app = &h.state().app;
+    let layout =
+        mspp::volume::orient::SliceLayout::of(mspp::app::slices::VIEW_AXES[0], app.volume());
+    let (w, hh) = layout.size();
+    let want = layout.voxel(
+        start[layout.normal],
+        (0.75 * w as f32) as u32,
+        (0.25 * hh as f32) as u32,
+    );
+    let now = app.slices().crosshair;
+    assert_eq!(now, want, "from {start:?}");
+    assert_eq!(
+        now[layout.normal], start[layout.normal],
+        "the clicked view keeps its slice"
+    );
+    let after: Vec<_> = (0..3)
+        .map(|k| app.slice_picture(k).unwrap().unwrap())
+        .collect();
+    assert_eq!(
+        max_diff_grey(&before[0], &after[0]),
+        0,
+        "the axial slice stays"
+    );
+    assert!(
+        max_diff_grey(&before[1], &after[1]) > 20,
+        "the coronal view follows"
+    );
+    assert!(
+        max_diff_grey(&before[2], &after[2]) > 20,
+        "the sagittal view follows"
+    );
+
+    // The wheel over the axial view: the next slice.
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Line,
+        delta: egui::vec2(0.0, 1.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+        modifiers: Default::default(),
+    });
+    h.run();
+    assert_eq!(
+        h.state().app.slices().crosshair[layout.normal],
+        start[layout.normal] + 1
+    );
+
+    // A right-drag to the right and up: a wider window, a higher level; the picture changes.
+    let win = h.state().app.slices().window;
+    let shown = h.state().app.slice_picture(0).unwrap().unwrap();
+    let from = r.center();
+    h.hover_at(from);
+    h.run();
+    press(&h, from, egui::PointerButton::Secondary, true);
+    h.run();
+    for k in 1..=8 {
+        h.hover_at(from + egui::vec2(10.0 * k as f32, -8.0 * k as f32));
+        h.run();
+    }
+    press(
+        &h,
+        from + egui::vec2(80.0, -64.0),
+        egui::PointerButton::Secondary,
+        false,
+    );
+    h.run();
+    let now = h.state().app.slices().window;
+    assert!(now.width() > win.width() * 1.2, "{win:?} -> {now:?}");
+    assert!(now.level() > win.level(), "{win:?} -> {now:?}");
+    assert_eq!(
+        h.state().app.slices().crosshair[layout.normal],
+        start[layout.normal] + 1
+    );
+    let windowed = h.state().app.slice_picture(0).unwrap().unwrap();
+    assert!(max_diff_grey(&shown, &windowed) > 10);
+}
+
+fn max_diff_grey(a: &image::GrayImage, b: &image::GrayImage) -> u8 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    a.pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| p[0].abs_diff(q[0]))
+        .max()
+        .unwrap_or(0)
+}
+
+/// The crop box shows in the slice views, and its edge dragged there moves that crop face; the
+/// named views turn the camera to look along the axes.
+#[test]
+fn the_crop_is_dragged_in_a_slice_and_named_views_turn_the_camera() {
+    let Some(mut h) = viewer(blobs(), (1000.0, 700.0)) else {
+        return;
+    };
+    h.get_by_label("axial").click();
+    h.state_mut().app.model_mut().scene.cut.crop = [0.2, 0.8, 0.0, 1.0, 0.0, 1.0];
+    h.run();
+    let r = h.state().app.slice_rect(0).unwrap();
+    // Blobs have no patient orientation: the axial view is the z plane, x across, y down.
+    let from = egui::pos2(r.min.x + 0.2 * r.width(), r.center().y);
+    let to = from + egui::vec2(0.1 * r.width(), 0.0);
+    drag(&mut h, from, to, 5);
+    let crop = h.state().app.model().scene.cut.crop;
+    assert!((crop[0] - 0.3).abs() < 0.02, "{crop:?}");
+    assert_eq!(crop[1], 0.8);
+    // The crosshair stayed where it was: the drag took the crop's edge.
+    assert_eq!(
+        h.state().app.slices().crosshair,
+        [12, 12, 12].map(|v: u32| v.min(23))
+    );
+
+    h.get_by_label("3d").click();
+    h.run();
+    for (name, az, el) in [("+X", 90.0, 0.0), ("-Y", 0.0, -89.9), ("-Z", 180.0, 0.0)] {
+        h.get_by_label(name).click();
+        h.run();
+        let c = h.state().app.model().scene.camera;
+        assert_eq!((c.azimuth, c.elevation), (az, el), "{name}");
+    }
 }

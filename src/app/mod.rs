@@ -606,7 +606,9 @@ impl App {
         }
         // A drag applied after this frame's render (the view renders before it handles its
         // pointer) is drawn next frame; a drag held still ends in a full-quality frame.
-        let stale = self.rendered.as_ref().is_none_or(|k| k.model != self.model);
+        // (A layout without the 3D view draws no 3D frame: nothing is stale then.)
+        let shows_3d = !matches!(self.slices.layout, slices::Layout::One(_));
+        let stale = shows_3d && self.rendered.as_ref().is_none_or(|k| k.model != self.model);
         if stale {
             ctx.request_repaint();
         } else if self.interacting {
@@ -912,6 +914,11 @@ impl App {
 
     pub fn slices_mut(&mut self) -> &mut slices::Slices {
         &mut self.slices
+    }
+
+    /// Where the last frame placed slice view k's picture (points), where it is shown.
+    pub fn slice_rect(&self, k: usize) -> Option<egui::Rect> {
+        self.slices.rects.iter().find(|r| r.1 == k).map(|r| r.0)
     }
 
     /// Slice view k's picture as shown (read back from the GPU; tests), where it is shown.

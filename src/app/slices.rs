@@ -206,7 +206,9 @@ fn along(a: crate::volume::orient::ImageAxis, f: f32) -> f64 {
 impl App {
     /// The central area as the layout has it.
     pub(super) fn central(&mut self, ui: &mut egui::Ui) {
+        // Only what this frame lays out is drawn (one slice view large: no 3D frame at all).
         self.slices.rects.clear();
+        self.picture_rects.clear();
         let full = ui.available_rect_before_wrap();
         match self.slices.layout {
             Layout::ThreeD => self.central_3d(ui),
@@ -310,7 +312,9 @@ impl App {
         }
         let pos = resp.interact_pointer_pos();
         if resp.drag_started() {
-            let grab = pos.and_then(|p| self.crop_edge_at(layout, rect, p));
+            // What was under the press, not where the pointer is once it counts as a drag.
+            let origin = ui.input(|i| i.pointer.press_origin()).or(pos);
+            let grab = origin.and_then(|p| self.crop_edge_at(layout, rect, p));
             self.slices.drag = Some((
                 k,
                 if resp.dragged_by(egui::PointerButton::Secondary) {
