@@ -12,6 +12,7 @@ pub mod error;
 pub mod gpu;
 pub mod guard;
 pub mod metrics;
+pub mod movie;
 pub mod occupancy;
 pub mod plan;
 pub mod reference;

@@ -1054,3 +1054,55 @@ fn the_crop_is_dragged_in_a_slice_and_named_views_turn_the_camera() {
         assert_eq!((c.azimuth, c.elevation), (az, el), "{name}");
     }
 }
+
+/// "record turntable" writes the 3D view's turntable in the background (the window keeps
+/// drawing; progress shown) to a GIF of the view's size; a long one is cancelled and says
+/// how far it got.
+#[test]
+fn a_turntable_records_in_the_background_and_cancels() {
+    let Some(mut h) = viewer(blobs(), (900.0, 640.0)) else {
+        return;
+    };
+    h.state_mut().app.model_mut().settings.slices = mspp::SliceCount::Fixed(32);
+    h.run();
+    let dir = temp_dir("movie");
+    let gif = dir.join("turn.gif");
+    h.get_by_label("movie").click();
+    h.run();
+    h.get_by_label("movie").type_text(gif.to_str().unwrap());
+    h.run();
+    h.get_by_label("record turntable").click();
+    h.run();
+    assert!(h.state().app.recording().is_some());
+    wait_for(&mut h, "the recording", |v| v.app.recording().is_none());
+    assert_eq!(
+        h.state().app.status(),
+        format!("wrote 60 frames to {}", gif.display())
+    );
+    use image::AnimationDecoder;
+    let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap()
+    .into_frames()
+    .collect_frames()
+    .unwrap();
+    assert_eq!(frames.len(), 60);
+    let shown = h.state().app.picture().unwrap();
+    assert_eq!(frames[0].buffer().dimensions(), shown.dimensions());
+
+    let long = mspp::movie::Turntable {
+        orbit: mspp::movie::Orbit::Camera,
+        frames: 5000,
+        degrees: 360.0,
+        fps: 30,
+    };
+    h.state_mut().app.record_turntable(&dir.join("long"), long);
+    h.run();
+    h.get_by_label("cancel recording").click();
+    h.run();
+    wait_for(&mut h, "the cancel", |v| v.app.recording().is_none());
+    let status = h.state().app.status().to_string();
+    assert!(status.starts_with("cancelled after "), "{status}");
+    assert!(status.contains("of 5000 frames"), "{status}");
+}

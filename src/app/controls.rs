@@ -216,6 +216,59 @@ impl App {
         }
     }
 
+    /// The turntable: where to, how many frames, what turns; record, then its progress and a
+    /// cancel.
+    fn movie_controls(&mut self, ui: &mut egui::Ui) {
+        if let Some((done, total)) = self.recording() {
+            ui.horizontal(|ui| {
+                ui.add(
+                    egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                        .desired_width(220.0)
+                        .text(format!("turntable {done}/{total}")),
+                );
+                if ui.button("cancel recording").clicked() {
+                    self.cancel_recording();
+                }
+            });
+            return;
+        }
+        ui.horizontal(|ui| {
+            let l = ui.label("movie");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.widgets.movie_path)
+                    .hint_text("turntable.gif")
+                    .desired_width(110.0),
+            )
+            .labelled_by(l.id);
+            if self.widgets.movie_frames == 0 {
+                self.widgets.movie_frames = 60;
+            }
+            ui.add(
+                egui::DragValue::new(&mut self.widgets.movie_frames)
+                    .range(1..=3600)
+                    .suffix(" frames"),
+            );
+            ui.checkbox(&mut self.widgets.movie_light, "light");
+            if ui.button("record turntable").clicked() {
+                let p = std::path::PathBuf::from(match self.widgets.movie_path.trim() {
+                    "" => "turntable.gif",
+                    p => p,
+                });
+                let t = crate::movie::Turntable {
+                    orbit: if self.widgets.movie_light {
+                        crate::movie::Orbit::Light
+                    } else {
+                        crate::movie::Orbit::Camera
+                    },
+                    frames: self.widgets.movie_frames,
+                    degrees: 360.0,
+                    fps: 30,
+                };
+                self.record_turntable(&p, t);
+            }
+        });
+    }
+
     fn file_controls(&mut self, ui: &mut egui::Ui) {
         let loading = self.loader.is_some();
         ui.horizontal(|ui| {
@@ -260,6 +313,7 @@ impl App {
                 self.open_session(&p);
             }
         });
+        self.movie_controls(ui);
         if let Some(b) = self.widgets.browser.as_mut() {
             let picked = b.ui(ui);
             let close = ui.button("close the browser").clicked();

@@ -3,7 +3,7 @@
 //! running, so at most one runs and the picture it finishes belongs to the latest request.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, TryRecvError};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
@@ -249,6 +249,98 @@ impl Drop for TruthWorker {
         self.state.1.notify_all();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
+        }
+    }
+}
+
+/// A turntable movie being recorded on its own thread (its own renderer on the viewer's device,
+/// so the window keeps drawing), with its progress and a cancel.
+pub struct Recorder {
+    pub out: PathBuf,
+    done: Arc<AtomicU32>,
+    total: u32,
+    cancel: Arc<AtomicBool>,
+    rx: Receiver<Result<u32>>,
+}
+
+/// What a recording draws: the viewer's scene as it is when "record" is pressed.
+pub struct Recording {
+    pub ctx: crate::gpu::GpuContext,
+    pub volume: Arc<Volume>,
+    pub tf: crate::transfer::TransferFunction,
+    pub scene: crate::scene::Scene,
+    pub settings: crate::settings::RenderSettings,
+    pub size: (u32, u32),
+    pub turntable: crate::movie::Turntable,
+    pub out: PathBuf,
+}
+
+impl Recorder {
+    pub fn start(job: Recording, waker: Waker) -> Recorder {
+        let (tx, rx) = channel();
+        let done = Arc::new(AtomicU32::new(0));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (d, c, out, total) = (
+            done.clone(),
+            cancel.clone(),
+            job.out.clone(),
+            job.turntable.frames,
+        );
+        std::thread::Builder::new()
+            .name("mspp recorder".into())
+            .spawn(move || {
+                let run = || -> Result<u32> {
+                    let (w, h) = job.size;
+                    let mut r = crate::render::Renderer::new(job.ctx, w, h)?;
+                    r.set_volume(&job.volume)?;
+                    r.set_transfer_function(&job.tf);
+                    let frames = crate::movie::Frames {
+                        renderer: Some((&mut r, job.settings)),
+                        volume: &job.volume,
+                        tf: &job.tf,
+                        size: job.size,
+                    };
+                    crate::movie::record(frames, &job.scene, &job.turntable, &job.out, &mut |k| {
+                        d.store(k, Ordering::Relaxed);
+                        waker();
+                        !c.load(Ordering::Relaxed)
+                    })
+                };
+                let _ = tx.send(run());
+                waker();
+            })
+            .expect("spawn the recorder thread");
+        Recorder {
+            out,
+            done,
+            total,
+            cancel,
+            rx,
+        }
+    }
+
+    /// Frames written so far, of how many.
+    pub fn progress(&self) -> (u32, u32) {
+        (self.done.load(Ordering::Relaxed), self.total)
+    }
+
+    /// Stops after the frame being drawn (what was written stays).
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// The frames written, once done.
+    pub fn poll(&self) -> Option<Result<u32>> {
+        match self.rx.try_recv() {
+            Ok(r) => Some(r),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => Some(Err(crate::Error::Gpu(
+                "the recorder thread ended without a result".into(),
+            ))),
         }
     }
 }

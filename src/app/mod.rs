@@ -29,7 +29,7 @@ use crate::volume::formats;
 use crate::volume::formats::raw::{parse_dims, parse_scivis_name};
 use crate::volume::Volume;
 use display::{Display, DISPLAY_FORMAT};
-use jobs::{JobCounts, Loader, TruthWorker, Waker};
+use jobs::{JobCounts, Loader, Recorder, Recording, TruthWorker, Waker};
 
 /// Degrees of orbit per pixel dragged.
 const ORBIT_PER_PIXEL: f64 = 0.4;
@@ -166,6 +166,10 @@ struct Widgets {
     open_path: String,
     /// The path typed into the session field.
     session_path: String,
+    /// The movie's file, frame count and whether the light turns (else the camera).
+    movie_path: String,
+    movie_frames: u32,
+    movie_light: bool,
     /// A drag on a picture in progress.
     orbit: Option<central::Orbit>,
     /// A drag of one of the cut's handles in progress.
@@ -263,6 +267,8 @@ pub struct App {
     slices: slices::Slices,
     /// The camera's distance is set to frame the volume at the next frame.
     reframe: bool,
+    /// A turntable being recorded.
+    recorder: Option<Recorder>,
     truth: TruthWorker,
     shown: Shown,
     rendered: Option<RenderKey>,
@@ -315,6 +321,7 @@ impl App {
             source: init.source,
             slices,
             reframe: false,
+            recorder: None,
             truth: TruthWorker::new(init.waker.clone()),
             shown: Shown::default(),
             rendered: None,
@@ -442,6 +449,43 @@ impl App {
         );
         self.loader = Some(Loader::start(source.clone(), self.waker.clone()));
         self.loading = Some((source, session));
+    }
+
+    /// Records a turntable of the 3D view as it is now (its size, full quality) to `out` in the
+    /// background: a folder of PNGs, a `.gif`, or an `.mp4` through ffmpeg.
+    pub fn record_turntable(&mut self, out: &Path, turntable: crate::movie::Turntable) {
+        if self.recorder.is_some() {
+            self.status = "a turntable is still being recorded".into();
+            return;
+        }
+        if let Err(e) = turntable.check() {
+            self.status = format!("error: {e}");
+            return;
+        }
+        let job = Recording {
+            ctx: self.renderer.context().clone(),
+            volume: self.volume.clone(),
+            tf: self.model.tf.clone(),
+            scene: self.model.scene,
+            settings: self.model.settings,
+            size: self.renderer.size(),
+            turntable,
+            out: out.to_path_buf(),
+        };
+        self.status = format!("recording {}…", out.display());
+        self.recorder = Some(Recorder::start(job, self.waker.clone()));
+    }
+
+    /// The recording's frames written and its total, while one runs.
+    pub fn recording(&self) -> Option<(u32, u32)> {
+        self.recorder.as_ref().map(Recorder::progress)
+    }
+
+    /// Stops the recording after its current frame.
+    pub fn cancel_recording(&self) {
+        if let Some(r) = &self.recorder {
+            r.cancel();
+        }
     }
 
     /// The camera and light back where a volume opens, the volume framed.
@@ -601,7 +645,7 @@ impl App {
             );
         }
         // Progress bars move while work runs; a drag held still still ends in a full frame.
-        if self.loader.is_some() || self.truth.busy() {
+        if self.loader.is_some() || self.truth.busy() || self.recorder.is_some() {
             ctx.request_repaint_after(JOB_TICK);
         }
         // A drag applied after this frame's render (the view renders before it handles its
@@ -687,6 +731,17 @@ impl App {
                 }
                 Err(e) => self.status = format!("error: {e}"),
             }
+        }
+        if let Some(res) = self.recorder.as_ref().and_then(Recorder::poll) {
+            let r = self.recorder.take().expect("polled above");
+            let (_, total) = r.progress();
+            self.status = match res {
+                Ok(n) if n < total => {
+                    format!("cancelled after {n} of {total} frames: {}", r.out.display())
+                }
+                Ok(n) => format!("wrote {n} frames to {}", r.out.display()),
+                Err(e) => format!("error: {e}"),
+            };
         }
         if let Some(t) = self.truth.poll() {
             let rgb = image::DynamicImage::ImageRgb8(t.1.clone());
