@@ -53,7 +53,10 @@ fn main() {
     let view = texture.create_view(&Default::default());
     let window = Window::preset("bone").unwrap_or(Window::full(&vol));
     let runs = if quick { 3 } else { 31 };
-    println!("volume {:?}, picture {w}x{h}, ms per redraw (median of {runs}, GPU waited for)", vol.dims);
+    println!(
+        "volume {:?}, picture {w}x{h}, ms per redraw (median of {runs}, GPU waited for)",
+        vol.dims
+    );
     for axis in SliceAxis::ANATOMICAL {
         let layout = SliceLayout::of(axis, &vol);
         let mut times = Vec::new();
@@ -61,7 +64,9 @@ fn main() {
             let index = (layout.count() / 2 + k as u32) % layout.count();
             let u = SliceViewUniforms::new(&layout, index, window.affine(&vol));
             let t = Instant::now();
-            painter.draw(r.shared(), &target, &view, &u).expect("a draw");
+            painter
+                .draw(r.shared(), &target, &view, &u)
+                .expect("a draw");
             ctx.device
                 .poll(wgpu::PollType::wait_indefinitely())
                 .expect("the device answers");

@@ -60,7 +60,10 @@ space origin: (0,0,0)\nencoding: raw\n\n"
             }
         }
     }
-    std::fs::write(&p, bytes).unwrap();
+    // Tests run at once and each writes it: whole files only (a rename is atomic).
+    let part = tmp(&format!("axes-{:?}.part", std::thread::current().id()));
+    std::fs::write(&part, bytes).unwrap();
+    std::fs::rename(&part, &p).unwrap();
     p
 }
 
@@ -119,11 +122,26 @@ fn slice_shows_the_voxels_of_its_plane_in_radiological_layout() {
             "sagittal ({c},{r})"
         );
     }
-    // An index plane: the other two axes in index order, unmirrored.
+    // Index planes as the 3D view sees them from each axis's positive side: z with +x right
+    // and +y up, y with +x right and +z down, x with -z right and +y up.
     let img = slice(&f, &["--axis", "z", "--index", "3", w[0], w[1]]);
     assert_eq!(img.dimensions(), (3, 4));
     for (c, r, p) in img.enumerate_pixels() {
-        assert_eq!(p[0], value(c as usize, r as usize, 3), "z ({c},{r})");
+        assert_eq!(p[0], value(c as usize, 3 - r as usize, 3), "z ({c},{r})");
+    }
+    let img = slice(&f, &["--axis", "y", "--index", "1", w[0], w[1]]);
+    assert_eq!(img.dimensions(), (3, 5));
+    for (c, r, p) in img.enumerate_pixels() {
+        assert_eq!(p[0], value(c as usize, 1, r as usize), "y ({c},{r})");
+    }
+    let img = slice(&f, &["--axis", "x", "--index", "2", w[0], w[1]]);
+    assert_eq!(img.dimensions(), (5, 4));
+    for (c, r, p) in img.enumerate_pixels() {
+        assert_eq!(
+            p[0],
+            value(2, 3 - r as usize, 4 - c as usize),
+            "x ({c},{r})"
+        );
     }
 }
 
@@ -134,13 +152,13 @@ fn slice_window_is_linear_and_clamped() {
     let f = oblique_nrrd();
     let img = slice(&f, &["--axis", "z", "--index", "0", "--window", "8,72"]);
     for (c, r, p) in img.enumerate_pixels() {
-        let v = value(c as usize, r as usize, 0) as f64;
+        let v = value(c as usize, 3 - r as usize, 0) as f64;
         let want = (255.0 * (v - 8.0) / 64.0).round().clamp(0.0, 255.0) as u8;
         assert_eq!(p[0], want, "({c},{r}) of value {v}");
     }
     // The default window is the range the volume was loaded with: 8..240 for uint8 is 0..255.
     let img = slice(&f, &["--axis", "z", "--index", "0"]);
-    assert_eq!(img.get_pixel(0, 0)[0], value(0, 0, 0));
+    assert_eq!(img.get_pixel(0, 3)[0], value(0, 0, 0));
 }
 
 /// `--aspect` scales to the spacing: the coronal plane's rows are 2 mm apart, so 4 rows of

@@ -1032,7 +1032,7 @@ fn the_crop_is_dragged_in_a_slice_and_named_views_turn_the_camera() {
     h.state_mut().app.model_mut().scene.cut.crop = [0.2, 0.8, 0.0, 1.0, 0.0, 1.0];
     h.run();
     let r = h.state().app.slice_rect(0).unwrap();
-    // Blobs have no patient orientation: the axial view is the z plane, x across, y down.
+    // Blobs have no patient orientation: the axial view is the z plane, +x right, +y up.
     let from = egui::pos2(r.min.x + 0.2 * r.width(), r.center().y);
     let to = from + egui::vec2(0.1 * r.width(), 0.0);
     drag(&mut h, from, to, 5);

@@ -521,7 +521,12 @@ impl App {
             egui::Align2::LEFT_BOTTOM,
             &format!(
                 "{} {}/{} · W {:.0} L {:.0}",
-                VIEW_AXES[k].name(),
+                // Without a patient orientation the plane is named by its index axis.
+                if layout.labels.is_some() {
+                    VIEW_AXES[k].name()
+                } else {
+                    ["x", "y", "z"][layout.normal]
+                },
                 index + 1,
                 layout.count(),
                 win.width(),

@@ -186,30 +186,28 @@ impl SliceLayout {
     /// follow radiological convention: axial seen from the feet (the patient's right on the
     /// left, anterior up), coronal seen from the front (right on the left, superior up),
     /// sagittal seen from the patient's left (anterior on the left, superior up). Without an
-    /// anatomy they fall back to the index axes z, y, x; an index plane shows its two other axes
-    /// in index order, the first across, the second down from the top.
+    /// anatomy they fall back to the index axes z, y, x; an index plane is shown as the 3D view
+    /// sees it from that axis's positive side (z: +x right, +y up; y: +x right, +z down; x: -z
+    /// right, +y up).
     pub fn new(
         axis: SliceAxis,
         dims: [u32; 3],
         spacing: [f64; 3],
         anatomy: Option<&Anatomy>,
     ) -> SliceLayout {
+        // An index plane as the 3D view shows it from the axis's positive side (world +Y up,
+        // the eye at azimuth 0 on +Z): z with +x right and +y up, y from above with +x right
+        // and +z down, x with -z right and +y up.
         let index_layout = |n: usize| {
-            let (a, b) = match n {
-                0 => (1, 2),
-                1 => (0, 2),
-                _ => (0, 1),
+            let ((a, fa), (b, fb)) = match n {
+                0 => ((2, true), (1, true)),
+                1 => ((0, false), (2, false)),
+                _ => ((0, false), (1, true)),
             };
             (
                 n,
-                ImageAxis {
-                    axis: a,
-                    flip: false,
-                },
-                ImageAxis {
-                    axis: b,
-                    flip: false,
-                },
+                ImageAxis { axis: a, flip: fa },
+                ImageAxis { axis: b, flip: fb },
             )
         };
         let (normal, across, down, labels) = match (axis.lps_normal(), anatomy) {
