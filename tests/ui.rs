@@ -848,6 +848,41 @@ fn a_session_saved_in_the_viewer_renders_its_picture_and_opens_again() {
     let status = h.state().app.status().to_string();
     assert!(status.contains("session version 9"), "{status}");
     assert_eq!(h.state().app.model().scene.ambient, 0.7);
+
+    // A session of another volume file, changed since: it loads in the background, the check
+    // fails, the blobs and the state stay.
+    let raw = dir.join("cube_4x4x4_uint8.raw");
+    std::fs::write(&raw, vec![200u8; 64]).unwrap();
+    let other = dir.join("other.json");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_mspp"))
+        .args([
+            "render",
+            raw.to_str().unwrap(),
+            "--size",
+            "8x8",
+            "--save-session",
+        ])
+        .arg(&other)
+        .arg("--out")
+        .arg(dir.join("other.png"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    std::fs::write(&raw, vec![100u8; 64]).unwrap();
+    h.state_mut().app.open_session(&other);
+    h.run();
+    wait_for(&mut h, "the session's volume", |v| !v.app.loading());
+    let status = h.state().app.status().to_string();
+    assert!(
+        status.contains("changed since the session was saved"),
+        "{status}"
+    );
+    assert_eq!(h.state().app.volume().name, "blobs");
+    assert_eq!(h.state().app.model().scene.ambient, 0.7);
 }
 
 fn press(
@@ -1044,6 +1079,16 @@ fn the_crop_is_dragged_in_a_slice_and_named_views_turn_the_camera() {
         h.state().app.slices().crosshair,
         [12, 12, 12].map(|v: u32| v.min(23))
     );
+    // A clip plane across y shows as a line; dragged down a tenth of the view (+y is up), it
+    // moves a tenth along -y.
+    let plane = mspp::cut::ClipPlane::new([0.3, 0.5, 0.5], [0.0, 1.0, 0.0]).unwrap();
+    h.state_mut().app.model_mut().scene.cut.push(plane).unwrap();
+    h.run();
+    let from = egui::pos2(r.center().x + 0.15 * r.width(), r.min.y + 0.5 * r.height());
+    drag(&mut h, from, from + egui::vec2(0.0, 0.1 * r.height()), 5);
+    let p = h.state().app.model().scene.cut.planes()[0];
+    assert!((p.point[1] - 0.4).abs() < 0.02, "{p:?}");
+    assert_eq!(p.normal, [0.0, 1.0, 0.0]);
 
     h.get_by_label("3d").click();
     h.run();

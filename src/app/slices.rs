@@ -3,7 +3,8 @@
 //! axes z, y, x), drawn on the GPU from the volume texture the 3D views read, at the voxels'
 //! physical aspect. The wheel steps a slice, a click or drag moves the crosshair every view
 //! follows, a right-drag changes the grey window (physical units), and the crop box and clip
-//! planes show in each slice, the crop's edges draggable there. The layouts place them.
+//! planes show in each slice, the crop's edges and the planes' lines draggable there. The
+//! layouts place them.
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke};
 
@@ -123,6 +124,8 @@ enum SliceDrag {
     Window,
     /// A crop face, by its edge in a view.
     Face { axis: usize, upper: bool },
+    /// Clip plane i, by its line in a view: it moves along its normal with the pointer.
+    Plane(usize),
 }
 
 /// The slice views' state and pictures.
@@ -315,10 +318,13 @@ impl App {
             // What was under the press, not where the pointer is once it counts as a drag.
             let origin = ui.input(|i| i.pointer.press_origin()).or(pos);
             let grab = origin.and_then(|p| self.crop_edge_at(layout, rect, p));
+            let plane = origin.and_then(|p| self.plane_at(layout, rect, p));
             self.slices.drag = Some((
                 k,
                 if resp.dragged_by(egui::PointerButton::Secondary) {
                     SliceDrag::Window
+                } else if let Some(i) = plane {
+                    SliceDrag::Plane(i)
                 } else if let Some((axis, upper)) = grab {
                     SliceDrag::Face { axis, upper }
                 } else {
@@ -341,6 +347,23 @@ impl App {
                 };
                 let dt = if a.flip { -px } else { px } as f64;
                 self.model.scene.cut.move_face(axis, upper, dt, dims);
+            }
+            Some(SliceDrag::Plane(i)) => {
+                let d = resp.drag_delta();
+                let u = SliceViewUniforms::new(layout, 0, (1.0, 0.0));
+                let (du, dv) = ((d.x / rect.width()) as f64, (d.y / rect.height()) as f64);
+                let step: [f64; 3] =
+                    std::array::from_fn(|a| du * u.across[a] as f64 + dv * u.down[a] as f64);
+                if let Some(p) = self.model.scene.cut.plane_mut(i) {
+                    // Along the normal only: the plane follows the pointer, its point stays
+                    // over the volume.
+                    let n = glam::DVec3::from_array(p.normal).normalize();
+                    let moved =
+                        glam::DVec3::from_array(p.point) + n * n.dot(glam::DVec3::from_array(step));
+                    p.point = moved
+                        .clamp(glam::DVec3::splat(-0.5), glam::DVec3::splat(1.5))
+                        .to_array();
+                }
             }
             Some(SliceDrag::Crosshair) | None => {
                 let moved = resp.clicked() || dragging.is_some();
@@ -394,6 +417,32 @@ impl App {
             }
         }
         best.map(|b| b.1)
+    }
+
+    /// The clip plane whose line in this view passes within reach of `p`.
+    fn plane_at(&self, layout: &SliceLayout, rect: Rect, p: Pos2) -> Option<usize> {
+        let index = self.slices.crosshair[layout.normal].min(layout.count() - 1);
+        let map = |q: [f64; 2]| {
+            rect.min + egui::vec2(q[0] as f32 * rect.width(), q[1] as f32 * rect.height())
+        };
+        let dist = |a: Pos2, b: Pos2| {
+            let (ab, ap) = (b - a, p - a);
+            let t = (ap.dot(ab) / ab.length_sq().max(1e-6)).clamp(0.0, 1.0);
+            (a + ab * t).distance(p)
+        };
+        self.model
+            .scene
+            .cut
+            .planes()
+            .iter()
+            .enumerate()
+            .filter_map(|(i, pl)| {
+                let s = plane_segment(layout, index, pl)?;
+                Some((dist(map(s[0]), map(s[1])), i))
+            })
+            .filter(|(d, _)| *d <= GRAB)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, i)| i)
     }
 
     /// The crop box where it crosses view `layout`'s slice, in screen points (None where the

@@ -83,6 +83,11 @@ struct Shell {
 }
 
 pub fn run(args: &ViewArgs, given: &super::setup::Given) -> Result<()> {
+    // Bad options are refused before a window is asked for.
+    if let Some(l) = &args.layout {
+        l.parse::<mspp::app::slices::Layout>()?;
+    }
+    args.slices.parse::<mspp::SliceCount>()?;
     let event_loop = EventLoop::<()>::with_user_event()
         .build()
         .context("cannot open a window (no display?)")?;
