@@ -50,7 +50,7 @@ fn main() {
     let given = |name: &str| {
         matches
             .subcommand_matches(name)
-            .map(cli::setup::Given::new)
+            .map(cli::args::Given::new)
             .unwrap_or_default()
     };
     let result = match cli.command {

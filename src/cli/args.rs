@@ -1,10 +1,15 @@
-//! Command-line flags shared by `render`, `bench` and `view`: which volume, how to read it, the scene.
+//! Command-line flags shared by the subcommands: which volume, how to read it, the scene, how
+//! a picture is drawn (`render`, `movie`), and which of them the command line gave.
 
 use anyhow::{bail, Context, Result};
+use clap::parser::ValueSource;
 use clap::Args;
 use mspp::cut::{ClipPlane, Cut};
 use mspp::session::{Orient, Source};
-use mspp::{Camera, Light, Scene, TransferFunction, Volume};
+use mspp::{
+    Camera, Light, LightPrecision, MsppVariant, RenderSettings, Scene, ShadowEstimator,
+    TransferFunction, Volume,
+};
 
 /// The volume to load and how.
 #[derive(Args, Clone, Debug)]
@@ -176,7 +181,7 @@ impl VolumeArgs {
     }
 
     /// Takes every reading option the command line gave from `v`.
-    pub fn merge_given(&mut self, v: &VolumeArgs, given: &super::setup::Given) {
+    pub fn merge_given(&mut self, v: &VolumeArgs, given: &Given) {
         if given.has("dims") {
             self.dims.clone_from(&v.dims);
         }
@@ -319,5 +324,96 @@ pub fn on_off(s: &str) -> Result<bool> {
         "on" | "true" | "1" => Ok(true),
         "off" | "false" | "0" => Ok(false),
         _ => bail!("expected on|off, got '{s}'"),
+    }
+}
+
+/// Which flags the command line gave (rather than left to their defaults).
+#[derive(Default)]
+pub struct Given(Option<clap::ArgMatches>);
+
+impl Given {
+    pub fn new(m: &clap::ArgMatches) -> Given {
+        Given(Some(m.clone()))
+    }
+
+    pub fn has(&self, id: &str) -> bool {
+        self.0.as_ref().is_some_and(|m| {
+            m.try_contains_id(id).unwrap_or(false)
+                && m.value_source(id) == Some(ValueSource::CommandLine)
+        })
+    }
+}
+
+/// How a picture is drawn: method, slices, light storage, size (shared by `render` and
+/// `movie`).
+#[derive(Args, Debug, Clone)]
+pub struct MethodArgs {
+    /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
+    #[arg(long, default_value = "mspp")]
+    pub method: String,
+    /// Slice count; `auto`: where more slices stop paying (the smallest count within one 8-bit
+    /// level RMS of its doubling, found by small probe renders, at most `nyquist`); `nyquist`: two
+    /// slices per voxel crossed along the slicing axis.
+    #[arg(long, default_value = "auto")]
+    pub slices: String,
+    /// MSPP slices per pass.
+    #[arg(long, default_value_t = 4)]
+    pub spp: u32,
+    /// MSPP variant: prefix (default, fastest) or paper (Algorithm 2 as written).
+    #[arg(long, default_value = "prefix")]
+    pub mspp_variant: String,
+    /// on | off.
+    #[arg(long, default_value = "on")]
+    pub shadows: String,
+    /// midpoint (default) | plain (the paper's).
+    #[arg(long, default_value = "midpoint")]
+    pub shadow_estimator: String,
+    /// Longest side of the light buffers in texels (default: one texel per voxel).
+    #[arg(long)]
+    pub light_res: Option<u32>,
+    /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
+    #[arg(long, default_value = "auto")]
+    pub light_precision: String,
+    /// What slices are cut from: bricks (the 8^3-voxel bricks the TF shows) or bounds (one box
+    /// around them); the same picture, bricks draw fewer fragments.
+    #[arg(long, default_value = "bricks")]
+    pub empty_space: String,
+    /// How a slice stands for its slab: point (one sample, the paper's) or preintegrated (the
+    /// slab integrated over the TF between its two ends; two samples, no wood grain).
+    #[arg(long, default_value = "point")]
+    pub integration: String,
+    /// How the cut's clip planes are kept: geometry (slice polygons cut on the CPU) or fragments
+    /// (whole polygons, fragments outside dropped); the same picture, kept to compare costs.
+    #[arg(long, default_value = "geometry")]
+    pub cut_by: String,
+    /// Where --shading takes its gradients: fly (six volume samples a fragment) or texture (a
+    /// precomputed texture of central differences, 8 bytes a voxel); the same picture.
+    #[arg(long, default_value = "fly")]
+    pub gradient: String,
+    /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
+    /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
+    #[arg(long, default_value = "on")]
+    pub early_termination: String,
+    /// Image size WxH.
+    #[arg(long, default_value = "800x600")]
+    pub size: String,
+}
+
+impl MethodArgs {
+    pub fn settings(&self) -> Result<RenderSettings> {
+        Ok(RenderSettings {
+            method: self.method.parse()?,
+            slices: self.slices.parse()?,
+            spp: self.spp,
+            variant: self.mspp_variant.parse::<MsppVariant>()?,
+            estimator: self.shadow_estimator.parse::<ShadowEstimator>()?,
+            light_res: self.light_res,
+            light_precision: self.light_precision.parse::<LightPrecision>()?,
+            empty_space: self.empty_space.parse()?,
+            terminate: on_off(&self.early_termination)?,
+            integration: self.integration.parse()?,
+            cut_by: self.cut_by.parse()?,
+            gradient: self.gradient.parse()?,
+        })
     }
 }

@@ -10,9 +10,8 @@ use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::movie::{Frames, Turntable};
 use mspp::Renderer;
 
-use super::args::{SceneArgs, VolumeArgs};
-use super::render::MethodArgs;
-use super::setup::{Given, Setup};
+use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use super::setup::Setup;
 
 #[derive(Args, Debug)]
 pub struct MovieArgs {

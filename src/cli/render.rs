@@ -6,10 +6,10 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use mspp::gpu::volume_texture::{check_cap, texture_bytes};
 use mspp::gpu::{AdapterPreference, GpuContext};
-use mspp::{LightPrecision, MsppVariant, RenderSettings, Renderer, ShadowEstimator};
+use mspp::Renderer;
 
-use super::args::{on_off, SceneArgs, VolumeArgs};
-use super::setup::{Given, Setup};
+use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use super::setup::Setup;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -43,80 +43,6 @@ pub struct RenderArgs {
     pub save_session: Option<PathBuf>,
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// How a picture is drawn: method, slices, light storage, size (shared by `render` and
-/// `movie`).
-#[derive(Args, Debug, Clone)]
-pub struct MethodArgs {
-    /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
-    #[arg(long, default_value = "mspp")]
-    pub method: String,
-    /// Slice count; `auto`: where more slices stop paying (the smallest count within one 8-bit
-    /// level RMS of its doubling, found by small probe renders, at most `nyquist`); `nyquist`: two
-    /// slices per voxel crossed along the slicing axis.
-    #[arg(long, default_value = "auto")]
-    pub slices: String,
-    /// MSPP slices per pass.
-    #[arg(long, default_value_t = 4)]
-    pub spp: u32,
-    /// MSPP variant: prefix (default, fastest) or paper (Algorithm 2 as written).
-    #[arg(long, default_value = "prefix")]
-    pub mspp_variant: String,
-    /// on | off.
-    #[arg(long, default_value = "on")]
-    pub shadows: String,
-    /// midpoint (default) | plain (the paper's).
-    #[arg(long, default_value = "midpoint")]
-    pub shadow_estimator: String,
-    /// Longest side of the light buffers in texels (default: one texel per voxel).
-    #[arg(long)]
-    pub light_res: Option<u32>,
-    /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
-    #[arg(long, default_value = "auto")]
-    pub light_precision: String,
-    /// What slices are cut from: bricks (the 8^3-voxel bricks the TF shows) or bounds (one box
-    /// around them); the same picture, bricks draw fewer fragments.
-    #[arg(long, default_value = "bricks")]
-    pub empty_space: String,
-    /// How a slice stands for its slab: point (one sample, the paper's) or preintegrated (the
-    /// slab integrated over the TF between its two ends; two samples, no wood grain).
-    #[arg(long, default_value = "point")]
-    pub integration: String,
-    /// How the cut's clip planes are kept: geometry (slice polygons cut on the CPU) or fragments
-    /// (whole polygons, fragments outside dropped); the same picture, kept to compare costs.
-    #[arg(long, default_value = "geometry")]
-    pub cut_by: String,
-    /// Where --shading takes its gradients: fly (six volume samples a fragment) or texture (a
-    /// precomputed texture of central differences, 8 bytes a voxel); the same picture.
-    #[arg(long, default_value = "fly")]
-    pub gradient: String,
-    /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
-    /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
-    #[arg(long, default_value = "on")]
-    pub early_termination: String,
-    /// Image size WxH.
-    #[arg(long, default_value = "800x600")]
-    pub size: String,
-}
-
-impl MethodArgs {
-    pub fn settings(&self) -> Result<RenderSettings> {
-        Ok(RenderSettings {
-            method: self.method.parse()?,
-            slices: self.slices.parse()?,
-            spp: self.spp,
-            variant: self.mspp_variant.parse::<MsppVariant>()?,
-            estimator: self.shadow_estimator.parse::<ShadowEstimator>()?,
-            light_res: self.light_res,
-            light_precision: self.light_precision.parse::<LightPrecision>()?,
-            empty_space: self.empty_space.parse()?,
-            terminate: on_off(&self.early_termination)?,
-            integration: self.integration.parse()?,
-            cut_by: self.cut_by.parse()?,
-            gradient: self.gradient.parse()?,
-        })
-    }
 }
 
 pub fn run(a: &RenderArgs, given: &Given) -> Result<()> {

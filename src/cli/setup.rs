@@ -5,29 +5,10 @@
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
-use clap::parser::ValueSource;
 use mspp::session::{ContentCheck, Session, Source, ViewState, SESSION_VERSION};
 use mspp::{Camera, RenderSettings, Scene, TransferFunction, Volume};
 
-use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
-use super::render::MethodArgs;
-
-/// Which flags the command line gave (rather than left to their defaults).
-#[derive(Default)]
-pub struct Given(Option<clap::ArgMatches>);
-
-impl Given {
-    pub fn new(m: &clap::ArgMatches) -> Given {
-        Given(Some(m.clone()))
-    }
-
-    pub fn has(&self, id: &str) -> bool {
-        self.0.as_ref().is_some_and(|m| {
-            m.try_contains_id(id).unwrap_or(false)
-                && m.value_source(id) == Some(ValueSource::CommandLine)
-        })
-    }
-}
+use super::args::{on_off, parse_size, Given, MethodArgs, SceneArgs, VolumeArgs};
 
 /// A scene ready to draw, and where it came from.
 pub struct Setup {

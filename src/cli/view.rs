@@ -82,7 +82,7 @@ struct Shell {
     proxy: EventLoopProxy<()>,
 }
 
-pub fn run(args: &ViewArgs, given: &super::setup::Given) -> Result<()> {
+pub fn run(args: &ViewArgs, given: &super::args::Given) -> Result<()> {
     // Bad options are refused before a window is asked for.
     if let Some(l) = &args.layout {
         l.parse::<mspp::app::slices::Layout>()?;
