@@ -1,5 +1,6 @@
-//! What users do around the 3D view, end to end: `mspp slice` against the voxels it shows, the
-//! anatomy read from a file's header, and a volume shown the way a radiologist expects.
+//! What users do around the 3D view, end to end: `mspp slice` against the voxels it shows (and
+//! the GPU slice views against it), the anatomy read from a file's header, a volume shown the way
+//! a radiologist expects, sessions through `render`, and `movie`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -9,33 +10,10 @@ use mspp::volume::Meta;
 
 mod common;
 
-fn mspp(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
-        .args(args)
-        .env("MSPP_ADAPTER", "cpu")
-        .output()
-        .expect("run mspp");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{error_line, mspp};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mspp-around-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
-
-/// The `error:` line of stderr: exactly one.
-fn error_line(stderr: &str) -> String {
-    let lines: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.starts_with("error: "))
-        .collect();
-    assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
-    lines[0].to_string()
+    common::tmp_in("mspp-around", name)
 }
 
 const DIMS: [usize; 3] = [3, 4, 5];
@@ -595,5 +573,29 @@ fn gpu_slice_views_show_the_voxels_slice_writes() {
                 );
             }
         }
+    }
+}
+
+/// The viewer refuses a bad session, layout or slice count with one line before it asks for a
+/// window (so without a display too).
+#[test]
+fn view_refuses_bad_options_before_a_window() {
+    let bad = tmp("bad-view.json");
+    std::fs::write(&bad, "{\"mspp_session\": 1}").unwrap();
+    for (args, want) in [
+        (vec!["view", "--session", bad.to_str().unwrap()], "session"),
+        (vec!["view", "--session", "/no/such/session.json"], "cannot read"),
+        (vec!["view", "--layout", "4d"], "unknown layout"),
+        (vec!["view", "--slices", "many"], "slices"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
+            .args(&args)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        let line = error_line(&String::from_utf8_lossy(&out.stderr));
+        assert!(line.contains(want), "{args:?}: {line}");
     }
 }

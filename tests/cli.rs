@@ -5,36 +5,11 @@ use std::process::Command;
 
 mod common;
 
-fn mspp(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_mspp"))
-        .args(args)
-        .env("MSPP_ADAPTER", "cpu")
-        .output()
-        .expect("run mspp");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{error_line, has_gpu, mspp};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mspp-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+    common::tmp_in("mspp-cli", name)
 }
-
-/// The `error:` line of stderr (drivers may print unrelated warnings around it).
-fn error_line(stderr: &str) -> String {
-    let lines: Vec<&str> = stderr
-        .lines()
-        .filter(|l| l.starts_with("error: "))
-        .collect();
-    assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
-    lines[0].to_string()
-}
-
-use common::has_gpu;
 
 #[test]
 fn renders_every_method_to_png() {

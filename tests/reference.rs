@@ -451,9 +451,9 @@ fn without_matter_the_light_is_one() {
 
 #[test]
 fn a_cancelled_truth_stops_promptly() {
-    // Cancelled before it starts: no picture. Cancelled while the light is solved (the embedded
-    // MRI with soft shadows, 4 s of work on two cores): back well within a second (measured
-    // a few ms after the cancel).
+    // Cancelled before it starts: no picture. Cancelled while the light is solved or the
+    // pixels run (the embedded MRI with soft shadows): back well within a second (measured a
+    // few ms after the cancel).
     let vol = mspp::volume::formats::raw::embedded_default();
     let tf = TransferFunction::for_volume(None, &vol).unwrap();
     let scene = Scene {
@@ -467,16 +467,21 @@ fn a_cancelled_truth_stops_promptly() {
     };
     assert!(reference::render_job(&vol, &tf, &scene, 64, 64, &job).is_none());
     stop.store(false, Ordering::Relaxed);
+    // Cancelled 50 ms in, a job far longer than that on any machine (1200x900: about 30 s of
+    // work on two cores, seconds on sixteen); back within a second of the cancel.
+    let cancelled_at = std::sync::Mutex::new(None);
     std::thread::scope(|s| {
         s.spawn(|| {
-            std::thread::sleep(Duration::from_millis(300));
+            std::thread::sleep(Duration::from_millis(50));
+            *cancelled_at.lock().unwrap() = Some(Instant::now());
             stop.store(true, Ordering::Relaxed);
         });
-        let t = Instant::now();
-        let out = reference::render_job(&vol, &tf, &scene, 400, 300, &job);
-        let took = t.elapsed();
-        eprintln!("cancelled after 0.3 s: back after {took:?}");
+        let out = reference::render_job(&vol, &tf, &scene, 1200, 900, &job);
+        let back = Instant::now();
+        let at = cancelled_at.lock().unwrap().expect("the cancel came first");
+        let took = back - at;
+        eprintln!("cancelled 50 ms in: back {took:?} after the cancel");
         assert!(out.is_none());
-        assert!(took < Duration::from_millis(1300), "took {took:?}");
+        assert!(took < Duration::from_millis(1000), "took {took:?}");
     });
 }

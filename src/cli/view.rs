@@ -88,6 +88,9 @@ pub fn run(args: &ViewArgs, given: &super::args::Given) -> Result<()> {
         l.parse::<mspp::app::slices::Layout>()?;
     }
     args.slices.parse::<mspp::SliceCount>()?;
+    if let Some(p) = &args.session {
+        mspp::session::Session::load(p)?;
+    }
     let event_loop = EventLoop::<()>::with_user_event()
         .build()
         .context("cannot open a window (no display?)")?;

@@ -203,3 +203,34 @@ pub fn frame_setup(
     let f = mspp::render::frame::decide(req, &slicing, n, &mut boxes, &mut stack)?;
     Ok((f, stack))
 }
+
+/// Runs the `mspp` binary (on the CPU adapter): whether it succeeded, its stdout and stderr.
+pub fn mspp(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_mspp"))
+        .args(args)
+        .env("MSPP_ADAPTER", "cpu")
+        .output()
+        .expect("run mspp");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A file `name` in this test process's own folder `prefix-PID` under the temp dir.
+pub fn tmp_in(prefix: &str, name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("{prefix}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// The `error:` line of stderr: exactly one (drivers may print unrelated warnings around it).
+pub fn error_line(stderr: &str) -> String {
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("error: "))
+        .collect();
+    assert_eq!(lines.len(), 1, "want exactly one error line, got: {stderr}");
+    lines[0].to_string()
+}
