@@ -584,7 +584,10 @@ fn view_refuses_bad_options_before_a_window() {
     std::fs::write(&bad, "{\"mspp_session\": 1}").unwrap();
     for (args, want) in [
         (vec!["view", "--session", bad.to_str().unwrap()], "session"),
-        (vec!["view", "--session", "/no/such/session.json"], "cannot read"),
+        (
+            vec!["view", "--session", "/no/such/session.json"],
+            "cannot read",
+        ),
         (vec!["view", "--layout", "4d"], "unknown layout"),
         (vec!["view", "--slices", "many"], "slices"),
     ] {
