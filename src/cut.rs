@@ -96,19 +96,22 @@ impl Default for Cut {
 }
 
 impl Cut {
-    /// A checked cut: every crop pair ascending within 0..1 (`x0 < x1`), at most
     /// Moves crop face `axis` (its upper one where `upper`) by `d` in texture coordinates,
-    /// keeping it within 0..1 and at least a voxel (of `dims`) from its opposite face.
+    /// keeping it within 0..1 and at least a voxel (of `dims`) from its opposite face, or where
+    /// it is if the crop is already thinner than that (a checked crop may be).
     pub fn move_face(&mut self, axis: usize, upper: bool, d: f64, dims: [u32; 3]) {
         let gap = 1.0 / dims[axis].max(1) as f64;
         let (lo, hi) = (self.crop[2 * axis], self.crop[2 * axis + 1]);
         if upper {
-            self.crop[2 * axis + 1] = (hi + d).clamp(lo + gap, 1.0);
+            let least = (lo + gap).min(hi);
+            self.crop[2 * axis + 1] = (hi + d).clamp(least, 1.0_f64.max(least));
         } else {
-            self.crop[2 * axis] = (lo + d).clamp(0.0, hi - gap);
+            let most = (hi - gap).max(lo);
+            self.crop[2 * axis] = (lo + d).clamp(0.0_f64.min(most), most);
         }
     }
 
+    /// A checked cut: every crop pair ascending within 0..1 (`x0 < x1`), at most
     /// [`MAX_PLANES`] planes, each with a non-zero normal.
     pub fn new(crop: [f64; 6], planes: &[ClipPlane]) -> Result<Self> {
         for (a, pair) in crop.chunks_exact(2).enumerate() {

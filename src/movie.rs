@@ -218,7 +218,7 @@ pub fn record(
     t.check()?;
     let (w, h) = frames.size;
     let mut sink = Sink::create(out, (w, h), t.fps)?;
-    for k in 0..t.frames {
+    let mut frame = |k: u32| -> Result<()> {
         let s = t.scene(scene, k);
         let img = match &mut frames.renderer {
             Some((r, settings)) => {
@@ -230,12 +230,21 @@ pub fn record(
             }
             None => crate::reference::render(frames.volume, frames.tf, &s, w, h).to_rgb8(),
         };
-        sink.put(k, img, t.fps)?;
-        if !progress(k + 1) {
-            sink.finish()?;
-            return Ok(k + 1);
+        sink.put(k, img, t.fps)
+    };
+    let mut written = 0;
+    let mut drawn = Ok(());
+    for k in 0..t.frames {
+        drawn = frame(k);
+        if drawn.is_err() {
+            break;
+        }
+        written = k + 1;
+        if !progress(written) {
+            break;
         }
     }
-    sink.finish()?;
-    Ok(t.frames)
+    // ffmpeg is waited for (and told the frames ended) whatever happened.
+    let finished = sink.finish();
+    drawn.and(finished).map(|_| written)
 }

@@ -163,11 +163,10 @@ impl Orient {
     pub fn apply(self, vol: Volume) -> Volume {
         match (self, crate::volume::orient::Anatomy::of(&vol.meta)) {
             (Orient::Anatomical, Some(a)) if vol.part.is_none() => {
-                let axes = a.display_axes();
-                if axes == [(0, false), (1, false), (2, false)] {
+                if a.is_display() {
                     vol
                 } else {
-                    vol.reoriented(axes)
+                    vol.reoriented(a.display_axes())
                 }
             }
             _ => vol,
@@ -175,8 +174,9 @@ impl Orient {
     }
 }
 
-/// What the loaded volume was: its dims and a SHA-256 of its normalised values (so a changed
-/// file, or the same file read with other options, is noticed, whatever its format).
+/// What the loaded volume was: its dims and a SHA-256 of its normalised values, value range,
+/// spacing and directions (so a changed file, or the same file read with other options, is
+/// noticed, whatever its format).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContentCheck {
@@ -189,6 +189,17 @@ impl ContentCheck {
         let mut h = Sha256::new();
         for d in vol.dims {
             h.update(d.to_le_bytes());
+        }
+        // What the values mean and where they lie, beside the values: a re-export with another
+        // rescale or spacing normalises to the same values but is another volume.
+        let (lo, hi) = vol.range;
+        for v in [lo, hi].iter().chain(&vol.spacing) {
+            h.update(v.to_le_bytes());
+        }
+        for row in vol.meta.directions.iter().flatten() {
+            for v in row {
+                h.update(v.to_le_bytes());
+            }
         }
         // f32 is little-endian on every target wgpu runs on; bytes are hashed as stored.
         h.update(bytemuck::cast_slice::<f32, u8>(&vol.values));
@@ -217,12 +228,75 @@ impl ContentCheck {
     }
 }
 
+/// What the central area shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
+pub enum Layout {
+    /// The 3D view alone.
+    ThreeD,
+    /// 2x2: the 3D view and axial on top, coronal and sagittal below.
+    Quad,
+    /// One slice view (0 axial, 1 coronal, 2 sagittal) filling the area.
+    One(usize),
+}
+
+impl Layout {
+    pub const ALL: [Layout; 5] = [
+        Layout::ThreeD,
+        Layout::Quad,
+        Layout::One(0),
+        Layout::One(1),
+        Layout::One(2),
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::ThreeD => "3d",
+            Layout::Quad => "quad",
+            Layout::One(k) => crate::volume::orient::SliceAxis::ANATOMICAL[k.min(2)].name(),
+        }
+    }
+
+    /// Whether slice views are shown.
+    pub fn has_slices(self) -> bool {
+        self != Layout::ThreeD
+    }
+}
+
+impl std::str::FromStr for Layout {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Layout::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| {
+                Error::Parse(format!(
+                    "unknown layout '{s}' ({})",
+                    Layout::ALL.map(Layout::name).join(", ")
+                ))
+            })
+    }
+}
+
+impl From<Layout> for String {
+    fn from(l: Layout) -> String {
+        l.name().into()
+    }
+}
+
+impl TryFrom<String> for Layout {
+    type Error = Error;
+    fn try_from(s: String) -> Result<Self> {
+        s.parse()
+    }
+}
+
 /// The viewer's arrangement: which views, and the 2D views' window and crosshair.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ViewState {
-    /// `3d`, `quad`, `axial`, `coronal` or `sagittal`.
-    pub layout: String,
+    /// `3d`, `quad`, `axial`, `coronal` or `sagittal` in the file.
+    pub layout: Layout,
     /// The slice views' grey window LO,HI in physical units (None: the volume's range).
     pub window: Option<[f64; 2]>,
     /// The voxel the slice views cross at (None: the middle).
@@ -232,15 +306,12 @@ pub struct ViewState {
 impl Default for ViewState {
     fn default() -> Self {
         ViewState {
-            layout: "3d".into(),
+            layout: Layout::ThreeD,
             window: None,
             crosshair: None,
         }
     }
 }
-
-/// Layouts a session may name.
-pub const LAYOUTS: [&str; 5] = ["3d", "quad", "axial", "coronal", "sagittal"];
 
 /// One session file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -331,13 +402,6 @@ impl Session {
         let [w, h] = self.size;
         if w == 0 || h == 0 || w > 16384 || h > 16384 {
             return bad(format!("size {w}x{h} is out of range (1..=16384 per side)"));
-        }
-        if !LAYOUTS.contains(&self.view.layout.as_str()) {
-            return bad(format!(
-                "unknown layout '{}' ({})",
-                self.view.layout,
-                LAYOUTS.join(", ")
-            ));
         }
         if let Some([lo, hi]) = self.view.window {
             crate::volume::orient::Window::new(lo, hi)

@@ -192,6 +192,12 @@ fn anatomy_reads_the_patient_space() {
     let tilted = [[0.0, 0.9, 0.1], [0.2, 0.1, -0.95], [0.98, 0.0, 0.1]];
     assert_eq!(Anatomy::of(&meta("LPS", tilted)).unwrap().code(), "PIL");
     assert!(Anatomy::of(&meta("scanner-xyz", id)).is_none());
+    // A MetaImage's matrix is LPS whatever its AnatomicalOrientation names.
+    let mha = Meta {
+        format: "MetaImage".into(),
+        ..meta("RAS", id)
+    };
+    assert_eq!(Anatomy::of(&mha).unwrap().code(), "LPS");
     assert!(Anatomy::of(&meta("LPS", [[1.0, 0.0, 0.0]; 3])).is_none());
     assert!(Anatomy::of(&Meta::default()).is_none());
 }
@@ -308,6 +314,23 @@ fn render_session_round_trip_and_overrides() {
     assert_eq!(s2.scene.shading, 0.3);
     assert_eq!(s2.settings.slices, mspp::SliceCount::Fixed(48));
     assert_eq!(s2.scene.cut.crop[5], 0.7);
+    // A clip plane given over the session adds to its crop rather than replacing the cut.
+    let s3 = tmp("round3.json");
+    let (ok, _, e) = mspp(&[
+        "render",
+        "--session",
+        &p(&s),
+        "--clip",
+        "0.5,0.5,0.5,1,0,0",
+        "--save-session",
+        &p(&s3),
+        "--out",
+        &p(&c),
+    ]);
+    assert!(ok, "{e}");
+    let s3 = mspp::session::Session::load(&s3).unwrap();
+    assert_eq!(s3.scene.cut.crop[5], 0.7);
+    assert_eq!(s3.scene.cut.planes().len(), 1);
 }
 
 /// A bad session file: one error line naming what is wrong, never a picture.
@@ -386,17 +409,32 @@ fn bad_session_files_get_one_error_line() {
         let line = error_line(&e);
         assert!(line.contains(want), "case {i}: {line}");
     }
-    for (f, want) in [
-        (moved, "is missing"),
-        (raw_session, "changed since the session was saved"),
+    // A reading flag equal to the session's own (--orient index) still checks the content.
+    for (f, want, extra) in [
+        (moved, "is missing", None),
+        (
+            raw_session.clone(),
+            "changed since the session was saved",
+            None,
+        ),
+        (
+            raw_session,
+            "changed since the session was saved",
+            Some("--orient"),
+        ),
     ] {
-        let (ok, _, e) = mspp(&[
+        let x = tmp("x.png");
+        let mut args = vec![
             "render",
             "--session",
             f.to_str().unwrap(),
             "--out",
-            tmp("x.png").to_str().unwrap(),
-        ]);
+            x.to_str().unwrap(),
+        ];
+        if let Some(flag) = extra {
+            args.extend([flag, "index"]);
+        }
+        let (ok, _, e) = mspp(&args);
         assert!(!ok);
         let line = error_line(&e);
         assert!(line.contains(want), "{line}");

@@ -448,3 +448,19 @@ fn the_ground_truth_keeps_only_the_region() {
         "{p:.1} dB to the zeroed volume, {q:.1} to the uncut"
     );
 }
+
+/// Moving a face of a crop already thinner than a voxel keeps it where it is instead of
+/// panicking (a checked crop may be that thin: `--crop 0.95,1,...` on 10 voxels).
+#[test]
+fn a_face_of_a_thin_crop_moves_without_panicking() {
+    let mut c = mspp::cut::Cut::new([0.95, 1.0, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
+    c.move_face(0, true, 0.3, [10, 10, 10]);
+    c.move_face(0, false, 0.3, [10, 10, 10]);
+    c.move_face(0, true, -0.5, [10, 10, 10]);
+    assert!(c.crop[0] < c.crop[1], "{:?}", c.crop);
+    assert!((0.0..=1.0).contains(&c.crop[0]) && (0.0..=1.0).contains(&c.crop[1]));
+    // An ordinary move still moves, by the asked amount.
+    let mut c = mspp::cut::Cut::new([0.2, 0.8, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
+    c.move_face(0, false, 0.1, [10, 10, 10]);
+    assert!((c.crop[0] - 0.3).abs() < 1e-12);
+}

@@ -35,6 +35,8 @@ fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
         source: mspp::session::Source {
             path: Some(format!("synth:{}", vol_name)),
             synth_size,
+            // As `mspp view` opens: files shown as a radiologist expects.
+            orient: mspp::session::Orient::Anatomical,
             ..Default::default()
         },
         view: Default::default(),

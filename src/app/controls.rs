@@ -343,7 +343,7 @@ impl App {
                 keep = !ui.button("cancel").clicked();
             });
             if submit {
-                match form.source() {
+                match form.source(self.source.orient) {
                     Ok(o) => {
                         self.start_load(o, None);
                         keep = false;

@@ -135,8 +135,8 @@ pub struct RawForm {
 }
 
 impl RawForm {
-    /// The form's answers as what to load, checked.
-    pub fn source(&self) -> Result<Source> {
+    /// The form's answers as what to load (placed as `orient` says), checked.
+    pub fn source(&self, orient: Orient) -> Result<Source> {
         let bad = || Error::Parse(format!("spacing '{}' must be SX,SY,SZ", self.spacing));
         let spacing: Vec<f64> = self
             .spacing
@@ -151,7 +151,7 @@ impl RawForm {
             dims: Some(self.dims.trim().to_string()),
             dtype: Some(self.dtype.trim().to_string()),
             spacing: Some(spacing),
-            ..Source::file(&self.path, Orient::Anatomical)
+            ..Source::file(&self.path, orient)
         })
     }
 }
@@ -425,7 +425,7 @@ impl App {
         let headerless = matches!(formats::detect(path), Ok(formats::Format::Raw));
         if !headerless || parse_scivis_name(path).is_some() {
             self.widgets.raw_form = None;
-            self.start_load(Source::file(path, Orient::Anatomical), None);
+            self.start_load(Source::file(path, self.source.orient), None);
         } else {
             self.widgets.raw_form = Some(RawForm {
                 path: path.to_path_buf(),
@@ -531,7 +531,7 @@ impl App {
             settings: self.model.settings,
             size: [w, h],
             view: ViewState {
-                layout: self.slices.layout.name().into(),
+                layout: self.slices.layout,
                 window: Some([self.slices.window.lo, self.slices.window.hi]),
                 crosshair: Some(self.slices.crosshair),
             },
@@ -993,12 +993,10 @@ impl App {
     }
 }
 
-/// A session's layout, window and crosshair onto the slice views (a layout a session checked
-/// always parses; anything missing stays as it was).
+/// A session's layout, window and crosshair onto the slice views (a window or crosshair the
+/// session does not hold stays as it was).
 fn apply_view(sl: &mut slices::Slices, v: &ViewState, vol: &Volume) {
-    if let Ok(l) = v.layout.parse() {
-        sl.layout = l;
-    }
+    sl.layout = v.layout;
     if let Some(w) = v
         .window
         .and_then(|[lo, hi]| crate::volume::orient::Window::new(lo, hi).ok())

@@ -10,7 +10,7 @@ use egui::{Color32, Pos2, Rect, Sense, Stroke};
 
 use super::display::{Display, DISPLAY_FORMAT};
 use super::App;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::gpu::uniforms::SliceViewUniforms;
 use crate::render::slice_view::{SlicePainter, SliceTarget};
 use crate::volume::orient::{SliceAxis, SliceLayout, Window};
@@ -57,54 +57,7 @@ const VIEW_AXIS_NAMES: [(&str, &str); 6] = [
 /// How near (points) a press must be to a crop edge to drag it.
 const GRAB: f32 = 6.0;
 
-/// What the central area shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Layout {
-    /// The 3D view alone.
-    ThreeD,
-    /// 2x2: the 3D view and axial on top, coronal and sagittal below.
-    Quad,
-    /// One slice view (0 axial, 1 coronal, 2 sagittal) filling the area.
-    One(usize),
-}
-
-impl Layout {
-    pub const ALL: [Layout; 5] = [
-        Layout::ThreeD,
-        Layout::Quad,
-        Layout::One(0),
-        Layout::One(1),
-        Layout::One(2),
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Layout::ThreeD => "3d",
-            Layout::Quad => "quad",
-            Layout::One(k) => VIEW_AXES[k.min(2)].name(),
-        }
-    }
-
-    /// Whether slice views are shown.
-    pub fn has_slices(self) -> bool {
-        self != Layout::ThreeD
-    }
-}
-
-impl std::str::FromStr for Layout {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        Layout::ALL
-            .into_iter()
-            .find(|l| l.name() == s)
-            .ok_or_else(|| {
-                Error::Parse(format!(
-                    "unknown layout '{s}' ({})",
-                    crate::session::LAYOUTS.join(", ")
-                ))
-            })
-    }
-}
+pub use crate::session::Layout;
 
 /// What one view's picture was drawn for.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -196,7 +149,8 @@ fn picture_rect(layout: &SliceLayout, cell: Rect) -> Rect {
     Rect::from_center_size(cell.center(), egui::vec2((pw * s) as f32, (ph * s) as f32))
 }
 
-/// The texture coordinate of picture point `p` in `rect` along an image axis (0..1 along it).
+/// Where texture coordinate `f` along an image axis's index axis lies across the picture
+/// (0..1 from its left or top edge): mirrored where the axis runs against the picture.
 fn along(a: crate::volume::orient::ImageAxis, f: f32) -> f64 {
     let f = f.clamp(0.0, 1.0) as f64;
     if a.flip {
@@ -614,8 +568,8 @@ impl App {
     /// The six views along the axes (named by the patient where the volume is shown as a
     /// radiologist expects), the layout, window and crosshair controls.
     pub(super) fn slice_controls(&mut self, ui: &mut egui::Ui) {
-        let anatomical = crate::volume::orient::Anatomy::of(&self.volume.meta)
-            .is_some_and(|a| a.code() == "LSA");
+        let anatomical =
+            crate::volume::orient::Anatomy::of(&self.volume.meta).is_some_and(|a| a.is_display());
         ui.horizontal(|ui| {
             ui.label("view from");
             for (i, &(az, el)) in VIEWS.iter().enumerate() {

@@ -293,6 +293,11 @@ impl SceneArgs {
         Ok(cut)
     }
 
+    /// The cut a `--tf` file the viewer saved carries, if it is one.
+    pub fn saved_cut(&self) -> Option<Cut> {
+        self.tf.as_deref().and_then(saved_cut)
+    }
+
     pub fn tf(&self, vol: &Volume) -> Result<TransferFunction> {
         Ok(TransferFunction::for_volume(self.tf.as_deref(), vol)?)
     }
@@ -328,7 +333,7 @@ pub fn on_off(s: &str) -> Result<bool> {
 }
 
 /// Which flags the command line gave (rather than left to their defaults).
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Given(Option<clap::ArgMatches>);
 
 impl Given {
@@ -400,6 +405,16 @@ pub struct MethodArgs {
 }
 
 impl MethodArgs {
+    /// Every flag at its default.
+    pub fn defaults() -> MethodArgs {
+        #[derive(clap::Parser)]
+        struct Only {
+            #[command(flatten)]
+            m: MethodArgs,
+        }
+        <Only as clap::Parser>::parse_from(["mspp"]).m
+    }
+
     pub fn settings(&self) -> Result<RenderSettings> {
         Ok(RenderSettings {
             method: self.method.parse()?,

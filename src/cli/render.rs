@@ -73,7 +73,10 @@ pub fn run(a: &RenderArgs, given: &Given) -> Result<()> {
         }
         return Ok(());
     };
-    if scene.shadows && !settings.lit(true) {
+    // Said where the command line asked for shadows, not where a session (whose viewer keeps
+    // them on for every method) brought them.
+    let asked = a.session.is_none() || given.has("shadows");
+    if asked && scene.shadows && !settings.lit(true) {
         eprintln!("note: view-aligned slicing draws no shadows; rendering without them");
     }
     let ctx = GpuContext::headless(AdapterPreference::from_env_or(

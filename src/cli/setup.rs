@@ -86,8 +86,25 @@ impl Setup {
         if over("shadows") {
             scene.shadows = f.shadows;
         }
-        if over("crop") || over("crop_voxels") || over("clip") {
-            scene.cut = f.cut;
+        // The crop and the planes are flags of their own: one given replaces only its part of
+        // the session's cut; a TF file given with a cut saved beside it brings that cut.
+        let (crop_given, clip_given) = (over("crop") || over("crop_voxels"), over("clip"));
+        if crop_given || clip_given {
+            let crop = if crop_given {
+                f.cut.crop
+            } else {
+                scene.cut.crop
+            };
+            let planes = if clip_given {
+                f.cut.planes()
+            } else {
+                scene.cut.planes()
+            };
+            scene.cut = mspp::cut::Cut::new(crop, planes)?;
+        } else if over("tf") {
+            if let Some(cut) = s.saved_cut() {
+                scene.cut = cut;
+            }
         }
         let settings = match (m.method.as_str(), over("method")) {
             ("reference", true) => None,
@@ -192,23 +209,11 @@ fn volume_of_session(
         return Ok((v.load()?, v.source()?));
     }
     let mut args = VolumeArgs::from_source(&sess.volume, sess.volume_path(path).as_deref());
-    // Reading options given on the command line apply to the session's volume.
-    let options = [
-        "dims",
-        "dtype",
-        "spacing",
-        "range",
-        "big_endian",
-        "hu",
-        "series",
-        "downsample",
-        "synth_size",
-        "orient",
-    ];
-    let reread = options.iter().any(|id| given.has(id));
-    if reread {
-        args.merge_given(v, given);
-    }
+    // Reading options given on the command line apply to the session's volume; only where they
+    // change how it is read is the session's content check moot.
+    let before = args.source()?;
+    args.merge_given(v, given);
+    let reread = args.source()? != before;
     let what = args.volume.clone().unwrap_or_else(|| "(embedded)".into());
     if let Some(p) = sess.volume_path(path) {
         if !p.exists() {
@@ -227,8 +232,7 @@ fn volume_of_session(
             .verify(&vol, &what)
             .with_context(|| format!("{}", path.display()))?;
     }
-    let mut source = args.source()?;
-    // Keep the path as the session names it, relative to the session where it was.
-    source.path.clone_from(&args.volume);
-    Ok((vol, source))
+    // The path resolved against the session's folder: what a session saved from this one
+    // makes relative to its own.
+    Ok((vol, args.source()?))
 }

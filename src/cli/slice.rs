@@ -18,8 +18,8 @@ pub struct SliceArgs {
     /// where the file gives the patient's orientation, else the index axes z, y, x).
     #[arg(long, default_value = "axial")]
     pub axis: String,
-    /// The slice: its voxel index along the axis across it, in the file's order (default: the
-    /// middle one).
+    /// The slice: its voxel index along the axis across it, in the volume's index order (the
+    /// file's, or as `--orient anatomical` placed it; default: the middle one).
     #[arg(long)]
     pub index: Option<u32>,
     /// Grey window LO,HI in physical units (HU for a CT), linear to 0..255 and clamped; or a CT

@@ -14,7 +14,8 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::window::{Window, WindowId};
 
-use super::args::{SceneArgs, VolumeArgs};
+use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use super::setup::Setup;
 
 #[derive(Args, Debug, Clone)]
 pub struct ViewArgs {
@@ -77,15 +78,17 @@ struct Running {
 struct Shell {
     args: ViewArgs,
     frame: bool,
+    /// Which flags the command line gave (they override a session's values).
+    given: Given,
     running: Option<Running>,
     error: Option<anyhow::Error>,
     proxy: EventLoopProxy<()>,
 }
 
-pub fn run(args: &ViewArgs, given: &super::args::Given) -> Result<()> {
+pub fn run(args: &ViewArgs, given: &Given) -> Result<()> {
     // Bad options are refused before a window is asked for.
     if let Some(l) = &args.layout {
-        l.parse::<mspp::app::slices::Layout>()?;
+        l.parse::<mspp::session::Layout>()?;
     }
     args.slices.parse::<mspp::SliceCount>()?;
     if let Some(p) = &args.session {
@@ -98,6 +101,7 @@ pub fn run(args: &ViewArgs, given: &super::args::Given) -> Result<()> {
     let mut shell = Shell {
         // Framed to fill the view unless a camera was asked for.
         frame: args.session.is_none() && !given.has("camera"),
+        given: given.clone(),
         args: args.clone(),
         running: None,
         error: None,
@@ -115,47 +119,31 @@ impl Shell {
         // The viewer shows a volume as a radiologist expects unless told otherwise.
         let mut va = self.args.volume.clone();
         va.orient.get_or_insert_with(|| "anatomical".into());
-        let (vol, tf, scene, settings, source, mut view) = match &self.args.session {
-            Some(path) => {
-                let sess = mspp::session::Session::load(path)?;
-                let args = VolumeArgs::from_source(&sess.volume, sess.volume_path(path).as_deref());
-                if let Some(p) = sess.volume_path(path).filter(|p| !p.exists()) {
-                    anyhow::bail!(
-                        "session {}: its volume {} is missing",
-                        path.display(),
-                        p.display()
-                    );
-                }
-                let vol = args.load()?;
-                if let Some(c) = &sess.content {
-                    c.verify(&vol, args.volume.as_deref().unwrap_or("(embedded)"))
-                        .with_context(|| path.display().to_string())?;
-                }
-                let source = args.source()?;
-                (
-                    vol,
-                    sess.transfer_function,
-                    sess.scene,
-                    sess.settings,
-                    source,
-                    sess.view,
-                )
-            }
-            None => {
-                let vol = va.load()?;
-                let tf = self.args.scene.tf(&vol)?;
-                let scene = self.args.scene.scene(true, &vol)?;
-                let settings = mspp::RenderSettings {
-                    slices: self.args.slices.parse()?,
-                    ..Default::default()
-                };
-                let view = mspp::session::ViewState::default();
-                (vol, tf, scene, settings, va.source()?, view)
-            }
+        // The scene as `render` would take it from these flags over the session, drawn with
+        // the default method and the view's --slices.
+        let how = MethodArgs {
+            slices: self.args.slices.clone(),
+            ..MethodArgs::defaults()
         };
+        let setup = Setup::resolve(
+            &va,
+            &self.args.scene,
+            &how,
+            self.args.session.as_deref(),
+            &self.given,
+        )?;
+        let Setup {
+            vol,
+            tf,
+            scene,
+            settings,
+            source,
+            mut view,
+            ..
+        } = setup;
+        let settings = settings.unwrap_or_default();
         if let Some(l) = &self.args.layout {
-            l.parse::<mspp::app::slices::Layout>()?;
-            view.layout.clone_from(l);
+            view.layout = l.parse()?;
         }
         let (ww, wh) = super::args::parse_size(&self.args.window)?;
         if ww == 0 || wh == 0 {

@@ -122,8 +122,9 @@ impl std::str::FromStr for VoxelType {
     }
 }
 
-/// What a file said about its volume beyond the voxels: shown by `mspp info` and the viewer,
-/// never used to resample (voxels keep the file's index order, first axis fastest).
+/// What a file said about its volume beyond the voxels: shown by `mspp info` and the viewer;
+/// voxels keep the file's index order (first axis fastest) unless `--orient anatomical` permutes
+/// them by the directions (exactly, never resampled).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Meta {
     /// `raw`, `NRRD`, `MetaImage`, `NIfTI-1`, `NIfTI-2`, `DICOM`, `TIFF`, or empty (built in).

@@ -40,12 +40,15 @@ pub struct Anatomy {
 fn to_lps(meta: &Meta) -> Option<[f64; 3]> {
     let s = meta.space.to_ascii_lowercase();
     let s = s.split_whitespace().next().unwrap_or("");
+    // ITK writes a MetaImage's TransformMatrix in LPS whatever AnatomicalOrientation says
+    // (that names the voxel order, not the matrix's space).
+    if meta.format == "MetaImage" {
+        return (!s.is_empty()).then_some([1.0, 1.0, 1.0]);
+    }
     match s {
         "lps" | "left-posterior-superior" => Some([1.0, 1.0, 1.0]),
         "ras" | "right-anterior-superior" => Some([-1.0, -1.0, 1.0]),
         "las" | "left-anterior-superior" => Some([1.0, -1.0, 1.0]),
-        // ITK writes a MetaImage's TransformMatrix in LPS whatever AnatomicalOrientation says.
-        _ if meta.format == "MetaImage" && !s.is_empty() => Some([1.0, 1.0, 1.0]),
         _ => None,
     }
 }
@@ -85,6 +88,12 @@ impl Anatomy {
     /// the side each index axis runs toward.
     pub fn code(&self) -> String {
         self.axes.iter().map(|a| a.toward()).collect()
+    }
+
+    /// Whether the index axes already run as [`Anatomy::display_axes`] puts them (toward the
+    /// patient's Left, Superior, Anterior): the volume is shown as a radiologist expects.
+    pub fn is_display(&self) -> bool {
+        self.display_axes() == [(0, false), (1, false), (2, false)]
     }
 
     /// The signed permutation that shows this volume as a radiologist expects in the scene
