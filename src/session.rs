@@ -454,11 +454,22 @@ impl Session {
 /// `file` as seen from the folder of `session`: relative where it lies inside that folder,
 /// else absolute.
 fn relative_to(file: &Path, session: &Path) -> String {
-    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    let f = abs(file);
-    let dir = abs(session)
+    // Real paths (links and `..` resolved) where they exist, so "inside the folder" means it.
+    let real = |p: &Path| {
+        std::fs::canonicalize(p)
+            .or_else(|_| std::path::absolute(p))
+            .unwrap_or_else(|_| p.to_path_buf())
+    };
+    let f = real(file);
+    let dir = session
         .parent()
-        .map(Path::to_path_buf)
+        .map(|d| {
+            real(if d.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                d
+            })
+        })
         .unwrap_or_default();
     match f.strip_prefix(&dir) {
         Ok(rel) => rel.display().to_string(),

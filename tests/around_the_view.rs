@@ -640,3 +640,70 @@ fn view_refuses_bad_options_before_a_window() {
         assert!(line.contains(want), "{args:?}: {line}");
     }
 }
+
+/// A session saved beside its volume names it relative to itself: the folder of both moved
+/// elsewhere still opens; a volume elsewhere is named by its real absolute path.
+#[test]
+fn a_session_and_its_volume_move_together() {
+    if !common::has_gpu() {
+        common::skipped("no GPU adapter");
+        return;
+    }
+    let a = tmp("pair-a");
+    let _ = std::fs::remove_dir_all(&a);
+    std::fs::create_dir_all(a.join("data")).unwrap();
+    let raw = a.join("data").join("cube_4x4x4_uint8.raw");
+    std::fs::write(&raw, (0..64u8).map(|v| v * 4).collect::<Vec<u8>>()).unwrap();
+    let s = a.join("s.json");
+    let png = tmp("pair.png");
+    let (ok, _, e) = mspp(&[
+        "render",
+        raw.to_str().unwrap(),
+        "--size",
+        "8x8",
+        "--save-session",
+        s.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    let sess = mspp::session::Session::load(&s).unwrap();
+    assert_eq!(
+        sess.volume.path.as_deref(),
+        Some("data/cube_4x4x4_uint8.raw")
+    );
+    let b = tmp("pair-b");
+    let _ = std::fs::remove_dir_all(&b);
+    std::fs::rename(&a, &b).unwrap();
+    let (ok, _, e) = mspp(&[
+        "render",
+        "--session",
+        b.join("s.json").to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    // Saved from another folder, a volume outside it is named absolutely, `..` resolved.
+    let other = tmp("pair-c");
+    std::fs::create_dir_all(&other).unwrap();
+    let up = format!("{}/../pair-b/data/cube_4x4x4_uint8.raw", other.display());
+    let s2 = other.join("s2.json");
+    let (ok, _, e) = mspp(&[
+        "render",
+        &up,
+        "--size",
+        "8x8",
+        "--save-session",
+        s2.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    let path = mspp::session::Session::load(&s2)
+        .unwrap()
+        .volume
+        .path
+        .unwrap();
+    assert!(!path.contains(".."), "{path}");
+    assert!(std::path::Path::new(&path).is_absolute(), "{path}");
+}
