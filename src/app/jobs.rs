@@ -10,7 +10,7 @@ use std::thread::JoinHandle;
 
 use crate::error::Result;
 use crate::render::key::PictureKey;
-use crate::session::Source;
+use crate::session::{ContentCheck, Source};
 use crate::volume::formats;
 use crate::volume::Volume;
 
@@ -26,8 +26,9 @@ pub struct Loader {
 }
 
 impl Loader {
-    /// Starts reading what `source` names (a file's bytes counted for the progress bar).
-    pub fn start(source: Source, waker: Waker) -> Loader {
+    /// Starts reading what `source` names (a file's bytes counted for the progress bar), and
+    /// checks it against `check` where a session saw it (hashing off the UI thread).
+    pub fn start(source: Source, check: Option<ContentCheck>, waker: Waker) -> Loader {
         let (tx, rx) = channel();
         let read = Arc::new(AtomicU64::new(0));
         let path = PathBuf::from(source.path.clone().unwrap_or_default());
@@ -36,7 +37,14 @@ impl Loader {
         std::thread::Builder::new()
             .name("mspp loader".into())
             .spawn(move || {
-                let _ = tx.send(source.open(None, Some(&counter)));
+                let what = source.path.clone().unwrap_or_else(|| "(embedded)".into());
+                let res = source
+                    .open(None, Some(&counter))
+                    .and_then(|v| match &check {
+                        Some(c) => c.verify(&v, &what).map(|_| v),
+                        None => Ok(v),
+                    });
+                let _ = tx.send(res);
                 waker();
             })
             .expect("spawn the loader thread");

@@ -263,6 +263,8 @@ pub struct App {
     loading: Option<(Source, Option<Session>)>,
     /// Where the shown volume came from.
     source: Source,
+    /// Its content check, computed once (a SHA-256 over every voxel) when first asked for.
+    content: std::cell::OnceCell<ContentCheck>,
     /// The 2D slice views.
     slices: slices::Slices,
     /// The camera's distance is set to frame the volume at the next frame.
@@ -319,6 +321,7 @@ impl App {
             loader: None,
             loading: None,
             source: init.source,
+            content: std::cell::OnceCell::new(),
             slices,
             reframe: false,
             recorder: None,
@@ -447,7 +450,8 @@ impl App {
             "loading {}…",
             source.path.as_deref().unwrap_or("the embedded volume")
         );
-        self.loader = Some(Loader::start(source.clone(), self.waker.clone()));
+        let check = session.as_ref().and_then(|s| s.content.clone());
+        self.loader = Some(Loader::start(source.clone(), check, self.waker.clone()));
         self.loading = Some((source, session));
     }
 
@@ -488,6 +492,11 @@ impl App {
         }
     }
 
+    /// The shown volume's content check (hashed once per volume).
+    fn content(&self) -> &ContentCheck {
+        self.content.get_or_init(|| ContentCheck::of(&self.volume))
+    }
+
     /// The camera and light back where a volume opens, the volume framed.
     pub fn reset_view(&mut self) {
         self.model.reset_view();
@@ -525,7 +534,7 @@ impl App {
         Session {
             mspp_session: SESSION_VERSION,
             volume: self.source.clone(),
-            content: Some(ContentCheck::of(&self.volume)),
+            content: Some(self.content().clone()),
             transfer_function: self.model.tf.clone(),
             scene: self.model.scene,
             settings: self.model.settings,
@@ -568,10 +577,7 @@ impl App {
             }
             source.path = Some(p.display().to_string());
         }
-        let same = source == self.source
-            && s.content
-                .as_ref()
-                .is_none_or(|c| c.verify(&self.volume, "").is_ok());
+        let same = source == self.source && s.content.as_ref().is_none_or(|c| c == self.content());
         if same {
             let v = self.volume.clone();
             self.apply_session(&s, &v);
@@ -697,11 +703,8 @@ impl App {
         if let Some(res) = self.loader.as_ref().and_then(Loader::poll) {
             self.loader = None;
             let (source, session) = self.loading.take().unwrap_or_default();
+            // (A session's volume was checked against what it saw on the loader's thread.)
             let res = res.and_then(|v| {
-                // A session's volume must be the one it saw; else the current state stays.
-                if let Some(check) = session.as_ref().and_then(|s| s.content.as_ref()) {
-                    check.verify(&v, source.path.as_deref().unwrap_or("(embedded)"))?;
-                }
                 let v = Arc::new(v);
                 let (shared, _) = self.renderer.parts();
                 shared.set_volume(v.clone()).map(|_| v)
@@ -711,6 +714,7 @@ impl App {
                     self.status = format!("loaded {} {:?}", v.name, v.dims);
                     self.histogram = v.histogram(128);
                     self.source = source;
+                    self.content = std::cell::OnceCell::new();
                     self.slices.reset_for(&v);
                     if session.is_none() {
                         self.volume = v.clone();
