@@ -149,6 +149,19 @@ impl Sink {
             }
             _ => {
                 std::fs::create_dir_all(out).map_err(io(out))?;
+                // The folder holds this movie's frames only: an earlier, longer movie's
+                // frame_NNNN.png go (nothing else is touched).
+                for e in std::fs::read_dir(out).map_err(io(out))?.flatten() {
+                    let name = e.file_name();
+                    let name = name.to_string_lossy();
+                    let digits = name
+                        .strip_prefix("frame_")
+                        .and_then(|n| n.strip_suffix(".png"));
+                    if digits.is_some_and(|d| d.len() >= 4 && d.bytes().all(|b| b.is_ascii_digit()))
+                    {
+                        std::fs::remove_file(e.path()).map_err(io(&e.path()))?;
+                    }
+                }
                 Sink::Pngs(out.to_path_buf())
             }
         })

@@ -461,6 +461,10 @@ fn movie_writes_pngs_and_a_gif_of_a_turning_scene() {
         "10,30,3",
     ];
     let dir = tmp("movie-pngs");
+    // An earlier, longer movie's frames go; other files stay.
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("frame_0009.png"), b"old").unwrap();
+    std::fs::write(dir.join("notes.txt"), b"mine").unwrap();
     let mut a = vec!["movie"];
     a.extend(scene);
     a.extend([
@@ -478,7 +482,8 @@ fn movie_writes_pngs_and_a_gif_of_a_turning_scene() {
             .unwrap()
             .to_rgb8()
     };
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 4);
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 5);
+    assert!(!dir.join("frame_0009.png").exists() && dir.join("notes.txt").exists());
     // Frame 3 of 4 over 90 degrees is the camera at 10 + 67.5 degrees.
     for (k, az) in [(0, "10,30,3"), (3, "77.5,30,3")] {
         let png = tmp(&format!("movie-still-{k}.png"));
