@@ -36,21 +36,13 @@ fn main() {
     let painter = SlicePainter::new(r.shared(), wgpu::TextureFormat::Rgba8Unorm);
     let target = painter.target(&ctx, "bench slice view");
     let (w, h) = (800, 600);
-    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench slice picture"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8Unorm,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&Default::default());
+    let (_texture, view) = mspp::gpu::targets::texture_2d(
+        &ctx,
+        "bench slice picture",
+        [w, h],
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    );
     let window = Window::preset("bone").unwrap_or(Window::full(&vol));
     let runs = if quick { 3 } else { 31 };
     println!(

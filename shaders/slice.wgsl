@@ -1,6 +1,7 @@
 // The 2D slice views: one plane of the volume texture (the one the 3D views draw), in grey
 // through a window. The plane is given in texture coordinates, t = origin + u across + v down
 // for u, v in 0..1 over the picture, so the view's layout (axes swapped, mirrored) is data.
+// Rust prepends fullscreen.wgsl.
 
 struct SliceView {
     origin: vec4<f32>,
@@ -15,23 +16,8 @@ struct SliceView {
 @group(1) @binding(0) var volume: texture_3d<f32>;
 @group(1) @binding(1) var volume_sampler: sampler;
 
-struct SliceOut {
-    @builtin(position) position: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-};
-
-@vertex
-fn vs_slice(@builtin(vertex_index) i: u32) -> SliceOut {
-    let x = f32((i << 1u) & 2u) * 2.0 - 1.0;
-    let y = f32(i & 2u) * 2.0 - 1.0;
-    var o: SliceOut;
-    o.position = vec4<f32>(x, y, 0.0, 1.0);
-    o.uv = vec2<f32>(x * 0.5 + 0.5, 0.5 - y * 0.5);
-    return o;
-}
-
 @fragment
-fn fs_slice(v: SliceOut) -> @location(0) vec4<f32> {
+fn fs_slice(v: FullscreenUv) -> @location(0) vec4<f32> {
     let t = view.origin.xyz + v.uv.x * view.across.xyz + v.uv.y * view.down.xyz;
     let value = textureSampleLevel(volume, volume_sampler, t, 0.0).r;
     let g = clamp(value * view.window.x + view.window.y, 0.0, 1.0);

@@ -838,7 +838,7 @@ fn uniform_blocks_match_their_wgsl_structs() {
         std::mem::size_of::<DisplayUniforms>()
     );
     assert_eq!(
-        size_of(shaders::SLICE, "SliceView"),
+        size_of(&shaders::slice_source(), "SliceView"),
         std::mem::size_of::<SliceViewUniforms>()
     );
 }

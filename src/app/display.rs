@@ -24,27 +24,16 @@ impl Display {
         if slot.as_ref().map(|d| d.size) == Some(size) {
             return false;
         }
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("viewer display"),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DISPLAY_FORMAT,
+        let (texture, view) = crate::gpu::targets::texture_2d(
+            ctx,
+            "viewer display",
+            size,
+            DISPLAY_FORMAT,
             // Copied out only by tests (the viewer shows it where it is).
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("viewer display view"),
-            ..Default::default()
-        });
+        );
         *slot = Some(Display {
             texture,
             view,
@@ -98,26 +87,13 @@ pub struct Blitter {
 
 impl Blitter {
     pub fn new(ctx: &GpuContext) -> Self {
+        use crate::gpu::pipelines::{module, sampler_entry, tex_entry};
         let d = &ctx.device;
         let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("blit bind group layout"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
+                tex_entry(0, wgpu::TextureViewDimension::D2, true),
+                sampler_entry(1),
             ],
         });
         let pipeline_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -125,10 +101,7 @@ impl Blitter {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::gpu::shaders::BLIT.into()),
-        });
+        let module = module(ctx, "blit.wgsl", crate::gpu::shaders::blit_source());
         let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("blit sampler"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -155,47 +128,22 @@ impl Blitter {
     ) {
         let (layout, module) = (&self.pipeline_layout, &self.module);
         let pipe = self.pipelines.entry(format).or_insert_with(|| {
-            ctx.device
-                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some("blit"),
-                    layout: Some(layout),
-                    vertex: wgpu::VertexState {
-                        module,
-                        entry_point: Some("vs_blit"),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: Default::default(),
-                    depth_stencil: None,
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module,
-                        entry_point: Some("fs_blit"),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format,
-                            blend: None,
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
+            crate::gpu::pipelines::fullscreen_pipeline(
+                ctx,
+                "blit",
+                (layout, module),
+                ("vs_fullscreen_uv", "fs_blit"),
+                format,
+            )
         });
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("blit bind group"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(picture),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
+        let group = ctx.bind_group(
+            "blit bind group",
+            &self.layout,
+            &[
+                wgpu::BindingResource::TextureView(picture),
+                wgpu::BindingResource::Sampler(&self.sampler),
             ],
-        });
+        );
         let [x, y, w, h] = rect;
         if w < 1.0 || h < 1.0 {
             return;

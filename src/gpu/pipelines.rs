@@ -129,7 +129,7 @@ pub struct Pipelines {
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
 }
 
-fn tex_entry(
+pub(crate) fn tex_entry(
     binding: u32,
     dim: wgpu::TextureViewDimension,
     filterable: bool,
@@ -179,13 +179,42 @@ fn storage_entry(
     }
 }
 
-fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+pub(crate) fn sampler_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,
         ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
         count: None,
     }
+}
+
+/// A pipeline that draws one full-screen triangle (no vertex buffer, no depth) into one target
+/// of `format`, overwriting it: the display resolve, the window's blit, the slice views.
+pub(crate) fn fullscreen_pipeline(
+    ctx: &GpuContext,
+    label: &str,
+    (layout, module): (&wgpu::PipelineLayout, &wgpu::ShaderModule),
+    entry: (&str, &str),
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    let t = [Some(wgpu::ColorTargetState {
+        format,
+        blend: None,
+        write_mask: wgpu::ColorWrites::ALL,
+    })];
+    Pipelines::pipeline(
+        ctx,
+        PipelineDesc {
+            label: label.into(),
+            layout,
+            module,
+            entry,
+            targets: &t,
+            vertices: false,
+            mask: Mask::None,
+            variant: None,
+        },
+    )
 }
 
 pub(crate) fn module(ctx: &GpuContext, label: &str, src: String) -> wgpu::ShaderModule {
@@ -545,23 +574,12 @@ impl Pipelines {
     ) -> &wgpu::RenderPipeline {
         let (layout, module) = (&self.display_pipeline_layout, &self.display_module);
         self.display.entry(format).or_insert_with(|| {
-            let t = [Some(wgpu::ColorTargetState {
-                format,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })];
-            Self::pipeline(
+            fullscreen_pipeline(
                 ctx,
-                PipelineDesc {
-                    label: "display resolve".into(),
-                    layout,
-                    module,
-                    entry: ("vs_display", "fs_display"),
-                    targets: &t,
-                    vertices: false,
-                    mask: Mask::None,
-                    variant: None,
-                },
+                "display resolve",
+                (layout, module),
+                ("vs_display", "fs_display"),
+                format,
             )
         })
     }

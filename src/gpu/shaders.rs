@@ -11,6 +11,7 @@ pub const LIGHT: &str = include_str!("../../shaders/light.wgsl");
 pub const FOLD: &str = include_str!("../../shaders/fold.wgsl");
 pub const DISPLAY: &str = include_str!("../../shaders/display.wgsl");
 pub const TERMINATE: &str = include_str!("../../shaders/terminate.wgsl");
+pub const FULLSCREEN: &str = include_str!("../../shaders/fullscreen.wgsl");
 pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 pub const BLUR: &str = include_str!("../../shaders/blur.wgsl");
 pub const SLICE: &str = include_str!("../../shaders/slice.wgsl");
@@ -52,6 +53,16 @@ pub fn blur_source() -> String {
         "{}\n// Generated: gpu::shaders::BLUR_LINES.\nconst BLUR_LINES: u32 = {BLUR_LINES}u;\n{BLUR}",
         common()
     )
+}
+
+/// The window's blit: a picture into a rectangle of the surface.
+pub fn blit_source() -> String {
+    format!("{FULLSCREEN}\n{BLIT}")
+}
+
+/// The slice views: one plane of the volume texture through a window.
+pub fn slice_source() -> String {
+    format!("{FULLSCREEN}\n{SLICE}")
 }
 
 pub fn display_source() -> String {
@@ -117,9 +128,9 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("fold".to_string(), fold_source()),
         ("display".to_string(), display_source()),
         ("terminate".to_string(), terminate_source()),
-        ("blit".to_string(), BLIT.to_string()),
+        ("blit".to_string(), blit_source()),
         ("blur".to_string(), blur_source()),
-        ("slice".to_string(), SLICE.to_string()),
+        ("slice".to_string(), slice_source()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));

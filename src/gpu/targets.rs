@@ -26,26 +26,15 @@ impl EyeTarget {
     pub fn with_canvas(ctx: &GpuContext, width: u32, height: u32, canvas: [u32; 2]) -> Self {
         // The policy is `DeviceCaps::eye_format`.
         let format = eye_texture_format(ctx.caps.eye_format());
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("eye buffer"),
-            size: wgpu::Extent3d {
-                width: canvas[0],
-                height: canvas[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let (texture, view) = texture_2d(
+            ctx,
+            "eye buffer",
+            canvas,
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("eye buffer view"),
-            ..Default::default()
-        });
+        );
         EyeTarget {
             texture,
             view,
@@ -59,6 +48,36 @@ impl EyeTarget {
     pub fn bytes(&self) -> u64 {
         texel_bytes(self.format) * self.canvas[0] as u64 * self.canvas[1] as u64
     }
+}
+
+/// A plain 2D texture of one layer and mip and its whole view, labelled `label` and
+/// `"{label} view"`: what pictures, the eye buffer and the termination mask are made of.
+pub fn texture_2d(
+    ctx: &GpuContext,
+    label: &str,
+    [width, height]: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some(&format!("{label} view")),
+        ..Default::default()
+    });
+    (texture, view)
 }
 
 /// A colour attachment that stores what the pass draws, loading or clearing first.

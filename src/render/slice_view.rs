@@ -5,7 +5,8 @@
 use super::shared::Shared;
 use super::view::uniform_buffer;
 use crate::error::{Error, Result};
-use crate::gpu::pipelines::{module, uniform_entry};
+use crate::gpu::pipelines::{fullscreen_pipeline, module, uniform_entry};
+use crate::gpu::targets;
 use crate::gpu::uniforms::SliceViewUniforms;
 use crate::gpu::GpuContext;
 
@@ -37,33 +38,15 @@ impl SlicePainter {
         let m = module(
             ctx,
             "slice view shader",
-            crate::gpu::shaders::SLICE.to_string(),
+            crate::gpu::shaders::slice_source(),
         );
-        let pipeline = d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("slice view pipeline"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &m,
-                entry_point: Some("vs_slice"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &m,
-                entry_point: Some("fs_slice"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = fullscreen_pipeline(
+            ctx,
+            "slice view pipeline",
+            (&pipeline_layout, &m),
+            ("vs_fullscreen_uv", "fs_slice"),
+            format,
+        );
         SlicePainter { pipeline, layout }
     }
 
@@ -97,19 +80,11 @@ impl SlicePainter {
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("slice view pass"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: picture,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
+                color_attachments: &[Some(targets::attachment(
+                    picture,
+                    wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                ))],
+                ..Default::default()
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &target.group, &[]);
@@ -132,24 +107,13 @@ impl SlicePainter {
         (w, h): (u32, u32),
     ) -> Result<image::GrayImage> {
         let ctx = shared.context();
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("slice view picture"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("slice view picture view"),
-            ..Default::default()
-        });
+        let (texture, view) = targets::texture_2d(
+            ctx,
+            "slice view picture",
+            [w, h],
+            wgpu::TextureFormat::Rgba8Unorm,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         self.draw(shared, target, &view, u)?;
         let bytes = crate::gpu::readback::read_texture(ctx, &texture, 0, w, h)?;
         let grey = bytes.chunks_exact(4).map(|p| p[0]).collect();

@@ -610,25 +610,13 @@ impl View {
         if self.mask.as_ref().is_some_and(|m| m.2 == self.eye.canvas) {
             return;
         }
-        let [w, h] = self.eye.canvas;
-        let texture = shared.ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("termination mask"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: crate::gpu::pipelines::MASK_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("termination mask view"),
-            ..Default::default()
-        });
+        let (texture, view) = targets::texture_2d(
+            &shared.ctx,
+            "termination mask",
+            self.eye.canvas,
+            crate::gpu::pipelines::MASK_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         self.mask = Some((texture, view, self.eye.canvas));
     }
 
