@@ -159,6 +159,14 @@ impl std::str::FromStr for Orient {
 }
 
 impl Orient {
+    /// The name `FromStr` reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Orient::Index => "index",
+            Orient::Anatomical => "anatomical",
+        }
+    }
+
     /// `vol` placed in the world this way.
     pub fn apply(self, vol: Volume) -> Volume {
         match (self, crate::volume::orient::Anatomy::of(&vol.meta)) {
@@ -435,9 +443,27 @@ impl Session {
         })
     }
 
-    /// The volume's path as the session file at `session` names it, resolved (relative paths
-    /// are relative to the session's folder); None for the embedded or a synthetic volume.
-    pub fn volume_path(&self, session: &Path) -> Option<PathBuf> {
+    /// The session's source as the session file at `session` names it, its path resolved
+    /// (relative paths are relative to the session's folder); a volume file that is not there
+    /// is an error naming both.
+    pub fn source_at(&self, session: &Path) -> Result<Source> {
+        let mut source = self.volume.clone();
+        if let Some(p) = self.volume_path(session) {
+            if !p.exists() {
+                return Err(Error::Session(format!(
+                    "{}: its volume {} is missing",
+                    session.display(),
+                    p.display()
+                )));
+            }
+            source.path = Some(p.display().to_string());
+        }
+        Ok(source)
+    }
+
+    /// The volume's file as the session file at `session` names it, resolved; None for the
+    /// embedded or a synthetic volume.
+    fn volume_path(&self, session: &Path) -> Option<PathBuf> {
         let p = self.volume.path.as_deref()?;
         if p.starts_with("synth:") {
             return None;

@@ -565,18 +565,13 @@ impl App {
                 return;
             }
         };
-        let mut source = s.volume.clone();
-        if let Some(p) = s.volume_path(path) {
-            if !p.exists() {
-                self.status = format!(
-                    "error: session {}: its volume {} is missing",
-                    path.display(),
-                    p.display()
-                );
+        let source = match s.source_at(path) {
+            Ok(source) => source,
+            Err(e) => {
+                self.status = format!("error: {e}");
                 return;
             }
-            source.path = Some(p.display().to_string());
-        }
+        };
         let same = source == self.source && s.content.as_ref().is_none_or(|c| c == self.content());
         if same {
             let v = self.volume.clone();

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::parser::ValueSource;
 use clap::Args;
 use mspp::cut::{ClipPlane, Cut};
-use mspp::session::{Orient, Source};
+use mspp::session::Source;
 use mspp::{
     Camera, Light, LightPrecision, MsppVariant, RenderSettings, Scene, ShadowEstimator,
     TransferFunction, Volume,
@@ -154,13 +154,12 @@ impl VolumeArgs {
         })
     }
 
-    /// The options a session recorded, its volume at `path` (resolved) where it has a file.
-    pub fn from_source(s: &Source, path: Option<&std::path::Path>) -> VolumeArgs {
+    /// The options a session recorded (its path resolved: [`mspp::session::Session::source_at`]),
+    /// as the command line would give them.
+    pub fn from_source(s: &Source) -> VolumeArgs {
         let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
         VolumeArgs {
-            volume: path
-                .map(|p| p.display().to_string())
-                .or_else(|| s.path.clone()),
+            volume: s.path.clone(),
             dims: s.dims.clone(),
             dtype: s.dtype.clone(),
             spacing: s.spacing.as_ref().map(|v| list(v)),
@@ -168,15 +167,9 @@ impl VolumeArgs {
             big_endian: s.big_endian,
             hu: s.hu,
             series: s.series.clone(),
-            downsample: s.downsample.max(1),
-            synth_size: if s.synth_size == 0 { 64 } else { s.synth_size },
-            orient: Some(
-                match s.orient {
-                    Orient::Index => "index",
-                    Orient::Anatomical => "anatomical",
-                }
-                .into(),
-            ),
+            downsample: s.downsample,
+            synth_size: s.synth_size,
+            orient: Some(s.orient.name().into()),
         }
     }
 

@@ -106,10 +106,9 @@ impl Setup {
                 scene.cut = cut;
             }
         }
-        let settings = match (m.method.as_str(), over("method")) {
-            ("reference", true) => None,
-            _ => Some(session_settings(sess.settings, m, given)?),
-        };
+        // `--method reference` can only come from the command line (a session holds a GPU
+        // method): then there are no settings; else the session's, with the flags given.
+        let settings = flag_settings.map(|f| session_settings(sess.settings, &f, given));
         Ok(Setup {
             vol,
             tf,
@@ -146,16 +145,9 @@ impl Setup {
     }
 }
 
-/// The session's settings with every method flag the command line gave over them.
-fn session_settings(base: RenderSettings, m: &MethodArgs, given: &Given) -> Result<RenderSettings> {
-    let f = m.settings().or_else(|e| {
-        // A flag left at its default cannot be wrong; one given is parsed below with its name.
-        if m.method == "reference" {
-            Ok(base)
-        } else {
-            Err(e)
-        }
-    })?;
+/// The session's settings with every method flag the command line gave (parsed in `f`) over
+/// them.
+fn session_settings(base: RenderSettings, f: &RenderSettings, given: &Given) -> RenderSettings {
     let mut r = base;
     let over = |id: &str| given.has(id);
     if over("method") {
@@ -194,7 +186,7 @@ fn session_settings(base: RenderSettings, m: &MethodArgs, given: &Given) -> Resu
     if over("gradient") {
         r.gradient = f.gradient;
     }
-    Ok(r)
+    r
 }
 
 /// The session's volume, unless the command line names another; its content checked against
@@ -208,22 +200,13 @@ fn volume_of_session(
     if given.has("volume") {
         return Ok((v.load()?, v.source()?));
     }
-    let mut args = VolumeArgs::from_source(&sess.volume, sess.volume_path(path).as_deref());
+    let mut args = VolumeArgs::from_source(&sess.source_at(path)?);
     // Reading options given on the command line apply to the session's volume; only where they
     // change how it is read is the session's content check moot.
     let before = args.source()?;
     args.merge_given(v, given);
     let reread = args.source()? != before;
     let what = args.volume.clone().unwrap_or_else(|| "(embedded)".into());
-    if let Some(p) = sess.volume_path(path) {
-        if !p.exists() {
-            bail!(
-                "session {}: its volume {} is missing",
-                path.display(),
-                p.display()
-            );
-        }
-    }
     let vol = args
         .load()
         .with_context(|| format!("session {}: its volume", path.display()))?;
