@@ -41,9 +41,8 @@ impl App {
         // A new volume, a reset or a named view: the bricks the TF shows framed to fill most
         // of the view (the next frame draws it).
         if self.reframe {
-            let mut bricks = crate::occupancy::Bricks::new(&self.volume);
-            bricks.set_tf(&self.volume, &self.model.tf);
-            let mut boxes = bricks.boxes();
+            // The renderer's own bricks: the render above gave it the model's TF.
+            let mut boxes = self.renderer.shared().visible_bricks();
             if boxes.is_empty() {
                 let e = glam::DVec3::from_array(self.volume.extent()) * 0.5;
                 boxes.push((-e, e));

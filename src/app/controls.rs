@@ -2,6 +2,11 @@
 //! what the last frame cost.
 
 use super::{App, Compare};
+
+/// Where "save/open session" and "record turntable" write when their field is empty (what the
+/// field shows as its hint).
+const SESSION_FILE: &str = "mspp-session.json";
+const MOVIE_FILE: &str = "turntable.gif";
 use crate::settings::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
 
 impl App {
@@ -236,13 +241,10 @@ impl App {
             let l = ui.label("movie");
             ui.add(
                 egui::TextEdit::singleline(&mut self.widgets.movie_path)
-                    .hint_text("turntable.gif")
+                    .hint_text(MOVIE_FILE)
                     .desired_width(110.0),
             )
             .labelled_by(l.id);
-            if self.widgets.movie_frames == 0 {
-                self.widgets.movie_frames = 60;
-            }
             ui.add(
                 egui::DragValue::new(&mut self.widgets.movie_frames)
                     .range(1..=3600)
@@ -251,7 +253,7 @@ impl App {
             ui.checkbox(&mut self.widgets.movie_light, "light");
             if ui.button("record turntable").clicked() {
                 let p = std::path::PathBuf::from(match self.widgets.movie_path.trim() {
-                    "" => "turntable.gif",
+                    "" => MOVIE_FILE,
                     p => p,
                 });
                 let t = crate::movie::Turntable {
@@ -295,12 +297,12 @@ impl App {
             let l = ui.label("session");
             ui.add(
                 egui::TextEdit::singleline(&mut self.widgets.session_path)
-                    .hint_text("mspp-session.json")
+                    .hint_text(SESSION_FILE)
                     .desired_width(150.0),
             )
             .labelled_by(l.id);
             let p = std::path::PathBuf::from(match self.widgets.session_path.trim() {
-                "" => "mspp-session.json",
+                "" => SESSION_FILE,
                 p => p,
             });
             if ui.button("save session").clicked() {

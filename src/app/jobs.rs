@@ -17,6 +17,18 @@ use crate::volume::Volume;
 /// Called from a worker when it has something for the UI (the window wakes its event loop).
 pub type Waker = Arc<dyn Fn() + Send + Sync>;
 
+/// The one result a worker thread sends, once it is there; a thread that ended without one
+/// (it panicked) is an error naming `who`.
+fn one_result<T>(rx: &Receiver<Result<T>>, who: &str) -> Option<Result<T>> {
+    match rx.try_recv() {
+        Ok(r) => Some(r),
+        Err(TryRecvError::Empty) => None,
+        Err(TryRecvError::Disconnected) => Some(Err(crate::Error::Gpu(format!(
+            "{who} thread ended without a result"
+        )))),
+    }
+}
+
 /// A volume file loading on its own thread.
 pub struct Loader {
     pub path: PathBuf,
@@ -63,13 +75,7 @@ impl Loader {
 
     /// The result, once there.
     pub fn poll(&self) -> Option<Result<Volume>> {
-        match self.rx.try_recv() {
-            Ok(r) => Some(r),
-            Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => Some(Err(crate::Error::Gpu(
-                "the loader thread ended without a result".into(),
-            ))),
-        }
+        one_result(&self.rx, "the loader")
     }
 }
 
@@ -343,12 +349,6 @@ impl Recorder {
 
     /// The frames written, once done.
     pub fn poll(&self) -> Option<Result<u32>> {
-        match self.rx.try_recv() {
-            Ok(r) => Some(r),
-            Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => Some(Err(crate::Error::Gpu(
-                "the recorder thread ended without a result".into(),
-            ))),
-        }
+        one_result(&self.rx, "the recorder")
     }
 }

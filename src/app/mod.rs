@@ -317,7 +317,10 @@ impl App {
             main_display: None,
             side_display: None,
             picture_rects: Vec::new(),
-            widgets: Widgets::default(),
+            widgets: Widgets {
+                movie_frames: 60,
+                ..Widgets::default()
+            },
             loader: None,
             loading: None,
             source: init.source,

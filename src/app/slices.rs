@@ -498,26 +498,35 @@ impl App {
                 [a0, a1, d0, d1]
             }
         };
-        text(
-            rect.left_center() + egui::vec2(4.0, 0.0),
-            egui::Align2::LEFT_CENTER,
-            &l,
-        );
-        text(
-            rect.right_center() - egui::vec2(4.0, 0.0),
-            egui::Align2::RIGHT_CENTER,
-            &r,
-        );
-        text(
-            rect.center_top() + egui::vec2(0.0, 4.0),
-            egui::Align2::CENTER_TOP,
-            &t,
-        );
-        text(
-            rect.center_bottom() - egui::vec2(0.0, 4.0),
-            egui::Align2::CENTER_BOTTOM,
-            &b,
-        );
+        // Each edge's letter, 4 points in from its middle.
+        for (at, inward, align, s) in [
+            (
+                rect.left_center(),
+                egui::vec2(4.0, 0.0),
+                egui::Align2::LEFT_CENTER,
+                &l,
+            ),
+            (
+                rect.right_center(),
+                egui::vec2(-4.0, 0.0),
+                egui::Align2::RIGHT_CENTER,
+                &r,
+            ),
+            (
+                rect.center_top(),
+                egui::vec2(0.0, 4.0),
+                egui::Align2::CENTER_TOP,
+                &t,
+            ),
+            (
+                rect.center_bottom(),
+                egui::vec2(0.0, -4.0),
+                egui::Align2::CENTER_BOTTOM,
+                &b,
+            ),
+        ] {
+            text(at + inward, align, s);
+        }
         let win = self.slices.window;
         text(
             p.clip_rect().left_bottom() + egui::vec2(4.0, -4.0),

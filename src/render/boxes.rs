@@ -95,6 +95,11 @@ impl Boxes {
         self.bricks.bounds()
     }
 
+    /// World boxes of the bricks the TF shows, whatever the cut ([`Bricks::boxes`]).
+    pub fn visible_bricks(&self) -> Vec<(DVec3, DVec3)> {
+        self.bricks.boxes()
+    }
+
     /// A slab's visible bounds replaced by the whole volume's, so its slices and light frame are
     /// the whole's.
     pub fn set_bounds(&mut self, bounds: Option<(DVec3, DVec3)>) {

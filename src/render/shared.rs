@@ -184,6 +184,14 @@ impl Shared {
         self.volume.as_ref().and_then(|v| v.boxes.bounds())
     }
 
+    /// World boxes of the bricks the current TF shows (empty before a volume, or where the TF
+    /// shows nothing).
+    pub fn visible_bricks(&self) -> Vec<(DVec3, DVec3)> {
+        self.volume
+            .as_ref()
+            .map_or_else(Vec::new, |v| v.boxes.visible_bricks())
+    }
+
     /// Gives a slab the whole volume's visible bounds (the union of every slab's), so its
     /// slices are cut and its light buffers framed as the whole volume's are: every slab of a
     /// distributed render then addresses the same light texels. Again after each new TF.
