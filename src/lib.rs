@@ -4,6 +4,7 @@
 //! render) -> passes -> targets -> image (gpu, metrics).
 
 pub mod app;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 pub mod caps;
 pub mod cut;
@@ -23,6 +24,8 @@ pub mod settings;
 pub mod slicer;
 pub mod transfer;
 pub mod volume;
+#[cfg(target_arch = "wasm32")]
+mod wasm_libc;
 
 pub use error::{Error, Result};
 pub use render::{FrameStats, Renderer, Shared, View};

@@ -2,8 +2,16 @@
 
 mod cli;
 
+#[cfg(not(target_arch = "wasm32"))]
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
+/// In a web page (`scripts/web.sh`): the viewer in the page's canvas, its scene from the link.
+#[cfg(target_arch = "wasm32")]
+fn main() {
+    cli::web::start();
+}
+
+#[cfg(not(target_arch = "wasm32"))]
 #[derive(Parser)]
 #[command(
     name = "mspp",
@@ -15,6 +23,7 @@ struct Cli {
     command: Option<Command>,
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 #[derive(Subcommand)]
 enum Command {
     /// Render one image to PNG.
@@ -31,6 +40,7 @@ enum Command {
     Slice(Box<cli::slice::SliceArgs>),
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 fn main() {
     // Mesa's Vulkan device-select layer connects to Wayland while it lists GPUs and, in a plain
     // shell without XDG_RUNTIME_DIR, prints "error: XDG_RUNTIME_DIR is invalid" twice on a

@@ -196,7 +196,8 @@ impl Sink {
 
     fn finish(self) -> Result<()> {
         if let Sink::Mp4(mut child, out) = self {
-            drop(child.stdin.take());
+            // Closing its input tells ffmpeg that the frames have ended.
+            child.stdin = None;
             let st = child.wait().map_err(io(&out))?;
             if !st.success() {
                 return Err(Error::Parse(format!(

@@ -1,6 +1,8 @@
 //! The viewer's background work, off the UI thread: loading a volume file (with the bytes read so
 //! far), and the CPU ground truth on one worker thread where a newer request cancels the one
 //! running, so at most one runs and the picture it finishes belongs to the latest request.
+//! A browser's page has one thread: there a load runs in place (the page waits for it) and the
+//! ground truth and the recorder are not offered (see [`IN_BROWSER`]).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -13,6 +15,23 @@ use crate::render::key::PictureKey;
 use crate::session::{ContentCheck, Source};
 use crate::volume::formats;
 use crate::volume::Volume;
+
+/// Whether this build runs in a web page, where `std::thread` cannot start a thread.
+pub const IN_BROWSER: bool = cfg!(target_arch = "wasm32");
+
+/// Runs `f` on a thread of its own named `name`; in a browser, in place before returning.
+#[cfg(not(target_arch = "wasm32"))]
+fn run_apart(name: &str, f: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .unwrap_or_else(|e| panic!("spawn the {name} thread: {e}"));
+}
+
+#[cfg(target_arch = "wasm32")]
+fn run_apart(_name: &str, f: impl FnOnce() + 'static) {
+    f();
+}
 
 /// Called from a worker when it has something for the UI (the window wakes its event loop).
 pub type Waker = Arc<dyn Fn() + Send + Sync>;
@@ -46,20 +65,17 @@ impl Loader {
         let path = PathBuf::from(source.path.clone().unwrap_or_default());
         let total = formats::total_bytes(&path);
         let counter = read.clone();
-        std::thread::Builder::new()
-            .name("mspp loader".into())
-            .spawn(move || {
-                let what = source.path.clone().unwrap_or_else(|| "(embedded)".into());
-                let res = source
-                    .open(None, Some(&counter))
-                    .and_then(|v| match &check {
-                        Some(c) => c.verify(&v, &what).map(|_| v),
-                        None => Ok(v),
-                    });
-                let _ = tx.send(res);
-                waker();
-            })
-            .expect("spawn the loader thread");
+        run_apart("mspp loader", move || {
+            let what = source.path.clone().unwrap_or_else(|| "(embedded)".into());
+            let res = source
+                .open(None, Some(&counter))
+                .and_then(|v| match &check {
+                    Some(c) => c.verify(&v, &what).map(|_| v),
+                    None => Ok(v),
+                });
+            let _ = tx.send(res);
+            waker();
+        });
         Loader {
             path,
             read,
@@ -80,6 +96,7 @@ impl Loader {
 }
 
 /// One ground truth to compute.
+#[cfg_attr(target_arch = "wasm32", allow(dead_code))]
 struct TruthRequest {
     key: PictureKey,
     volume: Arc<Volume>,
@@ -121,6 +138,34 @@ impl TruthWorker {
         let done = Arc::new(AtomicUsize::new(0));
         let (tx, results) = channel();
         let (st, counter) = (state.clone(), done.clone());
+        let thread = Self::start_thread(st, counter, tx, waker);
+        TruthWorker {
+            state,
+            done,
+            results,
+            thread,
+            wanted: None,
+        }
+    }
+
+    /// No thread in a browser: nothing is computed there (the panel says why).
+    #[cfg(target_arch = "wasm32")]
+    fn start_thread(
+        _: Arc<(Mutex<WorkerState>, Condvar)>,
+        _: Arc<AtomicUsize>,
+        _: std::sync::mpsc::Sender<(PictureKey, image::RgbImage)>,
+        _: Waker,
+    ) -> Option<JoinHandle<()>> {
+        None
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    fn start_thread(
+        st: Arc<(Mutex<WorkerState>, Condvar)>,
+        counter: Arc<AtomicUsize>,
+        tx: std::sync::mpsc::Sender<(PictureKey, image::RgbImage)>,
+        waker: Waker,
+    ) -> Option<JoinHandle<()>> {
         let thread = std::thread::Builder::new()
             .name("mspp ground truth".into())
             .spawn(move || loop {
@@ -173,13 +218,7 @@ impl TruthWorker {
                 }
             })
             .expect("spawn the ground-truth thread");
-        TruthWorker {
-            state,
-            done,
-            results,
-            thread: Some(thread),
-            wanted: None,
-        }
+        Some(thread)
     }
 
     /// Asks for the ground truth of `key` (nothing happens when it is the latest request
@@ -300,30 +339,27 @@ impl Recorder {
             job.out.clone(),
             job.turntable.frames,
         );
-        std::thread::Builder::new()
-            .name("mspp recorder".into())
-            .spawn(move || {
-                let run = || -> Result<u32> {
-                    let (w, h) = job.size;
-                    let mut r = crate::render::Renderer::new(job.ctx, w, h)?;
-                    r.set_volume(&job.volume)?;
-                    r.set_transfer_function(&job.tf);
-                    let frames = crate::movie::Frames {
-                        renderer: Some((&mut r, job.settings)),
-                        volume: &job.volume,
-                        tf: &job.tf,
-                        size: job.size,
-                    };
-                    crate::movie::record(frames, &job.scene, &job.turntable, &job.out, &mut |k| {
-                        d.store(k, Ordering::Relaxed);
-                        waker();
-                        !c.load(Ordering::Relaxed)
-                    })
+        run_apart("mspp recorder", move || {
+            let run = || -> Result<u32> {
+                let (w, h) = job.size;
+                let mut r = crate::render::Renderer::new(job.ctx, w, h)?;
+                r.set_volume(&job.volume)?;
+                r.set_transfer_function(&job.tf);
+                let frames = crate::movie::Frames {
+                    renderer: Some((&mut r, job.settings)),
+                    volume: &job.volume,
+                    tf: &job.tf,
+                    size: job.size,
                 };
-                let _ = tx.send(run());
-                waker();
-            })
-            .expect("spawn the recorder thread");
+                crate::movie::record(frames, &job.scene, &job.turntable, &job.out, &mut |k| {
+                    d.store(k, Ordering::Relaxed);
+                    waker();
+                    !c.load(Ordering::Relaxed)
+                })
+            };
+            let _ = tx.send(run());
+            waker();
+        });
         Recorder {
             out,
             done,

@@ -14,7 +14,7 @@ pub mod tf_editor;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use web_time::{Duration, Instant};
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;

@@ -330,6 +330,7 @@ pub fn on_off(s: &str) -> Result<bool> {
 pub struct Given(Option<clap::ArgMatches>);
 
 impl Given {
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     pub fn new(m: &clap::ArgMatches) -> Given {
         Given(Some(m.clone()))
     }
@@ -399,6 +400,7 @@ pub struct MethodArgs {
 
 impl MethodArgs {
     /// Every flag at its default.
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     pub fn defaults() -> MethodArgs {
         #[derive(clap::Parser)]
         struct Only {

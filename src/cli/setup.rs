@@ -125,6 +125,7 @@ impl Setup {
     }
 
     /// The session of this setup (the volume checked by its content).
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     pub fn session(&self) -> Result<Session> {
         let Some(settings) = self.settings else {
             bail!(

@@ -72,10 +72,15 @@ impl GpuContext {
         })
     }
 
-    /// An instance with Vulkan and GL (`WGPU_BACKEND` and friends may narrow it).
+    /// An instance with Vulkan and GL (`WGPU_BACKEND` and friends may narrow it); in a web
+    /// page WebGPU, and WebGL2 where the browser has no WebGPU.
     pub fn instance() -> wgpu::Instance {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+        desc.backends = if cfg!(target_arch = "wasm32") {
+            wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL
+        } else {
+            wgpu::Backends::VULKAN | wgpu::Backends::GL
+        };
         wgpu::Instance::new(desc.with_env())
     }
 
@@ -112,17 +117,24 @@ impl GpuContext {
     /// Opens the device on a chosen adapter with the adapter's own limits: the defaults allow
     /// only 32 bytes per sample of colour attachments, too few for MSPP's MRT.
     pub fn from_adapter(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self> {
+        pollster::block_on(Self::open(instance, adapter))
+    }
+
+    /// [`GpuContext::from_adapter`] for a caller that may not block (a web page).
+    pub async fn open(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<Self> {
         let features = adapter.features() & WANTED;
         let limits = adapter.limits();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("mspp device"),
-            required_features: features,
-            required_limits: limits.clone(),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| Error::RequestDevice(e.to_string()))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("mspp device"),
+                required_features: features,
+                required_limits: limits.clone(),
+                experimental_features: wgpu::ExperimentalFeatures::disabled(),
+                memory_hints: wgpu::MemoryHints::Performance,
+                trace: wgpu::Trace::Off,
+            })
+            .await
+            .map_err(|e| Error::RequestDevice(e.to_string()))?;
         let uncaptured = Arc::new(Mutex::new(Vec::new()));
         let sink = uncaptured.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
@@ -162,13 +174,24 @@ impl GpuContext {
     }
 
     /// Runs `f` inside validation and out-of-memory error scopes and turns any error into `Err`.
+    /// A web page cannot wait for the scopes: there their errors arrive later and are returned
+    /// by the next call (or [`GpuContext::take_uncaptured`]).
     pub fn scoped<T>(&self, f: impl FnOnce() -> Result<T>) -> Result<T> {
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let r = f();
-        let v = pollster::block_on(val.pop());
-        let o = pollster::block_on(oom.pop());
-        if let Some(e) = v.or(o) {
+        let (v, o) = (val.pop(), oom.pop());
+        #[cfg(target_arch = "wasm32")]
+        {
+            let sink = self.uncaptured.clone();
+            wasm_bindgen_futures::spawn_local(async move {
+                if let Some(e) = v.await.or(o.await) {
+                    sink.lock().unwrap().push(e.to_string());
+                }
+            });
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(e) = pollster::block_on(v).or(pollster::block_on(o)) {
             return Err(Error::Gpu(e.to_string()));
         }
         if let Some(e) = self.take_uncaptured().into_iter().next() {

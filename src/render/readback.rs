@@ -13,9 +13,25 @@ pub type LightMap = (Vec<f32>, [u32; 2]);
 /// The eye buffer's premultiplied RGBA, row 0 at the top; an error where a pixel is not finite
 /// (a NaN must never reach a picture unseen).
 pub fn read_eye(ctx: &GpuContext, eye: &EyeTarget) -> Result<Vec<[f32; 4]>> {
-    let (w, h) = (eye.width, eye.height);
-    let bytes = read_texture(ctx, &eye.texture, 0, w, h)?;
-    let px = decode_floats(eye.format, &bytes)?;
+    let bytes = read_texture(ctx, &eye.texture, 0, eye.width, eye.height)?;
+    decode_eye(eye.format, eye.width, &bytes)
+}
+
+/// [`read_eye`] without waiting (a web page): `then` gets the pixels once they are back.
+pub fn read_eye_then(
+    ctx: &GpuContext,
+    eye: &EyeTarget,
+    then: impl FnOnce(Result<Vec<[f32; 4]>>) + 'static + wgpu::WasmNotSend,
+) {
+    let (format, w) = (eye.format, eye.width);
+    crate::gpu::readback::read_texture_then(ctx, &eye.texture, w, eye.height, move |bytes| {
+        then(bytes.and_then(|b| decode_eye(format, w, &b)))
+    });
+}
+
+/// An eye buffer's texels as RGBA, refused where any is not finite.
+fn decode_eye(format: wgpu::TextureFormat, w: u32, bytes: &[u8]) -> Result<Vec<[f32; 4]>> {
+    let px = decode_floats(format, bytes)?;
     if let Some(i) = px.iter().position(|v| !v.is_finite()) {
         let p = i / 4;
         return Err(Error::Gpu(format!(

@@ -77,6 +77,13 @@ impl Renderer {
         self.view.read_rgb8(&self.shared)
     }
 
+    pub fn read_rgb8_then(
+        &self,
+        then: impl FnOnce(Result<image::RgbImage>) + 'static + wgpu::WasmNotSend,
+    ) {
+        self.view.read_rgb8_then(&self.shared, then)
+    }
+
     pub fn read_attenuation(&self) -> Result<Option<image::GrayImage>> {
         self.view.read_attenuation(&self.shared)
     }

@@ -159,9 +159,10 @@ impl View {
     }
 
     /// Whether frames measure their GPU time with timestamp queries (`FrameStats::gpu_ms`); this
-    /// waits for each frame to finish. Returns false where the adapter has no timestamps.
+    /// waits for each frame to finish. Returns false where the adapter has no timestamps, or
+    /// where nothing may wait (a web page).
     pub fn set_gpu_timing(&mut self, shared: &Shared, on: bool) -> bool {
-        if !on || !shared.ctx.caps.timestamps {
+        if !on || !shared.ctx.caps.timestamps || !crate::gpu::readback::CAN_WAIT {
             self.timer = None;
             return false;
         }
@@ -531,6 +532,18 @@ impl View {
     pub fn read_rgb8(&self, shared: &Shared) -> Result<image::RgbImage> {
         let (w, h) = self.size();
         Ok(to_rgb8(&self.read_eye(shared)?, [w, h], self.background()))
+    }
+
+    /// [`View::read_rgb8`] without waiting (a web page): `then` gets the image once it is back.
+    pub fn read_rgb8_then(
+        &self,
+        shared: &Shared,
+        then: impl FnOnce(Result<image::RgbImage>) + 'static + wgpu::WasmNotSend,
+    ) {
+        let (size, bg) = (self.size(), self.background());
+        readback::read_eye_then(&shared.ctx, &self.eye, move |px| {
+            then(px.map(|px| to_rgb8(&px, [size.0, size.1], bg)))
+        });
     }
 
     /// What the last frame resolves over (black before any).

@@ -227,10 +227,7 @@ fn dose_scaled(obj: &InMemDicomObject, (slope, intercept): (f64, f64)) -> (f64, 
 fn header(path: &Path) -> Result<Slice> {
     let pixels = dicom_lengths::check(path)?;
     let obj = crate::guard::catch(path, || {
-        OpenFileOptions::new()
-            .read_until(tags::PIXEL_DATA)
-            .open_file(path)
-            .map_err(|e| bad(path, format!("cannot read DICOM: {e}")))
+        read_object(path, OpenFileOptions::new().read_until(tags::PIXEL_DATA))
     })?;
     let no_image = || bad(path, "not a DICOM file with an image (no rows and columns)");
     let rows = int(&obj, tags::ROWS).ok_or_else(no_image)? as u32;
@@ -553,11 +550,23 @@ fn jpegls_frame(
         .collect())
 }
 
+/// A DICOM file read as `opts` say: by its path on disk, through its bytes where it is held in
+/// memory (the preamble then found by looking, as a file on disk has it).
+fn read_object(path: &Path, opts: OpenFileOptions) -> Result<DefaultDicomObject> {
+    let cannot = |e: dicom_object::ReadError| bad(path, format!("cannot read DICOM: {e}"));
+    let f = super::files::open(path).map_err(io(path))?;
+    if f.in_memory() {
+        return opts
+            .read_preamble(dicom_object::file::ReadPreamble::Auto)
+            .from_reader(std::io::BufReader::new(f))
+            .map_err(cannot);
+    }
+    opts.open_file(path).map_err(cannot)
+}
+
 /// Opens a file whole (for a codec), its codestreams checked before any frame is decoded.
 fn open(p: &Path) -> Result<DefaultDicomObject> {
-    let obj = crate::guard::catch(p, || {
-        dicom_object::open_file(p).map_err(|e| bad(p, format!("cannot read DICOM: {e}")))
-    })?;
+    let obj = crate::guard::catch(p, || read_object(p, OpenFileOptions::new()))?;
     check_codestreams(p, &obj, &syntax_name(obj.meta().transfer_syntax()))?;
     Ok(obj)
 }
@@ -565,7 +574,7 @@ fn open(p: &Path) -> Result<DefaultDicomObject> {
 /// The headers of the series' folder (at most [`MAX_FILES`] files, the DICOM images among
 /// them) and the folder; a chosen file that is no DICOM image is an error naming why.
 fn read_headers(path: &Path) -> Result<(PathBuf, Option<PathBuf>, Vec<Slice>)> {
-    let (folder, chosen) = if path.is_dir() {
+    let (folder, chosen) = if super::files::is_dir(path) {
         (path.to_path_buf(), None)
     } else {
         (
@@ -573,13 +582,8 @@ fn read_headers(path: &Path) -> Result<(PathBuf, Option<PathBuf>, Vec<Slice>)> {
             Some(path.to_path_buf()),
         )
     };
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
-        .map_err(io(&folder))?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_file())
-        .take(MAX_FILES)
-        .collect();
+    let mut files: Vec<PathBuf> = super::files::list(&folder).map_err(io(&folder))?;
+    files.truncate(MAX_FILES);
     files.sort();
     let slices: Vec<Slice> = files.iter().filter_map(|f| header(f).ok()).collect();
     if let Some(f) = &chosen {
@@ -637,7 +641,7 @@ fn choose_series(
 fn check_sizes(slices: &[Slice], folder: &Path) -> Result<()> {
     let mut voxels_total = 0u64;
     for s in slices {
-        let size = std::fs::metadata(&s.path).map_err(io(&s.path))?.len();
+        let size = super::files::len(&s.path).map_err(io(&s.path))?;
         let pixels = (s.rows as u64 * s.cols as u64).saturating_mul(s.frames as u64);
         let bytes = pixels.saturating_mul((s.bits as u64).div_ceil(8).max(1));
         if bytes > (64u64 << 20).max(size.saturating_mul(4096)) {
@@ -845,9 +849,9 @@ fn codec_planes<'a>(
                 format!("pixel data holds {} of {voxels} values", v.len()),
             ));
         }
-        if let (Some(p), Ok(m)) = (progress, std::fs::metadata(&s.path)) {
+        if let (Some(p), Ok(len)) = (progress, super::files::len(&s.path)) {
             // The file's share of its frames.
-            let share = |k: u64| m.len() * k / s.frames as u64;
+            let share = |k: u64| len * k / s.frames as u64;
             let f = frame as u64;
             p.fetch_add(share(f + 1) - share(f), Ordering::Relaxed);
         }

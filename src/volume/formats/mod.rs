@@ -10,6 +10,7 @@ mod decode;
 mod detect;
 pub mod dicom;
 mod dicom_lengths;
+pub mod files;
 pub mod metaimage;
 pub mod nifti;
 pub mod nrrd;
@@ -27,7 +28,6 @@ pub use stream::MAX_DATA_BYTES;
 
 use crate::error::{Error, Result};
 use crate::volume::Volume;
-use stream::io;
 
 /// Loads any volume file [`detect`] knows, counting the bytes read into `progress` (out of the
 /// file's size, or the folder's files' sizes).
@@ -62,8 +62,8 @@ pub fn open_unguarded(
 }
 
 /// Loads `data` as a file named `name` (its extension and content pick the reader), alone in a
-/// fresh temporary folder, unguarded: the fuzz targets' and the hostile-file tests' entry. The
-/// folder is removed afterwards.
+/// fresh folder of its own in memory ([`files::mount`]), unguarded: the fuzz targets' and the
+/// hostile-file tests' entry. The folder is unmounted afterwards.
 pub fn load_bytes(name: &str, data: &[u8]) -> Result<Volume> {
     load_bytes_with(name, data, &LoadOptions::default())
 }
@@ -72,33 +72,24 @@ pub fn load_bytes(name: &str, data: &[u8]) -> Result<Volume> {
 pub fn load_bytes_with(name: &str, data: &[u8], opts: &LoadOptions) -> Result<Volume> {
     use std::sync::atomic::AtomicUsize;
     static NEXT: AtomicUsize = AtomicUsize::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "mspp-bytes-{}-{}",
+    let dir = std::path::PathBuf::from(format!(
+        "/mspp-bytes-{}-{}",
         std::process::id(),
         NEXT.fetch_add(1, Ordering::Relaxed)
     ));
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let path = dir.join(name);
-    let r = std::fs::write(&path, data)
-        .map_err(io(&path))
-        .and_then(|_| open_unguarded(&path, opts, None));
-    let _ = std::fs::remove_dir_all(&dir);
+    files::mount(&dir, vec![(name.to_string(), std::sync::Arc::from(data))]);
+    let r = open_unguarded(&dir.join(name), opts, None);
+    files::unmount(&dir);
     r
 }
 
 /// The size in bytes of what a folder or file holds, for progress.
 pub fn total_bytes(path: &Path) -> u64 {
-    if path.is_dir() {
-        std::fs::read_dir(path)
-            .map(|d| {
-                d.flatten()
-                    .filter_map(|e| e.metadata().ok())
-                    .filter(|m| m.is_file())
-                    .map(|m| m.len())
-                    .sum()
-            })
+    if files::is_dir(path) {
+        files::list(path)
+            .map(|f| f.iter().filter_map(|p| files::len(p).ok()).sum())
             .unwrap_or(0)
     } else {
-        std::fs::metadata(path).map(|m| m.len()).unwrap_or(0)
+        files::len(path).unwrap_or(0)
     }
 }

@@ -93,12 +93,10 @@ pub fn load_raw_with_progress(
     let dtype = opts.dtype.or(named.map(|n| n.1)).unwrap_or(VoxelType::U8);
     let expected = check_dims(dims)? * dtype.bytes() as u64;
     // Compare sizes before reading, so a wrong --dims never allocates gigabytes.
-    let actual = std::fs::metadata(path)
-        .map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?
-        .len();
+    let actual = super::files::len(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     if actual != expected {
         return Err(size_error(path.to_path_buf(), actual, dims, dtype));
     }

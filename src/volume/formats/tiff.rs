@@ -3,7 +3,7 @@
 //! multi-sample page with a note. Spacing from ImageJ's description (`spacing=`, `unit=`) and
 //! the pages' X/YResolution where present.
 
-use std::fs::File;
+use super::files::File;
 use std::io::BufReader;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -79,8 +79,8 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
 /// count is refused here with one error line. IFDs are followed until a repeat or the end.
 fn check_ifds(path: &Path) -> Result<()> {
     use std::io::{Read, Seek, SeekFrom};
-    let mut f = BufReader::new(File::open(path).map_err(io(path))?);
-    let size = f.get_ref().metadata().map_err(io(path))?.len();
+    let mut f = BufReader::new(super::files::open(path).map_err(io(path))?);
+    let size = f.get_ref().size().map_err(io(path))?;
     let mut head = [0u8; 16];
     if f.read_exact(&mut head[..8]).is_err() {
         return Ok(()); // the decoder names what is wrong
@@ -235,7 +235,7 @@ fn facts(dec: &mut Decoder<BufReader<File>>, spp: u16) -> (Meta, [f64; 3]) {
 /// The stack's pages, counted through their directories alone (nothing decoded).
 fn count_pages(path: &Path) -> Result<u32> {
     let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
-    let f = File::open(path).map_err(io(path))?;
+    let f = super::files::open(path).map_err(io(path))?;
     let mut d = Decoder::new(BufReader::new(f)).map_err(tiff_err)?;
     let mut n = 1u32;
     while d.more_images() {
@@ -247,8 +247,8 @@ fn count_pages(path: &Path) -> Result<u32> {
 
 fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
     check_ifds(path)?;
-    let file = File::open(path).map_err(io(path))?;
-    let size = file.metadata().map_err(io(path))?.len();
+    let file = super::files::open(path).map_err(io(path))?;
+    let size = file.size().map_err(io(path))?;
     let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
     let mut limits = Limits::default();
     // One page at a time: at most what a volume may hold, and what the file can expand to

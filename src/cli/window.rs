@@ -1,0 +1,195 @@
+//! The window's drawing, for the desktop shell (`mspp view`) and the web page's alike: the
+//! surface, egui's state and renderer around the app, one UI frame, and its present. Each shell
+//! makes the window and the device its own way and forwards its events here.
+
+use std::sync::Arc;
+
+use anyhow::{anyhow, Result};
+use mspp::app::App;
+use mspp::gpu::GpuContext;
+use web_time::{Duration, Instant};
+use winit::window::Window;
+
+/// The window and what draws into it.
+pub struct Running {
+    pub window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    pub ctx: GpuContext,
+    egui_ctx: egui::Context,
+    pub egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    /// Draws the app's 3D pictures straight into the surface.
+    blitter: mspp::app::display::Blitter,
+    pub app: App,
+    /// Frames presented so far.
+    pub frames: u64,
+    last_present: Option<Instant>,
+    /// When egui wants to be drawn again (None: not until an event).
+    pub repaint_at: Option<Instant>,
+}
+
+impl Running {
+    /// The app drawn into `surface`, which `window` shows, on `ctx`'s device.
+    pub fn new(
+        window: Arc<Window>,
+        surface: wgpu::Surface<'static>,
+        ctx: GpuContext,
+        app: App,
+    ) -> Result<Running> {
+        let size = window.inner_size();
+        let mut config = surface
+            .get_default_config(&ctx.adapter, size.width.max(1), size.height.max(1))
+            .ok_or_else(|| anyhow!("the window's surface cannot be drawn on by this adapter"))?;
+        // egui blends in gamma space and wants a non-sRGB surface; the volume picture is linear
+        // unorm as the scene model says (no gamma curve).
+        let caps = surface.get_capabilities(&ctx.adapter);
+        if let Some(f) = caps.formats.iter().copied().find(|f| !f.is_srgb()) {
+            config.format = f;
+        }
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        surface.configure(&ctx.device, &config);
+        let egui_ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(ctx.caps.max_texture_2d as usize),
+        );
+        let egui_renderer =
+            egui_wgpu::Renderer::new(&ctx.device, config.format, Default::default());
+        let blitter = mspp::app::display::Blitter::new(&ctx);
+        Ok(Running {
+            window,
+            surface,
+            config,
+            ctx,
+            egui_ctx,
+            egui_state,
+            egui_renderer,
+            blitter,
+            app,
+            frames: 0,
+            last_present: None,
+            repaint_at: None,
+        })
+    }
+
+    /// The window's new size (minimised windows report 0x0: the old surface is kept and
+    /// nothing is drawn).
+    pub fn resized(&mut self, size: winit::dpi::PhysicalSize<u32>) {
+        if size.width > 0 && size.height > 0 {
+            self.config.width = size.width;
+            self.config.height = size.height;
+            self.surface.configure(&self.ctx.device, &self.config);
+        }
+        self.window.request_redraw();
+    }
+
+    /// Whether egui asks to be drawn now (the shell then asks the window for a redraw).
+    pub fn repaint_due(&mut self) -> bool {
+        let due = self.repaint_at.is_some_and(|t| t <= Instant::now());
+        if due {
+            self.repaint_at = None;
+        }
+        due
+    }
+}
+
+/// Runs the app's UI and presents it.
+pub fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
+    if r.config.width == 0 || r.config.height == 0 || r.window.is_minimized() == Some(true) {
+        return Ok(Default::default());
+    }
+    let t0 = Instant::now();
+    let raw = r.egui_state.take_egui_input(&r.window);
+    let mut app_out = Default::default();
+    let app = &mut r.app;
+    let mut out = r.egui_ctx.run_ui(raw, |ui| app_out = app.ui(ui));
+    let ui_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let delay = out
+        .viewport_output
+        .get(&egui::ViewportId::ROOT)
+        .map(|v| v.repaint_delay)
+        .unwrap_or(Duration::MAX);
+    r.repaint_at = (delay < Duration::from_secs(3600)).then(|| Instant::now() + delay);
+    let platform = std::mem::take(&mut out.platform_output);
+    r.egui_state.handle_platform_output(&r.window, platform);
+    let t1 = Instant::now();
+    present(r, out)?;
+    let present_ms = t1.elapsed().as_secs_f64() * 1e3;
+    r.frames += 1;
+    let now = Instant::now();
+    if log {
+        let gap = r
+            .last_present
+            .map(|t| (now - t).as_secs_f64() * 1e3)
+            .unwrap_or(0.0);
+        eprintln!(
+            "frame {}: {gap:.1} ms since the last, render {:.1} ms{}, ui {ui_ms:.1} ms, paint and present {present_ms:.1} ms",
+            r.frames,
+            r.app.last_render_ms(),
+            if r.app.interacting() { " (preview)" } else { "" },
+        );
+    }
+    r.last_present = Some(now);
+    Ok(app_out)
+}
+
+fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
+    let frame = match r.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+        _ => {
+            // Lost or outdated (e.g. mid-resize): configure again and draw next time.
+            r.surface.configure(&r.ctx.device, &r.config);
+            r.window.request_redraw();
+            return Ok(());
+        }
+    };
+    let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("window surface view"),
+        ..Default::default()
+    });
+    let jobs = r.egui_ctx.tessellate(out.shapes, out.pixels_per_point);
+    let sd = egui_wgpu::ScreenDescriptor {
+        size_in_pixels: [r.config.width, r.config.height],
+        pixels_per_point: out.pixels_per_point,
+    };
+    let (device, queue) = (&r.ctx.device, &r.ctx.queue);
+    let egui_renderer = &mut r.egui_renderer;
+    for (id, deltas) in &out.textures_delta.set {
+        for delta in deltas {
+            egui_renderer.update_texture(device, queue, *id, delta);
+        }
+    }
+    let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("egui encoder"),
+    });
+    let extra = egui_renderer.update_buffers(device, queue, &mut enc, &jobs, &sd);
+    {
+        let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("egui pass"),
+            color_attachments: &[Some(mspp::gpu::targets::attachment(
+                &view,
+                wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+            ))],
+            ..Default::default()
+        });
+        let mut pass = pass.forget_lifetime();
+        // The 3D pictures first, where the app laid them out; egui paints around and over them.
+        let ppp = out.pixels_per_point;
+        for (rect, view) in r.app.pictures() {
+            let px = [rect.min.x, rect.min.y, rect.width(), rect.height()].map(|v| v * ppp);
+            r.blitter.draw(&r.ctx, &mut pass, r.config.format, view, px);
+        }
+        egui_renderer.render(&mut pass, &jobs, &sd);
+    }
+    queue.submit(extra.into_iter().chain([enc.finish()]));
+    queue.present(frame);
+    for id in &out.textures_delta.free {
+        egui_renderer.free_texture(id);
+    }
+    Ok(())
+}

@@ -1,0 +1,275 @@
+//! The web build in a real browser: headless Chromium opens the page `scripts/web.sh build` made
+//! (web/dist), served here on localhost, draws fixed scenes through the link's `png=1` hook on
+//! its WebGPU adapter (SwiftShader), and the pictures are compared with the native lavapipe
+//! render of the same options; the viewer itself draws a canvas a simulated drag changes.
+//! Where the page or the browser is missing the tests say SKIPPED (and fail under CI, which
+//! builds the page and installs Chromium: scripts/test.sh, scripts/setup.sh --web).
+
+mod common;
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use image::RgbImage;
+
+/// A browser's frame against the native render of the same options: the two differ only in
+/// their rasterisers' rounding (SwiftShader against lavapipe, f16/f32 blending alike), far below
+/// what a method's error is (half-angle at 128 slices is 52 dB from the truth on this head).
+const WEB_MIN_PSNR: f64 = 40.0;
+/// How long a page may take to say what it was asked (SwiftShader draws 256 slices with shadows
+/// at 128x128 in a few seconds; a cold start compiles the module first).
+const PAGE_TIMEOUT: Duration = Duration::from_secs(180);
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The built page and the browser, or None (said; a failure under CI).
+fn ready() -> Option<(PathBuf, PathBuf)> {
+    let dist = root().join("web/dist");
+    let browser = std::env::var_os("CHROMIUM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
+    let why = if !dist.join("mspp_bg.wasm").exists() {
+        "web/dist is not built (scripts/web.sh build)"
+    } else if !browser.exists() {
+        "no Chromium (scripts/setup.sh --web)"
+    } else {
+        return Some((dist, browser));
+    };
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but {why}");
+    }
+    let _ = writeln!(std::io::stderr(), "SKIPPED web test: {why}");
+    None
+}
+
+/// Serves `dir` on a free localhost port, a thread per connection; the URL's root.
+fn serve(dir: &Path) -> String {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let dir = dir.to_path_buf();
+    std::thread::spawn(move || {
+        for stream in listener.incoming().flatten() {
+            let dir = dir.clone();
+            std::thread::spawn(move || answer(stream, &dir));
+        }
+    });
+    format!("http://127.0.0.1:{port}")
+}
+
+/// One GET: the file under `dir` with its type, or 404.
+fn answer(mut stream: std::net::TcpStream, dir: &Path) {
+    let mut line = String::new();
+    let mut reader = BufReader::new(stream.try_clone().unwrap());
+    if reader.read_line(&mut line).is_err() {
+        return;
+    }
+    // The headers are read and ignored.
+    let mut h = String::new();
+    while reader.read_line(&mut h).is_ok_and(|n| n > 2) {
+        h.clear();
+    }
+    let path = line.split_whitespace().nth(1).unwrap_or("/");
+    let path = path
+        .split('?')
+        .next()
+        .unwrap_or("/")
+        .trim_start_matches('/');
+    let path = if path.is_empty() { "index.html" } else { path };
+    let file = dir.join(path);
+    let (status, body) = match (path.contains(".."), std::fs::read(&file)) {
+        (false, Ok(b)) => ("200 OK", b),
+        _ => ("404 Not Found", b"not found".to_vec()),
+    };
+    let kind = match file.extension().and_then(|e| e.to_str()) {
+        Some("html") => "text/html",
+        Some("js") => "text/javascript",
+        Some("wasm") => "application/wasm",
+        _ => "application/octet-stream",
+    };
+    let _ = write!(
+        stream,
+        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    let _ = stream.write_all(&body);
+}
+
+/// Opens `url` in headless Chromium and returns the page's console lines up to the first that
+/// starts with one of `until`; Err with what it said up to an `mspp-error:` line or a timeout.
+fn console(browser: &Path, url: &str, until: &[&str]) -> Result<Vec<String>, String> {
+    let profile = common::tmp_in("mspp-web", &format!("profile-{}", rand_suffix()));
+    let mut child = Command::new(browser)
+        .args([
+            "--headless=new",
+            "--no-sandbox",
+            "--enable-unsafe-webgpu",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--disable-quic",
+            "--window-size=800,600",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(url)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start chromium");
+    let (tx, rx) = mpsc::channel();
+    let stderr = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for l in BufReader::new(stderr).lines().map_while(|l| l.ok()) {
+            if tx.send(l).is_err() {
+                return;
+            }
+        }
+    });
+    let start = Instant::now();
+    let mut said = Vec::new();
+    let outcome = loop {
+        let left = PAGE_TIMEOUT.saturating_sub(start.elapsed());
+        match rx.recv_timeout(left) {
+            Ok(l) => {
+                let Some(m) = page_line(&l) else { continue };
+                said.push(m.clone());
+                if m.starts_with("mspp-error:") {
+                    break Err(format!("the page failed: {m}"));
+                }
+                if until.iter().any(|u| m.starts_with(u)) {
+                    break Ok(());
+                }
+            }
+            Err(_) => {
+                break Err(format!(
+                    "no {until:?} within {PAGE_TIMEOUT:?}; said {said:?}"
+                ))
+            }
+        }
+    };
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = std::fs::remove_dir_all(&profile);
+    outcome.map(|_| said).map_err(|e| format!("{url}: {e}"))
+}
+
+fn rand_suffix() -> u128 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos()
+}
+
+/// What the page said in a line of Chromium's log (`...:INFO:CONSOLE(1)] "text", source: ...`).
+fn page_line(l: &str) -> Option<String> {
+    let i = l.find(":CONSOLE")?;
+    let rest = &l[i..];
+    let a = rest.find("] \"")? + 3;
+    let b = rest.rfind("\", source:")?;
+    (b > a).then(|| rest[a..b].to_string())
+}
+
+/// The page's picture of `options` (render's flags as link parameters).
+fn web_picture(browser: &Path, base: &str, options: &[(&str, &str)]) -> RgbImage {
+    let query: Vec<String> = options.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    let url = format!("{base}/?png=1&{}", query.join("&"));
+    let said = console(browser, &url, &["mspp-png:"]).unwrap();
+    let data = said.last().unwrap().trim_start_matches("mspp-png:");
+    let b64 = data
+        .strip_prefix("data:image/png;base64,")
+        .expect("a PNG data URL");
+    use base64::Engine;
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(b64)
+        .expect("base64");
+    image::load_from_memory(&bytes).unwrap().to_rgb8()
+}
+
+/// `mspp render` of the same options on this machine's adapter (lavapipe).
+fn native_picture(options: &[(&str, &str)]) -> RgbImage {
+    let out = common::tmp_in("mspp-web", &format!("native-{}.png", rand_suffix()));
+    let mut args = vec!["render".to_string()];
+    for (k, v) in options {
+        args.push(format!("--{k}"));
+        args.push(v.to_string());
+    }
+    args.push("--out".into());
+    args.push(out.display().to_string());
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, _, err) = common::mspp(&refs);
+    assert!(ok, "mspp render {args:?}: {err}");
+    let img = image::open(&out).unwrap().to_rgb8();
+    let _ = std::fs::remove_file(&out);
+    img
+}
+
+#[test]
+fn the_browser_draws_what_the_desktop_draws() {
+    let Some((dist, browser)) = ready() else {
+        return;
+    };
+    let base = serve(&dist);
+    let common_opts = [
+        ("size", "128x128"),
+        ("slices", "128"),
+        ("camera", "30,20,3"),
+    ];
+    let scenes: [(&str, &[(&str, &str)]); 4] = [
+        (
+            "view-aligned",
+            &[("method", "view-aligned"), ("shadows", "off")],
+        ),
+        ("half-angle", &[("method", "half-angle"), ("shadows", "on")]),
+        (
+            "mspp m 4",
+            &[("method", "mspp"), ("spp", "4"), ("shadows", "on")],
+        ),
+        (
+            "mspp m 8",
+            &[("method", "mspp"), ("spp", "8"), ("shadows", "on")],
+        ),
+    ];
+    let mut web = Vec::new();
+    for (name, opts) in scenes {
+        let all: Vec<(&str, &str)> = common_opts.iter().chain(opts.iter()).copied().collect();
+        let w = web_picture(&browser, &base, &all);
+        let n = native_picture(&all);
+        common::assert_shows_something(&w);
+        let p = mspp::metrics::psnr(&w, &n);
+        eprintln!(
+            "{name}: browser vs native {p:.1} dB, max {} levels",
+            mspp::metrics::max_diff(&w, &n)
+        );
+        assert!(p >= WEB_MIN_PSNR, "{name}: browser vs native {p:.1} dB");
+        web.push(w);
+    }
+    // MSPP is half-angle's shadow "without loss" in the browser too.
+    for (i, m) in [(2, 4), (3, 8)] {
+        let d = mspp::metrics::max_diff(&web[1], &web[i]);
+        eprintln!("browser: MSPP m = {m} vs half-angle, max {d} levels");
+        assert!(
+            d <= common::SAME_MODEL_MAX_DIFF,
+            "browser: MSPP m = {m} differs from half-angle by {d} levels"
+        );
+    }
+}
+
+#[test]
+fn a_bad_link_says_one_error() {
+    let Some((dist, browser)) = ready() else {
+        return;
+    };
+    let base = serve(&dist);
+    let url = format!("{base}/?png=1&slices=banana");
+    let err = console(&browser, &url, &["mspp-png:"]).expect_err("a bad link drew a picture");
+    let errors = err.matches("mspp-error:").count();
+    assert!(errors == 1 && err.contains("banana"), "{err}");
+}
