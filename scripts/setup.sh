@@ -2,15 +2,16 @@
 # Installs what mspp needs to run on a machine with no GPU: a Vulkan driver (Mesa's lavapipe, a
 # software rasteriser) when none is present, Xvfb/xdotool for the window tests when asked
 # (`--window`), and Open MPI with libclang (for the `mpi` crate's bindings) for the
-# distributed renderer (`--mpi`, `cargo build --features mpi`). Safe to run again: it installs
-# only what is missing.
+# distributed renderer (`--mpi`, `cargo build --features mpi`), and Chromium for the web page's
+# browser tests (`--web`; tests/web.rs). Safe to run again: it installs only what is missing.
 set -euo pipefail
-want_window=0 want_mpi=0
+want_window=0 want_mpi=0 want_web=0
 for a in "$@"; do
   case "$a" in
     --window) want_window=1 ;;
     --mpi) want_mpi=1 ;;
-    *) echo "usage: scripts/setup.sh [--window] [--mpi]" >&2; exit 2 ;;
+    --web) want_web=1 ;;
+    *) echo "usage: scripts/setup.sh [--window] [--mpi] [--web]" >&2; exit 2 ;;
   esac
 done
 
@@ -38,6 +39,9 @@ if [ "$want_window" = 1 ]; then
 fi
 if [ "$want_mpi" = 1 ] && command -v dpkg >/dev/null; then
   pkgs+=($(missing libopenmpi-dev openmpi-bin libclang-dev))
+fi
+if [ "$want_web" = 1 ]; then
+  command -v chromium >/dev/null || pkgs+=(chromium)
 fi
 if [ "${#pkgs[@]}" -gt 0 ]; then
   if ! command -v apt-get >/dev/null; then

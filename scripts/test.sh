@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# The test command of the README: sets up a Vulkan driver if none exists (and Open MPI), then
-# runs every test, the distributed renderer's under mpirun included (release build: the CPU
+# The test command of the README: sets up a Vulkan driver if none exists (and Open MPI, and
+# Chromium), builds the web page (scripts/web.sh build), then runs every test, the distributed
+# renderer's under mpirun and the page's in headless Chromium included (release build: the CPU
 # ground truth is float64 work). GPU tests prefer a CPU adapter.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh --window --mpi
+bash scripts/setup.sh --window --mpi --web
+bash scripts/web.sh build
 # mpirun refuses root unless told (CI runs as root); the tests pass --oversubscribe themselves.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # lavapipe warns on every start without a runtime dir.

@@ -48,7 +48,8 @@ fn ready() -> Option<(PathBuf, PathBuf)> {
     None
 }
 
-/// Serves `dir` on a free localhost port, a thread per connection; the URL's root.
+/// Serves `dir` on a free localhost port, a thread per connection, and under `data/` the
+/// volumes of ../shared/data/formats and tests/fixtures/formats; the URL's root.
 fn serve(dir: &Path) -> String {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port();
@@ -60,6 +61,17 @@ fn serve(dir: &Path) -> String {
         }
     });
     format!("http://127.0.0.1:{port}")
+}
+
+/// Where a served path's file is.
+fn served(dir: &Path, path: &str) -> PathBuf {
+    if let Some(p) = path.strip_prefix("data/fixtures/") {
+        return root().join("tests/fixtures/formats").join(p);
+    }
+    if let Some(p) = path.strip_prefix("data/") {
+        return root().join("../shared/data/formats").join(p);
+    }
+    dir.join(path)
 }
 
 /// One GET: the file under `dir` with its type, or 404.
@@ -81,7 +93,7 @@ fn answer(mut stream: std::net::TcpStream, dir: &Path) {
         .unwrap_or("/")
         .trim_start_matches('/');
     let path = if path.is_empty() { "index.html" } else { path };
-    let file = dir.join(path);
+    let file = served(dir, path);
     let (status, body) = match (path.contains(".."), std::fs::read(&file)) {
         (false, Ok(b)) => ("200 OK", b),
         _ => ("404 Not Found", b"not found".to_vec()),
@@ -101,14 +113,28 @@ fn answer(mut stream: std::net::TcpStream, dir: &Path) {
 }
 
 /// Opens `url` in headless Chromium and returns the page's console lines up to the first that
-/// starts with one of `until`; Err with what it said up to an `mspp-error:` line or a timeout.
+/// starts with one of `until`, `count` times; Err with what it said up to an `mspp-error:` line
+/// or a timeout. The page draws on SwiftShader's WebGPU; its canvas is shown through Chromium's
+/// Vulkan compositor (the default GL one has no swap buffer for a WebGPU canvas headless, and
+/// loses the device at the first present).
 fn console(browser: &Path, url: &str, until: &[&str]) -> Result<Vec<String>, String> {
+    console_n(browser, url, until, 1)
+}
+
+fn console_n(
+    browser: &Path,
+    url: &str,
+    until: &[&str],
+    count: usize,
+) -> Result<Vec<String>, String> {
     let profile = common::tmp_in("mspp-web", &format!("profile-{}", rand_suffix()));
     let mut child = Command::new(browser)
         .args([
             "--headless=new",
             "--no-sandbox",
             "--enable-unsafe-webgpu",
+            "--use-angle=vulkan",
+            "--enable-features=Vulkan,VulkanFromANGLE,DefaultANGLEVulkan",
             "--enable-logging=stderr",
             "--v=0",
             "--no-first-run",
@@ -141,10 +167,14 @@ fn console(browser: &Path, url: &str, until: &[&str]) -> Result<Vec<String>, Str
             Ok(l) => {
                 let Some(m) = page_line(&l) else { continue };
                 said.push(m.clone());
-                if m.starts_with("mspp-error:") {
+                // An error the page says, or one the browser says for it (a trap in the module).
+                if m.starts_with("mspp-error:") || m.starts_with("Uncaught") {
                     break Err(format!("the page failed: {m}"));
                 }
-                if until.iter().any(|u| m.starts_with(u)) {
+                let done = said
+                    .iter()
+                    .filter(|m| until.iter().any(|u| m.starts_with(u)));
+                if done.count() >= count {
                     break Ok(());
                 }
             }
@@ -182,7 +212,12 @@ fn web_picture(browser: &Path, base: &str, options: &[(&str, &str)]) -> RgbImage
     let query: Vec<String> = options.iter().map(|(k, v)| format!("{k}={v}")).collect();
     let url = format!("{base}/?png=1&{}", query.join("&"));
     let said = console(browser, &url, &["mspp-png:"]).unwrap();
-    let data = said.last().unwrap().trim_start_matches("mspp-png:");
+    decode_png(said.last().unwrap(), "mspp-png:")
+}
+
+/// A console line `TAG` followed by a PNG data URL, decoded.
+fn decode_png(line: &str, tag: &str) -> RgbImage {
+    let data = line.trim_start_matches(tag);
     let b64 = data
         .strip_prefix("data:image/png;base64,")
         .expect("a PNG data URL");
@@ -198,7 +233,10 @@ fn native_picture(options: &[(&str, &str)]) -> RgbImage {
     let out = common::tmp_in("mspp-web", &format!("native-{}.png", rand_suffix()));
     let mut args = vec!["render".to_string()];
     for (k, v) in options {
-        args.push(format!("--{k}"));
+        // The link's `volume=` is render's positional argument.
+        if *k != "volume" {
+            args.push(format!("--{k}"));
+        }
         args.push(v.to_string());
     }
     args.push("--out".into());
@@ -272,4 +310,113 @@ fn a_bad_link_says_one_error() {
     let err = console(&browser, &url, &["mspp-png:"]).expect_err("a bad link drew a picture");
     let errors = err.matches("mspp-error:").count();
     assert!(errors == 1 && err.contains("banana"), "{err}");
+}
+
+#[test]
+fn files_the_link_names_open_in_the_browser() {
+    // Volumes fetched by the page (bytes, mounted in memory, read by the desktop's readers):
+    // NIfTI (gzip), NRRD, MetaImage, and an RLE DICOM series named file by file.
+    let Some((dist, browser)) = ready() else {
+        return;
+    };
+    let base = serve(&dist);
+    let series = root().join("tests/fixtures/formats/dcm_ct_rle");
+    let mut names: Vec<String> = std::fs::read_dir(&series)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let series_link: Vec<String> = names
+        .iter()
+        .map(|n| format!("data/fixtures/dcm_ct_rle/{n}"))
+        .collect();
+    let shared = root().join("../shared/data/formats");
+    let cases = [
+        (
+            "data/mrbrain.nii.gz".to_string(),
+            shared.join("mrbrain.nii.gz"),
+        ),
+        ("data/mrbrain.nrrd".to_string(), shared.join("mrbrain.nrrd")),
+        ("data/mrbrain.mha".to_string(), shared.join("mrbrain.mha")),
+        (series_link.join(","), series.clone()),
+    ];
+    for (link, file) in cases {
+        let file = file.display().to_string();
+        let opts = [
+            ("size", "96x96"),
+            ("slices", "96"),
+            ("shadows", "on"),
+            ("camera", "40,25,3"),
+        ];
+        let mut web_opts = opts.to_vec();
+        web_opts.push(("volume", &link));
+        let w = web_picture(&browser, &base, &web_opts);
+        let mut native_opts = opts.to_vec();
+        native_opts.push(("volume", &file));
+        let n = native_picture(&native_opts);
+        common::assert_shows_something(&w);
+        let p = mspp::metrics::psnr(&w, &n);
+        eprintln!("{file}: browser vs native {p:.1} dB");
+        assert!(p >= WEB_MIN_PSNR, "{file}: browser vs native {p:.1} dB");
+    }
+    // What the web build does not decode is one error, not a trap: JPEG 2000 (see dicom.rs).
+    let j2k = root().join("tests/fixtures/formats/dcm_ct_j2k");
+    let mut link: Vec<String> = std::fs::read_dir(&j2k)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            format!(
+                "data/fixtures/dcm_ct_j2k/{}",
+                e.file_name().to_string_lossy()
+            )
+        })
+        .collect();
+    link.sort();
+    let url = format!("{base}/?png=1&size=32x32&volume={}", link.join(","));
+    let err = console(&browser, &url, &["mspp-png:"]).expect_err("JPEG 2000 drew a picture");
+    assert!(
+        err.contains("mspp-error:") && err.contains("JPEG 2000"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_viewer_draws_and_a_drag_turns_it() {
+    let Some((dist, browser)) = ready() else {
+        return;
+    };
+    let base = serve(&dist);
+    let url = format!("{base}/?ui_test=1");
+    let said = console_n(&browser, &url, &["mspp-ui-png:"], 2).unwrap();
+    let shots: Vec<RgbImage> = said
+        .iter()
+        .filter(|l| l.starts_with("mspp-ui-png:"))
+        .map(|l| decode_png(l, "mspp-ui-png:"))
+        .collect();
+    let (before, after) = (&shots[0], &shots[1]);
+    // The right half is the 3D view: the head, lit, on its background.
+    let view = |img: &RgbImage| {
+        let (w, h) = img.dimensions();
+        image::imageops::crop_imm(img, w / 2, 0, w / 2, h).to_image()
+    };
+    let (v0, v1) = (view(before), view(after));
+    common::assert_shows_something(&v0);
+    let lit = v0.pixels().filter(|p| p.0.iter().any(|&c| c > 40)).count();
+    assert!(
+        lit * 20 > (v0.width() * v0.height()) as usize,
+        "the 3D view shows almost nothing: {lit} lit pixels"
+    );
+    // The panel's text: many grey levels on the left.
+    let panel = image::imageops::crop_imm(before, 0, 0, before.width() / 3, before.height());
+    let levels: std::collections::BTreeSet<u8> =
+        panel.to_image().pixels().map(|p| p.0[0]).collect();
+    assert!(
+        levels.len() > 20,
+        "the panel draws {} grey levels",
+        levels.len()
+    );
+    let d = mspp::metrics::psnr(&v0, &v1);
+    eprintln!("the 3D view before and after the drag: {d:.1} dB apart, {lit} lit pixels");
+    assert!(d < 30.0, "the drag did not turn the view ({d:.1} dB apart)");
 }

@@ -1,7 +1,15 @@
 //! The side panel: file, method and slicing controls, the TF editor, compare and debug views, and
 //! what the last frame cost.
 
-use super::{App, Compare};
+use super::jobs::IN_BROWSER;
+use super::{App, Compare, Pick};
+
+/// What the web page's panel leaves out, and why (said once, under its file buttons).
+const WEB_LEAVES_OUT: &str = "In the browser: the CPU ground truth, sessions, movies and \
+    screenshots are left out (they need threads or a file system a page does not have); a \
+    file opens in place, the page waiting while it is decoded; slices \"auto\" takes the \
+    Nyquist count (finding where more stop paying reads pictures back, which a page cannot \
+    wait for).";
 
 /// Where "save/open session" and "record turntable" write when their field is empty (what the
 /// field shows as its hint).
@@ -27,7 +35,11 @@ impl App {
                         }
                     });
             });
-        self.file_controls(ui);
+        if IN_BROWSER {
+            self.web_file_controls(ui);
+        } else {
+            self.file_controls(ui);
+        }
         ui.separator();
         self.method_controls(ui);
         ui.separator();
@@ -145,7 +157,9 @@ impl App {
                         format!("beside {}", x.name()),
                     );
                 }
-                ui.selectable_value(&mut m.compare, Compare::GroundTruth, "vs ground truth");
+                if !IN_BROWSER {
+                    ui.selectable_value(&mut m.compare, Compare::GroundTruth, "vs ground truth");
+                }
             });
         if m.compare != Compare::Off {
             ui.checkbox(&mut m.show_difference, "show the difference (x8)");
@@ -167,7 +181,7 @@ impl App {
             &mut m.show_attenuation,
             "attenuation buffer after the last slice",
         );
-        if ui.button("screenshot").clicked() {
+        if !IN_BROWSER && ui.button("screenshot").clicked() {
             self.screenshot(None);
         }
     }
@@ -271,6 +285,28 @@ impl App {
         });
     }
 
+    /// A web page's files: the browser's pickers (the page's shell shows them) and drops.
+    fn web_file_controls(&mut self, ui: &mut egui::Ui) {
+        let loading = self.loader.is_some();
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(!loading, egui::Button::new("open files…"))
+                .clicked()
+            {
+                self.widgets.pick = Some(Pick::Files);
+            }
+            if ui
+                .add_enabled(!loading, egui::Button::new("open a folder…"))
+                .clicked()
+            {
+                self.widgets.pick = Some(Pick::Folder);
+            }
+            ui.label("or drop them here");
+        });
+        ui.small(WEB_LEAVES_OUT);
+        self.raw_form_ui(ui);
+    }
+
     fn file_controls(&mut self, ui: &mut egui::Ui) {
         let loading = self.loader.is_some();
         ui.horizontal(|ui| {
@@ -326,6 +362,11 @@ impl App {
                 self.widgets.browser = None;
             }
         }
+        self.raw_form_ui(ui);
+    }
+
+    /// A headerless file's form (its dims, type, spacing), and the load's progress.
+    fn raw_form_ui(&mut self, ui: &mut egui::Ui) {
         if let Some(mut form) = self.widgets.raw_form.take() {
             let mut submit = false;
             let mut keep = true;

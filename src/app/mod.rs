@@ -174,6 +174,8 @@ struct Widgets {
     orbit: Option<central::Orbit>,
     /// A drag of one of the cut's handles in progress.
     cut_drag: Option<cut_tool::CutDrag>,
+    /// A file picker asked for this frame (see [`Output::pick`]).
+    pick: Option<Pick>,
 }
 
 /// What the views show: the model (every choice their pictures are made of) at the size and
@@ -224,6 +226,18 @@ pub struct Output {
     pub quit: bool,
     /// A new window title (a new volume).
     pub title: Option<String>,
+    /// The person asked to pick files (a web page's shell shows the browser's picker and
+    /// hands what was picked back as dropped files; the desktop has its path field).
+    pub pick: Option<Pick>,
+}
+
+/// What a file picker should offer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pick {
+    /// One volume file, or a header and its data file, or a series' files.
+    Files,
+    /// A folder (a DICOM series).
+    Folder,
 }
 
 /// How an app starts.
@@ -648,6 +662,7 @@ impl App {
                 },
             );
         }
+        out.pick = self.widgets.pick.take();
         // Progress bars move while work runs; a drag held still still ends in a full frame.
         if self.loader.is_some() || self.truth.busy() || self.recorder.is_some() {
             ctx.request_repaint_after(JOB_TICK);
@@ -702,14 +717,30 @@ impl App {
             self.loader = None;
             let (source, session) = self.loading.take().unwrap_or_default();
             // (A session's volume was checked against what it saw on the loader's thread.)
-            let res = res.and_then(|v| {
-                let v = Arc::new(v);
-                let (shared, _) = self.renderer.parts();
-                shared.set_volume(v.clone()).map(|_| v)
-            });
+            // Larger than the adapter's 3D textures (a browser's 2048, say): downsampled by
+            // the least factor that fits, and said so, rather than refused.
+            let limit = self.renderer.context().caps.max_texture_3d;
+            let mut note = String::new();
+            let res = res
+                .and_then(|v| {
+                    let dims = v.dims;
+                    let (v, n) = crate::gpu::volume_texture::fitted(v, limit)?;
+                    if n > 1 {
+                        note = format!(
+                            " (downsampled {n}x from {dims:?} to fit the adapter's 3D \
+                             textures of {limit})"
+                        );
+                    }
+                    Ok(v)
+                })
+                .and_then(|v| {
+                    let v = Arc::new(v);
+                    let (shared, _) = self.renderer.parts();
+                    shared.set_volume(v.clone()).map(|_| v)
+                });
             match res {
                 Ok(v) => {
-                    self.status = format!("loaded {} {:?}", v.name, v.dims);
+                    self.status = format!("loaded {} {:?}{note}", v.name, v.dims);
                     self.histogram = v.histogram(128);
                     self.source = source;
                     self.content = std::cell::OnceCell::new();

@@ -3,23 +3,32 @@
 //! parameters are `mspp render`'s options (`?method=mspp&spp=8&camera=30,20,3`, parsed by the
 //! same clap arguments). `png=1` renders that frame once and prints it on the console as one
 //! line `mspp-png:data:image/png;base64,...`; `frames=N` times N frames and prints
-//! `mspp-frame-ms:` with their milliseconds (what the browser tests and docs/results.md read).
-//! The page has one thread: nothing here may wait for the GPU, so the device, readbacks and
-//! fetches all finish in the browser's event loop and wake the shell.
+//! `mspp-frame-ms:` with their milliseconds (what the browser tests and docs/results.md read);
+//! `ui_test=1` prints the viewer's whole canvas once its frame is complete (`mspp-ui-png:`),
+//! drags across the 3D view with the browser's own pointer events, and prints it again.
+//! Files come as bytes, never paths: a picked, dropped or fetched file (`volume=` and `tf=` may
+//! be URLs the page fetches; `volume=` a comma-separated list of a series' files, or a header
+//! and its data file) is mounted in memory (`mspp::volume::formats::files`) and opened
+//! by the desktop's readers. The page has one thread: nothing here may wait for the GPU, so the
+//! device, readbacks, fetches and file reads all finish in the browser's event loop and wake
+//! the shell.
 
 use std::cell::RefCell;
+use std::path::PathBuf;
 use std::rc::Rc;
 use std::sync::Arc;
 
 use anyhow::{anyhow, Context, Result};
-use mspp::app::{App, AppInit};
+use mspp::app::{App, AppInit, Pick};
 use mspp::gpu::GpuContext;
 use mspp::Renderer;
+use wasm_bindgen::closure::Closure;
 use wasm_bindgen::JsCast;
+use wasm_bindgen_futures::JsFuture;
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
-use winit::platform::web::{EventLoopExtWebSys, WindowAttributesExtWebSys};
+use winit::platform::web::{EventLoopExtWebSys, WindowAttributesExtWebSys, WindowExtWebSys};
 use winit::window::{Window, WindowId};
 
 use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
@@ -50,6 +59,21 @@ struct Link {
     frames: u32,
     /// Whether the link names a camera (else the viewer frames the volume, as `view` does).
     camera: bool,
+    /// Print the canvas, drag the view, print it again.
+    ui_test: bool,
+    /// `volume=` and `tf=` values that name files to fetch (relative to the page or whole
+    /// URLs), by their parameter.
+    fetch: Vec<(String, String)>,
+}
+
+/// Whether a link's `volume=` or `tf=` names a file to fetch (rather than `synth:NAME` or a
+/// preset).
+fn to_fetch(key: &str, v: &str) -> bool {
+    match key {
+        "volume" => !v.starts_with("synth:"),
+        "tf" => v.contains('.') || v.contains('/'),
+        _ => false,
+    }
 }
 
 impl Link {
@@ -57,10 +81,12 @@ impl Link {
     /// dashes; `1`/`true` alone for flags that take no value), `volume=` the volume.
     fn parse(pairs: &[(String, String)]) -> Result<Link> {
         let mut argv = Vec::new();
-        let (mut png, mut frames) = (false, 0);
+        let (mut png, mut frames, mut ui_test) = (false, 0, false);
+        let yes = |v: &str| matches!(v, "1" | "true" | "on" | "");
         for (k, v) in pairs {
             match k.as_str() {
-                "png" => png = matches!(v.as_str(), "1" | "true" | "on" | ""),
+                "png" => png = yes(v),
+                "ui_test" => ui_test = yes(v),
                 "frames" => frames = v.parse().with_context(|| format!("frames={v}"))?,
                 "volume" => argv.push(v.clone()),
                 _ => {
@@ -76,11 +102,18 @@ impl Link {
         let args = <LinkArgs as clap::Parser>::try_parse_from(argv)
             .map_err(|e| anyhow!("{}", e.to_string().lines().next().unwrap_or("bad link")))?;
         let camera = pairs.iter().any(|(k, _)| k == "camera");
+        let fetch = pairs
+            .iter()
+            .filter(|(k, v)| to_fetch(k, v))
+            .cloned()
+            .collect();
         Ok(Link {
             args,
             png,
             frames,
             camera,
+            ui_test,
+            fetch,
         })
     }
 
@@ -138,8 +171,9 @@ fn now_ms() -> f64 {
         .map_or(0.0, |p| p.now())
 }
 
-/// The device and the canvas's surface, once the browser has given them.
-type Gpu = (GpuContext, wgpu::Surface<'static>);
+/// The device and the canvas's surface, once the browser has given them, and the link's
+/// fetched files where they are mounted (by parameter).
+type Gpu = (GpuContext, wgpu::Surface<'static>, Vec<(String, PathBuf)>);
 
 struct WebShell {
     link: Link,
@@ -150,6 +184,10 @@ struct WebShell {
     running: Option<Running>,
     /// The hooks' renderer, kept while its readback is under way.
     hook: Option<Renderer>,
+    /// Where `ui_test` is (see [`UiTest`]).
+    ui_test: Rc<std::cell::Cell<UiTest>>,
+    /// Files picked or dropped, mounted, for the app to open.
+    inbox: Rc<RefCell<Vec<PathBuf>>>,
     failed: bool,
 }
 
@@ -174,14 +212,33 @@ fn run() -> Result<()> {
         gpu: Rc::default(),
         running: None,
         hook: None,
+        ui_test: Rc::default(),
+        inbox: Rc::default(),
         failed: false,
     };
     el.spawn_app(shell);
     Ok(())
 }
 
-/// Asks the browser for an adapter that can draw into `window`'s canvas, and its device.
-async fn open_gpu(window: Arc<Window>) -> Result<Gpu> {
+/// Fetches the link's files and mounts them, then asks the browser for an adapter that can draw
+/// into `window`'s canvas, and its device.
+async fn open_gpu(window: Arc<Window>, fetch: Vec<(String, String)>) -> Result<Gpu> {
+    let mut fetched = Vec::new();
+    for (key, urls) in fetch {
+        // Several files, comma-separated: a series, or a header beside its data file.
+        let mut files = Vec::new();
+        for url in urls.split(',') {
+            let bytes = fetch_bytes(url)
+                .await
+                .with_context(|| format!("{key}={url}"))?;
+            let name = url.rsplit('/').next().unwrap_or(url);
+            files.push((
+                name.split(['?', '#']).next().unwrap_or(name).to_string(),
+                bytes,
+            ));
+        }
+        fetched.push((key, mount(files)));
+    }
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = wgpu::Backends::BROWSER_WEBGPU | wgpu::Backends::GL;
     // WebGPU where the browser has it, else WebGL2.
@@ -197,7 +254,118 @@ async fn open_gpu(window: Arc<Window>) -> Result<Gpu> {
         .await
         .map_err(|_| mspp::Error::NoAdapter)?;
     let ctx = GpuContext::open(instance, adapter).await?;
-    Ok((ctx, surface))
+    Ok((ctx, surface, fetched))
+}
+
+/// The bytes at `url` (relative to the page).
+async fn fetch_bytes(url: &str) -> Result<Vec<u8>> {
+    let window = web_sys::window().ok_or_else(|| anyhow!("no window"))?;
+    let resp: web_sys::Response = JsFuture::from(window.fetch_with_str(url))
+        .await
+        .map_err(|e| anyhow!("cannot fetch: {e:?}"))?
+        .unchecked_into();
+    if !resp.ok() {
+        return Err(anyhow!("cannot fetch: HTTP {}", resp.status()));
+    }
+    let buf = resp.array_buffer().map_err(|e| anyhow!("{e:?}"))?;
+    let buf = JsFuture::from(buf)
+        .await
+        .map_err(|e| anyhow!("cannot read the response: {e:?}"))?;
+    Ok(js_sys::Uint8Array::new(&buf).to_vec())
+}
+
+/// Mounts files the page was given in a folder of their own; the path to open: the one file, a
+/// header among several (`.mhd`, `.nhdr`, `.hdr` beside their data), else the folder (a DICOM
+/// series).
+fn mount(files: Vec<(String, Vec<u8>)>) -> PathBuf {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    let dir = PathBuf::from(format!(
+        "/page-files-{}",
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    let names: Vec<String> = files.iter().map(|f| f.0.clone()).collect();
+    let files = files.into_iter().map(|(n, b)| (n, Arc::from(b))).collect();
+    mspp::volume::formats::files::mount(&dir, files);
+    let header = names.iter().find(|n| {
+        let n = n.to_ascii_lowercase();
+        [".mhd", ".nhdr", ".hdr"].iter().any(|e| n.ends_with(e))
+    });
+    match (names.as_slice(), header) {
+        ([one], _) => dir.join(one),
+        (_, Some(h)) => dir.join(h),
+        _ => dir,
+    }
+}
+
+/// Reads the files of a picker or a drop, mounts them, and leaves the path to open in `inbox`.
+fn take_files(
+    list: web_sys::FileList,
+    inbox: Rc<RefCell<Vec<PathBuf>>>,
+    proxy: EventLoopProxy<()>,
+) {
+    wasm_bindgen_futures::spawn_local(async move {
+        let mut files = Vec::new();
+        for i in 0..list.length() {
+            let Some(f) = list.get(i) else { continue };
+            match JsFuture::from(f.array_buffer()).await {
+                Ok(buf) => files.push((f.name(), js_sys::Uint8Array::new(&buf).to_vec())),
+                Err(e) => return say_error(&anyhow!("cannot read {}: {e:?}", f.name())),
+            }
+        }
+        if !files.is_empty() {
+            inbox.borrow_mut().push(mount(files));
+            let _ = proxy.send_event(());
+        }
+    });
+}
+
+/// Shows the browser's file picker (several files, or a folder's).
+fn show_picker(kind: Pick, inbox: &Rc<RefCell<Vec<PathBuf>>>, proxy: &EventLoopProxy<()>) {
+    let Some(doc) = web_sys::window().and_then(|w| w.document()) else {
+        return;
+    };
+    let Ok(input) = doc.create_element("input") else {
+        return;
+    };
+    let input: web_sys::HtmlInputElement = input.unchecked_into();
+    input.set_type("file");
+    input.set_multiple(true);
+    if kind == Pick::Folder {
+        let _ = input.set_attribute("webkitdirectory", "");
+    }
+    let (inbox, proxy, el) = (inbox.clone(), proxy.clone(), input.clone());
+    let on_change = Closure::<dyn FnMut()>::new(move || {
+        if let Some(list) = el.files() {
+            take_files(list, inbox.clone(), proxy.clone());
+        }
+    });
+    input.set_onchange(Some(on_change.as_ref().unchecked_ref()));
+    on_change.forget();
+    // Within the click's user activation (the UI frame right after it).
+    input.click();
+}
+
+/// Files dropped on the canvas are taken like picked ones.
+fn accept_drops(
+    canvas: &web_sys::HtmlCanvasElement,
+    inbox: &Rc<RefCell<Vec<PathBuf>>>,
+    proxy: &EventLoopProxy<()>,
+) {
+    let over = Closure::<dyn FnMut(web_sys::DragEvent)>::new(|e: web_sys::DragEvent| {
+        e.prevent_default();
+    });
+    let (inbox, proxy) = (inbox.clone(), proxy.clone());
+    let drop = Closure::<dyn FnMut(web_sys::DragEvent)>::new(move |e: web_sys::DragEvent| {
+        e.prevent_default();
+        if let Some(list) = e.data_transfer().and_then(|d| d.files()) {
+            take_files(list, inbox.clone(), proxy.clone());
+        }
+    });
+    let _ = canvas.add_event_listener_with_callback("dragover", over.as_ref().unchecked_ref());
+    let _ = canvas.add_event_listener_with_callback("drop", drop.as_ref().unchecked_ref());
+    over.forget();
+    drop.forget();
 }
 
 impl WebShell {
@@ -207,7 +375,14 @@ impl WebShell {
     }
 
     /// The device is there: the hooks render their frames, the page its viewer.
-    fn started(&mut self, (ctx, surface): Gpu) -> Result<()> {
+    fn started(&mut self, (ctx, surface, fetched): Gpu) -> Result<()> {
+        for (key, path) in fetched {
+            let p = Some(path.display().to_string());
+            match key.as_str() {
+                "volume" => self.link.args.volume.volume = p,
+                _ => self.link.args.scene.tf = p,
+            }
+        }
         // Browsers keep their adapter's name to themselves: the backend says which API it is.
         say(&format!(
             "mspp-adapter: {:?}, {} colour attachments, {} bytes per sample, 3D textures to {}",
@@ -216,7 +391,21 @@ impl WebShell {
             ctx.caps.max_color_attachment_bytes_per_sample,
             ctx.caps.max_texture_3d
         ));
-        let setup = self.link.setup()?;
+        ctx.device.set_device_lost_callback(|reason, msg| {
+            say(&format!(
+                "mspp-error: the GPU device was lost ({reason:?}): {msg}"
+            ));
+        });
+        let mut setup = self.link.setup()?;
+        // A volume larger than the adapter's 3D textures is downsampled to fit, and said so.
+        let dims = setup.vol.dims;
+        let (vol, n) = mspp::gpu::volume_texture::fitted(setup.vol, ctx.caps.max_texture_3d)?;
+        setup.vol = vol;
+        if n > 1 {
+            say(&format!(
+                "mspp-note: {dims:?} downsampled {n}x to fit the adapter's 3D textures"
+            ));
+        }
         if self.link.png || self.link.frames > 0 {
             return self.hooks(ctx, setup);
         }
@@ -341,9 +530,13 @@ impl ApplicationHandler<()> for WebShell {
             Err(e) => return self.fail(e.into()),
         };
         self.window = Some(window.clone());
+        if let Some(c) = window.canvas() {
+            accept_drops(&c, &self.inbox, &self.proxy);
+        }
         let (slot, proxy) = (self.gpu.clone(), self.proxy.clone());
+        let fetch = self.link.fetch.clone();
         wasm_bindgen_futures::spawn_local(async move {
-            *slot.borrow_mut() = Some(open_gpu(window).await);
+            *slot.borrow_mut() = Some(open_gpu(window, fetch).await);
             let _ = proxy.send_event(());
         });
     }
@@ -356,7 +549,11 @@ impl ApplicationHandler<()> for WebShell {
                 self.fail(e);
             }
         }
-        if let Some(r) = &self.running {
+        if let Some(r) = self.running.as_mut() {
+            // Picked or dropped files open as a path typed into the desktop's panel does.
+            for path in self.inbox.borrow_mut().drain(..) {
+                r.app.open(&path);
+            }
             r.window.request_redraw();
         }
     }
@@ -386,9 +583,21 @@ impl ApplicationHandler<()> for WebShell {
         match &event {
             WindowEvent::Resized(size) => r.resized(*size),
             WindowEvent::RedrawRequested => {
+                if self.link.ui_test {
+                    ui_test_step(r, &self.ui_test);
+                }
                 let first = r.frames == 0;
-                if let Err(e) = frame(r, false) {
-                    return self.fail(e);
+                match frame(r, false) {
+                    Ok(out) => {
+                        if let Some(kind) = out.pick {
+                            show_picker(kind, &self.inbox, &self.proxy);
+                        }
+                    }
+                    Err(e) => return self.fail(e),
+                }
+                // A page cannot wait for error scopes: what they caught arrives here later.
+                if let Some(e) = r.ctx.take_uncaptured().into_iter().next() {
+                    return self.fail(anyhow!("GPU error: {e}"));
                 }
                 if first {
                     say(&format!("mspp-first-frame-ms: {:.0}", now_ms()));
@@ -398,6 +607,83 @@ impl ApplicationHandler<()> for WebShell {
         }
         if resp.repaint && !matches!(event, WindowEvent::RedrawRequested) {
             r.window.request_redraw();
+        }
+    }
+}
+
+/// The `ui_test` hook's steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+enum UiTest {
+    /// Waiting for the first complete frame.
+    #[default]
+    First,
+    /// Its read back is under way.
+    FirstShot,
+    /// Dragged (by the first shot's callback); frames after this one count toward the second.
+    Dragged,
+    /// Waiting for the dragged view's complete frame, drawn after frame `.0`.
+    Second(u64),
+    SecondShot,
+    Done,
+}
+
+/// Before a frame: where the viewer's picture is complete (full quality, nothing dragged or
+/// loading), the frame about to be drawn is read back and printed; after the first, the view is
+/// dragged.
+fn ui_test_step(r: &mut Running, state: &Rc<std::cell::Cell<UiTest>>) {
+    let settled = r.frames >= 2 && !r.app.refining() && !r.app.interacting() && !r.app.loading();
+    let shot = match state.get() {
+        UiTest::First if settled => UiTest::FirstShot,
+        UiTest::Dragged => {
+            state.set(UiTest::Second(r.frames));
+            return;
+        }
+        UiTest::Second(after) if settled && r.frames > after + 2 => UiTest::SecondShot,
+        _ => return,
+    };
+    state.set(shot);
+    let (st, canvas) = (state.clone(), r.window.canvas());
+    r.capture = Some(Box::new(move |img| {
+        match img.and_then(png_url) {
+            Ok(url) => say(&format!("mspp-ui-png:{url}")),
+            Err(e) => say_error(&e),
+        }
+        if shot == UiTest::FirstShot {
+            if let Some(c) = &canvas {
+                drag(c);
+            }
+            st.set(UiTest::Dragged);
+        } else {
+            st.set(UiTest::Done);
+        }
+    }));
+    r.window.request_redraw();
+}
+
+/// A left-button drag 120 pixels across the middle of the canvas's right part (the 3D view),
+/// as the browser's pointer events: what a person's mouse sends.
+fn drag(canvas: &web_sys::HtmlCanvasElement) {
+    let b = canvas.get_bounding_client_rect();
+    let (x0, y) = (b.left() + b.width() * 0.62, b.top() + b.height() * 0.5);
+    let steps = [
+        ("pointerdown", 0.0, 1),
+        ("pointermove", 40.0, 1),
+        ("pointermove", 80.0, 1),
+        ("pointermove", 120.0, 1),
+        ("pointerup", 120.0, 0),
+    ];
+    for (kind, dx, buttons) in steps {
+        let init = web_sys::PointerEventInit::new();
+        init.set_bubbles(true);
+        init.set_client_x((x0 + dx) as i32);
+        init.set_client_y(y as i32);
+        init.set_button(if kind == "pointermove" { -1 } else { 0 });
+        init.set_buttons(buttons);
+        init.set_pointer_id(1);
+        init.set_pointer_type("mouse");
+        init.set_is_primary(true);
+        if let Ok(e) = web_sys::PointerEvent::new_with_event_init_dict(kind, &init) {
+            let _ = canvas.dispatch_event(&e);
         }
     }
 }

@@ -27,7 +27,14 @@ pub struct Running {
     last_present: Option<Instant>,
     /// When egui wants to be drawn again (None: not until an event).
     pub repaint_at: Option<Instant>,
+    /// A web page's test hook: the next presented frame, read back (see [`Capture`]).
+    #[cfg(target_arch = "wasm32")]
+    pub capture: Option<Capture>,
 }
+
+/// What gets the window's next frame as an image (the page's `ui_test` hook).
+#[cfg(target_arch = "wasm32")]
+pub type Capture = Box<dyn FnOnce(Result<image::RgbImage>)>;
 
 impl Running {
     /// The app drawn into `surface`, which `window` shows, on `ctx`'s device.
@@ -74,6 +81,8 @@ impl Running {
             frames: 0,
             last_present: None,
             repaint_at: None,
+            #[cfg(target_arch = "wasm32")]
+            capture: None,
         })
     }
 
@@ -157,39 +166,92 @@ fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
         size_in_pixels: [r.config.width, r.config.height],
         pixels_per_point: out.pixels_per_point,
     };
-    let (device, queue) = (&r.ctx.device, &r.ctx.queue);
-    let egui_renderer = &mut r.egui_renderer;
+    let (device, queue) = (&r.ctx.device.clone(), &r.ctx.queue.clone());
     for (id, deltas) in &out.textures_delta.set {
         for delta in deltas {
-            egui_renderer.update_texture(device, queue, *id, delta);
+            r.egui_renderer.update_texture(device, queue, *id, delta);
         }
     }
     let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("egui encoder"),
     });
-    let extra = egui_renderer.update_buffers(device, queue, &mut enc, &jobs, &sd);
-    {
-        let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("egui pass"),
-            color_attachments: &[Some(mspp::gpu::targets::attachment(
-                &view,
-                wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-            ))],
-            ..Default::default()
-        });
-        let mut pass = pass.forget_lifetime();
-        // The 3D pictures first, where the app laid them out; egui paints around and over them.
-        let ppp = out.pixels_per_point;
-        for (rect, view) in r.app.pictures() {
-            let px = [rect.min.x, rect.min.y, rect.width(), rect.height()].map(|v| v * ppp);
-            r.blitter.draw(&r.ctx, &mut pass, r.config.format, view, px);
-        }
-        egui_renderer.render(&mut pass, &jobs, &sd);
-    }
+    let extra = r
+        .egui_renderer
+        .update_buffers(device, queue, &mut enc, &jobs, &sd);
+    draw_ui(r, &mut enc, &view, out.pixels_per_point, &jobs, &sd);
     queue.submit(extra.into_iter().chain([enc.finish()]));
-    queue.present(frame);
+    // A page's test hook reads a frame back: the canvas's own texture cannot be copied from
+    // (nor, headless, shown), so that frame is drawn again, on its own, into one that can.
+    #[cfg(target_arch = "wasm32")]
+    if let Some(then) = r.capture.take() {
+        let (texture, view) = mspp::gpu::targets::texture_2d(
+            &r.ctx,
+            "captured frame",
+            [r.config.width, r.config.height],
+            r.config.format,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("captured frame encoder"),
+        });
+        draw_ui(r, &mut enc, &view, out.pixels_per_point, &jobs, &sd);
+        r.ctx.queue.submit([enc.finish()]);
+        capture(&r.ctx, &texture, then);
+    }
+    r.ctx.queue.present(frame);
     for id in &out.textures_delta.free {
-        egui_renderer.free_texture(id);
+        r.egui_renderer.free_texture(id);
     }
     Ok(())
+}
+
+/// One UI frame into `target`: the app's 3D pictures where it laid them out, then egui's paint
+/// around and over them.
+fn draw_ui(
+    r: &mut Running,
+    enc: &mut wgpu::CommandEncoder,
+    target: &wgpu::TextureView,
+    ppp: f32,
+    jobs: &[egui::ClippedPrimitive],
+    sd: &egui_wgpu::ScreenDescriptor,
+) {
+    let pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("egui pass"),
+        color_attachments: &[Some(mspp::gpu::targets::attachment(
+            target,
+            wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+        ))],
+        ..Default::default()
+    });
+    let mut pass = pass.forget_lifetime();
+    for (rect, view) in r.app.pictures() {
+        let px = [rect.min.x, rect.min.y, rect.width(), rect.height()].map(|v| v * ppp);
+        r.blitter.draw(&r.ctx, &mut pass, r.config.format, view, px);
+    }
+    r.egui_renderer.render(&mut pass, jobs, sd);
+}
+
+/// Reads a presented frame back as RGB (the surface may be BGRA).
+#[cfg(target_arch = "wasm32")]
+fn capture(ctx: &GpuContext, texture: &wgpu::Texture, then: Capture) {
+    let (w, h) = (texture.width(), texture.height());
+    let bgra = matches!(
+        texture.format(),
+        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+    );
+    mspp::gpu::readback::read_texture_then(ctx, texture, w, h, move |bytes| {
+        then(bytes.map_err(anyhow::Error::from).and_then(|b| {
+            let px = b
+                .chunks_exact(4)
+                .flat_map(|p| {
+                    if bgra {
+                        [p[2], p[1], p[0]]
+                    } else {
+                        [p[0], p[1], p[2]]
+                    }
+                })
+                .collect();
+            image::RgbImage::from_raw(w, h, px).ok_or_else(|| anyhow!("short frame"))
+        }))
+    });
 }

@@ -30,6 +30,16 @@ pub fn check_fits(dims: [u32; 3], limit: u32) -> Result<()> {
     Ok(())
 }
 
+/// `v` as it fits a device's 3D textures of side `limit`: itself, or downsampled by the least
+/// factor that fits (returned beside it, 1 for none). A viewer opens a large file this way, with
+/// a note, where `render` refuses it with the factor to ask for.
+pub fn fitted(v: Volume, limit: u32) -> Result<(Volume, u32)> {
+    match check_fits(v.dims, limit) {
+        Err(Error::OverTextureLimit { suggest, .. }) => Ok((v.downsample(suggest)?, suggest)),
+        _ => Ok((v, 1)),
+    }
+}
+
 /// The texture format a volume takes on a device: 8-bit data on its native range stays 8 bits,
 /// exactly; anything else needs more precision: f32 where the adapter can filter it, else f16
 /// (11 significant bits).

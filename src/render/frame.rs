@@ -142,6 +142,9 @@ impl FrameRequest<'_> {
         match self.settings.slices {
             SliceCount::Fixed(n) => Ok(n),
             SliceCount::Nyquist => Ok(slicing.nyquist),
+            // Auto probes pictures read back, which a web page cannot wait for: there the
+            // Nyquist count stands in (said in the viewer's panel).
+            SliceCount::Auto if !crate::gpu::readback::CAN_WAIT => Ok(slicing.nyquist),
             SliceCount::Auto => converged(slicing.nyquist),
         }
     }

@@ -567,7 +567,16 @@ fn read_object(path: &Path, opts: OpenFileOptions) -> Result<DefaultDicomObject>
 /// Opens a file whole (for a codec), its codestreams checked before any frame is decoded.
 fn open(p: &Path) -> Result<DefaultDicomObject> {
     let obj = crate::guard::catch(p, || read_object(p, OpenFileOptions::new()))?;
-    check_codestreams(p, &obj, &syntax_name(obj.meta().transfer_syntax()))?;
+    let syntax = syntax_name(obj.meta().transfer_syntax());
+    // The JPEG 2000 decoder (openjp2, translated from C) reads out of bounds on wasm32 (the
+    // page traps on the series in tests/fixtures/formats/dcm_ct_j2k): refused there, not run.
+    if cfg!(target_arch = "wasm32") && syntax.starts_with("JPEG 2000") {
+        return Err(bad(
+            p,
+            format!("{syntax} is not decoded in the web build (its decoder fails there); the desktop viewer opens it"),
+        ));
+    }
+    check_codestreams(p, &obj, &syntax)?;
     Ok(obj)
 }
 
