@@ -118,23 +118,31 @@ fn answer(mut stream: std::net::TcpStream, dir: &Path) {
 /// Vulkan compositor (the default GL one has no swap buffer for a WebGPU canvas headless, and
 /// loses the device at the first present).
 fn console(browser: &Path, url: &str, until: &[&str]) -> Result<Vec<String>, String> {
-    console_n(browser, url, until, 1)
+    console_n(browser, url, until, 1, &WEBGPU)
 }
 
+/// What gives the page WebGPU (SwiftShader's, on a machine without a GPU) and shows its canvas
+/// (see [`console`]).
+const WEBGPU: [&str; 3] = [
+    "--enable-unsafe-webgpu",
+    "--use-angle=vulkan",
+    "--enable-features=Vulkan,VulkanFromANGLE,DefaultANGLEVulkan",
+];
+
+/// [`console`] until `count` such lines, with `flags` for Chromium besides ([`WEBGPU`] for a
+/// page with WebGPU).
 fn console_n(
     browser: &Path,
     url: &str,
     until: &[&str],
     count: usize,
+    flags: &[&str],
 ) -> Result<Vec<String>, String> {
     let profile = common::tmp_in("mspp-web", &format!("profile-{}", rand_suffix()));
     let mut child = Command::new(browser)
         .args([
             "--headless=new",
             "--no-sandbox",
-            "--enable-unsafe-webgpu",
-            "--use-angle=vulkan",
-            "--enable-features=Vulkan,VulkanFromANGLE,DefaultANGLEVulkan",
             "--enable-logging=stderr",
             "--v=0",
             "--no-first-run",
@@ -144,6 +152,8 @@ fn console_n(
             "--disable-quic",
             "--window-size=800,600",
         ])
+        .args(flags)
+        .args(flags)
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(url)
         .stdout(Stdio::null())
@@ -388,7 +398,7 @@ fn the_viewer_draws_and_a_drag_turns_it() {
     };
     let base = serve(&dist);
     let url = format!("{base}/?ui_test=1");
-    let said = console_n(&browser, &url, &["mspp-ui-png:"], 2).unwrap();
+    let said = console_n(&browser, &url, &["mspp-ui-png:"], 2, &WEBGPU).unwrap();
     let shots: Vec<RgbImage> = said
         .iter()
         .filter(|l| l.starts_with("mspp-ui-png:"))
@@ -419,4 +429,20 @@ fn the_viewer_draws_and_a_drag_turns_it() {
     let d = mspp::metrics::psnr(&v0, &v1);
     eprintln!("the 3D view before and after the drag: {d:.1} dB apart, {lit} lit pixels");
     assert!(d < 30.0, "the drag did not turn the view ({d:.1} dB apart)");
+}
+
+#[test]
+fn a_browser_without_webgpu_is_told_why() {
+    // No WebGPU (Chromium's is behind a flag on Linux): wgpu falls back to WebGL2, which the
+    // light passes cannot run on; one error.
+    let Some((dist, browser)) = ready() else {
+        return;
+    };
+    let base = serve(&dist);
+    let url = format!("{base}/?png=1&size=32x32");
+    let flags = ["--enable-unsafe-swiftshader"];
+    let err =
+        console_n(&browser, &url, &["mspp-png:"], 1, &flags).expect_err("WebGL2 drew a picture");
+    assert_eq!(err.matches("mspp-error:").count(), 1, "{err}");
+    assert!(err.contains("WebGL2, not WebGPU"), "{err}");
 }

@@ -369,9 +369,22 @@ fn accept_drops(
 }
 
 impl WebShell {
+    /// Says what failed on the console and on the page itself (over the canvas), once.
     fn fail(&mut self, e: anyhow::Error) {
         say_error(&e);
         self.failed = true;
+        let doc = web_sys::window().and_then(|w| w.document());
+        if let (Some(doc), Some(body)) = (doc.clone(), doc.and_then(|d| d.body())) {
+            if let Ok(p) = doc.create_element("p") {
+                let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+                p.set_text_content(Some(&format!("mspp: {}", chain.join(": "))));
+                let _ = p.set_attribute(
+                    "style",
+                    "position:fixed;top:1em;left:1em;right:1em;color:#f88;font:16px sans-serif",
+                );
+                let _ = body.append_child(&p);
+            }
+        }
     }
 
     /// The device is there: the hooks render their frames, the page its viewer.
@@ -391,6 +404,15 @@ impl WebShell {
             ctx.caps.max_color_attachment_bytes_per_sample,
             ctx.caps.max_texture_3d
         ));
+        if ctx.info.backend == wgpu::Backend::Gl {
+            // Said once, before any pipeline fails on it.
+            return Err(anyhow!(
+                "this browser gives WebGL2, not WebGPU: every slicing method reads its light \
+                 buffers through a layout with a storage buffer (the soft shadows' blurred \
+                 light, blurred by a compute pass), and WebGL2 has neither; open the page in a \
+                 browser with WebGPU"
+            ));
+        }
         ctx.device.set_device_lost_callback(|reason, msg| {
             say(&format!(
                 "mspp-error: the GPU device was lost ({reason:?}): {msg}"
