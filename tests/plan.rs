@@ -611,3 +611,24 @@ fn soft_shadows_blur_between_slices_and_groups() {
         }
     }
 }
+
+#[test]
+fn a_browsers_default_limits_reach_these_slices_per_pass() {
+    // WebGPU's defaults (a browser may give no more): 8 attachments, 32 bytes per sample. RGBA
+    // light attachments hold 4 slices each: f16 (8 bytes) fits 4 of them, f32 (16 bytes) 2.
+    // SwiftShader in headless Chromium gives 128 bytes: 8 attachments of either.
+    let web = |bytes| DeviceCaps {
+        max_color_attachments: 8,
+        max_color_attachment_bytes_per_sample: bytes,
+        max_texture_2d: 8192,
+        max_texture_3d: 2048,
+        float32_blendable: true,
+        float32_filterable: true,
+        timestamps: false,
+    };
+    let reach = |bytes, f| web(bytes).max_spp_at(f);
+    assert_eq!(reach(32, LightFormat::Float16), 16);
+    assert_eq!(reach(32, LightFormat::Float32), 8);
+    assert_eq!(reach(128, LightFormat::Float16), 32);
+    assert_eq!(reach(128, LightFormat::Float32), 32);
+}

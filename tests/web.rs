@@ -48,6 +48,11 @@ fn ready() -> Option<(PathBuf, PathBuf)> {
     None
 }
 
+/// The built page served here (its URL) and the browser, or None (said; a failure under CI).
+fn page() -> Option<(String, PathBuf)> {
+    ready().map(|(dist, browser)| (serve(&dist), browser))
+}
+
 /// Serves `dir` on a free localhost port, a thread per connection, and under `data/` the
 /// volumes of ../shared/data/formats and tests/fixtures/formats; the URL's root.
 fn serve(dir: &Path) -> String {
@@ -261,10 +266,9 @@ fn native_picture(options: &[(&str, &str)]) -> RgbImage {
 
 #[test]
 fn the_browser_draws_what_the_desktop_draws() {
-    let Some((dist, browser)) = ready() else {
+    let Some((base, browser)) = page() else {
         return;
     };
-    let base = serve(&dist);
     let common_opts = [
         ("size", "128x128"),
         ("slices", "128"),
@@ -312,10 +316,9 @@ fn the_browser_draws_what_the_desktop_draws() {
 
 #[test]
 fn a_bad_link_says_one_error() {
-    let Some((dist, browser)) = ready() else {
+    let Some((base, browser)) = page() else {
         return;
     };
-    let base = serve(&dist);
     let url = format!("{base}/?png=1&slices=banana");
     let err = console(&browser, &url, &["mspp-png:"]).expect_err("a bad link drew a picture");
     let errors = err.matches("mspp-error:").count();
@@ -326,10 +329,9 @@ fn a_bad_link_says_one_error() {
 fn files_the_link_names_open_in_the_browser() {
     // Volumes fetched by the page (bytes, mounted in memory, read by the desktop's readers):
     // NIfTI (gzip), NRRD, MetaImage, and an RLE DICOM series named file by file.
-    let Some((dist, browser)) = ready() else {
+    let Some((base, browser)) = page() else {
         return;
     };
-    let base = serve(&dist);
     let series = root().join("tests/fixtures/formats/dcm_ct_rle");
     let mut names: Vec<String> = std::fs::read_dir(&series)
         .unwrap()
@@ -393,10 +395,9 @@ fn files_the_link_names_open_in_the_browser() {
 
 #[test]
 fn the_viewer_draws_and_a_drag_turns_it() {
-    let Some((dist, browser)) = ready() else {
+    let Some((base, browser)) = page() else {
         return;
     };
-    let base = serve(&dist);
     let url = format!("{base}/?ui_test=1");
     let said = console_n(&browser, &url, &["mspp-ui-png:"], 2, &WEBGPU).unwrap();
     let shots: Vec<RgbImage> = said
@@ -435,10 +436,9 @@ fn the_viewer_draws_and_a_drag_turns_it() {
 fn a_browser_without_webgpu_is_told_why() {
     // No WebGPU (Chromium's is behind a flag on Linux): wgpu falls back to WebGL2, which the
     // light passes cannot run on; one error.
-    let Some((dist, browser)) = ready() else {
+    let Some((base, browser)) = page() else {
         return;
     };
-    let base = serve(&dist);
     let url = format!("{base}/?png=1&size=32x32");
     let flags = ["--enable-unsafe-swiftshader"];
     let err =

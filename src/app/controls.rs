@@ -304,6 +304,17 @@ impl App {
             ui.label("or drop them here");
         });
         ui.small(WEB_LEAVES_OUT);
+        // What the browser's adapter lets MSPP reach (a browser may give WebGPU's defaults).
+        let caps = self.renderer.context().caps;
+        let reach = |f| caps.max_spp_at(f);
+        ui.small(format!(
+            "This browser's adapter: {} colour attachments, {} bytes per sample: up to {} slices \
+             per pass with f16 light buffers, {} with f32.",
+            caps.max_color_attachments,
+            caps.max_color_attachment_bytes_per_sample,
+            reach(crate::caps::LightFormat::Float16),
+            reach(crate::caps::LightFormat::Float32),
+        ));
         self.raw_form_ui(ui);
     }
 

@@ -23,6 +23,29 @@ pub struct Setup {
 }
 
 impl Setup {
+    /// The viewer's start on `ctx` with this scene (the default settings for the CPU ground
+    /// truth's), framing the volume where `frame`, its workers waking the shell's event loop.
+    pub fn app_init(
+        self,
+        ctx: mspp::gpu::GpuContext,
+        frame: bool,
+        proxy: winit::event_loop::EventLoopProxy<()>,
+    ) -> mspp::app::AppInit {
+        mspp::app::AppInit {
+            ctx,
+            volume: self.vol,
+            tf: self.tf,
+            scene: self.scene,
+            settings: self.settings.unwrap_or_default(),
+            source: self.source,
+            view: self.view,
+            frame,
+            waker: std::sync::Arc::new(move || {
+                let _ = proxy.send_event(());
+            }),
+        }
+    }
+
     /// The scene of the flags over the session at `session`, if any.
     pub fn resolve(
         v: &VolumeArgs,

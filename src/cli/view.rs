@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use mspp::app::{App, AppInit};
+use mspp::app::App;
 use mspp::gpu::GpuContext;
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
@@ -107,25 +107,15 @@ impl Shell {
             slices: self.args.slices.clone(),
             ..MethodArgs::defaults()
         };
-        let setup = Setup::resolve(
+        let mut setup = Setup::resolve(
             &va,
             &self.args.scene,
             &how,
             self.args.session.as_deref(),
             &self.given,
         )?;
-        let Setup {
-            vol,
-            tf,
-            scene,
-            settings,
-            source,
-            mut view,
-            ..
-        } = setup;
-        let settings = settings.unwrap_or_default();
         if let Some(l) = &self.args.layout {
-            view.layout = l.parse()?;
+            setup.view.layout = l.parse()?;
         }
         let (ww, wh) = super::args::parse_size(&self.args.window)?;
         if ww == 0 || wh == 0 {
@@ -134,7 +124,7 @@ impl Shell {
         let window = Arc::new(
             el.create_window(
                 Window::default_attributes()
-                    .with_title(format!("mspp — {}", vol.name))
+                    .with_title(format!("mspp — {}", setup.vol.name))
                     .with_inner_size(winit::dpi::LogicalSize::new(ww as f64, wh as f64)),
             )?,
         );
@@ -148,20 +138,7 @@ impl Shell {
         }))
         .map_err(|_| mspp::Error::NoAdapter)?;
         let ctx = GpuContext::from_adapter(instance, adapter)?;
-        let proxy = self.proxy.clone();
-        let app = App::new(AppInit {
-            ctx: ctx.clone(),
-            volume: vol,
-            tf,
-            scene,
-            settings,
-            source,
-            view,
-            frame: self.frame,
-            waker: Arc::new(move || {
-                let _ = proxy.send_event(());
-            }),
-        })?;
+        let app = App::new(setup.app_init(ctx.clone(), self.frame, self.proxy.clone()))?;
         Running::new(window, surface, ctx, app)
     }
 }
@@ -193,17 +170,7 @@ impl ApplicationHandler<()> for Shell {
     /// Sleeps until the next event, or until egui asked to be drawn again (an animation, a
     /// progress bar, a blinking cursor).
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {
-        let Some(r) = self.running.as_mut() else {
-            el.set_control_flow(ControlFlow::Wait);
-            return;
-        };
-        if r.repaint_due() {
-            r.window.request_redraw();
-        }
-        el.set_control_flow(match r.repaint_at {
-            Some(t) => ControlFlow::WaitUntil(t),
-            None => ControlFlow::Wait,
-        });
+        el.set_control_flow(super::window::next_wake(self.running.as_mut()));
     }
 
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {

@@ -19,7 +19,7 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use anyhow::{anyhow, Context, Result};
-use mspp::app::{App, AppInit, Pick};
+use mspp::app::{App, Pick};
 use mspp::gpu::GpuContext;
 use mspp::Renderer;
 use wasm_bindgen::closure::Closure;
@@ -432,30 +432,8 @@ impl WebShell {
             return self.hooks(ctx, setup);
         }
         let window = self.window.clone().expect("the window comes first");
-        let proxy = self.proxy.clone();
-        let frame = !self.link.camera;
-        let Setup {
-            vol,
-            tf,
-            scene,
-            settings,
-            source,
-            view,
-            ..
-        } = setup;
-        let app = App::new(AppInit {
-            ctx: ctx.clone(),
-            volume: vol,
-            tf,
-            scene,
-            settings: settings.unwrap_or_default(),
-            source,
-            view,
-            frame,
-            waker: Arc::new(move || {
-                let _ = proxy.send_event(());
-            }),
-        })?;
+        let init = setup.app_init(ctx.clone(), !self.link.camera, self.proxy.clone());
+        let app = App::new(init)?;
         let r = Running::new(window, surface, ctx, app)?;
         r.window.request_redraw();
         self.running = Some(r);
@@ -581,17 +559,7 @@ impl ApplicationHandler<()> for WebShell {
     }
 
     fn about_to_wait(&mut self, el: &ActiveEventLoop) {
-        let Some(r) = self.running.as_mut() else {
-            el.set_control_flow(ControlFlow::Wait);
-            return;
-        };
-        if r.repaint_due() {
-            r.window.request_redraw();
-        }
-        el.set_control_flow(match r.repaint_at {
-            Some(t) => ControlFlow::WaitUntil(t),
-            None => ControlFlow::Wait,
-        });
+        el.set_control_flow(super::window::next_wake(self.running.as_mut()));
     }
 
     fn window_event(&mut self, _el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {

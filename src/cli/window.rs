@@ -96,14 +96,22 @@ impl Running {
         }
         self.window.request_redraw();
     }
+}
 
-    /// Whether egui asks to be drawn now (the shell then asks the window for a redraw).
-    pub fn repaint_due(&mut self) -> bool {
-        let due = self.repaint_at.is_some_and(|t| t <= Instant::now());
-        if due {
-            self.repaint_at = None;
-        }
-        due
+/// Before the event loop sleeps: a redraw where egui asked for one by now, and when to wake
+/// next (at egui's next request, else at the next event).
+pub fn next_wake(r: Option<&mut Running>) -> winit::event_loop::ControlFlow {
+    use winit::event_loop::ControlFlow;
+    let Some(r) = r else {
+        return ControlFlow::Wait;
+    };
+    if r.repaint_at.is_some_and(|t| t <= Instant::now()) {
+        r.repaint_at = None;
+        r.window.request_redraw();
+    }
+    match r.repaint_at {
+        Some(t) => ControlFlow::WaitUntil(t),
+        None => ControlFlow::Wait,
     }
 }
 
