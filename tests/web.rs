@@ -446,3 +446,25 @@ fn a_browser_without_webgpu_is_told_why() {
     assert_eq!(err.matches("mspp-error:").count(), 1, "{err}");
     assert!(err.contains("WebGL2, not WebGPU"), "{err}");
 }
+
+#[test]
+fn a_file_dropped_on_the_page_opens() {
+    // A person drags a NIfTI file onto the page: the page reads it, the panel's loader opens it
+    // and the 3D view shows the new volume (the MNI head's NIfTI copy after the embedded one).
+    let Some((base, browser)) = page() else {
+        return;
+    };
+    let url = format!("{base}/?ui_test=1&drop=data/mrbrain.nii.gz&slices=128");
+    let said = console_n(&browser, &url, &["mspp-ui-png:"], 2, &WEBGPU).unwrap();
+    let shots: Vec<RgbImage> = said
+        .iter()
+        .filter(|l| l.starts_with("mspp-ui-png:"))
+        .map(|l| decode_png(l, "mspp-ui-png:"))
+        .collect();
+    let (w, h) = shots[0].dimensions();
+    let view = |img: &RgbImage| image::imageops::crop_imm(img, w / 2, 0, w / 2, h).to_image();
+    common::assert_shows_something(&view(&shots[1]));
+    let d = mspp::metrics::psnr(&view(&shots[0]), &view(&shots[1]));
+    eprintln!("the 3D view before and after the drop: {d:.1} dB apart");
+    assert!(d < 30.0, "the dropped file did not open ({d:.1} dB apart)");
+}

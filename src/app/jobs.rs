@@ -1,8 +1,9 @@
 //! The viewer's background work, off the UI thread: loading a volume file (with the bytes read so
 //! far), and the CPU ground truth on one worker thread where a newer request cancels the one
 //! running, so at most one runs and the picture it finishes belongs to the latest request.
-//! A browser's page has one thread: there a load runs in place (the page waits for it) and the
-//! ground truth and the recorder are not offered (see [`IN_BROWSER`]).
+//! A browser's page has one thread: there a load runs on it after the frame that says so (the
+//! page waits for it) and the ground truth and the recorder are not offered (see
+//! [`IN_BROWSER`]).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -19,7 +20,8 @@ use crate::volume::Volume;
 /// Whether this build runs in a web page, where `std::thread` cannot start a thread.
 pub const IN_BROWSER: bool = cfg!(target_arch = "wasm32");
 
-/// Runs `f` on a thread of its own named `name`; in a browser, in place before returning.
+/// Runs `f` on a thread of its own named `name`; in a browser, on the page's thread once a frame
+/// has shown that it began (the page then waits for it).
 #[cfg(not(target_arch = "wasm32"))]
 fn run_apart(name: &str, f: impl FnOnce() + Send + 'static) {
     std::thread::Builder::new()
@@ -30,7 +32,20 @@ fn run_apart(name: &str, f: impl FnOnce() + Send + 'static) {
 
 #[cfg(target_arch = "wasm32")]
 fn run_apart(_name: &str, f: impl FnOnce() + 'static) {
-    f();
+    use wasm_bindgen::JsCast;
+    /// Long enough for the frame that says "loading" to be drawn first.
+    const AFTER_MS: i32 = 50;
+    let f = wasm_bindgen::closure::Closure::once_into_js(f);
+    let started = web_sys::window().and_then(|w| {
+        w.set_timeout_with_callback_and_timeout_and_arguments_0(f.unchecked_ref(), AFTER_MS)
+            .ok()
+    });
+    if started.is_none() {
+        // No window to wait on (a worker): nothing else could run it.
+        let _ = f
+            .unchecked_ref::<js_sys::Function>()
+            .call0(&wasm_bindgen::JsValue::NULL);
+    }
 }
 
 /// Called from a worker when it has something for the UI (the window wakes its event loop).

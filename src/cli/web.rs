@@ -5,7 +5,8 @@
 //! line `mspp-png:data:image/png;base64,...`; `frames=N` times N frames and prints
 //! `mspp-frame-ms:` with their milliseconds (what the browser tests and docs/results.md read);
 //! `ui_test=1` prints the viewer's whole canvas once its frame is complete (`mspp-ui-png:`),
-//! drags across the 3D view with the browser's own pointer events, and prints it again.
+//! drags across the 3D view with the browser's own pointer events (or, with `drop=URL`, drops
+//! that file on the page as a person would), and prints it again.
 //! Files come as bytes, never paths: a picked, dropped or fetched file (`volume=` and `tf=` may
 //! be URLs the page fetches; `volume=` a comma-separated list of a series' files, or a header
 //! and its data file) is mounted in memory (`mspp::volume::formats::files`) and opened
@@ -59,8 +60,9 @@ struct Link {
     frames: u32,
     /// Whether the link names a camera (else the viewer frames the volume, as `view` does).
     camera: bool,
-    /// Print the canvas, drag the view, print it again.
+    /// Print the canvas, drag the view (or drop `ui_drop` on it), print it again.
     ui_test: bool,
+    ui_drop: Option<String>,
     /// `volume=` and `tf=` values that name files to fetch (relative to the page or whole
     /// URLs), by their parameter.
     fetch: Vec<(String, String)>,
@@ -81,12 +83,13 @@ impl Link {
     /// dashes; `1`/`true` alone for flags that take no value), `volume=` the volume.
     fn parse(pairs: &[(String, String)]) -> Result<Link> {
         let mut argv = Vec::new();
-        let (mut png, mut frames, mut ui_test) = (false, 0, false);
+        let (mut png, mut frames, mut ui_test, mut ui_drop) = (false, 0, false, None);
         let yes = |v: &str| matches!(v, "1" | "true" | "on" | "");
         for (k, v) in pairs {
             match k.as_str() {
                 "png" => png = yes(v),
                 "ui_test" => ui_test = yes(v),
+                "drop" => ui_drop = Some(v.clone()),
                 "frames" => frames = v.parse().with_context(|| format!("frames={v}"))?,
                 "volume" => argv.push(v.clone()),
                 _ => {
@@ -113,6 +116,7 @@ impl Link {
             frames,
             camera,
             ui_test,
+            ui_drop,
             fetch,
         })
     }
@@ -574,7 +578,7 @@ impl ApplicationHandler<()> for WebShell {
             WindowEvent::Resized(size) => r.resized(*size),
             WindowEvent::RedrawRequested => {
                 if self.link.ui_test {
-                    ui_test_step(r, &self.ui_test);
+                    ui_test_step(r, &self.ui_test, self.link.ui_drop.clone());
                 }
                 let first = r.frames == 0;
                 match frame(r, false) {
@@ -620,7 +624,7 @@ enum UiTest {
 /// Before a frame: where the viewer's picture is complete (full quality, nothing dragged or
 /// loading), the frame about to be drawn is read back and printed; after the first, the view is
 /// dragged.
-fn ui_test_step(r: &mut Running, state: &Rc<std::cell::Cell<UiTest>>) {
+fn ui_test_step(r: &mut Running, state: &Rc<std::cell::Cell<UiTest>>, drop: Option<String>) {
     let settled = r.frames >= 2 && !r.app.refining() && !r.app.interacting() && !r.app.loading();
     let shot = match state.get() {
         UiTest::First if settled => UiTest::FirstShot,
@@ -639,15 +643,48 @@ fn ui_test_step(r: &mut Running, state: &Rc<std::cell::Cell<UiTest>>) {
             Err(e) => say_error(&e),
         }
         if shot == UiTest::FirstShot {
-            if let Some(c) = &canvas {
-                drag(c);
+            match (canvas, drop) {
+                (Some(c), Some(url)) => wasm_bindgen_futures::spawn_local(async move {
+                    match drop_file(&c, &url).await {
+                        Ok(()) => st.set(UiTest::Dragged),
+                        Err(e) => say_error(&e),
+                    }
+                }),
+                (Some(c), None) => {
+                    drag(&c);
+                    st.set(UiTest::Dragged);
+                }
+                _ => st.set(UiTest::Dragged),
             }
-            st.set(UiTest::Dragged);
         } else {
             st.set(UiTest::Done);
         }
     }));
     r.window.request_redraw();
+}
+
+/// Drops the file at `url` on the canvas, as a person dragging it from their desktop would: a
+/// `drop` event carrying it (the page then reads it as it reads any dropped file).
+async fn drop_file(canvas: &web_sys::HtmlCanvasElement, url: &str) -> Result<()> {
+    let bytes = fetch_bytes(url)
+        .await
+        .with_context(|| format!("drop={url}"))?;
+    let name = url.rsplit('/').next().unwrap_or(url);
+    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes.as_slice()));
+    let file = web_sys::File::new_with_u8_array_sequence(&parts, name)
+        .map_err(|e| anyhow!("cannot make a file: {e:?}"))?;
+    let dt = web_sys::DataTransfer::new().map_err(|e| anyhow!("{e:?}"))?;
+    dt.items()
+        .add_with_file(&file)
+        .map_err(|e| anyhow!("{e:?}"))?;
+    let init = web_sys::DragEventInit::new();
+    init.set_bubbles(true);
+    init.set_cancelable(true);
+    init.set_data_transfer(Some(&dt));
+    let e = web_sys::DragEvent::new_with_event_init_dict("drop", &init)
+        .map_err(|e| anyhow!("{e:?}"))?;
+    let _ = canvas.dispatch_event(&e);
+    Ok(())
 }
 
 /// A left-button drag 120 pixels across the middle of the canvas's right part (the 3D view),
