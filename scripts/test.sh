@@ -6,7 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --window --mpi --web
+echo "test.sh: set up in ${SECONDS}s" >&2
 bash scripts/web.sh build
+echo "test.sh: the web page built by ${SECONDS}s" >&2
 # mpirun refuses root unless told (CI runs as root); the tests pass --oversubscribe themselves.
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # lavapipe warns on every start without a runtime dir.

@@ -16,14 +16,17 @@ version=$(awk '$0 == "name = \"wasm-bindgen\"" { getline; gsub(/version = |"/, "
 tools="target/tools/wasm-bindgen-$version"
 if [ ! -x "$tools/bin/wasm-bindgen" ]; then
     echo "installing wasm-bindgen-cli $version into $tools (once)" >&2
-    # No TLS stack: the CLI downloads nothing here.
-    cargo install wasm-bindgen-cli --version "=$version" --no-default-features --root "$tools" --quiet
+    # No TLS stack: the CLI downloads nothing here. Built at opt-level 1: it runs for a second
+    # per build, and compiles in half the time.
+    CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_LTO=false \
+        CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 \
+        cargo install wasm-bindgen-cli --version "=$version" --no-default-features --root "$tools" --quiet
 fi
 cargo build --profile web --bin mspp --target "$target"
 rm -rf web/dist && mkdir -p web/dist
 "$tools/bin/wasm-bindgen" "target/$target/web/mspp.wasm" --target web --no-typescript \
     --out-dir web/dist --out-name mspp
-cp web/index.html web/dist/
+cp web/index.html web/worker.js web/dist/
 size=$(gzip -9 -c web/dist/mspp_bg.wasm | wc -c)
 echo "built web/dist: mspp_bg.wasm $(($(stat -c %s web/dist/mspp_bg.wasm) / 1024)) KiB, $((size / 1024)) KiB gzipped" >&2
 if [ "$mode" = build ]; then

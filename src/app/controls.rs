@@ -6,10 +6,9 @@ use super::{App, Compare, Pick};
 
 /// What the web page's panel leaves out, and why (said once, under its file buttons).
 const WEB_LEAVES_OUT: &str = "In the browser: the CPU ground truth, sessions, movies and \
-    screenshots are left out (they need threads or a file system a page does not have); a \
-    file opens in place, the page waiting while it is decoded; slices \"auto\" takes the \
-    Nyquist count (finding where more stop paying reads pictures back, which a page cannot \
-    wait for).";
+    screenshots are left out (they need threads or a file system a page does not have); slices \
+    \"auto\" takes the Nyquist count (finding where more stop paying reads pictures back, which \
+    a page cannot wait for); JPEG 2000 DICOM is not decoded.";
 
 /// Where "save/open session" and "record turntable" write when their field is empty (what the
 /// field shows as its hint).
@@ -410,7 +409,21 @@ impl App {
             }
         }
         if let Some(l) = &self.loader {
-            ui.add(egui::ProgressBar::new(l.progress()).text("loading"));
+            let cancel = ui
+                .horizontal(|ui| {
+                    let bar = match l.progress() {
+                        Some(p) => egui::ProgressBar::new(p).text("loading"),
+                        None => egui::ProgressBar::new(0.0)
+                            .animate(true)
+                            .text("decoding (off the page's thread)"),
+                    };
+                    ui.add(bar.desired_width(200.0));
+                    ui.button("cancel loading").clicked()
+                })
+                .inner;
+            if cancel {
+                self.cancel_load();
+            }
         }
     }
 }

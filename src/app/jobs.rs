@@ -63,12 +63,16 @@ fn one_result<T>(rx: &Receiver<Result<T>>, who: &str) -> Option<Result<T>> {
     }
 }
 
-/// A volume file loading on its own thread.
+/// A volume file loading on its own thread (in a web page: in a worker, see
+/// [`super::worker`]). Dropping it cancels the load: its result is not waited for (a page's
+/// worker is stopped; a desktop thread finishes into a closed channel).
 pub struct Loader {
     pub path: PathBuf,
     read: Arc<AtomicU64>,
     total: u64,
     rx: Receiver<Result<Volume>>,
+    #[cfg(target_arch = "wasm32")]
+    _worker: Option<super::worker::WorkerLoad>,
 }
 
 impl Loader {
@@ -79,6 +83,22 @@ impl Loader {
         let read = Arc::new(AtomicU64::new(0));
         let path = PathBuf::from(source.path.clone().unwrap_or_default());
         let total = formats::total_bytes(&path);
+        // A page's file decodes in a worker (the embedded and synthetic volumes are made in
+        // place: nothing to read).
+        #[cfg(target_arch = "wasm32")]
+        if total > 0 {
+            let worker = super::worker::WorkerLoad::start(&source, tx.clone(), waker.clone());
+            let worker = worker.map_err(|e| {
+                let _ = tx.send(Err(e));
+            });
+            return Loader {
+                path,
+                read,
+                total: 0,
+                rx,
+                _worker: worker.ok(),
+            };
+        }
         let counter = read.clone();
         run_apart("mspp loader", move || {
             let what = source.path.clone().unwrap_or_else(|| "(embedded)".into());
@@ -96,12 +116,14 @@ impl Loader {
             read,
             total,
             rx,
+            #[cfg(target_arch = "wasm32")]
+            _worker: None,
         }
     }
 
-    /// 0..1 of the file read so far.
-    pub fn progress(&self) -> f32 {
-        self.read.load(Ordering::Relaxed) as f32 / self.total.max(1) as f32
+    /// 0..1 of the file read so far, where it is counted (not in a page's worker).
+    pub fn progress(&self) -> Option<f32> {
+        (self.total > 0).then(|| self.read.load(Ordering::Relaxed) as f32 / self.total as f32)
     }
 
     /// The result, once there.

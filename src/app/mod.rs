@@ -11,6 +11,8 @@ pub mod display;
 pub mod jobs;
 pub mod slices;
 pub mod tf_editor;
+#[cfg(target_arch = "wasm32")]
+pub mod worker;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -458,6 +460,15 @@ impl App {
     }
 
     /// Loads `source` on a worker; `session` (if any) is applied once it is there.
+    /// Stops waiting for the volume being loaded (a page's worker is stopped); the one shown
+    /// stays.
+    pub fn cancel_load(&mut self) {
+        if self.loader.take().is_some() {
+            self.loading = None;
+            self.status = "loading cancelled".into();
+        }
+    }
+
     fn start_load(&mut self, source: Source, session: Option<Session>) {
         if self.loader.is_some() {
             self.status = "a volume is still loading".into();

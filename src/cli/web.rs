@@ -200,6 +200,10 @@ pub fn start() {
     std::panic::set_hook(Box::new(|p| {
         web_sys::console::error_1(&format!("mspp-error: panic: {p}").into());
     }));
+    // The loader's worker (web/worker.js) runs this module too, for its decoder alone.
+    if web_sys::window().is_none() {
+        return;
+    }
     if let Err(e) = run() {
         say_error(&e);
     }

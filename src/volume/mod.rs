@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 pub const MAX_VOXELS: u64 = 1 << 30;
 
 /// Storage type of a file's voxels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum VoxelType {
     U8,
     I8,
@@ -125,7 +125,7 @@ impl std::str::FromStr for VoxelType {
 /// What a file said about its volume beyond the voxels: shown by `mspp info` and the viewer;
 /// voxels keep the file's index order (first axis fastest) unless `--orient anatomical` permutes
 /// them by the directions (exactly, never resampled).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Meta {
     /// `raw`, `NRRD`, `MetaImage`, `NIfTI-1`, `NIfTI-2`, `DICOM`, `TIFF`, or empty (built in).
     pub format: String,
@@ -159,7 +159,7 @@ pub struct Meta {
 }
 
 /// What a volume's values measure, as far as its source says: it picks the default TF.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Modality {
     /// Computed tomography (X-ray attenuation).
     Ct,
@@ -173,7 +173,7 @@ pub enum Modality {
 
 /// A volume ready to render: values already normalised to `v = clamp((raw - lo)/(hi - lo), 0, 1)`
 /// per voxel, so the GPU texture and the CPU ground truth interpolate the very same numbers.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Volume {
     pub name: String,
     pub dims: [u32; 3],
@@ -183,7 +183,9 @@ pub struct Volume {
     pub modality: Modality,
     /// The raw range `lo..hi` that maps to `0..1`.
     pub range: (f64, f64),
-    /// Normalised values, x fastest: `index = x + nx*(y + ny*z)`.
+    /// Normalised values, x fastest: `index = x + nx*(y + ny*z)`. Not serialised: a web page's
+    /// loader worker sends them apart, as a transferred buffer.
+    #[serde(skip)]
     pub values: Vec<f32>,
     /// What its file said about it.
     pub meta: Meta,

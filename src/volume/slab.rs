@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 pub const BRICK: u32 = 8;
 
 /// One part of a volume cut along z: which layers it holds and which it draws.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Slab {
     /// The whole volume's dims.
     pub whole: [u32; 3],

@@ -39,6 +39,27 @@ fn mounted_dir(path: &Path) -> bool {
     m.keys().any(|p| p.parent() == Some(path))
 }
 
+/// The mounted files a reader of `path` may open: those in its folder (or in `path`, a mounted
+/// folder), with their full paths (what a web page's loader worker is sent).
+pub fn mounted_beside(path: &Path) -> Vec<(PathBuf, Arc<[u8]>)> {
+    let dir = if mounted_dir(path) {
+        path
+    } else {
+        path.parent().unwrap_or(path)
+    };
+    let m = MOUNTED.lock().unwrap_or_else(|e| e.into_inner());
+    m.iter()
+        .filter(|(p, _)| p.parent() == Some(dir))
+        .map(|(p, b)| (p.clone(), b.clone()))
+        .collect()
+}
+
+/// Mounts files at their full paths (a worker's copy of what its page mounted).
+pub fn mount_at(files: Vec<(PathBuf, Arc<[u8]>)>) {
+    let mut m = MOUNTED.lock().unwrap_or_else(|e| e.into_inner());
+    m.extend(files);
+}
+
 /// A file a reader reads: on disk or in memory.
 pub enum File {
     Disk(std::fs::File),
