@@ -87,7 +87,8 @@ impl Loader {
         // place: nothing to read).
         #[cfg(target_arch = "wasm32")]
         if total > 0 {
-            let worker = super::worker::WorkerLoad::start(&source, tx.clone(), waker.clone());
+            let w = waker.clone();
+            let worker = super::worker::WorkerLoad::start(&source, tx.clone(), move || w());
             let worker = worker.map_err(|e| {
                 let _ = tx.send(Err(e));
             });

@@ -11,7 +11,6 @@ use std::sync::Arc;
 use wasm_bindgen::closure::Closure;
 use wasm_bindgen::{JsCast, JsValue};
 
-use super::jobs::Waker;
 use crate::error::{Error, Result};
 use crate::session::Source;
 use crate::volume::formats::files;
@@ -39,7 +38,11 @@ fn js_err(what: &str) -> impl Fn(JsValue) -> Error + '_ {
 
 impl WorkerLoad {
     /// Starts decoding `source` in a worker; the volume (or why not) goes to `tx`, then `waker`.
-    pub fn start(source: &Source, tx: Sender<Result<Volume>>, waker: Waker) -> Result<Self> {
+    pub fn start(
+        source: &Source,
+        tx: Sender<Result<Volume>>,
+        waker: impl Fn() + Clone + 'static,
+    ) -> Result<Self> {
         let opts = web_sys::WorkerOptions::new();
         opts.set_type(web_sys::WorkerType::Module);
         let worker = web_sys::Worker::new_with_options(SCRIPT, &opts)

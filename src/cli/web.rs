@@ -1,5 +1,5 @@
 //! The web page's shell (`scripts/web.sh` builds it): the same viewer app in the page's canvas on
-//! WebGPU (WebGL2 where the browser has none). Its scene comes from the page's link, whose
+//! WebGPU (a browser with only WebGL2 is told why the page cannot run there). Its scene comes from the page's link, whose
 //! parameters are `mspp render`'s options (`?method=mspp&spp=8&camera=30,20,3`, parsed by the
 //! same clap arguments). `png=1` renders that frame once and prints it on the console as one
 //! line `mspp-png:data:image/png;base64,...`; `frames=N` times N frames and prints
@@ -7,6 +7,7 @@
 //! `ui_test=1` prints the viewer's whole canvas once its frame is complete (`mspp-ui-png:`),
 //! drags across the 3D view with the browser's own pointer events (or, with `drop=URL`, drops
 //! that file on the page as a person would), and prints it again.
+//!
 //! Files come as bytes, never paths: a picked, dropped or fetched file (`volume=` and `tf=` may
 //! be URLs the page fetches; `volume=` a comma-separated list of a series' files, or a header
 //! and its data file) is mounted in memory (`mspp::volume::formats::files`) and opened

@@ -259,3 +259,20 @@ impl TfTexture {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_volume_over_the_limit_is_downsampled_by_the_least_factor_that_fits() {
+        let v = crate::volume::synthetic::by_name("blobs", 64).unwrap();
+        let (same, n) = fitted(v.clone(), 64).unwrap();
+        assert_eq!((same.dims, n), (v.dims, 1));
+        // 64 voxels into 30: a factor of 3 (2 leaves 32), 22 voxels (a partial block at the end).
+        let (small, n) = fitted(v, 30).unwrap();
+        assert_eq!(n, 3);
+        assert!(small.dims.iter().all(|&d| d <= 30), "{:?}", small.dims);
+        assert_eq!(small.dims[0], 22);
+    }
+}
