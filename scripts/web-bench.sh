@@ -21,15 +21,23 @@ server=$!
 trap 'kill $server 2>/dev/null' EXIT
 sleep 1
 tmp=$(mktemp -d)
-# One page load; prints the page's console lines.
+# One page load: its console lines once it has said a line starting with $2 (or an error).
 page() {
     rm -rf "$tmp/profile"
-    timeout 300 chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-angle=vulkan \
+    : >"$tmp/log"
+    chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-angle=vulkan \
         --enable-features=Vulkan,VulkanFromANGLE,DefaultANGLEVulkan --enable-logging=stderr --v=0 \
         --no-first-run --disable-background-networking --disable-component-update --disable-sync \
         --disable-quic --window-size=1200,800 --user-data-dir="$tmp/profile" \
-        "http://127.0.0.1:$port/$1" 2>&1 | sed -un 's/.*:CONSOLE[^]]*\] "\(mspp-[^"]*\)".*/\1/p' |
-        { while read -r l; do echo "$l"; case "$l" in "$2"*|mspp-error*) break ;; esac; done; } || true
+        "http://127.0.0.1:$port/$1" 2>"$tmp/log" >/dev/null &
+    local pid=$! waited=0
+    while [ "$waited" -lt 600 ] && ! grep -q "\"$2\|\"mspp-error" "$tmp/log"; do
+        sleep 0.5
+        waited=$((waited + 1))
+    done
+    kill "$pid" 2>/dev/null || true
+    wait "$pid" 2>/dev/null || true
+    sed -n 's/.*:CONSOLE[^]]*\] "\(mspp-[^"]*\)".*/\1/p' "$tmp/log"
 }
 median() { python3 -c 'import sys,statistics as s; v=[float(x) for x in sys.argv[1:]]; print(f"{s.median(v):.1f}")' "$@"; }
 
@@ -64,8 +72,8 @@ for size in 128x128 800x600; do
         b=$(median $ms)
         # shellcheck disable=SC2086
         MSPP_ADAPTER=gpu "$mspp" bench --size "$size" $flags --timer wall --frames "$frames" \
-            --rounds 1 --csv "$tmp/n.csv" >/dev/null
-        n=$(python3 -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); print(r[-1]["median_ms"])' "$tmp/n.csv")
+            --rounds 1 --csv "$tmp/n.csv" >/dev/null 2>&1
+        n=$(python3 -c 'import csv,sys; r=list(csv.DictReader(open(sys.argv[1]))); print(f"{float(r[-1][\"median_ms\"]):.1f}")' "$tmp/n.csv")
         echo "| $name | $size | $b | $n | $(python3 -c "print(f'{$b/$n:.2f}')") |"
     done
 done
