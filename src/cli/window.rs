@@ -189,7 +189,8 @@ fn present(r: &mut Running, out: egui::FullOutput) -> Result<()> {
     draw_ui(r, &mut enc, &view, out.pixels_per_point, &jobs, &sd);
     queue.submit(extra.into_iter().chain([enc.finish()]));
     // A page's test hook reads a frame back: the canvas's own texture cannot be copied from
-    // (nor, headless, shown), so that frame is drawn again, on its own, into one that can.
+    // (asked for COPY_SRC, headless Chromium finds no swap buffer for it and loses the
+    // device), so that frame is drawn again, on its own, into one that can.
     #[cfg(target_arch = "wasm32")]
     if let Some(then) = r.capture.take() {
         let (texture, view) = mspp::gpu::targets::texture_2d(
