@@ -257,10 +257,12 @@ impl TransferFunction {
     }
 
     pub fn load(path: &Path) -> Result<Self> {
-        let s = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        // Through the readers' files: a page's fetched TF is held in memory.
+        let s =
+            crate::volume::formats::files::read_to_string(path).map_err(|source| Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
         Self::from_json(&s).map_err(|e| Error::TransferFunction(format!("{}: {e}", path.display())))
     }
 

@@ -158,7 +158,6 @@ fn console_n(
             "--window-size=800,600",
         ])
         .args(flags)
-        .args(flags)
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(url)
         .stdout(Stdio::null())

@@ -5,9 +5,9 @@ import init, { decode_in_worker } from "./mspp.js";
 const ready = init();
 
 self.onmessage = async (e) => {
-  await ready;
   const { source, paths, buffers } = e.data;
   try {
+    await ready;
     const [json, values] = decode_in_worker(source, paths, buffers);
     self.postMessage({ json, values }, [values.buffer]);
   } catch (err) {

@@ -411,14 +411,17 @@ impl App {
         if let Some(l) = &self.loader {
             let cancel = ui
                 .horizontal(|ui| {
-                    let bar = match l.progress() {
-                        Some(p) => egui::ProgressBar::new(p).text("loading"),
-                        None => egui::ProgressBar::new(0.0)
+                    let bar = match (l.progress(), IN_BROWSER) {
+                        (Some(p), _) => egui::ProgressBar::new(p).text("loading"),
+                        (None, true) => egui::ProgressBar::new(0.0)
                             .animate(true)
                             .text("decoding (off the page's thread)"),
+                        (None, false) => egui::ProgressBar::new(0.0).animate(true).text("loading"),
                     };
                     ui.add(bar.desired_width(200.0));
-                    ui.button("cancel loading").clicked()
+                    // A page's worker stops; a desktop thread cannot be stopped mid-file, so
+                    // the desktop waits for it (a second load would hold two volumes).
+                    IN_BROWSER && ui.button("cancel loading").clicked()
                 })
                 .inner;
             if cancel {

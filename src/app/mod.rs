@@ -459,7 +459,6 @@ impl App {
         }
     }
 
-    /// Loads `source` on a worker; `session` (if any) is applied once it is there.
     /// Stops waiting for the volume being loaded (a page's worker is stopped); the one shown
     /// stays.
     pub fn cancel_load(&mut self) {
@@ -469,6 +468,7 @@ impl App {
         }
     }
 
+    /// Loads `source` on a worker; `session` (if any) is applied once it is there.
     fn start_load(&mut self, source: Source, session: Option<Session>) {
         if self.loader.is_some() {
             self.status = "a volume is still loading".into();
@@ -728,9 +728,13 @@ impl App {
             self.loader = None;
             let (source, session) = self.loading.take().unwrap_or_default();
             // (A session's volume was checked against what it saw on the loader's thread.)
-            // Larger than the adapter's 3D textures (a browser's 2048, say): downsampled by
-            // the least factor that fits, and said so, rather than refused.
-            let limit = self.renderer.context().caps.max_texture_3d;
+            // In a page, larger than the adapter's 3D textures (a browser's 2048): downsampled
+            // by the least factor that fits, and said so, rather than refused. (Not on the
+            // desktop: a saved session would name the file without the factor.)
+            let limit = match jobs::IN_BROWSER {
+                true => self.renderer.context().caps.max_texture_3d,
+                false => u32::MAX,
+            };
             let mut note = String::new();
             let res = res
                 .and_then(|v| {

@@ -299,7 +299,7 @@ impl SceneArgs {
 /// The cut a TF file the viewer saved carries (`"cut"` beside the TF's `"points"`), if it is
 /// a readable JSON file with one.
 fn saved_cut(tf: &str) -> Option<Cut> {
-    let text = std::fs::read_to_string(tf).ok()?;
+    let text = mspp::volume::formats::files::read_to_string(std::path::Path::new(tf)).ok()?;
     Cut::from_tf_json(&text).ok().flatten()
 }
 

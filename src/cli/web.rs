@@ -95,10 +95,11 @@ impl Link {
                 "volume" => argv.push(v.clone()),
                 _ => {
                     let flag = format!("--{}", k.replace('_', "-"));
-                    let takes_none = matches!(k.as_str(), "big_endian" | "big-endian" | "hu");
-                    argv.push(flag);
-                    if !takes_none {
-                        argv.push(v.clone());
+                    // Flags that take no value are given by `1` (or `true`, `on`, nothing).
+                    match matches!(k.as_str(), "big_endian" | "big-endian" | "hu") {
+                        true if yes(v) => argv.push(flag),
+                        true => {}
+                        false => argv.extend([flag, v.clone()]),
                     }
                 }
             }

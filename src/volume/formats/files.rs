@@ -105,6 +105,13 @@ pub fn open(path: &Path) -> std::io::Result<File> {
     }
 }
 
+/// A text file's contents (a TF or a session the page fetched, or one on disk).
+pub fn read_to_string(path: &Path) -> std::io::Result<String> {
+    let mut s = String::new();
+    open(path)?.read_to_string(&mut s)?;
+    Ok(s)
+}
+
 /// The file's size in bytes.
 pub fn len(path: &Path) -> std::io::Result<u64> {
     match mounted(path) {
