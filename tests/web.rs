@@ -392,25 +392,30 @@ fn files_the_link_names_open_in_the_browser() {
     );
 }
 
+/// The `ui_test` hook's two pictures of the viewer's canvas (before and after what it does).
+fn ui_shots(browser: &Path, url: &str) -> (RgbImage, RgbImage) {
+    let said = console_n(browser, url, &["mspp-ui-png:"], 2, &WEBGPU).unwrap();
+    let mut shots = said
+        .iter()
+        .filter(|l| l.starts_with("mspp-ui-png:"))
+        .map(|l| decode_png(l, "mspp-ui-png:"));
+    (shots.next().unwrap(), shots.next().unwrap())
+}
+
+/// The canvas's right half: the 3D view beside the panel.
+fn view_half(img: &RgbImage) -> RgbImage {
+    let (w, h) = img.dimensions();
+    image::imageops::crop_imm(img, w / 2, 0, w / 2, h).to_image()
+}
+
 #[test]
 fn the_viewer_draws_and_a_drag_turns_it() {
     let Some((base, browser)) = page() else {
         return;
     };
-    let url = format!("{base}/?ui_test=1");
-    let said = console_n(&browser, &url, &["mspp-ui-png:"], 2, &WEBGPU).unwrap();
-    let shots: Vec<RgbImage> = said
-        .iter()
-        .filter(|l| l.starts_with("mspp-ui-png:"))
-        .map(|l| decode_png(l, "mspp-ui-png:"))
-        .collect();
-    let (before, after) = (&shots[0], &shots[1]);
+    let (before, after) = ui_shots(&browser, &format!("{base}/?ui_test=1"));
     // The right half is the 3D view: the head, lit, on its background.
-    let view = |img: &RgbImage| {
-        let (w, h) = img.dimensions();
-        image::imageops::crop_imm(img, w / 2, 0, w / 2, h).to_image()
-    };
-    let (v0, v1) = (view(before), view(after));
+    let (v0, v1) = (view_half(&before), view_half(&after));
     common::assert_shows_something(&v0);
     let lit = v0.pixels().filter(|p| p.0.iter().any(|&c| c > 40)).count();
     assert!(
@@ -418,7 +423,7 @@ fn the_viewer_draws_and_a_drag_turns_it() {
         "the 3D view shows almost nothing: {lit} lit pixels"
     );
     // The panel's text: many grey levels on the left.
-    let panel = image::imageops::crop_imm(before, 0, 0, before.width() / 3, before.height());
+    let panel = image::imageops::crop_imm(&before, 0, 0, before.width() / 3, before.height());
     let levels: std::collections::BTreeSet<u8> =
         panel.to_image().pixels().map(|p| p.0[0]).collect();
     assert!(
@@ -454,16 +459,9 @@ fn a_file_dropped_on_the_page_opens() {
         return;
     };
     let url = format!("{base}/?ui_test=1&drop=data/mrbrain.nii.gz&slices=128");
-    let said = console_n(&browser, &url, &["mspp-ui-png:"], 2, &WEBGPU).unwrap();
-    let shots: Vec<RgbImage> = said
-        .iter()
-        .filter(|l| l.starts_with("mspp-ui-png:"))
-        .map(|l| decode_png(l, "mspp-ui-png:"))
-        .collect();
-    let (w, h) = shots[0].dimensions();
-    let view = |img: &RgbImage| image::imageops::crop_imm(img, w / 2, 0, w / 2, h).to_image();
-    common::assert_shows_something(&view(&shots[1]));
-    let d = mspp::metrics::psnr(&view(&shots[0]), &view(&shots[1]));
+    let (before, after) = ui_shots(&browser, &url);
+    common::assert_shows_something(&view_half(&after));
+    let d = mspp::metrics::psnr(&view_half(&before), &view_half(&after));
     eprintln!("the 3D view before and after the drop: {d:.1} dB apart");
     assert!(d < 30.0, "the dropped file did not open ({d:.1} dB apart)");
 }
