@@ -1,8 +1,8 @@
 //! The ground truth's new parts on the CPU: local shading's gradient and normals against
 //! analytic fields, the light solver's blur against a Gaussian's exact spread, hard shadows
 //! against the exact optical depth, the cut (cut-away matter casts no shadow), the truth's
-//! convergence (halving the light's fineness moves no 8-bit level by more than one; two on the
-//! blobs' soft shadows, at a sharp face), and cancelling.
+//! convergence (halving the light's fineness moves no 8-bit level by more than one), and
+//! cancelling.
 
 mod common;
 
@@ -387,20 +387,15 @@ fn hard_shadow_truth_is_converged() {
     }
 }
 
-/// What halving the light's fineness moves with soft shadows, at most (the model asks for 1).
-/// The halved MRI head meets it. The blobs miss it by a level at the floor's edge (54 pixels of
-/// 16384 at R 0.05, 8 at R 0.2): the floor meets the box's side there, so light enters its dense
-/// matter through a sharp face, and the layer in which the blur draws light off sideways into
-/// the matter (`(R^2 / 2) sin^2 t / cos t` thick, t the light's angle to the face's normal:
-/// 0.06 voxel at R 0.05) converges at first order in the spacing across. Measured on the
-/// blobs, R 0.05, against a grid 1/8 voxel across: 2 levels at 1/2 voxel (the default there),
-/// 1 at 1/4; with the floor kept off the box's sides, halving moves 2 at 3 pixels only (R 0.2:
-/// 1).
-/// Before the reads marched patches (each sample carried along its own line from planes a
-/// voxel or two back, the blur over that way missed): 11, 16, 2 and 5.
+/// What halving the light's fineness moves with soft shadows, at most: the model asks for 1.
+/// The blobs' floor reaches the box's sides, where light enters its dense matter through a
+/// sharp face: there the solver's grid is finer across and its steps shorter (see
+/// `light::SOFT_DEPTH_AT_FACE`, `light::SOFT_DEPTH_STEP`); before it was, halving moved 2 levels
+/// on them (228 values at R 0.05). Before the reads marched patches (each sample carried along
+/// its own line from planes a voxel or two back, the blur over that way missed): 11, 16, 2 and 5.
 const SOFT_HALVING_BOUNDS: [(&str, f64, u8); 4] = [
-    ("blobs", 0.05, 2),
-    ("blobs", 0.2, 2),
+    ("blobs", 0.05, 1),
+    ("blobs", 0.2, 1),
     ("MRI", 0.05, 1),
     ("MRI", 0.2, 1),
 ];

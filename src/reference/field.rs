@@ -96,6 +96,38 @@ impl<'a> Field<'a> {
         .sigma()
     }
 
+    /// The largest extinction where matter meets a face of the kept region, where light can
+    /// enter it through a discontinuity (world units): the largest over the volume's outermost
+    /// voxels when nothing is cut away; [`Field::sigma_max`] under a cut, whose faces may pass
+    /// through any matter.
+    pub fn sigma_max_at_faces(&self) -> f64 {
+        if !self.kept.is_whole() {
+            return self.sigma_max();
+        }
+        let [nx, ny, nz] = self.vol.dims.map(|d| d as usize);
+        let on_face = |x: usize, y: usize, z: usize| {
+            x == 0 || y == 0 || z == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz
+        };
+        let alpha = (0..nz)
+            .flat_map(|z| (0..ny).map(move |y| (y, z)))
+            .flat_map(|(y, z)| {
+                // Inner rows keep only their two ends.
+                let xs: Vec<usize> = if on_face(1, y, z) {
+                    (0..nx).collect()
+                } else {
+                    vec![0, nx - 1]
+                };
+                xs.into_iter().map(move |x| (x, y, z))
+            })
+            .map(|(x, y, z)| alpha_at(&self.tf.points, self.vol.at(x, y, z) as f64))
+            .fold(0.0f64, f64::max);
+        crate::transfer::Sample {
+            rgb: [0.0; 3],
+            alpha,
+        }
+        .sigma()
+    }
+
     /// Optical depth along `o + s dir` for `s` in `[0, len]`, over the part of it in the kept
     /// region, by the midpoint rule in steps of at most `h`.
     pub fn optical_depth(&self, o: DVec3, dir: DVec3, len: f64, h: f64) -> f64 {

@@ -32,12 +32,30 @@ pub const READ_TOLERANCE: f64 = 1.0 / 256.0;
 /// this (at the default fineness: across a node spacing). Light entering dense matter
 /// obliquely is drawn off sideways into it by the blur, in a layer `(R^2 / 2) sin^2(t) /
 /// cos(t)` thick (t the angle between the light and the surface's normal: a twentieth to a
-/// tenth of a voxel at R = 0.05 on 64^3, t 45 to 60 degrees); a grid too coarse for the layer draws off too little, by a
-/// fraction of about half the optical depth a spacing spans, which halves with the spacing.
+/// tenth of a voxel at R = 0.05 on 64^3, t 45 to 60 degrees); a grid too coarse for the layer
+/// draws off too little, by a fraction of about half the optical depth a spacing spans, which
+/// halves with the spacing.
 pub const SOFT_DEPTH_ACROSS: f64 = 0.5;
-/// The finest the soft-shadow grid is made across, as a fraction of `Fineness::across` (the
-/// march's cost grows as the cube of the inverse spacing).
-pub const SOFT_FINEST: f64 = 0.5;
+/// Soft shadows: where dense matter meets a face of the kept region (the volume's box, or a
+/// cut), light enters it through a discontinuity, and the layer drawn off sideways converges at
+/// first order in the spacing: there the densest optical depth across a voxel at the faces is
+/// brought to this instead of [`SOFT_DEPTH_ACROSS`]. Measured on the blobs, whose floor reaches
+/// the box's sides (1.43 a voxel there), R 0.05, steps of 1/8 voxel: halving moved 2 levels at
+/// 0.35 voxel across, 1 at 0.245; the head CT (no bone at its faces) keeps its grid, which at
+/// 0.35 everywhere took 2.7x the time at R 0.2.
+pub const SOFT_DEPTH_AT_FACE: f64 = 0.35;
+/// Soft shadows: the steps along the light are made shorter than `Fineness::step`, down to
+/// [`SOFT_FINEST`] of it, by what brings the densest matter's optical depth over a step at the
+/// default fineness to this. The split (half a blur, the step's attenuation, half a blur) is
+/// second order in the step only while a step's attenuation is mild; where one step takes a
+/// sixth of the light or more, the blur and the attenuation no longer commute to that order.
+/// Measured on the blobs (optical depth 1.43 a voxel, so 0.36 a quarter-voxel step), R 0.05,
+/// halving moved 2 levels at steps of 1/4 voxel with any spacing across, 1 at 1/8; the MRI head
+/// (0.13 a step) and the head CT (0.17) keep their steps.
+pub const SOFT_DEPTH_STEP: f64 = 0.18;
+/// The finest the soft-shadow grid is made, across and along, as a fraction of `Fineness`'s
+/// spacing and step (the march's cost grows as the cube of the inverse spacing).
+pub const SOFT_FINEST: f64 = 0.25;
 /// Soft shadows: a read starts its patch (see [`LightField::patch`]) at most as far back as the
 /// blur over the way spreads a node's light over this many nodes squared (variance): by then
 /// what a plane's interpolation missed between its nodes is spread over them (measured: 1
@@ -170,12 +188,18 @@ impl<'f> LightField<'f> {
     ) -> Option<Self> {
         let l = l.normalize();
         let vox = field.vol.min_voxel_size();
-        let (mut dx, h) = (fine.across * vox, fine.step * vox);
+        let (mut dx, mut h) = (fine.across * vox, fine.step * vox);
         if spread > 0.0 {
             // Finer by what brings the densest matter's optical depth across a voxel to
-            // SOFT_DEPTH_ACROSS (the same at every fineness, so that halving halves it).
-            let depth = field.sigma_max() * vox;
-            dx *= (SOFT_DEPTH_ACROSS / depth.max(1e-300)).clamp(SOFT_FINEST, 1.0);
+            // SOFT_DEPTH_ACROSS (SOFT_DEPTH_AT_FACE at the kept region's faces) and over a
+            // default step to SOFT_DEPTH_STEP (factors that do not depend on the fineness, so
+            // that halving halves both).
+            let depth = field.sigma_max().max(1e-300) * vox;
+            let face = field.sigma_max_at_faces().max(1e-300) * vox;
+            dx *= (SOFT_DEPTH_ACROSS / depth)
+                .min(SOFT_DEPTH_AT_FACE / face)
+                .clamp(SOFT_FINEST, 1.0);
+            h *= (SOFT_DEPTH_STEP / (depth * Fineness::default().step)).clamp(SOFT_FINEST, 1.0);
         }
         let k = fine.steps_per_plane.max(1) as usize;
         let f = -l;
@@ -667,6 +691,12 @@ struct March {
     lo: DVec3,
     hi: DVec3,
     margin: f64,
+    /// Soft shadows' spread, the kept bounds' footprint across the light, where the march
+    /// ends, and the nodes a stored plane holds beyond the kept bounds (see [`plane_rects`]).
+    spread: f64,
+    foot: [f64; 4],
+    u_end: f64,
+    hold: usize,
     /// Per node, the depths `[u_in, u_out]` where its light line is in the kept region (empty
     /// where it misses it): a step attenuates only over its part inside.
     kept: Vec<(f64, f64)>,
@@ -693,11 +723,16 @@ impl March {
         // Diffusing for a time tau spreads a Gaussian of variance R^2 tau; in nodes squared.
         let t = spread * spread * 0.5 * fr.h / (fr.dx * fr.dx);
         let blur = spread > 0.0;
+        let u_end = fr.u0 + lf.stats.steps as f64 * fr.h;
         March {
             frame: fr,
             lo,
             hi,
             margin,
+            spread,
+            foot: section(&fr, lo, hi, fr.u0, u_end).expect("the box meets its own depth range"),
+            u_end,
+            hold: lf.soft.as_ref().map_or(0, |s| s.radius) + 2,
             kept,
             half: if blur {
                 discrete_gaussian(t)
@@ -726,18 +761,7 @@ impl March {
                 return None;
             }
             let (um, un) = (fr.u0 + m as f64 * fr.h, fr.u0 + (m + 1) as f64 * fr.h);
-            // Everything not yet within the margin of what the light has crossed is still 1.
-            let so_far =
-                section(&fr, self.lo, self.hi, fr.u0, un).expect("the march is in the box");
-            let active = fr.nodes(
-                [
-                    so_far[0] - self.margin,
-                    so_far[1] + self.margin,
-                    so_far[2] - self.margin,
-                    so_far[3] + self.margin,
-                ],
-                0,
-            );
+            let active = self.active(un);
             if blur {
                 let kern = if m % k == 0 { &self.half } else { &self.full };
                 blur_rect(&mut state, &mut scratch, fr.nx, active, kern);
@@ -751,6 +775,35 @@ impl March {
             }
         }
         Some(())
+    }
+
+    /// The nodes a step to depth `un` updates. Everything beyond what the light has crossed by
+    /// the spread it has had the way to reach (4 R sqrt(u - u0), the model's margin at the end)
+    /// is still 1. And with soft shadows, nodes farther from the kept bounds' footprint than the
+    /// spread left to the march can carry back (4 R sqrt(u_end - u)), and than a stored plane
+    /// holds for the reads, no longer change what is read: of a light deficit there, what could
+    /// come back is a Gaussian's tail beyond 4 standard deviations (3e-5 of it, an 8-bit level
+    /// is 4e-3), so they are left as they are (the blur takes them as 1). Late in the march this skips most of the margin,
+    /// which is most of the grid at wide spreads.
+    fn active(&self, un: f64) -> [usize; 4] {
+        let fr = &self.frame;
+        let so_far = section(fr, self.lo, self.hi, fr.u0, un).expect("the march is in the box");
+        let grow = |r: [f64; 4], by: f64| [r[0] - by, r[1] + by, r[2] - by, r[3] + by];
+        let spread_by = |u: f64| 4.0 * self.spread * u.max(0.0).sqrt() + 2.0 * fr.dx;
+        let out = fr.nodes(grow(so_far, spread_by(un - fr.u0).min(self.margin)), 0);
+        if self.spread <= 0.0 {
+            return out;
+        }
+        let back = fr.nodes(
+            grow(self.foot, spread_by(self.u_end - un).min(self.margin)),
+            self.hold,
+        );
+        [
+            out[0].max(back[0]),
+            out[1].min(back[1]),
+            out[2].max(back[2]),
+            out[3].min(back[3]),
+        ]
     }
 
     /// One step's attenuation `exp(-sigma len)` on every active node, over the part of the

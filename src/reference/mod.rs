@@ -44,12 +44,13 @@ impl FloatImage {
 }
 
 /// How finely the light is solved, in units of the smallest voxel side: the spacing of the
-/// grid's nodes across the light (soft shadows make it finer where the matter is dense, down to
-/// half: see [`light::SOFT_DEPTH_ACROSS`]), the step along it, and how many steps apart its
+/// grid's nodes across the light and the step along it (soft shadows make both finer where the
+/// matter is dense, down to a quarter: see [`light::SOFT_DEPTH_ACROSS`],
+/// [`light::SOFT_DEPTH_AT_FACE`], [`light::SOFT_DEPTH_STEP`]), and how many steps apart its
 /// planes are stored. Halving the spacing and the steps moves no pixel of the 8-bit truth by
-/// more than one level with hard shadows, nor with soft ones on the halved MRI head; on the
-/// blobs' soft shadows by two, at the floor's edge, where it meets the box's side and light
-/// enters matter through a sharp face (tests/reference.rs).
+/// more than one level, with hard shadows and with soft ones, on the blobs (their floor meets
+/// the box's sides: light enters dense matter through a sharp face) and the halved MRI head
+/// (tests/reference.rs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fineness {
     pub across: f64,
