@@ -375,7 +375,8 @@ pub fn cached_truth(
         v.to_bits().hash(&mut h);
     }
     let key = format!(
-        "v3|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}",
+        "v{}|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}",
+        crate::reference::REVISION,
         vol.name,
         vol.dims,
         vol.spacing,

@@ -43,6 +43,11 @@ impl FloatImage {
     }
 }
 
+/// The truth's revision: caches of its pictures (`bench::cached_truth`) carry it in their key,
+/// so a change to what it draws is never answered from an older build's cache. Raise it with
+/// any change to the pictures. 4: soft shadows' finer steps and faces (issue 21).
+pub const REVISION: u32 = 4;
+
 /// How finely the light is solved, in units of the smallest voxel side: the spacing of the
 /// grid's nodes across the light and the step along it (soft shadows make both finer where the
 /// matter is dense, down to a quarter: see [`light::SOFT_DEPTH_ACROSS`],
