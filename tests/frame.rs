@@ -357,21 +357,34 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     assert_eq!(hard.uniforms.blur_iir, [[0.0; 4]; 2]);
     let size = |f: &FrameSetup| f.plan.shadow.unwrap().size;
     assert!(size(&soft)[0] > size(&hard)[0] && size(&wide)[0] > size(&soft)[0]);
-    // A wide spread coarsens the texels to about half the spread across one slice (a whole
-    // number of them across; what the model blurs before the next slice reads it), unless a
-    // resolution is asked for; a narrow one keeps a texel per voxel.
+    // A wide spread coarsens the texels to about half the spread over the light's way between
+    // two blurs (a whole number of them across; what every shadow is blurred by before the
+    // next group of reads): a group of m slices' way for MSPP, one slice's for half-angle;
+    // unless a resolution is asked for; a narrow one keeps a texel per voxel.
     let texel = |f: &FrameSetup| {
         let m = f.uniforms.light_from_world;
         let row = (m[0][0] as f64).hypot(m[1][0] as f64).hypot(m[2][0] as f64);
         2.0 / row / size(f)[0] as f64
     };
     let step = |f: &FrameSetup| f.uniforms.light_dir[3] as f64;
-    let huge = at(1.0, mspp_at(128, 4));
-    let half_spread = 0.5 * 1.0 * step(&huge).sqrt();
-    assert!(
-        texel(&huge) <= half_spread && texel(&huge) > 0.9 * half_spread,
-        "texel {} for half a slice's spread {half_spread}",
-        texel(&huge)
+    let coarsened = |f: &FrameSetup, slices: f64| {
+        let half_spread = 0.5 * 1.0 * (slices * step(f)).sqrt();
+        assert!(
+            texel(f) <= half_spread && texel(f) > 0.9 * half_spread,
+            "texel {} for half the spread between blurs {half_spread}",
+            texel(f)
+        );
+    };
+    coarsened(&at(1.0, mspp_at(128, 4)), 4.0);
+    coarsened(
+        &at(
+            1.0,
+            RenderSettings {
+                method: Method::HalfAngle,
+                ..mspp_at(128, 4)
+            },
+        ),
+        1.0,
     );
     assert!((texel(&soft) - texel(&hard)).abs() < 0.05 * texel(&hard));
     let asked = at(

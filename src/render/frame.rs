@@ -194,7 +194,8 @@ pub fn decide(
     stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
-    let step = spacing / slicing.sweep.dot(l).abs().max(1e-6);
+    // The light's way between two soft-shadow blurs (one slice's way where there is none).
+    let step = spacing * slices_per_blur(s).unwrap_or(1.0) / slicing.sweep.dot(l).abs().max(1e-6);
     let (light, light_px) = light_for(req, clip, step, s.lit(req.scene.shadows));
     let clip_from_world = req
         .scene
@@ -397,9 +398,14 @@ pub struct SoftBlur {
 
 /// The light buffer's projection around the kept box `clip` and its size in texels; 1x1 where
 /// nothing is lit. Soft shadows widen it past the box's shadow (as far as the light spreads)
-/// and, unless a resolution is asked for, coarsen its texels to about half the spread across one
-/// slice (`step` world units along the light): the model blurs every shadow that much before
-/// the next slice reads it, so finer texels would hold what no sample can see.
+/// and, unless a resolution is asked for, coarsen its texels to about half the spread over the
+/// light's way between two blurs (`step` world units along it: a slice's for half-angle, a
+/// group's for MSPP): every shadow is blurred that much before the light reaches the next group
+/// of reads, so finer texels would hold what no blurred sample can see. What an MSPP group's
+/// own slices cast on each other is read unblurred, the split's error, which the coarser texels
+/// smooth rather than add to (measured: the MRI head at 128x128, R 0.2, 256 slices: m = 4 at
+/// 113 -> 67 ms for 48.1 -> 47.9 dB, m = 8 82 -> 50 ms for 47.6 -> 47.7 dB, m = 16 81 -> 44
+/// ms for 45.8 -> 46.2 dB).
 fn light_for(
     req: &FrameRequest,
     clip: (DVec3, DVec3),
@@ -438,9 +444,19 @@ fn light_for(
     (light, px)
 }
 
+/// Slices between two of soft shadows' blurs: half-angle blurs after each slice, MSPP after each
+/// group of m (the paper's variant too); None where the method draws no light buffer.
+fn slices_per_blur(s: &RenderSettings) -> Option<f64> {
+    match s.method {
+        Method::Mspp => Some(s.spp.max(1) as f64),
+        Method::HalfAngle => Some(1.0),
+        Method::ViewAligned | Method::Floor => None,
+    }
+}
+
 /// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
-/// variance `R^2 d / |s.l|` across it: half-angle blurs after each slice, MSPP after each group
-/// of m (m slices' variance; the paper's variant too). In texels of the light buffer along its x
+/// variance `R^2 d / |s.l|` across it: a blur after [`slices_per_blur`] slices has that many
+/// slices' variance. In texels of the light buffer along its x
 /// and y; each axis three taps of that variance or, past [`NARROW_VARIANCE`], a recursive filter
 /// tuned to it.
 fn soft_blur(
@@ -461,10 +477,8 @@ fn soft_blur(
     if r <= 0.0 || !s.lit(req.scene.shadows) {
         return none;
     }
-    let slices = match s.method {
-        Method::Mspp => s.spp.max(1) as f64,
-        Method::HalfAngle => 1.0,
-        Method::ViewAligned | Method::Floor => return none,
+    let Some(slices) = slices_per_blur(s) else {
+        return none;
     };
     let l = req.scene.light.dir();
     let variance = r * r * slices * spacing / sweep.dot(l).abs().max(1e-6);
