@@ -194,7 +194,7 @@ pub fn decide(
     stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
-    // The light's way between two soft-shadow blurs (one slice's way where there is none).
+    // The light's way between two soft-shadow blurs (what the light buffer's texels follow).
     let step = spacing * slices_per_blur(s).unwrap_or(1.0) / slicing.sweep.dot(l).abs().max(1e-6);
     let (light, light_px) = light_for(req, clip, step, s.lit(req.scene.shadows));
     let clip_from_world = req
