@@ -14,7 +14,9 @@
 //!   rustc -O -o /tmp/tilted-blur scripts/tilted-blur.rs && /tmp/tilted-blur [R] [g] [density]
 //!
 //! prints the RMS error of the light on the slices (1 the unshadowed) for each scheme as the
-//! slices grow, and `g = 0` (slices across the light) beside it.
+//! slices grow, and `g = 0` (slices across the light) beside it. Tilted slices span `1 + |g|`
+//! of depth between them (the corners), so n tilted slices lie `1 + |g|` times as far apart
+//! along a light line as n slices across the light.
 
 /// Extinction (per unit length) of a disk, a thin floor and a small dense disk, edges smoothed
 /// over a 128th (like trilinear voxels): `scale` times it.
@@ -35,7 +37,9 @@ fn kernel(var: f64) -> Vec<f64> {
         return vec![var / 2.0, 1.0 - var, var / 2.0];
     }
     let r = (4.0 * var.sqrt()).ceil() as i64;
-    let k: Vec<f64> = (-r..=r).map(|i| (-((i * i) as f64) / (2.0 * var)).exp()).collect();
+    let k: Vec<f64> = (-r..=r)
+        .map(|i| (-((i * i) as f64) / (2.0 * var)).exp())
+        .collect();
     let sum: f64 = k.iter().sum();
     k.iter().map(|v| v / sum).collect()
 }
@@ -106,6 +110,9 @@ enum Scheme {
     /// One depth: deeper neighbours from their past, shallower ones extrapolated from their
     /// past (the log of the light, linearly).
     PastAndExtrapolation,
+    /// As `PastAndExtinction`, and the diffusion over the carried way added from the slice's
+    /// own second differences (explicitly: it is unstable once the way spans many slices).
+    PastExtinctionDiffused,
 }
 
 /// RMS error of the light on the slices against the truth, `n` slices tilted by `g`.
@@ -117,7 +124,13 @@ fn slices(truth: &Truth, spread: f64, scale: f64, g: f64, n: usize, scheme: Sche
     let k = kernel(spread * spread * ds / (dx * dx));
     let r = (k.len() / 2) as i64;
     let x_of = |i: i64| (i as f64 + 0.5) * dx;
-    let sig = |i: i64, u: f64| if u > 0.0 && u < 1.0 { sigma(x_of(i), u, scale) } else { 0.0 };
+    let sig = |i: i64, u: f64| {
+        if u > 0.0 && u < 1.0 {
+            sigma(x_of(i), u, scale)
+        } else {
+            0.0
+        }
+    };
     let mut f = vec![1.0f64; nx];
     let mut past: Vec<Vec<f64>> = Vec::new();
     let (mut se, mut count) = (0.0, 0.0);
@@ -148,7 +161,7 @@ fn slices(truth: &Truth, spread: f64, scale: f64, g: f64, n: usize, scheme: Sche
                                 q => past[past.len() - q][t as usize],
                             };
                             at(b) * (1.0 - a) + at(b + 1) * a
-                        } else if scheme == Scheme::PastAndExtinction {
+                        } else if scheme != Scheme::PastAndExtrapolation {
                             let ut = s + g * x_of(t);
                             let steps = 8;
                             let depth: f64 = (0..steps)
@@ -156,7 +169,14 @@ fn slices(truth: &Truth, spread: f64, scale: f64, g: f64, n: usize, scheme: Sche
                                 .sum::<f64>()
                                 * -off
                                 / steps as f64;
-                            here * (-depth).exp()
+                            let carried = here * (-depth).exp();
+                            if scheme == Scheme::PastAndExtinction || t == 0 || t + 1 == nx as i64 {
+                                carried
+                            } else {
+                                let (a, b) = (f[t as usize - 1], f[t as usize + 1]);
+                                let lap = (a - 2.0 * here + b) / (dx * dx);
+                                carried + 0.5 * spread * spread * -off * lap * (-depth / 2.0).exp()
+                            }
                         } else {
                             let before = past.last().map_or(1.0, |p| p[t as usize]);
                             (here * (here / before.max(1e-30)).powf(-off / ds)).clamp(0.0, 1.0)
@@ -185,15 +205,19 @@ fn main() {
     let (spread, g, scale) = (arg(1, 0.2), arg(2, 0.7), arg(3, 0.2));
     let truth = Truth::new(spread, scale);
     println!("R {spread}, density x{scale}: RMS error of the light on the slices");
-    println!("slices | g 0, along the slice | g {g}: along the slice | past + extinction | past + extrapolation");
+    println!(
+        "slices | g 0, along the slice | g {g}: along the slice | past + extinction | past + \
+         extrapolation | past + extinction + diffusion"
+    );
     for n in [128, 256, 512, 1024, 2048] {
         let e = |g, s| slices(&truth, spread, scale, g, n, s);
         println!(
-            "{n} | {:.5} | {:.5} | {:.5} | {:.5}",
+            "{n} | {:.5} | {:.5} | {:.5} | {:.5} | {:.3e}",
             e(0.0, Scheme::AlongSlice),
             e(g, Scheme::AlongSlice),
             e(g, Scheme::PastAndExtinction),
-            e(g, Scheme::PastAndExtrapolation)
+            e(g, Scheme::PastAndExtrapolation),
+            e(g, Scheme::PastExtinctionDiffused)
         );
     }
 }

@@ -145,6 +145,38 @@ fn the_gradient_sees_the_cut_as_zero() {
     );
 }
 
+#[test]
+fn the_densest_matter_at_the_faces_is_bounded_over_their_values() {
+    // Dense matter in the middle; on the faces values 0.4 and 0.6, where the TF is clear, with
+    // a peak between them that samples blending the two reach: the faces' bound takes it (a
+    // face's samples blend its voxels), the whole volume's the dense middle; a cut has faces
+    // anywhere, so there is no faces' bound under one.
+    let vol = field_volume([16, 16, 16], [1.0; 3], |p| {
+        if p.length() < 0.25 {
+            1.0
+        } else if p.x < 0.0 {
+            0.4
+        } else {
+            0.6
+        }
+    });
+    let tf = TransferFunction::new(vec![
+        [0.0, 1.0, 1.0, 1.0, 0.0],
+        [0.4, 1.0, 1.0, 1.0, 0.0],
+        [0.5, 1.0, 1.0, 1.0, 0.3],
+        [0.6, 1.0, 1.0, 1.0, 0.0],
+        [0.9, 1.0, 1.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0, 1.0, 0.9],
+    ])
+    .unwrap();
+    let sigma = |a: f64| -(1.0 - a).ln() / mspp::transfer::DREF;
+    let f = Field::new(&vol, &tf, &Cut::default());
+    let faces = f.sigma_max_at_faces().expect("an uncut volume's faces");
+    assert!((faces - sigma(0.3)).abs() < 1e-9 * sigma(0.3), "{faces}");
+    assert!((f.sigma_max() - sigma(0.9)).abs() < 1e-9 * sigma(0.9));
+    assert_eq!(Field::new(&vol, &tf, &crop()).sigma_max_at_faces(), None);
+}
+
 // ---------------------------------------------------------------- the light's blur
 
 #[test]

@@ -75,11 +75,32 @@ impl<'a> Field<'a> {
     /// The largest extinction any sample can take (world units): the TF's alpha over the range
     /// of the volume's values, at its ends and at the TF's points within it.
     pub fn sigma_max(&self) -> f64 {
-        let (lo, hi) = self
-            .vol
-            .values
-            .iter()
-            .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        self.sigma_max_within(self.vol.values.iter().copied())
+    }
+
+    /// The largest extinction where matter meets a face of the kept region, where light can
+    /// enter it through a discontinuity (world units): over the range of the volume's outermost
+    /// voxels' values, as [`Field::sigma_max`] (a face's samples blend its voxels). None under a
+    /// cut, whose faces may pass through any matter (take [`Field::sigma_max`]).
+    pub fn sigma_max_at_faces(&self) -> Option<f64> {
+        if !self.kept.is_whole() {
+            return None;
+        }
+        let [nx, ny, nz] = self.vol.dims.map(|d| d as usize);
+        // Whole x rows on the y and z faces, the two ends of every other row.
+        let faces = (0..nz).flat_map(move |z| {
+            (0..ny).flat_map(move |y| {
+                let whole = y == 0 || z == 0 || y + 1 == ny || z + 1 == nz;
+                let xs = if whole { 0..nx } else { 0..0 };
+                xs.chain([0, nx - 1]).map(move |x| (x, y, z))
+            })
+        });
+        Some(self.sigma_max_within(faces.map(|(x, y, z)| self.vol.at(x, y, z))))
+    }
+
+    /// The TF's largest extinction over the range of `values`.
+    fn sigma_max_within(&self, values: impl Iterator<Item = f32>) -> f64 {
+        let (lo, hi) = values.fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
         let (lo, hi) = (lo as f64, hi as f64);
         let alpha = self
             .tf
@@ -88,38 +109,6 @@ impl<'a> Field<'a> {
             .filter(|p| p[0] >= lo && p[0] <= hi)
             .map(|p| p[4])
             .chain([alpha_at(&self.tf.points, lo), alpha_at(&self.tf.points, hi)])
-            .fold(0.0f64, f64::max);
-        crate::transfer::Sample {
-            rgb: [0.0; 3],
-            alpha,
-        }
-        .sigma()
-    }
-
-    /// The largest extinction where matter meets a face of the kept region, where light can
-    /// enter it through a discontinuity (world units): the largest over the volume's outermost
-    /// voxels when nothing is cut away; [`Field::sigma_max`] under a cut, whose faces may pass
-    /// through any matter.
-    pub fn sigma_max_at_faces(&self) -> f64 {
-        if !self.kept.is_whole() {
-            return self.sigma_max();
-        }
-        let [nx, ny, nz] = self.vol.dims.map(|d| d as usize);
-        let on_face = |x: usize, y: usize, z: usize| {
-            x == 0 || y == 0 || z == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz
-        };
-        let alpha = (0..nz)
-            .flat_map(|z| (0..ny).map(move |y| (y, z)))
-            .flat_map(|(y, z)| {
-                // Inner rows keep only their two ends.
-                let xs: Vec<usize> = if on_face(1, y, z) {
-                    (0..nx).collect()
-                } else {
-                    vec![0, nx - 1]
-                };
-                xs.into_iter().map(move |x| (x, y, z))
-            })
-            .map(|(x, y, z)| alpha_at(&self.tf.points, self.vol.at(x, y, z) as f64))
             .fold(0.0f64, f64::max);
         crate::transfer::Sample {
             rgb: [0.0; 3],

@@ -8,7 +8,8 @@
 //! line through the matter between (see [`LightField::at`]). A soft shadow's sample reads them
 //! where they are smooth enough to interpolate, and elsewhere runs the march itself from an
 //! earlier plane on a small patch of the grid moved so that its own line is a node (see
-//! [`LightField::within`]); its grid is finer across where the matter is dense.
+//! [`LightField::within`]); its grid is finer across and its steps shorter where the matter is
+//! dense (see [`SOFT_DEPTH_ACROSS`]).
 
 use glam::DVec3;
 use half::f16;
@@ -41,21 +42,30 @@ pub const SOFT_DEPTH_ACROSS: f64 = 0.5;
 /// first order in the spacing: there the densest optical depth across a voxel at the faces is
 /// brought to this instead of [`SOFT_DEPTH_ACROSS`]. Measured on the blobs, whose floor reaches
 /// the box's sides (1.43 a voxel there), R 0.05, steps of 1/8 voxel: halving moved 2 levels at
-/// 0.35 voxel across, 1 at 0.245; the head CT (no bone at its faces) keeps its grid, which at
-/// 0.35 everywhere took 2.7x the time at R 0.2.
+/// 0.35 voxel across (what SOFT_DEPTH_ACROSS gives them), 1 at 0.245 (this). The head CT has
+/// bone at its top and bottom faces: 0.51 voxel across here, 0.72 by SOFT_DEPTH_ACROSS (its
+/// soft truth at 128x128 11 s and 35 s at R 0.05 and 0.2, 7 and 26 s before).
 pub const SOFT_DEPTH_AT_FACE: f64 = 0.35;
 /// Soft shadows: the steps along the light are made shorter than `Fineness::step`, down to
-/// [`SOFT_FINEST`] of it, by what brings the densest matter's optical depth over a step at the
-/// default fineness to this. The split (half a blur, the step's attenuation, half a blur) is
+/// [`SOFT_FINEST_STEP`] of it, by what brings the densest matter's optical depth over a step at
+/// the default fineness to this. The split (half a blur, the step's attenuation, half a blur) is
 /// second order in the step only while a step's attenuation is mild; where one step takes a
 /// sixth of the light or more, the blur and the attenuation no longer commute to that order.
 /// Measured on the blobs (optical depth 1.43 a voxel, so 0.36 a quarter-voxel step), R 0.05,
 /// halving moved 2 levels at steps of 1/4 voxel with any spacing across, 1 at 1/8; the MRI head
 /// (0.13 a step) and the head CT (0.17) keep their steps.
 pub const SOFT_DEPTH_STEP: f64 = 0.18;
-/// The finest the soft-shadow grid is made, across and along, as a fraction of `Fineness`'s
-/// spacing and step (the march's cost grows as the cube of the inverse spacing).
+/// The finest the soft-shadow grid is made across, as a fraction of `Fineness::across` (the
+/// store grows as its inverse square, the march's time too).
 pub const SOFT_FINEST: f64 = 0.25;
+/// The shortest the soft-shadow steps are made, as a fraction of `Fineness::step` (what the
+/// blobs need: an opaque TF would otherwise take 4 times the steps for what no test has shown).
+pub const SOFT_FINEST_STEP: f64 = 0.5;
+/// Soft shadows: bytes (as f16) the stored planes may take before the refinement above is given
+/// back, across and along alike: dense TFs at their finest would take 32 times the default
+/// grid's store (the head CT at R 0.2 stores 197 MB under its bone TF; under an opaque TF it
+/// would take several GB, and takes 554 MB and 120 s at 64x64 with the budget).
+pub const SOFT_STORE_BUDGET: usize = 512 << 20;
 /// Soft shadows: a read starts its patch (see [`LightField::patch`]) at most as far back as the
 /// blur over the way spreads a node's light over this many nodes squared (variance): by then
 /// what a plane's interpolation missed between its nodes is spread over them (measured: 1
@@ -85,6 +95,28 @@ struct Frame {
 }
 
 impl Frame {
+    /// The frame toward `l` (unit), nodes `dx` apart, steps of `h`, a plane every `k`; its
+    /// origin, size and entry depth are the grid's to set.
+    fn across(l: DVec3, dx: f64, h: f64, k: usize) -> Self {
+        let f = -l;
+        // Any pair across the light works; start from the world axis least along it.
+        let seed = if f.y.abs() < 0.9 { DVec3::Y } else { DVec3::Z };
+        let a = seed.cross(f).normalize();
+        Frame {
+            a,
+            b: f.cross(a),
+            f,
+            x0: 0.0,
+            y0: 0.0,
+            dx,
+            nx: 0,
+            ny: 0,
+            u0: 0.0,
+            h,
+            dp: h * k as f64,
+        }
+    }
+
     fn world(&self, x: f64, y: f64, u: f64) -> DVec3 {
         self.a * x + self.b * y + self.f * u
     }
@@ -165,65 +197,27 @@ pub struct LightField<'f> {
     soft: Option<Soft>,
 }
 
-/// What a soft shadow's read needs: the spread, the blurs of a step and of parts of a step,
-/// and how far back a read may start its patch.
-struct Soft {
-    spread: f64,
-    kernels: Kernels,
-    /// How far behind p a patch may start (world units), and the patch's largest radius in
-    /// nodes (what the stored planes hold beyond the kept bounds' part).
-    reach: f64,
-    radius: usize,
+/// The march's grid for one light and fineness: the frame, the kept bounds it covers, the
+/// margin past their footprint, the steps, a soft read's needs and the stored planes' layout.
+struct Grid {
+    frame: Frame,
+    lo: DVec3,
+    hi: DVec3,
+    margin: f64,
+    steps: usize,
+    soft: Option<Soft>,
+    planes: Vec<Plane>,
+    /// Nodes the stored planes hold in all.
+    total: usize,
 }
 
-impl<'f> LightField<'f> {
-    /// Solves the light toward `l` (normalised here) with soft-shadow spread `spread` (R, world
-    /// units; 0: hard shadows) at `fine`ness; None when the job was cancelled.
-    pub fn new(
-        field: &'f Field<'f>,
-        l: DVec3,
-        spread: f64,
-        fine: Fineness,
-        job: &Job,
-    ) -> Option<Self> {
-        let l = l.normalize();
-        let vox = field.vol.min_voxel_size();
-        let (mut dx, mut h) = (fine.across * vox, fine.step * vox);
-        if spread > 0.0 {
-            // Finer by what brings the densest matter's optical depth across a voxel to
-            // SOFT_DEPTH_ACROSS (SOFT_DEPTH_AT_FACE at the kept region's faces) and over a
-            // default step to SOFT_DEPTH_STEP (factors that do not depend on the fineness, so
-            // that halving halves both).
-            let depth = field.sigma_max().max(1e-300) * vox;
-            let face = field.sigma_max_at_faces().max(1e-300) * vox;
-            dx *= (SOFT_DEPTH_ACROSS / depth)
-                .min(SOFT_DEPTH_AT_FACE / face)
-                .clamp(SOFT_FINEST, 1.0);
-            h *= (SOFT_DEPTH_STEP / (depth * Fineness::default().step)).clamp(SOFT_FINEST, 1.0);
-        }
-        let k = fine.steps_per_plane.max(1) as usize;
-        let f = -l;
-        // Any pair across the light works; start from the world axis least along it.
-        let seed = if f.y.abs() < 0.9 { DVec3::Y } else { DVec3::Z };
-        let a = seed.cross(f).normalize();
-        let b = f.cross(a);
-        let mut frame = Frame {
-            a,
-            b,
-            f,
-            x0: 0.0,
-            y0: 0.0,
-            dx,
-            nx: 0,
-            ny: 0,
-            u0: 0.0,
-            h,
-            dp: h * k as f64,
-        };
-        let Some((lo, hi)) = field.kept.bounds_within(-0.5 * field.e, 0.5 * field.e) else {
-            // Nothing is kept: nothing casts a shadow, and nothing is seen.
-            return Some(Self::empty(field, l, frame));
-        };
+impl Grid {
+    /// Nodes `dx` apart across the light, steps of `h`, a plane every `k` steps; None where
+    /// nothing is kept.
+    fn new(field: &Field, l: DVec3, spread: f64, dx: f64, h: f64, k: usize) -> Option<Self> {
+        let mut frame = Frame::across(l, dx, h, k);
+        let f = frame.f;
+        let (lo, hi) = field.kept.bounds_within(-0.5 * field.e, 0.5 * field.e)?;
         let (mut ulo, mut uhi) = (f64::MAX, f64::MIN);
         for c in box_corners(hi - lo) {
             let u = f.dot(c + 0.5 * (lo + hi));
@@ -247,7 +241,91 @@ impl<'f> LightField<'f> {
             steps / k + 1,
             soft.as_ref().map_or((0.0, 0), |s| (s.reach, s.radius)),
         );
-        let total: usize = planes.iter().map(|p| p.w * p.h).sum();
+        let total = planes.iter().map(|p| p.w * p.h).sum();
+        Some(Grid {
+            frame,
+            lo,
+            hi,
+            margin,
+            steps,
+            soft,
+            planes,
+            total,
+        })
+    }
+}
+
+/// What a soft shadow's read needs: the spread, the blurs of a step and of parts of a step,
+/// and how far back a read may start its patch.
+struct Soft {
+    spread: f64,
+    kernels: Kernels,
+    /// How far behind p a patch may start (world units), and the patch's largest radius in
+    /// nodes (what the stored planes hold beyond the kept bounds' part).
+    reach: f64,
+    radius: usize,
+}
+
+impl<'f> LightField<'f> {
+    /// Solves the light toward `l` (normalised here) with soft-shadow spread `spread` (R, world
+    /// units; 0: hard shadows) at `fine`ness; None when the job was cancelled.
+    pub fn new(
+        field: &'f Field<'f>,
+        l: DVec3,
+        spread: f64,
+        fine: Fineness,
+        job: &Job,
+    ) -> Option<Self> {
+        let l = l.normalize();
+        let vox = field.vol.min_voxel_size();
+        let (coarse_dx, coarse_h) = (fine.across * vox, fine.step * vox);
+        let (mut dx, mut h) = (coarse_dx, coarse_h);
+        if spread > 0.0 {
+            // Finer by what brings the densest matter's optical depth across a voxel to
+            // SOFT_DEPTH_ACROSS (SOFT_DEPTH_AT_FACE at the kept region's faces) and over a
+            // default step to SOFT_DEPTH_STEP (factors that do not depend on the fineness, so
+            // that halving halves both).
+            let sigma = field.sigma_max();
+            let depth = sigma.max(1e-300) * vox;
+            let face = field.sigma_max_at_faces().unwrap_or(sigma).max(1e-300) * vox;
+            dx *= (SOFT_DEPTH_ACROSS / depth)
+                .min(SOFT_DEPTH_AT_FACE / face)
+                .clamp(SOFT_FINEST, 1.0);
+            h *=
+                (SOFT_DEPTH_STEP / (depth * Fineness::default().step)).clamp(SOFT_FINEST_STEP, 1.0);
+        }
+        let k = fine.steps_per_plane.max(1) as usize;
+        let mut grid = Grid::new(field, l, spread, dx, h, k);
+        if let Some(g) = &grid {
+            // Refinement past the store's budget is given back, across and along alike (the
+            // store grows as the inverse of dx^2 h), never coarser than the fineness asked.
+            let over = (g.total * 2) as f64 / SOFT_STORE_BUDGET as f64;
+            if spread > 0.0 && over > 1.0 && (dx < coarse_dx || h < coarse_h) {
+                let c = over.cbrt();
+                grid = Grid::new(
+                    field,
+                    l,
+                    spread,
+                    (dx * c).min(coarse_dx),
+                    (h * c).min(coarse_h),
+                    k,
+                );
+            }
+        }
+        let Some(Grid {
+            frame,
+            lo,
+            hi,
+            margin,
+            steps,
+            soft,
+            planes,
+            total,
+        }) = grid
+        else {
+            // Nothing is kept: nothing casts a shadow, and nothing is seen.
+            return Some(Self::empty(field, l, Frame::across(l, dx, h, k)));
+        };
         let store = if total * 4 <= F32_STORE_LIMIT {
             Store::F32(Vec::with_capacity(total))
         } else {
@@ -255,9 +333,9 @@ impl<'f> LightField<'f> {
         };
         let stats = LightStats {
             nodes: [frame.nx, frame.ny],
-            dx,
+            dx: frame.dx,
             steps,
-            h,
+            h: frame.h,
             planes: planes.len(),
             bytes: total * if matches!(store, Store::F32(_)) { 4 } else { 2 },
             f16: matches!(store, Store::F16(_)),
@@ -781,10 +859,12 @@ impl March {
     /// the spread it has had the way to reach (4 R sqrt(u - u0), the model's margin at the end)
     /// is still 1. And with soft shadows, nodes farther from the kept bounds' footprint than the
     /// spread left to the march can carry back (4 R sqrt(u_end - u)), and than a stored plane
-    /// holds for the reads, no longer change what is read: of a light deficit there, what could
-    /// come back is a Gaussian's tail beyond 4 standard deviations (3e-5 of it, an 8-bit level
-    /// is 4e-3), so they are left as they are (the blur takes them as 1). Late in the march this skips most of the margin,
-    /// which is most of the grid at wide spreads.
+    /// holds for the reads, no longer change what is read: they are left as they are, a
+    /// boundary the blur takes as 1 that closes in as the way left shrinks. What a light deficit
+    /// beyond it could have sent back is the chance that a path of the diffusion ever crosses
+    /// such a boundary, about 2e-4 of it per side (worked out from the diffusion's equation; an
+    /// 8-bit level is 4e-3). Late in the march this skips most of the margin, which is most of
+    /// the grid at wide spreads.
     fn active(&self, un: f64) -> [usize; 4] {
         let fr = &self.frame;
         let so_far = section(fr, self.lo, self.hi, fr.u0, un).expect("the march is in the box");

@@ -404,8 +404,8 @@ pub struct SoftBlur {
 /// of reads, so finer texels would hold what no blurred sample can see. What an MSPP group's
 /// own slices cast on each other is read unblurred, the split's error, which the coarser texels
 /// smooth rather than add to (measured: the MRI head at 128x128, R 0.2, 256 slices: m = 4 at
-/// 113 -> 67 ms for 48.1 -> 47.9 dB, m = 8 82 -> 50 ms for 47.6 -> 47.7 dB, m = 16 81 -> 44
-/// ms for 45.8 -> 46.2 dB).
+/// 113 -> 52-67 ms for 48.1 -> 47.9 dB, m = 8 82 -> 44-50 ms for 47.6 -> 47.7 dB, m = 16 81 ->
+/// 36-44 ms for 45.8 -> 46.2 dB, two runs).
 fn light_for(
     req: &FrameRequest,
     clip: (DVec3, DVec3),
@@ -444,21 +444,22 @@ fn light_for(
     (light, px)
 }
 
-/// Slices between two of soft shadows' blurs: half-angle blurs after each slice, MSPP after each
-/// group of m (the paper's variant too); None where the method draws no light buffer.
+/// Slices between two of soft shadows' blurs, which the light buffer's texels follow:
+/// half-angle blurs after each slice, MSPP after each group of m (the paper's variant too); the
+/// floor (a bench's bound on MSPP's time) takes MSPP's light buffer and no blur. None for
+/// view-aligned slicing, which draws no light.
 fn slices_per_blur(s: &RenderSettings) -> Option<f64> {
     match s.method {
-        Method::Mspp => Some(s.spp.max(1) as f64),
+        Method::Mspp | Method::Floor => Some(s.spp.max(1) as f64),
         Method::HalfAngle => Some(1.0),
-        Method::ViewAligned | Method::Floor => None,
+        Method::ViewAligned => None,
     }
 }
 
 /// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
 /// variance `R^2 d / |s.l|` across it: a blur after [`slices_per_blur`] slices has that many
-/// slices' variance. In texels of the light buffer along its x
-/// and y; each axis three taps of that variance or, past [`NARROW_VARIANCE`], a recursive filter
-/// tuned to it.
+/// slices' variance. In texels of the light buffer along its x and y; each axis three taps of
+/// that variance or, past [`NARROW_VARIANCE`], a recursive filter tuned to it.
 fn soft_blur(
     req: &FrameRequest,
     light: &LightProjection,
@@ -477,7 +478,7 @@ fn soft_blur(
     if r <= 0.0 || !s.lit(req.scene.shadows) {
         return none;
     }
-    let Some(slices) = slices_per_blur(s) else {
+    let Some(slices) = slices_per_blur(s).filter(|_| s.method != Method::Floor) else {
         return none;
     };
     let l = req.scene.light.dir();
