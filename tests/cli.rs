@@ -334,14 +334,10 @@ fn info_prints_the_header_facts() {
 /// never under CI): the facts their headers give (checked against the headers by hand).
 #[test]
 fn info_prints_the_shared_files_facts() {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/formats");
-    if !d.is_dir() {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI is set but {d:?} is missing"
-        );
+    let Some(d) = common::shared_data() else {
         return;
-    }
+    };
+    let d = d.join("formats");
     let mri = [
         "dims: 128x128x84",
         "type: uint8",

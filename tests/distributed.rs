@@ -342,16 +342,13 @@ fn slabs_hold_their_layers_and_the_margins_beside() {
     assert!(Slab::part(dims, 4, 4).is_err());
 }
 
-fn shared(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
-        .join(p)
-}
-
 /// A slab read from a file is the whole volume's layers (normalised as the whole), in every
 /// format: read alone where the format stores one stream, cut after decoding otherwise.
 #[test]
 fn slabs_read_from_files_are_the_whole_volumes_layers() {
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let mut files: Vec<PathBuf> = [
         "volpack_mrbrain_128x128x84_uint8.raw",
         "cranium_ct_256x256x108_uint16.raw",
@@ -365,13 +362,10 @@ fn slabs_read_from_files_are_the_whole_volumes_layers() {
         "formats/cranium_ct_dicom",
     ]
     .iter()
-    .map(|p| shared(p))
+    .map(|p| d.join(p))
     .filter(|p| p.exists())
     .collect();
-    if files.is_empty() {
-        eprintln!("skipping: ../shared/data not found");
-        return;
-    }
+    assert!(!files.is_empty(), "none of the volumes in {}", d.display());
     files.sort();
     for f in files {
         let whole = formats::open(&f, &LoadOptions::default(), None).unwrap();

@@ -19,20 +19,6 @@ fn fixtures() -> PathBuf {
     root().join("tests/fixtures/formats")
 }
 
-/// The shared data folder beside the clone; None (skipped) where it is absent, except under CI,
-/// which always has it.
-fn shared() -> Option<PathBuf> {
-    let d = root().join("../shared/data");
-    if d.is_dir() {
-        Some(d)
-    } else if std::env::var_os("CI").is_some() {
-        panic!("CI is set but {} is missing", d.display());
-    } else {
-        eprintln!("no {}: skipped", d.display());
-        None
-    }
-}
-
 fn open(path: &Path, opts: &LoadOptions) -> Volume {
     formats::open(path, opts, None).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
@@ -85,7 +71,9 @@ fn shared_twins(d: &Path) -> Vec<(PathBuf, PathBuf, LoadOptions)> {
 /// twin's offset (the CT raw stores HU + 1024).
 #[test]
 fn shared_formats_hold_their_twins_voxels() {
-    let Some(d) = shared() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     for (file, twin, twin_opts) in shared_twins(&d) {
         let v = open(&file, &LoadOptions::default());
         let t = open(&twin, &twin_opts);
@@ -118,7 +106,9 @@ fn shared_formats_hold_their_twins_voxels() {
 /// the raw file).
 #[test]
 fn shared_formats_render_like_their_twins() {
-    let Some(d) = shared() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let Some(ctx) = common::gpu() else { return };
     let s = RenderSettings {
         method: Method::Mspp,
@@ -297,7 +287,9 @@ fn refused_fixtures_say_why() {
 /// 5119 HU against 4010 HU, a fraction of an HU at each point, and the 16-bit texture's rounding.
 #[test]
 fn ct_presets_in_hu_show_the_same_bone_whatever_the_range() {
-    let Some(d) = shared() else { return };
+    let Some(d) = common::shared_data() else {
+        return;
+    };
     let Some(ctx) = common::gpu() else { return };
     let file = d.join("formats/cranium_ct_hu.nii.gz");
     let load = |range| {

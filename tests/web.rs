@@ -328,6 +328,9 @@ fn a_bad_link_says_one_error() {
 fn files_the_link_names_open_in_the_browser() {
     // Volumes fetched by the page (bytes, mounted in memory, read by the desktop's readers):
     // NIfTI (gzip), NRRD, MetaImage, and an RLE DICOM series named file by file.
+    let Some(data) = common::shared_data() else {
+        return;
+    };
     let Some((base, browser)) = page() else {
         return;
     };
@@ -342,7 +345,7 @@ fn files_the_link_names_open_in_the_browser() {
         .iter()
         .map(|n| format!("data/fixtures/dcm_ct_rle/{n}"))
         .collect();
-    let shared = root().join("../shared/data/formats");
+    let shared = data.join("formats");
     let cases = [
         (
             "data/mrbrain.nii.gz".to_string(),
@@ -454,7 +457,10 @@ fn a_browser_without_webgpu_is_told_why() {
 #[test]
 fn a_file_dropped_on_the_page_opens() {
     // A person drags a NIfTI file onto the page: the page reads it, the panel's loader opens it
-    // and the 3D view shows the new volume (the MNI head's NIfTI copy after the embedded one).
+    // and the 3D view shows the new volume (the MR brain's NIfTI copy after the embedded head).
+    if common::shared_data().is_none() {
+        return;
+    }
     let Some((base, browser)) = page() else {
         return;
     };

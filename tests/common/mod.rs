@@ -69,12 +69,30 @@ pub fn skipped(why: &str) {
     if std::env::var_os("CI").is_some() {
         panic!("CI is set but no GPU adapter is available: {why}");
     }
+    say_skipped(&format!("no GPU adapter ({why})"));
+}
+
+/// The real volumes beside the clone (`../shared/data`); None where the folder is absent,
+/// said on the terminal as [`skipped`] says it, and a panic under CI, which always has it.
+pub fn shared_data() -> Option<std::path::PathBuf> {
+    let d = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if d.is_dir() {
+        return Some(d);
+    }
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but {} is missing", d.display());
+    }
+    say_skipped(&format!("no {}", d.display()));
+    None
+}
+
+fn say_skipped(why: &str) {
     use std::io::Write;
     let name = std::thread::current()
         .name()
-        .unwrap_or("a GPU test")
+        .unwrap_or("a test")
         .to_string();
-    let _ = writeln!(std::io::stderr(), "SKIPPED {name}: no GPU adapter ({why})");
+    let _ = writeln!(std::io::stderr(), "SKIPPED {name}: {why}");
 }
 
 /// A renderer of `size` holding `vol` under `tf`.
