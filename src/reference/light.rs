@@ -312,44 +312,34 @@ impl<'f> LightField<'f> {
                 );
             }
         }
-        let Some(Grid {
-            frame,
-            lo,
-            hi,
-            margin,
-            steps,
-            soft,
-            planes,
-            total,
-        }) = grid
-        else {
+        let Some(g) = grid else {
             // Nothing is kept: nothing casts a shadow, and nothing is seen.
             return Some(Self::empty(field, l, Frame::across(l, dx, h, k)));
         };
-        let store = if total * 4 <= F32_STORE_LIMIT {
-            Store::F32(Vec::with_capacity(total))
+        let store = if g.total * 4 <= F32_STORE_LIMIT {
+            Store::F32(Vec::with_capacity(g.total))
         } else {
-            Store::F16(Vec::with_capacity(total))
+            Store::F16(Vec::with_capacity(g.total))
         };
         let stats = LightStats {
-            nodes: [frame.nx, frame.ny],
-            dx: frame.dx,
-            steps,
-            h: frame.h,
-            planes: planes.len(),
-            bytes: total * if matches!(store, Store::F32(_)) { 4 } else { 2 },
+            nodes: [g.frame.nx, g.frame.ny],
+            dx: g.frame.dx,
+            steps: g.steps,
+            h: g.frame.h,
+            planes: g.planes.len(),
+            bytes: g.total * if matches!(store, Store::F32(_)) { 4 } else { 2 },
             f16: matches!(store, Store::F16(_)),
         };
         let mut lf = LightField {
             field,
             l,
-            frame,
-            planes,
+            frame: g.frame,
+            planes: g.planes,
             store,
             stats,
-            soft,
+            soft: g.soft,
         };
-        let march = March::new(&lf, lo, hi, spread, margin);
+        let march = March::new(&lf, g.lo, g.hi, spread, g.margin);
         march.run(&mut lf, job)?;
         Some(lf)
     }
