@@ -197,12 +197,14 @@ pub struct LightField<'f> {
     soft: Option<Soft>,
 }
 
-/// The march's grid for one light and fineness: the frame, the kept bounds it covers, the
-/// margin past their footprint, the steps, a soft read's needs and the stored planes' layout.
+/// The march's grid for one light and fineness: the frame, the kept bounds it covers, their
+/// footprint across the light and the margin past it, the steps, a soft read's needs and the
+/// stored planes' layout.
 struct Grid {
     frame: Frame,
     lo: DVec3,
     hi: DVec3,
+    foot: [f64; 4],
     margin: f64,
     steps: usize,
     soft: Option<Soft>,
@@ -246,6 +248,7 @@ impl Grid {
             frame,
             lo,
             hi,
+            foot,
             margin,
             steps,
             soft,
@@ -330,6 +333,7 @@ impl<'f> LightField<'f> {
             bytes: g.total * if matches!(store, Store::F32(_)) { 4 } else { 2 },
             f16: matches!(store, Store::F16(_)),
         };
+        let march = March::new(field, &g, spread);
         let mut lf = LightField {
             field,
             l,
@@ -339,7 +343,6 @@ impl<'f> LightField<'f> {
             stats,
             soft: g.soft,
         };
-        let march = March::new(&lf, g.lo, g.hi, spread, g.margin);
         march.run(&mut lf, job)?;
         Some(lf)
     }
@@ -775,14 +778,14 @@ struct March {
 }
 
 impl March {
-    fn new(lf: &LightField, lo: DVec3, hi: DVec3, spread: f64, margin: f64) -> Self {
-        let fr = lf.frame;
+    fn new(field: &Field, g: &Grid, spread: f64) -> Self {
+        let fr = g.frame;
         let start = fr.u0 - 1.0;
         let kept = (0..fr.nx * fr.ny)
             .into_par_iter()
             .map(|n| {
                 let (x, y) = node_xy(&fr, n);
-                match lf.field.kept.ray(fr.world(x, y, start), fr.f) {
+                match field.kept.ray(fr.world(x, y, start), fr.f) {
                     Some((s0, s1)) => (start + s0, start + s1),
                     None => (f64::MAX, f64::MIN),
                 }
@@ -791,16 +794,15 @@ impl March {
         // Diffusing for a time tau spreads a Gaussian of variance R^2 tau; in nodes squared.
         let t = spread * spread * 0.5 * fr.h / (fr.dx * fr.dx);
         let blur = spread > 0.0;
-        let u_end = fr.u0 + lf.stats.steps as f64 * fr.h;
         March {
             frame: fr,
-            lo,
-            hi,
-            margin,
+            lo: g.lo,
+            hi: g.hi,
+            margin: g.margin,
             spread,
-            foot: section(&fr, lo, hi, fr.u0, u_end).expect("the box meets its own depth range"),
-            u_end,
-            hold: lf.soft.as_ref().map_or(0, |s| s.radius) + 2,
+            foot: g.foot,
+            u_end: fr.u0 + g.steps as f64 * fr.h,
+            hold: g.soft.as_ref().map_or(0, |s| s.radius) + 2,
             kept,
             half: if blur {
                 discrete_gaussian(t)

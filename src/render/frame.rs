@@ -194,14 +194,16 @@ pub fn decide(
     stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
-    // The light's way between two soft-shadow blurs (what the light buffer's texels follow).
-    let step = spacing * slices_per_blur(s).unwrap_or(1.0) / slicing.sweep.dot(l).abs().max(1e-6);
-    let (light, light_px) = light_for(req, clip, step, s.lit(req.scene.shadows));
+    // A light sample's segment, d / |s.l|, and the light's way between two soft-shadow blurs
+    // (what the light buffer's texels follow and a blur spreads over).
+    let segment = spacing / slicing.sweep.dot(l).abs().max(1e-6);
+    let blur_way = segment * slices_per_blur(s).unwrap_or(1.0);
+    let (light, light_px) = light_for(req, clip, blur_way, s.lit(req.scene.shadows));
     let clip_from_world = req
         .scene
         .camera
         .clip_from_world(req.image[0] as f64 / req.image[1] as f64);
-    let blur = soft_blur(req, &light, light_px, slicing.sweep, spacing);
+    let blur = soft_blur(req, &light, light_px, blur_way);
     let mut plan = FramePlan::new(
         req.caps,
         &PlanInput {
@@ -230,7 +232,7 @@ pub fn decide(
         eye_pos: v4(req.scene.camera.eye(), 1.0),
         box_extent: v4(e, 0.0),
         sweep: v4(slicing.sweep, spacing),
-        light_dir: v4(l, spacing / slicing.sweep.dot(l).abs().max(1e-6)),
+        light_dir: v4(l, segment),
         params: [
             req.scene.ambient as f32,
             (1.0 / DREF) as f32,
@@ -457,15 +459,15 @@ fn slices_per_blur(s: &RenderSettings) -> Option<f64> {
 }
 
 /// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
-/// variance `R^2 d / |s.l|` across it: a blur after [`slices_per_blur`] slices has that many
-/// slices' variance. In texels of the light buffer along its x and y; each axis three taps of
-/// that variance or, past [`NARROW_VARIANCE`], a recursive filter tuned to it.
+/// variance `R^2 d / |s.l|` across it: a blur after [`slices_per_blur`] slices, the light's
+/// `way` between blurs, has variance `R^2 way`. In texels of the light buffer along its x and y;
+/// each axis three taps of that variance or, past [`NARROW_VARIANCE`], a recursive filter tuned
+/// to it.
 fn soft_blur(
     req: &FrameRequest,
     light: &LightProjection,
     light_px: [u32; 2],
-    sweep: DVec3,
-    spacing: f64,
+    way: f64,
 ) -> SoftBlur {
     let s = req.settings;
     let r = req.scene.soft_shadows;
@@ -478,11 +480,11 @@ fn soft_blur(
     if r <= 0.0 || !s.lit(req.scene.shadows) {
         return none;
     }
-    let Some(slices) = slices_per_blur(s).filter(|_| s.method != Method::Floor) else {
+    // The floor takes MSPP's light buffer but no blur; view-aligned slicing draws no light.
+    if !matches!(s.method, Method::Mspp | Method::HalfAngle) {
         return none;
-    };
-    let l = req.scene.light.dir();
-    let variance = r * r * slices * spacing / sweep.dot(l).abs().max(1e-6);
+    }
+    let variance = r * r * way;
     let texel = [0, 1]
         .map(|a| 2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64));
     let mut b = SoftBlur { on: true, ..none };
