@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use glam::DVec3;
-use mspp::cut::{ClipPlane, Cut};
+use mspp::model::cut::{ClipPlane, Cut};
 use mspp::render::boxes::{Boxes, SliceSource};
 use mspp::slicer::KeptStack;
 use mspp::{EmptySpace, Scene, TransferFunction};
@@ -41,7 +41,7 @@ fn main() {
         ..Scene::default()
     };
     let (forward, _, _) = scene.camera.basis();
-    let (axis, _) = mspp::scene::half_angle_axis(-forward, scene.light.dir());
+    let (axis, _) = mspp::model::scene::half_angle_axis(-forward, scene.light.dir());
     let sweep = -axis;
     let mut boxes = Boxes::new(&vol, &tf);
     let runs = if quick { 2 } else { 15 };

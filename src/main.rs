@@ -1,6 +1,8 @@
 //! `mspp`: render, view and benchmark volumes with view-aligned, half-angle and MSPP slicing.
 
 mod cli;
+mod flags;
+mod shell;
 
 #[cfg(not(target_arch = "wasm32"))]
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
@@ -8,7 +10,7 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 /// In a web page (`scripts/web.sh`): the viewer in the page's canvas, its scene from the link.
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    cli::web::start();
+    shell::web::start();
 }
 
 #[cfg(not(target_arch = "wasm32"))]
@@ -60,7 +62,7 @@ fn main() {
     let given = |name: &str| {
         matches
             .subcommand_matches(name)
-            .map(cli::args::Given::new)
+            .map(flags::args::Given::new)
             .unwrap_or_default()
     };
     let result = match cli.command {

@@ -1,24 +1,8 @@
-//! The scene model's 8-bit image (rounding, compositing over the background) and its error
-//! metric: PSNR of 8-bit RGB images, the mean squared error and the largest per-channel
-//! difference.
+//! How far two 8-bit pictures are apart: PSNR of RGB images, the mean squared error, the largest
+//! per-channel difference and a difference picture (the image itself is formed once, in
+//! `model::image`).
 
 use image::RgbImage;
-
-/// A value of the model's image as an 8-bit level: `round(255 * clamp(v, 0, 1))`, no gamma.
-pub fn level(v: f64) -> u8 {
-    (255.0 * v.clamp(0.0, 1.0)).round() as u8
-}
-
-/// Premultiplied pixels as the model's 8-bit image: `level(C + (1 - A) background)`.
-pub fn to_rgb8(px: &[[f32; 4]], size: [u32; 2], background: [f64; 3]) -> RgbImage {
-    let mut img = RgbImage::new(size[0], size[1]);
-    for (p, c) in img.pixels_mut().zip(px) {
-        for k in 0..3 {
-            p[k] = level(c[k] as f64 + (1.0 - c[3] as f64) * background[k]);
-        }
-    }
-    img
-}
 
 /// Mean squared difference in 8-bit levels over all RGB channels (0 for empty images).
 pub fn mse(a: &RgbImage, b: &RgbImage) -> f64 {

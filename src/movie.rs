@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
 use crate::error::{Error, Result};
+use crate::model::scene::Scene;
+use crate::model::settings::{RenderSettings, SliceCount};
+use crate::model::transfer::TransferFunction;
 use crate::render::Renderer;
-use crate::scene::Scene;
-use crate::settings::{RenderSettings, SliceCount};
-use crate::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// What turns.

@@ -4,7 +4,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::transfer::TransferFunction;
+use crate::model::transfer::TransferFunction;
 use crate::volume::slab::BRICK;
 use crate::volume::Volume;
 

@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
-use crate::settings::RenderSettings;
-use crate::transfer::TransferFunction;
+use crate::model::settings::RenderSettings;
+use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 use crate::Scene;
 

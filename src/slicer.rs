@@ -4,8 +4,8 @@ use glam::DVec3;
 
 use rayon::prelude::*;
 
-use crate::cut::Region;
-use crate::scene::box_corners;
+use crate::model::cut::Region;
+use crate::model::scene::box_corners;
 
 /// One vertex of slice geometry: world position plus the index of the slice it belongs to
 /// (the tag MSPP uses to pick a light-buffer attachment). Mirrors `SliceVertex` in `shaders/common.wgsl`.

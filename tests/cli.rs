@@ -526,10 +526,14 @@ fn cuts_from_the_command_line_and_from_a_saved_tf() {
     // cut and the light buffer's fit are computed apart from the crop's.
     let d = mspp::metrics::max_diff(&crop, &clip);
     assert!(d <= 3, "a plane where the crop ends: {d} levels apart");
-    let cut = mspp::cut::Cut::new([0.0, 0.5, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
+    let cut = mspp::model::cut::Cut::new([0.0, 0.5, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
     let tf = tmp("cut-tf.json");
     let gray = mspp::TransferFunction::preset("synthetic").unwrap();
-    std::fs::write(&tf, cut.tf_json(&gray)).unwrap();
+    std::fs::write(
+        &tf,
+        mspp::model::transfer::TfFile::to_json(&gray, Some(&cut)),
+    )
+    .unwrap();
     let tfs = tf.to_str().unwrap();
     assert_eq!(run(&["--tf", "synthetic"], "cut-preset.png"), whole);
     assert_eq!(

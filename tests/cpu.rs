@@ -5,9 +5,9 @@ use std::io::Write;
 
 use glam::DVec3;
 use mspp::gpu::shaders;
-use mspp::scene::{half_angle_axis, orbit_dir};
+use mspp::model::scene::{half_angle_axis, orbit_dir};
+use mspp::model::transfer::{TransferFunction, DREF};
 use mspp::slicer::{cut_box, SliceStack};
-use mspp::transfer::{TransferFunction, DREF};
 use mspp::volume::formats::raw::{load_raw, parse_scivis_name};
 use mspp::volume::formats::LoadOptions as RawOptions;
 use mspp::volume::{synthetic, Volume, VoxelType};
@@ -244,7 +244,7 @@ fn tf_is_piecewise_linear_in_alpha_and_constant_outside() {
 
 #[test]
 fn tf_table_matches_exact_evaluation() {
-    for name in mspp::transfer::PRESETS {
+    for name in mspp::model::transfer::PRESETS {
         let tf = TransferFunction::preset(name).unwrap();
         let lut = tf.bake();
         let n = lut.len() - 1;
@@ -358,7 +358,7 @@ fn check_stack(e: DVec3, axis: DVec3, n: u32) {
             .all(|v| v.slice == i as u32));
     }
     // Evenly spaced, centred in equal slabs that exactly span the box along the axis.
-    let corners = mspp::scene::box_corners(e);
+    let corners = mspp::model::scene::box_corners(e);
     let lo = corners
         .iter()
         .map(|c| c.dot(s.sweep))
@@ -525,8 +525,8 @@ fn scene_model_doc_is_in_sync_with_the_shared_one() {
         Err(_) => eprintln!("no {} here; nothing to compare", shared.display()),
     }
     // The constants the code uses are the ones the model states.
-    assert!(ours.contains("dref = 1/256") && mspp::transfer::DREF == 1.0 / 256.0);
-    assert!(ours.contains("min(alpha(v), 0.999)") && mspp::transfer::ALPHA_MAX == 0.999);
+    assert!(ours.contains("dref = 1/256") && mspp::model::transfer::DREF == 1.0 / 256.0);
+    assert!(ours.contains("min(alpha(v), 0.999)") && mspp::model::transfer::ALPHA_MAX == 0.999);
     assert!(ours.contains("at most\n  1/4 voxel") || ours.contains("at most 1/4 voxel"));
     const { assert!(mspp::reference::STEP_FRACTION <= 0.25) };
 }

@@ -5,7 +5,8 @@
 mod common;
 
 use glam::DVec3;
-use mspp::cut::{ClipPlane, Cut, Region, MAX_PLANES};
+use mspp::model::cut::{ClipPlane, Cut, Region, MAX_PLANES};
+use mspp::model::transfer::TfFile;
 use mspp::render::frame::{FrameRequest, Purpose};
 use mspp::slicer::{cut_aabb, BoxSet, KeptStack, SliceStack};
 use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction};
@@ -285,11 +286,14 @@ fn a_cut_goes_to_json_and_back_and_rides_with_a_tf() {
     // A bad cut in a file is an error, not a cut.
     assert!(serde_json::from_str::<Cut>(r#"{"crop": [0.6, 0.5, 0, 1, 0, 1]}"#).is_err());
     let tf = TransferFunction::preset("mri").unwrap();
-    let saved = cut.tf_json(&tf);
+    let saved = TfFile::to_json(&tf, Some(&cut));
     assert_eq!(TransferFunction::from_json(&saved).unwrap(), tf);
-    assert_eq!(Cut::from_tf_json(&saved).unwrap(), Some(cut));
-    assert_eq!(Cut::from_tf_json(&tf.to_json()).unwrap(), None);
-    assert!(Cut::from_tf_json("{\"points\": [], \"cut\": {\"crop\": [1]}}").is_err());
+    assert_eq!(TfFile::from_json(&saved).unwrap().cut, Some(cut));
+    assert_eq!(TfFile::from_json(&tf.to_json()).unwrap().cut, None);
+    assert!(TfFile::from_json(
+        "{\"points\": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 1]], \"cut\": {\"crop\": [1]}}"
+    )
+    .is_err());
 }
 
 #[test]
@@ -453,14 +457,14 @@ fn the_ground_truth_keeps_only_the_region() {
 /// panicking (a checked crop may be that thin: `--crop 0.95,1,...` on 10 voxels).
 #[test]
 fn a_face_of_a_thin_crop_moves_without_panicking() {
-    let mut c = mspp::cut::Cut::new([0.95, 1.0, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
+    let mut c = mspp::model::cut::Cut::new([0.95, 1.0, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
     c.move_face(0, true, 0.3, [10, 10, 10]);
     c.move_face(0, false, 0.3, [10, 10, 10]);
     c.move_face(0, true, -0.5, [10, 10, 10]);
     assert!(c.crop[0] < c.crop[1], "{:?}", c.crop);
     assert!((0.0..=1.0).contains(&c.crop[0]) && (0.0..=1.0).contains(&c.crop[1]));
     // An ordinary move still moves, by the asked amount.
-    let mut c = mspp::cut::Cut::new([0.2, 0.8, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
+    let mut c = mspp::model::cut::Cut::new([0.2, 0.8, 0.0, 1.0, 0.0, 1.0], &[]).unwrap();
     c.move_face(0, false, 0.1, [10, 10, 10]);
     assert!((c.crop[0] - 0.3).abs() < 1e-12);
 }

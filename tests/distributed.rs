@@ -6,10 +6,10 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use mspp::cut::{ClipPlane, Cut};
 use mspp::distributed::render_in_process;
-use mspp::scene::{Camera, Light};
-use mspp::settings::{EmptySpace, MsppVariant, SliceCount};
+use mspp::model::cut::{ClipPlane, Cut};
+use mspp::model::scene::{Camera, Light};
+use mspp::model::settings::{EmptySpace, MsppVariant, SliceCount};
 use mspp::volume::formats::{self, LoadOptions};
 use mspp::volume::slab::{Slab, HALO, LIGHT_MARGIN};
 use mspp::{Method, RenderSettings, Scene, TransferFunction, Volume};

@@ -7,8 +7,8 @@ mod common;
 use common::{LAVAPIPE, SMALL};
 
 use glam::DVec3;
-use mspp::caps::DeviceCaps;
 use mspp::error::Error;
+use mspp::model::caps::DeviceCaps;
 use mspp::plan::{BlendOrder, Pass, Step};
 use mspp::render::boxes::SliceSource;
 use mspp::render::cache::BoundedCache;
@@ -164,7 +164,7 @@ fn bad_settings_are_refused_before_anything_is_decided() {
         (
             "too many slices",
             &LAVAPIPE,
-            mspp_at(mspp::settings::MAX_SLICES + 1, 4),
+            mspp_at(mspp::model::settings::MAX_SLICES + 1, 4),
         ),
         ("no slices per pass", &LAVAPIPE, mspp_at(64, 0)),
         (
@@ -630,7 +630,7 @@ fn the_footprint_holds_the_projected_box() {
         "a small box covers little"
     );
     // Every corner's pixel lies inside.
-    for c in mspp::scene::box_corners(hi - lo) {
+    for c in mspp::model::scene::box_corners(hi - lo) {
         let q = clip.project_point3(c + 0.5 * (lo + hi));
         let (px, py) = ((q.x * 0.5 + 0.5) * 200.0, (0.5 - q.y * 0.5) * 150.0);
         assert!(px >= x0 as f64 && px <= x1 as f64 && py >= y0 as f64 && py <= y1 as f64);

@@ -7,8 +7,8 @@
 mod common;
 
 use common::*;
-use mspp::cut::{ClipPlane, Cut};
 use mspp::metrics::{max_diff, psnr};
+use mspp::model::cut::{ClipPlane, Cut};
 use mspp::{
     Integration, Light, Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction,
     Volume,
@@ -345,7 +345,7 @@ fn cuts_that_could_break_the_slicing_do_not() {
     // not a cube: a world normal n is the texture normal n * e).
     let base = Scene::default();
     let (forward, _, _) = base.camera.basis();
-    let (axis, _) = mspp::scene::half_angle_axis(-forward, base.light.dir());
+    let (axis, _) = mspp::model::scene::half_angle_axis(-forward, base.light.dir());
     let e = glam::DVec3::from_array(vol.extent());
     let tex_normal = (axis * e).to_array();
     let black = |img: &image::RgbImage| img.pixels().all(|p| p.0 == [0, 0, 0]);
@@ -481,7 +481,7 @@ fn dropping_fragments_draws_what_cutting_polygons_does() {
             let s = settings(method, 128, 4);
             let (geometry, _) = render(&ctx, &vol, &tf, &sc, &s);
             let fragments = RenderSettings {
-                cut_by: mspp::settings::CutBy::Fragments,
+                cut_by: mspp::model::settings::CutBy::Fragments,
                 ..s
             };
             let (dropped, _) = render(&ctx, &vol, &tf, &sc, &fragments);

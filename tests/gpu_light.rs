@@ -6,8 +6,8 @@
 mod common;
 
 use common::*;
-use mspp::cut::{ClipPlane, Cut};
 use mspp::metrics::{max_diff, psnr};
+use mspp::model::cut::{ClipPlane, Cut};
 use mspp::render::frame::SOFT_MARGIN_SPREADS;
 use mspp::{
     Light, Method, MsppVariant, RenderSettings, Scene, SliceCount, TransferFunction, Volume,
@@ -237,7 +237,7 @@ fn shading_holds_where_the_gradient_vanishes_or_is_cut() {
         let t = if sc.cut.is_whole() { &tf } else { &htf };
         let (fly, _) = render(&ctx, volume, t, &sc, &s);
         let tex = RenderSettings {
-            gradient: mspp::settings::Gradient::Texture,
+            gradient: mspp::model::settings::Gradient::Texture,
             ..s
         };
         let (texture, st) = render(&ctx, volume, t, &sc, &tex);

@@ -434,9 +434,9 @@ fn light_precision_is_chosen_by_measured_error() {
     assert_eq!(
         LightPrecision::Auto.format(&ctx.caps).unwrap(),
         if f32_ok {
-            mspp::caps::LightFormat::Float32
+            mspp::model::caps::LightFormat::Float32
         } else {
-            mspp::caps::LightFormat::Float16
+            mspp::model::caps::LightFormat::Float16
         }
     );
     if !f32_ok {

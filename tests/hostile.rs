@@ -192,7 +192,7 @@ fn the_fuzz_corpus_and_its_mutations_load_or_fail_cleanly() {
     eprintln!(
         "{files} corpus files ({seeds} seeds, each mutated), {runs} loads in all; {} \
          third-party decoder panics turned into errors",
-        mspp::guard::caught()
+        mspp::volume::formats::guard::caught()
     );
 }
 

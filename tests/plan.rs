@@ -1,7 +1,7 @@
 //! The frame plan on the CPU (no GPU): pass and draw counts of every method, which passes share a
 //! render pass, what each pass reads and writes, and where the final light sits.
 
-use mspp::caps::{DeviceCaps, LightFormat};
+use mspp::model::caps::{DeviceCaps, LightFormat};
 use mspp::plan::{
     fuse_passes, keeps, FramePlan, LayerRef, LightRef, Pass, PlanInput, ShadowLayout, Step,
 };

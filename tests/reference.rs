@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
-use mspp::cut::{ClipPlane, Cut};
+use mspp::model::cut::{ClipPlane, Cut};
 use mspp::reference::light::{discrete_gaussian, LightField, READ_TOLERANCE};
 use mspp::reference::shading::{gradient, Shading, Q0};
 use mspp::reference::{self, Field, Fineness, Job};
@@ -169,7 +169,7 @@ fn the_densest_matter_at_the_faces_is_bounded_over_their_values() {
         [1.0, 1.0, 1.0, 1.0, 0.9],
     ])
     .unwrap();
-    let sigma = |a: f64| -(1.0 - a).ln() / mspp::transfer::DREF;
+    let sigma = |a: f64| -(1.0 - a).ln() / mspp::model::transfer::DREF;
     let f = Field::new(&vol, &tf, &Cut::default());
     let faces = f.sigma_max_at_faces().expect("an uncut volume's faces");
     assert!((faces - sigma(0.3)).abs() < 1e-9 * sigma(0.3), "{faces}");

@@ -395,7 +395,10 @@ fn no_module_of_src_depends_on_itself_through_others() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let g = graph(&src);
     // The reader sees what it should: a few edges every version of this code has.
-    for (from, to) in [("render::view", "render::frame"), ("plan", "settings")] {
+    for (from, to) in [
+        ("render::view", "render::frame"),
+        ("plan", "model::settings"),
+    ] {
         let f: Module = from.split("::").map(String::from).collect();
         let t: Module = to.split("::").map(String::from).collect();
         assert!(

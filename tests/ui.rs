@@ -1083,7 +1083,7 @@ fn the_crop_is_dragged_in_a_slice_and_named_views_turn_the_camera() {
     );
     // A clip plane across y shows as a line; dragged down a tenth of the view (+y is up), it
     // moves a tenth along -y.
-    let plane = mspp::cut::ClipPlane::new([0.3, 0.5, 0.5], [0.0, 1.0, 0.0]).unwrap();
+    let plane = mspp::model::cut::ClipPlane::new([0.3, 0.5, 0.5], [0.0, 1.0, 0.0]).unwrap();
     h.state_mut().app.model_mut().scene.cut.push(plane).unwrap();
     h.run();
     let from = egui::pos2(r.center().x + 0.15 * r.width(), r.min.y + 0.5 * r.height());

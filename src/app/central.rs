@@ -264,7 +264,7 @@ fn interact(ui: &egui::Ui, model: &mut Model, resp: &egui::Response, reset: &mut
 /// from the camera; hollow when the light is behind the volume (facing the camera). With soft
 /// shadows a ring around its tip shows the spread: how far a shadow edge widens across the
 /// volume (R after one world unit, on the dial's scale of one unit to its radius).
-fn light_dial(ui: &egui::Ui, rect: &egui::Rect, scene: &crate::scene::Scene) {
+fn light_dial(ui: &egui::Ui, rect: &egui::Rect, scene: &crate::model::scene::Scene) {
     let (f, right, up) = scene.camera.basis();
     let l = scene.light.dir();
     let c = rect.right_bottom() - egui::vec2(40.0, 40.0);

@@ -14,7 +14,7 @@ const WEB_LEAVES_OUT: &str = "In the browser: the CPU ground truth, sessions, mo
 /// field shows as its hint).
 const SESSION_FILE: &str = "mspp-session.json";
 const MOVIE_FILE: &str = "turntable.gif";
-use crate::settings::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
+use crate::model::settings::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
 
 impl App {
     pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
@@ -311,8 +311,8 @@ impl App {
              per pass with f16 light buffers, {} with f32.",
             caps.max_color_attachments,
             caps.max_color_attachment_bytes_per_sample,
-            reach(crate::caps::LightFormat::Float16),
-            reach(crate::caps::LightFormat::Float32),
+            reach(crate::model::caps::LightFormat::Float16),
+            reach(crate::model::caps::LightFormat::Float32),
         ));
         self.raw_form_ui(ui);
     }

@@ -6,8 +6,8 @@
 use glam::{DMat4, DVec3, DVec4};
 
 use super::App;
-use crate::cut::{ClipPlane, Cut, MAX_PLANES};
-use crate::scene::Camera;
+use crate::model::cut::{ClipPlane, Cut, MAX_PLANES};
+use crate::model::scene::Camera;
 
 /// How near (points) a press must be to a handle to take it.
 const GRAB: f32 = 10.0;

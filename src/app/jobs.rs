@@ -358,9 +358,9 @@ pub struct Recorder {
 pub struct Recording {
     pub ctx: crate::gpu::GpuContext,
     pub volume: Arc<Volume>,
-    pub tf: crate::transfer::TransferFunction,
-    pub scene: crate::scene::Scene,
-    pub settings: crate::settings::RenderSettings,
+    pub tf: crate::model::transfer::TransferFunction,
+    pub scene: crate::model::scene::Scene,
+    pub settings: crate::model::settings::RenderSettings,
     pub size: (u32, u32),
     pub turntable: crate::movie::Turntable,
     pub out: PathBuf,

@@ -20,13 +20,13 @@ use web_time::{Duration, Instant};
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
+use crate::model::scene::{Camera, Light, Scene};
+use crate::model::settings::{LightPrecision, Method, RenderSettings, SliceCount};
+use crate::model::transfer::{TransferFunction, PRESETS};
 use crate::render::key::PictureKey;
 use crate::render::FrameStats;
 use crate::render::{PendingFrame, Renderer, View};
-use crate::scene::{Camera, Light, Scene};
 use crate::session::{ContentCheck, Orient, Session, Source, ViewState, SESSION_VERSION};
-use crate::settings::{LightPrecision, Method, RenderSettings, SliceCount};
-use crate::transfer::{TransferFunction, PRESETS};
 use crate::volume::formats;
 use crate::volume::formats::raw::{parse_dims, parse_scivis_name};
 use crate::volume::Volume;

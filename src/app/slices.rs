@@ -638,7 +638,7 @@ impl App {
 fn plane_segment(
     layout: &SliceLayout,
     index: u32,
-    plane: &crate::cut::ClipPlane,
+    plane: &crate::model::cut::ClipPlane,
 ) -> Option<[[f64; 2]; 2]> {
     let u = SliceViewUniforms::new(layout, index, (1.0, 0.0));
     let dot = |a: [f32; 4]| (0..3).map(|i| a[i] as f64 * plane.normal[i]).sum::<f64>();

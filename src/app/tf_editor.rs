@@ -3,8 +3,8 @@
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke};
 
-use crate::cut::Cut;
-use crate::transfer::{TransferFunction, PRESETS};
+use crate::model::cut::Cut;
+use crate::model::transfer::{TfFile, TransferFunction, PRESETS};
 
 /// Editor state that is not the TF itself.
 #[derive(Default)]
@@ -218,14 +218,14 @@ impl TfEditor {
             )
             .labelled_by(l.id);
             if ui.button("save TF").clicked() {
-                *status = match std::fs::write(&self.path, cut.tf_json(tf)) {
+                *status = match std::fs::write(&self.path, TfFile::to_json(tf, Some(cut))) {
                     Ok(()) => format!("saved {}", self.path),
                     Err(e) => format!("error: {}: {e}", self.path),
                 };
             }
             if ui.button("load TF").clicked() {
-                match load(&self.path) {
-                    Ok((t, c)) => {
+                match TfFile::read(std::path::Path::new(&self.path)) {
+                    Ok(TfFile { tf: t, cut: c }) => {
                         *tf = t;
                         if let Some(c) = c {
                             *cut = c;
@@ -241,16 +241,6 @@ impl TfEditor {
         });
         changed
     }
-}
-
-/// A TF file and the cut it carries, if any.
-fn load(path: &str) -> crate::Result<(TransferFunction, Option<Cut>)> {
-    let tf = TransferFunction::load(std::path::Path::new(path))?;
-    let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
-        path: path.into(),
-        source,
-    })?;
-    Ok((tf, Cut::from_tf_json(&text)?))
 }
 
 /// The volume's histogram on a log scale, so thin tissue classes show beside the air peak.

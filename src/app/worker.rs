@@ -12,8 +12,8 @@ use wasm_bindgen::closure::Closure;
 use wasm_bindgen::{JsCast, JsValue};
 
 use crate::error::{Error, Result};
+use crate::files;
 use crate::session::Source;
-use crate::volume::formats::files;
 use crate::volume::Volume;
 
 /// The worker's script, beside the page.

@@ -8,12 +8,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::render::Renderer;
-use crate::scene::Scene;
-use crate::settings::{
+use crate::model::scene::Scene;
+use crate::model::settings::{
     Integration, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
 };
-use crate::transfer::TransferFunction;
+use crate::model::transfer::TransferFunction;
+use crate::render::Renderer;
 use crate::volume::Volume;
 
 /// The CSV header, exactly as issue 5 fixes it.

@@ -233,7 +233,7 @@ pub fn saturation(rows: &[BenchRow]) -> String {
 /// Pareto front (over every method) the time the other needs for the same PSNR, interpolated
 /// along its front in log time. Empty where the rows hold one integration.
 pub fn integrations(rows: &[BenchRow]) -> String {
-    use crate::settings::Integration;
+    use crate::model::settings::Integration;
     let (p, q) = (Integration::Point, Integration::Preintegrated);
     if !rows.iter().any(|r| r.integration == p) || !rows.iter().any(|r| r.integration == q) {
         return String::new();

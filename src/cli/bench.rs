@@ -12,7 +12,7 @@ use mspp::{
     Integration, Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator, SliceCount,
 };
 
-use super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+use crate::flags::args::{on_off, parse_size, SceneArgs, VolumeArgs};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {

@@ -36,12 +36,12 @@ mod with_mpi {
     use mspp::distributed::SlabView;
     use mspp::gpu::volume_texture::{check_cap, texture_bytes};
     use mspp::gpu::{AdapterPreference, GpuContext};
-    use mspp::metrics::to_rgb8;
+    use mspp::model::image::to_rgb8;
     use mspp::{Error, RenderSettings, Scene, SliceCount};
 
-    use super::super::args::{on_off, parse_size, SceneArgs, VolumeArgs};
     use super::super::bench::BenchArgs;
     use super::super::render::RenderArgs;
+    use crate::flags::args::{on_off, parse_size, SceneArgs, VolumeArgs};
 
     /// Everything a rank needs for its frames.
     struct Rank<'c> {

@@ -4,7 +4,7 @@
 use anyhow::Result;
 use clap::Args;
 
-use super::args::VolumeArgs;
+use crate::flags::args::VolumeArgs;
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {

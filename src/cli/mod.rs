@@ -1,6 +1,6 @@
-//! The `mspp` command line: subcommands over the library's `Renderer`.
+//! The `mspp` subcommands over the library's `Renderer`: each reads its flags (`crate::flags`),
+//! does its one job, and the viewer's hands its scene to the desktop shell (`crate::shell`).
 
-pub mod args;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
@@ -11,11 +11,7 @@ pub mod info;
 pub mod movie;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod render;
-pub mod setup;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod slice;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod view;
-#[cfg(target_arch = "wasm32")]
-pub mod web;
-pub mod window;

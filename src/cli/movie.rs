@@ -10,8 +10,8 @@ use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::movie::{Frames, Turntable};
 use mspp::Renderer;
 
-use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
-use super::setup::Setup;
+use crate::flags::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use crate::flags::setup::Setup;
 
 #[derive(Args, Debug)]
 pub struct MovieArgs {

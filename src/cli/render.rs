@@ -8,8 +8,8 @@ use mspp::gpu::volume_texture::{check_cap, texture_bytes};
 use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::Renderer;
 
-use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
-use super::setup::Setup;
+use crate::flags::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use crate::flags::setup::Setup;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {

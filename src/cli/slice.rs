@@ -8,7 +8,7 @@ use clap::Args;
 use mspp::volume::orient::{SliceAxis, SliceLayout, Window};
 use mspp::Volume;
 
-use super::args::VolumeArgs;
+use crate::flags::args::VolumeArgs;
 
 #[derive(Args, Debug)]
 pub struct SliceArgs {

@@ -21,12 +21,12 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::metrics::to_rgb8;
+use crate::model::image::to_rgb8;
+use crate::model::scene::Scene;
+use crate::model::settings::RenderSettings;
+use crate::model::transfer::TransferFunction;
 use crate::render::FrameStats;
 use crate::render::Renderer;
-use crate::scene::Scene;
-use crate::settings::RenderSettings;
-use crate::transfer::TransferFunction;
 use crate::volume::slab::{face_bound, Slab, LIGHT_MARGIN};
 use crate::volume::Volume;
 

@@ -15,9 +15,9 @@ use mpi::Count;
 
 use super::{in_view_order, light_order, multiply, LightMap, LightOrder, Rgba, SlabView};
 use crate::error::{Error, Result};
+use crate::model::scene::Scene;
+use crate::model::settings::RenderSettings;
 use crate::render::FrameStats;
-use crate::scene::Scene;
-use crate::settings::RenderSettings;
 use crate::volume::slab::{face_bound, Slab};
 use crate::volume::Volume;
 

@@ -2,8 +2,8 @@
 
 use std::sync::{Arc, Mutex};
 
-use crate::caps::DeviceCaps;
 use crate::error::{Error, Result};
+use crate::model::caps::DeviceCaps;
 
 /// Which adapter to prefer when several exist.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -16,17 +16,17 @@ pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 pub const BLUR: &str = include_str!("../../shaders/blur.wgsl");
 pub const SLICE: &str = include_str!("../../shaders/slice.wgsl");
 
-pub use crate::caps::MAX_LIGHT_ATTACHMENTS;
+pub use crate::model::caps::MAX_LIGHT_ATTACHMENTS;
 
 /// `common.wgsl` after the constants it shares with the Rust side, written in from their one
 /// definition.
 fn common() -> String {
-    use crate::scene::shading;
+    use crate::model::scene::shading;
     format!(
         "// Generated: transfer::ALPHA_MAX, scene::shading.\nconst ALPHA_MAX: f32 = {:?};\n\
          const SHADE_Q0: f32 = {:?};\nconst SHADE_KD: f32 = {:?};\nconst SHADE_KS: f32 = {:?};\n\
          const SHADE_SHININESS: f32 = {:?};\n{COMMON}",
-        crate::transfer::ALPHA_MAX as f32,
+        crate::model::transfer::ALPHA_MAX as f32,
         shading::Q0 as f32,
         shading::KD as f32,
         shading::KS as f32,

@@ -1,9 +1,9 @@
 //! Render targets of one view: the float eye buffer (rebuilt on resize, or grown for shared render
 //! passes) and the light textures of a shadow plan (kept while they serve the next frame's plan).
 
-use crate::caps::{EyeFormat, LightFormat};
 use crate::gpu::pipelines::Pipelines;
 use crate::gpu::GpuContext;
+use crate::model::caps::{EyeFormat, LightFormat};
 use crate::plan::{self, ShadowLayout, ShadowPlan};
 
 /// The eye buffer: premultiplied colour C and opacity A, blended in float, never sRGB. The image

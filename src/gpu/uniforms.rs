@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use crate::cut::{Region, MAX_PLANES};
+use crate::model::cut::{Region, MAX_PLANES};
 use crate::plan::ShadowLayout;
 
 /// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.

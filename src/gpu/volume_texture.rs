@@ -1,9 +1,9 @@
 //! Volume -> GPU: the 3D texture (linear filter, clamp to edge) and the baked TF table.
 
-use crate::caps::DeviceCaps;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::transfer::{TransferFunction, LUT_SIZE};
+use crate::model::caps::DeviceCaps;
+use crate::model::transfer::{TransferFunction, LUT_SIZE};
 use crate::volume::{Volume, VoxelType};
 
 /// The volume as a filterable 3D texture.

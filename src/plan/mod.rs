@@ -11,9 +11,9 @@ mod view_aligned;
 
 pub use steps::{LayerRef, LightRef, Pass, Reads, SeedFrom, ShadowLayout, Step};
 
-use crate::caps::{DeviceCaps, LightFormat};
 use crate::error::Result;
-use crate::settings::{Method, MsppVariant, RenderSettings};
+use crate::model::caps::{DeviceCaps, LightFormat};
+use crate::model::settings::{Method, MsppVariant, RenderSettings};
 
 /// Light textures are allocated this many texels past what a frame needs per axis (rounded up to
 /// a multiple), so an orbiting light's footprint changes do not reallocate them frame after frame.

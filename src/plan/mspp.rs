@@ -9,7 +9,7 @@
 
 use super::steps::{LayerRef, Pass, ShadowLayout, Step};
 use super::Blur;
-use crate::settings::MsppVariant;
+use crate::model::settings::MsppVariant;
 
 /// Geometry nodes of `m` slices: `[0, m), [m, 2m), ...`, the last one short.
 fn groups(n: u32, m: u32) -> impl Iterator<Item = std::ops::Range<u32>> {

@@ -4,8 +4,8 @@
 
 use glam::DVec3;
 
-use crate::cut::{Cut, Region};
-use crate::transfer::TransferFunction;
+use crate::model::cut::{Cut, Region};
+use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// Sample cells per brick side of the clear-brick map: small enough to follow a skull's shell,
@@ -65,7 +65,7 @@ impl<'a> Field<'a> {
         if alpha <= 0.0 {
             return 0.0;
         }
-        crate::transfer::Sample {
+        crate::model::transfer::Sample {
             rgb: [0.0; 3],
             alpha,
         }
@@ -110,7 +110,7 @@ impl<'a> Field<'a> {
             .map(|p| p[4])
             .chain([alpha_at(&self.tf.points, lo), alpha_at(&self.tf.points, hi)])
             .fold(0.0f64, f64::max);
-        crate::transfer::Sample {
+        crate::model::transfer::Sample {
             rgb: [0.0; 3],
             alpha,
         }

@@ -16,7 +16,7 @@ use half::f16;
 use rayon::prelude::*;
 
 use super::{Field, Fineness, Job};
-use crate::scene::box_corners;
+use crate::model::scene::box_corners;
 
 /// Stored planes above this many bytes as f32 are kept as f16 instead (relative error 2^-11,
 /// an eighth of an 8-bit level at full light): a 301x370x316 volume's field stays a few

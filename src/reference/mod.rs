@@ -16,8 +16,8 @@ pub use field::Field;
 use light::LightField;
 use shading::Shading;
 
-use crate::scene::Scene;
-use crate::transfer::TransferFunction;
+use crate::model::scene::Scene;
+use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// Eye steps are this fraction of the smallest voxel side (the model asks for <= 1/4).
@@ -37,7 +37,7 @@ impl FloatImage {
         let mut img = image::RgbImage::new(self.width, self.height);
         for (i, px) in img.pixels_mut().enumerate() {
             let c = self.rgb[i];
-            *px = image::Rgb(c.map(crate::metrics::level));
+            *px = image::Rgb(c.map(crate::model::image::level));
         }
         img
     }

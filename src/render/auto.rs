@@ -9,7 +9,7 @@ use super::cache::BoundedCache;
 use super::key::PictureKey;
 use crate::error::Result;
 use crate::metrics::mse;
-use crate::settings::{EmptySpace, RenderSettings, SliceCount};
+use crate::model::settings::{EmptySpace, RenderSettings, SliceCount};
 
 /// The first slice count `SliceCount::Auto` tries, and how close a count's picture must come to
 /// its doubling's (RMS over 8-bit channels) to be taken.

@@ -6,11 +6,11 @@
 use glam::DVec3;
 
 use super::cache::BoundedCache;
-use crate::cut::{Cut, Region};
+use crate::model::cut::{Cut, Region};
+use crate::model::settings::EmptySpace;
+use crate::model::transfer::TransferFunction;
 use crate::occupancy::Bricks;
-use crate::settings::EmptySpace;
 use crate::slicer::BoxSet;
-use crate::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// Which boxes a frame's slices are cut from (frame setup decides).

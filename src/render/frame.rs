@@ -8,20 +8,20 @@
 use glam::{DMat4, DVec3};
 
 use super::boxes::{Boxes, SliceSource};
-use crate::caps::DeviceCaps;
-use crate::cut::Region;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
-use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
-use crate::scene::{
+use crate::model::caps::DeviceCaps;
+use crate::model::cut::Region;
+use crate::model::scene::{
     half_angle_axis, light_projection_around, voxels_along, LightProjection, Scene,
 };
-use crate::settings::{
+use crate::model::settings::{
     CutBy, EmptySpace, Gradient, Integration, Method, RenderSettings, ShadowEstimator, SliceCount,
     MAX_SLICES,
 };
+use crate::model::transfer::{DREF, LUT_SIZE};
+use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
 use crate::slicer::KeptStack;
-use crate::transfer::{DREF, LUT_SIZE};
 use crate::volume::slab::{self, Slab};
 use crate::volume::Volume;
 
@@ -687,7 +687,7 @@ pub fn nyquist_slices(sweep: DVec3, dims: [u32; 3]) -> u32 {
 /// eye.
 pub fn footprint(clip_from_world: DMat4, lo: DVec3, hi: DVec3, size: [u32; 2]) -> [u32; 4] {
     let (mut a, mut b) = (glam::DVec2::splat(f64::MAX), glam::DVec2::splat(f64::MIN));
-    for c in crate::scene::box_corners(hi - lo) {
+    for c in crate::model::scene::box_corners(hi - lo) {
         let q = clip_from_world * (c + 0.5 * (lo + hi)).extend(1.0);
         if q.w <= 1e-9 {
             return [0, 0, size[0], size[1]];

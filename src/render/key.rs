@@ -1,9 +1,9 @@
 //! What a picture depends on, as one key: equal keys, the same picture. The ground truth, the
 //! `--slices auto` probe's cache and the viewer's "is the frame on show still right" all ask it.
 
-use crate::scene::Scene;
-use crate::settings::RenderSettings;
-use crate::transfer::TransferFunction;
+use crate::model::scene::Scene;
+use crate::model::settings::RenderSettings;
+use crate::model::transfer::TransferFunction;
 
 /// The volume (by how many were uploaded before it, so a new file is a new key), the TF, the
 /// scene, the image size and, for a GPU frame, its settings (None: the ground truth, which no

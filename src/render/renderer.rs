@@ -7,10 +7,10 @@ use super::stats::FrameStats;
 use super::view::{check_size, View};
 use crate::error::Result;
 use crate::gpu::GpuContext;
-use crate::scene::Scene;
-use crate::settings::RenderSettings;
+use crate::model::scene::Scene;
+use crate::model::settings::RenderSettings;
+use crate::model::transfer::TransferFunction;
 use crate::slicer::SliceStack;
-use crate::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// One volume and one view of it: what tests, the CLI and the bench drive.

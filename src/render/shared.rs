@@ -12,7 +12,7 @@ use crate::gpu::pipelines::Pipelines;
 use crate::gpu::targets::{self, LightSet};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
-use crate::transfer::TransferFunction;
+use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 
 /// The volume on the GPU and what is known of it.

@@ -17,10 +17,10 @@ use crate::gpu::geometry::GpuGeometry;
 use crate::gpu::targets::{self, EyeTarget, ShadowTargets};
 use crate::gpu::uniforms::DisplayUniforms;
 use crate::gpu::GpuContext;
-use crate::metrics::to_rgb8;
+use crate::model::image::to_rgb8;
+use crate::model::scene::Scene;
+use crate::model::settings::RenderSettings;
 use crate::plan::{self, FramePlan, Pass, Step};
-use crate::scene::Scene;
-use crate::settings::RenderSettings;
 use crate::slicer::SliceStack;
 
 /// A slab's light-only geometries kept, by the layers they are cut to (a slab's frames ask for
@@ -557,7 +557,7 @@ impl View {
             return Ok(None);
         };
         Ok(Some(image::GrayImage::from_fn(w, h, |x, y| {
-            image::Luma([crate::metrics::level(v[(y * w + x) as usize] as f64)])
+            image::Luma([crate::model::image::level(v[(y * w + x) as usize] as f64)])
         })))
     }
 

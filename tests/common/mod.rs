@@ -170,7 +170,7 @@ pub fn uniform_tf(alpha: f64) -> (TransferFunction, f64) {
         [1.0, 1.0, 1.0, 1.0, alpha],
     ])
     .unwrap();
-    (tf, -(1.0 - alpha).ln() / mspp::transfer::DREF)
+    (tf, -(1.0 - alpha).ln() / mspp::model::transfer::DREF)
 }
 
 /// A picture that shows something: neither one flat colour (all black, a frame that drew
@@ -187,7 +187,7 @@ pub fn assert_shows_something(img: &RgbImage) {
 }
 
 /// lavapipe's limits (the machine CI runs on), for CPU tests of plans and frame setup.
-pub const LAVAPIPE: mspp::caps::DeviceCaps = mspp::caps::DeviceCaps {
+pub const LAVAPIPE: mspp::model::caps::DeviceCaps = mspp::model::caps::DeviceCaps {
     max_color_attachments: 8,
     max_color_attachment_bytes_per_sample: 128,
     max_texture_2d: 8192,
@@ -198,7 +198,7 @@ pub const LAVAPIPE: mspp::caps::DeviceCaps = mspp::caps::DeviceCaps {
 };
 
 /// A WebGPU-default device: 32 bytes per sample, no f32 blending or filtering.
-pub const SMALL: mspp::caps::DeviceCaps = mspp::caps::DeviceCaps {
+pub const SMALL: mspp::model::caps::DeviceCaps = mspp::model::caps::DeviceCaps {
     max_color_attachments: 8,
     max_color_attachment_bytes_per_sample: 32,
     max_texture_2d: 2048,

@@ -57,11 +57,11 @@ pub fn looks_like_metaimage(head: &[u8]) -> bool {
 /// (NRRD's magic, DICOM's preamble, TIFF's byte order mark, NIfTI's header size, a MetaImage
 /// key), then by its name; anything else is headerless raw.
 pub fn detect(path: &Path) -> Result<Format> {
-    if super::files::is_dir(path) {
+    if crate::files::is_dir(path) {
         return Ok(Format::Dicom);
     }
     let mut head = Vec::with_capacity(1024);
-    super::files::open(path)
+    crate::files::open(path)
         .and_then(|f| f.take(1024).read_to_end(&mut head))
         .map_err(|source| Error::Io {
             path: path.to_path_buf(),

@@ -226,7 +226,7 @@ fn dose_scaled(obj: &InMemDicomObject, (slope, intercept): (f64, f64)) -> (f64, 
 /// Reads a file's header (up to its pixel data); an error where it is not a DICOM image.
 fn header(path: &Path) -> Result<Slice> {
     let pixels = dicom_lengths::check(path)?;
-    let obj = crate::guard::catch(path, || {
+    let obj = super::guard::catch(path, || {
         read_object(path, OpenFileOptions::new().read_until(tags::PIXEL_DATA))
     })?;
     let no_image = || bad(path, "not a DICOM file with an image (no rows and columns)");
@@ -348,7 +348,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// A frame's modality values (the slice's own rescale applied by dicom-pixeldata).
 fn frame_values(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
-    crate::guard::catch(path, || decode_frame(path, obj, frame))
+    super::guard::catch(path, || decode_frame(path, obj, frame))
 }
 
 fn decode_frame(path: &Path, obj: &DefaultDicomObject, frame: u32) -> Result<Vec<f32>> {
@@ -554,7 +554,7 @@ fn jpegls_frame(
 /// memory (the preamble then found by looking, as a file on disk has it).
 fn read_object(path: &Path, opts: OpenFileOptions) -> Result<DefaultDicomObject> {
     let cannot = |e: dicom_object::ReadError| bad(path, format!("cannot read DICOM: {e}"));
-    let f = super::files::open(path).map_err(io(path))?;
+    let f = crate::files::open(path).map_err(io(path))?;
     if f.in_memory() {
         return opts
             .read_preamble(dicom_object::file::ReadPreamble::Auto)
@@ -566,7 +566,7 @@ fn read_object(path: &Path, opts: OpenFileOptions) -> Result<DefaultDicomObject>
 
 /// Opens a file whole (for a codec), its codestreams checked before any frame is decoded.
 fn open(p: &Path) -> Result<DefaultDicomObject> {
-    let obj = crate::guard::catch(p, || read_object(p, OpenFileOptions::new()))?;
+    let obj = super::guard::catch(p, || read_object(p, OpenFileOptions::new()))?;
     let syntax = syntax_name(obj.meta().transfer_syntax());
     // The JPEG 2000 decoder (openjp2, translated from C) reads out of bounds on wasm32 (the
     // page traps on the series in tests/fixtures/formats/dcm_ct_j2k): refused there, not run.
@@ -583,7 +583,7 @@ fn open(p: &Path) -> Result<DefaultDicomObject> {
 /// The headers of the series' folder (at most [`MAX_FILES`] files, the DICOM images among
 /// them) and the folder; a chosen file that is no DICOM image is an error naming why.
 fn read_headers(path: &Path) -> Result<(PathBuf, Option<PathBuf>, Vec<Slice>)> {
-    let (folder, chosen) = if super::files::is_dir(path) {
+    let (folder, chosen) = if crate::files::is_dir(path) {
         (path.to_path_buf(), None)
     } else {
         (
@@ -591,7 +591,7 @@ fn read_headers(path: &Path) -> Result<(PathBuf, Option<PathBuf>, Vec<Slice>)> {
             Some(path.to_path_buf()),
         )
     };
-    let mut files: Vec<PathBuf> = super::files::list(&folder).map_err(io(&folder))?;
+    let mut files: Vec<PathBuf> = crate::files::list(&folder).map_err(io(&folder))?;
     files.truncate(MAX_FILES);
     files.sort();
     let slices: Vec<Slice> = files.iter().filter_map(|f| header(f).ok()).collect();
@@ -650,7 +650,7 @@ fn choose_series(
 fn check_sizes(slices: &[Slice], folder: &Path) -> Result<()> {
     let mut voxels_total = 0u64;
     for s in slices {
-        let size = super::files::len(&s.path).map_err(io(&s.path))?;
+        let size = crate::files::len(&s.path).map_err(io(&s.path))?;
         let pixels = (s.rows as u64 * s.cols as u64).saturating_mul(s.frames as u64);
         let bytes = pixels.saturating_mul((s.bits as u64).div_ceil(8).max(1));
         if bytes > (64u64 << 20).max(size.saturating_mul(4096)) {
@@ -858,7 +858,7 @@ fn codec_planes<'a>(
                 format!("pixel data holds {} of {voxels} values", v.len()),
             ));
         }
-        if let (Some(p), Ok(len)) = (progress, super::files::len(&s.path)) {
+        if let (Some(p), Ok(len)) = (progress, crate::files::len(&s.path)) {
             // The file's share of its frames.
             let share = |k: u64| len * k / s.frames as u64;
             let f = frame as u64;

@@ -264,7 +264,7 @@ fn long_length(vr: [u8; 2]) -> bool {
 /// Checks `path` (see the module doc); Ok where the lengths fit, whatever else is wrong (the
 /// parser reports that), with where its native pixel data lies if it has any.
 pub fn check(path: &Path) -> Result<Option<Pixels>> {
-    let file = super::files::open(path).map_err(io(path))?;
+    let file = crate::files::open(path).map_err(io(path))?;
     let size = file.size().map_err(io(path))?;
     let mut r = BufReader::new(file);
     let mut pre = [0u8; 132];

@@ -10,7 +10,7 @@ mod decode;
 mod detect;
 pub mod dicom;
 mod dicom_lengths;
-pub mod files;
+pub mod guard;
 pub mod metaimage;
 pub mod nifti;
 pub mod nrrd;
@@ -18,8 +18,12 @@ mod options;
 pub mod raw;
 mod stream;
 pub mod tiff;
+#[cfg(target_arch = "wasm32")]
+mod wasm_libc;
 
 use std::path::Path;
+
+use crate::files;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 pub use detect::{detect, looks_like_volume, Format, EXTENSIONS};
@@ -33,7 +37,7 @@ use crate::volume::Volume;
 /// file's size, or the folder's files' sizes).
 /// A panic in a decoder becomes one error line (see [`crate::guard`]).
 pub fn open(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    crate::guard::catch(path, || open_unguarded(path, opts, progress))
+    guard::catch(path, || open_unguarded(path, opts, progress))
 }
 
 /// [`open`] without the panic guard: for the fuzz targets and the hostile-file tests, where a

@@ -177,11 +177,11 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
 
 /// Reads the first `n` bytes of a file, through gzip where it starts with gzip's magic.
 fn head_of(path: &Path, n: u64) -> Result<(Vec<u8>, bool)> {
-    let mut f = super::files::open(path).map_err(io(path))?;
+    let mut f = crate::files::open(path).map_err(io(path))?;
     let mut magic = [0u8; 2];
     let got = f.read(&mut magic).map_err(io(path))?;
     let gz = got == 2 && magic == [0x1f, 0x8b];
-    let f = super::files::open(path).map_err(io(path))?;
+    let f = crate::files::open(path).map_err(io(path))?;
     let mut out = Vec::new();
     if gz {
         flate2::read::MultiGzDecoder::new(f)
@@ -196,7 +196,7 @@ fn head_of(path: &Path, n: u64) -> Result<(Vec<u8>, bool)> {
 
 fn is_gz(path: &Path) -> Result<bool> {
     let mut magic = [0u8; 2];
-    let mut f = super::files::open(path).map_err(io(path))?;
+    let mut f = crate::files::open(path).map_err(io(path))?;
     Ok(f.read(&mut magic).map_err(io(path))? == 2 && magic == [0x1f, 0x8b])
 }
 
@@ -209,7 +209,7 @@ fn pair(path: &Path) -> (PathBuf, Option<PathBuf>) {
             .ends_with(from)
             .then(|| PathBuf::from(format!("{}{to}", &s[..s.len() - from.len()])))
     };
-    let first = |c: Vec<Option<PathBuf>>| c.into_iter().flatten().find(|p| super::files::exists(p));
+    let first = |c: Vec<Option<PathBuf>>| c.into_iter().flatten().find(|p| crate::files::exists(p));
     if lower.ends_with(".img") || lower.ends_with(".img.gz") {
         let hdr = first(vec![
             swap(".img", ".hdr"),

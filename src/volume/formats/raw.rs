@@ -93,7 +93,7 @@ pub fn load_raw_with_progress(
     let dtype = opts.dtype.or(named.map(|n| n.1)).unwrap_or(VoxelType::U8);
     let expected = check_dims(dims)? * dtype.bytes() as u64;
     // Compare sizes before reading, so a wrong --dims never allocates gigabytes.
-    let actual = super::files::len(path).map_err(|source| Error::Io {
+    let actual = crate::files::len(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;

@@ -26,7 +26,7 @@ const RESERVE: u64 = 64 << 20;
 /// A text header's first bytes: up to [`MAX_HEADER`] and one more (to tell a header that runs
 /// past the limit).
 pub(crate) fn read_head(path: &Path) -> Result<Vec<u8>> {
-    let f = super::files::open(path).map_err(io(path))?;
+    let f = crate::files::open(path).map_err(io(path))?;
     let mut v = Vec::new();
     f.take(MAX_HEADER as u64 + 1)
         .read_to_end(&mut v)
@@ -264,11 +264,11 @@ fn start_of(path: &Path, layout: &Layout, size: u64, what: &str) -> Result<u64> 
 fn open_at<'a>(
     path: &Path,
     file: &Path,
-    f: super::files::File,
+    f: crate::files::File,
     layout: &Layout,
     start: u64,
     progress: Option<&'a AtomicU64>,
-) -> Result<(std::io::BufReader<Counting<'a, super::files::File>>, u64)> {
+) -> Result<(std::io::BufReader<Counting<'a, crate::files::File>>, u64)> {
     let sought = layout.enc == Encoding::Raw && layout.line_skip == 0;
     let (f, start, byte_skip) = if sought {
         let mut f = f;
@@ -317,7 +317,7 @@ pub(crate) fn read_data(
     } else {
         format!("its data file {}", file.display())
     };
-    let f = super::files::open(file).map_err(io(file))?;
+    let f = crate::files::open(file).map_err(io(file))?;
     let size = f.size().map_err(io(file))?;
     let start = start_of(path, layout, size, &what)?;
     let (mut r, byte_skip) = open_at(path, file, f, layout, start, progress)?;

@@ -3,7 +3,7 @@
 //! multi-sample page with a note. Spacing from ImageJ's description (`spacing=`, `unit=`) and
 //! the pages' X/YResolution where present.
 
-use super::files::File;
+use crate::files::File;
 use std::io::BufReader;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -71,7 +71,7 @@ fn imagej(desc: &str, key: &str) -> Option<String> {
 
 /// The tiff crate parses and decodes throughout: all of it under the guard.
 pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
-    crate::guard::catch(path, || read(path, opts, progress))
+    super::guard::catch(path, || read(path, opts, progress))
 }
 
 /// Every IFD entry's values within the file, before the tiff crate reads them: it sizes
@@ -79,7 +79,7 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
 /// count is refused here with one error line. IFDs are followed until a repeat or the end.
 fn check_ifds(path: &Path) -> Result<()> {
     use std::io::{Read, Seek, SeekFrom};
-    let mut f = BufReader::new(super::files::open(path).map_err(io(path))?);
+    let mut f = BufReader::new(crate::files::open(path).map_err(io(path))?);
     let size = f.get_ref().size().map_err(io(path))?;
     let mut head = [0u8; 16];
     if f.read_exact(&mut head[..8]).is_err() {
@@ -235,7 +235,7 @@ fn facts(dec: &mut Decoder<BufReader<File>>, spp: u16) -> (Meta, [f64; 3]) {
 /// The stack's pages, counted through their directories alone (nothing decoded).
 fn count_pages(path: &Path) -> Result<u32> {
     let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
-    let f = super::files::open(path).map_err(io(path))?;
+    let f = crate::files::open(path).map_err(io(path))?;
     let mut d = Decoder::new(BufReader::new(f)).map_err(tiff_err)?;
     let mut n = 1u32;
     while d.more_images() {
@@ -247,7 +247,7 @@ fn count_pages(path: &Path) -> Result<u32> {
 
 fn read(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Result<Volume> {
     check_ifds(path)?;
-    let file = super::files::open(path).map_err(io(path))?;
+    let file = crate::files::open(path).map_err(io(path))?;
     let size = file.size().map_err(io(path))?;
     let tiff_err = |e: ::tiff::TiffError| bad(path, format!("TIFF: {e}"));
     let mut limits = Limits::default();

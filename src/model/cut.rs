@@ -184,29 +184,6 @@ impl Cut {
         self.uncropped() && self.count == 0
     }
 
-    /// The cut a TF file saved by the viewer carries beside its points (`"cut"`): None where it
-    /// has none, an error where it is not JSON or its cut is bad.
-    pub fn from_tf_json(text: &str) -> Result<Option<Cut>> {
-        let v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| Error::Parse(format!("cut: {e}")))?;
-        match v.get("cut") {
-            None => Ok(None),
-            Some(c) => serde_json::from_value(c.clone())
-                .map(Some)
-                .map_err(|e| Error::Parse(format!("cut: {e}"))),
-        }
-    }
-
-    /// A TF with this cut beside its points, as the viewer saves them (a TF reader takes the
-    /// points and leaves the cut).
-    pub fn tf_json(&self, tf: &crate::transfer::TransferFunction) -> String {
-        let mut v = serde_json::to_value(tf).expect("a TF always serialises");
-        if !self.is_whole() {
-            v["cut"] = serde_json::to_value(self).expect("a cut always serialises");
-        }
-        serde_json::to_string_pretty(&v).expect("a JSON value always prints")
-    }
-
     /// The region in the world of a volume whose box is `[-e/2, e/2]`.
     pub fn region(&self, e: DVec3) -> Region {
         let c = &self.crop;

@@ -10,7 +10,7 @@
 //!
 //! Files come as bytes, never paths: a picked, dropped or fetched file (`volume=` and `tf=` may
 //! be URLs the page fetches; `volume=` a comma-separated list of a series' files, or a header
-//! and its data file) is mounted in memory (`mspp::volume::formats::files`) and opened
+//! and its data file) is mounted in memory (`mspp::files`) and opened
 //! by the desktop's readers. The page has one thread: nothing here may wait for the GPU, so the
 //! device, readbacks, fetches and file reads all finish in the browser's event loop and wake
 //! the shell.
@@ -33,9 +33,9 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy}
 use winit::platform::web::{EventLoopExtWebSys, WindowAttributesExtWebSys, WindowExtWebSys};
 use winit::window::{Window, WindowId};
 
-use super::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
-use super::setup::Setup;
 use super::window::{frame, Running};
+use crate::flags::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use crate::flags::setup::Setup;
 
 /// The id of the page's canvas (`web/index.html`); without one the window makes its own.
 const CANVAS_ID: &str = "mspp";
@@ -296,7 +296,7 @@ fn mount(files: Vec<(String, Vec<u8>)>) -> PathBuf {
     ));
     let names: Vec<String> = files.iter().map(|f| f.0.clone()).collect();
     let files = files.into_iter().map(|(n, b)| (n, Arc::from(b))).collect();
-    mspp::volume::formats::files::mount(&dir, files);
+    mspp::files::mount(&dir, files);
     let header = names.iter().find(|n| {
         let n = n.to_ascii_lowercase();
         [".mhd", ".nhdr", ".hdr"].iter().any(|e| n.ends_with(e))

@@ -3,7 +3,7 @@
 //! and the one rule of whether a frame is lit. Plans and renderers read these; nothing here
 //! plans a pass.
 
-use crate::caps::{DeviceCaps, LightFormat};
+use crate::model::caps::{DeviceCaps, LightFormat};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};

@@ -4,7 +4,8 @@
 use anyhow::{bail, Context, Result};
 use clap::parser::ValueSource;
 use clap::Args;
-use mspp::cut::{ClipPlane, Cut};
+use mspp::model::cut::{ClipPlane, Cut};
+use mspp::model::transfer::TfFile;
 use mspp::session::Source;
 use mspp::{
     Camera, Light, LightPrecision, MsppVariant, RenderSettings, Scene, ShadowEstimator,
@@ -257,7 +258,7 @@ impl SceneArgs {
     pub fn cut(&self, dims: [u32; 3]) -> Result<Cut> {
         let flags = self.crop.is_some() || self.crop_voxels.is_some() || !self.clip.is_empty();
         if !flags {
-            if let Some(cut) = self.tf.as_deref().and_then(saved_cut) {
+            if let Some(cut) = self.saved_cut()? {
                 return Ok(cut);
             }
         }
@@ -287,8 +288,8 @@ impl SceneArgs {
     }
 
     /// The cut a `--tf` file the viewer saved carries, if it is one.
-    pub fn saved_cut(&self) -> Option<Cut> {
-        self.tf.as_deref().and_then(saved_cut)
+    pub fn saved_cut(&self) -> Result<Option<Cut>> {
+        self.tf.as_deref().map_or(Ok(None), saved_cut)
     }
 
     pub fn tf(&self, vol: &Volume) -> Result<TransferFunction> {
@@ -296,11 +297,15 @@ impl SceneArgs {
     }
 }
 
-/// The cut a TF file the viewer saved carries (`"cut"` beside the TF's `"points"`), if it is
-/// a readable JSON file with one.
-fn saved_cut(tf: &str) -> Option<Cut> {
-    let text = mspp::volume::formats::files::read_to_string(std::path::Path::new(tf)).ok()?;
-    Cut::from_tf_json(&text).ok().flatten()
+/// The cut a TF file the viewer saved carries (`"cut"` beside the TF's `"points"`): None for a
+/// preset or a file without one, an error for a file that cannot be read or whose cut is bad.
+fn saved_cut(tf: &str) -> Result<Option<Cut>> {
+    if TransferFunction::is_preset(tf) {
+        return Ok(None);
+    }
+    Ok(TfFile::read(std::path::Path::new(tf))
+        .with_context(|| format!("--tf {tf}"))?
+        .cut)
 }
 
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {

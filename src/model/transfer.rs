@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::cut::Cut;
 use crate::error::{Error, Result};
 use crate::volume::{Modality, Volume};
 
@@ -244,6 +245,11 @@ impl TransferFunction {
         Self::preset(preset).expect("presets are valid")
     }
 
+    /// Whether `name` is a preset's (else a `--tf` names a file).
+    pub fn is_preset(name: &str) -> bool {
+        PRESETS.contains(&name)
+    }
+
     /// A preset name or a path to a JSON file `{"points": [[v, r, g, b, alpha], ...]}`.
     pub fn from_arg(arg: &str) -> Result<Self> {
         if PRESETS.contains(&arg) {
@@ -256,14 +262,9 @@ impl TransferFunction {
         Err(Error::UnknownPreset(arg.to_string(), PRESETS.join(", ")))
     }
 
+    /// The points of a TF file (its cut, if any, is [`TfFile`]'s).
     pub fn load(path: &Path) -> Result<Self> {
-        // Through the readers' files: a page's fetched TF is held in memory.
-        let s =
-            crate::volume::formats::files::read_to_string(path).map_err(|source| Error::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        Self::from_json(&s).map_err(|e| Error::TransferFunction(format!("{}: {e}", path.display())))
+        Ok(TfFile::read(path)?.tf)
     }
 
     pub fn from_json(s: &str) -> Result<Self> {
@@ -383,5 +384,53 @@ impl TransferFunction {
             entries.push(sum);
         }
         PreintTable { entries }
+    }
+}
+
+/// A transfer function's file: its control points and, where the viewer saved one, the cut
+/// beside them (`"cut"`). Read one way for every reader (the command line's `--tf`, the viewer's
+/// "load TF", a page's fetched `tf=`): through the file store, so a page's mounted file reads as a
+/// disk's; a bad cut is an error like bad points.
+/// What a TF file holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TfFile {
+    pub tf: TransferFunction,
+    /// The cut the viewer saved beside the points; None where the file has none.
+    pub cut: Option<Cut>,
+}
+
+impl TfFile {
+    /// Reads `path` (the disk, or a file mounted in memory).
+    pub fn read(path: &Path) -> Result<TfFile> {
+        let text = crate::files::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text)
+            .map_err(|e| Error::TransferFunction(format!("{}: {e}", path.display())))
+    }
+
+    /// The points and the cut of a TF file's text.
+    pub fn from_json(text: &str) -> Result<TfFile> {
+        let tf = TransferFunction::from_json(text)?;
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| Error::Parse(format!("cut: {e}")))?;
+        let cut = match v.get("cut") {
+            None => None,
+            Some(c) => Some(
+                serde_json::from_value(c.clone()).map_err(|e| Error::Parse(format!("cut: {e}")))?,
+            ),
+        };
+        Ok(TfFile { tf, cut })
+    }
+
+    /// The file's text: the points, and the cut beside them where one is given and keeps less
+    /// than the whole volume (a TF reader takes the points and leaves the cut).
+    pub fn to_json(tf: &TransferFunction, cut: Option<&Cut>) -> String {
+        let mut v = serde_json::to_value(tf).expect("a TF always serialises");
+        if let Some(cut) = cut.filter(|c| !c.is_whole()) {
+            v["cut"] = serde_json::to_value(cut).expect("a cut always serialises");
+        }
+        serde_json::to_string_pretty(&v).expect("a JSON value always prints")
     }
 }

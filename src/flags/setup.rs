@@ -123,9 +123,9 @@ impl Setup {
             } else {
                 scene.cut.planes()
             };
-            scene.cut = mspp::cut::Cut::new(crop, planes)?;
+            scene.cut = mspp::model::cut::Cut::new(crop, planes)?;
         } else if over("tf") {
-            if let Some(cut) = s.saved_cut() {
+            if let Some(cut) = s.saved_cut()? {
                 scene.cut = cut;
             }
         }

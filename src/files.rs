@@ -2,7 +2,7 @@
 //! of their own ([`mount`]). A web page has no file system: the files a person picks or drops,
 //! or the page fetches, are mounted and then read by the same readers through the same paths
 //! (a DICOM series as a folder of files, a `.mhd` beside its `.raw`). The desktop mounts only
-//! what [`super::load_bytes`] is given.
+//! what [`crate::volume::formats::load_bytes`] is given.
 
 use std::collections::BTreeMap;
 use std::io::{Cursor, Read, Seek, SeekFrom};

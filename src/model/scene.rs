@@ -3,7 +3,7 @@
 use glam::{DMat4, DVec3};
 use serde::{Deserialize, Serialize};
 
-use crate::cut::Cut;
+use crate::model::cut::Cut;
 
 /// Orbit camera around the origin (degrees, world units).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
