@@ -242,7 +242,7 @@ pub fn record(
                 }
                 r.read_rgb8()?
             }
-            None => crate::reference::render(frames.volume, frames.tf, &s, w, h).to_rgb8(),
+            None => crate::reference::render(frames.volume, frames.tf, &s.check()?, w, h).to_rgb8(),
         };
         sink.put(k, img, t.fps)
     };

@@ -380,37 +380,17 @@ impl Session {
         Ok(s)
     }
 
-    /// The values a session may hold, as the command line checks its flags.
+    /// The values a session may hold: the model's checks of its scene and picture size, and the
+    /// session's own (the slice window, the volume's reading options).
     pub fn check(&self) -> Result<()> {
         let bad = |m: String| Err(Error::Session(m));
-        let sc = &self.scene;
-        let c = &sc.camera;
-        let finite = [
-            c.azimuth,
-            c.elevation,
-            c.distance,
-            c.fov_y,
-            sc.light.azimuth,
-            sc.light.elevation,
-        ]
-        .iter()
-        .all(|v| v.is_finite());
-        if !finite || c.distance <= 0.0 || !(c.fov_y > 0.0 && c.fov_y < 180.0) {
-            return bad("camera: angles finite, distance > 0, fov in (0, 180)".into());
-        }
-        if !(0.0..=1.0).contains(&sc.ambient) || !(0.0..=1.0).contains(&sc.shading) {
-            return bad("ambient and shading must be in [0, 1]".into());
-        }
-        if !(sc.soft_shadows.is_finite() && sc.soft_shadows >= 0.0) {
-            return bad("soft_shadows must be a finite spread >= 0".into());
-        }
-        if !sc.background.iter().all(|v| (0.0..=1.0).contains(v)) {
-            return bad("background must be in [0, 1]".into());
-        }
+        // The scene's ranges are the model's, checked as every renderer's scene is.
+        self.scene
+            .check()
+            .map_err(|e| Error::Session(e.to_string()))?;
         let [w, h] = self.size;
-        if w == 0 || h == 0 || w > 16384 || h > 16384 {
-            return bad(format!("size {w}x{h} is out of range (1..=16384 per side)"));
-        }
+        crate::model::settings::check_image_size(w, h)
+            .map_err(|e| Error::Session(e.to_string()))?;
         if let Some([lo, hi]) = self.view.window {
             crate::volume::orient::Window::new(lo, hi)
                 .map_err(|e| Error::Session(e.to_string()))?;

@@ -146,27 +146,27 @@ fn bad_input_gets_one_error_line_and_nonzero_exit() {
         (vec!["synth:sphere", "--size", "0x10"], "image size 0x10"),
         (
             vec!["synth:sphere", "--shading", "1.5"],
-            "--shading 1.5 must be in [0, 1]",
+            "shading 1.5 must be in [0, 1]",
         ),
         (
             vec!["synth:sphere", "--shading", "-0.1"],
-            "--shading -0.1 must be in [0, 1]",
+            "shading -0.1 must be in [0, 1]",
         ),
         (
             vec!["synth:sphere", "--shading", "nan"],
-            "--shading NaN must be in [0, 1]",
+            "shading NaN must be in [0, 1]",
         ),
         (
             vec!["synth:sphere", "--soft-shadows", "-1"],
-            "--soft-shadows -1 must be a finite spread >= 0",
+            "soft-shadows -1 must be a finite spread >= 0",
         ),
         (
             vec!["synth:sphere", "--soft-shadows", "NaN"],
-            "--soft-shadows NaN must be a finite spread",
+            "soft-shadows NaN must be a finite spread",
         ),
         (
             vec!["synth:sphere", "--soft-shadows", "inf"],
-            "--soft-shadows inf must be a finite spread",
+            "soft-shadows inf must be a finite spread",
         ),
         (
             vec!["synth:sphere", "--shading", "x"],

@@ -481,7 +481,7 @@ fn ground_truth_of_a_uniform_slab_is_beer_lambert() {
         shadows: false,
         ..Scene::default()
     };
-    let img = mspp::reference::render(&vol, &tf, &scene, 1, 1);
+    let img = mspp::reference::render(&vol, &tf, &scene.check().unwrap(), 1, 1);
     let sigma = tf.eval(1.0).sigma();
     let want = 1.0 - (-sigma).exp();
     assert!(
@@ -496,7 +496,9 @@ fn ground_truth_of_a_uniform_slab_is_beer_lambert() {
         &Scene {
             shadows: true,
             ..scene
-        },
+        }
+        .check()
+        .unwrap(),
         1,
         1,
     );

@@ -362,6 +362,7 @@ fn frame_setup_fits_the_light_and_the_boxes_to_what_is_kept() {
             cut,
             ..Scene::default()
         };
+        let (scene, s) = (scene.check().unwrap(), s.check(&common::LAVAPIPE).unwrap());
         let req = FrameRequest {
             caps: &common::LAVAPIPE,
             volume: &vol,
@@ -429,7 +430,7 @@ fn the_ground_truth_keeps_only_the_region() {
         cut: keep,
         ..Scene::default()
     };
-    let cut = mspp::reference::render(&vol, &tf, &scene, 48, 48).to_rgb8();
+    let cut = mspp::reference::render(&vol, &tf, &scene.check().unwrap(), 48, 48).to_rgb8();
     let mut zeroed = vol.clone();
     let [nx, ny, nz] = vol.dims;
     for z in 0..nz as usize {
@@ -442,6 +443,7 @@ fn the_ground_truth_keeps_only_the_region() {
         }
     }
     let uncut = Scene::default();
+    let uncut = uncut.check().unwrap();
     let zero_truth = mspp::reference::render(&zeroed, &tf, &uncut, 48, 48).to_rgb8();
     let full_truth = mspp::reference::render(&vol, &tf, &uncut, 48, 48).to_rgb8();
     let p = mspp::metrics::psnr(&cut, &zero_truth);

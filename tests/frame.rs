@@ -33,7 +33,8 @@ fn mspp_at(n: u32, m: u32) -> RenderSettings {
     }
 }
 
-/// What `View::begin` would decide for this volume and request, on the CPU.
+/// What `View::begin` would decide for this volume and request, on the CPU: the one check of
+/// the scene and the settings, then the frame's setup.
 fn setup(
     caps: &DeviceCaps,
     vol: &Volume,
@@ -43,11 +44,12 @@ fn setup(
     incoming: Option<[u32; 2]>,
     purpose: Purpose,
 ) -> mspp::Result<FrameSetup> {
+    let (scene, s) = (scene.check()?, s.check(caps)?);
     let req = FrameRequest {
         caps,
         volume: vol,
-        scene,
-        settings: s,
+        scene: &scene,
+        settings: &s,
         image: [128, 96],
         incoming,
         purpose,
@@ -125,12 +127,14 @@ fn the_lit_rule_decides_shadows_once() {
 #[test]
 fn slice_counts_fixed_nyquist_and_auto() {
     let (vol, _) = blobs();
-    let scene = Scene::default();
+    let scene = Scene::default().check().unwrap();
     let count = |slices| {
         let s = RenderSettings {
             slices,
             ..mspp_at(1, 4)
-        };
+        }
+        .check(&LAVAPIPE)
+        .unwrap();
         let req = FrameRequest {
             caps: &LAVAPIPE,
             volume: &vol,

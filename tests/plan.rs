@@ -11,16 +11,25 @@ mod common;
 
 use common::{LAVAPIPE, SMALL};
 
+fn settings(method: Method, variant: MsppVariant, m: u32) -> RenderSettings {
+    RenderSettings {
+        method,
+        variant,
+        spp: m,
+        light_precision: LightPrecision::Auto,
+        terminate: false,
+        ..RenderSettings::default()
+    }
+}
+
 fn input(method: Method, variant: MsppVariant, shadows: bool, n: u32, m: u32) -> PlanInput {
+    input_with(settings(method, variant, m), shadows, n)
+}
+
+/// A plan's input for these settings, checked against lavapipe's caps as a frame checks them.
+fn input_with(s: RenderSettings, shadows: bool, n: u32) -> PlanInput {
     PlanInput {
-        settings: RenderSettings {
-            method,
-            variant,
-            spp: m,
-            light_precision: LightPrecision::Auto,
-            terminate: false,
-            ..RenderSettings::default()
-        },
+        settings: s.check(&LAVAPIPE).unwrap(),
         shadows,
         slices: n,
         image: [128, 128],
@@ -344,9 +353,14 @@ fn layouts_follow_the_device() {
     assert_eq!(LightPrecision::Auto.max_spp(&SMALL).unwrap(), 16);
     assert_eq!(LightPrecision::Auto.max_spp(&LAVAPIPE).unwrap(), 32);
     assert!(LightPrecision::Float32.max_spp(&SMALL).is_err());
-    let mut f32_light = input(Method::Mspp, MsppVariant::Prefix, true, 64, 4);
-    f32_light.settings.light_precision = LightPrecision::Float32;
-    assert!(FramePlan::new(&SMALL, &f32_light).is_err());
+    // f32 light buffers on a device that cannot blend them: refused by the one check, before
+    // anything is planned.
+    let f32_light = RenderSettings {
+        light_precision: LightPrecision::Float32,
+        ..settings(Method::Mspp, MsppVariant::Prefix, 4)
+    };
+    assert!(f32_light.check(&SMALL).is_err());
+    assert!(f32_light.check(&LAVAPIPE).is_ok());
 }
 
 #[test]
@@ -393,12 +407,14 @@ fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
     use mspp::plan::TERMINATE_EVERY;
     let t = TERMINATE_EVERY;
     let with = |method, variant, n, m, ftb| {
-        let mut i = PlanInput {
-            front_to_back: ftb,
-            ..input(method, variant, true, n, m)
+        let s = RenderSettings {
+            terminate: true,
+            ..settings(method, variant, m)
         };
-        i.settings.terminate = true;
-        plan(i)
+        plan(PlanInput {
+            front_to_back: ftb,
+            ..input_with(s, true, n)
+        })
     };
     let masks = |p: &FramePlan| p.passes().filter(|s| **s == Pass::Terminate).count() as u32;
     for (method, variant) in [
@@ -441,13 +457,15 @@ fn early_termination_updates_the_mask_every_few_slices_front_to_back_only() {
     // The floor measures fill alone; few slices are not worth a mask.
     assert!(!with(Method::Floor, MsppVariant::Prefix, 10 * t, 4, true).terminate);
     // Nothing of the volume on screen: no mask to update (and no draw the plan does not count).
-    let mut off = PlanInput {
+    let on = RenderSettings {
+        terminate: true,
+        ..settings(Method::Mspp, MsppVariant::Prefix, 4)
+    };
+    let p = plan(PlanInput {
         front_to_back: true,
         footprint: [40, 10, 40, 90],
-        ..input(Method::Mspp, MsppVariant::Prefix, true, 10 * t, 4)
-    };
-    off.settings.terminate = true;
-    let p = plan(off);
+        ..input_with(on, true, 10 * t)
+    });
     assert!(!p.terminate && masks(&p) == 0);
     assert!(!with(Method::HalfAngle, MsppVariant::Prefix, t, 1, true).terminate);
 }

@@ -368,9 +368,17 @@ fn cut_away_matter_casts_no_shadow() {
 /// spacing and steps.
 fn halving_changes(vol: &Volume, tf: &TransferFunction, scene: &Scene, size: u32) -> u8 {
     let at = |fine| {
-        reference::render_with(vol, tf, scene, size, size, fine, &Job::default())
-            .unwrap()
-            .to_rgb8()
+        reference::render_with(
+            vol,
+            tf,
+            &scene.check().unwrap(),
+            size,
+            size,
+            fine,
+            &Job::default(),
+        )
+        .unwrap()
+        .to_rgb8()
     };
     let (a, b) = (at(Fineness::default()), at(Fineness::default().halved()));
     common::assert_shows_something(&a);
@@ -492,6 +500,7 @@ fn a_cancelled_truth_stops_promptly() {
         done: None,
         cancel: Some(&stop),
     };
+    let scene = scene.check().unwrap();
     assert!(reference::render_job(&vol, &tf, &scene, 64, 64, &job).is_none());
     stop.store(false, Ordering::Relaxed);
     // Cancelled 50 ms in, a job far longer than that on any machine (1200x900: about 30 s of

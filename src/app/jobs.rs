@@ -234,14 +234,11 @@ impl TruthWorker {
                     done: Some(&counter),
                     cancel: Some(&cancel),
                 };
-                let img = crate::reference::render_job(
-                    &req.volume,
-                    &req.key.tf,
-                    &req.key.scene,
-                    w,
-                    h,
-                    &job,
-                );
+                // The viewer's scenes come from its own controls, always within the model's
+                // ranges; one that is not draws no truth (as a cancelled one).
+                let img = req.key.scene.check().ok().and_then(|scene| {
+                    crate::reference::render_job(&req.volume, &req.key.tf, &scene, w, h, &job)
+                });
                 {
                     let mut s = st.0.lock().unwrap();
                     s.running = None;

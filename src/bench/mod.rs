@@ -393,7 +393,7 @@ pub fn cached_truth(
             return Ok(img.to_rgb8());
         }
     }
-    let img = crate::reference::render(vol, tf, scene, width, height).to_rgb8();
+    let img = crate::reference::render(vol, tf, &scene.check()?, width, height).to_rgb8();
     std::fs::create_dir_all(cache_dir).map_err(|source| Error::Io {
         path: cache_dir.to_path_buf(),
         source,

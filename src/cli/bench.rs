@@ -128,7 +128,7 @@ impl BenchArgs {
         Ok(Grid {
             methods: list(&self.methods, |s| Ok(s.parse::<Method>()?))?,
             variants: list(&self.mspp_variant, |s| Ok(s.parse::<MsppVariant>()?))?,
-            shadows: list(&self.shadows, on_off)?,
+            shadows: list(&self.shadows, |s| Ok(on_off(s)?))?,
             slices: list(&self.slices, |s| Ok(s.parse::<SliceCount>()?))?,
             spps: list(&self.spp, |s| {
                 s.parse::<u32>().with_context(|| format!("bad --spp '{s}'"))

@@ -41,7 +41,7 @@ mod with_mpi {
 
     use super::super::bench::BenchArgs;
     use super::super::render::RenderArgs;
-    use crate::flags::args::{on_off, parse_size, SceneArgs, VolumeArgs};
+    use crate::flags::args::{parse_size, SceneArgs, VolumeArgs};
 
     /// Everything a rank needs for its frames.
     struct Rank<'c> {
@@ -168,17 +168,13 @@ mod with_mpi {
             if a.session.is_some() || a.save_session.is_some() {
                 bail!("--session and --save-session are not offered with --distributed");
             }
-            if a.how.method == "reference" {
+            let Some(settings) = a.how.settings() else {
                 bail!("--distributed draws slices on GPUs: the reference renderer runs alone");
-            }
+            };
             if a.attenuation_out.is_some() {
                 bail!("--attenuation-out shows one light buffer: not offered with --distributed");
             }
-            Ok((
-                parse_size(&a.how.size)?,
-                on_off(&a.how.shadows)?,
-                a.how.settings()?,
-            ))
+            Ok((parse_size(&a.how.size)?, a.how.shadows, settings))
         })();
         let (size, shadows, settings) = agreed(cluster, parsed)?;
         let mut r = join(

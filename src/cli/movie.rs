@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::Args;
 use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::movie::{Frames, Turntable};
@@ -52,9 +52,6 @@ pub fn run(a: &MovieArgs, given: &Given) -> Result<()> {
     t.check()?;
     let setup = Setup::resolve(&a.volume, &a.scene, &a.how, a.session.as_deref(), given)?;
     let (w, h) = setup.size;
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        bail!("image size {w}x{h} is out of range (1..=16384 per side)");
-    }
     let mut renderer = match setup.settings {
         Some(settings) => {
             let ctx = GpuContext::headless(AdapterPreference::from_env_or(

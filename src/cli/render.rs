@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use mspp::gpu::volume_texture::{check_cap, texture_bytes};
 use mspp::gpu::{AdapterPreference, GpuContext};
@@ -59,11 +59,8 @@ pub fn run(a: &RenderArgs, given: &Given) -> Result<()> {
         ..
     } = setup;
     let Some(settings) = settings else {
-        if w == 0 || h == 0 || w > 16384 || h > 16384 {
-            bail!("image size {w}x{h} is out of range (1..=16384 per side)");
-        }
         let t = std::time::Instant::now();
-        let img = mspp::reference::render(&vol, &tf, &scene, w, h).to_rgb8();
+        let img = mspp::reference::render(&vol, &tf, &scene.check()?, w, h).to_rgb8();
         save(&img, &a.out)?;
         if a.stats {
             eprintln!(

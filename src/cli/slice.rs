@@ -75,7 +75,8 @@ pub fn run(a: &SliceArgs) -> Result<()> {
         } else {
             (w, (h as f64 / r).round() as u32)
         };
-        if nw > 16384 || nh > 16384 {
+        if nw > mspp::model::settings::MAX_IMAGE_SIDE || nh > mspp::model::settings::MAX_IMAGE_SIDE
+        {
             bail!("--aspect: {nw}x{nh} pixels is too large (the spacing is very uneven)");
         }
         img = image::imageops::resize(&img, nw.max(1), nh.max(1), image::imageops::Triangle);

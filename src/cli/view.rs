@@ -24,8 +24,8 @@ pub struct ViewArgs {
     #[arg(long, default_value = "1180x720")]
     pub window: String,
     /// Slice count to start with: auto, nyquist or a number (the panel changes it).
-    #[arg(long, default_value = "auto")]
-    pub slices: String,
+    #[arg(long, default_value_t = mspp::RenderSettings::default().slices)]
+    pub slices: mspp::SliceCount,
     /// Open this session (one the viewer saved, or `mspp render --save-session` wrote): its
     /// volume, TF, camera, light, cut and settings.
     #[arg(long)]
@@ -53,7 +53,6 @@ pub fn run(args: &ViewArgs, given: &Given) -> Result<()> {
     if let Some(l) = &args.layout {
         l.parse::<mspp::session::Layout>()?;
     }
-    args.slices.parse::<mspp::SliceCount>()?;
     if let Some(p) = &args.session {
         mspp::session::Session::load(p)?;
     }
@@ -66,10 +65,8 @@ pub fn run(args: &ViewArgs, given: &Given) -> Result<()> {
     va.orient.get_or_insert_with(|| "anatomical".into());
     // The scene as `render` would take it from these flags over the session, drawn with the
     // default method and the view's --slices.
-    let how = MethodArgs {
-        slices: args.slices.clone(),
-        ..MethodArgs::defaults()
-    };
+    let mut how = MethodArgs::defaults();
+    how.frame.slices = args.slices;
     let mut setup = Setup::resolve(&va, &args.scene, &how, args.session.as_deref(), given)?;
     if let Some(l) = &args.layout {
         setup.view.layout = l.parse()?;

@@ -5,12 +5,10 @@ use anyhow::{bail, Context, Result};
 use clap::parser::ValueSource;
 use clap::Args;
 use mspp::model::cut::{ClipPlane, Cut};
+pub use mspp::model::settings::on_off;
 use mspp::model::transfer::TfFile;
 use mspp::session::Source;
-use mspp::{
-    Camera, Light, LightPrecision, MsppVariant, RenderSettings, Scene, ShadowEstimator,
-    TransferFunction, Volume,
-};
+use mspp::{Camera, Light, Method, RenderSettings, Scene, TransferFunction, Volume};
 
 /// The volume to load and how.
 #[derive(Args, Clone, Debug)]
@@ -61,24 +59,24 @@ pub struct VolumeArgs {
 #[derive(Args, Clone, Debug)]
 pub struct SceneArgs {
     /// Camera orbit AZ,EL,DIST (degrees, world units).
-    #[arg(long, default_value = "30,20,3.5", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = camera_default(), allow_hyphen_values = true)]
     pub camera: String,
     /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = Camera::default().fov_y)]
     pub fov: f64,
     /// Light direction AZ,EL (degrees; the vector points toward the light).
-    #[arg(long, default_value = "120,45", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = light_default(), allow_hyphen_values = true)]
     pub light: String,
     /// Ambient term a in [0, 1].
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = Scene::default().ambient)]
     pub ambient: f64,
     /// Local shading S in [0, 1]: surfaces lit by their gradient (Blinn-Phong), blended with the
     /// volumetric light by edge strength (0: none).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = Scene::default().shading, allow_hyphen_values = true)]
     pub shading: f64,
     /// Soft shadows: R >= 0, the spread (world units) of a shadow edge after the light crossed
     /// one world unit, the box's longest side (0: hard shadows).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = Scene::default().soft_shadows, allow_hyphen_values = true)]
     pub soft_shadows: f64,
     /// TF preset (synthetic, ct-bone, ct-skin, mri, gray, opaque) or a JSON file (one the
     /// viewer saved carries its cut too, used unless --crop, --crop-voxels or --clip is given).
@@ -95,6 +93,18 @@ pub struct SceneArgs {
     /// the volume along each index axis), keeping the side the normal points to. Up to six.
     #[arg(long, allow_hyphen_values = true)]
     pub clip: Vec<String>,
+}
+
+/// The scene model's camera as `--camera` writes it (its one definition is `Camera::default`).
+fn camera_default() -> String {
+    let c = Camera::default();
+    format!("{},{},{}", c.azimuth, c.elevation, c.distance)
+}
+
+/// The scene model's light as `--light` writes it (`Light::default`).
+fn light_default() -> String {
+    let l = Light::default();
+    format!("{},{}", l.azimuth, l.elevation)
 }
 
 fn floats<const N: usize>(s: &str, what: &str) -> Result<[f64; N]> {
@@ -210,28 +220,13 @@ impl VolumeArgs {
 }
 
 impl SceneArgs {
-    /// The scene of these flags for `vol` (whose dims a crop in voxels is given in).
+    /// The scene of these flags for `vol` (whose dims a crop in voxels is given in), not yet
+    /// checked against the model's ranges.
     pub fn scene(&self, shadows: bool, vol: &Volume) -> Result<Scene> {
         let c = floats::<3>(&self.camera, "--camera")?;
         let l = floats::<2>(&self.light, "--light")?;
-        if c[2] <= 0.0 {
-            bail!("--camera distance must be > 0");
-        }
-        if !(self.fov > 0.0 && self.fov < 180.0) {
-            bail!("--fov must be in (0, 180) degrees");
-        }
-        if !(0.0..=1.0).contains(&self.ambient) {
-            bail!("--ambient must be in [0, 1]");
-        }
-        if !(0.0..=1.0).contains(&self.shading) {
-            bail!("--shading {} must be in [0, 1]", self.shading);
-        }
-        if !(self.soft_shadows.is_finite() && self.soft_shadows >= 0.0) {
-            bail!(
-                "--soft-shadows {} must be a finite spread >= 0 (world units)",
-                self.soft_shadows
-            );
-        }
+        // Its ranges are the model's, checked once for the scene the flags make over a session
+        // (`Scene::check`, in `Setup::resolve`).
         Ok(Scene {
             camera: Camera {
                 azimuth: c[0],
@@ -298,9 +293,10 @@ impl SceneArgs {
 }
 
 /// The cut a TF file the viewer saved carries (`"cut"` beside the TF's `"points"`): None for a
-/// preset or a file without one, an error for a file that cannot be read or whose cut is bad.
+/// preset, an unknown name (which `--tf` refuses itself) or a file without one; an error for a
+/// file that cannot be read or whose cut is bad.
 fn saved_cut(tf: &str) -> Result<Option<Cut>> {
-    if TransferFunction::is_preset(tf) {
+    if !TransferFunction::names_file(tf) {
         return Ok(None);
     }
     Ok(TfFile::read(std::path::Path::new(tf))
@@ -322,14 +318,6 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     ))
 }
 
-pub fn on_off(s: &str) -> Result<bool> {
-    match s {
-        "on" | "true" | "1" => Ok(true),
-        "off" | "false" | "0" => Ok(false),
-        _ => bail!("expected on|off, got '{s}'"),
-    }
-}
-
 /// Which flags the command line gave (rather than left to their defaults).
 #[derive(Clone, Default)]
 pub struct Given(Option<clap::ArgMatches>);
@@ -348,56 +336,47 @@ impl Given {
     }
 }
 
-/// How a picture is drawn: method, slices, light storage, size (shared by `render` and
-/// `movie`).
+/// What `--method` names: a GPU method (its names are [`Method`]'s), or the CPU ground truth,
+/// which draws without frame settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Drawer {
+    Gpu(Method),
+    Reference,
+}
+
+impl std::str::FromStr for Drawer {
+    type Err = mspp::Error;
+    fn from_str(s: &str) -> mspp::Result<Drawer> {
+        match s {
+            "reference" => Ok(Drawer::Reference),
+            _ => Ok(Drawer::Gpu(s.parse()?)),
+        }
+    }
+}
+
+impl std::fmt::Display for Drawer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Drawer::Gpu(m) => m.fmt(f),
+            Drawer::Reference => f.write_str("reference"),
+        }
+    }
+}
+
+/// How a picture is drawn: method, the frame's settings (each defined once, in
+/// [`RenderSettings`]), shadows and size (shared by `render`, `movie`, the viewer and a page's
+/// link).
 #[derive(Args, Debug, Clone)]
 pub struct MethodArgs {
     /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
-    #[arg(long, default_value = "mspp")]
-    pub method: String,
-    /// Slice count; `auto`: where more slices stop paying (the smallest count within one 8-bit
-    /// level RMS of its doubling, found by small probe renders, at most `nyquist`); `nyquist`: two
-    /// slices per voxel crossed along the slicing axis.
-    #[arg(long, default_value = "auto")]
-    pub slices: String,
-    /// MSPP slices per pass.
-    #[arg(long, default_value_t = 4)]
-    pub spp: u32,
-    /// MSPP variant: prefix (default, fastest) or paper (Algorithm 2 as written).
-    #[arg(long, default_value = "prefix")]
-    pub mspp_variant: String,
+    #[arg(long, default_value_t = Drawer::Gpu(Method::default()))]
+    pub method: Drawer,
+    #[command(flatten)]
+    pub frame: RenderSettings,
     /// on | off.
-    #[arg(long, default_value = "on")]
-    pub shadows: String,
-    /// midpoint (default) | plain (the paper's).
-    #[arg(long, default_value = "midpoint")]
-    pub shadow_estimator: String,
-    /// Longest side of the light buffers in texels (default: one texel per voxel).
-    #[arg(long)]
-    pub light_res: Option<u32>,
-    /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
-    #[arg(long, default_value = "auto")]
-    pub light_precision: String,
-    /// What slices are cut from: bricks (the 8^3-voxel bricks the TF shows) or bounds (one box
-    /// around them); the same picture, bricks draw fewer fragments.
-    #[arg(long, default_value = "bricks")]
-    pub empty_space: String,
-    /// How a slice stands for its slab: point (one sample, the paper's) or preintegrated (the
-    /// slab integrated over the TF between its two ends; two samples, no wood grain).
-    #[arg(long, default_value = "point")]
-    pub integration: String,
-    /// How the cut's clip planes are kept: geometry (slice polygons cut on the CPU) or fragments
-    /// (whole polygons, fragments outside dropped); the same picture, kept to compare costs.
-    #[arg(long, default_value = "geometry")]
-    pub cut_by: String,
-    /// Where --shading takes its gradients: fly (six volume samples a fragment) or texture (a
-    /// precomputed texture of central differences, 8 bytes a voxel); the same picture.
-    #[arg(long, default_value = "fly")]
-    pub gradient: String,
-    /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
-    /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
-    #[arg(long, default_value = "on")]
-    pub early_termination: String,
+    #[arg(long, value_name = "on|off", default_value = "on", value_parser = on_off,
+          action = clap::ArgAction::Set)]
+    pub shadows: bool,
     /// Image size WxH.
     #[arg(long, default_value = "800x600")]
     pub size: String,
@@ -415,20 +394,14 @@ impl MethodArgs {
         <Only as clap::Parser>::parse_from(["mspp"]).m
     }
 
-    pub fn settings(&self) -> Result<RenderSettings> {
-        Ok(RenderSettings {
-            method: self.method.parse()?,
-            slices: self.slices.parse()?,
-            spp: self.spp,
-            variant: self.mspp_variant.parse::<MsppVariant>()?,
-            estimator: self.shadow_estimator.parse::<ShadowEstimator>()?,
-            light_res: self.light_res,
-            light_precision: self.light_precision.parse::<LightPrecision>()?,
-            empty_space: self.empty_space.parse()?,
-            terminate: on_off(&self.early_termination)?,
-            integration: self.integration.parse()?,
-            cut_by: self.cut_by.parse()?,
-            gradient: self.gradient.parse()?,
-        })
+    /// The frame's settings; None for the CPU ground truth (`--method reference`).
+    pub fn settings(&self) -> Option<RenderSettings> {
+        match self.method {
+            Drawer::Gpu(method) => Some(RenderSettings {
+                method,
+                ..self.frame
+            }),
+            Drawer::Reference => None,
+        }
     }
 }

@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use mspp::session::{ContentCheck, Session, Source, ViewState, SESSION_VERSION};
 use mspp::{Camera, RenderSettings, Scene, TransferFunction, Volume};
 
-use super::args::{on_off, parse_size, Given, MethodArgs, SceneArgs, VolumeArgs};
+use super::args::{parse_size, Given, MethodArgs, SceneArgs, VolumeArgs};
 
 /// A scene ready to draw, and where it came from.
 pub struct Setup {
@@ -59,14 +59,12 @@ impl Setup {
             (Some(sess), Some(path)) => volume_of_session(sess, path, v, given)?,
             _ => (v.load()?, v.source()?),
         };
-        let flag_settings = match m.method.as_str() {
-            "reference" => None,
-            _ => Some(m.settings()?),
-        };
-        let shadows = on_off(&m.shadows)?;
-        let flag_scene = s.scene(shadows, &vol)?;
+        let flag_settings = m.settings();
+        let flag_scene = s.scene(m.shadows, &vol)?;
         let size = parse_size(&m.size)?;
+        mspp::model::settings::check_image_size(size.0, size.1)?;
         let Some(sess) = sess else {
+            flag_scene.check()?;
             return Ok(Setup {
                 tf: s.tf(&vol)?,
                 vol,
@@ -131,7 +129,8 @@ impl Setup {
         }
         // `--method reference` can only come from the command line (a session holds a GPU
         // method): then there are no settings; else the session's, with the flags given.
-        let settings = flag_settings.map(|f| session_settings(sess.settings, &f, given));
+        let settings = flag_settings.map(|f| sess.settings.with_given(&f, |id| given.has(id)));
+        scene.check()?;
         Ok(Setup {
             vol,
             tf,
@@ -167,50 +166,6 @@ impl Setup {
             view: self.view.clone(),
         })
     }
-}
-
-/// The session's settings with every method flag the command line gave (parsed in `f`) over
-/// them.
-fn session_settings(base: RenderSettings, f: &RenderSettings, given: &Given) -> RenderSettings {
-    let mut r = base;
-    let over = |id: &str| given.has(id);
-    if over("method") {
-        r.method = f.method;
-    }
-    if over("slices") {
-        r.slices = f.slices;
-    }
-    if over("spp") {
-        r.spp = f.spp;
-    }
-    if over("mspp_variant") {
-        r.variant = f.variant;
-    }
-    if over("shadow_estimator") {
-        r.estimator = f.estimator;
-    }
-    if over("light_res") {
-        r.light_res = f.light_res;
-    }
-    if over("light_precision") {
-        r.light_precision = f.light_precision;
-    }
-    if over("empty_space") {
-        r.empty_space = f.empty_space;
-    }
-    if over("early_termination") {
-        r.terminate = f.terminate;
-    }
-    if over("integration") {
-        r.integration = f.integration;
-    }
-    if over("cut_by") {
-        r.cut_by = f.cut_by;
-    }
-    if over("gradient") {
-        r.gradient = f.gradient;
-    }
-    r
 }
 
 /// The session's volume, unless the command line names another; its content checked against

@@ -175,23 +175,64 @@ impl Default for Scene {
 }
 
 impl Scene {
-    /// The scene's own numbers against the model's ranges: ambient and shading in [0, 1], a
-    /// finite spread R >= 0 (one error naming what is wrong).
-    pub fn check(&self) -> crate::Result<()> {
-        let bad = |what: &str| Err(crate::Error::Parse(what.to_string()));
+    /// The scene's numbers against the model's ranges, the one check every renderer's scene
+    /// passes (the command line's, a session's, the viewer's, the ground truth's): a camera at
+    /// a finite distance > 0 with a field of view in (0, 180) degrees, finite angles, ambient and
+    /// shading in [0, 1], a finite spread R >= 0 and a background in [0, 1]. One error naming what is
+    /// wrong, by the setting's name; what passes is the scene frames and the truth take.
+    pub fn check(&self) -> crate::Result<CheckedScene> {
+        let bad = |what: String| Err(crate::Error::Parse(what));
+        let c = &self.camera;
+        if !(c.azimuth.is_finite() && c.elevation.is_finite()) {
+            return bad(format!(
+                "camera angles {},{} must be finite",
+                c.azimuth, c.elevation
+            ));
+        }
+        if !(c.distance.is_finite() && c.distance > 0.0) {
+            return bad(format!("camera distance {} must be > 0", c.distance));
+        }
+        if !(c.fov_y > 0.0 && c.fov_y < 180.0) {
+            return bad(format!("fov {} must be in (0, 180) degrees", c.fov_y));
+        }
+        let l = &self.light;
+        if !(l.azimuth.is_finite() && l.elevation.is_finite()) {
+            return bad(format!(
+                "light angles {},{} must be finite",
+                l.azimuth, l.elevation
+            ));
+        }
         if !(0.0..=1.0).contains(&self.ambient) {
-            return bad(&format!("ambient {} must lie in [0, 1]", self.ambient));
+            return bad(format!("ambient {} must be in [0, 1]", self.ambient));
         }
         if !(0.0..=1.0).contains(&self.shading) {
-            return bad(&format!("shading {} must lie in [0, 1]", self.shading));
+            return bad(format!("shading {} must be in [0, 1]", self.shading));
         }
         if !(self.soft_shadows.is_finite() && self.soft_shadows >= 0.0) {
-            return bad(&format!(
-                "soft-shadow spread {} must be a finite number >= 0 (world units)",
+            return bad(format!(
+                "soft-shadows {} must be a finite spread >= 0 (world units)",
                 self.soft_shadows
             ));
         }
-        Ok(())
+        if !self.background.iter().all(|v| (0.0..=1.0).contains(v)) {
+            return bad(format!(
+                "background {:?} must be in [0, 1]",
+                self.background
+            ));
+        }
+        Ok(CheckedScene(*self))
+    }
+}
+
+/// A scene that passed [`Scene::check`]: what frame setup and the ground truth take, so neither
+/// draws a scene outside the model's ranges. Read through `Deref`; made only by the check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CheckedScene(Scene);
+
+impl std::ops::Deref for CheckedScene {
+    type Target = Scene;
+    fn deref(&self) -> &Scene {
+        &self.0
     }
 }
 

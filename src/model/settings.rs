@@ -1,25 +1,127 @@
 //! What a frame is asked to draw: the settings' vocabulary (method, slices, slices per pass,
-//! light storage, empty-space skipping, integration), the one check of settings against a device,
-//! and the one rule of whether a frame is lit. Plans and renderers read these; nothing here
-//! plans a pass.
+//! light storage, empty-space skipping, integration, the cut's and the gradient's ways), each
+//! setting defined once; the one check of settings against a device, which gives the checked
+//! settings that frame setup, the plan and the renderer take; and the one rule of whether a frame
+//! is lit. Plans and renderers read these; nothing here plans a pass.
+//!
+//! One definition per setting: a field of [`RenderSettings`] carries its command-line flag, help
+//! text (its doc comment) and default (clap's attributes); its session key and a link's parameter
+//! are the field's name (the clap id), so a session is merged with the flags given by that name;
+//! an enum's names and aliases are its clap `ValueEnum` names, which its serde form, `FromStr`,
+//! `Display` and `name()` read (`named_values!`). `RenderSettings::default()` is what the flags
+//! default to.
 
-use crate::model::caps::{DeviceCaps, LightFormat};
+use std::sync::OnceLock;
+
+use clap::{ArgAction, Args, FromArgMatches, ValueEnum};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::model::caps::{DeviceCaps, LightFormat};
 
 /// Most slices a stack may have: far past where more slices stop paying (see docs/results.md),
 /// and small enough that geometry stays a few MB.
 pub const MAX_SLICES: u32 = 8192;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// Longest side of a picture the model draws (rendered, recorded, sliced or saved in a session):
+/// 268 M pixels, past any screen or print. A device may allow less (its caps' `max_texture_2d`,
+/// which the renderer checks).
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// A picture `w` x `h` within the model's sizes: 1..=[`MAX_IMAGE_SIDE`] a side.
+pub fn check_image_size(w: u32, h: u32) -> Result<()> {
+    if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(Error::Parse(format!(
+            "image size {w}x{h} is out of range (1..={MAX_IMAGE_SIDE} per side)"
+        )));
+    }
+    Ok(())
+}
+
+/// `on` or `off` (also `true`/`false`, `1`/`0`): a switch's value on the command line or in a link.
+pub fn on_off(s: &str) -> Result<bool> {
+    match s {
+        "on" | "true" | "1" => Ok(true),
+        "off" | "false" | "0" => Ok(false),
+        _ => Err(Error::Parse(format!("expected on|off, got '{s}'"))),
+    }
+}
+
+/// Gives each settings enum its text forms from its clap `ValueEnum` names, so a name is written
+/// once: `name()` and `Display` (the first name), `FromStr` (any name or alias, else one error
+/// listing the names), serde as that text (sessions), and `all()`. `$what` names the setting in
+/// errors.
+macro_rules! named_values {
+    ($($t:ty => $what:literal),* $(,)?) => {$(
+        impl $t {
+            /// This value's name, as flags, sessions, links and the panel write it.
+            pub fn name(self) -> &'static str {
+                // clap hands names back borrowed from a temporary; kept once per type.
+                static NAMES: OnceLock<Vec<&'static str>> = OnceLock::new();
+                let names = NAMES.get_or_init(|| {
+                    <$t>::value_variants()
+                        .iter()
+                        .map(|v| {
+                            let p = v.to_possible_value().expect("no value is skipped");
+                            &*Box::leak(p.get_name().to_owned().into_boxed_str())
+                        })
+                        .collect()
+                });
+                let i = <$t>::value_variants()
+                    .iter()
+                    .position(|v| *v == self)
+                    .expect("a value of its own type");
+                names[i]
+            }
+
+            /// Every value, in the order they are declared (and listed).
+            pub fn all() -> &'static [$t] {
+                <$t>::value_variants()
+            }
+        }
+
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $t {
+            type Err = Error;
+            fn from_str(s: &str) -> Result<Self> {
+                <$t as ValueEnum>::from_str(s, false).map_err(|_| {
+                    let names: Vec<&str> = <$t>::all().iter().map(|v| v.name()).collect();
+                    Error::Parse(format!("unknown {} '{s}' ({})", $what, names.join(", ")))
+                })
+            }
+        }
+
+        impl Serialize for $t {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $t {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+                let s = String::deserialize(d)?;
+                s.parse().map_err(serde::de::Error::custom)
+            }
+        }
+    )*};
+}
+
+/// How a frame is drawn. The default is MSPP, the paper's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, ValueEnum)]
 pub enum Method {
     /// View-aligned 3D-texture slicing: one pass, no shadows (Fig. 1 (3)).
+    #[value(alias = "view")]
     ViewAligned,
     /// Half-angle slicing (Kniss 2002): 2N passes with shadows, N without.
+    #[value(alias = "has")]
     HalfAngle,
     /// Multi-slice per pass (the paper's Algorithm 2).
+    #[default]
     Mspp,
     /// Benchmark only: MSPP's fragments with no pass overhead, all slices in one light pass and
     /// one eye pass. Its shadows are wrong; its time bounds what saving passes can win.
@@ -27,15 +129,6 @@ pub enum Method {
 }
 
 impl Method {
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::ViewAligned => "view-aligned",
-            Method::HalfAngle => "half-angle",
-            Method::Mspp => "mspp",
-            Method::Floor => "floor",
-        }
-    }
-
     /// The name stats, CSV rows and charts give the method drawn with `variant` (MSPP's paper
     /// variant has its own).
     pub fn label(self, variant: MsppVariant) -> &'static str {
@@ -55,26 +148,17 @@ impl Method {
     pub fn groups_slices(self) -> bool {
         matches!(self, Method::Mspp | Method::Floor)
     }
-}
 
-impl std::str::FromStr for Method {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "view-aligned" | "view" => Ok(Method::ViewAligned),
-            "half-angle" | "has" => Ok(Method::HalfAngle),
-            "mspp" => Ok(Method::Mspp),
-            "floor" => Ok(Method::Floor),
-            _ => Err(Error::Parse(format!(
-                "unknown method '{s}' (view-aligned, half-angle, mspp, floor)"
-            ))),
-        }
+    /// Whether a frame draws what the picture needs beyond its slices' fragments: light blurs
+    /// and termination masks. All but the bench's floor, which measures fragments alone (the one
+    /// place its special case is decided; the plan asks this).
+    pub fn draws_extras(self) -> bool {
+        self != Method::Floor
     }
 }
 
 /// How MSPP carries light through a pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum MsppVariant {
     /// Running products in the light pass: an eye fragment reads one texel; 2 passes per group,
     /// or 1 where a group's eye pass shares a render pass with the next group's light pass.
@@ -84,22 +168,8 @@ pub enum MsppVariant {
     Paper,
 }
 
-impl std::str::FromStr for MsppVariant {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "prefix" => Ok(MsppVariant::Prefix),
-            "paper" => Ok(MsppVariant::Paper),
-            _ => Err(Error::Parse(format!(
-                "unknown MSPP variant '{s}' (prefix, paper)"
-            ))),
-        }
-    }
-}
-
 /// Light reaching an eye sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum ShadowEstimator {
     /// The light buffer after the earlier slices, as the paper does.
     Plain,
@@ -107,54 +177,17 @@ pub enum ShadowEstimator {
     Midpoint,
 }
 
-impl ShadowEstimator {
-    pub fn name(self) -> &'static str {
-        match self {
-            ShadowEstimator::Plain => "plain",
-            ShadowEstimator::Midpoint => "midpoint",
-        }
-    }
-}
-
-impl std::str::FromStr for ShadowEstimator {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "plain" => Ok(ShadowEstimator::Plain),
-            "midpoint" => Ok(ShadowEstimator::Midpoint),
-            _ => Err(Error::Parse(format!(
-                "unknown shadow estimator '{s}' (plain, midpoint)"
-            ))),
-        }
-    }
-}
-
 /// Storage of the light buffers, as asked for; [`LightPrecision::format`] settles it for a device.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum LightPrecision {
     /// f32 where the adapter blends and filters it, else f16.
     Auto,
+    #[value(alias = "8")]
     Unorm8,
-    #[serde(rename = "f16")]
+    #[value(name = "f16", alias = "16", alias = "float16")]
     Float16,
-    #[serde(rename = "f32")]
+    #[value(name = "f32", alias = "32", alias = "float32")]
     Float32,
-}
-
-impl std::str::FromStr for LightPrecision {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "8" | "unorm8" => Ok(LightPrecision::Unorm8),
-            "16" | "f16" | "float16" => Ok(LightPrecision::Float16),
-            "32" | "f32" | "float32" => Ok(LightPrecision::Float32),
-            "auto" => Ok(LightPrecision::Auto),
-            _ => Err(Error::Parse(format!(
-                "unknown light precision '{s}' (auto, unorm8, f16, f32)"
-            ))),
-        }
-    }
 }
 
 impl LightPrecision {
@@ -238,31 +271,17 @@ impl std::str::FromStr for SliceCount {
 /// What slices are cut from: what the TF can make visible, at two grains. Both give the same
 /// picture (only fragments the TF makes transparent are left out); `Bounds` is kept to measure what
 /// the bricks save.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum EmptySpace {
     /// The visible bricks (8^3 voxels each).
     Bricks,
     /// One box around everything visible.
+    #[value(alias = "box")]
     Bounds,
 }
 
-impl std::str::FromStr for EmptySpace {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "bricks" => Ok(EmptySpace::Bricks),
-            "bounds" | "box" => Ok(EmptySpace::Bounds),
-            _ => Err(Error::Parse(format!(
-                "unknown empty-space skipping '{s}' (bricks, bounds)"
-            ))),
-        }
-    }
-}
-
 /// How a slice's sample stands for the slab of volume around it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum Integration {
     /// One sample at the slice, the slab it stands for (half a spacing either side, cut at the
     /// box) taken as uniform (the paper's, but for the cut).
@@ -270,36 +289,14 @@ pub enum Integration {
     /// The slab half a spacing either side of the slice, cut at the box, integrated exactly over
     /// the TF assuming the value runs linearly between its two ends (Engel, Kraus and Ertl 2001;
     /// 1D tables, Lum et al. 2004): two samples a fragment, no wood grain from thin features.
+    #[value(alias = "pre")]
     Preintegrated,
-}
-
-impl Integration {
-    pub fn name(self) -> &'static str {
-        match self {
-            Integration::Point => "point",
-            Integration::Preintegrated => "preintegrated",
-        }
-    }
-}
-
-impl std::str::FromStr for Integration {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "point" => Ok(Integration::Point),
-            "preintegrated" | "pre" => Ok(Integration::Preintegrated),
-            _ => Err(Error::Parse(format!(
-                "unknown integration '{s}' (point, preintegrated)"
-            ))),
-        }
-    }
 }
 
 /// How a frame keeps to the cut's clip planes. Both draw the same picture (an exact test either
 /// way; the crop box always cuts the geometry, a box cut of a box); `Fragments` is kept to
 /// measure what cutting the slice polygons saves (docs/results.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum CutBy {
     /// Slice polygons cut by the planes on the CPU: no fragment outside the kept region.
     Geometry,
@@ -307,97 +304,108 @@ pub enum CutBy {
     Fragments,
 }
 
-impl std::str::FromStr for CutBy {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "geometry" => Ok(CutBy::Geometry),
-            "fragments" => Ok(CutBy::Fragments),
-            _ => Err(Error::Parse(format!(
-                "unknown cut mode '{s}' (geometry, fragments)"
-            ))),
-        }
-    }
-}
-
 /// Where local shading's gradient comes from. Both give the model's central differences
 /// (the texture's are exact a voxel inside the box and the cut, where the shader takes them;
 /// nearer, it takes the six samples).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
 pub enum Gradient {
     /// Six volume samples per shaded fragment.
-    #[serde(rename = "fly")]
+    #[value(name = "fly", alias = "on-the-fly")]
     OnTheFly,
     /// One lookup of a precomputed RGBA f16 texture of central differences (8 bytes a voxel).
-    #[serde(rename = "texture")]
     Texture,
 }
 
-impl std::str::FromStr for Gradient {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "fly" | "on-the-fly" => Ok(Gradient::OnTheFly),
-            "texture" => Ok(Gradient::Texture),
-            _ => Err(Error::Parse(format!(
-                "unknown gradient '{s}' (fly, texture)"
-            ))),
-        }
-    }
+named_values! {
+    Method => "method",
+    MsppVariant => "MSPP variant",
+    ShadowEstimator => "shadow estimator",
+    LightPrecision => "light precision",
+    EmptySpace => "empty-space skipping",
+    Integration => "integration",
+    CutBy => "cut mode",
+    Gradient => "gradient",
 }
 
-/// What one frame is asked to draw.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// What one frame is asked to draw. Each field is one setting, defined here once: its flag and
+/// help text (clap), its default (clap's `default_value_t`, which `Default` reads), its session
+/// key (the field's name). The method's flag is the command line's (`--method` also names the
+/// CPU ground truth, which is no setting of a frame); its default is `Method`'s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Args)]
 #[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
+    #[arg(skip)]
     pub method: Method,
+    /// Slice count; `auto`: where more slices stop paying (the smallest count within one 8-bit
+    /// level RMS of its doubling, found by small probe renders, at most `nyquist`); `nyquist`: two
+    /// slices per voxel crossed along the slicing axis.
+    #[arg(long, default_value_t = SliceCount::Auto)]
     pub slices: SliceCount,
-    /// Slices per pass m (MSPP only).
+    /// MSPP slices per pass.
+    #[arg(long, default_value_t = 4)]
     pub spp: u32,
+    /// MSPP variant: prefix (fastest) or paper (Algorithm 2 as written).
+    #[arg(long = "mspp-variant", default_value_t = MsppVariant::Prefix)]
     pub variant: MsppVariant,
+    /// midpoint | plain (the paper's).
+    #[arg(long = "shadow-estimator", default_value_t = ShadowEstimator::Midpoint)]
     pub estimator: ShadowEstimator,
-    /// Longest side of the light buffers; None = from the volume's resolution.
+    /// Longest side of the light buffers in texels (default: one texel per voxel).
+    #[arg(long)]
     pub light_res: Option<u32>,
+    /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
+    #[arg(long, default_value_t = LightPrecision::Auto)]
     pub light_precision: LightPrecision,
+    /// What slices are cut from: bricks (the 8^3-voxel bricks the TF shows) or bounds (one box
+    /// around them); the same picture, bricks draw fewer fragments.
+    #[arg(long, default_value_t = EmptySpace::Bricks)]
     pub empty_space: EmptySpace,
-    /// Early ray termination: opaque pixels are not shaded again (front-to-back frames only).
+    /// Early ray termination, on | off: front-to-back frames stop shading pixels whose opacity
+    /// reached 1 - 2^-10 (at most a quarter of an 8-bit level off).
+    #[arg(long = "early-termination", value_name = "on|off", default_value = "on",
+          value_parser = on_off, action = ArgAction::Set)]
     pub terminate: bool,
+    /// How a slice stands for its slab: point (one sample, the paper's) or preintegrated (the
+    /// slab integrated over the TF between its two ends; two samples, no wood grain).
+    #[arg(long, default_value_t = Integration::Point)]
     pub integration: Integration,
+    /// How the cut's clip planes are kept: geometry (slice polygons cut on the CPU) or fragments
+    /// (whole polygons, fragments outside dropped); the same picture, kept to compare costs.
+    #[arg(long, default_value_t = CutBy::Geometry)]
     pub cut_by: CutBy,
+    /// Where --shading takes its gradients: fly (six volume samples a fragment) or texture (a
+    /// precomputed texture of central differences, 8 bytes a voxel); the same picture.
+    #[arg(long, default_value_t = Gradient::OnTheFly)]
     pub gradient: Gradient,
 }
 
 impl Default for RenderSettings {
+    /// The flags' defaults: the settings of a command line that gives none.
     fn default() -> Self {
-        RenderSettings {
-            method: Method::Mspp,
-            slices: SliceCount::Auto,
-            spp: 4,
-            variant: MsppVariant::Prefix,
-            estimator: ShadowEstimator::Midpoint,
-            light_res: None,
-            light_precision: LightPrecision::Auto,
-            empty_space: EmptySpace::Bricks,
-            terminate: true,
-            integration: Integration::Point,
-            cut_by: CutBy::Geometry,
-            gradient: Gradient::OnTheFly,
-        }
+        static DEFAULT: OnceLock<RenderSettings> = OnceLock::new();
+        *DEFAULT.get_or_init(|| {
+            let cmd = RenderSettings::augment_args(clap::Command::new("defaults"));
+            let m = cmd
+                .try_get_matches_from(["defaults"])
+                .expect("every setting has a default");
+            RenderSettings::from_arg_matches(&m).expect("the defaults parse")
+        })
     }
 }
 
 impl RenderSettings {
     /// Whether a frame is lit (has light passes and shadows): shadows asked for, by a method
-    /// that draws light. The one rule: planning, frame setup, the distributed renderer and the
-    /// command line all ask this.
+    /// that draws light. The one rule: planning, frame setup, the distributed renderer, the
+    /// viewer and the command line all ask this.
     pub fn lit(&self, shadows: bool) -> bool {
         shadows && self.method.draws_light()
     }
 
     /// The settings against the device, before anything is decided or drawn: the slice count,
     /// slices per pass, light precision and light-buffer size. Every bad setting is refused here
-    /// and nowhere else.
-    pub fn check(&self, caps: &DeviceCaps) -> Result<()> {
+    /// and nowhere else; what passes is the checked settings frame setup, the plan and the
+    /// renderer take.
+    pub fn check(&self, caps: &DeviceCaps) -> Result<CheckedSettings> {
         if let SliceCount::Fixed(n) = self.slices {
             if n == 0 || n > MAX_SLICES {
                 return Err(Error::SliceCount(n, MAX_SLICES));
@@ -412,6 +420,97 @@ impl RenderSettings {
                 return Err(Error::LightRes(r, caps.max_texture_2d));
             }
         }
-        Ok(())
+        Ok(CheckedSettings(*self))
+    }
+
+    /// `self` with every setting `given` says the command line gave taken from `flags`: a session's
+    /// settings under the flags over them. A setting is named by its session key, which is its
+    /// flag's clap id (the unit test `session_keys_are_clap_ids` holds them equal), so no setting is listed here.
+    pub fn with_given(&self, flags: &RenderSettings, given: impl Fn(&str) -> bool) -> Self {
+        let mut base = serde_json::to_value(self).expect("settings always serialise");
+        let over = serde_json::to_value(flags).expect("settings always serialise");
+        for (key, value) in over.as_object().expect("settings are an object") {
+            if given(key) {
+                base[key] = value.clone();
+            }
+        }
+        serde_json::from_value(base).expect("values of settings read back")
+    }
+}
+
+/// Settings that passed [`RenderSettings::check`] against a device: the only form frame setup,
+/// the plan and the renderer's frame take, so a frame is checked once and an unchecked setting
+/// cannot reach the GPU. Read through `Deref`; made only by the check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CheckedSettings(RenderSettings);
+
+impl std::ops::Deref for CheckedSettings {
+    type Target = RenderSettings;
+    fn deref(&self) -> &RenderSettings {
+        &self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every setting's session key is its flag's clap id, which [`RenderSettings::with_given`]
+    /// relies on; the method's flag lives with the command line under the id "method".
+    #[test]
+    fn session_keys_are_clap_ids() {
+        let cmd = RenderSettings::augment_args(clap::Command::new("t"));
+        let ids: Vec<String> = cmd
+            .get_arguments()
+            .map(|a| a.get_id().to_string())
+            .collect();
+        let json = serde_json::to_value(RenderSettings::default()).unwrap();
+        for key in json.as_object().unwrap().keys() {
+            assert!(
+                key == "method" || ids.contains(key),
+                "{key} has no flag of that id: {ids:?}"
+            );
+        }
+        assert_eq!(ids.len() + 1, json.as_object().unwrap().len());
+    }
+
+    /// Names read back as their values, aliases too, and in serde as in flags.
+    #[test]
+    fn names_round_trip() {
+        for m in Method::all() {
+            assert_eq!(m.name().parse::<Method>().unwrap(), *m);
+            let j = serde_json::to_string(m).unwrap();
+            assert_eq!(j, format!("\"{}\"", m.name()));
+            assert_eq!(serde_json::from_str::<Method>(&j).unwrap(), *m);
+        }
+        assert_eq!(
+            "f16".parse::<LightPrecision>().unwrap(),
+            LightPrecision::Float16
+        );
+        assert_eq!(
+            "16".parse::<LightPrecision>().unwrap(),
+            LightPrecision::Float16
+        );
+        assert_eq!(Gradient::OnTheFly.name(), "fly");
+        let e = "nope".parse::<Method>().unwrap_err().to_string();
+        assert!(
+            e.contains("unknown method 'nope' (view-aligned, half-angle, mspp, floor)"),
+            "{e}"
+        );
+    }
+
+    /// The defaults are the flags' (as documented before the schema: MSPP, auto slices, m = 4,
+    /// prefix, midpoint, early termination on).
+    #[test]
+    fn defaults() {
+        let d = RenderSettings::default();
+        assert_eq!(d.method, Method::Mspp);
+        assert_eq!(d.slices, SliceCount::Auto);
+        assert_eq!(d.spp, 4);
+        assert_eq!(d.variant, MsppVariant::Prefix);
+        assert_eq!(d.estimator, ShadowEstimator::Midpoint);
+        assert_eq!(d.light_res, None);
+        assert!(d.terminate);
+        assert_eq!(d.gradient, Gradient::OnTheFly);
     }
 }

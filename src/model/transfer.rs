@@ -245,9 +245,10 @@ impl TransferFunction {
         Self::preset(preset).expect("presets are valid")
     }
 
-    /// Whether `name` is a preset's (else a `--tf` names a file).
-    pub fn is_preset(name: &str) -> bool {
-        PRESETS.contains(&name)
+    /// Whether a `--tf` argument names a TF file (else a preset, or nothing known).
+    pub fn names_file(arg: &str) -> bool {
+        let path = Path::new(arg);
+        !PRESETS.contains(&arg) && (path.extension().is_some_and(|e| e == "json") || path.exists())
     }
 
     /// A preset name or a path to a JSON file `{"points": [[v, r, g, b, alpha], ...]}`.
@@ -255,9 +256,8 @@ impl TransferFunction {
         if PRESETS.contains(&arg) {
             return Self::preset(arg);
         }
-        let path = Path::new(arg);
-        if path.extension().is_some_and(|e| e == "json") || path.exists() {
-            return Self::load(path);
+        if Self::names_file(arg) {
+            return Self::load(Path::new(arg));
         }
         Err(Error::UnknownPreset(arg.to_string(), PRESETS.join(", ")))
     }

@@ -13,7 +13,7 @@ pub use steps::{LayerRef, LightRef, Pass, Reads, SeedFrom, ShadowLayout, Step};
 
 use crate::error::Result;
 use crate::model::caps::{DeviceCaps, LightFormat};
-use crate::model::settings::{Method, MsppVariant, RenderSettings};
+use crate::model::settings::{CheckedSettings, Method, MsppVariant};
 
 /// Light textures are allocated this many texels past what a frame needs per axis (rounded up to
 /// a multiple), so an orbiting light's footprint changes do not reallocate them frame after frame.
@@ -90,10 +90,10 @@ impl ShadowPlan {
 /// What a frame asks of the planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanInput {
-    /// Method, variant, slices per pass, light precision, early termination (checked against
-    /// the device by [`RenderSettings::check`] before anything is planned).
-    pub settings: RenderSettings,
-    /// Shadows asked for ([`RenderSettings::lit`] decides whether the frame draws them).
+    /// Method, variant, slices per pass, light precision, early termination: checked against
+    /// the device ([`crate::model::settings::RenderSettings::check`]) before anything is planned, once a frame.
+    pub settings: CheckedSettings,
+    /// Shadows asked for ([`crate::model::settings::RenderSettings::lit`] decides whether the frame draws them).
     pub shadows: bool,
     /// Slices drawn (those that cut what the TF shows).
     pub slices: u32,
@@ -147,7 +147,6 @@ pub struct FramePlan {
 impl FramePlan {
     pub fn new(caps: &DeviceCaps, i: &PlanInput) -> Result<FramePlan> {
         let s = &i.settings;
-        s.check(caps)?;
         let n = i.slices;
         // Checked: at least 1 where the method groups slices; never more than there are.
         let m = match s.method.groups_slices() {
@@ -160,8 +159,7 @@ impl FramePlan {
                 layout: layout(caps, i, m, format),
                 format,
                 size: i.light,
-                // The floor measures fragments: no blurs for it.
-                blurred: i.blurred && s.method != Method::Floor,
+                blurred: i.blurred && s.method.draws_extras(),
             })
         } else {
             None
@@ -178,13 +176,12 @@ impl FramePlan {
                 Method::Floor => mspp::floor_steps(n, layout),
             }
         };
-        // The floor measures fragments without pass overhead: no masks for it. A mask update
-        // covers the volume's footprint in the image: with none on screen there is nothing to
-        // mask (and no draw to make).
+        // A mask update covers the volume's footprint in the image: with none on screen there
+        // is nothing to mask (and no draw to make).
         let [x0, y0, x1, y1] = i.footprint;
         let terminate = s.terminate
             && i.front_to_back
-            && s.method != Method::Floor
+            && s.method.draws_extras()
             && n > TERMINATE_EVERY
             && x1 > x0
             && y1 > y0;

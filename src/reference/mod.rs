@@ -16,7 +16,7 @@ pub use field::Field;
 use light::LightField;
 use shading::Shading;
 
-use crate::model::scene::Scene;
+use crate::model::scene::CheckedScene;
 use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 
@@ -98,11 +98,12 @@ impl Job<'_> {
     }
 }
 
-/// Renders the ground truth at `width x height`.
+/// Renders the ground truth at `width x height`, of a scene that passed the model's check (the
+/// one every renderer's scene passes).
 pub fn render(
     vol: &Volume,
     tf: &TransferFunction,
-    scene: &Scene,
+    scene: &CheckedScene,
     width: u32,
     height: u32,
 ) -> FloatImage {
@@ -113,7 +114,7 @@ pub fn render(
 pub fn render_job(
     vol: &Volume,
     tf: &TransferFunction,
-    scene: &Scene,
+    scene: &CheckedScene,
     width: u32,
     height: u32,
     job: &Job,
@@ -125,7 +126,7 @@ pub fn render_job(
 pub fn render_with(
     vol: &Volume,
     tf: &TransferFunction,
-    scene: &Scene,
+    scene: &CheckedScene,
     width: u32,
     height: u32,
     fine: Fineness,

@@ -13,11 +13,11 @@ use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::model::caps::DeviceCaps;
 use crate::model::cut::Region;
 use crate::model::scene::{
-    half_angle_axis, light_projection_around, voxels_along, LightProjection, Scene,
+    half_angle_axis, light_projection_around, voxels_along, CheckedScene, LightProjection,
 };
 use crate::model::settings::{
-    CutBy, EmptySpace, Gradient, Integration, Method, RenderSettings, ShadowEstimator, SliceCount,
-    MAX_SLICES,
+    CheckedSettings, CutBy, EmptySpace, Gradient, Integration, Method, RenderSettings,
+    ShadowEstimator, SliceCount, MAX_SLICES,
 };
 use crate::model::transfer::{DREF, LUT_SIZE};
 use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
@@ -52,8 +52,10 @@ pub struct FrameRequest<'a> {
     pub caps: &'a DeviceCaps,
     /// Its extent, dims and, for a slab, which part of the whole it is.
     pub volume: &'a Volume,
-    pub scene: &'a Scene,
-    pub settings: &'a RenderSettings,
+    /// Checked once a frame, before the request is made ([`Scene::check`]).
+    pub scene: &'a CheckedScene,
+    /// Checked against `caps` once a frame ([`RenderSettings::check`]).
+    pub settings: &'a CheckedSettings,
     /// The image's size in pixels.
     pub image: [u32; 2],
     /// The size of the light map entering the volume (a slab behind others); None: full light.
@@ -151,7 +153,7 @@ impl FrameRequest<'_> {
 }
 
 /// Decides the frame for `requested` slices: cuts its slices from `boxes` into `stack` (kept
-/// while its inputs stay) and plans it. Refuses bad settings or scene numbers, a light-buffer
+/// while its inputs stay) and plans it (settings and scene checked before). Refuses a light-buffer
 /// size the device cannot hold, pre-integrated slabs and soft-shadowed slabs, slab margins too
 /// thin for the light texels and an incoming light map of another size than the light buffer.
 pub fn decide(
@@ -162,8 +164,6 @@ pub fn decide(
     stack: &mut KeptStack,
 ) -> Result<FrameSetup> {
     let s = req.settings;
-    s.check(req.caps)?;
-    req.scene.check()?;
     let vol = req.volume;
     let e = DVec3::from_array(vol.extent());
     if vol.part.is_some() && req.scene.soft_shadows > 0.0 && s.lit(req.scene.shadows) {
@@ -451,10 +451,10 @@ fn light_for(
 /// floor (a bench's bound on MSPP's time) takes MSPP's light buffer and no blur. None for
 /// view-aligned slicing, which draws no light.
 fn slices_per_blur(s: &RenderSettings) -> Option<f64> {
-    match s.method {
-        Method::Mspp | Method::Floor => Some(s.spp.max(1) as f64),
-        Method::HalfAngle => Some(1.0),
-        Method::ViewAligned => None,
+    match (s.method.groups_slices(), s.method.draws_light()) {
+        (true, _) => Some(s.spp.max(1) as f64),
+        (false, true) => Some(1.0),
+        (false, false) => None,
     }
 }
 

@@ -244,7 +244,10 @@ impl View {
     ) -> Result<PendingFrame> {
         let ctx = shared.ctx.clone();
         ctx.scoped(|| {
-            settings.check(&ctx.caps)?;
+            // The one check of this frame's settings and scene: what is decided, planned and
+            // recorded below takes only what passed it.
+            let checked = settings.check(&ctx.caps)?;
+            let checked_scene = scene.check()?;
             let volume = shared
                 .volume
                 .as_ref()
@@ -253,8 +256,8 @@ impl View {
             let req = FrameRequest {
                 caps: &ctx.caps,
                 volume: &volume,
-                scene,
-                settings,
+                scene: &checked_scene,
+                settings: &checked,
                 image: [self.eye.width, self.eye.height],
                 incoming: self.incoming.as_ref().map(|i| i.size),
                 purpose,

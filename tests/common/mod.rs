@@ -141,7 +141,7 @@ pub fn reference(key: &str, vol: &Volume, tf: &TransferFunction, scene: &Scene) 
     if let Some(img) = cache.lock().unwrap().get(key) {
         return img.clone();
     }
-    let img = mspp::reference::render(vol, tf, scene, SIZE.0, SIZE.1).to_rgb8();
+    let img = mspp::reference::render(vol, tf, &scene.check().unwrap(), SIZE.0, SIZE.1).to_rgb8();
     cache.lock().unwrap().insert(key.to_string(), img.clone());
     img
 }
