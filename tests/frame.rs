@@ -12,7 +12,7 @@ use mspp::model::caps::DeviceCaps;
 use mspp::plan::{BlendOrder, Pass, Step};
 use mspp::render::boxes::SliceSource;
 use mspp::render::cache::BoundedCache;
-use mspp::render::frame::{self, footprint, FrameRequest, FrameSetup, Purpose};
+use mspp::render::frame::{footprint, FrameRequest, FrameSetup, Purpose};
 use mspp::{
     EmptySpace, Integration, LightPrecision, Method, RenderSettings, Scene, SliceCount,
     TransferFunction, Volume,
@@ -410,10 +410,10 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
                 u.blur_line[0] > 0,
                 "a recursive filter runs past the line's end"
             );
-            return frame::recursive_variance(iir, u.blur_line[0] as f64 / 4.0);
+            return mspp::render::blur::recursive_variance(iir, u.blur_line[0] as f64 / 4.0);
         }
         // Three taps (a, 1 - 2a, a): variance 2a.
-        assert!(u.blur[0] > 0.0 && u.blur[0] <= (frame::NARROW_VARIANCE / 2.0) as f32);
+        assert!(u.blur[0] > 0.0 && u.blur[0] <= (mspp::render::blur::NARROW_VARIANCE / 2.0) as f32);
         2.0 * u.blur[0] as f64
     };
     assert!(
@@ -433,9 +433,16 @@ fn soft_shadows_blur_by_the_spread_and_widen_the_light_buffer() {
     );
     assert!(variance(&has) < 0.5 * variance(&soft));
     // The recursive filters hold the variance asked for.
-    for v in [frame::NARROW_VARIANCE, 1.0, 9.5, 40.0, 400.0, 4000.0] {
-        let (c, sigma) = frame::recursive_for(v);
-        let got = frame::recursive_variance(c, sigma);
+    for v in [
+        mspp::render::blur::NARROW_VARIANCE,
+        1.0,
+        9.5,
+        40.0,
+        400.0,
+        4000.0,
+    ] {
+        let (c, sigma) = mspp::render::blur::recursive_for(v);
+        let got = mspp::render::blur::recursive_variance(c, sigma);
         assert!((got - v).abs() < 1e-3 * v, "variance {got} for {v}");
     }
     // Three taps hold their variance exactly with weights >= 0 up to 2/3 texels^2; the

@@ -51,7 +51,7 @@ pub struct FrameUniforms {
     pub plane_light: [[f32; 4]; 2],
     /// xyz: a voxel's size along each axis in world units (the gradient's step), w: the least.
     pub voxel: [f32; 4],
-    /// Soft shadows' blur (`render::frame::SoftBlur`): xy a narrow axis's side weight a of three
+    /// Soft shadows' blur (`render::frame::SoftBlur`, its kernels `render::blur`): xy a narrow axis's side weight a of three
     /// taps `(a, 1 - 2a, a)` along the light buffer's x and y, zw unused; per axis a wide
     /// axis's recursive filter `(B, a1, a2, a3)` (B = 0: the axis is narrow); `blur_line`: xy
     /// the positions past the end a wide filter runs on, z and w the row and column buffers'
