@@ -712,3 +712,56 @@ fn a_session_and_its_volume_move_together() {
     assert!(!path.contains(".."), "{path}");
     assert!(std::path::Path::new(&path).is_absolute(), "{path}");
 }
+
+/// Sessions keep opening across builds: `tests/fixtures/sessions/before-one-schema.json` was
+/// written by `mspp render --save-session` of the build before the settings' schema (commit
+/// 0732d26: every setting away from its default), and reads as the same scene and settings;
+/// this build writes it back key for key. A key renamed in the schema would fail here unless it
+/// is read under its old name too.
+#[test]
+fn a_session_written_before_the_schema_opens_the_same() {
+    use mspp::session::Session;
+    use mspp::{Integration, LightPrecision, Method, MsppVariant, ShadowEstimator, SliceCount};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/sessions/before-one-schema.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let s = Session::from_json(&text).unwrap();
+    let st = s.settings;
+    assert_eq!(st.method, Method::HalfAngle);
+    assert_eq!(st.slices, SliceCount::Fixed(64));
+    assert_eq!((st.spp, st.variant), (3, MsppVariant::Paper));
+    assert_eq!(st.estimator, ShadowEstimator::Plain);
+    assert_eq!(
+        (st.light_res, st.light_precision),
+        (Some(40), LightPrecision::Float16)
+    );
+    assert_eq!(st.empty_space, mspp::EmptySpace::Bounds);
+    assert!(!st.terminate);
+    assert_eq!(st.integration, Integration::Preintegrated);
+    assert_eq!(st.cut_by, mspp::model::settings::CutBy::Fragments);
+    assert_eq!(st.gradient, mspp::model::settings::Gradient::Texture);
+    let sc = s.scene;
+    assert_eq!(
+        (sc.camera.azimuth, sc.camera.elevation, sc.camera.distance),
+        (40.0, 10.0, 3.0)
+    );
+    assert_eq!((sc.light.azimuth, sc.light.elevation), (200.0, -20.0));
+    assert_eq!((sc.ambient, sc.shading, sc.soft_shadows), (0.3, 0.3, 0.05));
+    assert_eq!(sc.cut.crop, [0.1, 0.9, 0.0, 1.0, 0.0, 1.0]);
+    assert_eq!(s.size, [64, 48]);
+    // Written back by this build: the same keys and values.
+    let old: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let new: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
+    assert_eq!(old, new);
+    // And the command line opens it (its volume is built in, so the content check runs).
+    let out = tmp("old-session.png");
+    let (ok, _, stderr) = mspp(&[
+        "render",
+        "--session",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert_eq!(image::open(&out).unwrap().to_rgb8().dimensions(), (64, 48));
+}
