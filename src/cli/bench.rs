@@ -8,8 +8,10 @@ use clap::Args;
 use mspp::bench::{self, chart, tables, BenchOptions, RowKind};
 use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::metrics::psnr;
+use mspp::model::settings::{CutBy, Gradient};
 use mspp::{
-    Integration, Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator, SliceCount,
+    EmptySpace, Integration, Method, MsppVariant, RenderSettings, Renderer, Scene,
+    ShadowEstimator, SliceCount,
 };
 
 use crate::flags::args::{on_off, parse_size, SceneArgs, VolumeArgs};
@@ -78,19 +80,20 @@ pub struct BenchArgs {
     #[arg(long)]
     pub grid: Option<PathBuf>,
     /// What slices are cut from in every configuration: bricks or bounds (see `mspp render`).
-    #[arg(long, default_value = "bricks")]
-    pub empty_space: String,
+    #[arg(long, default_value_t = RenderSettings::default().empty_space)]
+    pub empty_space: EmptySpace,
     /// Early ray termination in every configuration, on | off.
-    #[arg(long, default_value = "on")]
-    pub early_termination: String,
+    #[arg(long, value_name = "on|off", default_value_t = RenderSettings::default().terminate,
+          value_parser = on_off, action = clap::ArgAction::Set)]
+    pub early_termination: bool,
     /// How every configuration keeps to the cut's planes: geometry or fragments (see `mspp
     /// render`).
-    #[arg(long, default_value = "geometry")]
-    pub cut_by: String,
+    #[arg(long, default_value_t = RenderSettings::default().cut_by)]
+    pub cut_by: CutBy,
     /// Where --shading takes its gradients in every configuration: fly or texture (see `mspp
     /// render`).
-    #[arg(long, default_value = "fly")]
-    pub gradient: String,
+    #[arg(long, default_value_t = RenderSettings::default().gradient)]
+    pub gradient: Gradient,
     /// Make the charts and tables from this CSV of an earlier run instead of timing again.
     #[arg(long)]
     pub from_csv: Option<PathBuf>,
@@ -139,10 +142,10 @@ impl BenchArgs {
             )?,
             integrations: list(&self.integration, |s| Ok(s.parse::<Integration>()?))?,
             base: RenderSettings {
-                empty_space: self.empty_space.parse()?,
-                terminate: on_off(&self.early_termination)?,
-                cut_by: self.cut_by.parse()?,
-                gradient: self.gradient.parse()?,
+                empty_space: self.empty_space,
+                terminate: self.early_termination,
+                cut_by: self.cut_by,
+                gradient: self.gradient,
                 ..RenderSettings::default()
             },
         })
