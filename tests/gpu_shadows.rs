@@ -440,6 +440,10 @@ fn light_precision_is_chosen_by_measured_error() {
         }
     );
     if !f32_ok {
+        common::skipped_part(
+            "the f32 light buffer against f16 and unorm8",
+            "the adapter cannot blend and filter f32 textures",
+        );
         return;
     }
     // Many slices through a translucent medium: each slice's light transmittance is within

@@ -86,6 +86,16 @@ pub fn shared_data() -> Option<std::path::PathBuf> {
     None
 }
 
+/// Says on the terminal that `part` of the running test was skipped and why, where the adapter
+/// lacks what that part needs (panics under CI, whose lavapipe has it all): a test that stops
+/// halfway must read as a partial run, never as a whole pass.
+pub fn skipped_part(part: &str, why: &str) {
+    if std::env::var_os("CI").is_some() {
+        panic!("CI is set but {part} cannot run: {why}");
+    }
+    say_skipped(&format!("{part} not run: {why}"));
+}
+
 fn say_skipped(why: &str) {
     use std::io::Write;
     let name = std::thread::current()
