@@ -1,15 +1,55 @@
-//! The shape of the code, checked: no import cycle among the files of src/, and no function in
-//! src/ longer than [`MAX_FN_LINES`] lines. A file is a module; a module that names another's
-//! items, by a `crate::`, `super::`, `self::` or `mspp::` path or by a child module's name,
-//! depends on it. A module naming its own ancestors' items does not count: a child is part of
-//! its parent (it sees the parent's private items; `impl App` split over app/'s files is one
-//! type), so what must not loop is the parent and its siblings, and siblings among themselves.
+//! The shape of the code, checked: no import cycle among the files of src/, dependencies only
+//! downward through the homes of [`RANKS`], no file in src/ longer than [`MAX_FILE_LINES`] lines
+//! and no function longer than [`MAX_FN_LINES`]. A file is a module; a module that names
+//! another's items, by a `crate::`, `super::`, `self::` or `mspp::` path (an item the crate root
+//! re-exports counted where it lives) or by a child module's name, depends on it. A module naming
+//! its own ancestors' items does not count: a child is part of its parent (it sees the parent's
+//! private items; `impl App` split over app/'s files is one type), so what must not loop is the
+//! parent and its siblings, and siblings among themselves.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// A function longer than this reads as several steps that want names of their own.
 const MAX_FN_LINES: usize = 150;
+
+/// A file longer than this holds more than one thing to understand at a time: split it where
+/// its parts would read alone.
+const MAX_FILE_LINES: usize = 700;
+
+/// The homes of src/ (its top-level modules, each with its submodules), lowest first: a home
+/// may import from homes of lower ranks only, never from one of its own rank or above, so each
+/// reads without those above it. The library's homes, then the binary's; the crate roots
+/// (lib.rs, main.rs), which declare and re-export them all, stand above every rank.
+const RANKS: &[&[&str]] = &[
+    // 0: the one error type every home returns.
+    &["error"],
+    // 1: leaves over the standard library: the file store (bytes from disk or the web page's
+    // memory) and the image metrics.
+    &["files", "metrics"],
+    // 2: volumes: the voxel grid, its readers and the synthetic volumes.
+    &["volume"],
+    // 3: the scene model's vocabulary: scene, cut, TF, settings, device caps, the 8-bit image.
+    &["model"],
+    // 4: the CPU's geometry of a frame: which bricks show, the slices' polygons, the passes.
+    &["occupancy", "slicer", "plan"],
+    // 5: the CPU ground truth, which the GPU's pictures are measured against.
+    &["reference"],
+    // 6: the GPU's own vocabulary: device, textures, pipelines, readback.
+    &["gpu"],
+    // 7: the renderer: frames drawn from the model with the gpu's means.
+    &["render"],
+    // 8: what drives the renderer: sessions, movies, benchmarks, frames across MPI ranks.
+    &["session", "movie", "bench", "distributed"],
+    // 9: the viewer: the windowless app the shells host.
+    &["app"],
+    // 10 (the binary from here): the command line's flags, which shells and subcommands read.
+    &["flags"],
+    // 11: the shells: the desktop window and the web page around the app.
+    &["shell"],
+    // 12: the subcommands.
+    &["cli"],
+];
 
 type Module = Vec<String>;
 
@@ -272,8 +312,36 @@ fn tail(
     i
 }
 
-/// The modules of src/ and what each depends on.
-fn graph(src: &Path) -> BTreeMap<Module, BTreeSet<Module>> {
+/// One dependency of a module: the file that has it, the path it names as written, and the
+/// module that path leads to.
+struct Import {
+    from: Module,
+    file: PathBuf,
+    named: String,
+    to: Module,
+}
+
+/// The names the library's root re-exports (`pub use render::Renderer;` in lib.rs) and the
+/// modules that hold them: `crate::Renderer` depends on render, not on the root.
+fn reexports(
+    src: &Path,
+    resolve: &dyn Fn(&[String]) -> Option<Module>,
+) -> BTreeMap<String, Module> {
+    let Ok(text) = std::fs::read_to_string(src.join("lib.rs")) else {
+        return BTreeMap::new();
+    };
+    let mut out = BTreeMap::new();
+    for Named { head, segs, .. } in paths(&code_only(&text)) {
+        let full: Module = std::iter::once(head).chain(segs).collect();
+        if let (Some(name), Some(m)) = (full.last(), resolve(&full)) {
+            out.insert(name.clone(), m);
+        }
+    }
+    out
+}
+
+/// Every dependency of every module of src/.
+fn imports(src: &Path) -> (Vec<Module>, Vec<Import>) {
     let mut files = Vec::new();
     rust_files(src, &mut files);
     let mods: BTreeMap<Module, PathBuf> = files
@@ -286,15 +354,24 @@ fn graph(src: &Path) -> BTreeMap<Module, BTreeSet<Module>> {
             .map(|k| p[..k].to_vec())
             .find(|m| mods.contains_key(m))
     };
-    let mut edges = BTreeMap::new();
-    for (m, file) in &mods {
+    let root = reexports(src, &resolve);
+    let mut out = Vec::new();
+    // lib.rs and main.rs are both the root module: each file read, not only the one `mods` keeps.
+    for file in &files {
+        let m = module_of(src, file);
         let code = code_only(&std::fs::read_to_string(file).unwrap());
-        let mut deps = BTreeSet::new();
         for Named { head, segs, inline } in paths(&code) {
+            let named = std::iter::once(head.clone())
+                .chain(segs.iter().cloned())
+                .collect::<Vec<_>>()
+                .join("::");
             // Where the code stands: the file's module and the inline modules around it.
             let here: Module = m.iter().cloned().chain(inline).collect();
             let path: Module = match head.as_str() {
-                "crate" | "mspp" => segs,
+                "crate" | "mspp" => match (resolve(&segs), segs.first()) {
+                    (None, Some(first)) if root.contains_key(first) => root[first].clone(),
+                    _ => segs,
+                },
                 "self" => here.into_iter().chain(segs).collect(),
                 "super" => {
                     let mut base = here;
@@ -318,11 +395,26 @@ fn graph(src: &Path) -> BTreeMap<Module, BTreeSet<Module>> {
                 }
             };
             let ancestor = |t: &Module| t.len() < m.len() && m.starts_with(t);
-            if let Some(t) = resolve(&path).filter(|t| t != m && !ancestor(t)) {
-                deps.insert(t);
+            if let Some(t) = resolve(&path).filter(|t| *t != m && !ancestor(t)) {
+                out.push(Import {
+                    from: m.clone(),
+                    file: file.clone(),
+                    named,
+                    to: t,
+                });
             }
         }
-        edges.insert(m.clone(), deps);
+    }
+    (mods.into_keys().collect(), out)
+}
+
+/// The modules of src/ and what each depends on.
+fn graph(src: &Path) -> BTreeMap<Module, BTreeSet<Module>> {
+    let (mods, found) = imports(src);
+    let mut edges: BTreeMap<Module, BTreeSet<Module>> =
+        mods.into_iter().map(|m| (m, BTreeSet::new())).collect();
+    for i in found {
+        edges.entry(i.from).or_default().insert(i.to);
     }
     edges
 }
@@ -457,6 +549,150 @@ fn the_cycle_check_finds_a_cycle() {
     let g = graph(&dir);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(cycles(&g).len(), 1, "a -> a::b -> c -> a: {g:?}");
+}
+
+/// A home's rank in [`RANKS`]; the crate roots' is above every rank. None for a home the table
+/// leaves out.
+fn rank(m: &Module) -> Option<usize> {
+    let Some(home) = m.first() else {
+        return Some(RANKS.len());
+    };
+    RANKS.iter().position(|r| r.contains(&home.as_str()))
+}
+
+/// Every import from a home into one of its own rank or above, as `file: path (home rank ->
+/// home rank)`, and every home [`RANKS`] does not place.
+fn upward(src: &Path) -> Vec<String> {
+    let (mods, found) = imports(src);
+    let mut bad: Vec<String> = mods
+        .iter()
+        .filter(|m| rank(m).is_none())
+        .map(|m| format!("{}: home {} has no rank in RANKS", name(m), m[0]))
+        .collect();
+    for i in found {
+        let (Some(a), Some(b)) = (rank(&i.from), rank(&i.to)) else {
+            continue;
+        };
+        if i.from.first() != i.to.first() && a <= b {
+            bad.push(format!(
+                "{}: {} ({} rank {a} -> {} rank {b})",
+                i.file.strip_prefix(src).unwrap_or(&i.file).display(),
+                i.named,
+                i.from.first().map_or("the crate root", |h| h.as_str()),
+                i.to[0]
+            ));
+        }
+    }
+    bad.sort();
+    bad.dedup();
+    bad
+}
+
+#[test]
+fn homes_depend_only_on_lower_ranks() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    // The reader sees what it should: every home has a rank, the table names no home src/
+    // lacks, and a few home edges every version of this code has are found (the binary's
+    // `crate::` paths and a name the library's root re-exports among them).
+    let (mods, found) = imports(&src);
+    let homes: BTreeSet<String> = mods.iter().filter_map(|m| m.first().cloned()).collect();
+    let edges: BTreeSet<(String, String)> = found
+        .iter()
+        .filter_map(|i| Some((i.from.first()?.clone(), i.to[0].clone())))
+        .collect();
+    for (from, to) in [("render", "gpu"), ("shell", "app"), ("cli", "flags")] {
+        assert!(
+            edges.contains(&(from.to_string(), to.to_string())),
+            "{from} should import {to}"
+        );
+    }
+    assert!(
+        found
+            .iter()
+            .any(|i| i.named == "mspp::Renderer" && i.to == ["render"]),
+        "mspp::Renderer should lead to render"
+    );
+    for h in RANKS.iter().flat_map(|r| r.iter()) {
+        assert!(
+            homes.contains(*h),
+            "RANKS names {h}, which src/ does not have"
+        );
+    }
+    let bad = upward(&src);
+    assert!(
+        bad.is_empty(),
+        "imports against the ranks of RANKS: {bad:#?}"
+    );
+}
+
+#[test]
+fn the_rank_check_finds_an_upward_import() {
+    // error (rank 0) naming render (7) directly and through the root's re-export, files naming
+    // metrics (both rank 1); render naming error is allowed.
+    let dir = std::env::temp_dir().join(format!("mspp-ranks-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("render")).unwrap();
+    let files = [
+        (
+            "lib.rs",
+            "pub mod error;\npub mod files;\npub mod metrics;\npub mod render;\npub use render::Renderer;\n",
+        ),
+        ("error.rs", "fn f(_: crate::Renderer) {}\n"),
+        ("files.rs", "use crate::metrics::psnr;\n"),
+        ("metrics.rs", "pub fn psnr() {}\n"),
+        ("render/mod.rs", "mod inner;\npub struct Renderer;\n"),
+        ("render/inner.rs", "use crate::error::E;\nuse super::Renderer;\n"),
+    ];
+    for (f, text) in files {
+        std::fs::write(dir.join(f), text).unwrap();
+    }
+    let bad = upward(&dir);
+    std::fs::write(
+        dir.join("error.rs"),
+        "fn f() { crate::render::inner::g(); }\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("files.rs"), "").unwrap();
+    let direct = upward(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        bad,
+        [
+            "error.rs: crate::Renderer (error rank 0 -> render rank 7)",
+            "files.rs: crate::metrics::psnr (files rank 1 -> metrics rank 1)",
+        ],
+        "{bad:#?}"
+    );
+    assert_eq!(
+        direct,
+        ["error.rs: crate::render::inner::g (error rank 0 -> render rank 7)"],
+        "{direct:#?}"
+    );
+}
+
+#[test]
+fn no_file_in_src_is_longer_than_the_limit() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    assert!(
+        files.len() > 50,
+        "only {} files found: the walk is broken",
+        files.len()
+    );
+    let mut long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let n = std::fs::read_to_string(f).unwrap().lines().count();
+            (n > MAX_FILE_LINES)
+                .then(|| format!("{}: {n} lines", f.strip_prefix(&src).unwrap().display()))
+        })
+        .collect();
+    long.sort();
+    assert!(
+        long.is_empty(),
+        "files over {MAX_FILE_LINES} lines: {long:#?}"
+    );
 }
 
 /// Functions and their lengths in lines: from a line whose code starts a `fn` to the line of the
