@@ -40,6 +40,10 @@ enum Command {
     Movie(Box<cli::movie::MovieArgs>),
     /// One 2D slice (axial, coronal, sagittal or across an index axis) to PNG, a pixel a voxel.
     Slice(Box<cli::slice::SliceArgs>),
+    /// Fingerprints of a list of scenes, each given as `render`'s flags (scripts/same-pictures.sh;
+    /// hidden: a tool for checking a change, not a user's command).
+    #[command(hide = true)]
+    Pictures(Box<cli::pictures::PicturesArgs>),
 }
 
 #[cfg(not(target_arch = "wasm32"))]
@@ -75,6 +79,7 @@ fn main() {
         Some(Command::Info(a)) => cli::info::run(&a),
         Some(Command::Slice(a)) => cli::slice::run(&a),
         Some(Command::Movie(a)) => cli::movie::run(&a, &given("movie")),
+        Some(Command::Pictures(a)) => cli::pictures::run(&a),
         None => {
             let a = cli::view::ViewArgs::parse_from_defaults();
             cli::view::run(&a, &Default::default())

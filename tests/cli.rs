@@ -547,3 +547,76 @@ fn cuts_from_the_command_line_and_from_a_saved_tf() {
         "flags win over the saved cut"
     );
 }
+
+/// `mspp pictures` (scripts/same-pictures.sh's) draws each line as `render` draws its flags: the
+/// same picture, a fingerprint line per scene in the list's order, a scene line that asks for a
+/// file of its own refused, and the command kept out of `--help`.
+#[test]
+fn pictures_draws_each_scene_as_render_does() {
+    let (ok, help, _) = mspp(&["--help"]);
+    assert!(ok && !help.contains("pictures"), "hidden: {help}");
+    if !has_gpu() {
+        return;
+    }
+    let flags = [
+        "synth:blobs --synth-size 16 --tf synthetic --size 24x20 --method mspp --slices 16 --spp 2",
+        "synth:blobs --synth-size 16 --size 24x20 --method view-aligned --slices 16 --shadows off",
+    ];
+    let list = tmp("scenes.txt");
+    let text = format!("# a comment\n\nlit\t{}\nunlit\t{}\n", flags[0], flags[1]);
+    std::fs::write(&list, text).unwrap();
+    let (out, dir) = (tmp("fingerprints.txt"), tmp("pictures"));
+    let (ok, _, err) = mspp(&[
+        "pictures",
+        list.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--dir",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let lines: Vec<Vec<String>> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| l.split('\t').map(String::from).collect())
+        .collect();
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    for (l, key) in lines.iter().zip(["lit", "unlit"]) {
+        assert_eq!(l.len(), 4, "{l:?}");
+        assert_eq!(l[0], key);
+        assert!(l[1].len() == 16 && l[1] != "0".repeat(16), "{l:?}");
+        assert!(
+            l[3].starts_with("passes=") && l[3].contains(" draws="),
+            "{l:?}"
+        );
+    }
+    // Without shadows there is no attenuation image to hash.
+    assert_ne!(lines[0][2], "0".repeat(16));
+    assert_eq!(lines[1][2], "0".repeat(16));
+    for (i, f) in flags.iter().enumerate() {
+        let png = tmp(&format!("render-{i}.png"));
+        let mut args: Vec<&str> = vec!["render"];
+        args.extend(f.split(' '));
+        args.extend(["--out", png.to_str().unwrap()]);
+        let (ok, _, err) = mspp(&args);
+        assert!(ok, "{err}");
+        let a = image::open(&png).unwrap().to_rgb8();
+        let b = image::open(dir.join(format!("{i:04}.png")))
+            .unwrap()
+            .to_rgb8();
+        assert!(a == b, "scene {i}: pictures' picture differs from render's");
+    }
+    std::fs::write(&list, format!("x\t{} --out y.png\n", flags[0])).unwrap();
+    let (ok, _, err) = mspp(&[
+        "pictures",
+        list.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    let line = error_line(&err);
+    assert!(
+        line.contains(":1: x") && line.contains("--out has no place"),
+        "{line}"
+    );
+}

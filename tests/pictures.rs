@@ -2,9 +2,11 @@
 //! (every method and variant, m = 1..8, 16, 32, shadows on and off, both shadow estimators, both
 //! blend orders, a light buffer larger than the image, every light precision) and writes one line
 //! per picture, `scene<TAB>hash of the 8-bit image<TAB>hash of the attenuation image`, to the file
-//! named by `MSPP_PICTURES_OUT`. Run it on the commit before a change and after, and diff the two
-//! files (`scripts/same-pictures.sh` does both). Ignored by default: the hashes are exact, so they
-//! only compare builds on one driver, never a build against a stored file.
+//! named by `MSPP_PICTURES_OUT`. Ignored by default: the hashes are exact, so they only compare
+//! builds on one driver, never a build against a stored file. `scripts/same-pictures.sh` renders
+//! these scenes through the command line now (`tests/pictures/scenes.txt`, made from this test's
+//! loops; `mspp pictures` writes the same lines); this test stays as what a commit from before
+//! that command runs, and its `compare` as the script's tolerance check.
 
 use std::fmt::Write;
 use std::hash::{Hash, Hasher};

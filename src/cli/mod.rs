@@ -10,6 +10,8 @@ pub mod info;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod movie;
 #[cfg(not(target_arch = "wasm32"))]
+pub mod pictures;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod render;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod slice;
