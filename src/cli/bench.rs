@@ -10,8 +10,8 @@ use mspp::gpu::{AdapterPreference, GpuContext};
 use mspp::metrics::psnr;
 use mspp::model::settings::{CutBy, Gradient};
 use mspp::{
-    EmptySpace, Integration, Method, MsppVariant, RenderSettings, Renderer, Scene,
-    ShadowEstimator, SliceCount,
+    EmptySpace, Integration, Method, MsppVariant, RenderSettings, Renderer, Scene, ShadowEstimator,
+    SliceCount,
 };
 
 use crate::flags::args::{on_off, parse_size, SceneArgs, VolumeArgs};

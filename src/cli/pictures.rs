@@ -12,7 +12,7 @@ use mspp::session::Source;
 use mspp::{Renderer, TransferFunction, Volume};
 
 use super::render::RenderArgs;
-use crate::flags::args::{on_off, parse_size, Given};
+use crate::flags::args::{parse_size, Given};
 
 #[derive(Args, Debug)]
 pub struct PicturesArgs {
@@ -131,11 +131,10 @@ fn fingerprint(
         }
     };
     let vol = &vols[v].1;
-    if a.how.method == "reference" {
+    let Some(settings) = a.how.settings() else {
         bail!("--method reference: the CPU ground truth has no fingerprint here");
-    }
-    let settings = a.how.settings()?;
-    let scene = a.scene.scene(on_off(&a.how.shadows)?, vol)?;
+    };
+    let scene = a.scene.scene(a.how.shadows, vol)?;
     let tf = a.scene.tf(vol)?;
     let size = parse_size(&a.how.size)?;
     settings.check(&ctx.caps)?;
