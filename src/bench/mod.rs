@@ -297,7 +297,13 @@ pub fn configs(
     for &sh in shadows {
         for &n in slices {
             for &method in methods {
-                if sh && !method.draws_light() {
+                // Shadows asked of a method whose frames are not lit (the one rule, `lit`):
+                // the unshadowed row is that method's.
+                let settings = RenderSettings {
+                    method,
+                    ..RenderSettings::default()
+                };
+                if sh && !settings.lit(sh) {
                     continue;
                 }
                 let (vs, ms): (&[MsppVariant], &[u32]) = match method {
