@@ -11,7 +11,8 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use mspp::model::cut::{ClipPlane, Cut};
-use mspp::reference::light::{discrete_gaussian, LightField, READ_TOLERANCE};
+use mspp::reference::light::blur::discrete_gaussian;
+use mspp::reference::light::{LightField, READ_TOLERANCE};
 use mspp::reference::shading::{gradient, Shading, Q0};
 use mspp::reference::{self, Field, Fineness, Job};
 use mspp::{Scene, TransferFunction, Volume};
