@@ -374,7 +374,7 @@ fn files_the_link_names_open_in_the_browser() {
         eprintln!("{file}: browser vs native {p:.1} dB");
         assert!(p >= WEB_MIN_PSNR, "{file}: browser vs native {p:.1} dB");
     }
-    // What the web build does not decode is one error, not a trap: JPEG 2000 (see dicom.rs).
+    // What the web build does not decode is one error, not a trap: JPEG 2000 (see dicom/codec.rs).
     let j2k = root().join("tests/fixtures/formats/dcm_ct_j2k");
     let mut link: Vec<String> = std::fs::read_dir(&j2k)
         .unwrap()

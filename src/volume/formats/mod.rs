@@ -9,7 +9,6 @@
 mod decode;
 mod detect;
 pub mod dicom;
-mod dicom_lengths;
 pub mod guard;
 pub mod metaimage;
 pub mod nifti;

@@ -9,8 +9,8 @@
 use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
-use super::stream::{bad, io, MAX_DATA_BYTES};
 use crate::error::Result;
+use crate::volume::formats::stream::{bad, io, MAX_DATA_BYTES};
 
 const UNDEFINED: u32 = 0xFFFF_FFFF;
 /// Sequences nest a few levels in real files; past this it is a hostile file (and the
