@@ -11,9 +11,10 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use mspp::model::cut::{ClipPlane, Cut};
+use mspp::model::scene::shading::Q0;
 use mspp::reference::light::blur::discrete_gaussian;
 use mspp::reference::light::{LightField, READ_TOLERANCE};
-use mspp::reference::shading::{gradient, Shading, Q0};
+use mspp::reference::shading::{gradient, Shading};
 use mspp::reference::{self, Field, Fineness, Job};
 use mspp::{Scene, TransferFunction, Volume};
 

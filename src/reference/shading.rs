@@ -1,17 +1,16 @@
 //! Local shading as the scene model defines it: the gradient of the cut volume's normalised
 //! value by central differences one voxel apart, its edge strength and normal, and the received
-//! light and highlight they give (Blinn-Phong, blended in by edge strength).
+//! light and highlight they give (Blinn-Phong, blended in by edge strength). Its constants are
+//! the model's own (`model::scene::shading`), the ones the shaders are written with.
 
 use glam::DVec3;
 
 use super::Field;
+use crate::model::scene::shading::{KD, KS, Q0, SHININESS};
 
-/// Edge strength (value change over one voxel) at which shading takes its full weight.
-pub const Q0: f64 = 1.0 / 32.0;
-/// Diffuse and specular coefficients and the shininess of the highlight.
-pub const KD: f64 = 1.0;
-pub const KS: f64 = 0.2;
-pub const SHININESS: i32 = 20;
+// The truth raises the highlight to the model's exponent exactly, as an integer power (powi):
+// the exponent must be whole for that to be the model's.
+const _: () = assert!(SHININESS as i32 as f64 == SHININESS);
 
 /// The gradient (per world unit) of the normalised value at world point p: central differences
 /// one voxel apart along each axis, each value trilinear (clamped at the edges) and 0 outside
@@ -61,7 +60,7 @@ impl Shading {
         let n = -g / len;
         let diffuse = KD * n.dot(self.l).max(0.0);
         let hv = (self.l - dir).normalize_or_zero();
-        let spec = KS * n.dot(hv).max(0.0).powi(SHININESS);
+        let spec = KS * n.dot(hv).max(0.0).powi(SHININESS as i32);
         (a + lit * ((1.0 - w) + w * diffuse), lit * w * spec)
     }
 }
