@@ -1,6 +1,7 @@
 // Shared by every mspp shader: the per-frame uniforms, the volume and TF lookups, the scene model's
 // extinction, and the light-buffer layout. Rust prepends this file to each of the others, after the
-// constants it shares with the Rust side (ALPHA_MAX), generated from their one definition.
+// constants it shares with the Rust side (ALPHA_MAX, the shading constants SHADE_*, the light
+// layouts MODE_*), generated from their one definition.
 
 // Mirrors `gpu::uniforms::FrameUniforms`.
 struct Frame {
@@ -52,10 +53,6 @@ struct Frame {
     blur_line: vec4<u32>,
 };
 
-const MODE_HALF_ANGLE: u32 = 0u;
-const MODE_PREFIX: u32 = 1u;
-const MODE_PAPER: u32 = 2u;
-
 // What a pipeline is specialised for (pipeline-overridable constants, `gpu::pipelines::Variant`),
 // so each pipeline holds only the code its frame runs: llvmpipe executes both sides of a branch
 // on a uniform, and an eye shader carrying every shadow mode cost three times one that carries
@@ -65,7 +62,7 @@ override SHADOWS: bool = false;
 // The midpoint shadow estimator (else the paper's plain one).
 override MIDPOINT: bool = true;
 // MODE_*: the light buffers' layout.
-override MODE: u32 = 0u;
+override MODE: u32 = MODE_HALF_ANGLE;
 // Light channels per texture layer: 1, or 4 when slices are packed into RGBA.
 override CHANNELS: u32 = 1u;
 // prefix: layer 0 holds the light entering the pass (`ShadowLayout::PrefixLayered`).

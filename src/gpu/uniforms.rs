@@ -161,6 +161,12 @@ impl SliceViewUniforms {
     }
 }
 
+/// The shaders' `MODE_*`, the light buffers' layout the `MODE` override selects: their one
+/// definition, written into `common.wgsl` by `gpu::shaders` and set by [`Variant::constants`].
+pub const MODE_HALF_ANGLE: u32 = 0;
+pub const MODE_PREFIX: u32 = 1;
+pub const MODE_PAPER: u32 = 2;
+
 /// What a slice pipeline's shaders are specialised for: the pipeline-overridable constants of
 /// `shaders/common.wgsl`, from the frame plan. llvmpipe runs both sides of a branch on a uniform,
 /// so one shader for every mode paid for all of them (an eye pass three times its own cost).
@@ -190,9 +196,9 @@ impl Variant {
     /// The shaders' `MODE_*` for the light layout (half-angle's where there are no shadows).
     fn mode(&self) -> u32 {
         match self.layout {
-            None | Some(ShadowLayout::HalfAngle) => 0,
-            Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => 1,
-            Some(ShadowLayout::Paper { .. }) => 2,
+            None | Some(ShadowLayout::HalfAngle) => MODE_HALF_ANGLE,
+            Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => MODE_PREFIX,
+            Some(ShadowLayout::Paper { .. }) => MODE_PAPER,
         }
     }
 
