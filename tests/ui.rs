@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use mspp::app::jobs::JobCounts;
-use mspp::app::{App, AppInit, Compare, Output};
+use mspp::app::{App, AppInit, Compare, Output, Pick, Platform};
 use mspp::metrics::max_diff;
 use mspp::{Method, Scene, TransferFunction, Volume};
 
@@ -52,6 +52,7 @@ fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
                 let out = v.app.ui(ui);
                 v.out.quit |= out.quit;
                 v.out.title = out.title.or(v.out.title.take());
+                v.out.pick = out.pick.or(v.out.pick.take());
             },
             Viewer {
                 app,
@@ -512,6 +513,42 @@ fn the_side_panel_scrolls_in_a_small_window() {
     assert!(
         rect.bottom() <= 600.0 && rect.top() >= 0.0,
         "stats out of reach: {rect:?}"
+    );
+}
+
+/// The page's platform value on the desktop build: the panel offers the browser's pickers and
+/// leaves out what needs a file system or threads (the path fields, the folder browser, the
+/// screenshot button, the ground truth); the desktop's offers them.
+#[test]
+fn the_platform_value_decides_what_the_panel_offers() {
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    assert_eq!(h.state().app.platform(), Platform::DESKTOP);
+    for label in ["screenshot", "browse…", "save session"] {
+        assert!(
+            h.query_by_label(label).is_some(),
+            "the desktop offers {label}"
+        );
+    }
+    assert!(h.query_by_label("open a folder…").is_none());
+    h.state_mut().app.set_platform(Platform::PAGE);
+    h.run();
+    for label in ["screenshot", "browse…", "save session", "record turntable"] {
+        assert!(
+            h.query_by_label(label).is_none(),
+            "a page offers no {label}"
+        );
+    }
+    h.get_by_label("open a folder…").click();
+    h.run();
+    assert_eq!(h.state().out.pick, Some(Pick::Folder));
+    h.get_by_label("compare").click();
+    h.run();
+    assert!(h.query_by_label("beside half-angle").is_some());
+    assert!(
+        h.query_by_label("vs ground truth").is_none(),
+        "a page computes no ground truth"
     );
 }
 

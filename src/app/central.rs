@@ -32,9 +32,10 @@ impl App {
         ];
         // Anything dragged (the view, a cut handle, a slider, a TF point) draws the cheap
         // preview.
-        self.interacting = self.widgets.orbit.is_some()
+        let dragged = self.widgets.orbit.is_some()
             || self.widgets.cut_drag.is_some()
             || ctx.dragged_id().is_some();
+        self.schedule.set_interacting(dragged);
         if let Err(e) = self.render(&ctx, full) {
             self.status = format!("error: {e}");
         }
@@ -42,7 +43,7 @@ impl App {
         // of the view (the next frame draws it).
         if self.reframe {
             // The renderer's own bricks: the render above gave it the model's TF.
-            let mut boxes = self.renderer.shared().visible_bricks();
+            let mut boxes = self.views.renderer.shared().visible_bricks();
             if boxes.is_empty() {
                 let e = glam::DVec3::from_array(self.volume.extent()) * 0.5;
                 boxes.push((-e, e));
@@ -53,14 +54,14 @@ impl App {
             ctx.request_repaint();
         }
         let wire = self.model.show_wireframe.then(|| self.wireframe());
-        let (main, second) = (self.main_display.is_some(), self.side_display.is_some());
-        self.picture_rects.clear();
+        let (main, second) = self.views.displayed();
+        self.views.rects.clear();
         let mut pictures = Vec::new();
         let mut main_rect = None;
         ui.horizontal(|ui| {
             if main {
                 let (rect, resp) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
-                self.picture_rects.push((rect, false));
+                self.views.rects.push((rect, false));
                 interact(ui, &mut self.model, &resp, &mut reset);
                 pictures.push(resp.rect);
                 main_rect = Some(resp.rect);
@@ -85,7 +86,7 @@ impl App {
                         );
                     }
                 }
-                if self.interacting {
+                if self.schedule.interacting() {
                     let n = self.shown.stats.as_ref().map_or(0, |s| s.slices);
                     ui.painter().text(
                         resp.rect.left_top() + egui::vec2(8.0, 8.0),
@@ -105,7 +106,7 @@ impl App {
                     if second {
                         let (rect, resp) =
                             ui.allocate_exact_size(size, egui::Sense::click_and_drag());
-                        self.picture_rects.push((rect, true));
+                        self.views.rects.push((rect, true));
                         interact(ui, &mut self.model, &resp, &mut reset);
                         pictures.push(resp.rect);
                     }
@@ -145,7 +146,7 @@ impl App {
 
     /// The first pass's slice polygons in view coordinates (0..1), for the wireframe overlay.
     fn wireframe(&self) -> Vec<([f32; 2], [f32; 2])> {
-        let (w, h) = self.renderer.size();
+        let (w, h) = self.views.renderer.size();
         let m = self.shown.stats.as_ref().map_or(1, |s| s.spp).max(1) as usize;
         let clip = self.model.scene.camera.clip_from_world(w as f64 / h as f64);
         let to = |p: glam::DVec3| {
@@ -153,7 +154,7 @@ impl App {
             [(q.x * 0.5 + 0.5) as f32, (0.5 - q.y * 0.5) as f32]
         };
         let mut out = Vec::new();
-        let stack = self.renderer.slice_stack();
+        let stack = self.views.renderer.slice_stack();
         for i in 0..m.min(stack.count as usize) {
             for poly in stack.pieces(i) {
                 for k in 0..poly.len() {

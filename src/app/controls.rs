@@ -1,8 +1,9 @@
 //! The side panel: file, method and slicing controls, the TF editor, compare and debug views, and
-//! what the last frame cost.
+//! what the last frame cost; and the keys and dropped files that act as its buttons do.
 
-use super::jobs::IN_BROWSER;
-use super::{App, Compare, Pick};
+use std::path::PathBuf;
+
+use super::{App, Compare, Output, Pick};
 
 /// What the web page's panel leaves out, and why (said once, under its file buttons).
 const WEB_LEAVES_OUT: &str = "In the browser: the CPU ground truth, sessions, movies and \
@@ -14,7 +15,9 @@ const WEB_LEAVES_OUT: &str = "In the browser: the CPU ground truth, sessions, mo
 /// field shows as its hint).
 const SESSION_FILE: &str = "mspp-session.json";
 const MOVIE_FILE: &str = "turntable.gif";
-use crate::model::settings::{Integration, Method, MsppVariant, ShadowEstimator, SliceCount};
+use crate::model::settings::{
+    Integration, LightPrecision, Method, MsppVariant, ShadowEstimator, SliceCount,
+};
 
 impl App {
     pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
@@ -34,10 +37,10 @@ impl App {
                         }
                     });
             });
-        if IN_BROWSER {
-            self.web_file_controls(ui);
-        } else {
+        if self.platform.browse_folders {
             self.file_controls(ui);
+        } else {
+            self.web_file_controls(ui);
         }
         ui.separator();
         self.method_controls(ui);
@@ -63,7 +66,39 @@ impl App {
         self.stats_panel(ui);
     }
 
+    /// Keys (when no text field has them) and files dropped on the window.
+    pub(super) fn input(&mut self, ctx: &egui::Context, out: &mut Output) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
+        if let Some(p) = dropped.first() {
+            self.open(p);
+        }
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let (r, s, q) = ctx.input(|i| {
+            (
+                i.key_pressed(egui::Key::R),
+                i.key_pressed(egui::Key::S),
+                i.key_pressed(egui::Key::Q) || i.key_pressed(egui::Key::Escape),
+            )
+        });
+        if r {
+            self.reset_view();
+        }
+        if s {
+            self.screenshot(None);
+        }
+        out.quit |= q;
+    }
+
     fn method_controls(&mut self, ui: &mut egui::Ui) {
+        let caps = self.views.renderer.context().caps;
         let (s, scene) = (&mut self.model.settings, &mut self.model.scene);
         egui::ComboBox::from_label("method")
             .selected_text(s.method.name())
@@ -96,7 +131,11 @@ impl App {
             s.slices = SliceCount::Fixed(n);
         }
         if s.method == Method::Mspp {
-            ui.add(egui::Slider::new(&mut s.spp, 1..=self.max_spp).text("slices per pass"));
+            // The most the settings' check lets through on this device, at their precision.
+            let max_spp = (s.light_precision.max_spp(&caps))
+                .or_else(|_| LightPrecision::Auto.max_spp(&caps))
+                .unwrap_or(1);
+            ui.add(egui::Slider::new(&mut s.spp, 1..=max_spp).text("slices per pass"));
             egui::ComboBox::from_label("MSPP variant")
                 .selected_text(format!("{:?}", s.variant).to_lowercase())
                 .show_ui(ui, |ui| {
@@ -156,7 +195,7 @@ impl App {
                         format!("beside {}", x.name()),
                     );
                 }
-                if !IN_BROWSER {
+                if self.platform.threads {
                     ui.selectable_value(&mut m.compare, Compare::GroundTruth, "vs ground truth");
                 }
             });
@@ -167,8 +206,8 @@ impl App {
             }
         }
         if m.compare == Compare::GroundTruth {
-            let (w, h) = self.renderer.size();
-            if let Some(p) = self.truth.progress((w * h) as usize) {
+            let (w, h) = self.views.renderer.size();
+            if let Some(p) = self.jobs.truth.progress((w * h) as usize) {
                 ui.add(egui::ProgressBar::new(p).text("ground truth (CPU)"));
             }
             if let Some(p) = self.shown.truth_psnr {
@@ -180,7 +219,7 @@ impl App {
             &mut m.show_attenuation,
             "attenuation buffer after the last slice",
         );
-        if !IN_BROWSER && ui.button("screenshot").clicked() {
+        if self.platform.write_files && ui.button("screenshot").clicked() {
             self.screenshot(None);
         }
     }
@@ -222,7 +261,7 @@ impl App {
         }
         ui.label(format!(
             "adapter: {}",
-            self.renderer.context().adapter_name()
+            self.views.renderer.context().adapter_name()
         ));
         if !self.status.is_empty() {
             let c = if self.status.starts_with("error") {
@@ -286,7 +325,7 @@ impl App {
 
     /// A web page's files: the browser's pickers (the page's shell shows them) and drops.
     fn web_file_controls(&mut self, ui: &mut egui::Ui) {
-        let loading = self.loader.is_some();
+        let loading = self.jobs.loader().is_some();
         ui.horizontal(|ui| {
             if ui
                 .add_enabled(!loading, egui::Button::new("open files…"))
@@ -304,7 +343,7 @@ impl App {
         });
         ui.small(WEB_LEAVES_OUT);
         // What the browser's adapter lets MSPP reach (a browser may give WebGPU's defaults).
-        let caps = self.renderer.context().caps;
+        let caps = self.views.renderer.context().caps;
         let reach = |f| caps.max_spp_at(f);
         ui.small(format!(
             "This browser's adapter: {} colour attachments, {} bytes per sample: up to {} slices \
@@ -318,7 +357,7 @@ impl App {
     }
 
     fn file_controls(&mut self, ui: &mut egui::Ui) {
-        let loading = self.loader.is_some();
+        let loading = self.jobs.loader().is_some();
         ui.horizontal(|ui| {
             let l = ui.label("file");
             ui.add(
@@ -396,7 +435,7 @@ impl App {
                 keep = !ui.button("cancel").clicked();
             });
             if submit {
-                match form.source(self.source.orient) {
+                match form.source(self.docs.source().orient) {
                     Ok(o) => {
                         self.start_load(o, None);
                         keep = false;
@@ -408,20 +447,19 @@ impl App {
                 self.widgets.raw_form = Some(form);
             }
         }
-        if let Some(l) = &self.loader {
+        if let Some(l) = self.jobs.loader() {
+            let p = self.platform;
             let cancel = ui
                 .horizontal(|ui| {
-                    let bar = match (l.progress(), IN_BROWSER) {
-                        (Some(p), _) => egui::ProgressBar::new(p).text("loading"),
-                        (None, true) => egui::ProgressBar::new(0.0)
+                    let bar = match l.progress() {
+                        Some(f) => egui::ProgressBar::new(f).text("loading"),
+                        None => egui::ProgressBar::new(0.0)
                             .animate(true)
-                            .text("decoding (off the page's thread)"),
-                        (None, false) => egui::ProgressBar::new(0.0).animate(true).text("loading"),
+                            .text(p.loading_label()),
                     };
                     ui.add(bar.desired_width(200.0));
-                    // A page's worker stops; a desktop thread cannot be stopped mid-file, so
-                    // the desktop waits for it (a second load would hold two volumes).
-                    IN_BROWSER && ui.button("cancel loading").clicked()
+                    // Only where a load can be stopped (see `Platform::cancel_load`).
+                    p.cancel_load && ui.button("cancel loading").clicked()
                 })
                 .inner;
             if cancel {

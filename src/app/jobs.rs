@@ -3,7 +3,8 @@
 //! running, so at most one runs and the picture it finishes belongs to the latest request.
 //! A browser's page has one thread: there a load runs on it after the frame that says so (the
 //! page waits for it) and the ground truth and the recorder are not offered (see
-//! [`IN_BROWSER`]).
+//! `Platform::threads`). Which of the two runs is the build's (`std::thread` cannot start a
+//! thread in wasm32), so it is chosen here by `cfg`.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -16,9 +17,6 @@ use crate::render::key::PictureKey;
 use crate::session::{ContentCheck, Source};
 use crate::volume::formats;
 use crate::volume::Volume;
-
-/// Whether this build runs in a web page, where `std::thread` cannot start a thread.
-pub const IN_BROWSER: bool = cfg!(target_arch = "wasm32");
 
 /// Runs `f` on a thread of its own named `name`; in a browser, on the page's thread once a frame
 /// has shown that it began (the page then waits for it).

@@ -165,7 +165,7 @@ impl App {
     pub(super) fn central(&mut self, ui: &mut egui::Ui) {
         // Only what this frame lays out is drawn (one slice view large: no 3D frame at all).
         self.slices.rects.clear();
-        self.picture_rects.clear();
+        self.views.rects.clear();
         let full = ui.available_rect_before_wrap();
         match self.slices.layout {
             Layout::ThreeD => self.central_3d(ui),
@@ -226,7 +226,7 @@ impl App {
         if self.slices.drawn[k] == Some(key) {
             return Ok(());
         }
-        let shared = self.renderer.shared();
+        let shared = self.views.renderer.shared();
         let ctx = shared.context().clone();
         let (painter, targets) = self.slices.gpu.get_or_insert_with(|| {
             let p = SlicePainter::new(shared, DISPLAY_FORMAT);

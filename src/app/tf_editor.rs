@@ -3,6 +3,7 @@
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke};
 
+use super::documents::Documents;
 use crate::model::cut::Cut;
 use crate::model::transfer::{TfFile, TransferFunction, PRESETS};
 
@@ -218,13 +219,10 @@ impl TfEditor {
             )
             .labelled_by(l.id);
             if ui.button("save TF").clicked() {
-                *status = match std::fs::write(&self.path, TfFile::to_json(tf, Some(cut))) {
-                    Ok(()) => format!("saved {}", self.path),
-                    Err(e) => format!("error: {}: {e}", self.path),
-                };
+                *status = Documents::save_tf(&self.path, tf, cut);
             }
             if ui.button("load TF").clicked() {
-                match TfFile::read(std::path::Path::new(&self.path)) {
+                match Documents::load_tf(&self.path) {
                     Ok(TfFile { tf: t, cut: c }) => {
                         *tf = t;
                         if let Some(c) = c {

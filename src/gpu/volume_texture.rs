@@ -30,14 +30,44 @@ pub fn check_fits(dims: [u32; 3], limit: u32) -> Result<()> {
     Ok(())
 }
 
-/// `v` as it fits a device's 3D textures of side `limit`: itself, or downsampled by the least
-/// factor that fits (returned beside it, 1 for none). A viewer opens a large file this way, with
-/// a note, where `render` refuses it with the factor to ask for.
-pub fn fitted(v: Volume, limit: u32) -> Result<(Volume, u32)> {
-    match check_fits(v.dims, limit) {
-        Err(Error::OverTextureLimit { suggest, .. }) => Ok((v.downsample(suggest)?, suggest)),
-        _ => Ok((v, 1)),
+/// A volume as it fits a device's 3D textures (see [`fitted`]).
+pub struct Fitted {
+    pub volume: Volume,
+    /// The downsample factor taken, 1 for none.
+    pub factor: u32,
+    /// The dims before.
+    pub from: [u32; 3],
+    /// The side it was fitted to.
+    pub limit: u32,
+}
+
+impl Fitted {
+    /// What the viewer says where it downsampled (nothing where it did not).
+    pub fn note(&self) -> Option<String> {
+        (self.factor > 1).then(|| {
+            format!(
+                "downsampled {}x from {:?} to fit the adapter's 3D textures of {}",
+                self.factor, self.from, self.limit
+            )
+        })
     }
+}
+
+/// The one fit-to-device rule: `v` as it fits a device's 3D textures of side `limit`, itself or
+/// downsampled by the least factor that fits. A viewer opens a large file this way, with a note,
+/// where `render` refuses it with the factor to ask for ([`check_fits`]).
+pub fn fitted(v: Volume, limit: u32) -> Result<Fitted> {
+    let from = v.dims;
+    let (volume, factor) = match check_fits(v.dims, limit) {
+        Err(Error::OverTextureLimit { suggest, .. }) => (v.downsample(suggest)?, suggest),
+        _ => (v, 1),
+    };
+    Ok(Fitted {
+        volume,
+        factor,
+        from,
+        limit,
+    })
 }
 
 /// The texture format a volume takes on a device: 8-bit data on its native range stays 8 bits,
@@ -267,12 +297,17 @@ mod tests {
     #[test]
     fn a_volume_over_the_limit_is_downsampled_by_the_least_factor_that_fits() {
         let v = crate::volume::synthetic::by_name("blobs", 64).unwrap();
-        let (same, n) = fitted(v.clone(), 64).unwrap();
-        assert_eq!((same.dims, n), (v.dims, 1));
+        let same = fitted(v.clone(), 64).unwrap();
+        assert_eq!((same.volume.dims, same.factor), (v.dims, 1));
+        assert_eq!(same.note(), None);
         // 64 voxels into 30: a factor of 3 (2 leaves 32), 22 voxels (a partial block at the end).
-        let (small, n) = fitted(v, 30).unwrap();
-        assert_eq!(n, 3);
-        assert!(small.dims.iter().all(|&d| d <= 30), "{:?}", small.dims);
-        assert_eq!(small.dims[0], 22);
+        let small = fitted(v, 30).unwrap();
+        assert_eq!(small.factor, 3);
+        let d = small.volume.dims;
+        assert!(d.iter().all(|&d| d <= 30), "{d:?}");
+        assert_eq!(d[0], 22);
+        let note = small.note().unwrap();
+        let from = format!("3x from {:?}", small.from);
+        assert!(note.contains(&from) && note.ends_with("of 30"), "{note}");
     }
 }

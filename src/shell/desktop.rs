@@ -6,13 +6,12 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use mspp::app::App;
+use mspp::app::Output;
 use mspp::gpu::GpuContext;
-use winit::application::ApplicationHandler;
-use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
-use winit::window::{Window, WindowId};
+use winit::window::Window;
 
-use super::window::{frame, Running};
+use super::window::{Running, Shared, Shell};
 use crate::flags::setup::Setup;
 
 /// What the window opens on and how it runs.
@@ -29,7 +28,7 @@ pub struct Desktop {
     pub screenshot_and_exit: Option<std::path::PathBuf>,
 }
 
-struct Shell {
+struct DesktopShell {
     /// Taken when the window opens.
     start: Option<Desktop>,
     log_frames: bool,
@@ -45,22 +44,22 @@ pub fn run(d: Desktop) -> Result<()> {
         .build()
         .context("cannot open a window (no display?)")?;
     event_loop.set_control_flow(ControlFlow::Wait);
-    let mut shell = Shell {
+    let mut shell = Shared(DesktopShell {
         log_frames: d.log_frames,
         screenshot_and_exit: d.screenshot_and_exit.clone(),
         start: Some(d),
         running: None,
         error: None,
         proxy: event_loop.create_proxy(),
-    };
+    });
     event_loop.run_app(&mut shell)?;
-    match shell.error {
+    match shell.0.error {
         Some(e) => Err(e),
         None => Ok(()),
     }
 }
 
-impl Shell {
+impl DesktopShell {
     fn start(&mut self, el: &ActiveEventLoop) -> Result<Running> {
         let Desktop {
             setup,
@@ -90,7 +89,11 @@ impl Shell {
     }
 }
 
-impl ApplicationHandler<()> for Shell {
+impl Shell for DesktopShell {
+    fn running(&mut self) -> Option<&mut Running> {
+        self.running.as_mut()
+    }
+
     fn resumed(&mut self, el: &ActiveEventLoop) {
         if self.running.is_some() {
             return;
@@ -107,54 +110,36 @@ impl ApplicationHandler<()> for Shell {
         }
     }
 
-    /// A worker finished: draw again to pick its result up.
-    fn user_event(&mut self, _el: &ActiveEventLoop, _e: ()) {
-        if let Some(r) = &self.running {
-            r.window.request_redraw();
-        }
+    fn close(&mut self, el: &ActiveEventLoop) {
+        el.exit();
     }
 
-    /// Sleeps until the next event, or until egui asked to be drawn again (an animation, a
-    /// progress bar, a blinking cursor).
-    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
-        el.set_control_flow(super::window::next_wake(self.running.as_mut()));
+    fn log_frames(&self) -> bool {
+        self.log_frames
     }
 
-    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+    /// Q or Escape quits, a new volume names the window; `--screenshot-and-exit` writes its
+    /// picture after the first frames.
+    fn framed(&mut self, el: &ActiveEventLoop, out: Result<Output>, _first: bool) {
         let Some(r) = self.running.as_mut() else {
             return;
         };
-        let resp = r.egui_state.on_window_event(&r.window, &event);
-        match &event {
-            WindowEvent::CloseRequested => el.exit(),
-            WindowEvent::Resized(size) => {
-                r.resized(*size);
-            }
-            WindowEvent::RedrawRequested => {
-                match frame(r, self.log_frames) {
-                    Ok(out) if out.quit => el.exit(),
-                    Ok(out) => {
-                        if let Some(t) = out.title {
-                            r.window.set_title(&t);
-                        }
-                    }
-                    Err(e) => {
-                        self.error = Some(e);
-                        el.exit();
-                    }
-                }
-                if let (Some(path), true) = (&self.screenshot_and_exit, r.frames >= 3) {
-                    r.app.screenshot(Some(path.clone()));
-                    el.exit();
-                } else if self.screenshot_and_exit.is_some() {
-                    r.window.request_redraw();
+        match out {
+            Ok(out) if out.quit => el.exit(),
+            Ok(out) => {
+                if let Some(t) = out.title {
+                    r.window.set_title(&t);
                 }
             }
-            _ => {}
+            Err(e) => {
+                self.error = Some(e);
+                el.exit();
+            }
         }
-        // egui asks for a repaint after every redraw too; what it really wants next comes from
-        // its output's repaint delay (see `about_to_wait`), so a still window draws nothing.
-        if resp.repaint && !matches!(event, WindowEvent::RedrawRequested) {
+        if let (Some(path), true) = (&self.screenshot_and_exit, r.frames >= 3) {
+            r.app.screenshot(Some(path.clone()));
+            el.exit();
+        } else if self.screenshot_and_exit.is_some() {
             r.window.request_redraw();
         }
     }

@@ -5,5 +5,7 @@
 #[cfg(not(target_arch = "wasm32"))]
 pub mod desktop;
 #[cfg(target_arch = "wasm32")]
+mod link;
+#[cfg(target_arch = "wasm32")]
 pub mod web;
 pub mod window;

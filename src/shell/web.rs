@@ -21,144 +21,22 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use anyhow::{anyhow, Context, Result};
-use mspp::app::{App, Pick};
+use mspp::app::{App, Output, Pick, Platform};
 use mspp::gpu::GpuContext;
 use mspp::Renderer;
 use wasm_bindgen::closure::Closure;
 use wasm_bindgen::JsCast;
 use wasm_bindgen_futures::JsFuture;
-use winit::application::ApplicationHandler;
-use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::platform::web::{EventLoopExtWebSys, WindowAttributesExtWebSys, WindowExtWebSys};
-use winit::window::{Window, WindowId};
+use winit::window::Window;
 
-use super::window::{frame, Running};
-use crate::flags::args::{Given, MethodArgs, SceneArgs, VolumeArgs};
+use super::link::Link;
+use super::window::{Running, Shared, Shell};
 use crate::flags::setup::Setup;
 
 /// The id of the page's canvas (`web/index.html`); without one the window makes its own.
 const CANVAS_ID: &str = "mspp";
-
-/// `mspp render`'s scene options, as the link gives them.
-#[derive(clap::Parser, Debug)]
-#[command(name = "mspp-web", no_binary_name = true)]
-struct LinkArgs {
-    #[command(flatten)]
-    volume: VolumeArgs,
-    #[command(flatten)]
-    scene: SceneArgs,
-    #[command(flatten)]
-    how: MethodArgs,
-}
-
-/// What the link asks of the page.
-struct Link {
-    args: LinkArgs,
-    /// Render the link's frame once and print it as a PNG data URL.
-    png: bool,
-    /// Time this many frames of the link's scene.
-    frames: u32,
-    /// Whether the link names a camera (else the viewer frames the volume, as `view` does).
-    camera: bool,
-    /// Print the canvas, drag the view (or drop `ui_drop` on it), print it again.
-    ui_test: bool,
-    ui_drop: Option<String>,
-    /// `volume=` and `tf=` values that name files to fetch (relative to the page or whole
-    /// URLs), by their parameter.
-    fetch: Vec<(String, String)>,
-}
-
-/// Whether a link's `volume=` or `tf=` names a file to fetch (rather than `synth:NAME` or a
-/// preset).
-fn to_fetch(key: &str, v: &str) -> bool {
-    match key {
-        "volume" => !v.starts_with("synth:"),
-        "tf" => v.contains('.') || v.contains('/'),
-        _ => false,
-    }
-}
-
-impl Link {
-    /// The link's parameters as render's flags: `key=value` is `--key value` (underscores as
-    /// dashes; `1`/`true` alone for flags that take no value), `volume=` the volume.
-    fn parse(pairs: &[(String, String)]) -> Result<Link> {
-        let mut argv = Vec::new();
-        let (mut png, mut frames, mut ui_test, mut ui_drop) = (false, 0, false, None);
-        let yes = |v: &str| matches!(v, "1" | "true" | "on" | "");
-        for (k, v) in pairs {
-            match k.as_str() {
-                "png" => png = yes(v),
-                "ui_test" => ui_test = yes(v),
-                "drop" => ui_drop = Some(v.clone()),
-                "frames" => frames = v.parse().with_context(|| format!("frames={v}"))?,
-                "volume" => argv.push(v.clone()),
-                _ => {
-                    let flag = format!("--{}", k.replace('_', "-"));
-                    // Flags that take no value are given by `1` (or `true`, `on`, nothing).
-                    match matches!(k.as_str(), "big_endian" | "big-endian" | "hu") {
-                        true if yes(v) => argv.push(flag),
-                        true => {}
-                        false => argv.extend([flag, v.clone()]),
-                    }
-                }
-            }
-        }
-        let args = <LinkArgs as clap::Parser>::try_parse_from(argv)
-            .map_err(|e| anyhow!("{}", e.to_string().lines().next().unwrap_or("bad link")))?;
-        let camera = pairs.iter().any(|(k, _)| k == "camera");
-        let fetch = pairs
-            .iter()
-            .filter(|(k, v)| to_fetch(k, v))
-            .cloned()
-            .collect();
-        Ok(Link {
-            args,
-            png,
-            frames,
-            camera,
-            ui_test,
-            ui_drop,
-            fetch,
-        })
-    }
-
-    fn from_location() -> Result<Link> {
-        let href = web_sys::window()
-            .and_then(|w| w.location().href().ok())
-            .ok_or_else(|| anyhow!("the page has no location"))?;
-        let url = web_sys::Url::new(&href).map_err(|_| anyhow!("bad page address {href}"))?;
-        let mut pairs = Vec::new();
-        let entries = js_sys::try_iter(&url.search_params())
-            .ok()
-            .flatten()
-            .ok_or_else(|| anyhow!("cannot read the link's parameters"))?;
-        for e in entries.flatten() {
-            let pair: js_sys::Array = e.unchecked_into();
-            pairs.push((
-                pair.get(0).as_string().unwrap_or_default(),
-                pair.get(1).as_string().unwrap_or_default(),
-            ));
-        }
-        Link::parse(&pairs)
-    }
-
-    /// The scene as `mspp render` would draw it from these options.
-    fn setup(&self) -> Result<Setup> {
-        let mut va = self.args.volume.clone();
-        // The page shows a volume as a radiologist expects unless told otherwise (as `view`).
-        if !self.png && self.frames == 0 {
-            va.orient.get_or_insert_with(|| "anatomical".into());
-        }
-        Setup::resolve(
-            &va,
-            &self.args.scene,
-            &self.args.how,
-            None,
-            &Given::default(),
-        )
-    }
-}
 
 /// Says a line on the browser's console (what the tests read).
 fn say(line: &str) {
@@ -226,7 +104,7 @@ fn run() -> Result<()> {
         inbox: Rc::default(),
         failed: false,
     };
-    el.spawn_app(shell);
+    el.spawn_app(Shared(shell));
     Ok(())
 }
 
@@ -430,14 +308,12 @@ impl WebShell {
         });
         let mut setup = self.link.setup()?;
         // A volume larger than the adapter's 3D textures is downsampled to fit, and said so.
-        let dims = setup.vol.dims;
-        let (vol, n) = mspp::gpu::volume_texture::fitted(setup.vol, ctx.caps.max_texture_3d)?;
-        setup.vol = vol;
-        if n > 1 {
-            say(&format!(
-                "mspp-note: {dims:?} downsampled {n}x to fit the adapter's 3D textures"
-            ));
+        let limit = Platform::this_build().fit_limit(ctx.caps.max_texture_3d);
+        let fit = mspp::gpu::volume_texture::fitted(setup.vol, limit)?;
+        if let Some(note) = fit.note() {
+            say(&format!("mspp-note: {note}"));
         }
+        setup.vol = fit.volume;
         if self.link.png || self.link.frames > 0 {
             return self.hooks(ctx, setup);
         }
@@ -522,7 +398,11 @@ fn png_url(img: image::RgbImage) -> Result<String> {
     ))
 }
 
-impl ApplicationHandler<()> for WebShell {
+impl Shell for WebShell {
+    fn running(&mut self) -> Option<&mut Running> {
+        self.running.as_mut()
+    }
+
     fn resumed(&mut self, el: &ActiveEventLoop) {
         if self.window.is_some() {
             return;
@@ -551,8 +431,8 @@ impl ApplicationHandler<()> for WebShell {
         });
     }
 
-    /// The device arrived, or a worker finished: pick it up and draw.
-    fn user_event(&mut self, _el: &ActiveEventLoop, _e: ()) {
+    /// The device arrived, or files were picked or dropped (or a worker finished).
+    fn woken(&mut self) {
         let gpu = self.gpu.borrow_mut().take();
         if let Some(g) = gpu {
             if let Err(e) = g.and_then(|g| self.started(g)) {
@@ -564,49 +444,38 @@ impl ApplicationHandler<()> for WebShell {
             for path in self.inbox.borrow_mut().drain(..) {
                 r.app.open(&path);
             }
-            r.window.request_redraw();
         }
     }
 
-    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
-        el.set_control_flow(super::window::next_wake(self.running.as_mut()));
+    fn failed(&self) -> bool {
+        self.failed
     }
 
-    fn window_event(&mut self, _el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
-        if self.failed {
-            return;
+    fn before_frame(&mut self) {
+        if let (true, Some(r)) = (self.link.ui_test, self.running.as_mut()) {
+            ui_test_step(r, &self.ui_test, self.link.ui_drop.clone());
+        }
+    }
+
+    /// A picker asked for is shown; a GPU error caught since is the page's failure.
+    fn framed(&mut self, _el: &ActiveEventLoop, out: Result<Output>, first: bool) {
+        match out {
+            Ok(out) => {
+                if let Some(kind) = out.pick {
+                    show_picker(kind, &self.inbox, &self.proxy);
+                }
+            }
+            Err(e) => return self.fail(e),
         }
         let Some(r) = self.running.as_mut() else {
             return;
         };
-        let resp = r.egui_state.on_window_event(&r.window, &event);
-        match &event {
-            WindowEvent::Resized(size) => r.resized(*size),
-            WindowEvent::RedrawRequested => {
-                if self.link.ui_test {
-                    ui_test_step(r, &self.ui_test, self.link.ui_drop.clone());
-                }
-                let first = r.frames == 0;
-                match frame(r, false) {
-                    Ok(out) => {
-                        if let Some(kind) = out.pick {
-                            show_picker(kind, &self.inbox, &self.proxy);
-                        }
-                    }
-                    Err(e) => return self.fail(e),
-                }
-                // A page cannot wait for error scopes: what they caught arrives here later.
-                if let Some(e) = r.ctx.take_uncaptured().into_iter().next() {
-                    return self.fail(anyhow!("GPU error: {e}"));
-                }
-                if first {
-                    say(&format!("mspp-first-frame-ms: {:.0}", now_ms()));
-                }
-            }
-            _ => {}
+        // A page cannot wait for error scopes: what they caught arrives here later.
+        if let Some(e) = r.ctx.take_uncaptured().into_iter().next() {
+            return self.fail(anyhow!("GPU error: {e}"));
         }
-        if resp.repaint && !matches!(event, WindowEvent::RedrawRequested) {
-            r.window.request_redraw();
+        if first {
+            say(&format!("mspp-first-frame-ms: {:.0}", now_ms()));
         }
     }
 }

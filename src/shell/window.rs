@@ -1,6 +1,8 @@
 //! The window's drawing, for the desktop shell (`mspp view`) and the web page's alike: the
-//! surface, egui's state and renderer around the app, one UI frame, and its present. Each shell
-//! makes the window and the device its own way and forwards its events here.
+//! surface, egui's state and renderer around the app, one UI frame, and its present; and the
+//! event handling both share ([`Shared`]: wake-ups, sleeping between frames, window events),
+//! around what each shell does its own way ([`Shell`]: opening the window and the device, and
+//! what a frame's output means to it).
 
 use std::sync::Arc;
 
@@ -8,7 +10,10 @@ use anyhow::{anyhow, Result};
 use mspp::app::App;
 use mspp::gpu::GpuContext;
 use web_time::{Duration, Instant};
-use winit::window::Window;
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow};
+use winit::window::{Window, WindowId};
 
 /// The window and what draws into it.
 pub struct Running {
@@ -98,10 +103,98 @@ impl Running {
     }
 }
 
+/// What differs between the desktop's shell and the page's: how each opens its window and
+/// device, what it picks up when woken, and what it does with a frame's output. The event
+/// handling they share is [`Shared`]'s.
+pub trait Shell {
+    /// The window and its app, once started.
+    fn running(&mut self) -> Option<&mut Running>;
+    /// The loop resumed: open the window (once).
+    fn resumed(&mut self, el: &ActiveEventLoop);
+    /// The loop was woken (a worker finished; in a page also the device arrived, or files
+    /// came): what came is picked up here, before the redraw that shows it.
+    fn woken(&mut self) {}
+    /// The shell failed and takes no more window events.
+    fn failed(&self) -> bool {
+        false
+    }
+    /// The window's close button.
+    fn close(&mut self, _el: &ActiveEventLoop) {}
+    /// Just before a UI frame.
+    fn before_frame(&mut self) {}
+    /// Print each presented frame's interval and render time to stderr.
+    fn log_frames(&self) -> bool {
+        false
+    }
+    /// After a UI frame (`first`: the window's first): what the app asked of the window, or
+    /// why the frame failed.
+    fn framed(&mut self, el: &ActiveEventLoop, out: Result<mspp::app::Output>, first: bool);
+}
+
+/// A shell as winit's event handler: the wake-ups, the sleep between frames and the window's
+/// events, handled once for both shells.
+pub struct Shared<S>(pub S);
+
+impl<S: Shell> ApplicationHandler<()> for Shared<S> {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        self.0.resumed(el);
+    }
+
+    /// Something finished off the UI thread: pick it up and draw again.
+    fn user_event(&mut self, _el: &ActiveEventLoop, _e: ()) {
+        self.0.woken();
+        if let Some(r) = self.0.running() {
+            r.window.request_redraw();
+        }
+    }
+
+    /// Sleeps until the next event, or until egui asked to be drawn again (an animation, a
+    /// progress bar, a blinking cursor).
+    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        el.set_control_flow(next_wake(self.0.running()));
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        if self.0.failed() {
+            return;
+        }
+        let Some(r) = self.0.running() else {
+            return;
+        };
+        let resp = r.egui_state.on_window_event(&r.window, &event);
+        match &event {
+            WindowEvent::CloseRequested => self.0.close(el),
+            WindowEvent::Resized(size) => r.resized(*size),
+            WindowEvent::RedrawRequested => self.redraw(el),
+            _ => {}
+        }
+        // egui asks for a repaint after every redraw too; what it really wants next comes from
+        // its output's repaint delay (see `about_to_wait`), so a still window draws nothing.
+        if resp.repaint && !matches!(event, WindowEvent::RedrawRequested) {
+            if let Some(r) = self.0.running() {
+                r.window.request_redraw();
+            }
+        }
+    }
+}
+
+impl<S: Shell> Shared<S> {
+    /// One UI frame, between what the shell does before and after it.
+    fn redraw(&mut self, el: &ActiveEventLoop) {
+        self.0.before_frame();
+        let log = self.0.log_frames();
+        let Some(r) = self.0.running() else {
+            return;
+        };
+        let first = r.frames == 0;
+        let out = frame(r, log);
+        self.0.framed(el, out, first);
+    }
+}
+
 /// Before the event loop sleeps: a redraw where egui asked for one by now, and when to wake
 /// next (at egui's next request, else at the next event).
-pub fn next_wake(r: Option<&mut Running>) -> winit::event_loop::ControlFlow {
-    use winit::event_loop::ControlFlow;
+fn next_wake(r: Option<&mut Running>) -> ControlFlow {
     let Some(r) = r else {
         return ControlFlow::Wait;
     };
@@ -116,7 +209,7 @@ pub fn next_wake(r: Option<&mut Running>) -> winit::event_loop::ControlFlow {
 }
 
 /// Runs the app's UI and presents it.
-pub fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
+fn frame(r: &mut Running, log: bool) -> Result<mspp::app::Output> {
     if r.config.width == 0 || r.config.height == 0 || r.window.is_minimized() == Some(true) {
         return Ok(Default::default());
     }
