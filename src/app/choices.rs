@@ -40,6 +40,22 @@ pub struct Model {
 }
 
 impl Model {
+    /// The model of a scene drawn with these settings and TF: nothing compared, no debug view,
+    /// the cut's outlines hidden (the viewer's start; the TF's preset name is the caller's).
+    pub fn new(scene: Scene, settings: RenderSettings, tf: TransferFunction) -> Model {
+        Model {
+            scene,
+            settings,
+            tf,
+            tf_preset: "custom".into(),
+            compare: Compare::Off,
+            show_difference: false,
+            show_wireframe: false,
+            show_attenuation: false,
+            show_cut: false,
+        }
+    }
+
     /// Settings for a frame: with `preview` slices (and a smaller light buffer) while dragging.
     pub fn frame_settings(&self, preview: Option<u32>) -> RenderSettings {
         let mut s = self.settings;

@@ -141,17 +141,11 @@ mod tests {
             ..Default::default()
         };
         let vol = source.open(None, None).unwrap();
-        let model = Model {
-            scene: Default::default(),
-            settings: Default::default(),
-            tf: TransferFunction::default_for(vol.modality),
-            tf_preset: "custom".into(),
-            compare: super::super::Compare::Off,
-            show_difference: false,
-            show_wireframe: false,
-            show_attenuation: false,
-            show_cut: false,
-        };
+        let model = Model::new(
+            Default::default(),
+            Default::default(),
+            TransferFunction::default_for(vol.modality),
+        );
         (Documents::new(source), vol, model)
     }
 

@@ -156,17 +156,7 @@ impl App {
         let platform = Platform::this_build();
         let volume = Arc::new(init.volume);
         let views = Views::new(init.ctx, volume.clone())?;
-        let mut model = Model {
-            scene: init.scene,
-            settings: init.settings,
-            tf: init.tf.clone(),
-            tf_preset: String::new(),
-            compare: Compare::Off,
-            show_difference: false,
-            show_wireframe: false,
-            show_attenuation: false,
-            show_cut: false,
-        };
+        let mut model = Model::new(init.scene, init.settings, init.tf.clone());
         model.set_tf(init.tf, &volume);
         let mut slices = slices::Slices::new(&volume);
         apply_view(&mut slices, &init.view, &volume);

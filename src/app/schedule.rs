@@ -201,17 +201,11 @@ mod tests {
     use crate::model::transfer::TransferFunction;
 
     fn model() -> Model {
-        Model {
-            scene: Default::default(),
-            settings: Default::default(),
-            tf: TransferFunction::default_for(crate::volume::Modality::Unknown),
-            tf_preset: "custom".into(),
-            compare: super::super::Compare::Off,
-            show_difference: false,
-            show_wireframe: false,
-            show_attenuation: false,
-            show_cut: false,
-        }
+        Model::new(
+            Default::default(),
+            Default::default(),
+            TransferFunction::default_for(crate::volume::Modality::Unknown),
+        )
     }
 
     fn schedule() -> Schedule<()> {
