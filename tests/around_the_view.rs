@@ -765,3 +765,64 @@ fn a_session_written_before_the_schema_opens_the_same() {
     assert!(ok, "{stderr}");
     assert_eq!(image::open(&out).unwrap().to_rgb8().dimensions(), (64, 48));
 }
+
+/// A flag given over a session replaces exactly its part of the scene (merged by the scene's key,
+/// `model::with_given`), and every other value stays the session's: here --ambient and --light over
+/// a session with its own shading, soft shadows, light, camera and field of view.
+#[test]
+fn scene_flags_over_a_session_replace_only_their_own_values() {
+    use mspp::session::Session;
+    let (s, s2, a) = (tmp("over.json"), tmp("over2.json"), tmp("over.png"));
+    let p = |x: &PathBuf| x.to_str().unwrap().to_string();
+    let (ok, _, e) = mspp(&[
+        "render",
+        "synth:sphere",
+        "--synth-size",
+        "16",
+        "--size",
+        "24x20",
+        "--slices",
+        "16",
+        "--camera",
+        "10,20,3",
+        "--fov",
+        "40",
+        "--light",
+        "50,60",
+        "--shading",
+        "0.3",
+        "--soft-shadows",
+        "0.05",
+        "--ambient",
+        "0.1",
+        "--save-session",
+        &p(&s),
+        "--out",
+        &p(&a),
+    ]);
+    assert!(ok, "{e}");
+    let (ok, _, e) = mspp(&[
+        "render",
+        "--session",
+        &p(&s),
+        "--ambient",
+        "0.5",
+        "--light",
+        "70,-5",
+        "--save-session",
+        &p(&s2),
+        "--out",
+        &p(&a),
+    ]);
+    assert!(ok, "{e}");
+    let sc = Session::load(&s2).unwrap().scene;
+    assert_eq!(sc.ambient, 0.5);
+    assert_eq!((sc.light.azimuth, sc.light.elevation), (70.0, -5.0));
+    assert_eq!((sc.shading, sc.soft_shadows), (0.3, 0.05));
+    let c = sc.camera;
+    assert_eq!(
+        (c.azimuth, c.elevation, c.distance, c.fov_y),
+        (10.0, 20.0, 3.0, 40.0)
+    );
+    assert!(sc.shadows);
+}

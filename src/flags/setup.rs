@@ -79,9 +79,11 @@ impl Setup {
             true => s.tf(&vol)?,
             false => sess.transfer_function.clone(),
         };
-        let mut scene = sess.scene;
         let f = flag_scene;
         let over = |id: &str| given.has(id);
+        // Flags named as the scene's keys (light, ambient, shading, soft_shadows, shadows) by
+        // key; the camera's flag is its orbit alone, its field of view a flag of its own.
+        let mut scene = mspp::model::with_given(&sess.scene, &f, |k| k != "camera" && over(k));
         if over("camera") {
             let fov = scene.camera.fov_y;
             scene.camera = Camera {
@@ -91,21 +93,6 @@ impl Setup {
         }
         if over("fov") {
             scene.camera.fov_y = f.camera.fov_y;
-        }
-        if over("light") {
-            scene.light = f.light;
-        }
-        if over("ambient") {
-            scene.ambient = f.ambient;
-        }
-        if over("shading") {
-            scene.shading = f.shading;
-        }
-        if over("soft_shadows") {
-            scene.soft_shadows = f.soft_shadows;
-        }
-        if over("shadows") {
-            scene.shadows = f.shadows;
         }
         // The crop and the planes are flags of their own: one given replaces only its part of
         // the session's cut; a TF file given with a cut saved beside it brings that cut.

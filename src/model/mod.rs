@@ -9,3 +9,20 @@ pub mod image;
 pub mod scene;
 pub mod settings;
 pub mod transfer;
+
+/// `base` with every field whose key `given` names taken from `flags`: a document's values (a
+/// session's scene or settings) under the command line's, where a flag's clap id is the field's
+/// serde key, so no field is listed by hand. Keys `given` does not name keep `base`'s value.
+pub fn with_given<T>(base: &T, flags: &T, given: impl Fn(&str) -> bool) -> T
+where
+    T: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let mut merged = serde_json::to_value(base).expect("the model's values always serialise");
+    let over = serde_json::to_value(flags).expect("the model's values always serialise");
+    for (key, value) in over.as_object().expect("a struct serialises to an object") {
+        if given(key) {
+            merged[key] = value.clone();
+        }
+    }
+    serde_json::from_value(merged).expect("values that serialised read back")
+}

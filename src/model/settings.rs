@@ -423,18 +423,12 @@ impl RenderSettings {
         Ok(CheckedSettings(*self))
     }
 
-    /// `self` with every setting `given` says the command line gave taken from `flags`: a session's
-    /// settings under the flags over them. A setting is named by its session key, which is its
-    /// flag's clap id (the unit test `session_keys_are_clap_ids` holds them equal), so no setting is listed here.
+    /// `self` with every setting `given` says the command line gave taken from `flags`: a
+    /// session's settings under the flags over them. A setting is named by its session key, which
+    /// is its flag's clap id (the unit test `session_keys_are_clap_ids` holds them equal), so no
+    /// setting is listed here.
     pub fn with_given(&self, flags: &RenderSettings, given: impl Fn(&str) -> bool) -> Self {
-        let mut base = serde_json::to_value(self).expect("settings always serialise");
-        let over = serde_json::to_value(flags).expect("settings always serialise");
-        for (key, value) in over.as_object().expect("settings are an object") {
-            if given(key) {
-                base[key] = value.clone();
-            }
-        }
-        serde_json::from_value(base).expect("values of settings read back")
+        crate::model::with_given(self, flags, given)
     }
 }
 
