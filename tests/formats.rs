@@ -334,3 +334,37 @@ fn ct_presets_in_hu_show_the_same_bone_whatever_the_range() {
 /// See the test above: quantisation only (on lavapipe at 128x128 the two pictures are identical;
 /// the bound leaves room for other drivers' TF filtering).
 const HU_SAME_MIN_PSNR: f64 = 40.0;
+
+/// The AAL atlas's own table (`aal.nii.txt` beside `aal.nii.lut`, as MRIcron ships it) reads as
+/// 116 named regions with the palette's colours, and a region is found by name; a table in
+/// Slicer's and ITK-SNAP's forms is told by its content (issue 30's label tables).
+#[test]
+fn label_tables_read_the_atlas_names_and_palette() {
+    use mspp::volume::labels::LabelTable;
+    let Some(d) = common::shared_data() else {
+        return;
+    };
+    let t = LabelTable::read(&d.join("layers/aal.nii.txt")).unwrap();
+    assert_eq!(t.len(), 116);
+    let lut = std::fs::read(d.join("layers/aal.nii.lut")).unwrap();
+    let found = t.find("Hippocampus_L");
+    assert_eq!(found.len(), 1);
+    let (v, l) = found[0];
+    assert_eq!(v, 37);
+    assert_eq!(l.rgb, [lut[37], lut[256 + 37], lut[512 + 37]]);
+    let dir = std::env::temp_dir().join(format!("mspp-labels-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let slicer = dir.join("t.ctbl");
+    std::fs::write(&slicer, "0 Background 0 0 0 0\n3 Thing 1 2 3 255\n").unwrap();
+    assert_eq!(
+        LabelTable::read(&slicer).unwrap().get(3).unwrap().rgb,
+        [1, 2, 3]
+    );
+    let snap = dir.join("t.label.txt");
+    std::fs::write(&snap, "    3   1    2    3        0.5  1  1    \"Thing\"\n").unwrap();
+    assert_eq!(LabelTable::read(&snap).unwrap().get(3).unwrap().alpha, 0.5);
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "1 a 300 0 0 255\n").unwrap();
+    let e = LabelTable::read(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad.txt") && e.contains("line 1"), "{e}");
+}

@@ -2,6 +2,7 @@
 
 mod facts;
 pub mod formats;
+pub mod labels;
 pub mod orient;
 pub mod slab;
 pub mod synthetic;
