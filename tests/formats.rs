@@ -368,3 +368,25 @@ fn label_tables_read_the_atlas_names_and_palette() {
     let e = LabelTable::read(&bad).unwrap_err().to_string();
     assert!(e.contains("bad.txt") && e.contains("line 1"), "{e}");
 }
+
+/// The atlas on the MRI's grid (both NIfTI, RAS by their sforms) is placed voxel on voxel by
+/// their patient coordinates (issue 30's placement).
+#[test]
+fn the_atlas_lands_on_the_mri_voxel_for_voxel() {
+    use mspp::volume::placement::Placement;
+    let Some(d) = common::shared_data() else {
+        return;
+    };
+    let opts = formats::LoadOptions::default();
+    let mri = formats::open(&d.join("layers/ch2.nii.gz"), &opts, None).unwrap();
+    let aal = formats::open(&d.join("layers/aal.nii.gz"), &opts, None).unwrap();
+    let p = Placement::of(&mri, &aal, None).unwrap();
+    assert!(p.by_patient);
+    let m = p.layer_to_base.to_cols_array();
+    let id = glam::DMat4::IDENTITY.to_cols_array();
+    assert!(
+        m.iter().zip(id).all(|(a, b)| (a - b).abs() < 1e-6),
+        "{:?}",
+        p.layer_to_base
+    );
+}

@@ -4,6 +4,7 @@ mod facts;
 pub mod formats;
 pub mod labels;
 pub mod orient;
+pub mod placement;
 pub mod slab;
 pub mod synthetic;
 

@@ -37,7 +37,7 @@ pub struct Anatomy {
 
 /// Signs that take a space's coordinates to LPS, for the spaces files name; None where the
 /// space is not a patient's (scanner coordinates, none given).
-fn to_lps(meta: &Meta) -> Option<[f64; 3]> {
+pub(crate) fn to_lps(meta: &Meta) -> Option<[f64; 3]> {
     let s = meta.space.to_ascii_lowercase();
     let s = s.split_whitespace().next().unwrap_or("");
     // ITK writes a MetaImage's TransformMatrix in LPS whatever AnatomicalOrientation says
