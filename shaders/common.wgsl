@@ -39,7 +39,7 @@ struct Frame {
     crop_center: vec4<f32>,
     crop_half: vec4<f32>,
     // The clip half-spaces dot(n, p) >= d: xyz the unit world normal, w d. The first PLANES.
-    planes: array<vec4<f32>, 6>,
+    planes: array<vec4<f32>, MAX_PLANES>,
     // 1 / dot(n, l) per plane, four a row (0: the light runs along the plane).
     plane_light: array<vec4<f32>, 2>,
     // xyz: a voxel's size along each axis in world units (the gradient's step), w: the least.
