@@ -183,40 +183,6 @@ impl VolumeArgs {
             orient: Some(s.orient.name().into()),
         }
     }
-
-    /// Takes every reading option the command line gave from `v`.
-    pub fn merge_given(&mut self, v: &VolumeArgs, given: &Given) {
-        if given.has("dims") {
-            self.dims.clone_from(&v.dims);
-        }
-        if given.has("dtype") {
-            self.dtype.clone_from(&v.dtype);
-        }
-        if given.has("spacing") {
-            self.spacing.clone_from(&v.spacing);
-        }
-        if given.has("range") {
-            self.range.clone_from(&v.range);
-        }
-        if given.has("big_endian") {
-            self.big_endian = v.big_endian;
-        }
-        if given.has("hu") {
-            self.hu = v.hu;
-        }
-        if given.has("series") {
-            self.series.clone_from(&v.series);
-        }
-        if given.has("downsample") {
-            self.downsample = v.downsample;
-        }
-        if given.has("synth_size") {
-            self.synth_size = v.synth_size;
-        }
-        if given.has("orient") {
-            self.orient.clone_from(&v.orient);
-        }
-    }
 }
 
 impl SceneArgs {
@@ -402,6 +368,27 @@ impl MethodArgs {
                 ..self.frame
             }),
             Drawer::Reference => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A session's volume is merged with the reading flags given by the source's keys
+    /// (`model::with_given`): every key but the path (which `volume`, the positional, replaces
+    /// whole) must be a flag's id.
+    #[test]
+    fn source_keys_are_reading_flag_ids() {
+        let cmd = VolumeArgs::augment_args(clap::Command::new("t"));
+        let ids: Vec<String> = cmd
+            .get_arguments()
+            .map(|a| a.get_id().to_string())
+            .collect();
+        let json = serde_json::to_value(Source::default()).unwrap();
+        for key in json.as_object().unwrap().keys().filter(|k| *k != "path") {
+            assert!(ids.contains(key), "{key} is no flag id: {ids:?}");
         }
     }
 }

@@ -166,12 +166,13 @@ fn volume_of_session(
     if given.has("volume") {
         return Ok((v.load()?, v.source()?));
     }
-    let mut args = VolumeArgs::from_source(&sess.source_at(path)?);
-    // Reading options given on the command line apply to the session's volume; only where they
-    // change how it is read is the session's content check moot.
-    let before = args.source()?;
-    args.merge_given(v, given);
-    let reread = args.source()? != before;
+    // Reading options given on the command line apply to the session's volume, merged by the
+    // source's keys (each a flag's id); only where they change how it is read is the session's
+    // content check moot.
+    let saved = sess.source_at(path)?;
+    let source = mspp::model::with_given(&saved, &v.source()?, |k| given.has(k));
+    let reread = source != saved;
+    let args = VolumeArgs::from_source(&source);
     let what = args.volume.clone().unwrap_or_else(|| "(embedded)".into());
     let vol = args
         .load()
@@ -183,5 +184,5 @@ fn volume_of_session(
     }
     // The path resolved against the session's folder: what a session saved from this one
     // makes relative to its own.
-    Ok((vol, args.source()?))
+    Ok((vol, source))
 }

@@ -45,6 +45,15 @@ fn entries(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
 }
 
+/// `N` fields that are each a byte (0..255): a colour, with or without its alpha.
+fn bytes<const N: usize>(line: usize, fields: &[&str]) -> Result<[u8; N]> {
+    let mut out = [0u8; N];
+    for (o, s) in out.iter_mut().zip(fields) {
+        *o = number(line, s, "colour (0..255)")?;
+    }
+    Ok(out)
+}
+
 fn number<T: std::str::FromStr>(line: usize, s: &str, what: &str) -> Result<T> {
     s.parse()
         .map_err(|_| bad(line, format!("{what} '{s}' is not a number")))
@@ -95,10 +104,7 @@ impl LabelTable {
                 return Err(bad(n, "want 'index name r g b a'"));
             }
             let value = number(n, f[0], "index")?;
-            let c: Vec<u8> = f[2..6]
-                .iter()
-                .map(|s| number::<u8>(n, s, "colour (0..255)"))
-                .collect::<Result<_>>()?;
+            let c: [u8; 4] = bytes(n, &f[2..6])?;
             let label = Label {
                 name: f[1].to_string(),
                 rgb: [c[0], c[1], c[2]],
@@ -124,10 +130,7 @@ impl LabelTable {
                 return Err(bad(n, "want 'IDX R G B A VIS MSH \"name\"'"));
             }
             let value = number(n, f[0], "index")?;
-            let c: Vec<u8> = f[1..4]
-                .iter()
-                .map(|s| number::<u8>(n, s, "colour (0..255)"))
-                .collect::<Result<_>>()?;
+            let rgb: [u8; 3] = bytes(n, &f[1..4])?;
             let alpha: f64 = number(n, f[4], "alpha")?;
             if !(0.0..=1.0).contains(&alpha) {
                 return Err(bad(n, format!("alpha {alpha} must be in [0, 1]")));
@@ -135,7 +138,7 @@ impl LabelTable {
             let vis: u8 = number(n, f[5], "visibility")?;
             let label = Label {
                 name: name.to_string(),
-                rgb: [c[0], c[1], c[2]],
+                rgb,
                 alpha,
                 shown: vis != 0,
             };
