@@ -86,6 +86,9 @@ override DISCARD: bool = false;
 // gradient texture where it can (GRADIENT_TEXTURE), else from six volume samples.
 override SHADING: bool = false;
 override GRADIENT_TEXTURE: bool = false;
+// Layers over the base (`Layers`, 0 to MAX_LAYERS): every sample is the sum of the base's and
+// theirs. 0 compiles the one-volume shaders unchanged.
+override LAYERS: u32 = 0u;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
@@ -103,6 +106,25 @@ override GRADIENT_TEXTURE: bool = false;
 // Half the difference of each voxel's neighbours per axis (`volume_texture::gradient_texture`;
 // a 1x1x1 stand-in unless a frame shades by it).
 @group(1) @binding(5) var gradient_tex: texture_3d<f32>;
+
+// Mirrors `gpu::uniforms::LayerUniforms`: the scene's layers (the first LAYERS entries).
+struct Layers {
+    // World -> the layer's texture coordinates.
+    tex_from_world: array<mat4x4<f32>, MAX_LAYERS>,
+    // x: opacity f (0: hidden), y: 1 for a label layer's pre-classified texture (alpha-weighted
+    // colour, alpha), z: 1 where the cut applies, w: its smallest voxel side (world).
+    info: array<vec4<f32>, MAX_LAYERS>,
+    // World vectors of one of its voxels along each of its axes, three a layer.
+    axes: array<vec4<f32>, 9>,
+};
+
+// The layers' textures (a 1x1x1 stand-in where a scene has fewer), their TFs (row k: layer k's,
+// as tf_table's entries) and uniforms. Shared by every view, as the volume is.
+@group(1) @binding(6) var layer_tex0: texture_3d<f32>;
+@group(1) @binding(7) var layer_tex1: texture_3d<f32>;
+@group(1) @binding(8) var layer_tex2: texture_3d<f32>;
+@group(1) @binding(9) var layer_tf: texture_2d<f32>;
+@group(1) @binding(10) var<uniform> layers: Layers;
 
 struct SliceVertex {
     @location(0) pos: vec3<f32>,
@@ -241,6 +263,66 @@ fn outside(z: f32, range: vec2<f32>) -> bool {
 fn density(world: vec3<f32>) -> f32 {
     let t = world * frame.volume_scale.xyz + frame.volume_offset.xyz;
     return textureSampleLevel(volume_tex, volume_sampler, t, 0.0).r;
+}
+
+// Layer k's texture at its texture coordinate t (linear filter, clamp to edge).
+fn layer_texel(k: u32, t: vec3<f32>) -> vec4<f32> {
+    switch k {
+        case 0u: { return textureSampleLevel(layer_tex0, volume_sampler, t, 0.0); }
+        case 1u: { return textureSampleLevel(layer_tex1, volume_sampler, t, 0.0); }
+        default: { return textureSampleLevel(layer_tex2, volume_sampler, t, 0.0); }
+    }
+}
+
+// Layer k's TF at value v, as `transfer` reads the base's.
+fn layer_transfer(k: u32, v: f32) -> vec4<f32> {
+    let x = clamp(v, 0.0, 1.0) * frame.params.z;
+    let i = u32(floor(x));
+    let j = min(i + 1u, u32(frame.params.z));
+    let a = textureLoad(layer_tf, vec2<u32>(i, k), 0);
+    return mix(a, textureLoad(layer_tf, vec2<u32>(j, k), 0), x - f32(i));
+}
+
+// Whether texture coordinate t lies in a layer's box (outside it nothing absorbs or emits).
+fn in_layer(t: vec3<f32>) -> bool {
+    return all(t >= vec3<f32>(0.0)) && all(t <= vec3<f32>(1.0));
+}
+
+// Layer k at world point p (scene model, "Layers"): rgb its colour, a its alpha scaled by its
+// opacity. A label layer's texture holds the interpolated alpha-weighted colour and alpha of
+// the labels around p (what a linear filter gives of pre-classified voxels), never a label.
+fn layer_sample(k: u32, p: vec3<f32>) -> vec4<f32> {
+    let t = (layers.tex_from_world[k] * vec4<f32>(p, 1.0)).xyz;
+    if !in_layer(t) {
+        return vec4<f32>(0.0);
+    }
+    let info = layers.info[k];
+    let v = layer_texel(k, t);
+    if info.y > 0.5 {
+        return vec4<f32>(v.rgb / max(v.a, 1e-6), v.a * info.x);
+    }
+    let c = layer_transfer(k, v.r);
+    return vec4<f32>(c.rgb, c.a * info.x);
+}
+
+// The scene's sum at p over the base's TF sample `base`: rgb the extinction-weighted colour
+// (sum sigma_l rgb_l / sigma), a the extinction sigma = sum sigma_l (per world unit).
+fn scene_sum(p: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
+    var sigma = 0.0;
+    var c = vec3<f32>(0.0);
+    if base.a > 0.0 {
+        sigma = extinction(base.a);
+        c = base.rgb * sigma;
+    }
+    for (var k = 0u; k < LAYERS; k++) {
+        let s = layer_sample(k, p);
+        if s.a > 0.0 {
+            let e = extinction(s.a);
+            sigma += e;
+            c += s.rgb * e;
+        }
+    }
+    return vec4<f32>(c / max(sigma, 1e-20), sigma);
 }
 
 // Extinction per world unit: sigma = -ln(1 - min(alpha, 0.999)) / dref.

@@ -93,6 +93,16 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         let c = near.rgb * a_near + (1.0 - a_near) * far.rgb * a_far;
         rgb = c / alpha;
         sigma = (near.a + far.a) / max(len, 1e-12);
+    } else if LAYERS > 0u {
+        // The scene's sum: the base and every layer, one emission and one extinction.
+        let sum = scene_sum(f.world, transfer(density(f.world)));
+        if sum.a <= 0.0 {
+            discard;
+        }
+        rgb = sum.rgb;
+        sigma = sum.a;
+        let r = reach(f.world, dir, seg, to_eye);
+        alpha = 1.0 - exp(-sigma * (r.x + r.y));
     } else {
         let tf = transfer(density(f.world));
         if tf.a <= 0.0 {
@@ -113,6 +123,10 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
         }
     }
     let a = frame.params.x;
+    if SHADING && LAYERS > 0u {
+        // Each part shades by its own gradient: sum_l (rgb_l L_l + Hs_l) sigma_l / sigma.
+        return vec4<f32>(shaded_sum(f.world, dir, t, sigma) * alpha, alpha);
+    }
     if SHADING {
         // Local shading: the received light's diffuse factor and the white highlight.
         let s = shade(f.world, dir);
@@ -195,4 +209,79 @@ fn shade(p: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
     let diffuse = (1.0 - w) + w * SHADE_KD * max(0.0, dot(n, l));
     let highlight = w * SHADE_KS * pow(max(0.0, dot(n, hv)), SHADE_SHININESS);
     return vec2<f32>(diffuse, highlight);
+}
+
+// The received light of one part of the sum: its colour under the diffuse factor and the white
+// highlight of `s` (`shade`'s), with light t reaching it.
+fn lit_by(rgb: vec3<f32>, s: vec2<f32>, t: f32) -> vec3<f32> {
+    let a = frame.params.x;
+    return rgb * (a + (1.0 - a) * t * s.x) + vec3<f32>((1.0 - a) * t * s.y);
+}
+
+// Layer k's shading field at world point p: a scalar layer's normalised value, a label layer's
+// f a_l; 0 outside its box, and outside the kept region where the cut applies to it.
+fn layer_value(k: u32, p: vec3<f32>) -> f32 {
+    let info = layers.info[k];
+    if info.z > 0.5 && !kept(p) {
+        return 0.0;
+    }
+    let t = (layers.tex_from_world[k] * vec4<f32>(p, 1.0)).xyz;
+    if !in_layer(t) {
+        return 0.0;
+    }
+    let v = layer_texel(k, t);
+    return select(v.r, v.a * info.x, info.y > 0.5);
+}
+
+// Layer k's gradient at p (world units): central differences one of its voxels apart along its
+// own axes, taken into world units by the chain rule (g = M^T dv/dt, M its world -> texture map).
+fn layer_gradient(k: u32, p: vec3<f32>) -> vec3<f32> {
+    let n = vec3<f32>(textureDimensions(layer_tex0));
+    var dims = n;
+    if k == 1u {
+        dims = vec3<f32>(textureDimensions(layer_tex1));
+    } else if k == 2u {
+        dims = vec3<f32>(textureDimensions(layer_tex2));
+    }
+    var gt = vec3<f32>(0.0);
+    for (var i = 0u; i < 3u; i++) {
+        let a = layers.axes[3u * k + i].xyz;
+        gt[i] = (layer_value(k, p + a) - layer_value(k, p - a)) * dims[i] * 0.5;
+    }
+    let m = layers.tex_from_world[k];
+    return vec3<f32>(dot(m[0].xyz, gt), dot(m[1].xyz, gt), dot(m[2].xyz, gt));
+}
+
+// The scene model's shading of one gradient g (world units) whose edge strength is its change
+// over `voxel`: the diffuse factor and the highlight, as `shade`.
+fn shade_by(g: vec3<f32>, voxel: f32, dir: vec3<f32>) -> vec2<f32> {
+    let len = length(g);
+    let w = frame.params.w * min(1.0, len * voxel / SHADE_Q0);
+    if w <= 0.0 {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let n = -g / len;
+    let l = frame.light_dir.xyz;
+    let hv = normalize(l - dir);
+    let diffuse = (1.0 - w) + w * SHADE_KD * max(0.0, dot(n, l));
+    let highlight = w * SHADE_KS * pow(max(0.0, dot(n, hv)), SHADE_SHININESS);
+    return vec2<f32>(diffuse, highlight);
+}
+
+// With layers and local shading, the emitted colour per unit extinction: each part (the base
+// and every layer) shaded by its own gradient, weighted by its extinction.
+fn shaded_sum(p: vec3<f32>, dir: vec3<f32>, t: f32, sigma: f32) -> vec3<f32> {
+    var c = vec3<f32>(0.0);
+    let base = transfer(density(p));
+    if base.a > 0.0 {
+        c += lit_by(base.rgb, shade(p, dir), t) * extinction(base.a);
+    }
+    for (var k = 0u; k < LAYERS; k++) {
+        let s = layer_sample(k, p);
+        if s.a > 0.0 {
+            let g = layer_gradient(k, p);
+            c += lit_by(s.rgb, shade_by(g, layers.info[k].w, dir), t) * extinction(s.a);
+        }
+    }
+    return c / max(sigma, 1e-20);
 }

@@ -50,6 +50,9 @@ fn slice_transmittance(world: vec3<f32>) -> f32 {
     }
     let tf = transfer(density(world));
     let r = light_reach(world, frame.light_dir.w);
+    if LAYERS > 0u {
+        return exp(-scene_sum(world, tf).a * (r.x + r.y));
+    }
     return exp(-extinction(tf.a) * (r.x + r.y));
 }
 

@@ -55,6 +55,10 @@ pub struct Bricks {
     visible: Vec<bool>,
     /// The smallest box holding every visible point (None: nothing is visible).
     bounds: Option<(DVec3, DVec3)>,
+    /// Bricks the scene's layers show, whatever the base's TF (empty: no layers), and the box
+    /// around what they show: empty-space skipping keeps the union of what every layer shows.
+    layer_marks: Vec<bool>,
+    layer_bounds: Option<(DVec3, DVec3)>,
 }
 
 impl Bricks {
@@ -109,7 +113,39 @@ impl Bricks {
             ranges,
             visible: vec![false; n],
             bounds: None,
+            layer_marks: Vec::new(),
+            layer_bounds: None,
         }
+    }
+
+    /// What the layers show, as world boxes (`Layer::visible_boxes`): the bricks they meet stay
+    /// visible under any TF of the base, and the bounds hold them. Then the TF's set again.
+    pub fn set_layers(&mut self, vol: &Volume, tf: &TransferFunction, boxes: &[(DVec3, DVec3)]) {
+        let h = 0.5 * self.extent;
+        let mut marks = vec![false; self.visible.len()];
+        let mut bounds: Option<(DVec3, DVec3)> = None;
+        let [gx, gy, _] = self.grid.map(|g| g as usize);
+        for &(lo, hi) in boxes {
+            let (lo, hi) = (lo.max(-h), hi.min(h));
+            if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
+                continue;
+            }
+            bounds = Some(bounds.map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))));
+            let brick = |p: DVec3, a: usize| {
+                let v = (p[a] / self.extent[a] + 0.5) * self.dims[a] as f64;
+                ((v.max(0.0) as u32) / BRICK).min(self.grid[a] - 1) as usize
+            };
+            for z in brick(lo, 2)..=brick(hi, 2) {
+                for y in brick(lo, 1)..=brick(hi, 1) {
+                    for x in brick(lo, 0)..=brick(hi, 0) {
+                        marks[x + gx * (y + gy * z)] = true;
+                    }
+                }
+            }
+        }
+        self.layer_marks = if boxes.is_empty() { Vec::new() } else { marks };
+        self.layer_bounds = bounds;
+        self.set_tf(vol, tf);
     }
 
     /// Bricks and bounds for a new TF.
@@ -123,6 +159,15 @@ impl Bricks {
             let b = |i: usize| i / BRICK as usize;
             self.visible[b(x) + gx * (b(y) + gy * b(z))]
         });
+        if let Some((lo, hi)) = self.layer_bounds {
+            for (v, m) in self.visible.iter_mut().zip(&self.layer_marks) {
+                *v |= *m;
+            }
+            self.bounds = Some(
+                self.bounds
+                    .map_or((lo, hi), |(a, b)| (a.min(lo), b.max(hi))),
+            );
+        }
     }
 
     /// The smallest box holding every visible point (None: nothing is visible).

@@ -338,6 +338,10 @@ pub struct Session {
     pub size: [u32; 2],
     #[serde(default)]
     pub view: ViewState,
+    /// Layers over the volume (scene model, "Layers"), as their specs: files, TFs or tables,
+    /// opacity, uncut. Left out where there are none (a session without layers reads as before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<crate::model::layers::LayerSpec>,
 }
 
 impl Session {
@@ -417,6 +421,11 @@ impl Session {
         {
             s.volume.path = Some(relative_to(Path::new(p), path));
         }
+        s.layers = s
+            .layers
+            .iter()
+            .map(|l| l.map_paths(|f| PathBuf::from(relative_to(f, path))))
+            .collect();
         std::fs::write(path, s.to_json() + "\n").map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
@@ -439,6 +448,24 @@ impl Session {
             source.path = Some(p.display().to_string());
         }
         Ok(source)
+    }
+
+    /// The layers as the session file at `session` names them, their paths resolved (relative
+    /// to its folder).
+    pub fn layers_at(&self, session: &Path) -> Vec<crate::model::layers::LayerSpec> {
+        let dir = session.parent().unwrap_or(Path::new("."));
+        self.layers
+            .iter()
+            .map(|l| {
+                l.map_paths(|f| {
+                    if f.is_absolute() {
+                        f.to_path_buf()
+                    } else {
+                        dir.join(f)
+                    }
+                })
+            })
+            .collect()
     }
 
     /// The volume's file as the session file at `session` names it, resolved; None for the

@@ -368,6 +368,7 @@ fn frame_setup_fits_the_light_and_the_boxes_to_what_is_kept() {
             volume: &vol,
             scene: &scene,
             settings: &s,
+            layers: &[],
             image: [128, 96],
             incoming: None,
             purpose: Purpose::Picture,

@@ -65,6 +65,7 @@ impl Documents {
             settings: model.settings,
             size,
             view,
+            layers: Vec::new(),
         }
     }
 

@@ -56,11 +56,17 @@ pub fn run(a: &RenderArgs, given: &Given) -> Result<()> {
         scene,
         settings,
         size: (w, h),
+        layers,
         ..
     } = setup;
     let Some(settings) = settings else {
         let t = std::time::Instant::now();
-        let img = mspp::reference::render(&vol, &tf, &scene.check()?, w, h).to_rgb8();
+        let job = mspp::reference::Job::default();
+        let fine = mspp::reference::Fineness::default();
+        let img =
+            mspp::reference::render_layers(&vol, &tf, &layers, &scene.check()?, (w, h), fine, &job)
+                .expect("nothing cancels it")
+                .to_rgb8();
         save(&img, &a.out)?;
         if a.stats {
             eprintln!(
@@ -84,6 +90,7 @@ pub fn run(a: &RenderArgs, given: &Given) -> Result<()> {
     check_cap(texture_bytes(&vol, &ctx.caps), a.max_volume_bytes, 1)?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
+    r.set_layers(layers)?;
     r.set_transfer_function(&tf);
     if a.stats {
         r.set_gpu_timing(true);

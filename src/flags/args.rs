@@ -93,6 +93,17 @@ pub struct SceneArgs {
     /// the volume along each index axis), keeping the side the normal points to. Up to six.
     #[arg(long, allow_hyphen_values = true)]
     pub clip: Vec<String>,
+    /// A layer over the volume, up to three: FILE[,tf=TF][,labels=TABLE][,kind=labels|scalar]
+    /// [,range=LO:HI][,opacity=F][,transform=M.txt][,cut=off]. A segmentation, an atlas (labels
+    /// through their table) or a scalar (a dose, PET: through its TF, else the 'wash' preset),
+    /// placed on the volume by the files' patient coordinates (index to index where either has
+    /// none); one sum for the eye and the light, so layers shadow each other.
+    #[arg(long = "layer", value_name = "FILE[,KEY=VALUE...]", value_parser = parse_layer)]
+    pub layer: Vec<mspp::model::layers::LayerSpec>,
+}
+
+fn parse_layer(s: &str) -> std::result::Result<mspp::model::layers::LayerSpec, String> {
+    s.parse().map_err(|e: mspp::Error| e.to_string())
 }
 
 /// The scene model's camera as `--camera` writes it (its one definition is `Camera::default`).

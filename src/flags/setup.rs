@@ -20,6 +20,8 @@ pub struct Setup {
     pub size: (u32, u32),
     pub source: Source,
     pub view: ViewState,
+    /// Layers over the volume, read and placed (their notes said on stderr).
+    pub layers: Vec<mspp::model::layers::Layer>,
 }
 
 impl Setup {
@@ -59,6 +61,14 @@ impl Setup {
             (Some(sess), Some(path)) => volume_of_session(sess, path, v, given)?,
             _ => (v.load()?, v.source()?),
         };
+        let specs = match (&sess, session) {
+            (Some(sess), Some(path)) if !given.has("layer") => sess.layers_at(path),
+            _ => s.layer.clone(),
+        };
+        let layers = mspp::model::layers::load_all(&vol, &specs)?;
+        for n in layers.iter().flat_map(|l| &l.notes) {
+            eprintln!("note: {n}");
+        }
         let flag_settings = m.settings();
         let flag_scene = s.scene(m.shadows, &vol)?;
         let size = parse_size(&m.size)?;
@@ -73,6 +83,7 @@ impl Setup {
                 size,
                 source,
                 view: ViewState::default(),
+                layers,
             });
         };
         let tf = match given.has("tf") {
@@ -130,6 +141,7 @@ impl Setup {
             },
             source,
             view: sess.view.clone(),
+            layers,
         })
     }
 
@@ -151,6 +163,7 @@ impl Setup {
             settings,
             size: [self.size.0, self.size.1],
             view: self.view.clone(),
+            layers: self.layers.iter().map(|l| l.spec.clone()).collect(),
         })
     }
 }

@@ -4,6 +4,7 @@
 pub mod context;
 pub mod encoder;
 pub mod geometry;
+pub mod layer_textures;
 pub mod pipelines;
 pub mod readback;
 pub mod shaders;

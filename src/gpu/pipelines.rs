@@ -281,6 +281,15 @@ impl Pipelines {
                     sampler_entry(3),
                     tex_entry(4, wgpu::TextureViewDimension::D1, false),
                     tex_entry(5, wgpu::TextureViewDimension::D3, true),
+                    // The layers (`gpu::layer_textures`): three textures, their TF rows, uniforms.
+                    tex_entry(6, wgpu::TextureViewDimension::D3, true),
+                    tex_entry(7, wgpu::TextureViewDimension::D3, true),
+                    tex_entry(8, wgpu::TextureViewDimension::D3, true),
+                    tex_entry(9, wgpu::TextureViewDimension::D2, false),
+                    uniform_entry(
+                        10,
+                        wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                    ),
                 ],
             });
             let light_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

@@ -23,14 +23,17 @@ pub use crate::model::caps::MAX_LIGHT_ATTACHMENTS;
 fn common() -> String {
     use crate::gpu::uniforms::{MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX};
     use crate::model::cut::MAX_PLANES;
+    use crate::model::layers::MAX_LAYERS;
     use crate::model::scene::shading;
     format!(
-        "// Generated: transfer::ALPHA_MAX, scene::shading, gpu::uniforms::MODE_*, cut::MAX_PLANES.\n\
+        "// Generated: transfer::ALPHA_MAX, scene::shading, gpu::uniforms::MODE_*, cut::MAX_PLANES, \
+         layers::MAX_LAYERS.\n\
          const ALPHA_MAX: f32 = {:?};\n\
          const SHADE_Q0: f32 = {:?};\nconst SHADE_KD: f32 = {:?};\nconst SHADE_KS: f32 = {:?};\n\
          const SHADE_SHININESS: f32 = {:?};\n\
          const MODE_HALF_ANGLE: u32 = {MODE_HALF_ANGLE}u;\nconst MODE_PREFIX: u32 = {MODE_PREFIX}u;\n\
-         const MODE_PAPER: u32 = {MODE_PAPER}u;\nconst MAX_PLANES: u32 = {MAX_PLANES}u;\n{COMMON}",
+         const MODE_PAPER: u32 = {MODE_PAPER}u;\nconst MAX_PLANES: u32 = {MAX_PLANES}u;\n\
+         const MAX_LAYERS: u32 = {MAX_LAYERS}u;\n{COMMON}",
         crate::model::transfer::ALPHA_MAX as f32,
         shading::Q0 as f32,
         shading::KD as f32,

@@ -4,7 +4,10 @@
 
 use glam::DVec3;
 
+use bytemuck::Zeroable;
+
 use crate::model::cut::{Region, MAX_PLANES};
+use crate::model::layers::MAX_LAYERS;
 use crate::plan::ShadowLayout;
 
 /// Per-frame inputs of every volume pass. Mirrors `struct Frame` in `shaders/common.wgsl`.
@@ -114,6 +117,44 @@ impl FrameUniforms {
     }
 }
 
+/// The scene's layers as every volume pass reads them (group 1, shared by every view: they
+/// change with the layers, not the frame). Mirrors `struct Layers` in `shaders/common.wgsl`;
+/// the first `Variant::layers` entries are the scene's.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LayerUniforms {
+    /// World -> the layer's texture coordinates (`model::layers::world_to_tex`).
+    pub tex_from_world: [[[f32; 4]; 4]; MAX_LAYERS],
+    /// x: the opacity f scaling its alphas (0: hidden), y: 1 for a label layer's pre-classified
+    /// texture, else 0 (a value through its row of the layers' TF table), z: 1 where the cut
+    /// applies, w: its smallest voxel side in world units (its shading's edge strength).
+    pub info: [[f32; 4]; MAX_LAYERS],
+    /// World vectors of one of its voxels along each of its axes (xyz), three a layer: the
+    /// steps of its gradient's central differences.
+    pub axes: [[f32; 4]; 3 * MAX_LAYERS],
+}
+const _: () = assert!(std::mem::size_of::<LayerUniforms>() == MAX_LAYERS * (64 + 16 + 48));
+
+impl LayerUniforms {
+    /// The uniforms of `layers` (at most [`MAX_LAYERS`]; the rest zero).
+    pub fn new(layers: &[crate::model::layers::Layer]) -> Self {
+        let mut u = LayerUniforms::zeroed();
+        for (k, l) in layers.iter().take(MAX_LAYERS).enumerate() {
+            u.tex_from_world[k] = l.world_to_tex.as_mat4().to_cols_array_2d();
+            u.info[k] = [
+                l.opacity() as f32,
+                l.is_labels() as u32 as f32,
+                l.spec.cut as u32 as f32,
+                l.min_voxel_size() as f32,
+            ];
+            for (i, a) in l.voxel_axes().iter().enumerate() {
+                u.axes[3 * k + i] = a.as_vec3().extend(0.0).to_array();
+            }
+        }
+        u
+    }
+}
+
 /// Inputs of the display resolve. Mirrors `struct Display` in `shaders/display.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -190,6 +231,8 @@ pub struct Variant {
     pub shading: bool,
     /// ... taking it from the gradient texture where it can (`Gradient::Texture`).
     pub gradient_texture: bool,
+    /// Layers over the base the samples sum (`Layers`), 0 to [`MAX_LAYERS`].
+    pub layers: u32,
 }
 
 impl Variant {
@@ -203,9 +246,10 @@ impl Variant {
     }
 
     /// The values of the shaders' `override` constants.
-    pub fn constants(&self) -> [(&'static str, f64); 13] {
+    pub fn constants(&self) -> [(&'static str, f64); 14] {
         let l = self.layout;
         [
+            ("LAYERS", self.layers as f64),
             ("GRADIENT_TEXTURE", self.gradient_texture as u32 as f64),
             ("SHADING", self.shading as u32 as f64),
             ("DISCARD", self.discard as u32 as f64),

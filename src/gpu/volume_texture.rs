@@ -112,6 +112,11 @@ pub fn check_cap(bytes: u64, cap: Option<u64>, ranks: u32) -> Result<()> {
 
 impl VolumeTexture {
     pub fn new(ctx: &GpuContext, vol: &Volume) -> Result<Self> {
+        Self::labelled(ctx, vol, "volume")
+    }
+
+    /// [`VolumeTexture::new`] under another label (a scalar layer's).
+    pub fn labelled(ctx: &GpuContext, vol: &Volume, label: &str) -> Result<Self> {
         check_fits(vol.dims, ctx.caps.max_texture_3d)?;
         let format = format_for(vol, &ctx.caps);
         let (format, data): (wgpu::TextureFormat, Vec<u8>) = if format
@@ -135,7 +140,7 @@ impl VolumeTexture {
                 bytemuck::cast_slice(&h).to_vec(),
             )
         };
-        texture_3d(ctx, "volume", vol.dims, format, &data)
+        texture_3d(ctx, label, vol.dims, format, &data)
     }
 }
 

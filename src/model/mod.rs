@@ -6,6 +6,7 @@
 pub mod caps;
 pub mod cut;
 pub mod image;
+pub mod layers;
 pub mod scene;
 pub mod settings;
 pub mod transfer;

@@ -85,7 +85,15 @@ impl PreintTable {
 pub const PREINT_MIN_DV: f64 = 1.0 / (LUT_SIZE - 1) as f64;
 
 /// Named presets fitted to the shared data and the synthetic volumes.
-pub const PRESETS: &[&str] = &["synthetic", "ct-bone", "ct-skin", "mri", "gray", "opaque"];
+pub const PRESETS: &[&str] = &[
+    "synthetic",
+    "ct-bone",
+    "ct-skin",
+    "mri",
+    "gray",
+    "opaque",
+    "wash",
+];
 
 /// The HU range of the head CT the CT presets were drawn on (stored as HU + 1024, 0..4010): on
 /// data that says nothing of its units they spread over its 0..1 as over this range.
@@ -167,6 +175,16 @@ impl TransferFunction {
                 [0.0, 1.0, 1.0, 1.0, 0.0],
                 [0.01, 1.0, 1.0, 1.0, 1.0],
                 [1.0, 1.0, 1.0, 1.0, 1.0],
+            ],
+            // A scalar layer's colour wash (a dose, PET): clear in its lowest tenth, then blue,
+            // green, yellow and red with rising alpha, light enough to see the anatomy through.
+            "wash" => vec![
+                [0.0, 0.0, 0.0, 1.0, 0.0],
+                [0.1, 0.0, 0.0, 1.0, 0.0],
+                [0.3, 0.0, 0.6, 1.0, 0.004],
+                [0.5, 0.0, 1.0, 0.2, 0.008],
+                [0.75, 1.0, 1.0, 0.0, 0.016],
+                [1.0, 1.0, 0.0, 0.0, 0.04],
             ],
             _ => return Err(Error::UnknownPreset(name.to_string(), PRESETS.join(", "))),
         };

@@ -5,6 +5,7 @@
 use glam::DVec3;
 
 use crate::model::cut::{Cut, Region};
+use crate::model::layers::{Emission, Layer, LayerSampler};
 use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 
@@ -21,10 +22,22 @@ pub struct Field<'a> {
     /// Outside it nothing absorbs or emits, for the eye and for the light (the scene's cut).
     pub kept: Region,
     clear: ClearBricks,
+    /// The scene's layers over the base (scene model, "Layers"): the sum every integral takes.
+    pub layers: Vec<LayerSampler<'a>>,
 }
 
 impl<'a> Field<'a> {
     pub fn new(vol: &'a Volume, tf: &'a TransferFunction, cut: &Cut) -> Self {
+        Self::with_layers(vol, tf, &[], cut)
+    }
+
+    /// The base and its layers, each drawn where the cut keeps it.
+    pub fn with_layers(
+        vol: &'a Volume,
+        tf: &'a TransferFunction,
+        layers: &'a [Layer],
+        cut: &Cut,
+    ) -> Self {
         let e = DVec3::from_array(vol.extent());
         Field {
             vol,
@@ -32,7 +45,32 @@ impl<'a> Field<'a> {
             e,
             kept: cut.region(e),
             clear: ClearBricks::new(vol, tf),
+            layers: layers
+                .iter()
+                .filter(|l| l.opacity() > 0.0)
+                .map(Layer::sampler)
+                .collect(),
         }
+    }
+
+    /// The world size of the smallest voxel side of the base and of every layer drawn (the
+    /// model's step rule: steps of at most a quarter of it).
+    pub fn min_voxel_size(&self) -> f64 {
+        self.layers
+            .iter()
+            .map(|l| l.layer.min_voxel_size())
+            .fold(self.vol.min_voxel_size(), f64::min)
+    }
+
+    /// The base's part of the sum at p: `(sigma rgb, sigma)`.
+    pub fn base_at(&self, p: DVec3) -> Emission {
+        let t = self.tex(p);
+        if self.clear.is_clear(self.vol, t) {
+            return ([0.0; 3], 0.0);
+        }
+        let s = self.tf.eval(self.vol.sample(t));
+        let sigma = s.sigma();
+        (s.rgb.map(|c| c * sigma), sigma)
     }
 
     /// Texture coordinate of world point p (`t = p / e + 0.5`).
@@ -45,18 +83,37 @@ impl<'a> Field<'a> {
     }
 
     /// `(rgb, sigma)` at world point p, inside the kept region (the caller's care).
+    /// With layers, the scene's sum: `sigma = sum sigma_l`, `rgb = sum sigma_l rgb_l / sigma`.
     pub fn at(&self, p: DVec3) -> ([f64; 3], f64) {
-        let t = self.tex(p);
-        if self.clear.is_clear(self.vol, t) {
+        if self.layers.is_empty() {
+            let t = self.tex(p);
+            if self.clear.is_clear(self.vol, t) {
+                return ([0.0; 3], 0.0);
+            }
+            let s = self.tf.eval(self.vol.sample(t));
+            return (s.rgb, s.sigma());
+        }
+        let (mut c, mut sigma) = self.base_at(p);
+        for l in &self.layers {
+            let (lc, ls) = l.at(p);
+            (0..3).for_each(|k| c[k] += lc[k]);
+            sigma += ls;
+        }
+        if sigma <= 0.0 {
             return ([0.0; 3], 0.0);
         }
-        let s = self.tf.eval(self.vol.sample(t));
-        (s.rgb, s.sigma())
+        (c.map(|x| x / sigma), sigma)
     }
 
     /// Extinction at world point p, inside the kept region (the caller's care): the TF's
     /// alpha alone, as [`TransferFunction::eval`] computes it, and no logarithm where it is 0.
     pub fn sigma(&self, p: DVec3) -> f64 {
+        let layers: f64 = self.layers.iter().map(|l| l.at(p).1).sum();
+        layers + self.base_sigma(p)
+    }
+
+    /// The base's extinction at p.
+    fn base_sigma(&self, p: DVec3) -> f64 {
         let t = self.tex(p);
         if self.clear.is_clear(self.vol, t) {
             return 0.0;
@@ -75,7 +132,8 @@ impl<'a> Field<'a> {
     /// The largest extinction any sample can take (world units): the TF's alpha over the range
     /// of the volume's values, at its ends and at the TF's points within it.
     pub fn sigma_max(&self) -> f64 {
-        self.sigma_max_within(self.vol.values.iter().copied())
+        let layers: f64 = self.layers.iter().map(|l| l.sigma_max()).sum();
+        layers + self.sigma_max_within(self.vol.values.iter().copied())
     }
 
     /// The largest extinction where matter meets a face of the kept region, where light can
@@ -83,7 +141,8 @@ impl<'a> Field<'a> {
     /// voxels' values, as [`Field::sigma_max`] (a face's samples blend its voxels). None under a
     /// cut, whose faces may pass through any matter (take [`Field::sigma_max`]).
     pub fn sigma_max_at_faces(&self) -> Option<f64> {
-        if !self.kept.is_whole() {
+        // A layer's box may end anywhere inside the base's: its faces are not the base's.
+        if !self.kept.is_whole() || !self.layers.is_empty() {
             return None;
         }
         let [nx, ny, nz] = self.vol.dims.map(|d| d as usize);

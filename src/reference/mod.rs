@@ -16,6 +16,7 @@ pub use field::Field;
 use light::LightField;
 use shading::Shading;
 
+use crate::model::layers::Layer;
 use crate::model::scene::CheckedScene;
 use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
@@ -132,7 +133,21 @@ pub fn render_with(
     fine: Fineness,
     job: &Job,
 ) -> Option<FloatImage> {
-    let field = Field::new(vol, tf, &scene.cut);
+    render_layers(vol, tf, &[], scene, (width, height), fine, job)
+}
+
+/// The truth of a scene with layers over its base: one sum for the eye and the light, steps of
+/// at most a quarter of the smallest voxel side of the base and of every layer drawn.
+pub fn render_layers(
+    vol: &Volume,
+    tf: &TransferFunction,
+    layers: &[Layer],
+    scene: &CheckedScene,
+    (width, height): (u32, u32),
+    fine: Fineness,
+    job: &Job,
+) -> Option<FloatImage> {
+    let field = Field::with_layers(vol, tf, layers, &scene.cut);
     let light = match scene.shadows {
         true => Some(LightField::new(
             &field,
@@ -153,7 +168,7 @@ pub fn render_with(
             voxel: vol.min_voxel_size(),
         },
         from: scene.camera.eye(),
-        h: vol.min_voxel_size() * STEP_FRACTION,
+        h: field.min_voxel_size() * STEP_FRACTION,
         background: DVec3::from_array(scene.background),
     };
     let cam = scene.camera;
@@ -193,6 +208,28 @@ struct Eye<'a> {
 }
 
 impl Eye<'_> {
+    /// With layers and local shading, each part shades by its own gradient (scene model):
+    /// `sum_l (rgb_l L_l + Hs_l) sigma_l / sigma`.
+    fn shaded_layers(&self, p: DVec3, d: DVec3, i: f64, sigma: f64) -> DVec3 {
+        let f = self.field;
+        let mut sum = DVec3::ZERO;
+        let (c, s) = f.base_at(p);
+        if s > 0.0 {
+            let (l, hs) = self.shading.at(f, p, d, i);
+            sum += DVec3::from_array(c) * l + DVec3::splat(hs * s);
+        }
+        for (k, layer) in f.layers.iter().enumerate() {
+            let (c, s) = layer.at(p);
+            if s > 0.0 {
+                let g = shading::layer_gradient(f, k, p);
+                let voxel = layer.layer.min_voxel_size();
+                let (l, hs) = self.shading.by_gradient(g, voxel, d, i);
+                sum += DVec3::from_array(c) * l + DVec3::splat(hs * s);
+            }
+        }
+        sum / sigma
+    }
+
     /// `C + Te background` along the ray from the eye along `d`, inside the kept region: each
     /// step's opacity `1 - exp(-sigma h)`, its colour `(rgb L + Hs) alpha Te`.
     fn ray(&self, d: DVec3) -> [f64; 3] {
@@ -215,8 +252,14 @@ impl Eye<'_> {
                 let i = self
                     .light
                     .map_or(1.0, |l| l.within(p, tolerance / te.sqrt()));
-                let (l, hs) = self.shading.at(self.field, p, d, i);
-                c += (DVec3::from_array(col) * l + DVec3::splat(hs)) * (alpha * te);
+                let emitted = match self.field.layers.is_empty() || self.shading.amount <= 0.0 {
+                    true => {
+                        let (l, hs) = self.shading.at(self.field, p, d, i);
+                        DVec3::from_array(col) * l + DVec3::splat(hs)
+                    }
+                    false => self.shaded_layers(p, d, i, sigma),
+                };
+                c += emitted * (alpha * te);
                 te *= 1.0 - alpha;
                 if te < 1e-7 {
                     break; // what is left cannot move an 8-bit level

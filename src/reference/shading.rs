@@ -32,6 +32,27 @@ pub fn gradient(f: &Field, p: DVec3) -> DVec3 {
     g
 }
 
+/// The gradient (per world unit) of layer `k`'s shading field at world point p (scene model,
+/// "Layers"): central differences one of its own voxels apart along its own axes, 0 outside
+/// its box or outside the kept region, taken into world units by the chain rule.
+pub fn layer_gradient(f: &Field, k: usize, p: DVec3) -> DVec3 {
+    let l = &f.layers[k];
+    let axes = l.layer.voxel_axes();
+    let m = glam::DMat3::from_mat4(l.layer.world_to_tex);
+    let n = l.layer.volume.dims;
+    let v = |q: DVec3| {
+        if f.kept.contains(q) {
+            l.shading_value(q)
+        } else {
+            0.0
+        }
+    };
+    // d value / d t_i over a step of 1 / n_i either way; world = M^T (d value / d t).
+    let gt =
+        DVec3::from_array([0, 1, 2].map(|i| (v(p + axes[i]) - v(p - axes[i])) * n[i] as f64 / 2.0));
+    m.transpose() * gt
+}
+
 /// The received light and highlight at one sample, given the light I reaching it.
 #[derive(Clone, Copy, Debug)]
 pub struct Shading {
@@ -47,13 +68,21 @@ impl Shading {
     /// `(L, Hs)` at world point p seen along `dir`, with light `i` reaching it: without shading
     /// (S = 0) `L = a + (1 - a) I` and no highlight, no gradient taken.
     pub fn at(&self, f: &Field, p: DVec3, dir: DVec3, i: f64) -> (f64, f64) {
+        if self.amount <= 0.0 {
+            return (self.ambient + (1.0 - self.ambient) * i, 0.0);
+        }
+        self.by_gradient(gradient(f, p), self.voxel, dir, i)
+    }
+
+    /// `(L, Hs)` from a gradient `g` (world units) whose edge strength is its change over
+    /// `voxel` (a layer's own smallest voxel side).
+    pub fn by_gradient(&self, g: DVec3, voxel: f64, dir: DVec3, i: f64) -> (f64, f64) {
         let (a, lit) = (self.ambient, (1.0 - self.ambient) * i);
         if self.amount <= 0.0 {
             return (a + lit, 0.0);
         }
-        let g = gradient(f, p);
         let len = g.length();
-        let w = self.amount * (len * self.voxel / Q0).min(1.0);
+        let w = self.amount * (len * voxel / Q0).min(1.0);
         if w <= 0.0 {
             return (a + lit, 0.0);
         }

@@ -75,6 +75,12 @@ impl Boxes {
         self.cut_boxes();
     }
 
+    /// What the scene's layers show, as world boxes, kept visible through new TFs.
+    pub fn set_layers(&mut self, vol: &Volume, tf: &TransferFunction, boxes: &[(DVec3, DVec3)]) {
+        self.bricks.set_layers(vol, tf, boxes);
+        self.cut_boxes();
+    }
+
     /// The boxes for what `cut` keeps (nothing is done where it is the cut they are for).
     pub fn set_cut(&mut self, cut: &Cut) {
         if *cut != self.cut {

@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::model::caps::DeviceCaps;
 use crate::model::cut::Region;
+use crate::model::layers::Layer;
 use crate::model::scene::{
     half_angle_axis, light_projection_around, voxels_along, CheckedScene, LightProjection,
 };
@@ -57,6 +58,8 @@ pub struct FrameRequest<'a> {
     pub scene: &'a CheckedScene,
     /// Checked against `caps` once a frame ([`RenderSettings::check`]).
     pub settings: &'a CheckedSettings,
+    /// The scene's layers over the volume, placed on it (empty: none).
+    pub layers: &'a [Layer],
     /// The image's size in pixels.
     pub image: [u32; 2],
     /// The size of the light map entering the volume (a slab behind others); None: full light.
@@ -126,8 +129,19 @@ impl FrameRequest<'_> {
                 (-axis, order)
             }
         };
-        // A slab is drawn as its part of the whole: the whole's planes.
-        let nyquist = nyquist_slices(sweep, self.volume.whole_dims());
+        // A slab is drawn as its part of the whole: the whole's planes. A layer finer than the
+        // volume asks for as many more slices as it is finer (the model's step rule).
+        let finer = self
+            .layers
+            .iter()
+            .map(|l| self.volume.min_voxel_size() / l.min_voxel_size())
+            .fold(1.0f64, f64::max);
+        let nyquist = match finer > 1.0 {
+            true => ((nyquist_slices(sweep, self.volume.whole_dims()) as f64 * finer).ceil()
+                as u32)
+                .min(MAX_SLICES),
+            false => nyquist_slices(sweep, self.volume.whole_dims()),
+        };
         Slicing {
             sweep,
             order,
@@ -175,6 +189,17 @@ pub fn decide(
             "soft shadows couple the slabs across the light: not offered with --distributed \
              (use --soft-shadows 0)"
                 .into(),
+        ));
+    }
+    if !req.layers.is_empty() && s.integration == Integration::Preintegrated {
+        return Err(Error::Parse(
+            "pre-integrated slabs integrate one TF: with layers, draw with --integration point"
+                .into(),
+        ));
+    }
+    if !req.layers.is_empty() && vol.part.is_some() {
+        return Err(Error::Distributed(
+            "layers are not carried by distributed slabs yet: render them on one GPU".into(),
         ));
     }
     let reach = slab_reach(req, slicing.sweep, requested);
@@ -291,6 +316,7 @@ pub fn decide(
         discard,
         shading: req.scene.shading > 0.0,
         gradient_texture: req.scene.shading > 0.0 && s.gradient == Gradient::Texture,
+        layers: req.layers.len() as u32,
     };
     Ok(FrameSetup {
         slicing: *slicing,

@@ -57,6 +57,11 @@ impl Renderer {
         self.shared.set_volume(Arc::new(vol.clone()))
     }
 
+    /// Layers over the volume (read and placed on it): every frame draws their sum with it.
+    pub fn set_layers(&mut self, layers: Vec<crate::model::layers::Layer>) -> Result<()> {
+        self.shared.set_layers(layers)
+    }
+
     pub fn set_transfer_function(&mut self, tf: &TransferFunction) {
         self.shared.set_transfer_function(tf)
     }

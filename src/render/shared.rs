@@ -8,10 +8,12 @@ use glam::DVec3;
 
 use super::boxes::Boxes;
 use crate::error::Result;
+use crate::gpu::layer_textures::LayerTextures;
 use crate::gpu::pipelines::Pipelines;
 use crate::gpu::targets::{self, LightSet};
 use crate::gpu::volume_texture::{TfTexture, VolumeTexture};
 use crate::gpu::GpuContext;
+use crate::model::layers::Layer;
 use crate::model::transfer::TransferFunction;
 use crate::volume::Volume;
 
@@ -47,6 +49,10 @@ pub struct Shared {
     pub(super) white: wgpu::Texture,
     /// A 1x1x1 gradient bound where the volume has none made.
     no_gradient: VolumeTexture,
+    /// The scene's layers over the volume, on the GPU and as read (the plan, the uniforms and
+    /// empty-space skipping read them).
+    layer_textures: LayerTextures,
+    pub(super) layers: Arc<Vec<Layer>>,
 }
 
 impl Shared {
@@ -95,7 +101,6 @@ impl Shared {
             &[0; 8],
         )?;
         Ok(Shared {
-            ctx,
             pipelines,
             tf,
             preint,
@@ -108,6 +113,9 @@ impl Shared {
             generation: 0,
             white,
             no_gradient,
+            layer_textures: LayerTextures::none(&ctx)?,
+            layers: Arc::new(Vec::new()),
+            ctx,
         })
     }
 
@@ -119,6 +127,9 @@ impl Shared {
     pub fn set_volume(&mut self, vol: Arc<Volume>) -> Result<()> {
         let texture = VolumeTexture::new(&self.ctx, &vol)?;
         let group = self.volume_group(&texture, &self.no_gradient);
+        // Layers were placed on the volume before: a new one starts without them.
+        self.layers = Arc::new(Vec::new());
+        self.layer_textures = LayerTextures::none(&self.ctx)?;
         self.volume = Some(VolumeResources {
             boxes: Boxes::new(&vol, &self.tf_cpu),
             volume: vol,
@@ -142,8 +153,58 @@ impl Shared {
                 wgpu::BindingResource::Sampler(&self.light_sampler),
                 wgpu::BindingResource::TextureView(&self.preint.view),
                 wgpu::BindingResource::TextureView(&gradient.view),
+                wgpu::BindingResource::TextureView(&self.layer_textures.textures[0].view),
+                wgpu::BindingResource::TextureView(&self.layer_textures.textures[1].view),
+                wgpu::BindingResource::TextureView(&self.layer_textures.textures[2].view),
+                wgpu::BindingResource::TextureView(&self.layer_textures.tf_view),
+                self.layer_textures.uniforms.as_entire_binding(),
             ],
         )
+    }
+
+    /// Layers over the volume (placed on it, [`Layer::load`]): uploaded once; every view draws
+    /// their sum with the volume. Empty: none. Call [`Shared::set_layer_uniforms`] for a new
+    /// opacity or shown flag (no upload).
+    pub fn set_layers(&mut self, layers: Vec<Layer>) -> Result<()> {
+        self.layer_textures = LayerTextures::new(&self.ctx, &layers)?;
+        self.layers = Arc::new(layers);
+        self.generation += 1;
+        self.rebind_volume();
+        self.layers_visible();
+        Ok(())
+    }
+
+    /// New opacities, shown or cut flags of the layers set (their files and tables unchanged).
+    pub fn set_layer_uniforms(&mut self, layers: &[Layer]) {
+        for (mine, new) in Arc::make_mut(&mut self.layers).iter_mut().zip(layers) {
+            mine.spec = new.spec.clone();
+        }
+        self.layer_textures.set_uniforms(&self.ctx, &self.layers);
+        self.generation += 1;
+        self.layers_visible();
+    }
+
+    /// The layers every view draws.
+    pub fn layers(&self) -> &[Layer] {
+        &self.layers
+    }
+
+    /// Group 1 again, after its layers changed.
+    fn rebind_volume(&mut self) {
+        if let Some(v) = self.volume.as_ref() {
+            let gradient = v.gradient.as_ref().unwrap_or(&self.no_gradient);
+            let group = self.volume_group(&v.texture, gradient);
+            self.volume.as_mut().expect("checked above").group = group;
+        }
+    }
+
+    /// Empty-space skipping keeps what the layers show.
+    fn layers_visible(&mut self) {
+        let boxes: Vec<(DVec3, DVec3)> =
+            self.layers.iter().flat_map(|l| l.visible_boxes()).collect();
+        if let Some(v) = self.volume.as_mut() {
+            v.boxes.set_layers(&v.volume, &self.tf_cpu, &boxes);
+        }
     }
 
     /// Makes the volume's gradient texture where a frame shades by it (one upload, kept).
@@ -210,6 +271,7 @@ impl Shared {
                 v.push(("volume gradient".to_string(), g.bytes));
             }
         }
+        v.extend(self.layer_textures.bytes(&self.layers));
         v.push(("transfer function".to_string(), self.tf.bytes));
         v.push(("pre-integration table".to_string(), self.preint.bytes));
         v

@@ -253,11 +253,13 @@ impl View {
                 .as_ref()
                 .map(|v| v.volume.clone())
                 .ok_or_else(|| Error::Gpu("no volume loaded".into()))?;
+            let layers = shared.layers.clone();
             let req = FrameRequest {
                 caps: &ctx.caps,
                 volume: &volume,
                 scene: &checked_scene,
                 settings: &checked,
+                layers: &layers,
                 image: [self.eye.width, self.eye.height],
                 incoming: self.incoming.as_ref().map(|i| i.size),
                 purpose,

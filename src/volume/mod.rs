@@ -158,6 +158,15 @@ pub struct Meta {
     /// A camera direction (azimuth, elevation, degrees) that shows what the volume is, where one
     /// is known: the viewer opens and resets there (the embedded head: its face, three-quarter).
     pub home: Option<(f64, f64)>,
+    /// The file says its voxels are labels (NIfTI's label intent, a Slicer segmentation).
+    #[serde(default)]
+    pub holds_labels: bool,
+    /// The label table a segmentation file carries.
+    #[serde(skip)]
+    pub label_table: Option<crate::volume::labels::LabelTable>,
+    /// What the file's patient coordinates are relative to, where it says.
+    #[serde(default)]
+    pub frame_of_reference: Option<String>,
 }
 
 /// What a volume's values measure, as far as its source says: it picks the default TF.

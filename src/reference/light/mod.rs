@@ -177,7 +177,7 @@ impl<'f> LightField<'f> {
         job: &Job,
     ) -> Option<Self> {
         let l = l.normalize();
-        let vox = field.vol.min_voxel_size();
+        let vox = field.min_voxel_size();
         let (coarse_dx, coarse_h) = (fine.across * vox, fine.step * vox);
         let (mut dx, mut h) = (coarse_dx, coarse_h);
         if spread > 0.0 {

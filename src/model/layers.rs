@@ -1,0 +1,829 @@
+//! Layers (scene model, "Layers"): volumes drawn over the base in one scene. What a person asks
+//! for ([`LayerSpec`], parsed from `FILE[,key=value...]` once for the command line, sessions and
+//! the page), a layer read and placed on the base ([`Layer`]: its TF or label table, its
+//! opacity, whether the cut applies), and the lookups every renderer shares: the map from the
+//! base's world box to the layer's texture coordinates, a label layer's pre-classified voxels
+//! (what a linear texture filter interpolates: alpha and alpha-weighted colour, never a label),
+//! the CPU sample the ground truth takes, and the world boxes of what a layer shows. No GPU.
+
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::Arc;
+
+use glam::{DMat3, DMat4, DVec3};
+
+use crate::error::{Error, Result};
+use crate::model::transfer::{Sample, TransferFunction};
+use crate::volume::formats::{self, LoadOptions};
+use crate::volume::labels::LabelTable;
+use crate::volume::placement::Placement;
+use crate::volume::Volume;
+
+/// Most layers a scene holds over its base (the scene model's "up to three more").
+pub const MAX_LAYERS: usize = 3;
+
+/// A label volume is read with its raw values mapped from `0..LABEL_SCALE` to `0..1`: a power
+/// of two, so `raw / 2^24` and back are exact in f32 for every label below it.
+pub const LABEL_SCALE: f64 = 16_777_216.0;
+
+/// The TF a scalar layer gets without `tf=`: a colour wash over its range (said when chosen).
+pub const WASH_PRESET: &str = "wash";
+
+/// Voxels per side of the bricks a layer's visible boxes are made of (see [`Layer::visible_boxes`]).
+const LAYER_BRICK: usize = 8;
+
+/// Which kind of layer a file makes.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum LayerKind {
+    /// Integer labels through a label table (a segmentation, an atlas).
+    Labels,
+    /// Values through a TF (dose, PET, a second MRI).
+    Scalar,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A layer as a person asks for it: `FILE[,tf=TF][,labels=TABLE][,kind=labels|scalar]
+/// [,range=LO:HI][,opacity=F][,transform=M.txt][,cut=off]`. The same in a session.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LayerSpec {
+    pub path: PathBuf,
+    /// A TF preset or file (scalar layers); its saved cut is not the layer's.
+    #[serde(default)]
+    pub tf: Option<String>,
+    /// A label table file, over a segmentation's own.
+    #[serde(default)]
+    pub labels: Option<PathBuf>,
+    #[serde(default)]
+    pub kind: Option<LayerKind>,
+    /// Physical values mapped to 0..1 (scalar layers), e.g. a dose in Gy.
+    #[serde(default)]
+    pub range: Option<(f64, f64)>,
+    /// Scales every alpha of the layer's TF or table, in [0, 1].
+    #[serde(default = "one")]
+    pub opacity: f64,
+    /// A 4x4 matrix in patient space (LPS mm), applied after the file's placement.
+    #[serde(default)]
+    pub transform: Option<PathBuf>,
+    /// The scene's cut applies to it (false: `cut=off`, left whole).
+    #[serde(default = "yes")]
+    pub cut: bool,
+    /// Drawn (the viewer's eye toggle; a hidden layer keeps its place).
+    #[serde(default = "yes")]
+    pub shown: bool,
+}
+
+/// The keys a layer spec takes, for the error that lists them.
+pub const LAYER_KEYS: &str = "tf, labels, kind, range, opacity, transform, cut";
+
+impl LayerSpec {
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        LayerSpec {
+            path: path.into(),
+            tf: None,
+            labels: None,
+            kind: None,
+            range: None,
+            opacity: 1.0,
+            transform: None,
+            cut: true,
+            shown: true,
+        }
+    }
+
+    /// The spec with each file it names (the volume, a TF file, the table, the transform)
+    /// passed through `f`: a session's paths made relative to it, or resolved from it.
+    pub fn map_paths(&self, f: impl Fn(&Path) -> PathBuf) -> LayerSpec {
+        let tf = self
+            .tf
+            .as_ref()
+            .map(|t| match TransferFunction::names_file(t) {
+                true => f(Path::new(t)).display().to_string(),
+                false => t.clone(),
+            });
+        LayerSpec {
+            path: f(&self.path),
+            tf,
+            labels: self.labels.as_deref().map(&f),
+            transform: self.transform.as_deref().map(&f),
+            ..self.clone()
+        }
+    }
+
+    /// Refuses what no layer can be: an opacity outside [0, 1], a range that is not `LO < HI`.
+    pub fn check(&self) -> Result<()> {
+        let name = self.path.display();
+        if !(0.0..=1.0).contains(&self.opacity) {
+            return Err(Error::Parse(format!(
+                "layer {name}: opacity {} is not in 0..1",
+                self.opacity
+            )));
+        }
+        if let Some((lo, hi)) = self.range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::Parse(format!(
+                    "layer {name}: range {lo}:{hi} must be two finite numbers LO < HI"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl FromStr for LayerSpec {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let mut parts = s.split(',');
+        let path = parts.next().unwrap_or("").trim();
+        if path.is_empty() {
+            return Err(Error::Parse(format!(
+                "--layer '{s}': give a file first, then key=value options ({LAYER_KEYS})"
+            )));
+        }
+        let mut spec = LayerSpec::new(path);
+        let mut seen = Vec::new();
+        for part in parts {
+            let bad = |what: String| Error::Parse(format!("--layer {path}: {what}"));
+            let (key, value) = part
+                .split_once('=')
+                .ok_or_else(|| bad(format!("'{part}' is not key=value ({LAYER_KEYS})")))?;
+            let (key, value) = (key.trim(), value.trim());
+            if seen.contains(&key) {
+                return Err(bad(format!("{key}= is given twice")));
+            }
+            seen.push(key);
+            let number = |v: &str| {
+                v.parse::<f64>()
+                    .map_err(|_| bad(format!("{key}={v}: '{v}' is not a number")))
+            };
+            match key {
+                "tf" => spec.tf = Some(value.to_string()),
+                "labels" => spec.labels = Some(PathBuf::from(value)),
+                "kind" => {
+                    spec.kind = Some(
+                        <LayerKind as clap::ValueEnum>::from_str(value, true).map_err(|_| {
+                            bad(format!("kind={value}: a layer is 'labels' or 'scalar'"))
+                        })?,
+                    )
+                }
+                "range" => {
+                    let (lo, hi) = value.split_once(':').ok_or_else(|| {
+                        bad(format!(
+                            "range={value}: write it LO:HI (commas separate options)"
+                        ))
+                    })?;
+                    spec.range = Some((number(lo)?, number(hi)?));
+                }
+                "opacity" => spec.opacity = number(value)?,
+                "transform" => spec.transform = Some(PathBuf::from(value)),
+                "cut" => {
+                    spec.cut = match value {
+                        "on" | "yes" | "true" => true,
+                        "off" | "no" | "false" => false,
+                        _ => return Err(bad(format!("cut={value}: say cut=off or cut=on"))),
+                    }
+                }
+                _ => return Err(bad(format!("no option '{key}' (options: {LAYER_KEYS})"))),
+            }
+        }
+        spec.check()?;
+        Ok(spec)
+    }
+}
+
+impl std::fmt::Display for LayerSpec {
+    /// The spec as `--layer` takes it (the viewer's status line, `mspp info`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(tf) = &self.tf {
+            write!(f, ",tf={tf}")?;
+        }
+        if let Some(l) = &self.labels {
+            write!(f, ",labels={}", l.display())?;
+        }
+        if let Some(k) = self.kind {
+            write!(
+                f,
+                ",kind={}",
+                if k == LayerKind::Labels {
+                    "labels"
+                } else {
+                    "scalar"
+                }
+            )?;
+        }
+        if let Some((lo, hi)) = self.range {
+            write!(f, ",range={lo}:{hi}")?;
+        }
+        if self.opacity != 1.0 {
+            write!(f, ",opacity={}", self.opacity)?;
+        }
+        if let Some(t) = &self.transform {
+            write!(f, ",transform={}", t.display())?;
+        }
+        if !self.cut {
+            write!(f, ",cut=off")?;
+        }
+        Ok(())
+    }
+}
+
+/// A 4x4 matrix from a text file: 16 numbers, row by row (or 12: the last row `0 0 0 1`),
+/// separated by spaces, commas or new lines; `#` starts a comment.
+pub fn read_transform(path: &Path) -> Result<DMat4> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if crate::files::len(path).map_err(io)? > 64 << 10 {
+        return Err(Error::Parse(format!(
+            "{}: a transform is 16 numbers, not a file this large",
+            path.display()
+        )));
+    }
+    let text = crate::files::read_to_string(path).map_err(io)?;
+    parse_transform(&text).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+}
+
+/// [`read_transform`]'s text.
+pub fn parse_transform(text: &str) -> std::result::Result<DMat4, String> {
+    let mut v = Vec::new();
+    for line in text.lines() {
+        let line = line.split('#').next().unwrap_or("");
+        for w in line.split(|c: char| c.is_whitespace() || c == ',') {
+            if w.is_empty() {
+                continue;
+            }
+            let x: f64 = w
+                .parse()
+                .map_err(|_| format!("'{w}' in the transform is not a number"))?;
+            v.push(x);
+        }
+    }
+    if v.len() == 12 {
+        v.extend([0.0, 0.0, 0.0, 1.0]);
+    }
+    if v.len() != 16 {
+        return Err(format!(
+            "a transform is 16 numbers (a 4x4 matrix, row by row), this has {}",
+            v.len()
+        ));
+    }
+    if v[12..] != [0.0, 0.0, 0.0, 1.0] {
+        return Err("a transform's last row must be 0 0 0 1 (an affine map)".into());
+    }
+    let rows: [f64; 16] = v.try_into().expect("16 numbers");
+    Ok(DMat4::from_cols_array(&rows).transpose())
+}
+
+/// What a layer's voxels mean.
+#[derive(Clone, Debug)]
+pub enum Content {
+    /// Normalised values (the layer's volume) through a TF.
+    Scalar { tf: TransferFunction },
+    /// Labels: each voxel's slot in `values` (the distinct labels, ascending), and the table.
+    Labels {
+        table: LabelTable,
+        values: Vec<i64>,
+        slots: Vec<u16>,
+    },
+}
+
+/// A layer read and placed on its base.
+#[derive(Clone, Debug)]
+pub struct Layer {
+    pub spec: LayerSpec,
+    /// Its grid and facts; a label layer's values are dropped (its `slots` hold the labels).
+    pub volume: Arc<Volume>,
+    pub content: Content,
+    pub placement: Placement,
+    /// The base's world box coordinates -> the layer's texture coordinates.
+    pub world_to_tex: DMat4,
+    /// Lines a person should hear once: the preset chosen, a frame of reference that differs.
+    pub notes: Vec<String>,
+}
+
+/// One layer's extinction-weighted colour and extinction at a point (`sigma rgb`, `sigma`).
+pub type Emission = ([f64; 3], f64);
+
+impl Layer {
+    /// Reads `spec`'s file and places it on `base` (whose world box the scene fills).
+    pub fn load(base: &Volume, spec: &LayerSpec) -> Result<Layer> {
+        spec.check()?;
+        let name = spec.path.display().to_string();
+        let table = spec.labels.as_deref().map(LabelTable::read).transpose()?;
+        let asked_labels = spec.kind == Some(LayerKind::Labels) || table.is_some();
+        let opts = |range| LoadOptions {
+            range,
+            ..LoadOptions::default()
+        };
+        let as_labels = || formats::open(&spec.path, &opts(Some((0.0, LABEL_SCALE))), None);
+        // A file says it holds labels only once read; read it as labels where asked or said.
+        let first = match asked_labels {
+            true => as_labels()?,
+            false => formats::open(&spec.path, &opts(spec.range), None)?,
+        };
+        let labels = match spec.kind {
+            Some(k) => k == LayerKind::Labels,
+            None => asked_labels || first.meta.holds_labels,
+        };
+        let mut notes = Vec::new();
+        let content = match labels {
+            true => {
+                let v = if asked_labels { first } else { as_labels()? };
+                return Layer::new(base, spec, label_content(v, table, &name, LABEL_SCALE)?);
+            }
+            false => match &spec.tf {
+                Some(arg) => TransferFunction::for_volume(Some(arg), &first)?,
+                None => {
+                    notes.push(format!(
+                        "layer {name}: no tf= given, drawn with the '{WASH_PRESET}' colour wash \
+                         over {}",
+                        range_text(&first)
+                    ));
+                    TransferFunction::preset(WASH_PRESET)?
+                }
+            },
+        };
+        let mut layer = Layer::new(base, spec, (first, Content::Scalar { tf: content }))?;
+        notes.append(&mut layer.notes);
+        layer.notes = notes;
+        Ok(layer)
+    }
+
+    /// A label layer from a volume whose values are its labels (integers), read elsewhere.
+    pub fn from_labels(
+        base: &Volume,
+        spec: &LayerSpec,
+        labels: Volume,
+        table: Option<LabelTable>,
+    ) -> Result<Layer> {
+        let name = spec.path.display().to_string();
+        Layer::new(base, spec, label_content(labels, table, &name, 1.0)?)
+    }
+
+    /// A scalar layer from a volume read elsewhere (normalised values) and its TF.
+    pub fn from_scalar(
+        base: &Volume,
+        spec: &LayerSpec,
+        values: Volume,
+        tf: TransferFunction,
+    ) -> Result<Layer> {
+        Layer::new(base, spec, (values, Content::Scalar { tf }))
+    }
+
+    /// Places `volume` on `base` under `spec`'s transform.
+    fn new(base: &Volume, spec: &LayerSpec, (volume, content): (Volume, Content)) -> Result<Layer> {
+        spec.check()?;
+        let name = spec.path.display().to_string();
+        let transform = spec.transform.as_deref().map(read_transform).transpose()?;
+        let placement = Placement::of(base, &volume, transform)?;
+        let mut notes = Vec::new();
+        if let (true, Some(a), Some(b)) = (
+            placement.by_patient,
+            base.meta.frame_of_reference.as_deref(),
+            volume.meta.frame_of_reference.as_deref(),
+        ) {
+            if a != b {
+                notes.push(format!(
+                    "layer {name}: its frame of reference ({b}) is not the base's ({a}): placed \
+                     by its patient coordinates as if they were the base's"
+                ));
+            }
+        }
+        let world_to_tex = world_to_tex(base, &volume, &placement);
+        Ok(Layer {
+            spec: spec.clone(),
+            volume: Arc::new(volume),
+            content,
+            placement,
+            world_to_tex,
+            notes,
+        })
+    }
+
+    pub fn is_labels(&self) -> bool {
+        matches!(self.content, Content::Labels { .. })
+    }
+
+    pub fn name(&self) -> String {
+        self.spec.path.file_name().map_or_else(
+            || self.spec.path.display().to_string(),
+            |n| n.to_string_lossy().into(),
+        )
+    }
+
+    /// The opacity that scales its alphas: 0 where it is hidden.
+    pub fn opacity(&self) -> f64 {
+        if self.spec.shown {
+            self.spec.opacity
+        } else {
+            0.0
+        }
+    }
+
+    /// A label layer's voxels pre-classified for a linear filter: premultiplied colour and
+    /// alpha per voxel (`alpha rgb`, `alpha`, in 0..255), a hidden label's alpha 0. Opacity is
+    /// not in it (the shader scales by it), so a slider does not re-upload.
+    pub fn classified(&self) -> Option<Vec<[u8; 4]>> {
+        let Content::Labels { slots, .. } = &self.content else {
+            return None;
+        };
+        let lut: Vec<[u8; 4]> = self
+            .label_lut()
+            .iter()
+            .map(|c| {
+                let q = |x: f64| (x * 255.0).round().clamp(0.0, 255.0) as u8;
+                [q(c[0] * c[3]), q(c[1] * c[3]), q(c[2] * c[3]), q(c[3])]
+            })
+            .collect();
+        Some(slots.iter().map(|&s| lut[s as usize]).collect())
+    }
+
+    /// Each slot's colour (0..1) and alpha (0 where hidden or not in the table).
+    fn label_lut(&self) -> Vec<[f64; 4]> {
+        let Content::Labels { table, values, .. } = &self.content else {
+            return Vec::new();
+        };
+        values
+            .iter()
+            .map(|&v| match table.get(v) {
+                Some(l) if l.shown => {
+                    let c = l.rgb.map(|c| c as f64 / 255.0);
+                    [c[0], c[1], c[2], l.alpha.clamp(0.0, 1.0)]
+                }
+                _ => [0.0; 4],
+            })
+            .collect()
+    }
+
+    /// The layer's box (its grid's extent) in the base's world coordinates, axis-aligned.
+    pub fn world_box(&self) -> (DVec3, DVec3) {
+        let inv = self.world_to_tex.inverse();
+        corners(DVec3::ZERO, DVec3::ONE, |c| inv.transform_point3(c))
+    }
+
+    /// World vectors of one of its voxels along each of its axes.
+    pub fn voxel_axes(&self) -> [DVec3; 3] {
+        let inv = DMat3::from_mat4(self.world_to_tex.inverse());
+        let n = self.volume.dims;
+        [0, 1, 2].map(|i| inv.col(i) / n[i] as f64)
+    }
+
+    /// The world length of its smallest voxel side (the step rule reads it).
+    pub fn min_voxel_size(&self) -> f64 {
+        self.voxel_axes()
+            .iter()
+            .map(|a| a.length())
+            .fold(f64::MAX, f64::min)
+    }
+
+    /// The CPU sampler the ground truth reads (a table per label slot, a TF evaluation).
+    pub fn sampler(&self) -> LayerSampler<'_> {
+        LayerSampler {
+            layer: self,
+            lut: self.label_lut(),
+            opacity: self.opacity(),
+        }
+    }
+
+    /// World boxes holding everything the layer shows (bricks of [`LAYER_BRICK`] voxels with a
+    /// visible voxel, grown by the voxel a trilinear sample reaches, mapped to the base's world):
+    /// empty-space skipping keeps their union with the base's visible bricks.
+    pub fn visible_boxes(&self) -> Vec<(DVec3, DVec3)> {
+        if self.opacity() <= 0.0 {
+            return Vec::new();
+        }
+        let n = self.volume.dims.map(|d| d as usize);
+        let visible: Box<dyn Fn(usize) -> bool + '_> = match &self.content {
+            Content::Labels { slots, .. } => {
+                let lut = self.label_lut();
+                Box::new(move |i| lut[slots[i] as usize][3] > 0.0)
+            }
+            Content::Scalar { tf } => {
+                let vals = &self.volume.values;
+                // Alpha is piecewise linear: a trilinear sample between visible-or-not voxels
+                // is covered by the grown brick, so testing voxels is enough.
+                Box::new(move |i| tf.eval(vals[i] as f64).alpha > 0.0 || tf_zero_visible(tf))
+            }
+        };
+        let g = n.map(|d| d.div_ceil(LAYER_BRICK));
+        let inv = self.world_to_tex.inverse();
+        let mut out = Vec::new();
+        for bz in 0..g[2] {
+            for by in 0..g[1] {
+                for bx in 0..g[0] {
+                    let b = [bx, by, bz];
+                    let span = |a: usize| b[a] * LAYER_BRICK..((b[a] + 1) * LAYER_BRICK).min(n[a]);
+                    let any = span(2).any(|z| {
+                        span(1).any(|y| span(0).any(|x| visible(x + n[0] * (y + n[1] * z))))
+                    });
+                    if any {
+                        let lo =
+                            DVec3::from_array([0, 1, 2].map(|a| (b[a] * LAYER_BRICK) as f64 - 1.0));
+                        let hi = DVec3::from_array(
+                            [0, 1, 2].map(|a| ((b[a] + 1) * LAYER_BRICK).min(n[a]) as f64 + 1.0),
+                        );
+                        let to_tex = |i: DVec3| i / DVec3::from_array(n.map(|d| d as f64));
+                        out.push(corners(to_tex(lo), to_tex(hi), |c| inv.transform_point3(c)));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Bytes its texture takes on a device: RGBA8 for labels, the base's rule for scalars.
+    pub fn texture_bytes(&self, scalar_texel: u64) -> u64 {
+        let n: u64 = self.volume.dims.iter().map(|&d| d as u64).product();
+        n * if self.is_labels() { 4 } else { scalar_texel }
+    }
+}
+
+/// Whether a TF shows value 0 (then every voxel of a scalar layer is visible).
+fn tf_zero_visible(tf: &TransferFunction) -> bool {
+    tf.eval(0.0).alpha > 0.0
+}
+
+/// The axis-aligned box around the images of the corners of `[lo, hi]`.
+fn corners(lo: DVec3, hi: DVec3, f: impl Fn(DVec3) -> DVec3) -> (DVec3, DVec3) {
+    let (mut a, mut b) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for k in 0..8 {
+        let c = DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let p = f(c);
+        a = a.min(p);
+        b = b.max(p);
+    }
+    (a, b)
+}
+
+/// The base's world -> the layer's texture coordinates: world to the base's texture
+/// (`t = p / e + 0.5`), to its index (`t n - 0.5`), through the placement to the layer's index,
+/// to its texture (`(i + 0.5) / n`).
+pub fn world_to_tex(base: &Volume, layer: &Volume, placement: &Placement) -> DMat4 {
+    let e = DVec3::from_array(base.extent());
+    let nb = DVec3::from_array(base.whole_dims().map(|d| d as f64));
+    let nl = DVec3::from_array(layer.whole_dims().map(|d| d as f64));
+    let world_to_base_tex = DMat4::from_translation(DVec3::splat(0.5)) * DMat4::from_scale(1.0 / e);
+    let tex_to_index =
+        |n: DVec3| DMat4::from_translation(DVec3::splat(-0.5)) * DMat4::from_scale(n);
+    let index_to_tex =
+        |n: DVec3| DMat4::from_scale(1.0 / n) * DMat4::from_translation(DVec3::splat(0.5));
+    index_to_tex(nl) * placement.layer_to_base.inverse() * tex_to_index(nb) * world_to_base_tex
+}
+
+fn range_text(v: &Volume) -> String {
+    let units = if v.meta.units.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", v.meta.units)
+    };
+    format!("{:.4}..{:.4}{units}", v.range.0, v.range.1)
+}
+
+/// A volume whose values are labels times `1 / scale` (a file read with labels mapped from
+/// `0..LABEL_SCALE`, or 1: the labels themselves) made into slots and a table (the one given,
+/// the file's own, or the fixed palette).
+fn label_content(
+    mut v: Volume,
+    table: Option<LabelTable>,
+    name: &str,
+    scale: f64,
+) -> Result<(Volume, Content)> {
+    let mut raw = Vec::with_capacity(v.values.len());
+    for (i, &x) in v.values.iter().enumerate() {
+        let l = (x as f64 * scale).round();
+        if x as f64 * scale >= LABEL_SCALE || x < 0.0 {
+            return Err(Error::Parse(format!(
+                "layer {name}: voxel {i} holds {}, outside the labels 0..{} (read it as \
+                 kind=scalar)",
+                x as f64 * scale,
+                LABEL_SCALE as u64 - 1
+            )));
+        }
+        if (x as f64 * scale - l).abs() > 1e-3 {
+            return Err(Error::Parse(format!(
+                "layer {name}: voxel {i} holds {}, not an integer label (read it as kind=scalar)",
+                x as f64 * scale
+            )));
+        }
+        raw.push(l as i64);
+    }
+    let mut values = raw.clone();
+    values.sort_unstable();
+    values.dedup();
+    if values.len() > crate::volume::labels::MAX_LABELS {
+        return Err(Error::Parse(format!(
+            "layer {name}: {} distinct labels (at most {})",
+            values.len(),
+            crate::volume::labels::MAX_LABELS
+        )));
+    }
+    let slots = raw
+        .iter()
+        .map(|l| values.binary_search(l).expect("every label is listed") as u16)
+        .collect();
+    let table = table
+        .or_else(|| v.meta.label_table.clone())
+        .unwrap_or_else(|| LabelTable::palette(values.iter().copied()));
+    // The normalised values mean nothing for labels: the slots hold them (half the memory).
+    v.values = Vec::new();
+    v.range = (0.0, LABEL_SCALE);
+    Ok((
+        v,
+        Content::Labels {
+            table,
+            values,
+            slots,
+        },
+    ))
+}
+
+/// A layer's lookups for the CPU: what the ground truth samples.
+pub struct LayerSampler<'a> {
+    pub layer: &'a Layer,
+    lut: Vec<[f64; 4]>,
+    opacity: f64,
+}
+
+impl LayerSampler<'_> {
+    /// Texture coordinates of a world point, and whether they lie in the layer's box.
+    pub fn tex(&self, p: DVec3) -> Option<[f64; 3]> {
+        let t = self.layer.world_to_tex.transform_point3(p);
+        (t.cmpge(DVec3::ZERO).all() && t.cmple(DVec3::ONE).all()).then_some(t.to_array())
+    }
+
+    /// `(sigma rgb, sigma)` at texture coordinate t inside the box (scene model: a scalar layer
+    /// through its TF, a label layer's interpolated alpha and alpha-weighted colour; the
+    /// layer's opacity scales alpha before the conversion).
+    pub fn at_tex(&self, t: [f64; 3]) -> Emission {
+        let (rgb, alpha) = match &self.layer.content {
+            Content::Scalar { tf } => {
+                let s = tf.eval(self.layer.volume.sample(t));
+                (s.rgb, s.alpha)
+            }
+            Content::Labels { slots, .. } => {
+                let mut acc = [0.0f64; 4];
+                self.trilinear(t, |i, w| {
+                    let c = self.lut[slots[i] as usize];
+                    let a = w * c[3];
+                    acc[0] += a * c[0];
+                    acc[1] += a * c[1];
+                    acc[2] += a * c[2];
+                    acc[3] += a;
+                });
+                if acc[3] <= 0.0 {
+                    return ([0.0; 3], 0.0);
+                }
+                ([acc[0] / acc[3], acc[1] / acc[3], acc[2] / acc[3]], acc[3])
+            }
+        };
+        let alpha = alpha * self.opacity;
+        if alpha <= 0.0 {
+            return ([0.0; 3], 0.0);
+        }
+        let sigma = Sample { rgb, alpha }.sigma();
+        (rgb.map(|c| c * sigma), sigma)
+    }
+
+    /// `(sigma rgb, sigma)` at world point p: nothing outside the layer's box.
+    pub fn at(&self, p: DVec3) -> Emission {
+        self.tex(p).map_or(([0.0; 3], 0.0), |t| self.at_tex(t))
+    }
+
+    /// The field whose gradient shades the layer (scene model): a scalar layer's normalised
+    /// value, a label layer's `f a_l`; 0 outside its box.
+    pub fn shading_value(&self, p: DVec3) -> f64 {
+        let Some(t) = self.tex(p) else {
+            return 0.0;
+        };
+        match &self.layer.content {
+            Content::Scalar { .. } => self.layer.volume.sample(t),
+            Content::Labels { slots, .. } => {
+                let mut a = 0.0;
+                self.trilinear(t, |i, w| a += w * self.lut[slots[i] as usize][3]);
+                a * self.opacity
+            }
+        }
+    }
+
+    /// The largest extinction any of its samples can take (world units).
+    pub fn sigma_max(&self) -> f64 {
+        let alpha = match &self.layer.content {
+            Content::Labels { .. } => self.lut.iter().map(|c| c[3]).fold(0.0, f64::max),
+            Content::Scalar { tf } => {
+                let (lo, hi) = self
+                    .layer
+                    .volume
+                    .values
+                    .iter()
+                    .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                tf.points
+                    .iter()
+                    .filter(|q| q[0] >= lo as f64 && q[0] <= hi as f64)
+                    .map(|q| q[4])
+                    .chain([tf.eval(lo as f64).alpha, tf.eval(hi as f64).alpha])
+                    .fold(0.0, f64::max)
+            }
+        };
+        Sample {
+            rgb: [0.0; 3],
+            alpha: alpha * self.opacity,
+        }
+        .sigma()
+    }
+
+    /// Calls `f(voxel index, weight)` for the 8 voxels of a trilinear sample at t, clamped to
+    /// the edge voxels (as [`Volume::sample`] and a GPU's linear filter).
+    fn trilinear(&self, t: [f64; 3], mut f: impl FnMut(usize, f64)) {
+        let n = self.layer.volume.dims.map(|d| d as usize);
+        let mut i0 = [0usize; 3];
+        let mut i1 = [0usize; 3];
+        let mut w = [0f64; 3];
+        for a in 0..3 {
+            let x = (t[a] * n[a] as f64 - 0.5).clamp(0.0, (n[a] - 1) as f64);
+            i0[a] = x as usize;
+            i1[a] = (i0[a] + 1).min(n[a] - 1);
+            w[a] = x - i0[a] as f64;
+        }
+        for k in 0..8 {
+            let pick = |a: usize| {
+                if k >> a & 1 == 0 {
+                    (i0[a], 1.0 - w[a])
+                } else {
+                    (i1[a], w[a])
+                }
+            };
+            let ((x, wx), (y, wy), (z, wz)) = (pick(0), pick(1), pick(2));
+            let weight = wx * wy * wz;
+            if weight > 0.0 {
+                f(x + n[0] * (y + n[1] * z), weight);
+            }
+        }
+    }
+}
+
+/// Reads and places every spec on `base`: at most [`MAX_LAYERS`].
+pub fn load_all(base: &Volume, specs: &[LayerSpec]) -> Result<Vec<Layer>> {
+    if specs.len() > MAX_LAYERS {
+        return Err(Error::Parse(format!(
+            "{} layers given: a scene holds at most {MAX_LAYERS} over its base",
+            specs.len()
+        )));
+    }
+    specs.iter().map(|s| Layer::load(base, s)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn specs_parse_every_option_and_refuse_bad_ones_in_one_line() {
+        let s: LayerSpec = "dose.dcm,tf=d.json,kind=scalar,range=0:60,opacity=0.5,cut=off"
+            .parse()
+            .unwrap();
+        assert_eq!(s.path, PathBuf::from("dose.dcm"));
+        assert_eq!(s.tf.as_deref(), Some("d.json"));
+        assert_eq!(
+            (s.kind, s.range, s.opacity, s.cut),
+            (Some(LayerKind::Scalar), Some((0.0, 60.0)), 0.5, false)
+        );
+        assert_eq!(s.to_string().parse::<LayerSpec>().unwrap(), s);
+        for (bad, says) in [
+            ("a.nii,opacity=2", "not in 0..1"),
+            ("a.nii,range=3:1", "LO < HI"),
+            ("a.nii,range=0,60", "is not key=value"),
+            ("a.nii,kind=mesh", "'labels' or 'scalar'"),
+            ("a.nii,colour=red", "no option 'colour'"),
+            ("a.nii,cut=maybe", "cut=off"),
+            ("a.nii,opacity=1,opacity=0", "given twice"),
+            (",tf=x", "give a file first"),
+        ] {
+            let e = bad.parse::<LayerSpec>().unwrap_err().to_string();
+            assert!(e.contains(says) && !e.contains('\n'), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn transforms_read_sixteen_or_twelve_numbers() {
+        let m = parse_transform("1 0 0 5\n0 1 0 0\n0 0 1 0\n0 0 0 1").unwrap();
+        assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(5.0, 0.0, 0.0));
+        assert_eq!(parse_transform("1,0,0,5, 0,1,0,0, 0,0,1,0").unwrap(), m);
+        assert!(parse_transform("1 0 0").unwrap_err().contains("16 numbers"));
+        assert!(parse_transform("1 0 0 0 0 1 0 0 0 0 1 0 1 0 0 1").is_err());
+    }
+}
