@@ -18,7 +18,7 @@ pub const MAX_LABELS: usize = 65536;
 pub const MAX_TABLE_BYTES: u64 = 8 << 20;
 
 /// One label: its name and how it shows.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Label {
     pub name: String,
     pub rgb: [u8; 3],
@@ -28,9 +28,29 @@ pub struct Label {
 }
 
 /// Labels by their value in the volume. Label 0 is the background unless a table names it.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// Serialised as a list of `[value, label]` pairs: JSON's map keys are strings, and a session
+/// must read back the numbers it wrote; read back through the same checks as a table file.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "Vec<(i64, Label)>", try_from = "Vec<(i64, Label)>")]
 pub struct LabelTable {
     labels: BTreeMap<i64, Label>,
+}
+
+impl From<LabelTable> for Vec<(i64, Label)> {
+    fn from(t: LabelTable) -> Self {
+        t.labels.into_iter().collect()
+    }
+}
+
+impl TryFrom<Vec<(i64, Label)>> for LabelTable {
+    type Error = Error;
+    fn try_from(entries: Vec<(i64, Label)>) -> Result<LabelTable> {
+        let mut t = LabelTable::default();
+        for (value, label) in entries {
+            t.add(value, label)?;
+        }
+        Ok(t)
+    }
 }
 
 fn bad(line: usize, what: impl std::fmt::Display) -> Error {
@@ -85,14 +105,25 @@ impl LabelTable {
             .collect()
     }
 
-    fn insert(&mut self, line: usize, value: i64, label: Label) -> Result<()> {
+    /// Adds one label: refused past [`MAX_LABELS`] or where `value` is named already (a table
+    /// that names a label twice cannot say which it means). The error says what, not where:
+    /// callers name the line or key.
+    pub fn add(&mut self, value: i64, label: Label) -> Result<()> {
         if self.labels.len() >= MAX_LABELS {
-            return Err(bad(line, format!("more than {MAX_LABELS} labels")));
+            return Err(Error::Parse(format!("more than {MAX_LABELS} labels")));
         }
-        if self.labels.insert(value, label).is_some() {
-            return Err(bad(line, format!("label {value} is named twice")));
+        if self.labels.contains_key(&value) {
+            return Err(Error::Parse(format!("label {value} is named twice")));
         }
+        self.labels.insert(value, label);
         Ok(())
+    }
+
+    fn insert(&mut self, line: usize, value: i64, label: Label) -> Result<()> {
+        self.add(value, label).map_err(|e| match e {
+            Error::Parse(what) => bad(line, what),
+            e => e,
+        })
     }
 
     /// 3D Slicer's colour table: `index name r g b a`, each of r, g, b, a in 0..255.
@@ -191,12 +222,11 @@ impl LabelTable {
             .take(MAX_LABELS)
             .enumerate()
         {
-            let h = (k as f64 * 137.507_764) % 360.0;
             t.labels.insert(
                 v,
                 Label {
                     name: format!("label {v}"),
-                    rgb: hsv(h, 0.65, 0.95),
+                    rgb: palette_colour(k),
                     alpha: 1.0,
                     shown: true,
                 },
@@ -246,6 +276,12 @@ impl LabelTable {
         };
         table.map_err(named)
     }
+}
+
+/// The `k`th colour of the fixed palette: hues a golden angle apart, so neighbours in the
+/// list stay distinct however many there are.
+pub fn palette_colour(k: usize) -> [u8; 3] {
+    hsv((k as f64 * 137.507_764) % 360.0, 0.65, 0.95)
 }
 
 /// An RGB colour of hue `h` degrees, saturation `s` and value `v`.
@@ -318,5 +354,23 @@ mod tests {
         assert_eq!(p.len(), 3, "the background gets no colour");
         let c: Vec<[u8; 3]> = p.iter().map(|(_, l)| l.rgb).collect();
         assert!(c[0] != c[1] && c[1] != c[2] && c[0] != c[2]);
+    }
+
+    #[test]
+    fn a_table_round_trips_through_json() {
+        let t = LabelTable::parse_itksnap(
+            "0 0 0 0 0 0 0 \"Clear\"\n-3 1 2 3 0.25 1 1 \"Minus three\"\n1000 9 8 7 1 0 1 \"Big\"\n",
+        )
+        .unwrap();
+        let json = serde_json::to_string(&t).unwrap();
+        assert!(json.starts_with("[[-3,"), "{json}");
+        let back: LabelTable = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, t);
+        let twice = r#"[[1,{"name":"a","rgb":[1,2,3],"alpha":1.0,"shown":true}],
+                        [1,{"name":"b","rgb":[1,2,3],"alpha":1.0,"shown":true}]]"#;
+        let e = serde_json::from_str::<LabelTable>(twice)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("twice"), "{e}");
     }
 }

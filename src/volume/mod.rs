@@ -158,6 +158,23 @@ pub struct Meta {
     /// A camera direction (azimuth, elevation, degrees) that shows what the volume is, where one
     /// is known: the viewer opens and resets there (the embedded head: its face, three-quarter).
     pub home: Option<(f64, f64)>,
+    /// The file says its voxels are labels, not measurements: NIfTI's intent code 1002
+    /// (NIFTI_INTENT_LABEL), or a 3D Slicer segmentation (`.seg.nrrd`, or a NRRD whose
+    /// key/values name segments). A label layer reads its integers back exactly by loading
+    /// with `range: Some((0.0, 16777216.0))` (`value * 2^24`: every integer below 2^24 is exact
+    /// in f32). Defaults (as the two below) so that sessions saved before it still load.
+    #[serde(default)]
+    pub holds_labels: bool,
+    /// The table a segmentation carries (Slicer's segments' names and colours by label value,
+    /// alpha 1, shown); None where the file carries none.
+    #[serde(default)]
+    pub label_table: Option<labels::LabelTable>,
+    /// What the file's patient coordinates are relative to, as a string two files' can be
+    /// compared by: `DICOM frame <FrameOfReferenceUID>`, or the NIfTI code placement used, e.g.
+    /// `NIfTI sform code 4 (MNI 152)`; None where the file does not say (NRRD, MetaImage, raw,
+    /// TIFF, NIfTI with both codes 0).
+    #[serde(default)]
+    pub frame_of_reference: Option<String>,
 }
 
 /// What a volume's values measure, as far as its source says: it picks the default TF.
