@@ -41,6 +41,7 @@ struct Header {
     big_endian: bool,
     dims: Vec<i64>,
     datatype: i64,
+    intent_code: i64,
     pixdim: [f64; 8],
     vox_offset: f64,
     slope: f64,
@@ -142,6 +143,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
             big_endian: be,
             dims: (0..8).map(|i| i16_at(40 + 2 * i)).collect(),
             datatype: i16_at(70),
+            intent_code: i16_at(68),
             pixdim: std::array::from_fn(|i| f32_at(76 + 4 * i)),
             vox_offset: f32_at(108),
             slope: f32_at(112),
@@ -160,6 +162,7 @@ fn parse(path: &Path, h: &[u8]) -> Result<Header> {
             big_endian: be,
             dims: (0..8).map(|i| i64_at(16 + 8 * i)).collect(),
             datatype: i16_at(12),
+            intent_code: i32_at(504),
             pixdim: std::array::from_fn(|i| f64_at(104 + 8 * i)),
             vox_offset: i64_at(168) as f64,
             slope: f64_at(176),
@@ -327,6 +330,7 @@ fn facts(hdr_path: &Path, h: &Header) -> Result<(bool, Facts)> {
         (1.0, 0.0)
     };
     orientation(h, &mut meta);
+    meta.holds_labels = h.intent_code == NIFTI_INTENT_LABEL;
     if !h.descrip.is_empty() {
         meta.notes.push(format!("description: {}", h.descrip));
     }
@@ -345,10 +349,29 @@ fn facts(hdr_path: &Path, h: &Header) -> Result<(bool, Facts)> {
     Ok((single, facts))
 }
 
+/// NIfTI's intent code for voxels that are labels (an atlas, a segmentation), whose names an
+/// intent_name or a table beside the file may give.
+const NIFTI_INTENT_LABEL: i64 = 1002;
+
+/// A form code as the space it names, for [`Meta::frame_of_reference`]: two files compare by
+/// it (a code past the standard's five is named by its number only).
+fn frame_of_reference(form: &str, code: i64) -> String {
+    let name = match code {
+        1 => "scanner anatomical",
+        2 => "aligned anatomical",
+        3 => "Talairach",
+        4 => "MNI 152",
+        5 => "template",
+        _ => return format!("NIfTI {form} code {code}"),
+    };
+    format!("NIfTI {form} code {code} ({name})")
+}
+
 /// The index axes' world directions and the first voxel's position: the sform where it is
-/// set, else the qform.
+/// set, else the qform; with the space the code used says they are in.
 fn orientation(h: &Header, meta: &mut Meta) {
     if h.sform_code > 0 {
+        meta.frame_of_reference = Some(frame_of_reference("sform", h.sform_code));
         let col = |c: usize| {
             let v = [h.srow[0][c], h.srow[1][c], h.srow[2][c]];
             let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -362,6 +385,7 @@ fn orientation(h: &Header, meta: &mut Meta) {
         meta.origin = Some([h.srow[0][3], h.srow[1][3], h.srow[2][3]]);
         meta.space = "RAS (sform)".into();
     } else if h.qform_code > 0 {
+        meta.frame_of_reference = Some(frame_of_reference("qform", h.qform_code));
         meta.directions = Some(quaternion_rows(h.quatern, h.pixdim[0]));
         meta.origin = Some(h.qoffset);
         meta.space = "RAS (qform)".into();
