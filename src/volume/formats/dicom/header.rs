@@ -138,6 +138,7 @@ pub(super) fn header(path: &Path) -> Result<Slice> {
             "GY" => "Gy".into(),
             _ => String::new(),
         },
+        frame_of_reference: text(&obj, tags::FRAME_OF_REFERENCE_UID),
         native: native(&obj, &syntax, pixels),
         syntax,
     })

@@ -96,6 +96,8 @@ struct Slice {
     frame_rescales: Vec<(f64, f64)>,
     /// What the values measure where the file says (an RT Dose grid's "Gy").
     units: String,
+    /// FrameOfReferenceUID: what its patient coordinates are relative to (empty where absent).
+    frame_of_reference: String,
     /// How its pixel data can be read as plain bytes; None where a codec must decode it.
     native: Option<Native>,
 }

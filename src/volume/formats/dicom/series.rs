@@ -114,7 +114,8 @@ pub(super) fn check_sizes(slices: &[Slice], folder: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The series' facts for `mspp info`: its syntax, stored type, units, the other series.
+/// The series' facts for `mspp info`: its syntax, stored type, units, frame of reference, the
+/// other series.
 pub(super) fn series_meta(
     slices: &[Slice],
     series: &str,
@@ -135,8 +136,20 @@ pub(super) fn series_meta(
         space: "LPS (patient)".into(),
         units: first.units.clone(),
         hounsfield: first.modality == "CT",
+        frame_of_reference: (!first.frame_of_reference.is_empty())
+            .then(|| format!("DICOM frame {}", first.frame_of_reference)),
         ..Meta::default()
     };
+    // One series is one frame of reference by the standard; a folder pieced together from
+    // several is told, since layers are compared by the first's.
+    if slices
+        .iter()
+        .any(|s| s.frame_of_reference != first.frame_of_reference)
+    {
+        meta.notes.push(
+            "the series' images name different frames of reference: the first's is kept".into(),
+        );
+    }
     if others > 0 && opts.series.is_none() {
         meta.notes.push(format!(
             "the folder holds {} series; showing {series} ({} images{}); choose with --series UID",
