@@ -2,7 +2,10 @@
 //! definition: every scalar type, raw, gzip, bzip2, ascii and hex encodings, `endian`,
 //! `line skip`, `byte skip` (-1: the data ends the file), `sizes`, `spacings` or `space
 //! directions`, `space origin`. Axes of size 1 are dropped; a non-spatial axis (a vector or
-//! colour, a time series) keeps its first sample, with a note.
+//! colour, a time series) keeps its first sample, with a note. A 3D Slicer segmentation
+//! (`seg`) is read as a label map with its table, its layers merged where it has several.
+
+mod seg;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
@@ -96,11 +99,13 @@ fn spatial_kind(k: &str) -> bool {
     )
 }
 
-/// A NRRD header as written: its fields in order (the last of a name counts), where attached
-/// data starts, and the files a `data file: LIST` names.
+/// A NRRD header as written: its fields in order (the last of a name counts), its `key:=value`
+/// pairs (a segmentation's segments), where attached data starts, and the files a `data file:
+/// LIST` names.
 struct Fields {
     path: PathBuf,
     fields: Vec<(String, String)>,
+    key_values: Vec<(String, String)>,
     attached_at: Option<u64>,
     list: Option<Vec<PathBuf>>,
 }
@@ -145,8 +150,8 @@ fn lines(path: &Path, head: &[u8]) -> Result<(Vec<String>, Option<u64>)> {
     Ok((lines, None))
 }
 
-/// Tokenises the header: its magic line, then `field: value` lines (comments and `key:=value`
-/// pairs skipped).
+/// Tokenises the header: its magic line, then `field: value` lines and `key:=value` pairs
+/// (comments skipped).
 fn parse(path: &Path) -> Result<Fields> {
     let (lines, attached_at) = lines(path, &read_head(path)?)?;
     let magic = lines.first().map(String::as_str).unwrap_or("");
@@ -154,6 +159,7 @@ fn parse(path: &Path) -> Result<Fields> {
         return Err(bad(path, "not a NRRD file (no NRRD000X magic line)"));
     }
     let mut fields: Vec<(String, String)> = Vec::new();
+    let mut key_values: Vec<(String, String)> = Vec::new();
     let mut list: Option<Vec<PathBuf>> = None;
     let mut i = 1;
     while i < lines.len() {
@@ -162,9 +168,11 @@ fn parse(path: &Path) -> Result<Fields> {
         if l.starts_with('#') {
             continue;
         }
-        if let Some((k, _)) = l.split_once(":=") {
+        if let Some((k, v)) = l.split_once(":=") {
             if !k.contains(": ") {
-                continue; // key/value pairs: not the format's fields
+                // Key/value pairs: not the format's fields, but a segmentation's segments.
+                key_values.push((k.to_string(), v.to_string()));
+                continue;
             }
         }
         let Some((k, v)) = l.split_once(": ") else {
@@ -185,6 +193,7 @@ fn parse(path: &Path) -> Result<Fields> {
     Ok(Fields {
         path: path.to_path_buf(),
         fields,
+        key_values,
         attached_at,
         list,
     })
@@ -415,7 +424,20 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         space: f.get("space").unwrap_or("").to_string(),
         ..Meta::default()
     };
+    let segmentation = seg::Segmentation::of(path, &f.key_values, &sizes, &kinds)?;
+    if let Some(s) = &segmentation {
+        meta.holds_labels = true;
+        meta.label_table = s.table();
+    }
+    let merged = segmentation.filter(seg::Segmentation::merges);
+    let noted = meta.notes.len();
     let (keep, dims, spacing) = axes(&f, &sizes, &kinds, &mut meta)?;
+    if merged.is_some() {
+        // The list axis is not dropped but merged: its "first sample is shown" note is untrue.
+        let dropped = meta.notes.split_off(noted);
+        meta.notes
+            .extend(dropped.into_iter().filter(|n| !n.starts_with("axis 0 ")));
+    }
     let (enc, big_endian, line_skip, byte_skip) = encoding(&f, dtype)?;
     meta.compression = enc.name().into();
     // Every sample the file holds is read, then the kept axes picked (the others at index 0).
@@ -434,7 +456,8 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     ];
     let want =
         data_bytes(path, count_dims, dtype)? / dtype.bytes() as u64 * read_type.bytes() as u64;
-    let pick = (keep.len() != sizes.len()).then(|| {
+    // Merged layers are read whole: every layer's sample of every voxel.
+    let pick = (keep.len() != sizes.len() && merged.is_none()).then(|| {
         let stride = |a: usize| sizes[..a].iter().product::<u64>();
         let s = |j: usize| keep.get(j).map_or(0, |&a| stride(a));
         [s(0), s(1), s(2)]
@@ -461,5 +484,8 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
         meta,
     };
     let data = data(f, layout, byte_skip)?;
-    read_volume(path, h, data, opts, progress)
+    match &merged {
+        Some(s) => seg::read_merged(path, h, data, s, opts, progress),
+        None => read_volume(path, h, data, opts, progress),
+    }
 }
