@@ -438,3 +438,22 @@ pub fn load(path: &Path, opts: &LoadOptions, progress: Option<&AtomicU64>) -> Re
     };
     read_volume(&hdr_path, facts, data, opts, progress)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn form_codes_name_their_spaces() {
+        assert_eq!(
+            frame_of_reference("sform", 4),
+            "NIfTI sform code 4 (MNI 152)"
+        );
+        assert_eq!(
+            frame_of_reference("qform", 1),
+            "NIfTI qform code 1 (scanner anatomical)"
+        );
+        // A code past the standard's is still compared, by its number.
+        assert_eq!(frame_of_reference("sform", 9), "NIfTI sform code 9");
+    }
+}
