@@ -549,3 +549,28 @@ impl Volume {
         h
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A session saved before the layers' fields (issue 30) still loads: they default.
+    #[test]
+    fn meta_without_the_layers_fields_still_loads() {
+        let mut json = serde_json::to_value(Meta::default()).unwrap();
+        let fields = json.as_object_mut().unwrap();
+        for k in ["holds_labels", "label_table", "frame_of_reference"] {
+            assert!(fields.remove(k).is_some(), "{k}");
+        }
+        let m: Meta = serde_json::from_value(json).unwrap();
+        assert_eq!(m, Meta::default());
+        let labelled = Meta {
+            holds_labels: true,
+            label_table: Some(labels::LabelTable::palette([0, 3, 9])),
+            frame_of_reference: Some("DICOM frame 1.2.3".into()),
+            ..Meta::default()
+        };
+        let back: Meta = serde_json::from_str(&serde_json::to_string(&labelled).unwrap()).unwrap();
+        assert_eq!(back, labelled);
+    }
+}
