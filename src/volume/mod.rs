@@ -158,13 +158,21 @@ pub struct Meta {
     /// A camera direction (azimuth, elevation, degrees) that shows what the volume is, where one
     /// is known: the viewer opens and resets there (the embedded head: its face, three-quarter).
     pub home: Option<(f64, f64)>,
-    /// The file says its voxels are labels (NIfTI's label intent, a Slicer segmentation).
+    /// The file says its voxels are labels, not measurements: NIfTI's intent code 1002
+    /// (NIFTI_INTENT_LABEL), or a 3D Slicer segmentation (`.seg.nrrd`, or a NRRD whose
+    /// key/values name segments). A label layer reads its integers back exactly by loading
+    /// with `range: Some((0.0, 16777216.0))` (`value * 2^24`: every integer below 2^24 is exact
+    /// in f32). Defaults (as the two below) so that sessions saved before it still load.
     #[serde(default)]
     pub holds_labels: bool,
-    /// The label table a segmentation file carries.
-    #[serde(skip)]
-    pub label_table: Option<crate::volume::labels::LabelTable>,
-    /// What the file's patient coordinates are relative to, where it says.
+    /// The table a segmentation carries (Slicer's segments' names and colours by label value,
+    /// alpha 1, shown); None where the file carries none.
+    #[serde(default)]
+    pub label_table: Option<labels::LabelTable>,
+    /// What the file's patient coordinates are relative to, as a string two files' can be
+    /// compared by: `DICOM frame <FrameOfReferenceUID>`, or the NIfTI code placement used, e.g.
+    /// `NIfTI sform code 4 (MNI 152)`; None where the file does not say (NRRD, MetaImage, raw,
+    /// TIFF, NIfTI with both codes 0).
     #[serde(default)]
     pub frame_of_reference: Option<String>,
 }
@@ -539,5 +547,30 @@ impl Volume {
             h[((v * n) as usize).min(last)] += 1;
         }
         h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A session saved before the layers' fields (issue 30) still loads: they default.
+    #[test]
+    fn meta_without_the_layers_fields_still_loads() {
+        let mut json = serde_json::to_value(Meta::default()).unwrap();
+        let fields = json.as_object_mut().unwrap();
+        for k in ["holds_labels", "label_table", "frame_of_reference"] {
+            assert!(fields.remove(k).is_some(), "{k}");
+        }
+        let m: Meta = serde_json::from_value(json).unwrap();
+        assert_eq!(m, Meta::default());
+        let labelled = Meta {
+            holds_labels: true,
+            label_table: Some(labels::LabelTable::palette([0, 3, 9])),
+            frame_of_reference: Some("DICOM frame 1.2.3".into()),
+            ..Meta::default()
+        };
+        let back: Meta = serde_json::from_str(&serde_json::to_string(&labelled).unwrap()).unwrap();
+        assert_eq!(back, labelled);
     }
 }
