@@ -413,4 +413,3 @@ pub fn load_all(base: &Volume, specs: &[LayerSpec]) -> Result<Vec<Layer>> {
     }
     specs.iter().map(|s| Layer::load(base, s)).collect()
 }
-

@@ -263,7 +263,6 @@ pub fn parse_transform(text: &str) -> std::result::Result<DMat4, String> {
     Ok(DMat4::from_cols_array(&rows).transpose())
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
