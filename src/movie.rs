@@ -215,6 +215,8 @@ pub struct Frames<'a> {
     pub renderer: Option<(&'a mut Renderer, RenderSettings)>,
     pub volume: &'a Volume,
     pub tf: &'a TransferFunction,
+    /// Layers over the volume (the truth's; a renderer holds its own).
+    pub layers: &'a [crate::model::layers::Layer],
     pub size: (u32, u32),
 }
 
@@ -242,7 +244,17 @@ pub fn record(
                 }
                 r.read_rgb8()?
             }
-            None => crate::reference::render(frames.volume, frames.tf, &s.check()?, w, h).to_rgb8(),
+            None => crate::reference::render_layers(
+                frames.volume,
+                frames.tf,
+                frames.layers,
+                &s.check()?,
+                (w, h),
+                crate::reference::Fineness::default(),
+                &crate::reference::Job::default(),
+            )
+            .expect("nothing cancels it")
+            .to_rgb8(),
         };
         sink.put(k, img, t.fps)
     };

@@ -126,7 +126,10 @@ fn truth(vol: &Volume, tf: &TransferFunction, layers: &[Layer], scene: &Scene) -
 /// levels over a part of the picture (a tenth of a level of mean squared error is far below).
 fn assert_changes(with: &RgbImage, without: &RgbImage, what: &str) {
     let (p, d) = (psnr(with, without), max_diff(with, without));
-    assert!(d > 40 && p < 45.0, "{what} changes nothing: {p:.1} dB, {d} levels");
+    assert!(
+        d > 40 && p < 45.0,
+        "{what} changes nothing: {p:.1} dB, {d} levels"
+    );
 }
 
 /// The scene cut open at half height (the crop keeps y below the middle): the eye, from above,
@@ -410,4 +413,94 @@ fn the_atlas_over_its_mri_and_a_dose_over_the_ct_match_the_truth() {
         let p = psnr(&img, &want);
         assert!(p >= SHADOW_MIN_PSNR, "{spec}: {p:.1} dB");
     }
+}
+
+#[test]
+fn bad_layers_are_one_error_line_each() {
+    let dose = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/dose/ct_dose.dcm"
+    );
+    let table = tmp_in("mspp-layers", "bad.txt");
+    std::fs::write(&table, "1 left 255 0\n").unwrap();
+    let far = tmp_in("mspp-layers", "far.txt");
+    std::fs::write(&far, "1 0 0 5000\n0 1 0 0\n0 0 1 0\n0 0 0 1\n").unwrap();
+    let not_there = tmp_in("mspp-layers", "missing.nii");
+    let out = tmp_in("mspp-layers", "out.png");
+    let out = out.to_str().unwrap();
+    let with_table = format!("{dose},labels={}", table.display());
+    let far_away = format!("{dose},transform={}", far.display());
+    let missing = not_there.display().to_string();
+    let opacity = format!("{dose},opacity=1.5");
+    let four = [dose; 4];
+    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--layer", &missing], "missing.nii"),
+        (vec!["--layer", &with_table], "bad.txt"),
+        (vec!["--layer", &opacity], "not in 0..1"),
+        // The embedded head has no patient coordinates and other dims than the dose.
+        (vec!["--layer", dose], "must have the base's dims"),
+        (vec!["--layer", "x.nii,colour=red"], "no option 'colour'"),
+    ];
+    let mut four_args = Vec::new();
+    for d in &four {
+        four_args.extend(["--layer", *d]);
+    }
+    cases.push((four_args, "at most 3"));
+    for (args, says) in cases {
+        let mut all = vec!["render", "--size", "32x24", "--out", out];
+        all.extend(args.iter().copied());
+        let (ok, _, err) = mspp(&all);
+        assert!(!ok, "{args:?} succeeded");
+        let line = error_line(&err);
+        assert!(line.contains(says), "{args:?}: {line}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // A layer that misses the base's box: the CT under a transform 5 m away.
+    let Some(data) = shared_data() else { return };
+    let ct = data.join("formats/cranium_ct_dicom");
+    let ct = ct.to_str().unwrap();
+    let (ok, _, err) = mspp(&["info", ct, "--layer", &far_away]);
+    assert!(!ok);
+    assert!(
+        error_line(&err).contains("does not overlap the base"),
+        "{err}"
+    );
+    // Pre-integration is one TF's: refused with layers, naming the way out.
+    let (ok, _, err) = mspp(&[
+        "render",
+        ct,
+        "--layer",
+        dose,
+        "--integration",
+        "preintegrated",
+        "--size",
+        "32x24",
+        "--out",
+        out,
+    ]);
+    assert!(!ok);
+    assert!(error_line(&err).contains("--integration point"), "{err}");
+}
+
+#[test]
+fn info_says_where_a_layer_lies_on_the_base() {
+    let Some(data) = shared_data() else { return };
+    let ct = data.join("formats/cranium_ct_dicom");
+    let dose = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/dose/ct_dose.dcm"
+    );
+    let (ok, out, err) = mspp(&["info", ct.to_str().unwrap(), "--layer", dose]);
+    assert!(ok, "{err}");
+    // The fixture's README: the dose grid's voxel edges in the CT's voxels.
+    let want = "layer 1 box in base voxels: [41.83, 223.65] x [19.39, 223.16] x [7.45, 100.95]";
+    assert!(out.contains(want), "{out}");
+    assert!(
+        out.contains("layer 1 placed: by patient coordinates"),
+        "{out}"
+    );
+    assert!(
+        err.contains("'wash' colour wash over 0.0000..60.0000 Gy"),
+        "{err}"
+    );
 }

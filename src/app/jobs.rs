@@ -382,6 +382,7 @@ impl Recorder {
                     renderer: Some((&mut r, job.settings)),
                     volume: &job.volume,
                     tf: &job.tf,
+                    layers: &[],
                     size: job.size,
                 };
                 crate::movie::record(frames, &job.scene, &job.turntable, &job.out, &mut |k| {

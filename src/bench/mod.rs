@@ -370,6 +370,7 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
 pub fn cached_truth(
     vol: &Volume,
     tf: &TransferFunction,
+    layers: &[crate::model::layers::Layer],
     scene: &Scene,
     width: u32,
     height: u32,
@@ -380,8 +381,13 @@ pub fn cached_truth(
     for v in &vol.values {
         v.to_bits().hash(&mut h);
     }
+    // A layer is its spec (file, table or TF, opacity) and where it was placed.
+    let layer_key: String = layers
+        .iter()
+        .map(|l| format!("|{}@{:?}", l.spec, l.world_to_tex.to_cols_array()))
+        .collect();
     let key = format!(
-        "v{}|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}",
+        "v{}|{}|{:?}|{:?}|{}|{:?}|{width}x{height}|{:016x}{layer_key}",
         crate::reference::REVISION,
         vol.name,
         vol.dims,
@@ -399,7 +405,19 @@ pub fn cached_truth(
             return Ok(img.to_rgb8());
         }
     }
-    let img = crate::reference::render(vol, tf, &scene.check()?, width, height).to_rgb8();
+    let fine = crate::reference::Fineness::default();
+    let job = crate::reference::Job::default();
+    let img = crate::reference::render_layers(
+        vol,
+        tf,
+        layers,
+        &scene.check()?,
+        (width, height),
+        fine,
+        &job,
+    )
+    .expect("nothing cancels it")
+    .to_rgb8();
     std::fs::create_dir_all(cache_dir).map_err(|source| Error::Io {
         path: cache_dir.to_path_buf(),
         source,
@@ -475,7 +493,8 @@ pub fn run(
         let psnr_db = if opts.accuracy && c.method != Method::Floor {
             let k = c.shadows as usize;
             if truths[k].is_none() {
-                truths[k] = Some(cached_truth(vol, tf, &sc, w, h, &opts.cache_dir)?);
+                let layers = r.shared().layers();
+                truths[k] = Some(cached_truth(vol, tf, layers, &sc, w, h, &opts.cache_dir)?);
             }
             Some(crate::metrics::psnr(
                 &r.read_rgb8()?,

@@ -184,6 +184,10 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let vol = a.volume.load()?;
     let tf = a.scene.tf(&vol)?;
     let scene = a.scene.scene(true, &vol)?;
+    let layers = mspp::model::layers::load_all(&vol, &a.scene.layer)?;
+    for n in layers.iter().flat_map(|l| &l.notes) {
+        eprintln!("note: {n}");
+    }
     let ctx = GpuContext::headless(AdapterPreference::from_env_or(
         AdapterPreference::HighPerformance,
     ))?;
@@ -193,6 +197,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     mspp::gpu::volume_texture::check_cap(bytes, a.max_volume_bytes, 1)?;
     let mut r = Renderer::new(ctx, w, h)?;
     r.set_volume(&vol)?;
+    r.set_layers(layers)?;
     r.set_transfer_function(&tf);
     let configs = bench::configs(
         &g.methods,
@@ -425,7 +430,7 @@ fn flip_sweep(
             let cl = sc.camera.eye().normalize().dot(sc.light.dir());
             let stats = r.render(&sc, &s)?;
             let img = r.read_rgb8()?;
-            let truth = bench::cached_truth(vol, tf, &sc, w, h, cache)?;
+            let truth = bench::cached_truth(vol, tf, r.shared().layers(), &sc, w, h, cache)?;
             let p = psnr(&img, &truth);
             let step = prev.as_ref().map(|q| psnr(&img, q));
             csv.push_str(&format!(

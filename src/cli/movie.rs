@@ -60,6 +60,7 @@ pub fn run(a: &MovieArgs, given: &Given) -> Result<()> {
             settings.check(&ctx.caps)?;
             let mut r = Renderer::new(ctx, w, h)?;
             r.set_volume(&setup.vol)?;
+            r.set_layers(setup.layers.clone())?;
             r.set_transfer_function(&setup.tf);
             Some((r, settings))
         }
@@ -77,6 +78,7 @@ pub fn run(a: &MovieArgs, given: &Given) -> Result<()> {
         renderer: renderer.as_mut().map(|(r, s)| (r, *s)),
         volume: &setup.vol,
         tf: &setup.tf,
+        layers: &setup.layers,
         size: (w, h),
     };
     mspp::movie::record(frames, &setup.scene, &t, &a.out, &mut |k| {

@@ -102,7 +102,7 @@ pub struct SceneArgs {
     pub layer: Vec<mspp::model::layers::LayerSpec>,
 }
 
-fn parse_layer(s: &str) -> std::result::Result<mspp::model::layers::LayerSpec, String> {
+pub fn parse_layer(s: &str) -> std::result::Result<mspp::model::layers::LayerSpec, String> {
     s.parse().map_err(|e: mspp::Error| e.to_string())
 }
 

@@ -111,6 +111,13 @@ impl Volume {
         if let Some(o) = m.origin {
             line("origin", triple(o));
         }
+        if let Some(f) = &m.frame_of_reference {
+            line("frame of reference", f.clone());
+        }
+        if m.holds_labels || m.label_table.is_some() {
+            let named = m.label_table.as_ref().map_or(0, |t| t.len());
+            line("labels", format!("yes ({named} named in the file)"));
+        }
         if let Some(s) = &m.series {
             line("series", s.clone());
             line("other series", m.other_series.to_string());

@@ -217,6 +217,55 @@ impl Layer {
             .collect()
     }
 
+    /// How it lies on its base, one fact a line (`mspp info --layer`): its spec and kind, dims,
+    /// how placed, its box in the base's voxels and in the world, the map from its voxels to
+    /// the base's (rows of the 4x4).
+    pub fn placement_facts(&self) -> Vec<(&'static str, String)> {
+        let d = self.volume.dims;
+        let (lo, hi) = self.placement.box_in_base(d);
+        let (wlo, whi) = self.world_box();
+        let span = |lo: DVec3, hi: DVec3, p: usize| {
+            format!(
+                "[{:.prec$}, {:.prec$}] x [{:.prec$}, {:.prec$}] x [{:.prec$}, {:.prec$}]",
+                lo.x,
+                hi.x,
+                lo.y,
+                hi.y,
+                lo.z,
+                hi.z,
+                prec = p
+            )
+        };
+        let kind = match &self.content {
+            Content::Labels { table, values, .. } => format!(
+                "labels ({} distinct values, {} named in its table)",
+                values.len(),
+                table.len()
+            ),
+            Content::Scalar { .. } => format!("scalar over {}", range_text(&self.volume)),
+        };
+        let m = self.placement.layer_to_base.transpose().to_cols_array_2d();
+        let rows: Vec<String> = m
+            .iter()
+            .map(|r| format!("{:.4} {:.4} {:.4} {:.4}", r[0], r[1], r[2], r[3]))
+            .collect();
+        vec![
+            ("spec", self.spec.to_string()),
+            ("kind", kind),
+            ("dims", format!("{}x{}x{}", d[0], d[1], d[2])),
+            (
+                "placed",
+                match self.placement.by_patient {
+                    true => "by patient coordinates".into(),
+                    false => "index to index (no patient coordinates)".into(),
+                },
+            ),
+            ("box in base voxels", span(lo, hi, 2)),
+            ("box in world", span(wlo, whi, 4)),
+            ("voxel to base voxel", rows.join(" | ")),
+        ]
+    }
+
     /// The layer's box (its grid's extent) in the base's world coordinates, axis-aligned.
     pub fn world_box(&self) -> (DVec3, DVec3) {
         let inv = self.world_to_tex.inverse();
