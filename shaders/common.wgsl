@@ -89,6 +89,9 @@ override GRADIENT_TEXTURE: bool = false;
 // Layers over the base (`Layers`, 0 to MAX_LAYERS): every sample is the sum of the base's and
 // theirs. 0 compiles the one-volume shaders unchanged.
 override LAYERS: u32 = 0u;
+// A layer is left uncut (`cut=off`): slices and segments span the whole box, and the cut
+// (CROPPED, PLANES) is each sample's exact test for the base and the cut layers.
+override UNCUT_LAYERS: bool = false;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
@@ -194,14 +197,14 @@ fn reach(p: vec3<f32>, dir: vec3<f32>, seg: f32, start: f32) -> vec2<f32> {
     // Few operations: on llvmpipe every one costs fill rate.
     let inv = 1.0 / select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
     var exit: vec2<f32>;
-    if CROPPED {
+    if CROPPED && !UNCUT_LAYERS {
         let faces = frame.crop_half.xyz * abs(inv);
         exit = exits(faces, faces, (p - frame.crop_center.xyz) * inv, start);
     } else {
         let faces = 0.5 * frame.box_extent.xyz * abs(inv);
         exit = exits(faces, faces, p * inv, start);
     }
-    for (var i = 0u; i < PLANES; i++) {
+    for (var i = 0u; i < select(PLANES, 0u, UNCUT_LAYERS); i++) {
         let n = frame.planes[i];
         // Leaving the kept side along dir where dot(n, dir) < 0, against it where > 0.
         let nd = dot(n.xyz, dir);
@@ -231,13 +234,34 @@ fn half_or_exit(exit: vec2<f32>, seg: f32) -> vec2<f32> {
 // fragment's midpoint estimator, three divisions.
 fn light_reach(p: vec3<f32>, seg: f32) -> vec2<f32> {
     var exit = exits(frame.light_faces.xyz, frame.light_behind.xyz, p * frame.light_inv.xyz, 3.4e38);
-    for (var i = 0u; i < PLANES; i++) {
+    for (var i = 0u; i < select(PLANES, 0u, UNCUT_LAYERS); i++) {
         let n = frame.planes[i];
         let k = frame.plane_light[i / 4u][i % 4u];
         let h = max(dot(n.xyz, p) - n.w, 0.0);
         exit = min(exit, vec2<f32>(select(3.4e38, -h * k, k < 0.0), select(3.4e38, h * k, k > 0.0)));
     }
     return half_or_exit(exit, seg);
+}
+
+// Whether a world point lies in the kept region (the crop box, the volume's own box without a
+// crop, and the planes): the gradient counts values outside it as 0.
+fn kept(p: vec3<f32>) -> bool {
+    var centre = vec3<f32>(0.0);
+    var half = 0.5 * frame.box_extent.xyz;
+    if CROPPED {
+        centre = frame.crop_center.xyz;
+        half = frame.crop_half.xyz;
+    }
+    if any(abs(p - centre) > half) {
+        return false;
+    }
+    for (var i = 0u; i < PLANES; i++) {
+        let n = frame.planes[i];
+        if dot(n.xyz, p) < n.w {
+            return false;
+        }
+    }
+    return true;
 }
 
 // Whether a fragment lies beyond a clip plane, where its polygon was not cut (DISCARD).
@@ -310,13 +334,15 @@ fn layer_sample(k: u32, p: vec3<f32>) -> vec4<f32> {
 fn scene_sum(p: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
     var sigma = 0.0;
     var c = vec3<f32>(0.0);
-    if base.a > 0.0 {
+    // Outside the kept region only uncut layers are drawn.
+    let inside = !UNCUT_LAYERS || kept(p);
+    if base.a > 0.0 && inside {
         sigma = extinction(base.a);
         c = base.rgb * sigma;
     }
     for (var k = 0u; k < LAYERS; k++) {
         let s = layer_sample(k, p);
-        if s.a > 0.0 {
+        if s.a > 0.0 && (inside || layers.info[k].z < 0.5) {
             let e = extinction(s.a);
             sigma += e;
             c += s.rgb * e;

@@ -141,27 +141,6 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
     return vec4<f32>(rgb * (light * alpha), alpha);
 }
 
-// Whether a world point lies in the kept region (the crop box, the volume's own box without a
-// crop, and the planes): the gradient counts values outside it as 0.
-fn kept(p: vec3<f32>) -> bool {
-    var centre = vec3<f32>(0.0);
-    var half = 0.5 * frame.box_extent.xyz;
-    if CROPPED {
-        centre = frame.crop_center.xyz;
-        half = frame.crop_half.xyz;
-    }
-    if any(abs(p - centre) > half) {
-        return false;
-    }
-    for (var i = 0u; i < PLANES; i++) {
-        let n = frame.planes[i];
-        if dot(n.xyz, p) < n.w {
-            return false;
-        }
-    }
-    return true;
-}
-
 // The cut volume's value at p: the normalised value inside the kept region, 0 outside.
 fn kept_density(p: vec3<f32>) -> f32 {
     return select(0.0, density(p), kept(p));
@@ -273,12 +252,14 @@ fn shade_by(g: vec3<f32>, voxel: f32, dir: vec3<f32>) -> vec2<f32> {
 fn shaded_sum(p: vec3<f32>, dir: vec3<f32>, t: f32, sigma: f32) -> vec3<f32> {
     var c = vec3<f32>(0.0);
     let base = transfer(density(p));
-    if base.a > 0.0 {
+    // As `scene_sum`: outside the kept region only uncut layers are drawn.
+    let inside = !UNCUT_LAYERS || kept(p);
+    if base.a > 0.0 && inside {
         c += lit_by(base.rgb, shade(p, dir), t) * extinction(base.a);
     }
     for (var k = 0u; k < LAYERS; k++) {
         let s = layer_sample(k, p);
-        if s.a > 0.0 {
+        if s.a > 0.0 && (inside || layers.info[k].z < 0.5) {
             let g = layer_gradient(k, p);
             c += lit_by(s.rgb, shade_by(g, layers.info[k].w, dir), t) * extinction(s.a);
         }

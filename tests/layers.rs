@@ -504,3 +504,29 @@ fn info_says_where_a_layer_lies_on_the_base() {
         "{err}"
     );
 }
+
+#[test]
+fn an_uncut_layer_stays_whole_where_the_cut_opens_the_base() {
+    let Some(ctx) = gpu() else { return };
+    let vol = base();
+    let tf = TransferFunction::default_for(vol.modality);
+    let cut = layer_on_base(&vol);
+    let mut uncut = cut.clone();
+    uncut.spec.cut = false;
+    let scene = opened();
+    let want = truth(&vol, &tf, std::slice::from_ref(&uncut), &scene);
+    // The upper half of the ball, cut away with the head, is back.
+    assert_changes(&want, &truth(&vol, &tf, &[cut], &scene), "cut=off");
+    for method in [Method::HalfAngle, Method::Mspp] {
+        let img = gpu_picture(
+            &ctx,
+            &vol,
+            &tf,
+            std::slice::from_ref(&uncut),
+            &scene,
+            &settings(method),
+        );
+        let p = psnr(&img, &want);
+        assert!(p >= SHADOW_MIN_PSNR, "{method:?}: {p:.1} dB");
+    }
+}

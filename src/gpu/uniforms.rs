@@ -233,6 +233,9 @@ pub struct Variant {
     pub gradient_texture: bool,
     /// Layers over the base the samples sum (`Layers`), 0 to [`MAX_LAYERS`].
     pub layers: u32,
+    /// A layer is left uncut: slices and segments span the whole box, and the cut (`cropped`,
+    /// `planes`) is each sample's test for the base and the cut layers.
+    pub uncut_layers: bool,
 }
 
 impl Variant {
@@ -246,9 +249,10 @@ impl Variant {
     }
 
     /// The values of the shaders' `override` constants.
-    pub fn constants(&self) -> [(&'static str, f64); 14] {
+    pub fn constants(&self) -> [(&'static str, f64); 15] {
         let l = self.layout;
         [
+            ("UNCUT_LAYERS", self.uncut_layers as u32 as f64),
             ("LAYERS", self.layers as f64),
             ("GRADIENT_TEXTURE", self.gradient_texture as u32 as f64),
             ("SHADING", self.shading as u32 as f64),

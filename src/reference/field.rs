@@ -24,6 +24,9 @@ pub struct Field<'a> {
     clear: ClearBricks,
     /// The scene's layers over the base (scene model, "Layers"): the sum every integral takes.
     pub layers: Vec<LayerSampler<'a>>,
+    /// Where a layer is left uncut, `kept` is the whole box and this the scene's cut, which
+    /// the base and the cut layers test sample by sample.
+    pub cut_test: Option<Region>,
 }
 
 impl<'a> Field<'a> {
@@ -39,18 +42,32 @@ impl<'a> Field<'a> {
         cut: &Cut,
     ) -> Self {
         let e = DVec3::from_array(vol.extent());
+        let layers: Vec<LayerSampler> = layers
+            .iter()
+            .filter(|l| l.opacity() > 0.0)
+            .map(Layer::sampler)
+            .collect();
+        let region = cut.region(e);
+        let uncut = !region.is_whole() && layers.iter().any(|l| !l.layer.spec.cut);
+        let (kept, cut_test) = match uncut {
+            true => (Region::whole(e), Some(region)),
+            false => (region, None),
+        };
         Field {
             vol,
             tf,
             e,
-            kept: cut.region(e),
+            kept,
             clear: ClearBricks::new(vol, tf),
-            layers: layers
-                .iter()
-                .filter(|l| l.opacity() > 0.0)
-                .map(Layer::sampler)
-                .collect(),
+            layers,
+            cut_test,
         }
+    }
+
+    /// Whether the scene's cut keeps p for a part the cut applies to (`cut`: the base, a cut
+    /// layer), p inside `kept`.
+    pub fn keeps(&self, p: DVec3, cut: bool) -> bool {
+        !cut || self.cut_test.as_ref().is_none_or(|r| r.contains(p))
     }
 
     /// The world size of the smallest voxel side of the base and of every layer drawn (the
@@ -64,6 +81,9 @@ impl<'a> Field<'a> {
 
     /// The base's part of the sum at p: `(sigma rgb, sigma)`.
     pub fn base_at(&self, p: DVec3) -> Emission {
+        if !self.keeps(p, true) {
+            return ([0.0; 3], 0.0);
+        }
         let t = self.tex(p);
         if self.clear.is_clear(self.vol, t) {
             return ([0.0; 3], 0.0);
@@ -94,7 +114,11 @@ impl<'a> Field<'a> {
             return (s.rgb, s.sigma());
         }
         let (mut c, mut sigma) = self.base_at(p);
-        for l in &self.layers {
+        for l in self
+            .layers
+            .iter()
+            .filter(|l| self.keeps(p, l.layer.spec.cut))
+        {
             let (lc, ls) = l.at(p);
             (0..3).for_each(|k| c[k] += lc[k]);
             sigma += ls;
@@ -108,8 +132,16 @@ impl<'a> Field<'a> {
     /// Extinction at world point p, inside the kept region (the caller's care): the TF's
     /// alpha alone, as [`TransferFunction::eval`] computes it, and no logarithm where it is 0.
     pub fn sigma(&self, p: DVec3) -> f64 {
-        let layers: f64 = self.layers.iter().map(|l| l.at(p).1).sum();
-        layers + self.base_sigma(p)
+        let layers: f64 = self
+            .layers
+            .iter()
+            .filter(|l| self.keeps(p, l.layer.spec.cut))
+            .map(|l| l.at(p).1)
+            .sum();
+        match self.keeps(p, true) {
+            true => layers + self.base_sigma(p),
+            false => layers,
+        }
     }
 
     /// The base's extinction at p.

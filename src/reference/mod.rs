@@ -219,6 +219,9 @@ impl Eye<'_> {
             sum += DVec3::from_array(c) * l + DVec3::splat(hs * s);
         }
         for (k, layer) in f.layers.iter().enumerate() {
+            if !f.keeps(p, layer.layer.spec.cut) {
+                continue;
+            }
             let (c, s) = layer.at(p);
             if s > 0.0 {
                 let g = shading::layer_gradient(f, k, p);

@@ -21,7 +21,7 @@ pub fn gradient(f: &Field, p: DVec3) -> DVec3 {
         let mut d = DVec3::ZERO;
         d[a] = f.e[a] / f.vol.dims[a] as f64;
         let v = |q: DVec3| {
-            if f.kept.contains(q) {
+            if f.kept.contains(q) && f.keeps(q, true) {
                 f.vol.sample(f.tex(q))
             } else {
                 0.0
@@ -41,7 +41,7 @@ pub fn layer_gradient(f: &Field, k: usize, p: DVec3) -> DVec3 {
     let m = glam::DMat3::from_mat4(l.layer.world_to_tex);
     let n = l.layer.volume.dims;
     let v = |q: DVec3| {
-        if f.kept.contains(q) {
+        if f.kept.contains(q) && f.keeps(q, l.layer.spec.cut) {
             l.shading_value(q)
         } else {
             0.0

@@ -204,12 +204,24 @@ pub fn decide(
     }
     let reach = slab_reach(req, slicing.sweep, requested);
     let source = source_for(req, reach)?;
-    boxes.set_cut(&req.scene.cut);
+    // A layer left uncut keeps the whole box drawn: slices and segments are the box's, and the
+    // cut becomes each sample's exact test for the base and the cut layers (`UNCUT_LAYERS`).
+    let uncut =
+        !req.scene.cut.is_whole() && req.layers.iter().any(|l| !l.spec.cut && l.opacity() > 0.0);
+    let whole = crate::model::cut::Cut::default();
+    boxes.set_cut(match uncut {
+        true => &whole,
+        false => &req.scene.cut,
+    });
     let region = boxes.region().clone();
+    let kept = match uncut {
+        true => req.scene.cut.region(e),
+        false => region.clone(),
+    };
     let (cut_from, clip) = boxes.boxes(source);
     // Nothing visible or kept: an empty clip box gives no slices and the frame is just cleared.
     let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
-    let discard = s.cut_by == CutBy::Fragments && !region.planes.is_empty();
+    let discard = s.cut_by == CutBy::Fragments && !region.planes.is_empty() && !uncut;
     let polygons_cut_by = match discard {
         true => Region {
             planes: Vec::new(),
@@ -289,9 +301,9 @@ pub fn decide(
         light_faces: lb.faces,
         light_behind: lb.behind,
         light_inv: lb.inv,
-        crop_center: v4(0.5 * (region.lo + region.hi), 0.0),
-        crop_half: v4(0.5 * (region.hi - region.lo), 0.0),
-        planes: FrameUniforms::planes(&region),
+        crop_center: v4(0.5 * (kept.lo + kept.hi), 0.0),
+        crop_half: v4(0.5 * (kept.hi - kept.lo), 0.0),
+        planes: FrameUniforms::planes(&kept),
         plane_light: lb.planes,
         voxel: voxel_size(vol, e),
         blur: [blur.taps[0], blur.taps[1], 0.0, 0.0],
@@ -311,12 +323,13 @@ pub fn decide(
         preintegrated: s.integration == Integration::Preintegrated,
         seeded,
         clipped: vol.part.is_some(),
-        cropped: region.cropped,
-        planes: region.planes.len() as u32,
+        cropped: kept.cropped,
+        planes: kept.planes.len() as u32,
         discard,
         shading: req.scene.shading > 0.0,
         gradient_texture: req.scene.shading > 0.0 && s.gradient == Gradient::Texture,
         layers: req.layers.len() as u32,
+        uncut_layers: uncut,
     };
     Ok(FrameSetup {
         slicing: *slicing,
