@@ -826,3 +826,133 @@ fn scene_flags_over_a_session_replace_only_their_own_values() {
     );
     assert!(sc.shadows);
 }
+
+/// A label NRRD over `synth:blobs` at 16^3 (no patient coordinates: placed index to index),
+/// labels 1 and 2 in two halves along x, beside its Slicer table; the `--layer` text.
+fn blobs_labels(dir: &Path) -> String {
+    let n = 16;
+    let mut bytes =
+        format!("NRRD0004\ntype: uint8\ndimension: 3\nsizes: {n} {n} {n}\nencoding: raw\n\n")
+            .into_bytes();
+    for i in 0..n * n * n {
+        bytes.push(1 + (i % n >= n / 2) as u8);
+    }
+    std::fs::write(dir.join("atlas.nrrd"), bytes).unwrap();
+    std::fs::write(
+        dir.join("atlas.txt"),
+        "1 Left 255 0 0 255\n2 Right 0 0 255 128\n",
+    )
+    .unwrap();
+    format!(
+        "{},labels={},opacity=0.5",
+        dir.join("atlas.nrrd").display(),
+        dir.join("atlas.txt").display()
+    )
+}
+
+fn blobs_app(
+    ctx: mspp::gpu::GpuContext,
+    layers: Vec<mspp::model::layers::Layer>,
+) -> mspp::app::App {
+    let source = mspp::session::Source {
+        path: Some("synth:blobs".into()),
+        synth_size: 16,
+        ..Default::default()
+    };
+    let volume = source.open(None, None).unwrap();
+    mspp::app::App::new(mspp::app::AppInit {
+        ctx,
+        tf: mspp::TransferFunction::default_for(volume.modality),
+        volume,
+        scene: Default::default(),
+        settings: Default::default(),
+        source,
+        view: Default::default(),
+        frame: false,
+        waker: std::sync::Arc::new(|| {}),
+        layers,
+    })
+    .unwrap()
+}
+
+/// The viewer's session keeps its layers (paths relative to the session file, opacity, table):
+/// a viewer opening it has them on the GPU, `render --session` draws them, and a session whose
+/// layer file is missing opens with an error line and without that layer.
+#[test]
+fn a_viewer_session_keeps_its_layers() {
+    let Some(ctx) = common::gpu() else {
+        common::skipped("no GPU adapter");
+        return;
+    };
+    let dir = tmp("layer-session");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec: mspp::model::layers::LayerSpec = blobs_labels(&dir).parse().unwrap();
+    let base = blobs_app(ctx.clone(), Vec::new());
+    let layer = mspp::model::layers::Layer::load(base.volume(), &spec).unwrap();
+    let mut app = blobs_app(ctx.clone(), vec![layer]);
+    assert_eq!(app.gpu_layers().len(), 1);
+    let s = dir.join("s.json");
+    app.save_session(&s);
+    assert!(
+        app.status().starts_with("saved session"),
+        "{}",
+        app.status()
+    );
+    let saved = mspp::session::Session::load(&s).unwrap();
+    assert_eq!(saved.layers.len(), 1);
+    assert_eq!(saved.layers[0].path, PathBuf::from("atlas.nrrd"));
+    assert_eq!(saved.layers[0].opacity, 0.5);
+    let mut other = blobs_app(ctx.clone(), Vec::new());
+    other.open_session(&s);
+    assert!(
+        other.status().starts_with("opened session"),
+        "{}",
+        other.status()
+    );
+    assert_eq!(other.gpu_layers().len(), 1);
+    assert_eq!(other.layers()[0].spec.opacity, 0.5);
+    assert!(other.layers()[0].is_labels());
+    // render draws the session's layer: not the picture without it.
+    let (with, without) = (tmp("with-layer.png"), tmp("without-layer.png"));
+    let (ok, _, e) = mspp(&[
+        "render",
+        "--session",
+        s.to_str().unwrap(),
+        "--size",
+        "64x64",
+        "--out",
+        with.to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    let (ok, _, e) = mspp(&[
+        "render",
+        "synth:blobs",
+        "--synth-size",
+        "16",
+        "--size",
+        "64x64",
+        "--out",
+        without.to_str().unwrap(),
+    ]);
+    assert!(ok, "{e}");
+    let (a, b) = (
+        image::open(&with).unwrap().to_rgb8(),
+        image::open(&without).unwrap().to_rgb8(),
+    );
+    assert!(
+        mspp::metrics::max_diff(&a, &b) > 10,
+        "the session's layer is not drawn"
+    );
+    // Its layer file gone: opened, said, no layer.
+    std::fs::remove_file(dir.join("atlas.nrrd")).unwrap();
+    let mut third = blobs_app(ctx, Vec::new());
+    third.open_session(&s);
+    let status = third.status().to_string();
+    assert!(status.starts_with("opened session"), "{status}");
+    assert!(
+        status.contains("error: layer") && status.contains("atlas.nrrd"),
+        "{status}"
+    );
+    assert!(third.layers().is_empty() && third.gpu_layers().is_empty());
+}

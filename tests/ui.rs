@@ -42,6 +42,7 @@ fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
         view: Default::default(),
         frame: false,
         waker: Arc::new(|| {}),
+        layers: Vec::new(),
     })
     .expect("the app starts");
     let mut h = Harness::builder()
@@ -1189,4 +1190,156 @@ fn a_turntable_records_in_the_background_and_cancels() {
     let status = h.state().app.status().to_string();
     assert!(status.starts_with("cancelled after "), "{status}");
     assert!(status.contains("of 5000 frames"), "{status}");
+}
+
+/// A label layer over `blobs()` (24^3, no patient coordinates: placed index to index): labels 1,
+/// 2, 3 in three slabs along x, and its Slicer colour table naming them. The text `--layer`
+/// takes.
+fn label_layer(dir: &Path) -> String {
+    let n = 24;
+    let mut bytes =
+        format!("NRRD0004\ntype: uint8\ndimension: 3\nsizes: {n} {n} {n}\nencoding: raw\n\n")
+            .into_bytes();
+    for _z in 0..n {
+        for _y in 0..n {
+            for x in 0..n {
+                bytes.push(match x {
+                    0..8 => 1,
+                    8..16 => 2,
+                    _ => 3,
+                });
+            }
+        }
+    }
+    let file = dir.join("labels.nrrd");
+    std::fs::write(&file, bytes).unwrap();
+    let table = dir.join("labels.txt");
+    std::fs::write(
+        &table,
+        "1 Hippocampus_L 255 0 0 255\n2 Hippocampus_R 0 255 0 255\n3 Amygdala_L 0 0 255 255\n",
+    )
+    .unwrap();
+    format!("{},labels={}", file.display(), table.display())
+}
+
+fn gpu_label_shown(app: &App, value: i64) -> bool {
+    match &app.gpu_layers()[0].content {
+        mspp::model::layers::Content::Labels { table, .. } => table.get(value).unwrap().shown,
+        _ => panic!("a label layer"),
+    }
+}
+
+/// The layers panel: a layer typed in is added and drawn; its shown box hides it (the picture
+/// as without it), its opacity slider sets the GPU's opacity, and the label search finds
+/// labels by name, whose shown box hides that label on the GPU.
+#[test]
+fn the_layers_panel_adds_hides_fades_and_finds_labels() {
+    let dir = temp_dir("layers-panel");
+    let text = label_layer(&dir);
+    let Some(mut h) = viewer(blobs(), (900.0, 1400.0)) else {
+        return;
+    };
+    let plain = h.state().app.picture().unwrap();
+    h.get_by_label("layer file").click();
+    h.run();
+    h.get_by_label("layer file").type_text(&text);
+    h.run();
+    h.get_by_label("add layer").click();
+    h.run();
+    let status = h.state().app.status().to_string();
+    assert!(status.starts_with("added layer labels.nrrd"), "{status}");
+    assert_eq!(h.state().app.gpu_layers().len(), 1);
+    let with = h.state().app.picture().unwrap();
+    assert!(max_diff(&plain, &with) > 10, "the layer changed nothing");
+    // Hidden: the picture as without it.
+    h.get_by_label("shown").click();
+    h.run();
+    assert!(!h.state().app.gpu_layers()[0].spec.shown);
+    let hidden = h.state().app.picture().unwrap();
+    assert!(max_diff(&plain, &hidden) <= 2, "a hidden layer still shows");
+    h.get_by_label("shown").click();
+    h.run();
+    // The opacity slider: dragged to its left end.
+    let rect = h
+        .get_by_role_and_label(egui::accesskit::Role::Slider, "opacity")
+        .rect();
+    let y = rect.center().y;
+    drag(
+        &mut h,
+        egui::pos2(rect.right() - 2.0, y),
+        egui::pos2(rect.left() - 20.0, y),
+        3,
+    );
+    let op = h.state().app.gpu_layers()[0].spec.opacity;
+    assert!(op < 0.05, "opacity {op} after the drag");
+    h.state_mut().app.set_layer_opacity(0, 1.0);
+    // The search: hippocampus finds both, not the amygdala.
+    h.get_by_label("find label").click();
+    h.run();
+    h.get_by_label("find label").type_text("hippocampus");
+    h.run();
+    h.get_by_label_contains("2 of 3 labels match");
+    h.get_by_label("1 Hippocampus_L");
+    h.get_by_label("2 Hippocampus_R");
+    assert!(h.query_by_label("3 Amygdala_L").is_none());
+    h.get_by_label("1 Hippocampus_L").click();
+    h.run();
+    wait_for(&mut h, "the label upload", |v| {
+        !v.app.layer_upload_pending()
+    });
+    assert!(!gpu_label_shown(&h.state().app, 1));
+    assert!(gpu_label_shown(&h.state().app, 2));
+    h.get_by_label("show only these").click();
+    h.run();
+    wait_for(&mut h, "the label upload", |v| {
+        !v.app.layer_upload_pending()
+    });
+    let app = &h.state().app;
+    assert!(gpu_label_shown(app, 1) && gpu_label_shown(app, 2) && !gpu_label_shown(app, 3));
+    // The cut toggle is there, and says why it cannot be used yet.
+    h.get_by_label("drawn uncut");
+    // Remove.
+    h.get_by_label("remove").click();
+    h.run();
+    assert!(h.state().app.gpu_layers().is_empty());
+}
+
+/// At most three layers: the fourth is refused in the status line. A file dropped with Shift
+/// held adds a layer; a new volume drops the layers placed on the old one, and says so.
+#[test]
+fn a_fourth_layer_is_refused_and_a_new_volume_drops_them() {
+    let dir = temp_dir("layers-max");
+    let text = label_layer(&dir);
+    let Some(mut h) = viewer(blobs(), (900.0, 900.0)) else {
+        return;
+    };
+    for _ in 0..2 {
+        h.state_mut().app.add_layer(&text);
+    }
+    // Shift held over the drop: a layer, not the volume.
+    let file = dir.join("labels.nrrd");
+    h.input_mut()
+        .events
+        .push(egui::Event::ModifiersChanged(egui::Modifiers::SHIFT));
+    h.input_mut().dropped_files.push(Arc::new(Dropped(file)));
+    h.run();
+    h.input_mut()
+        .events
+        .push(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    assert_eq!(h.state().app.gpu_layers().len(), 3);
+    assert_eq!(h.state().app.volume().name, "blobs");
+    h.state_mut().app.add_layer(&text);
+    let status = h.state().app.status().to_string();
+    assert!(status.contains("at most 3 layers"), "{status}");
+    assert_eq!(h.state().app.layers().len(), 3);
+    let bad = dir.join("none.nrrd");
+    h.state_mut().app.add_layer(bad.to_str().unwrap());
+    assert!(h.state().app.status().starts_with("error: layer"));
+    let p = sphere_file(&dir, "next_16x16x16_uint8.raw");
+    h.state_mut().app.open(&p);
+    h.run();
+    wait_for(&mut h, "the loader", |v| !v.app.loading());
+    let status = h.state().app.status().to_string();
+    assert!(status.contains("3 layer(s) were dropped"), "{status}");
+    assert!(h.state().app.layers().is_empty() && h.state().app.gpu_layers().is_empty());
 }

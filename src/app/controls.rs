@@ -49,6 +49,8 @@ impl App {
         ui.separator();
         self.cut_controls(ui);
         ui.separator();
+        self.layer_controls(ui);
+        ui.separator();
         let m = &mut self.model;
         self.widgets.tf_editor.ui(
             ui,
@@ -68,15 +70,16 @@ impl App {
 
     /// Keys (when no text field has them) and files dropped on the window.
     pub(super) fn input(&mut self, ctx: &egui::Context, out: &mut Output) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| {
-            i.raw
-                .dropped_files
-                .iter()
-                .map(|f| f.path().to_path_buf())
-                .collect()
+        let (dropped, shift): (Vec<PathBuf>, bool) = ctx.input(|i| {
+            let files = i.raw.dropped_files.iter();
+            (
+                files.map(|f| f.path().to_path_buf()).collect(),
+                i.modifiers.shift,
+            )
         });
+        // Shift held over a drop adds the file as a layer; a plain drop opens it as the volume.
         if let Some(p) = dropped.first() {
-            self.open(p);
+            self.take_file(p, shift);
         }
         if ctx.egui_wants_keyboard_input() {
             return;

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 use crate::model::cut::Cut;
+use crate::model::layers::LayerSpec;
 use crate::model::transfer::{TfFile, TransferFunction};
 use crate::session::{ContentCheck, Session, Source, ViewState, SESSION_VERSION};
 use crate::volume::Volume;
@@ -54,8 +55,14 @@ impl Documents {
     }
 
     /// The session of what is shown: the volume's source and content, the model's TF, scene
-    /// and settings, the 3D view's size and the slice views' state.
-    pub fn session(&self, vol: &Volume, model: &Model, size: [u32; 2], view: ViewState) -> Session {
+    /// and settings, the 3D view's size and the slice views' state, and the layers' specs.
+    pub fn session(
+        &self,
+        vol: &Volume,
+        model: &Model,
+        size: [u32; 2],
+        (view, layers): (ViewState, Vec<LayerSpec>),
+    ) -> Session {
         Session {
             mspp_session: SESSION_VERSION,
             volume: self.source.clone(),
@@ -65,7 +72,7 @@ impl Documents {
             settings: model.settings,
             size,
             view,
-            layers: Vec::new(),
+            layers,
         }
     }
 
@@ -78,9 +85,11 @@ impl Documents {
     }
 
     /// Reads the session at `path`: at once where it is of the volume shown (`vol`), else after
-    /// its volume loads. A bad file, or one naming no volume it can find, is an error.
+    /// its volume loads. A bad file, or one naming no volume it can find, is an error. Its
+    /// layers' paths come resolved (they are relative to the session file).
     pub fn open_session(&self, path: &Path, vol: &Volume) -> Result<Opened> {
-        let s = Session::load(path)?;
+        let mut s = Session::load(path)?;
+        s.layers = s.layers_at(path);
         let source = s.source_at(path)?;
         let same =
             source == self.source && s.content.as_ref().is_none_or(|c| c == self.content(vol));
@@ -154,7 +163,7 @@ mod tests {
     fn a_saved_session_opens_at_once_on_its_volume_and_loads_on_another() {
         let (docs, vol, mut model) = setup();
         model.scene.camera.azimuth = 42.0;
-        let s = docs.session(&vol, &model, [320, 240], ViewState::default());
+        let s = docs.session(&vol, &model, [320, 240], Default::default());
         assert_eq!(s.content.as_ref(), Some(docs.content(&vol)));
         let path = temp("session.json");
         assert!(Documents::save_session(&s, &path).starts_with("saved session"));

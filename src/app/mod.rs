@@ -18,6 +18,7 @@ pub mod display;
 pub mod documents;
 mod frame;
 pub mod jobs;
+mod layer_panel;
 pub mod platform;
 pub mod schedule;
 pub mod slices;
@@ -127,13 +128,16 @@ pub struct AppInit {
     pub frame: bool,
     /// Wakes the window from a worker thread.
     pub waker: Waker,
+    /// Layers over the volume, read and placed on it (`--layer`).
+    pub layers: Vec<crate::model::layers::Layer>,
 }
 
 /// The viewer.
 pub struct App {
     model: Model,
     volume: Arc<Volume>,
-    /// Counts the volumes loaded.
+    /// Counts the volumes loaded and the layer edits: a new count, new pictures (the 3D
+    /// frame's key and the slice views' hold it).
     generation: u64,
     histogram: Vec<u64>,
     views: Views,
@@ -143,6 +147,8 @@ pub struct App {
     widgets: Widgets,
     /// The 2D slice views.
     slices: slices::Slices,
+    /// The layers over the volume as the panel edits them (the GPU holds their upload).
+    layers: layer_panel::LayerPanel,
     /// The camera's distance is set to frame the volume at the next frame.
     reframe: bool,
     shown: Shown,
@@ -174,6 +180,7 @@ impl App {
                 ..Widgets::default()
             },
             slices,
+            layers: layer_panel::LayerPanel::default(),
             reframe: false,
             shown: Shown::default(),
             status: String::new(),
@@ -181,6 +188,11 @@ impl App {
         };
         if init.frame {
             app.go_home();
+        }
+        if !init.layers.is_empty() {
+            app.layers.list = init.layers;
+            app.upload_layers();
+            app.status = app.layer_status();
         }
         Ok(app)
     }
@@ -367,7 +379,9 @@ impl App {
             window: Some([self.slices.window.lo, self.slices.window.hi]),
             crosshair: Some(self.slices.crosshair),
         };
-        self.docs.session(&self.volume, &self.model, [w, h], view)
+        let layers = self.layers.list.iter().map(|l| l.spec.clone()).collect();
+        self.docs
+            .session(&self.volume, &self.model, [w, h], (view, layers))
     }
 
     /// Writes [`App::session`] to `path`; the status line says how it went.
@@ -381,8 +395,8 @@ impl App {
         match self.docs.open_session(path, &self.volume) {
             Ok(Opened::Here(s)) => {
                 let v = self.volume.clone();
-                self.apply_session(&s, &v);
                 self.status = format!("opened session {}", path.display());
+                self.apply_session(&s, &v);
             }
             Ok(Opened::Load(source, s)) => self.start_load(source, Some(s)),
             Err(e) => self.status = format!("error: {e}"),
@@ -394,6 +408,7 @@ impl App {
         self.model.settings = s.settings;
         self.model.set_tf(s.transfer_function.clone(), vol);
         apply_view(&mut self.slices, &s.view, vol);
+        self.session_layers(&s.layers, vol);
     }
 
     /// Opens the file browser at `dir`.
@@ -420,6 +435,7 @@ impl App {
         let ctx = ui.ctx().clone();
         let mut out = Output::default();
         self.poll_jobs(&ctx, &mut out);
+        self.poll_layer_upload(&ctx);
         self.input(&ctx, &mut out);
         egui::Panel::left("controls")
             .resizable(true)
@@ -499,6 +515,12 @@ impl App {
         self.histogram = v.histogram(128);
         self.docs.replaced(source);
         self.slices.reset_for(&v);
+        // The GPU dropped them with the old volume (Shared::set_volume): they were placed on it.
+        let dropped = std::mem::take(&mut self.layers.list).len();
+        if dropped > 0 && session.is_none() {
+            self.status +=
+                &format!("; its {dropped} layer(s) were dropped (placed on the volume before)");
+        }
         match &session {
             Some(s) => self.apply_session(s, &v),
             None => {

@@ -42,6 +42,7 @@ impl Setup {
             source: self.source,
             view: self.view,
             frame,
+            layers: self.layers,
             waker: std::sync::Arc::new(move || {
                 let _ = proxy.send_event(());
             }),

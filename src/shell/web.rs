@@ -440,9 +440,10 @@ impl Shell for WebShell {
             }
         }
         if let Some(r) = self.running.as_mut() {
-            // Picked or dropped files open as a path typed into the desktop's panel does.
+            // Picked or dropped files open as a path typed into the desktop's panel does (or
+            // add layers, where the panel says so).
             for path in self.inbox.borrow_mut().drain(..) {
-                r.app.open(&path);
+                r.app.take_file(&path, false);
             }
         }
     }

@@ -69,6 +69,11 @@ impl LabelTable {
         self.labels.get(&value)
     }
 
+    /// A label to edit (the viewer's colour, alpha and shown).
+    pub fn get_mut(&mut self, value: i64) -> Option<&mut Label> {
+        self.labels.get_mut(&value)
+    }
+
     pub fn len(&self) -> usize {
         self.labels.len()
     }
