@@ -33,7 +33,7 @@ pub struct Link {
     pub ui_test: bool,
     pub ui_drop: Option<String>,
     /// `volume=` and `tf=` values that name files to fetch (relative to the page or whole
-    /// URLs), by their parameter.
+    /// URLs), by their parameter; `layer:FILE` for each file the layers name.
     pub fetch: Vec<(String, String)>,
 }
 
@@ -75,11 +75,14 @@ impl Link {
         let args = <LinkArgs as clap::Parser>::try_parse_from(argv)
             .map_err(|e| anyhow!("{}", e.to_string().lines().next().unwrap_or("bad link")))?;
         let camera = pairs.iter().any(|(k, _)| k == "camera");
-        let fetch = pairs
+        let mut fetch: Vec<(String, String)> = pairs
             .iter()
             .filter(|(k, v)| to_fetch(k, v))
             .cloned()
             .collect();
+        // A layer's options hold commas: its files are fetched one by one, not as a series.
+        let layers = super::link_files::layer_files(pairs);
+        fetch.extend(layers.into_iter().map(|f| (format!("layer:{f}"), f)));
         Ok(Link {
             args,
             png,

@@ -6,6 +6,7 @@
 pub mod desktop;
 #[cfg(target_arch = "wasm32")]
 mod link;
+mod link_files;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 pub mod window;

@@ -277,12 +277,20 @@ impl WebShell {
 
     /// The device is there: the hooks render their frames, the page its viewer.
     fn started(&mut self, (ctx, surface, fetched): Gpu) -> Result<()> {
+        let mut layer_files = std::collections::HashMap::new();
         for (key, path) in fetched {
             let p = Some(path.display().to_string());
             match key.as_str() {
                 "volume" => self.link.args.volume.volume = p,
-                _ => self.link.args.scene.tf = p,
+                "tf" => self.link.args.scene.tf = p,
+                k => {
+                    let file = k.strip_prefix("layer:").unwrap_or(k);
+                    layer_files.insert(file.to_string(), path);
+                }
             }
+        }
+        for l in &mut self.link.args.scene.layer {
+            *l = super::link_files::to_fetched(l, &layer_files);
         }
         // Browsers keep their adapter's name to themselves: the backend says which API it is.
         say(&format!(
