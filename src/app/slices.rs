@@ -140,6 +140,18 @@ impl Slices {
     }
 }
 
+/// The voxel under `p` in a view's picture, where it is over it.
+fn voxel_under(layout: &SliceLayout, rect: Rect, p: Pos2, app: &App) -> Option<[u32; 3]> {
+    let (w, h) = layout.size();
+    let f = (p - rect.min) / rect.size();
+    if !(0.0..1.0).contains(&f.x) || !(0.0..1.0).contains(&f.y) {
+        return None;
+    }
+    let (col, row) = ((f.x * w as f32) as u32, (f.y * h as f32) as u32);
+    let index = app.slices.crosshair[layout.normal].min(layout.count() - 1);
+    Some(layout.voxel(index, col.min(w - 1), row.min(h - 1)))
+}
+
 /// Where view k's picture lies in `cell`: the slice at its physical aspect, as large as fits.
 fn picture_rect(layout: &SliceLayout, cell: Rect) -> Rect {
     let (w, h) = layout.size();
@@ -208,6 +220,17 @@ impl App {
         self.slices.rects.push((rect, k));
         self.slice_input(ui, k, &layout, rect, &resp);
         self.slice_overlay(&ui.painter_at(cell), k, &layout, rect);
+        // The values under the pointer: the base's and each layer's.
+        if let Some(v) = resp
+            .hover_pos()
+            .and_then(|p| voxel_under(&layout, rect, p, self))
+        {
+            let line = super::slice_values::values_at(&vol, &self.layers.list, v);
+            let at = cell.left_top() + egui::vec2(4.0, 4.0);
+            let font = egui::FontId::proportional(13.0);
+            let p = ui.painter_at(cell);
+            p.text(at, egui::Align2::LEFT_TOP, line, font, Color32::WHITE);
+        }
     }
 
     fn draw_slice(&mut self, ppp: f32, k: usize, layout: &SliceLayout, rect: Rect) -> Result<()> {
