@@ -1296,8 +1296,10 @@ fn the_layers_panel_adds_hides_fades_and_finds_labels() {
     });
     let app = &h.state().app;
     assert!(gpu_label_shown(app, 1) && gpu_label_shown(app, 2) && !gpu_label_shown(app, 3));
-    // The cut toggle is there, and says why it cannot be used yet.
-    h.get_by_label("drawn uncut");
+    // Left uncut: the GPU's layer is no longer cut (the frame then slices the whole box).
+    h.get_by_label("drawn uncut").click();
+    h.run();
+    assert!(!h.state().app.gpu_layers()[0].spec.cut);
     // Remove.
     h.get_by_label("remove").click();
     h.run();

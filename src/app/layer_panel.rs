@@ -19,7 +19,6 @@ const UPLOAD_DEBOUNCE: Duration = Duration::from_millis(150);
 /// Labels listed at most for a search (an atlas has hundreds; the search narrows them).
 const LISTED: usize = 40;
 /// Why the cut toggle cannot be used yet: the renderer cuts every layer.
-const UNCUT_NOT_YET: &str = "not yet: every layer is cut";
 
 /// The layers and the panel's own state.
 #[derive(Default)]
@@ -115,6 +114,15 @@ impl App {
     pub fn set_layer_opacity(&mut self, i: usize, opacity: f64) {
         if let Some(l) = self.layers.list.get_mut(i) {
             l.spec.opacity = opacity.clamp(0.0, 1.0);
+            self.layer_uniforms();
+        }
+    }
+
+    /// Leaves layer i whole under the cut (or cuts it again): the uniforms, and the frame's
+    /// plan (slices then span the whole box).
+    pub fn set_layer_uncut(&mut self, i: usize, uncut: bool) {
+        if let Some(l) = self.layers.list.get_mut(i) {
+            l.spec.cut = !uncut;
             self.layer_uniforms();
         }
     }
@@ -289,9 +297,13 @@ impl App {
         let opacity_changed = ui
             .add(egui::Slider::new(&mut opacity, 0.0..=1.0).text("opacity"))
             .changed();
-        ui.add_enabled(false, egui::Checkbox::new(&mut uncut, "drawn uncut"))
-            .on_disabled_hover_text(UNCUT_NOT_YET);
-        if shown != l.spec.shown {
+        let was_uncut = uncut;
+        ui.checkbox(&mut uncut, "drawn uncut")
+            .on_hover_text("the cut opens the other layers and the volume, not this one");
+        if uncut != was_uncut {
+            self.set_layer_uncut(i, uncut);
+        }
+        if shown != self.layers.list[i].spec.shown {
             self.set_layer_shown(i, shown);
         }
         if opacity_changed {

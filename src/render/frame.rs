@@ -167,6 +167,51 @@ impl FrameRequest<'_> {
     }
 }
 
+/// Gives `boxes` the region slices are cut to, and returns whether a layer is left uncut and the
+/// scene's kept region. A layer left uncut keeps the whole box drawn: slices and segments are
+/// the box's, and the cut becomes each sample's exact test for the base and the cut layers
+/// (`UNCUT_LAYERS`).
+fn set_cut(req: &FrameRequest, boxes: &mut Boxes) -> (bool, Region) {
+    let uncut =
+        !req.scene.cut.is_whole() && req.layers.iter().any(|l| !l.spec.cut && l.opacity() > 0.0);
+    let whole = crate::model::cut::Cut::default();
+    boxes.set_cut(match uncut {
+        true => &whole,
+        false => &req.scene.cut,
+    });
+    let e = DVec3::from_array(req.volume.extent());
+    (uncut, req.scene.cut.region(e))
+}
+
+/// What no frame of this request can draw, refused before anything is cut or planned.
+fn refuse(req: &FrameRequest) -> Result<()> {
+    let (s, vol) = (req.settings, req.volume);
+    if vol.part.is_some() && req.scene.soft_shadows > 0.0 && s.lit(req.scene.shadows) {
+        // Diffusion couples the slabs across the light: each would wait for the whole light
+        // of the slabs before it (its blur reaches past their margins), which the exclusive
+        // product scan of hard shadows cannot give.
+        return Err(Error::Distributed(
+            "soft shadows couple the slabs across the light: not offered with --distributed \
+             (use --soft-shadows 0)"
+                .into(),
+        ));
+    }
+    if !req.layers.is_empty() && s.integration == Integration::Preintegrated {
+        // Pre-integration tabulates one TF's integrals over value; a sum of layers on their
+        // own grids has no such table.
+        return Err(Error::Parse(
+            "pre-integrated slabs integrate one TF: with layers, draw with --integration point"
+                .into(),
+        ));
+    }
+    if !req.layers.is_empty() && vol.part.is_some() {
+        return Err(Error::Distributed(
+            "layers are not carried by distributed slabs yet: render them on one GPU".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// Decides the frame for `requested` slices: cuts its slices from `boxes` into `stack` (kept
 /// while its inputs stay) and plans it (settings and scene checked before). Refuses a light-buffer
 /// size the device cannot hold, pre-integrated slabs and soft-shadowed slabs, slab margins too
@@ -181,43 +226,11 @@ pub fn decide(
     let s = req.settings;
     let vol = req.volume;
     let e = DVec3::from_array(vol.extent());
-    if vol.part.is_some() && req.scene.soft_shadows > 0.0 && s.lit(req.scene.shadows) {
-        // Diffusion couples the slabs across the light: each would wait for the whole light
-        // of the slabs before it (its blur reaches past their margins), which the exclusive
-        // product scan of hard shadows cannot give.
-        return Err(Error::Distributed(
-            "soft shadows couple the slabs across the light: not offered with --distributed \
-             (use --soft-shadows 0)"
-                .into(),
-        ));
-    }
-    if !req.layers.is_empty() && s.integration == Integration::Preintegrated {
-        return Err(Error::Parse(
-            "pre-integrated slabs integrate one TF: with layers, draw with --integration point"
-                .into(),
-        ));
-    }
-    if !req.layers.is_empty() && vol.part.is_some() {
-        return Err(Error::Distributed(
-            "layers are not carried by distributed slabs yet: render them on one GPU".into(),
-        ));
-    }
+    refuse(req)?;
     let reach = slab_reach(req, slicing.sweep, requested);
     let source = source_for(req, reach)?;
-    // A layer left uncut keeps the whole box drawn: slices and segments are the box's, and the
-    // cut becomes each sample's exact test for the base and the cut layers (`UNCUT_LAYERS`).
-    let uncut =
-        !req.scene.cut.is_whole() && req.layers.iter().any(|l| !l.spec.cut && l.opacity() > 0.0);
-    let whole = crate::model::cut::Cut::default();
-    boxes.set_cut(match uncut {
-        true => &whole,
-        false => &req.scene.cut,
-    });
+    let (uncut, kept) = set_cut(req, boxes);
     let region = boxes.region().clone();
-    let kept = match uncut {
-        true => req.scene.cut.region(e),
-        false => region.clone(),
-    };
     let (cut_from, clip) = boxes.boxes(source);
     // Nothing visible or kept: an empty clip box gives no slices and the frame is just cleared.
     let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
