@@ -530,3 +530,32 @@ fn an_uncut_layer_stays_whole_where_the_cut_opens_the_base() {
         assert!(p >= SHADOW_MIN_PSNR, "{method:?}: {p:.1} dB");
     }
 }
+
+#[test]
+fn label_edits_ride_in_the_spec_and_apply_on_reading() {
+    let vol = base();
+    let mut layer = layer_on_base(&vol);
+    layer.edit_label(3, |l| l.shown = false);
+    layer.edit_label(1, |l| l.rgb = [0, 255, 255]);
+    // What a session writes and reads back.
+    let json = serde_json::to_string(&layer.spec).unwrap();
+    let spec: LayerSpec = serde_json::from_str(&json).unwrap();
+    assert_eq!(spec.label_edits.len(), 2);
+    let v = label_volume(
+        vol.dims,
+        vol.spacing,
+        ball_labels(vol.dims),
+        Meta::default(),
+    );
+    let table = LabelTable::parse_slicer(TABLE).unwrap();
+    let again = Layer::from_labels(&vol, &spec, v, Some(table)).unwrap();
+    let texels = again.classified().unwrap();
+    let ball = ball_labels(vol.dims);
+    for (t, l) in texels.iter().zip(&ball) {
+        match *l as i64 {
+            3 => assert_eq!(t[3], 0, "label 3 hidden"),
+            1 => assert_eq!((t[0], t[1] > 0, t[3]), (0, true, 128), "label 1 cyan"),
+            _ => {}
+        }
+    }
+}

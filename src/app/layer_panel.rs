@@ -137,13 +137,10 @@ impl App {
 
     /// Edits label `value` of layer i (a label layer); uploaded once the edits pause.
     pub fn edit_label(&mut self, i: usize, value: i64, edit: impl FnOnce(&mut Label)) {
-        if let Some(Content::Labels { table, .. }) =
-            self.layers.list.get_mut(i).map(|l| &mut l.content)
-        {
-            if let Some(label) = table.get_mut(value) {
-                edit(label);
-                self.layers.upload_due = Some(Instant::now() + UPLOAD_DEBOUNCE);
-            }
+        if let Some(l) = self.layers.list.get_mut(i) {
+            // The layer's spec keeps the edit, so a session saves it.
+            l.edit_label(value, edit);
+            self.layers.upload_due = Some(Instant::now() + UPLOAD_DEBOUNCE);
         }
     }
 

@@ -132,9 +132,21 @@ impl Layer {
         Layer::new(base, spec, (values, Content::Scalar { tf }))
     }
 
-    /// Places `volume` on `base` under `spec`'s transform.
-    fn new(base: &Volume, spec: &LayerSpec, (volume, content): (Volume, Content)) -> Result<Layer> {
+    /// Places `volume` on `base` under `spec`'s transform, its label edits over its table.
+    fn new(
+        base: &Volume,
+        spec: &LayerSpec,
+        (volume, mut content): (Volume, Content),
+    ) -> Result<Layer> {
         spec.check()?;
+        if let Content::Labels { table, .. } = &mut content {
+            for (value, label) in &spec.label_edits {
+                match table.get_mut(*value) {
+                    Some(l) => *l = label.clone(),
+                    None => table.add(*value, label.clone())?,
+                }
+            }
+        }
         let name = spec.path.display().to_string();
         let transform = spec.transform.as_deref().map(read_transform).transpose()?;
         let placement = Placement::of(base, &volume, transform)?;
@@ -171,6 +183,23 @@ impl Layer {
             || self.spec.path.display().to_string(),
             |n| n.to_string_lossy().into(),
         )
+    }
+
+    /// Edits label `value` (a label layer's): the table and the spec's edits, which a session
+    /// keeps. The GPU's copy needs a new upload ([`Layer::classified`]).
+    pub fn edit_label(&mut self, value: i64, edit: impl FnOnce(&mut crate::volume::labels::Label)) {
+        let Content::Labels { table, .. } = &mut self.content else {
+            return;
+        };
+        let Some(label) = table.get_mut(value) else {
+            return;
+        };
+        edit(label);
+        let label = label.clone();
+        match self.spec.label_edits.iter_mut().find(|(v, _)| *v == value) {
+            Some(e) => e.1 = label,
+            None => self.spec.label_edits.push((value, label)),
+        }
     }
 
     /// The opacity that scales its alphas: 0 where it is hidden.

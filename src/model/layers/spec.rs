@@ -58,6 +58,10 @@ pub struct LayerSpec {
     /// Drawn (the viewer's eye toggle; a hidden layer keeps its place).
     #[serde(default = "yes")]
     pub shown: bool,
+    /// Labels edited over the layer's table (the viewer's colour, alpha, shown), by value:
+    /// what a session keeps of a table it did not write.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub label_edits: Vec<(i64, crate::volume::labels::Label)>,
 }
 
 /// The keys a layer spec takes, for the error that lists them.
@@ -75,6 +79,7 @@ impl LayerSpec {
             transform: None,
             cut: true,
             shown: true,
+            label_edits: Vec::new(),
         }
     }
 
