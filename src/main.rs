@@ -71,10 +71,14 @@ fn main() {
     };
     let result = match cli.command {
         // --distributed renders across the ranks of mpirun.
-        Some(Command::Render(a)) if a.distributed => cli::distributed::render(&a),
+        Some(Command::Render(a)) if a.distributed => {
+            cli::distributed::refuse_layers(&a.scene).and_then(|()| cli::distributed::render(&a))
+        }
         Some(Command::Render(a)) => cli::render::run(&a, &given("render")),
         Some(Command::View(a)) => cli::view::run(&a, &given("view")),
-        Some(Command::Bench(a)) if a.distributed => cli::distributed::bench(&a),
+        Some(Command::Bench(a)) if a.distributed => {
+            cli::distributed::refuse_layers(&a.scene).and_then(|()| cli::distributed::bench(&a))
+        }
         Some(Command::Bench(a)) => cli::bench::run(&a),
         Some(Command::Info(a)) => cli::info::run(&a),
         Some(Command::Slice(a)) => cli::slice::run(&a),

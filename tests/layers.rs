@@ -440,6 +440,10 @@ fn bad_layers_are_one_error_line_each() {
         // The embedded head has no patient coordinates and other dims than the dose.
         (vec!["--layer", dose], "must have the base's dims"),
         (vec!["--layer", "x.nii,colour=red"], "no option 'colour'"),
+        (
+            vec!["--layer", dose, "--distributed"],
+            "not carried by distributed",
+        ),
     ];
     let mut four_args = Vec::new();
     for d in &four {

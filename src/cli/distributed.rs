@@ -21,6 +21,18 @@ pub fn bench(_: &BenchArgs) -> Result<()> {
 const NO_MPI: &str = "--distributed needs mspp built with MPI: scripts/setup.sh --mpi, then \
                       cargo build --release --features mpi";
 
+/// Layers are not split into slabs yet (each rank would read only its part of each layer):
+/// refused in one line rather than drawn without them.
+pub fn refuse_layers(scene: &crate::flags::args::SceneArgs) -> anyhow::Result<()> {
+    if !scene.layer.is_empty() {
+        anyhow::bail!(
+            "--layer with --distributed: layers are not carried by distributed slabs yet; \
+             render them on one GPU (without --distributed)"
+        );
+    }
+    Ok(())
+}
+
 #[cfg(feature = "mpi")]
 pub use with_mpi::{bench, render};
 
