@@ -92,6 +92,10 @@ override LAYERS: u32 = 0u;
 // A layer is left uncut (`cut=off`): slices and segments span the whole box, and the cut
 // (CROPPED, PLANES) is each sample's exact test for the base and the cut layers.
 override UNCUT_LAYERS: bool = false;
+// Bit k: layer k is a label layer (its texture pre-classified), else scalar (a value through its
+// TF row). A constant, so each layer's sample holds only its own kind's code (llvmpipe runs
+// both sides of a branch on a uniform).
+override LAYER_LABELS: u32 = 0u;
 
 // Group 0 is a view's (its frame), group 1 is shared by every view (the volume, the TF table and
 // the samplers), group 2 holds the light buffers a pass reads.
@@ -315,40 +319,53 @@ fn in_layer(t: vec3<f32>) -> bool {
 // Layer k at world point p (scene model, "Layers"): rgb its colour, a its alpha scaled by its
 // opacity. A label layer's texture holds the interpolated alpha-weighted colour and alpha of
 // the labels around p (what a linear filter gives of pre-classified voxels), never a label.
+// Called with a constant k (see `scene_sum`), so its switches and kind fold away.
 fn layer_sample(k: u32, p: vec3<f32>) -> vec4<f32> {
     let t = (layers.tex_from_world[k] * vec4<f32>(p, 1.0)).xyz;
     if !in_layer(t) {
         return vec4<f32>(0.0);
     }
-    let info = layers.info[k];
+    let f = layers.info[k].x;
     let v = layer_texel(k, t);
-    if info.y > 0.5 {
-        return vec4<f32>(v.rgb / max(v.a, 1e-6), v.a * info.x);
+    if ((LAYER_LABELS >> k) & 1u) != 0u {
+        return vec4<f32>(v.rgb / max(v.a, 1e-6), v.a * f);
     }
     let c = layer_transfer(k, v.r);
-    return vec4<f32>(c.rgb, c.a * info.x);
+    return vec4<f32>(c.rgb, c.a * f);
+}
+
+// Adds layer k's part to the sum (`c`: extinction-weighted colour, `sigma`), where `inside` the
+// kept region or the layer is uncut.
+fn add_layer(k: u32, p: vec3<f32>, inside: bool, sum: ptr<function, vec4<f32>>) {
+    let s = layer_sample(k, p);
+    if s.a > 0.0 && (inside || layers.info[k].z < 0.5) {
+        let e = extinction(s.a);
+        *sum += vec4<f32>(s.rgb * e, e);
+    }
 }
 
 // The scene's sum at p over the base's TF sample `base`: rgb the extinction-weighted colour
-// (sum sigma_l rgb_l / sigma), a the extinction sigma = sum sigma_l (per world unit).
+// (sum sigma_l rgb_l / sigma), a the extinction sigma = sum sigma_l (per world unit). The layers
+// are written out one by one with constant indices (not a loop): each folds to its own texture
+// and kind.
 fn scene_sum(p: vec3<f32>, base: vec4<f32>) -> vec4<f32> {
-    var sigma = 0.0;
-    var c = vec3<f32>(0.0);
+    var sum = vec4<f32>(0.0);
     // Outside the kept region only uncut layers are drawn.
     let inside = !UNCUT_LAYERS || kept(p);
     if base.a > 0.0 && inside {
-        sigma = extinction(base.a);
-        c = base.rgb * sigma;
+        let e = extinction(base.a);
+        sum = vec4<f32>(base.rgb * e, e);
     }
-    for (var k = 0u; k < LAYERS; k++) {
-        let s = layer_sample(k, p);
-        if s.a > 0.0 && (inside || layers.info[k].z < 0.5) {
-            let e = extinction(s.a);
-            sigma += e;
-            c += s.rgb * e;
-        }
+    if LAYERS > 0u {
+        add_layer(0u, p, inside, &sum);
     }
-    return vec4<f32>(c / max(sigma, 1e-20), sigma);
+    if LAYERS > 1u {
+        add_layer(1u, p, inside, &sum);
+    }
+    if LAYERS > 2u {
+        add_layer(2u, p, inside, &sum);
+    }
+    return vec4<f32>(sum.rgb / max(sum.a, 1e-20), sum.a);
 }
 
 // Extinction per world unit: sigma = -ln(1 - min(alpha, 0.999)) / dref.

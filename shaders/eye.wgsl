@@ -209,7 +209,10 @@ fn layer_value(k: u32, p: vec3<f32>) -> f32 {
         return 0.0;
     }
     let v = layer_texel(k, t);
-    return select(v.r, v.a * info.x, info.y > 0.5);
+    if ((LAYER_LABELS >> k) & 1u) != 0u {
+        return v.a * info.x;
+    }
+    return v.r;
 }
 
 // Layer k's gradient at p (world units): central differences one of its voxels apart along its
@@ -247,8 +250,19 @@ fn shade_by(g: vec3<f32>, voxel: f32, dir: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(diffuse, highlight);
 }
 
+// Adds layer k's shaded part (its colour under its own gradient's shading, weighted by its
+// extinction) to `c`, where `inside` the kept region or the layer is uncut.
+fn add_shaded(k: u32, p: vec3<f32>, dir: vec3<f32>, t: f32, inside: bool, c: ptr<function, vec3<f32>>) {
+    let s = layer_sample(k, p);
+    if s.a > 0.0 && (inside || layers.info[k].z < 0.5) {
+        let g = layer_gradient(k, p);
+        *c += lit_by(s.rgb, shade_by(g, layers.info[k].w, dir), t) * extinction(s.a);
+    }
+}
+
 // With layers and local shading, the emitted colour per unit extinction: each part (the base
-// and every layer) shaded by its own gradient, weighted by its extinction.
+// and every layer) shaded by its own gradient, weighted by its extinction. Layers written out
+// with constant indices, as in `scene_sum`.
 fn shaded_sum(p: vec3<f32>, dir: vec3<f32>, t: f32, sigma: f32) -> vec3<f32> {
     var c = vec3<f32>(0.0);
     let base = transfer(density(p));
@@ -257,12 +271,14 @@ fn shaded_sum(p: vec3<f32>, dir: vec3<f32>, t: f32, sigma: f32) -> vec3<f32> {
     if base.a > 0.0 && inside {
         c += lit_by(base.rgb, shade(p, dir), t) * extinction(base.a);
     }
-    for (var k = 0u; k < LAYERS; k++) {
-        let s = layer_sample(k, p);
-        if s.a > 0.0 && (inside || layers.info[k].z < 0.5) {
-            let g = layer_gradient(k, p);
-            c += lit_by(s.rgb, shade_by(g, layers.info[k].w, dir), t) * extinction(s.a);
-        }
+    if LAYERS > 0u {
+        add_shaded(0u, p, dir, t, inside, &c);
+    }
+    if LAYERS > 1u {
+        add_shaded(1u, p, dir, t, inside, &c);
+    }
+    if LAYERS > 2u {
+        add_shaded(2u, p, dir, t, inside, &c);
     }
     return c / max(sigma, 1e-20);
 }

@@ -236,6 +236,8 @@ pub struct Variant {
     /// A layer is left uncut: slices and segments span the whole box, and the cut (`cropped`,
     /// `planes`) is each sample's test for the base and the cut layers.
     pub uncut_layers: bool,
+    /// Bit k: layer k is a label layer (`LAYER_LABELS`).
+    pub layer_labels: u32,
 }
 
 impl Variant {
@@ -249,9 +251,10 @@ impl Variant {
     }
 
     /// The values of the shaders' `override` constants.
-    pub fn constants(&self) -> [(&'static str, f64); 15] {
+    pub fn constants(&self) -> [(&'static str, f64); 16] {
         let l = self.layout;
         [
+            ("LAYER_LABELS", self.layer_labels as f64),
             ("UNCUT_LAYERS", self.uncut_layers as u32 as f64),
             ("LAYERS", self.layers as f64),
             ("GRADIENT_TEXTURE", self.gradient_texture as u32 as f64),

@@ -343,6 +343,12 @@ pub fn decide(
         gradient_texture: req.scene.shading > 0.0 && s.gradient == Gradient::Texture,
         layers: req.layers.len() as u32,
         uncut_layers: uncut,
+        layer_labels: req
+            .layers
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.is_labels())
+            .fold(0, |bits, (k, _)| bits | 1 << k),
     };
     Ok(FrameSetup {
         slicing: *slicing,
