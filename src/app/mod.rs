@@ -21,6 +21,7 @@ pub mod jobs;
 mod layer_panel;
 pub mod platform;
 pub mod schedule;
+mod slice_layers;
 pub mod slice_values;
 pub mod slices;
 pub mod tf_editor;

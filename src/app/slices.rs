@@ -12,6 +12,7 @@ use super::display::{Display, DISPLAY_FORMAT};
 use super::App;
 use crate::error::Result;
 use crate::gpu::uniforms::SliceViewUniforms;
+use crate::render::slice_layers::SliceLayerUniforms;
 use crate::render::slice_view::{SlicePainter, SliceTarget};
 use crate::volume::orient::{SliceAxis, SliceLayout, Window};
 use crate::volume::Volume;
@@ -259,6 +260,8 @@ impl App {
         Display::ensure(&mut self.slices.displays[k], size, &ctx);
         let d = self.slices.displays[k].as_ref().expect("made above");
         let u = SliceViewUniforms::new(layout, index, affine);
+        let l = SliceLayerUniforms::new(&self.volume, shared.layers(), &u, size);
+        painter.set_layers(&ctx, &targets[k], &l);
         painter.draw(shared, &targets[k], &d.view, &u)?;
         self.slices.drawn[k] = Some(key);
         Ok(())
@@ -653,6 +656,7 @@ impl App {
             "crosshair voxel {x}, {y}, {z} (click a slice; wheel: next slice)"
         ));
         ui.checkbox(&mut s.planes_in_3d, "slice planes in the 3D view");
+        self.slice_layer_bars(ui);
     }
 }
 

@@ -15,6 +15,7 @@ pub mod queries;
 pub mod readback;
 mod renderer;
 mod shared;
+pub mod slice_layers;
 pub mod slice_view;
 pub mod stats;
 mod view;

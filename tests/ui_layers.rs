@@ -1,0 +1,240 @@
+//! The layers in the viewer driven through egui_kittest (issue 30): drawn in the 2D slice views
+//! (a label layer's regions and outlines, a dose's wash and isodose lines), named under the
+//! pointer in the 3D view, and in the ground-truth comparison.
+
+mod common;
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use mspp::app::{App, AppInit, Output};
+use mspp::{Scene, TransferFunction, Volume};
+
+struct Viewer {
+    app: App,
+    out: Output,
+}
+
+fn viewer(vol: Volume, size: (f32, f32)) -> Option<Harness<'static, Viewer>> {
+    let ctx = common::gpu()?;
+    let tf = TransferFunction::default_for(vol.modality);
+    let vol_name = vol.name.clone();
+    let synth_size = vol.dims.iter().copied().max().unwrap_or(64);
+    let app = App::new(AppInit {
+        ctx,
+        volume: vol,
+        tf,
+        scene: Scene::default(),
+        settings: Default::default(),
+        source: mspp::session::Source {
+            path: Some(format!("synth:{}", vol_name)),
+            synth_size,
+            orient: mspp::session::Orient::Anatomical,
+            ..Default::default()
+        },
+        view: Default::default(),
+        frame: false,
+        waker: Arc::new(|| {}),
+        layers: Vec::new(),
+    })
+    .expect("the app starts");
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(size.0, size.1))
+        .with_max_steps(64)
+        .build_ui_state(
+            |ui, v: &mut Viewer| {
+                let out = v.app.ui(ui);
+                v.out.quit |= out.quit;
+            },
+            Viewer {
+                app,
+                out: Output::default(),
+            },
+        );
+    h.run();
+    Some(h)
+}
+
+/// Steps (sleeping between steps) until `done`, for work on other threads.
+#[allow(dead_code)] // The 3D pick and truth tests wait on jobs.
+fn wait_for(h: &mut Harness<'static, Viewer>, what: &str, mut done: impl FnMut(&Viewer) -> bool) {
+    let t = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            t.elapsed() < Duration::from_secs(120),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        h.step();
+    }
+    h.run();
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("mspp-ui-layers-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A label layer over the 24^3 blobs (placed index to index): labels 1, 2, 3 in slabs along x
+/// (red, green, blue in its table). The text `--layer` takes.
+fn label_layer(dir: &Path) -> String {
+    let n = 24;
+    let mut bytes =
+        format!("NRRD0004\ntype: uint8\ndimension: 3\nsizes: {n} {n} {n}\nencoding: raw\n\n")
+            .into_bytes();
+    for _ in 0..n * n {
+        for x in 0..n {
+            bytes.push(match x {
+                0..8 => 1,
+                8..16 => 2,
+                _ => 3,
+            });
+        }
+    }
+    let file = dir.join("labels.nrrd");
+    std::fs::write(&file, bytes).unwrap();
+    let table = dir.join("labels.txt");
+    std::fs::write(
+        &table,
+        "1 Hippocampus_L 255 0 0 255\n2 Hippocampus_R 0 255 0 255\n3 Amygdala_L 0 0 255 255\n",
+    )
+    .unwrap();
+    format!("{},labels={}", file.display(), table.display())
+}
+
+fn near(p: &image::Rgba<u8>, c: [u8; 3], tol: i32) -> bool {
+    (0..3).all(|i| (p[i] as i32 - c[i] as i32).abs() <= tol)
+}
+
+fn axial(h: &mut Harness<'static, Viewer>) -> image::RgbaImage {
+    h.state()
+        .app
+        .slice_picture_rgba(0)
+        .unwrap()
+        .expect("the axial view is shown")
+}
+
+/// A label layer fills its regions at part strength over the grey with an opaque outline one
+/// pixel inside each region where the label changes (not along the box's faces); hidden, the
+/// slice is as without it, bit for bit.
+#[test]
+fn a_label_layer_fills_and_outlines_its_regions_in_the_slice_views() {
+    let dir = temp_dir("slice-labels");
+    let text = label_layer(&dir);
+    let Some(mut h) = viewer(
+        mspp::volume::synthetic::blobs_over_floor(24),
+        (900.0, 700.0),
+    ) else {
+        return;
+    };
+    h.get_by_label("axial").click();
+    h.run();
+    let plain = axial(&mut h);
+    h.state_mut().app.add_layer(&text);
+    h.run();
+    assert_eq!(h.state().app.gpu_layers().len(), 1);
+    let with = axial(&mut h);
+    assert_eq!(with.dimensions(), plain.dimensions());
+    let changed = plain
+        .pixels()
+        .zip(with.pixels())
+        .filter(|(a, b)| (0..3).any(|i| (a[i] as i32 - b[i] as i32).abs() > 20))
+        .count();
+    let n = (plain.width() * plain.height()) as usize;
+    assert!(
+        changed > n / 2,
+        "the labels cover the slice: {changed} of {n} changed"
+    );
+    // The outline: pure label colours, in a few columns or rows at the slab boundaries.
+    let (w, _) = with.dimensions();
+    let mut cols = std::collections::BTreeSet::new();
+    let mut pure = 0;
+    for (x, _, p) in with.enumerate_pixels() {
+        if near(p, [255, 0, 0], 2) || near(p, [0, 255, 0], 2) || near(p, [0, 0, 255], 2) {
+            pure += 1;
+            cols.insert(x);
+        }
+    }
+    assert!(pure > 0, "no outline pixels");
+    assert!(
+        pure < n / 10,
+        "{pure} outline pixels of {n}: a fill, not a line"
+    );
+    // Two boundaries (1|2, 2|3), each outlined on both sides: at most a few columns each, near
+    // a third and two thirds of the way across, none at the box's faces.
+    assert!(cols.len() <= 8, "outline columns {cols:?}");
+    for &x in &cols {
+        let f = x as f32 / w as f32;
+        assert!(
+            (f - 1.0 / 3.0).abs() < 0.05 || (f - 2.0 / 3.0).abs() < 0.05,
+            "an outline at {f} across: {cols:?}"
+        );
+    }
+    // The fill: a region's colour over the grey, neither grey nor the pure colour.
+    let tinted = with
+        .pixels()
+        .filter(|p| p[0] as i32 > p[1] as i32 + 30 && p[0] < 250)
+        .count();
+    assert!(tinted > n / 10, "{tinted} red-tinted pixels");
+    // Hidden: as without it.
+    h.state_mut().app.set_layer_shown(0, false);
+    h.run();
+    assert!(
+        axial(&mut h) == plain,
+        "a hidden layer still shows in the slice"
+    );
+}
+
+/// A dose over the head CT: a colour wash and the isodose lines (95% of 60 Gy, 20%) in their
+/// colours through the target; the panel's colour bar says the range in Gy.
+#[test]
+fn a_dose_shows_its_wash_and_isodose_lines_in_the_slice_views() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let opts = mspp::volume::formats::LoadOptions {
+        downsample: Some(2),
+        ..Default::default()
+    };
+    let ct = data.join("formats/cranium_ct_dicom");
+    let vol = mspp::volume::formats::open(&ct, &opts, None).unwrap();
+    let dose = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/dose/ct_dose.dcm");
+    let Some(mut h) = viewer(vol, (900.0, 900.0)) else {
+        return;
+    };
+    h.get_by_label("axial").click();
+    h.run();
+    // Through the target's centre (CT index about (110, 89, 67), halved).
+    let dims = h.state().app.volume().dims;
+    h.state_mut()
+        .app
+        .slices_mut()
+        .set_crosshair([55, 44, 33], dims);
+    h.run();
+    let plain = axial(&mut h);
+    h.state_mut()
+        .app
+        .add_layer(&format!("{},range=0:60", dose.display()));
+    h.run();
+    let status = h.state().app.status().to_string();
+    assert!(status.starts_with("added layer"), "{status}");
+    let with = axial(&mut h);
+    let count = |img: &image::RgbaImage, c: [f32; 3]| {
+        let c = c.map(|x| (x * 255.0).round() as u8);
+        img.pixels().filter(|p| near(p, c, 3)).count()
+    };
+    use mspp::render::slice_layers::ISO_COLOURS;
+    for (i, what) in [(0, "20%"), (4, "95%")] {
+        let (a, b) = (count(&plain, ISO_COLOURS[i]), count(&with, ISO_COLOURS[i]));
+        assert!(
+            b > a + 10,
+            "the {what} isodose line: {a} pixels before, {b} with the dose"
+        );
+    }
+    h.get_by_label("ct_dose.dcm: 0.0000..60.0000 Gy");
+    h.get_by_label_contains("isodose lines: 20% 12.0, 40% 24.0, 60% 36.0, 80% 48.0, 95% 57.0 Gy");
+}
