@@ -238,3 +238,96 @@ fn a_dose_shows_its_wash_and_isodose_lines_in_the_slice_views() {
     h.get_by_label("ct_dose.dcm: 0.0000..60.0000 Gy");
     h.get_by_label_contains("isodose lines: 20% 12.0, 40% 24.0, 60% 36.0, 80% 48.0, 95% 57.0 Gy");
 }
+
+/// A ball of label 1 (Hippocampus_L) radius 7 at the middle of a 24^3 grid, 0 around it.
+fn label_ball(dir: &Path) -> String {
+    let n = 24;
+    let mut bytes =
+        format!("NRRD0004\ntype: uint8\ndimension: 3\nsizes: {n} {n} {n}\nencoding: raw\n\n")
+            .into_bytes();
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let d = |i: i32| (i as f64 + 0.5 - n as f64 / 2.0).powi(2);
+                bytes.push(((d(x) + d(y) + d(z)).sqrt() < 7.0) as u8);
+            }
+        }
+    }
+    let file = dir.join("ball.nrrd");
+    std::fs::write(&file, bytes).unwrap();
+    let table = dir.join("ball.txt");
+    std::fs::write(&table, "1 Hippocampus_L 255 0 0 255\n").unwrap();
+    format!("{},labels={}", file.display(), table.display())
+}
+
+/// Over the 3D view, once the pointer rests: the label of the first visible surface under it
+/// (the ball's, through a see-through base), and nothing where the ray meets no surface.
+#[test]
+fn the_3d_view_names_the_label_of_the_surface_under_the_resting_pointer() {
+    let dir = temp_dir("pick");
+    let text = label_ball(&dir);
+    let Some(mut h) = viewer(
+        mspp::volume::synthetic::blobs_over_floor(24),
+        (900.0, 700.0),
+    ) else {
+        return;
+    };
+    h.state_mut().app.add_layer(&text);
+    // The base drawn see-through: the ball is the only surface.
+    let mut tf = h.state().app.model().tf.clone();
+    tf.points.iter_mut().for_each(|p| p[4] = 0.0);
+    h.state_mut().app.model_mut().tf = tf;
+    h.run();
+    wait_for(&mut h, "the full frame", |v| !v.app.refining());
+    let rect = h.state().app.pictures()[0].0;
+    h.hover_at(rect.center());
+    h.run();
+    let said = h.state().app.pointer_values_3d().map(str::to_string);
+    assert_eq!(said.as_deref(), Some("ball.nrrd: Hippocampus_L"));
+    // A corner of the view: the ray misses the ball.
+    h.hover_at(rect.left_top() + egui::vec2(5.0, 5.0));
+    h.run();
+    assert_eq!(h.state().app.pointer_values_3d(), None);
+    // While a button is held (a drag), nothing is picked.
+    h.hover_at(rect.center());
+    h.drag_at(rect.center());
+    h.run();
+    assert_eq!(h.state().app.pointer_values_3d(), None);
+    h.drop_at(rect.center());
+    h.run();
+}
+
+/// The ground-truth comparison draws the layers: the truth matches the GPU's picture with the
+/// label layer, and differs from the truth of the base alone.
+#[test]
+fn the_ground_truth_comparison_draws_the_layers() {
+    let dir = temp_dir("truth");
+    let text = label_layer(&dir);
+    let Some(mut h) = viewer(
+        mspp::volume::synthetic::blobs_over_floor(24),
+        (500.0, 700.0),
+    ) else {
+        return;
+    };
+    h.state_mut().app.add_layer(&text);
+    h.state_mut().app.model_mut().compare = mspp::app::Compare::GroundTruth;
+    h.run();
+    wait_for(&mut h, "the ground truth", |v| v.app.truth_psnr().is_some());
+    let app = &h.state().app;
+    let psnr = app.truth_psnr().unwrap();
+    assert!(
+        psnr > 20.0,
+        "the GPU's layers against the truth's: {psnr:.1} dB"
+    );
+    let (key, truth) = app.truth().unwrap();
+    let scene = key.scene.check().unwrap();
+    let job = mspp::reference::Job::default();
+    let fine = mspp::reference::Fineness::default();
+    let size = (key.size[0], key.size[1]);
+    let base_alone =
+        mspp::reference::render_layers(app.volume(), &key.tf, &[], &scene, size, fine, &job)
+            .unwrap()
+            .to_rgb8();
+    let d = mspp::metrics::max_diff(truth, &base_alone);
+    assert!(d > 20, "the truth shows no layer: {d}");
+}

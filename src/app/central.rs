@@ -73,6 +73,7 @@ impl App {
                 }
                 let proj = Projection::new(&self.model.scene.camera, resp.rect);
                 self.paint_planes(&ui.painter_at(resp.rect), &proj);
+                self.pick_3d(ui, &resp, full);
                 if let Some(lines) = &wire {
                     let p = ui.painter_at(resp.rect);
                     let map = |q: [f32; 2]| {

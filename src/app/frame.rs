@@ -126,7 +126,8 @@ impl App {
                 if self.shown.truth.as_ref().map(|t| &t.0) != Some(&key) {
                     self.shown.truth = None;
                     self.shown.truth_image = None;
-                    self.jobs.truth.request(key, self.volume.clone());
+                    let layers = self.views.renderer.shared().layers();
+                    self.jobs.truth.request(key, self.volume.clone(), layers);
                 }
                 self.compare_with_truth(ctx);
             }

@@ -136,6 +136,8 @@ impl Loader {
 struct TruthRequest {
     key: PictureKey,
     volume: Arc<Volume>,
+    /// The layers the views draw over it (the key's volume count changes with them).
+    layers: Vec<crate::model::layers::Layer>,
 }
 
 /// How many ground truths were started, finished and cancelled (for tests and the stats).
@@ -235,7 +237,15 @@ impl TruthWorker {
                 // The viewer's scenes come from its own controls, always within the model's
                 // ranges; one that is not draws no truth (as a cancelled one).
                 let img = req.key.scene.check().ok().and_then(|scene| {
-                    crate::reference::render_job(&req.volume, &req.key.tf, &scene, w, h, &job)
+                    crate::reference::render_layers(
+                        &req.volume,
+                        &req.key.tf,
+                        &req.layers,
+                        &scene,
+                        (w, h),
+                        crate::reference::Fineness::default(),
+                        &job,
+                    )
                 });
                 {
                     let mut s = st.0.lock().unwrap();
@@ -254,9 +264,15 @@ impl TruthWorker {
         Some(thread)
     }
 
-    /// Asks for the ground truth of `key` (nothing happens when it is the latest request
-    /// already): a job still running for an older key is cancelled, a pending one replaced.
-    pub fn request(&mut self, key: PictureKey, volume: Arc<Volume>) {
+    /// Asks for the ground truth of `key` with `layers` over `volume` (nothing happens when it
+    /// is the latest request already): a job still running for an older key is cancelled, a
+    /// pending one replaced.
+    pub fn request(
+        &mut self,
+        key: PictureKey,
+        volume: Arc<Volume>,
+        layers: &[crate::model::layers::Layer],
+    ) {
         if self.wanted.as_ref() == Some(&key) {
             return;
         }
@@ -266,7 +282,11 @@ impl TruthWorker {
         if let Some(c) = &s.running {
             c.store(true, Ordering::Relaxed);
         }
-        s.pending = Some(TruthRequest { key, volume });
+        s.pending = Some(TruthRequest {
+            key,
+            volume,
+            layers: layers.to_vec(),
+        });
         cv.notify_all();
     }
 
@@ -354,6 +374,8 @@ pub struct Recording {
     pub ctx: crate::gpu::GpuContext,
     pub volume: Arc<Volume>,
     pub tf: crate::model::transfer::TransferFunction,
+    /// The layers over the volume, as the viewer draws them.
+    pub layers: Vec<crate::model::layers::Layer>,
     pub scene: crate::model::scene::Scene,
     pub settings: crate::model::settings::RenderSettings,
     pub size: (u32, u32),
@@ -378,11 +400,12 @@ impl Recorder {
                 let mut r = crate::render::Renderer::new(job.ctx, w, h)?;
                 r.set_volume(&job.volume)?;
                 r.set_transfer_function(&job.tf);
+                r.set_layers(job.layers.clone())?;
                 let frames = crate::movie::Frames {
                     renderer: Some((&mut r, job.settings)),
                     volume: &job.volume,
                     tf: &job.tf,
-                    layers: &[],
+                    layers: &job.layers,
                     size: job.size,
                 };
                 crate::movie::record(frames, &job.scene, &job.turntable, &job.out, &mut |k| {

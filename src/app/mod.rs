@@ -19,6 +19,7 @@ pub mod documents;
 mod frame;
 pub mod jobs;
 mod layer_panel;
+mod pick_3d;
 pub mod platform;
 pub mod schedule;
 mod slice_layers;
@@ -151,6 +152,8 @@ pub struct App {
     slices: slices::Slices,
     /// The layers over the volume as the panel edits them (the GPU holds their upload).
     layers: layer_panel::LayerPanel,
+    /// What the 3D view last said under the pointer.
+    pick: pick_3d::Pick3d,
     /// The camera's distance is set to frame the volume at the next frame.
     reframe: bool,
     shown: Shown,
@@ -183,6 +186,7 @@ impl App {
             },
             slices,
             layers: layer_panel::LayerPanel::default(),
+            pick: Default::default(),
             reframe: false,
             shown: Shown::default(),
             status: String::new(),
@@ -323,6 +327,7 @@ impl App {
             ctx: self.views.renderer.context().clone(),
             volume: self.volume.clone(),
             tf: self.model.tf.clone(),
+            layers: self.gpu_layers().to_vec(),
             scene: self.model.scene,
             settings: self.model.settings,
             size: self.views.renderer.size(),
