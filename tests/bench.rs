@@ -205,7 +205,7 @@ fn a_run_counts_passes_and_scores_against_the_cached_truth() {
             .count(),
         1
     );
-    let truth = bench::cached_truth(&vol, &tf, &Scene::default(), 48, 40, &dir).unwrap();
+    let truth = bench::cached_truth(&vol, &tf, &[], &Scene::default(), 48, 40, &dir).unwrap();
     let fresh =
         mspp::reference::render(&vol, &tf, &Scene::default().check().unwrap(), 48, 40).to_rgb8();
     assert_eq!(truth, fresh, "the cache returns the ground truth itself");

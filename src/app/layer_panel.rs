@@ -18,7 +18,6 @@ use crate::volume::Volume;
 const UPLOAD_DEBOUNCE: Duration = Duration::from_millis(150);
 /// Labels listed at most for a search (an atlas has hundreds; the search narrows them).
 const LISTED: usize = 40;
-/// Why the cut toggle cannot be used yet: the renderer cuts every layer.
 
 /// The layers and the panel's own state.
 #[derive(Default)]
