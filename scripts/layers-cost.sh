@@ -34,7 +34,7 @@ for r in $(seq 1 "$rounds"); do
     echo "round $r $k done" >&2
   done
 done
-device="$(grep -o 'on [^,]*' "$out/ct0-1.log" | head -1 | cut -c4-)"
+device="$(sed -n 's/.* on \(.*\), [0-9]*x[0-9]*, volume.*/\1/p' "$out/ct0-1.log" | head -1)"
 python3 - "$out" "$rounds" "$size" "$device" <<'EOF'
 import csv, statistics, sys
 out, rounds, size, device = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]

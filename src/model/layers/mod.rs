@@ -33,9 +33,6 @@ pub const LABEL_SCALE: f64 = 16_777_216.0;
 /// The TF a scalar layer gets without `tf=`: a colour wash over its range (said when chosen).
 pub const WASH_PRESET: &str = "wash";
 
-/// Voxels per side of the bricks a layer's visible boxes are made of (see [`Layer::visible_boxes`]).
-const LAYER_BRICK: usize = 8;
-
 /// What a layer's voxels mean.
 #[derive(Clone, Debug)]
 pub enum Content {
@@ -325,50 +322,74 @@ impl Layer {
         }
     }
 
-    /// World boxes holding everything the layer shows (bricks of [`LAYER_BRICK`] voxels with a
-    /// visible voxel, grown by the voxel a trilinear sample reaches, mapped to the base's world):
-    /// empty-space skipping keeps their union with the base's visible bricks.
+    /// World boxes holding everything the layer shows, for empty-space skipping (which keeps
+    /// their union with the base's visible bricks): runs along x of the cells between its voxel
+    /// centres (and the clamped rims before its outer ones) in which a sample can be visible —
+    /// a label layer's where a corner's label shows, a scalar layer's where its TF is visible
+    /// anywhere between the corners' least and greatest value (alpha is piecewise linear) —
+    /// mapped to the base's world.
     pub fn visible_boxes(&self) -> Vec<(DVec3, DVec3)> {
+        use rayon::prelude::*;
         if self.opacity() <= 0.0 {
             return Vec::new();
         }
         let n = self.volume.dims.map(|d| d as usize);
-        let visible: Box<dyn Fn(usize) -> bool + '_> = match &self.content {
-            Content::Labels { slots, .. } => {
-                let lut = self.label_lut();
-                Box::new(move |i| lut[slots[i] as usize][3] > 0.0)
-            }
-            Content::Scalar { tf } => {
-                let vals = &self.volume.values;
-                // Alpha is piecewise linear: a trilinear sample between visible-or-not voxels
-                // is covered by the grown brick, so testing voxels is enough.
-                Box::new(move |i| tf.eval(vals[i] as f64).alpha > 0.0 || tf_zero_visible(tf))
-            }
+        let at = |x: isize, y: isize, z: isize| {
+            let c = |v: isize, a: usize| v.clamp(0, n[a] as isize - 1) as usize;
+            c(x, 0) + n[0] * (c(y, 1) + n[1] * c(z, 2))
         };
-        let g = n.map(|d| d.div_ceil(LAYER_BRICK));
-        let inv = self.world_to_tex.inverse();
-        let mut out = Vec::new();
-        for bz in 0..g[2] {
-            for by in 0..g[1] {
-                for bx in 0..g[0] {
-                    let b = [bx, by, bz];
-                    let span = |a: usize| b[a] * LAYER_BRICK..((b[a] + 1) * LAYER_BRICK).min(n[a]);
-                    let any = span(2).any(|z| {
-                        span(1).any(|y| span(0).any(|x| visible(x + n[0] * (y + n[1] * z))))
+        let lut = self.label_lut();
+        let shows: Vec<bool> = match &self.content {
+            Content::Labels { slots, .. } => slots.iter().map(|&s| lut[s as usize][3] > 0.0).collect(),
+            Content::Scalar { .. } => Vec::new(),
+        };
+        // Cell (x, y, z) lies between centres x..x+1 (and so on); -1 and n - 1 are the rims.
+        let cell = |x: isize, y: isize, z: isize| -> bool {
+            let corners = (0..8).map(|k| at(x + (k & 1), y + (k >> 1 & 1), z + (k >> 2 & 1)));
+            match &self.content {
+                Content::Labels { .. } => corners.into_iter().any(|i| shows[i]),
+                Content::Scalar { tf } => {
+                    let v = &self.volume.values;
+                    let (lo, hi) = corners.fold((f32::MAX, f32::MIN), |(a, b), i| {
+                        (a.min(v[i]), b.max(v[i]))
                     });
-                    if any {
-                        let lo =
-                            DVec3::from_array([0, 1, 2].map(|a| (b[a] * LAYER_BRICK) as f64 - 1.0));
-                        let hi = DVec3::from_array(
-                            [0, 1, 2].map(|a| ((b[a] + 1) * LAYER_BRICK).min(n[a]) as f64 + 1.0),
-                        );
-                        let to_tex = |i: DVec3| i / DVec3::from_array(n.map(|d| d as f64));
-                        out.push(corners(to_tex(lo), to_tex(hi), |c| inv.transform_point3(c)));
-                    }
+                    visible_between(tf, lo as f64, hi as f64)
                 }
             }
-        }
-        out
+        };
+        let inv = self.world_to_tex.inverse();
+        let nf = DVec3::from_array(n.map(|d| d as f64));
+        // Faces of the box of centres a..b (in voxel-face units: a centre c sits at c + 0.5),
+        // clipped to the layer's own box.
+        let faces = |a: f64, b: f64, axis: usize| ((a + 0.5).max(0.0), (b + 0.5).min(nf[axis]));
+        (-1..n[2] as isize)
+            .into_par_iter()
+            .flat_map_iter(|z| {
+                let mut out = Vec::new();
+                for y in -1..n[1] as isize {
+                    let mut x = -1;
+                    while x < n[0] as isize {
+                        if !cell(x, y, z) {
+                            x += 1;
+                            continue;
+                        }
+                        let x0 = x;
+                        while x < n[0] as isize && cell(x, y, z) {
+                            x += 1;
+                        }
+                        let (fx, fy, fz) = (
+                            faces(x0 as f64, x as f64, 0),
+                            faces(y as f64, y as f64 + 1.0, 1),
+                            faces(z as f64, z as f64 + 1.0, 2),
+                        );
+                        let lo = DVec3::new(fx.0, fy.0, fz.0) / nf;
+                        let hi = DVec3::new(fx.1, fy.1, fz.1) / nf;
+                        out.push(corners(lo, hi, |c| inv.transform_point3(c)));
+                    }
+                }
+                out
+            })
+            .collect()
     }
 
     /// Bytes its texture takes on a device: RGBA8 for labels, the base's rule for scalars.
@@ -378,9 +399,12 @@ impl Layer {
     }
 }
 
-/// Whether a TF shows value 0 (then every voxel of a scalar layer is visible).
-fn tf_zero_visible(tf: &TransferFunction) -> bool {
-    tf.eval(0.0).alpha > 0.0
+/// Whether a TF's alpha is above 0 anywhere in `[lo, hi]`: at an end or at a point between
+/// (alpha is piecewise linear).
+fn visible_between(tf: &TransferFunction, lo: f64, hi: f64) -> bool {
+    tf.eval(lo).alpha > 0.0
+        || tf.eval(hi).alpha > 0.0
+        || tf.points.iter().any(|p| p[0] > lo && p[0] < hi && p[4] > 0.0)
 }
 
 /// The axis-aligned box around the images of the corners of `[lo, hi]`.
