@@ -563,3 +563,29 @@ fn label_edits_ride_in_the_spec_and_apply_on_reading() {
         }
     }
 }
+
+#[test]
+fn a_layer_in_another_frame_of_reference_is_placed_and_said_once() {
+    let mut vol = base();
+    vol.meta.frame_of_reference = Some("DICOM frame 1.2.3".into());
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut meta = patient(identity, [0.0; 3]);
+    let labels = |meta: Meta| label_volume(vol.dims, vol.spacing, ball_labels(vol.dims), meta);
+    let same = label_layer(
+        &vol,
+        labels(Meta {
+            frame_of_reference: Some("DICOM frame 1.2.3".into()),
+            ..meta.clone()
+        }),
+    );
+    assert!(same.notes.is_empty(), "{:?}", same.notes);
+    meta.frame_of_reference = Some("NIfTI sform code 4 (MNI 152)".into());
+    let other = label_layer(&vol, labels(meta));
+    assert!(other.placement.by_patient);
+    assert_eq!(other.notes.len(), 1, "{:?}", other.notes);
+    let n = &other.notes[0];
+    assert!(
+        n.contains("MNI 152") && n.contains("1.2.3") && !n.contains('\n'),
+        "{n}"
+    );
+}

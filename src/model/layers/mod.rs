@@ -340,7 +340,9 @@ impl Layer {
         };
         let lut = self.label_lut();
         let shows: Vec<bool> = match &self.content {
-            Content::Labels { slots, .. } => slots.iter().map(|&s| lut[s as usize][3] > 0.0).collect(),
+            Content::Labels { slots, .. } => {
+                slots.iter().map(|&s| lut[s as usize][3] > 0.0).collect()
+            }
             Content::Scalar { .. } => Vec::new(),
         };
         // Cell (x, y, z) lies between centres x..x+1 (and so on); -1 and n - 1 are the rims.
@@ -350,9 +352,8 @@ impl Layer {
                 Content::Labels { .. } => corners.into_iter().any(|i| shows[i]),
                 Content::Scalar { tf } => {
                     let v = &self.volume.values;
-                    let (lo, hi) = corners.fold((f32::MAX, f32::MIN), |(a, b), i| {
-                        (a.min(v[i]), b.max(v[i]))
-                    });
+                    let (lo, hi) =
+                        corners.fold((f32::MAX, f32::MIN), |(a, b), i| (a.min(v[i]), b.max(v[i])));
                     visible_between(tf, lo as f64, hi as f64)
                 }
             }
@@ -404,7 +405,10 @@ impl Layer {
 fn visible_between(tf: &TransferFunction, lo: f64, hi: f64) -> bool {
     tf.eval(lo).alpha > 0.0
         || tf.eval(hi).alpha > 0.0
-        || tf.points.iter().any(|p| p[0] > lo && p[0] < hi && p[4] > 0.0)
+        || tf
+            .points
+            .iter()
+            .any(|p| p[0] > lo && p[0] < hi && p[4] > 0.0)
 }
 
 /// The axis-aligned box around the images of the corners of `[lo, hi]`.
