@@ -176,18 +176,7 @@ fn gradient(p: vec3<f32>) -> vec3<f32> {
 // of dense matter; returns the diffuse factor (1 - w) + w kd max(0, n.l) and the highlight
 // w ks max(0, n.hv)^shininess. Where the gradient vanishes (uniform matter) w is 0: unshaded.
 fn shade(p: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
-    let g = gradient(p);
-    let len = length(g);
-    let w = frame.params.w * min(1.0, len * frame.voxel.w / SHADE_Q0);
-    if w <= 0.0 {
-        return vec2<f32>(1.0, 0.0);
-    }
-    let n = -g / len;
-    let l = frame.light_dir.xyz;
-    let hv = normalize(l - dir);
-    let diffuse = (1.0 - w) + w * SHADE_KD * max(0.0, dot(n, l));
-    let highlight = w * SHADE_KS * pow(max(0.0, dot(n, hv)), SHADE_SHININESS);
-    return vec2<f32>(diffuse, highlight);
+    return shade_by(gradient(p), frame.voxel.w, dir);
 }
 
 // The received light of one part of the sum: its colour under the diffuse factor and the white
@@ -235,7 +224,8 @@ fn layer_gradient(k: u32, p: vec3<f32>) -> vec3<f32> {
 }
 
 // The scene model's shading of one gradient g (world units) whose edge strength is its change
-// over `voxel`: the diffuse factor and the highlight, as `shade`.
+// over `voxel` (the volume's least voxel side, or a layer's own): the diffuse factor and the
+// highlight.
 fn shade_by(g: vec3<f32>, voxel: f32, dir: vec3<f32>) -> vec2<f32> {
     let len = length(g);
     let w = frame.params.w * min(1.0, len * voxel / SHADE_Q0);

@@ -288,7 +288,8 @@ mod tests {
         for (bad, says) in [
             ("a.nii,opacity=2", "not in 0..1"),
             ("a.nii,range=3:1", "LO < HI"),
-            ("a.nii,range=0,60", "is not key=value"),
+            ("a.nii,range=0,60", "write it LO:HI"),
+            ("a.nii,opacity", "is not key=value"),
             ("a.nii,kind=mesh", "'labels' or 'scalar'"),
             ("a.nii,colour=red", "no option 'colour'"),
             ("a.nii,cut=maybe", "cut=off"),
