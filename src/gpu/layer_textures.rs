@@ -100,13 +100,21 @@ impl LayerTextures {
         );
     }
 
-    /// Bytes each layer's texture takes, by name (`mspp bench`'s memory lines).
+    /// Bytes each layer's texture takes, by name, and the TF rows they share (`--stats`'s and
+    /// `mspp bench`'s memory lines); nothing without layers.
     pub fn bytes(&self, layers: &[Layer]) -> Vec<(String, u64)> {
-        layers
+        let mut v: Vec<(String, u64)> = layers
             .iter()
             .zip(&self.textures)
             .map(|(l, t)| (format!("layer {}", l.name()), t.bytes))
-            .collect()
+            .collect();
+        if !layers.is_empty() {
+            v.push((
+                "layer TF tables".into(),
+                (LUT_SIZE * MAX_LAYERS * 16) as u64,
+            ));
+        }
+        v
     }
 }
 
@@ -114,6 +122,19 @@ impl LayerTextures {
 /// the base's would be stored.
 fn layer_texture(ctx: &GpuContext, k: usize, l: &Layer) -> Result<VolumeTexture> {
     let label = format!("layer {k} ({})", l.name());
+    // A layer is read whole: past the device's 3D limit it is refused, naming the layer (the
+    // base's --downsample does not apply to it).
+    let dims = l.volume.dims;
+    let limit = ctx.caps.max_texture_3d;
+    if dims.iter().any(|&d| d > limit) {
+        return Err(crate::error::Error::Parse(format!(
+            "layer {}: {}x{}x{} voxels are past this device's 3D textures of {limit}",
+            l.name(),
+            dims[0],
+            dims[1],
+            dims[2]
+        )));
+    }
     match l.classified() {
         Some(texels) => volume_texture::texture_3d(
             ctx,
