@@ -118,8 +118,8 @@ override LAYER_LABELS: u32 = 0u;
 struct Layers {
     // World -> the layer's texture coordinates.
     tex_from_world: array<mat4x4<f32>, MAX_LAYERS>,
-    // x: opacity f (0: hidden), y: 1 for a label layer's pre-classified texture (alpha-weighted
-    // colour, alpha), z: 1 where the cut applies, w: its smallest voxel side (world).
+    // x: opacity f (0: hidden), y: unused (a layer's kind is LAYER_LABELS), z: 1 where the cut
+    // applies, w: its smallest voxel side (world).
     info: array<vec4<f32>, MAX_LAYERS>,
     // World vectors of one of its voxels along each of its axes, three a layer.
     axes: array<vec4<f32>, 9>,

@@ -58,32 +58,16 @@ fn seen_label(l: &Layer, p: DVec3) -> Option<String> {
     else {
         return None;
     };
-    let t = l.sampler().tex(p)?;
-    let n = l.volume.dims.map(|d| d as usize);
+    let sampler = l.sampler();
+    let t = sampler.tex(p)?;
     let mut best: Option<(f64, i64)> = None;
-    let x: [f64; 3] =
-        std::array::from_fn(|a| (t[a] * n[a] as f64 - 0.5).clamp(0.0, (n[a] - 1) as f64));
-    for k in 0..8 {
-        let (mut idx, mut w, mut stride) = (0, 1.0, 1);
-        for a in 0..3 {
-            let (i0, f) = (x[a].floor() as usize, x[a].fract());
-            let (i, wa) = match k >> a & 1 {
-                0 => (i0, 1.0 - f),
-                _ => ((i0 + 1).min(n[a] - 1), f),
-            };
-            idx += i * stride;
-            stride *= n[a];
-            w *= wa;
+    // The sample's own voxels and weights, each weighed by its label's alpha (0 where hidden).
+    sampler.trilinear(t, |i, w| {
+        let weight = w * sampler.slot_alpha(slots[i]);
+        if weight > best.map_or(0.0, |b| b.0) {
+            best = Some((weight, values[slots[i] as usize]));
         }
-        let value = values[slots[idx] as usize];
-        let alpha = table
-            .get(value)
-            .filter(|l| l.shown)
-            .map_or(0.0, |l| l.alpha);
-        if w * alpha > best.map_or(0.0, |b| b.0) {
-            best = Some((w * alpha, value));
-        }
-    }
+    });
     let (_, value) = best?;
     table.get(value).map(|label| label.name.clone())
 }

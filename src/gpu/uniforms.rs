@@ -125,9 +125,9 @@ impl FrameUniforms {
 pub struct LayerUniforms {
     /// World -> the layer's texture coordinates (`model::layers::world_to_tex`).
     pub tex_from_world: [[[f32; 4]; 4]; MAX_LAYERS],
-    /// x: the opacity f scaling its alphas (0: hidden), y: 1 for a label layer's pre-classified
-    /// texture, else 0 (a value through its row of the layers' TF table), z: 1 where the cut
-    /// applies, w: its smallest voxel side in world units (its shading's edge strength).
+    /// x: the opacity f scaling its alphas (0: hidden), y: unused (a layer's kind is the
+    /// pipeline constant `LAYER_LABELS`), z: 1 where the cut applies, w: its smallest voxel side
+    /// in world units (its shading's edge strength).
     pub info: [[f32; 4]; MAX_LAYERS],
     /// World vectors of one of its voxels along each of its axes (xyz), three a layer: the
     /// steps of its gradient's central differences.
@@ -143,7 +143,7 @@ impl LayerUniforms {
             u.tex_from_world[k] = l.world_to_tex.as_mat4().to_cols_array_2d();
             u.info[k] = [
                 l.opacity() as f32,
-                l.is_labels() as u32 as f32,
+                0.0,
                 l.spec.cut as u32 as f32,
                 l.min_voxel_size() as f32,
             ];

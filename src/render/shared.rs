@@ -176,12 +176,18 @@ impl Shared {
 
     /// New opacities, shown or cut flags of the layers set (their files and tables unchanged).
     pub fn set_layer_uniforms(&mut self, layers: &[Layer]) {
+        // What empty-space skipping keeps depends on which layers are drawn, not how opaque:
+        // an opacity slider's drag re-derives nothing from the voxels.
+        let drawn = |ls: &[Layer]| ls.iter().map(|l| l.opacity() > 0.0).collect::<Vec<_>>();
+        let before = drawn(&self.layers);
         for (mine, new) in Arc::make_mut(&mut self.layers).iter_mut().zip(layers) {
             mine.spec = new.spec.clone();
         }
         self.layer_textures.set_uniforms(&self.ctx, &self.layers);
         self.generation += 1;
-        self.layers_visible();
+        if drawn(&self.layers) != before {
+            self.layers_visible();
+        }
     }
 
     /// The layers every view draws.

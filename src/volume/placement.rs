@@ -5,7 +5,7 @@
 //! gives no patient coordinates, whose dims must then match. No GPU: the layers' sampling and
 //! the ground truth read this one map. (Issue 30's first part: the map and its refusals.)
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat4, DVec3};
 
 use super::orient::to_lps;
 use super::Volume;
@@ -89,32 +89,27 @@ impl Placement {
     /// The layer's box (its grid's extent, half a voxel past its outer centres) in the base's
     /// index coordinates: the axis-aligned box around its eight corners.
     pub fn box_in_base(&self, layer_dims: [u32; 3]) -> (DVec3, DVec3) {
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for k in 0..8 {
-            let c = DVec4::new(
-                if k & 1 == 0 {
-                    -0.5
-                } else {
-                    layer_dims[0] as f64 - 0.5
-                },
-                if k & 2 == 0 {
-                    -0.5
-                } else {
-                    layer_dims[1] as f64 - 0.5
-                },
-                if k & 4 == 0 {
-                    -0.5
-                } else {
-                    layer_dims[2] as f64 - 0.5
-                },
-                1.0,
-            );
-            let p = (self.layer_to_base * c).truncate();
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
-        (lo, hi)
+        let hi = DVec3::from_array(layer_dims.map(|n| n as f64 - 0.5));
+        corner_box(DVec3::splat(-0.5), hi, |c| {
+            self.layer_to_base.transform_point3(c)
+        })
     }
+}
+
+/// The axis-aligned box around the images under `f` of the eight corners of `[lo, hi]`.
+pub fn corner_box(lo: DVec3, hi: DVec3, f: impl Fn(DVec3) -> DVec3) -> (DVec3, DVec3) {
+    let (mut a, mut b) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for k in 0..8 {
+        let c = DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let p = f(c);
+        a = a.min(p);
+        b = b.max(p);
+    }
+    (a, b)
 }
 
 #[cfg(test)]

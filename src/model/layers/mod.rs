@@ -20,7 +20,7 @@ use crate::error::{Error, Result};
 use crate::model::transfer::TransferFunction;
 use crate::volume::formats::{self, LoadOptions};
 use crate::volume::labels::LabelTable;
-use crate::volume::placement::Placement;
+use crate::volume::placement::{corner_box, Placement};
 use crate::volume::Volume;
 
 /// Most layers a scene holds over its base (the scene model's "up to three more").
@@ -295,7 +295,7 @@ impl Layer {
     /// The layer's box (its grid's extent) in the base's world coordinates, axis-aligned.
     pub fn world_box(&self) -> (DVec3, DVec3) {
         let inv = self.world_to_tex.inverse();
-        corners(DVec3::ZERO, DVec3::ONE, |c| inv.transform_point3(c))
+        corner_box(DVec3::ZERO, DVec3::ONE, |c| inv.transform_point3(c))
     }
 
     /// World vectors of one of its voxels along each of its axes.
@@ -385,18 +385,12 @@ impl Layer {
                         );
                         let lo = DVec3::new(fx.0, fy.0, fz.0) / nf;
                         let hi = DVec3::new(fx.1, fy.1, fz.1) / nf;
-                        out.push(corners(lo, hi, |c| inv.transform_point3(c)));
+                        out.push(corner_box(lo, hi, |c| inv.transform_point3(c)));
                     }
                 }
                 out
             })
             .collect()
-    }
-
-    /// Bytes its texture takes on a device: RGBA8 for labels, the base's rule for scalars.
-    pub fn texture_bytes(&self, scalar_texel: u64) -> u64 {
-        let n: u64 = self.volume.dims.iter().map(|&d| d as u64).product();
-        n * if self.is_labels() { 4 } else { scalar_texel }
     }
 }
 
@@ -409,22 +403,6 @@ fn visible_between(tf: &TransferFunction, lo: f64, hi: f64) -> bool {
             .points
             .iter()
             .any(|p| p[0] > lo && p[0] < hi && p[4] > 0.0)
-}
-
-/// The axis-aligned box around the images of the corners of `[lo, hi]`.
-fn corners(lo: DVec3, hi: DVec3, f: impl Fn(DVec3) -> DVec3) -> (DVec3, DVec3) {
-    let (mut a, mut b) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for k in 0..8 {
-        let c = DVec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
-        let p = f(c);
-        a = a.min(p);
-        b = b.max(p);
-    }
-    (a, b)
 }
 
 /// The base's world -> the layer's texture coordinates: world to the base's texture

@@ -102,9 +102,14 @@ impl LayerSampler<'_> {
         .sigma()
     }
 
+    /// A label slot's alpha as drawn: its table's, 0 where hidden or not in the table.
+    pub fn slot_alpha(&self, slot: u16) -> f64 {
+        self.lut.get(slot as usize).map_or(0.0, |c| c[3])
+    }
+
     /// Calls `f(voxel index, weight)` for the 8 voxels of a trilinear sample at t, clamped to
     /// the edge voxels (as [`Volume::sample`] and a GPU's linear filter).
-    fn trilinear(&self, t: [f64; 3], mut f: impl FnMut(usize, f64)) {
+    pub fn trilinear(&self, t: [f64; 3], mut f: impl FnMut(usize, f64)) {
         let n = self.layer.volume.dims.map(|d| d as usize);
         let mut i0 = [0usize; 3];
         let mut i1 = [0usize; 3];
