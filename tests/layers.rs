@@ -432,11 +432,15 @@ fn bad_layers_are_one_error_line_each() {
     let far_away = format!("{dose},transform={}", far.display());
     let missing = not_there.display().to_string();
     let opacity = format!("{dose},opacity=1.5");
+    let iso = format!("{dose},iso=10:120%");
+    let iso_labels = format!("{dose},kind=labels,iso=5");
     let four = [dose; 4];
     let mut cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--layer", &missing], "missing.nii"),
         (vec!["--layer", &with_table], "bad.txt"),
         (vec!["--layer", &opacity], "not in 0..1"),
+        (vec!["--layer", &iso], "not a percentage in (0, 100]"),
+        (vec!["--layer", &iso_labels], "this is a label layer"),
         // The embedded head has no patient coordinates and other dims than the dose.
         (vec!["--layer", dose], "must have the base's dims"),
         (vec!["--layer", "x.nii,colour=red"], "no option 'colour'"),

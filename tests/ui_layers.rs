@@ -237,6 +237,37 @@ fn a_dose_shows_its_wash_and_isodose_lines_in_the_slice_views() {
     }
     h.get_by_label("ct_dose.dcm: 0.0000..60.0000 Gy");
     h.get_by_label_contains("isodose lines: 20% 12.0, 40% 24.0, 60% 36.0, 80% 48.0, 95% 57.0 Gy");
+
+    // Levels chosen in the panel's field (Gy and percent), kept in the layer's spec: the first
+    // level's colour now draws 30 Gy, and a bad level is said and changes nothing.
+    h.get_by_label("iso levels").click();
+    h.run();
+    h.get_by_label("iso levels").type_text("30 95%");
+    h.run();
+    h.key_press(egui::Key::Enter);
+    h.run();
+    h.get_by_label_contains("isodose lines: 50% 30.0, 95% 57.0 Gy");
+    let spec = h.state().app.layers()[0].spec.clone();
+    assert_eq!(
+        spec.to_string(),
+        format!("{},range=0:60,iso=30:95%", dose.display())
+    );
+    let chosen = axial(&mut h);
+    assert_ne!(chosen, with, "the chosen levels draw other lines");
+    h.state_mut().app.set_layer_iso(0, "30 200%");
+    let status = h.state().app.status().to_string();
+    assert!(status.contains("not a percentage in (0, 100]"), "{status}");
+    assert_eq!(h.state().app.layers()[0].spec, spec);
+    // A new TF and a narrower window read the layer again: the bar says the range.
+    let tf = mspp::model::layers::LayerSpec {
+        tf: Some("gray".into()),
+        range: Some((0.0, 30.0)),
+        ..spec
+    };
+    assert!(h.state_mut().app.reload_layer(0, tf));
+    h.run();
+    h.get_by_label("ct_dose.dcm: 0.0000..30.0000 Gy");
+    assert_ne!(axial(&mut h), chosen, "another TF and window, another wash");
 }
 
 /// A ball of label 1 (Hippocampus_L) radius 7 at the middle of a 24^3 grid, 0 around it.

@@ -28,6 +28,8 @@ pub(super) struct LayerPanel {
     add_text: String,
     /// Each layer's label search.
     search: Vec<String>,
+    /// Each scalar layer's TF, range and iso fields.
+    scalar: Vec<super::layer_scalar::ScalarFields>,
     /// Label edits wait to be uploaded until then.
     upload_due: Option<Instant>,
     /// Files dropped or picked are added as layers (else they open as the volume).
@@ -160,7 +162,7 @@ impl App {
     }
 
     /// New opacities and shown flags (no upload); new pictures.
-    fn layer_uniforms(&mut self) {
+    pub(super) fn layer_uniforms(&mut self) {
         let (shared, _) = self.views.renderer.parts();
         shared.set_layer_uniforms(&self.layers.list);
         self.generation += 1;
@@ -224,9 +226,9 @@ impl App {
             .id_salt("layers")
             .default_open(true)
             .show(ui, |ui| {
-                self.layers
-                    .search
-                    .resize(self.layers.list.len(), String::new());
+                let n = self.layers.list.len();
+                self.layers.search.resize(n, String::new());
+                self.layers.scalar.resize(n, Default::default());
                 let mut remove = None;
                 for i in 0..self.layers.list.len() {
                     ui.push_id(("layer", i), |ui| {
@@ -238,6 +240,7 @@ impl App {
                 }
                 if let Some(i) = remove {
                     self.layers.search.remove(i);
+                    self.layers.scalar.remove(i);
                     self.remove_layer(i);
                 }
                 self.add_layer_controls(ui);
@@ -307,15 +310,9 @@ impl App {
         }
         match &self.layers.list[i].content {
             Content::Scalar { .. } => {
-                let v = &self.layers.list[i].volume;
-                let tf = self.layers.list[i].spec.tf.as_deref();
-                ui.label(format!(
-                    "scalar, TF {} over {:.4}..{:.4} {}",
-                    tf.unwrap_or(crate::model::layers::WASH_PRESET),
-                    v.range.0,
-                    v.range.1,
-                    v.meta.units
-                ));
+                let mut fields = std::mem::take(&mut self.layers.scalar[i]);
+                self.scalar_controls(ui, i, &mut fields);
+                self.layers.scalar[i] = fields;
             }
             Content::Labels { .. } => self.label_table(ui, i),
         }

@@ -19,6 +19,7 @@ pub mod documents;
 mod frame;
 pub mod jobs;
 mod layer_panel;
+mod layer_scalar;
 mod pick_3d;
 pub mod platform;
 pub mod schedule;

@@ -94,10 +94,11 @@ pub struct SceneArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub clip: Vec<String>,
     /// A layer over the volume, up to three: FILE[,tf=TF][,labels=TABLE][,kind=labels|scalar]
-    /// [,range=LO:HI][,opacity=F][,transform=M.txt][,cut=off]. A segmentation, an atlas (labels
-    /// through their table) or a scalar (a dose, PET: through its TF, else the 'wash' preset),
+    /// [,range=LO:HI][,opacity=F][,transform=M.txt][,cut=off][,iso=20%:57...]. A segmentation,
+    /// an atlas (labels through their table) or a scalar (a dose, PET: through its TF, else the 'wash' preset),
     /// placed on the volume by the files' patient coordinates (index to index where either has
-    /// none); one sum for the eye and the light, so layers shadow each other.
+    /// none); one sum for the eye and the light, so layers shadow each other. iso= sets the
+    /// slice views' iso lines of a scalar layer (in its units, or % of its range's maximum).
     #[arg(long = "layer", value_name = "FILE[,KEY=VALUE...]", value_parser = parse_layer)]
     pub layer: Vec<mspp::model::layers::LayerSpec>,
 }

@@ -7,12 +7,13 @@ use bytemuck::Zeroable;
 use glam::DVec3;
 
 use crate::gpu::uniforms::SliceViewUniforms;
-use crate::model::layers::{Content, Layer, MAX_LAYERS};
+use crate::model::layers::{Content, IsoLevel, Layer, MAX_ISO_LEVELS, MAX_LAYERS};
 use crate::model::transfer::LUT_SIZE;
 use crate::volume::Volume;
 
-/// A dose's isodose levels, as fractions of its range's maximum: what radiotherapy plans are
-/// read by (95% the usual coverage line of the prescription).
+/// A dose's isodose levels where none are chosen (`iso=`), as fractions of its range's
+/// maximum: what radiotherapy plans are read by (95% the usual coverage line of the
+/// prescription).
 pub const ISO_FRACTIONS: [f64; MAX_LEVELS] = [0.2, 0.4, 0.6, 0.8, 0.95];
 /// Each level's line colour (sRGB 0..1), cold to hot as planning systems draw them.
 pub const ISO_COLOURS: [[f32; 3]; MAX_LEVELS] = [
@@ -23,7 +24,7 @@ pub const ISO_COLOURS: [[f32; 3]; MAX_LEVELS] = [
     [1.0, 0.15, 0.1],
 ];
 /// Most isodose levels a layer draws (the uniform holds two vec4s a layer).
-pub const MAX_LEVELS: usize = 5;
+pub const MAX_LEVELS: usize = MAX_ISO_LEVELS;
 
 /// The slice views' layers uniform. Mirrors `struct SliceLayers` in `shaders/slice.wgsl`.
 #[repr(C)]
@@ -54,16 +55,27 @@ pub fn is_dose(l: &Layer) -> bool {
     l.volume.meta.units.eq_ignore_ascii_case("gy")
 }
 
-/// A dose's isodose levels: (fraction, physical value, normalised value) of those inside its
-/// range.
+/// A scalar layer's iso levels, those chosen (`iso=`) or else a dose's defaults: (fraction of
+/// its range's maximum, physical value, normalised value) of those inside its range.
 pub fn iso_levels(l: &Layer) -> Vec<(f64, f64, f64)> {
     let (lo, hi) = l.volume.range;
-    if !is_dose(l) || hi <= lo {
+    if hi <= lo {
         return Vec::new();
     }
-    ISO_FRACTIONS
-        .iter()
-        .map(|&f| (f, f * hi, (f * hi - lo) / (hi - lo)))
+    let levels: Vec<IsoLevel> = match (l.spec.iso.is_empty(), is_dose(l)) {
+        (false, _) => l.spec.iso.clone(),
+        (true, true) => ISO_FRACTIONS
+            .iter()
+            .map(|f| IsoLevel::Percent(f * 100.0))
+            .collect(),
+        (true, false) => Vec::new(),
+    };
+    levels
+        .into_iter()
+        .map(|iso| {
+            let v = iso.value(hi);
+            (if hi > 0.0 { v / hi } else { 0.0 }, v, (v - lo) / (hi - lo))
+        })
         .filter(|&(_, _, n)| n > 0.0 && n < 1.0)
         .collect()
 }
@@ -140,5 +152,26 @@ mod tests {
         assert_eq!(s.params[0], 1.0);
         let none = SliceLayerUniforms::new(&base, &[], &u, [8, 8]);
         assert_eq!(none.params[0], 0.0);
+    }
+
+    /// Chosen levels replace a dose's defaults, in Gy or in percent of its maximum; those past
+    /// its range are left out; a scalar layer that is not a dose draws only chosen ones.
+    #[test]
+    fn chosen_iso_levels_replace_the_defaults() {
+        let base = crate::volume::synthetic::sphere(8);
+        let mut dose = base.clone();
+        dose.range = (0.0, 60.0);
+        dose.meta.units = "Gy".into();
+        let tf = TransferFunction::preset("wash").unwrap();
+        let spec: LayerSpec = "dose.dcm,iso=30:50%:75".parse().unwrap();
+        let l = Layer::from_scalar(&base, &spec, dose.clone(), tf.clone()).unwrap();
+        let levels = iso_levels(&l);
+        assert_eq!(levels, [(0.5, 30.0, 0.5), (0.5, 30.0, 0.5)]);
+        dose.meta.units = "Bq/ml".into();
+        let pet = Layer::from_scalar(&base, &LayerSpec::new("pet.nii"), dose.clone(), tf.clone());
+        assert!(iso_levels(&pet.unwrap()).is_empty());
+        let spec: LayerSpec = "pet.nii,iso=15".parse().unwrap();
+        let pet = Layer::from_scalar(&base, &spec, dose, tf).unwrap();
+        assert_eq!(iso_levels(&pet), [(0.25, 15.0, 0.25)]);
     }
 }

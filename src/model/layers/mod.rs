@@ -14,7 +14,10 @@ use std::sync::Arc;
 use glam::{DMat3, DMat4, DVec3};
 
 pub use sampler::LayerSampler;
-pub use spec::{parse_transform, read_transform, LayerKind, LayerSpec, LAYER_KEYS};
+pub use spec::{
+    parse_iso_levels, parse_transform, read_transform, IsoLevel, LayerKind, LayerSpec, LAYER_KEYS,
+    MAX_ISO_LEVELS,
+};
 
 use crate::error::{Error, Result};
 use crate::model::transfer::TransferFunction;
@@ -87,6 +90,12 @@ impl Layer {
         let mut notes = Vec::new();
         let content = match labels {
             true => {
+                if !spec.iso.is_empty() {
+                    return Err(Error::Parse(format!(
+                        "layer {name}: iso= draws lines through a scalar layer's values; this \
+                         is a label layer (its regions have outlines)"
+                    )));
+                }
                 let v = if asked_labels { first } else { as_labels()? };
                 return Layer::new(base, spec, label_content(v, table, &name, LABEL_SCALE)?);
             }

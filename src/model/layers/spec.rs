@@ -30,8 +30,78 @@ fn one() -> f64 {
     1.0
 }
 
+/// Most iso levels a scalar layer's slice views draw (the slice views' uniform holds five).
+pub const MAX_ISO_LEVELS: usize = 5;
+
+/// A level at which the slice views draw a scalar layer's iso line (a dose's isodose line):
+/// a value in the file's physical units (`57`: 57 Gy), or a percentage of its range's maximum
+/// (`95%`, as radiotherapy reads a plan against its prescription).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IsoLevel {
+    Value(f64),
+    Percent(f64),
+}
+
+impl IsoLevel {
+    /// The level in physical units, on a layer whose range's maximum is `max`.
+    pub fn value(self, max: f64) -> f64 {
+        match self {
+            IsoLevel::Value(v) => v,
+            IsoLevel::Percent(p) => p / 100.0 * max,
+        }
+    }
+}
+
+impl std::fmt::Display for IsoLevel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IsoLevel::Value(v) => write!(f, "{v}"),
+            IsoLevel::Percent(p) => write!(f, "{p}%"),
+        }
+    }
+}
+
+/// Iso levels written `20%:40%:57` (colons, as `range=`: commas separate a layer's options;
+/// the viewer's field takes spaces too): at most [`MAX_ISO_LEVELS`], each a finite number, a
+/// percentage in (0, 100].
+pub fn parse_iso_levels(text: &str) -> std::result::Result<Vec<IsoLevel>, String> {
+    let words: Vec<&str> = text
+        .split(|c: char| c == ':' || c.is_whitespace())
+        .filter(|w| !w.is_empty())
+        .collect();
+    if words.len() > MAX_ISO_LEVELS {
+        return Err(format!(
+            "{} iso levels given, at most {MAX_ISO_LEVELS} are drawn",
+            words.len()
+        ));
+    }
+    words
+        .iter()
+        .map(|w| {
+            let (number, percent) = match w.strip_suffix('%') {
+                Some(n) => (n, true),
+                None => (*w, false),
+            };
+            let x: f64 = number
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| format!("iso level '{w}' is not a number (or a percentage)"))?;
+            match percent {
+                true if !(x > 0.0 && x <= 100.0) => {
+                    Err(format!("iso level {w} is not a percentage in (0, 100]"))
+                }
+                true => Ok(IsoLevel::Percent(x)),
+                false => Ok(IsoLevel::Value(x)),
+            }
+        })
+        .collect()
+}
+
 /// A layer as a person asks for it: `FILE[,tf=TF][,labels=TABLE][,kind=labels|scalar]
-/// [,range=LO:HI][,opacity=F][,transform=M.txt][,cut=off]`. The same in a session.
+/// [,range=LO:HI][,opacity=F][,transform=M.txt][,cut=off][,iso=L1:L2...]`. The same in a
+/// session.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LayerSpec {
     pub path: PathBuf,
@@ -62,10 +132,14 @@ pub struct LayerSpec {
     /// what a session keeps of a table it did not write.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub label_edits: Vec<(i64, crate::volume::labels::Label)>,
+    /// A scalar layer's iso lines in the slice views (empty: a dose's at 20, 40, 60, 80 and
+    /// 95% of its maximum, none for another layer).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub iso: Vec<IsoLevel>,
 }
 
 /// The keys a layer spec takes, for the error that lists them.
-pub const LAYER_KEYS: &str = "tf, labels, kind, range, opacity, transform, cut";
+pub const LAYER_KEYS: &str = "tf, labels, kind, range, opacity, transform, cut, iso";
 
 impl LayerSpec {
     pub fn new(path: impl Into<PathBuf>) -> Self {
@@ -80,6 +154,7 @@ impl LayerSpec {
             cut: true,
             shown: true,
             label_edits: Vec::new(),
+            iso: Vec::new(),
         }
     }
 
@@ -111,6 +186,10 @@ impl LayerSpec {
                 self.opacity
             )));
         }
+        // A session's levels pass the parser's rules too.
+        let text: Vec<String> = self.iso.iter().map(IsoLevel::to_string).collect();
+        parse_iso_levels(&text.join(":"))
+            .map_err(|e| Error::Parse(format!("layer {name}: {e}")))?;
         if let Some((lo, hi)) = self.range {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                 return Err(Error::Parse(format!(
@@ -168,6 +247,10 @@ impl FromStr for LayerSpec {
                 }
                 "opacity" => spec.opacity = number(value)?,
                 "transform" => spec.transform = Some(PathBuf::from(value)),
+                "iso" => {
+                    spec.iso =
+                        parse_iso_levels(value).map_err(|e| bad(format!("iso={value}: {e}")))?
+                }
                 "cut" => {
                     spec.cut = match value {
                         "on" | "yes" | "true" => true,
@@ -215,6 +298,10 @@ impl std::fmt::Display for LayerSpec {
         }
         if !self.cut {
             write!(f, ",cut=off")?;
+        }
+        if !self.iso.is_empty() {
+            let levels: Vec<String> = self.iso.iter().map(IsoLevel::to_string).collect();
+            write!(f, ",iso={}", levels.join(":"))?;
         }
         Ok(())
     }
@@ -275,9 +362,18 @@ mod tests {
 
     #[test]
     fn specs_parse_every_option_and_refuse_bad_ones_in_one_line() {
-        let s: LayerSpec = "dose.dcm,tf=d.json,kind=scalar,range=0:60,opacity=0.5,cut=off"
-            .parse()
-            .unwrap();
+        let s: LayerSpec =
+            "dose.dcm,tf=d.json,kind=scalar,range=0:60,opacity=0.5,cut=off,iso=20%:57:95%"
+                .parse()
+                .unwrap();
+        assert_eq!(
+            s.iso,
+            [
+                IsoLevel::Percent(20.0),
+                IsoLevel::Value(57.0),
+                IsoLevel::Percent(95.0)
+            ]
+        );
         assert_eq!(s.path, PathBuf::from("dose.dcm"));
         assert_eq!(s.tf.as_deref(), Some("d.json"));
         assert_eq!(
@@ -295,6 +391,11 @@ mod tests {
             ("a.nii,cut=maybe", "cut=off"),
             ("a.nii,opacity=1,opacity=0", "given twice"),
             (",tf=x", "give a file first"),
+            ("a.nii,iso=1:2:3:4:5:6", "at most 5"),
+            ("a.nii,iso=120%", "percentage in (0, 100]"),
+            ("a.nii,iso=0%", "percentage in (0, 100]"),
+            ("a.nii,iso=ten", "'ten' is not a number"),
+            ("a.nii,iso=inf", "'inf' is not a number"),
         ] {
             let e = bad.parse::<LayerSpec>().unwrap_err().to_string();
             assert!(e.contains(says) && !e.contains('\n'), "{bad}: {e}");
