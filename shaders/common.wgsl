@@ -6,6 +6,8 @@
 // Mirrors `gpu::uniforms::FrameUniforms`.
 struct Frame {
     clip_from_world: mat4x4<f32>,
+    // World -> the light buffers' projection; for the light-volume method, world -> its
+    // light's texture coordinates.
     light_from_world: mat4x4<f32>,
     // xyz: eye position in world space.
     eye_pos: vec4<f32>,
@@ -103,6 +105,9 @@ override LAYER_LABELS: u32 = 0u;
 // The transmittance reaching the volume from the light, texel for texel of the light buffers'
 // used part: what `Pass::Seed` fills the light sets with (a 1x1 white texture where unseeded).
 @group(0) @binding(1) var incoming: texture_2d<f32>;
+// The light-volume method's light, Tl on its grid (`frame.light_from_world` maps a world point
+// to its texture coordinates); a 1x1x1 stand-in for the other methods.
+@group(0) @binding(2) var light_volume: texture_3d<f32>;
 @group(1) @binding(0) var volume_tex: texture_3d<f32>;
 @group(1) @binding(1) var volume_sampler: sampler;
 @group(1) @binding(2) var tf_table: texture_1d<f32>;

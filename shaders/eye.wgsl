@@ -16,8 +16,13 @@ fn vs_eye(v: SliceVertex) -> SliceFragment {
 // buffers start from the light entering the volume: 1, or the incoming map (SEEDED), which the
 // first slice then reads too.
 fn transmittance(world: vec3<f32>, k: u32) -> f32 {
-    let uv = light_uv(world);
     let mode = MODE;
+    if mode == MODE_LIGHT_VOLUME {
+        // The kept light at the sample itself, interpolated between the grid's nodes.
+        let t = (frame.light_from_world * vec4<f32>(world, 1.0)).xyz;
+        return exp(-textureSampleLevel(light_volume, light_sampler, t, 0.0).r);
+    }
+    let uv = light_uv(world);
     if mode == MODE_HALF_ANGLE {
         // Slice 0 sees full light; the buffer is cleared by the first light pass, after it.
         if k == 0u && !SEEDED {

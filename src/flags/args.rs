@@ -346,7 +346,7 @@ impl std::fmt::Display for Drawer {
 /// link).
 #[derive(Args, Debug, Clone)]
 pub struct MethodArgs {
-    /// view-aligned | half-angle | mspp | reference (the CPU ground truth).
+    /// view-aligned | half-angle | mspp | light-volume | reference (the CPU ground truth).
     #[arg(long, default_value_t = Drawer::Gpu(Method::default()))]
     pub method: Drawer,
     #[command(flatten)]

@@ -15,6 +15,9 @@ pub struct Recorder<'a> {
     pub pipelines: &'a mut Pipelines,
     /// Group 0: the view's frame uniforms.
     pub frame_group: &'a wgpu::BindGroup,
+    /// The light volume's build: its group 0 (the light volume a stand-in), its group 2 (the
+    /// texture it writes, the grid) and its texels; where the view has one.
+    pub light_build: Option<(&'a wgpu::BindGroup, &'a wgpu::BindGroup, [u32; 3])>,
     /// Group 1: the shared volume, TF and samplers.
     pub volume_group: &'a wgpu::BindGroup,
     /// Group 2 where a pass reads no light buffers.
@@ -132,6 +135,7 @@ impl<'a> Recorder<'a> {
                 }
                 Step::Copy { from, to } => self.copy(&mut enc, *from, *to),
                 Step::Blur { from } => self.blur(&mut enc, *from),
+                Step::BuildLight => self.build_light(&mut enc),
             }
         }
         (enc, rec)
@@ -502,6 +506,28 @@ impl<'a> Recorder<'a> {
             pass.set_bind_group(2, group, &[]);
             pass.dispatch_workgroups(n.div_ceil(BLUR_LINES), 1, 1);
         }
+    }
+
+    /// The light volume's build: a column of the grid an invocation (`light_volume.wgsl`).
+    fn build_light(&mut self, enc: &mut wgpu::CommandEncoder) {
+        let (group0, group2, dims) = self
+            .light_build
+            .expect("a plan that builds a light volume has one");
+        let pipe = self
+            .pipelines
+            .light_volume
+            .get(self.ctx, self.variant)
+            .clone();
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("light volume build"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&pipe);
+        pass.set_bind_group(0, group0, &[]);
+        pass.set_bind_group(1, self.volume_group, &[]);
+        pass.set_bind_group(2, group2, &[]);
+        let g = crate::gpu::light_volume::GROUP;
+        pass.dispatch_workgroups(dims[0].div_ceil(g), dims[1].div_ceil(g), 1);
     }
 
     fn fold_pass(

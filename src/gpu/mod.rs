@@ -5,6 +5,7 @@ pub mod context;
 pub mod encoder;
 pub mod geometry;
 pub mod layer_textures;
+pub mod light_volume;
 pub mod pipelines;
 pub mod readback;
 pub mod shaders;

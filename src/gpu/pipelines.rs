@@ -127,6 +127,8 @@ pub struct Pipelines {
     /// The blur's halves (rows or columns) by the light sets' channels.
     blur: HashMap<(Axis, u32), wgpu::ComputePipeline>,
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
+    /// The light-volume method's builds.
+    pub light_volume: crate::gpu::light_volume::BuildPipelines,
 }
 
 pub(crate) fn tex_entry(
@@ -269,28 +271,36 @@ impl Pipelines {
                 entries: &[
                     uniform_entry(0, all),
                     tex_entry(1, wgpu::TextureViewDimension::D2, true),
+                    // The light-volume method's light (a 1x1x1 stand-in elsewhere).
+                    tex_entry(2, wgpu::TextureViewDimension::D3, true),
                 ],
             });
             // Volumes are R8Unorm, or f32 only where the device filters f32 (else f16).
+            // Seen by the light volume's build (a compute pass) too.
+            let volume_entries = [
+                tex_entry(0, wgpu::TextureViewDimension::D3, true),
+                sampler_entry(1),
+                tex_entry(2, wgpu::TextureViewDimension::D1, false),
+                sampler_entry(3),
+                tex_entry(4, wgpu::TextureViewDimension::D1, false),
+                tex_entry(5, wgpu::TextureViewDimension::D3, true),
+                // The layers (`gpu::layer_textures`): three textures, their TF rows, uniforms.
+                tex_entry(6, wgpu::TextureViewDimension::D3, true),
+                tex_entry(7, wgpu::TextureViewDimension::D3, true),
+                tex_entry(8, wgpu::TextureViewDimension::D3, true),
+                tex_entry(9, wgpu::TextureViewDimension::D2, false),
+                uniform_entry(
+                    10,
+                    wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ),
+            ]
+            .map(|e| wgpu::BindGroupLayoutEntry {
+                visibility: e.visibility | wgpu::ShaderStages::COMPUTE,
+                ..e
+            });
             let volume_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("volume bind group layout"),
-                entries: &[
-                    tex_entry(0, wgpu::TextureViewDimension::D3, true),
-                    sampler_entry(1),
-                    tex_entry(2, wgpu::TextureViewDimension::D1, false),
-                    sampler_entry(3),
-                    tex_entry(4, wgpu::TextureViewDimension::D1, false),
-                    tex_entry(5, wgpu::TextureViewDimension::D3, true),
-                    // The layers (`gpu::layer_textures`): three textures, their TF rows, uniforms.
-                    tex_entry(6, wgpu::TextureViewDimension::D3, true),
-                    tex_entry(7, wgpu::TextureViewDimension::D3, true),
-                    tex_entry(8, wgpu::TextureViewDimension::D3, true),
-                    tex_entry(9, wgpu::TextureViewDimension::D2, false),
-                    uniform_entry(
-                        10,
-                        wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                    ),
-                ],
+                entries: &volume_entries,
             });
             let light_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("light buffers bind group layout"),
@@ -339,7 +349,10 @@ impl Pipelines {
                     bind_group_layouts: &[Some(&display_layout)],
                     immediate_size: 0,
                 });
+            let light_volume =
+                crate::gpu::light_volume::BuildPipelines::new(ctx, &frame_layout, &volume_layout);
             Ok(Pipelines {
+                light_volume,
                 eye_module: module(ctx, "eye.wgsl", shaders::eye_source()),
                 fold_module: module(ctx, "fold.wgsl", shaders::fold_source()),
                 blur_module: module(ctx, "blur.wgsl", shaders::blur_source()),

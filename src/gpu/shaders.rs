@@ -15,13 +15,14 @@ pub const FULLSCREEN: &str = include_str!("../../shaders/fullscreen.wgsl");
 pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 pub const BLUR: &str = include_str!("../../shaders/blur.wgsl");
 pub const SLICE: &str = include_str!("../../shaders/slice.wgsl");
+pub const LIGHT_VOLUME: &str = include_str!("../../shaders/light_volume.wgsl");
 
 pub use crate::model::caps::MAX_LIGHT_ATTACHMENTS;
 
 /// `common.wgsl` after the constants it shares with the Rust side, written in from their one
 /// definition.
 fn common() -> String {
-    use crate::gpu::uniforms::{MODE_HALF_ANGLE, MODE_PAPER, MODE_PREFIX};
+    use crate::gpu::uniforms::{MODE_HALF_ANGLE, MODE_LIGHT_VOLUME, MODE_PAPER, MODE_PREFIX};
     use crate::model::cut::MAX_PLANES;
     use crate::model::layers::MAX_LAYERS;
     use crate::model::scene::shading;
@@ -32,7 +33,8 @@ fn common() -> String {
          const SHADE_Q0: f32 = {:?};\nconst SHADE_KD: f32 = {:?};\nconst SHADE_KS: f32 = {:?};\n\
          const SHADE_SHININESS: f32 = {:?};\n\
          const MODE_HALF_ANGLE: u32 = {MODE_HALF_ANGLE}u;\nconst MODE_PREFIX: u32 = {MODE_PREFIX}u;\n\
-         const MODE_PAPER: u32 = {MODE_PAPER}u;\nconst MAX_PLANES: u32 = {MAX_PLANES}u;\n\
+         const MODE_PAPER: u32 = {MODE_PAPER}u;\nconst MODE_LIGHT_VOLUME: u32 = {MODE_LIGHT_VOLUME}u;\n\
+         const MAX_PLANES: u32 = {MAX_PLANES}u;\n\
          const MAX_LAYERS: u32 = {MAX_LAYERS}u;\n{COMMON}",
         crate::model::transfer::ALPHA_MAX as f32,
         shading::Q0 as f32,
@@ -60,6 +62,15 @@ pub fn blur_source() -> String {
     format!(
         "{}\n// Generated: gpu::shaders::BLUR_LINES.\nconst BLUR_LINES: u32 = {BLUR_LINES}u;\n{BLUR}",
         common()
+    )
+}
+
+/// The light-volume method's build, with its workgroup's side written in.
+pub fn light_volume_source() -> String {
+    format!(
+        "{}\n// Generated: gpu::light_volume::GROUP.\nconst LIGHT_VOLUME_GROUP: u32 = {}u;\n{LIGHT_VOLUME}",
+        common(),
+        crate::gpu::light_volume::GROUP
     )
 }
 
@@ -139,6 +150,7 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("blit".to_string(), blit_source()),
         ("blur".to_string(), blur_source()),
         ("slice".to_string(), slice_source()),
+        ("light_volume".to_string(), light_volume_source()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));

@@ -207,6 +207,8 @@ impl SliceViewUniforms {
 pub const MODE_HALF_ANGLE: u32 = 0;
 pub const MODE_PREFIX: u32 = 1;
 pub const MODE_PAPER: u32 = 2;
+/// The light-volume method: the eye reads the light from its 3D texture.
+pub const MODE_LIGHT_VOLUME: u32 = 3;
 
 /// What a slice pipeline's shaders are specialised for: the pipeline-overridable constants of
 /// `shaders/common.wgsl`, from the frame plan. llvmpipe runs both sides of a branch on a uniform,
@@ -238,12 +240,16 @@ pub struct Variant {
     pub uncut_layers: bool,
     /// Bit k: layer k is a label layer (`LAYER_LABELS`).
     pub layer_labels: u32,
+    /// The eye reads the light from the light volume (`MODE_LIGHT_VOLUME`; shadows without a
+    /// light layout).
+    pub light_volume: bool,
 }
 
 impl Variant {
     /// The shaders' `MODE_*` for the light layout (half-angle's where there are no shadows).
     fn mode(&self) -> u32 {
         match self.layout {
+            _ if self.light_volume => MODE_LIGHT_VOLUME,
             None | Some(ShadowLayout::HalfAngle) => MODE_HALF_ANGLE,
             Some(ShadowLayout::PrefixLayered { .. } | ShadowLayout::PrefixPacked) => MODE_PREFIX,
             Some(ShadowLayout::Paper { .. }) => MODE_PAPER,
@@ -265,7 +271,7 @@ impl Variant {
             ("PREINTEGRATED", self.preintegrated as u32 as f64),
             ("SEEDED", self.seeded as u32 as f64),
             ("CLIPPED", self.clipped as u32 as f64),
-            ("SHADOWS", l.is_some() as u32 as f64),
+            ("SHADOWS", (l.is_some() || self.light_volume) as u32 as f64),
             ("MIDPOINT", self.midpoint as u32 as f64),
             ("MODE", self.mode() as f64),
             ("CHANNELS", l.map_or(1, |l| l.channels()) as f64),

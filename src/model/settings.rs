@@ -126,6 +126,10 @@ pub enum Method {
     /// Benchmark only: MSPP's fragments with no pass overhead, all slices in one light pass and
     /// one eye pass. Its shadows are wrong; its time bounds what saving passes can win.
     Floor,
+    /// The light kept in a 3D texture on a grid that follows the light, built on the GPU and
+    /// reused while only the camera moves; the eye draws view-aligned slices that read it.
+    #[value(name = "light-volume", alias = "lv")]
+    LightVolume,
 }
 
 impl Method {
@@ -138,10 +142,17 @@ impl Method {
         }
     }
 
-    /// Whether the method has light passes: all but view-aligned slicing, whose slices face the
+    /// Whether the method draws shadows: all but view-aligned slicing, whose slices face the
     /// eye and so cannot carry the light from slice to slice.
     pub fn draws_light(self) -> bool {
         self != Method::ViewAligned
+    }
+
+    /// Whether the method carries the light in light buffers from slice to slice (half-angle,
+    /// MSPP, the floor): light passes, a light buffer, blurs between them. The light volume
+    /// keeps its light in a 3D texture instead.
+    pub fn slices_light(self) -> bool {
+        self.draws_light() && self != Method::LightVolume
     }
 
     /// Whether the method draws several slices per pass (`RenderSettings::spp` applies).
@@ -353,6 +364,13 @@ pub struct RenderSettings {
     /// Longest side of the light buffers in texels (default: one texel per voxel).
     #[arg(long)]
     pub light_res: Option<u32>,
+    /// Light-volume method: its grid's texels across the light, along the longest side of the
+    /// visible part's shadow (default: two texels per voxel, across and along the light).
+    #[arg(long)]
+    pub light_volume_res: Option<u32>,
+    /// Light-volume method: march steps per texel along the light (each its midpoint sample).
+    #[arg(long, default_value_t = 2)]
+    pub light_volume_steps: u32,
     /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
     #[arg(long, default_value_t = LightPrecision::Auto)]
     pub light_precision: LightPrecision,
@@ -419,6 +437,20 @@ impl RenderSettings {
             if r == 0 || r > caps.max_texture_2d {
                 return Err(Error::LightRes(r, caps.max_texture_2d));
             }
+        }
+        if let Some(r) = self.light_volume_res {
+            if r < 2 || r > caps.max_texture_3d {
+                return Err(Error::Parse(format!(
+                    "--light-volume-res {r}: the light volume's grid takes 2..={} texels across",
+                    caps.max_texture_3d
+                )));
+            }
+        }
+        if !(1..=16).contains(&self.light_volume_steps) {
+            return Err(Error::Parse(format!(
+                "--light-volume-steps {}: 1 to 16 march steps per texel",
+                self.light_volume_steps
+            )));
         }
         Ok(CheckedSettings(*self))
     }

@@ -153,7 +153,7 @@ impl FramePlan {
             true => s.spp.min(n.max(1)),
             false => 1,
         };
-        let shadow = if s.lit(i.shadows) && n > 0 {
+        let shadow = if s.lit(i.shadows) && s.method.slices_light() && n > 0 {
             let format = s.light_precision.format(caps)?;
             Some(ShadowPlan {
                 layout: layout(caps, i, m, format),
@@ -170,7 +170,9 @@ impl FramePlan {
             vec![Step::Pass(Pass::Clear)]
         } else {
             match s.method {
-                Method::ViewAligned => view_aligned::steps(n),
+                // The light volume's eye: view-aligned slices reading the kept light
+                // (`FramePlan::building_light` adds its build where it is stale).
+                Method::ViewAligned | Method::LightVolume => view_aligned::steps(n),
                 Method::HalfAngle => half_angle::steps(n, layout, blur),
                 Method::Mspp => mspp::steps(n, m, s.variant, layout, blur),
                 Method::Floor => mspp::floor_steps(n, layout),
@@ -206,10 +208,22 @@ impl FramePlan {
         })
     }
 
+    /// The plan with the light volume built first (its light is stale): a compute step before
+    /// every pass.
+    pub fn building_light(mut self) -> Self {
+        self.steps.insert(0, Step::BuildLight);
+        self
+    }
+
+    /// Whether the frame builds its light volume.
+    pub fn builds_light(&self) -> bool {
+        self.steps.iter().any(|s| matches!(s, Step::BuildLight))
+    }
+
     pub fn passes(&self) -> impl Iterator<Item = &Pass> {
         self.steps.iter().filter_map(|s| match s {
             Step::Pass(p) => Some(p),
-            Step::Copy { .. } | Step::Blur { .. } => None,
+            Step::Copy { .. } | Step::Blur { .. } | Step::BuildLight => None,
         })
     }
 

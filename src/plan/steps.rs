@@ -173,8 +173,8 @@ impl Pass {
     }
 }
 
-/// One step of a frame: a render pass, a copy between light layers, or a blur (no render pass,
-/// no draw).
+/// One step of a frame: a render pass, a copy between light layers, a blur or a light volume's
+/// build (no render pass, no draw).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Step {
     Pass(Pass),
@@ -189,6 +189,10 @@ pub enum Step {
     Blur {
         from: usize,
     },
+    /// The light-volume method: the light on its grid built anew, marched along the light (a
+    /// compute pass, before the eye's; no render pass, no draw). Only where what it depends on
+    /// changed: a frame whose camera alone moved reads the kept one.
+    BuildLight,
 }
 
 impl Step {

@@ -9,6 +9,7 @@ use glam::{DMat4, DVec3};
 
 use super::blur::{recursive_for, NARROW_VARIANCE};
 use super::boxes::{Boxes, SliceSource};
+use super::light_grid::LightGrid;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::model::caps::DeviceCaps;
@@ -97,6 +98,19 @@ pub struct FrameSetup {
     pub variant: Variant,
     /// Behind the volume, where the picture is resolved.
     pub background: [f64; 3],
+    /// The light-volume method's grid and what its light depends on in this frame's request.
+    pub light_volume: Option<LightVolumePlan>,
+}
+
+/// A light volume a frame reads: its grid, its march steps, and a key of everything in the
+/// request its light depends on (the grid, the light, the cut, the layers' flags; never the
+/// camera). The view adds the volume's, TF's and layers' own count and builds where the key it
+/// kept differs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightVolumePlan {
+    pub grid: LightGrid,
+    pub steps: u32,
+    pub key: u64,
 }
 
 impl FrameSetup {
@@ -119,7 +133,8 @@ impl FrameRequest<'_> {
     pub fn slicing(&self) -> Slicing {
         let (forward, _, _) = self.scene.camera.basis();
         let (sweep, order) = match self.settings.method {
-            Method::ViewAligned => (forward, BlendOrder::FrontToBack),
+            // The light volume's eye slices face the eye too: its light is no slice's.
+            Method::ViewAligned | Method::LightVolume => (forward, BlendOrder::FrontToBack),
             _ => {
                 let (axis, ftb) = half_angle_axis(-forward, self.scene.light.dir());
                 let order = match ftb {
@@ -204,6 +219,28 @@ fn refuse(req: &FrameRequest) -> Result<()> {
                 .into(),
         ));
     }
+    if s.method == Method::LightVolume && s.lit(req.scene.shadows) {
+        if vol.part.is_some() {
+            return Err(Error::Distributed(
+                "the light-volume method is not carried by distributed slabs yet: use --method mspp"
+                    .into(),
+            ));
+        }
+        if req.scene.soft_shadows > 0.0 {
+            return Err(Error::Parse(
+                "the light-volume method draws hard shadows only so far: use --soft-shadows 0, \
+                 or --method mspp or half-angle for soft ones"
+                    .into(),
+            ));
+        }
+        if !req.caps.float32_filterable {
+            return Err(Error::Parse(
+                "the light-volume method filters its f32 light, which this device cannot: use \
+                 --method mspp"
+                    .into(),
+            ));
+        }
+    }
     if !req.layers.is_empty() && vol.part.is_some() {
         return Err(Error::Distributed(
             "layers are not carried by distributed slabs yet: render them on one GPU".into(),
@@ -249,7 +286,8 @@ pub fn decide(
     // (what the light buffer's texels follow and a blur spreads over).
     let segment = spacing / slicing.sweep.dot(l).abs().max(1e-6);
     let blur_way = segment * slices_per_blur(s).unwrap_or(1.0);
-    let (light, light_px) = light_for(req, clip, blur_way, s.lit(req.scene.shadows));
+    let slices_lit = s.lit(req.scene.shadows) && s.method.slices_light();
+    let (light, light_px) = light_for(req, clip, blur_way, slices_lit);
     let clip_from_world = req
         .scene
         .camera
@@ -276,10 +314,31 @@ pub fn decide(
     let clip_z = slab_clip(req, &light, light_px, slicing.sweep, lit)?;
     let seeded = seeded(req.incoming, light_px, lit)?;
     let lb = FrameUniforms::light_box(l, &region);
+    let light_volume = (s.method == Method::LightVolume && s.lit(req.scene.shadows)).then(|| {
+        let voxel = req
+            .layers
+            .iter()
+            .map(Layer::min_voxel_size)
+            .fold(vol.min_voxel_size(), f64::min);
+        let grid = LightGrid::new(
+            l,
+            clip,
+            LIGHT_VOLUME_TEXELS_PER_VOXEL.recip() * voxel,
+            s.light_volume_res,
+            req.caps.max_texture_3d,
+        );
+        LightVolumePlan {
+            grid,
+            steps: s.light_volume_steps,
+            key: 0,
+        }
+    });
     let (tex_scale, tex_offset) = texture_scale(vol, e);
     let uniforms = FrameUniforms {
         clip_from_world: mat(clip_from_world),
-        light_from_world: mat(light.light_from_world),
+        light_from_world: mat(
+            light_volume.map_or(light.light_from_world, |p| p.grid.tex_from_world)
+        ),
         eye_pos: v4(req.scene.camera.eye(), 1.0),
         box_extent: v4(e, 0.0),
         sweep: v4(slicing.sweep, spacing),
@@ -332,7 +391,8 @@ pub fn decide(
     };
     let variant = Variant {
         layout: plan.shadow.map(|p| p.layout),
-        midpoint: s.estimator == ShadowEstimator::Midpoint,
+        // The light volume is read at the sample: no half segment to add.
+        midpoint: s.estimator == ShadowEstimator::Midpoint && light_volume.is_none(),
         preintegrated: s.integration == Integration::Preintegrated,
         seeded,
         clipped: vol.part.is_some(),
@@ -349,7 +409,12 @@ pub fn decide(
             .enumerate()
             .filter(|(_, l)| l.is_labels())
             .fold(0, |bits, (k, _)| bits | 1 << k),
+        light_volume: light_volume.is_some(),
     };
+    let light_volume = light_volume.map(|p| LightVolumePlan {
+        key: light_key(&p, &uniforms, &variant),
+        ..p
+    });
     Ok(FrameSetup {
         slicing: *slicing,
         requested,
@@ -359,7 +424,49 @@ pub fn decide(
         uniforms,
         variant,
         background: req.scene.background,
+        light_volume,
     })
+}
+
+/// The light volume's texels per voxel (the least voxel of the volume and its layers), across
+/// and along the light, where no `--light-volume-res` is given. Measured on lavapipe against the
+/// truth at 256 eye slices, 128x128, the halved MRI head: one texel a voxel 57.1 dB (half-angle
+/// 57.2), two 64.2, three 65.8; the blobs 41.1 at two (half-angle 35.9). Two keep the method
+/// ahead of half-angle at a quarter of three's memory per voxel cubed.
+pub const LIGHT_VOLUME_TEXELS_PER_VOXEL: f64 = 2.0;
+
+/// What a light volume's light depends on in a frame's request, hashed: its grid and steps,
+/// the light, the cut, the volume's texture map, dref and the build's specialisation (layers,
+/// their kinds, uncut ones). The camera's uniforms are left out: a frame whose camera alone
+/// moved has the same key.
+fn light_key(p: &LightVolumePlan, u: &FrameUniforms, v: &Variant) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    p.grid.dims.hash(&mut h);
+    p.steps.hash(&mut h);
+    let floats = [
+        &u.light_from_world.concat()[..],
+        &u.light_dir[..3],
+        &u.box_extent,
+        &u.crop_center,
+        &u.crop_half,
+        &u.planes.concat(),
+        &u.volume_scale,
+        &u.volume_offset,
+        &u.params[1..2],
+    ];
+    for f in floats.iter().flat_map(|s| s.iter()) {
+        f.to_bits().hash(&mut h);
+    }
+    (
+        v.cropped,
+        v.planes,
+        v.layers,
+        v.uncut_layers,
+        v.layer_labels,
+    )
+        .hash(&mut h);
+    h.finish()
 }
 
 /// How far a slice's samples reach past it: 0 for point samples; a pre-integrated slab reaches
@@ -376,7 +483,7 @@ fn slab_reach(req: &FrameRequest, sweep: DVec3, requested: u32) -> f64 {
     let d = sweep_extent(e, sweep) / requested.max(1) as f64;
     let (forward, _, _) = req.scene.camera.basis();
     // Light slabs only where there are light passes.
-    let cos_l = match s.lit(req.scene.shadows) {
+    let cos_l = match s.lit(req.scene.shadows) && s.method.slices_light() {
         true => sweep.dot(req.scene.light.dir()).abs(),
         false => 1.0,
     };

@@ -47,6 +47,11 @@ pub struct Shared {
     pub(super) generation: u64,
     /// A 1x1 light map of 1: the incoming light of a view that is not a slab behind others.
     pub(super) white: wgpu::Texture,
+    /// A 1x1x1 light volume of 1, bound where a view reads none.
+    pub(super) no_light_volume: wgpu::Texture,
+    /// Counts the changes of what the light depends on beyond the scene (the volume, its TF,
+    /// the layers): a light volume built for an older count is stale.
+    pub(super) light_inputs: u64,
     /// A 1x1x1 gradient bound where the volume has none made.
     no_gradient: VolumeTexture,
     /// The scene's layers over the volume, on the GPU and as read (the plan, the uniforms and
@@ -111,6 +116,8 @@ impl Shared {
             no_light_group,
             _no_light: (no_light, no_blur),
             generation: 0,
+            no_light_volume: crate::gpu::light_volume::stand_in(&ctx),
+            light_inputs: 0,
             white,
             no_gradient,
             layer_textures: LayerTextures::none(&ctx)?,
@@ -138,6 +145,7 @@ impl Shared {
             group,
         });
         self.generation += 1;
+        self.light_inputs += 1;
         Ok(())
     }
 
@@ -169,6 +177,7 @@ impl Shared {
         self.layer_textures = LayerTextures::new(&self.ctx, &layers)?;
         self.layers = Arc::new(layers);
         self.generation += 1;
+        self.light_inputs += 1;
         self.rebind_volume();
         self.layers_visible();
         Ok(())
@@ -185,6 +194,7 @@ impl Shared {
         }
         self.layer_textures.set_uniforms(&self.ctx, &self.layers);
         self.generation += 1;
+        self.light_inputs += 1;
         if drawn(&self.layers) != before {
             self.layers_visible();
         }
@@ -236,6 +246,7 @@ impl Shared {
         self.preint
             .upload_table(&self.ctx, &tf.preintegration().bake());
         self.tf_cpu = tf.clone();
+        self.light_inputs += 1;
         if let Some(v) = self.volume.as_mut() {
             v.boxes.set_tf(&v.volume, tf);
         }
@@ -318,21 +329,31 @@ pub(super) fn light_map_texture(ctx: &GpuContext, values: &[f32], size: [u32; 2]
 }
 
 /// Group 0: the frame's uniforms and the incoming light.
+/// Group 0 of a view: its frame uniforms, the light entering it and its light volume (the
+/// stand-in of full light where None: other methods, and the light volume's own build).
 pub(super) fn frame_bind_group(
     shared: &Shared,
     buffer: &wgpu::Buffer,
     incoming: &wgpu::Texture,
+    light_volume: Option<&wgpu::TextureView>,
 ) -> wgpu::BindGroup {
     let view = incoming.create_view(&wgpu::TextureViewDescriptor {
         label: Some("incoming light view"),
         ..Default::default()
     });
+    let stand_in = shared
+        .no_light_volume
+        .create_view(&wgpu::TextureViewDescriptor {
+            label: Some("no light volume view"),
+            ..Default::default()
+        });
     shared.ctx.bind_group(
         "frame bind group",
         &shared.pipelines.frame_layout,
         &[
             buffer.as_entire_binding(),
             wgpu::BindingResource::TextureView(&view),
+            wgpu::BindingResource::TextureView(light_volume.unwrap_or(&stand_in)),
         ],
     )
 }

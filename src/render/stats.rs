@@ -28,6 +28,10 @@ pub struct FrameStats {
     /// Fragment shader invocations of the whole frame, when counting is on.
     pub fragments: Option<u64>,
     pub light_size: Option<[u32; 2]>,
+    /// The light-volume method: its grid's texels, and whether this frame built its light (a
+    /// frame whose camera alone moved reads the kept one).
+    pub light_volume: Option<[u32; 3]>,
+    pub light_built: bool,
     /// `(what, bytes)` of every texture and buffer the frame touched.
     pub buffers: Vec<(String, u64)>,
 }
@@ -57,6 +61,8 @@ impl FrameStats {
             gpu_ms: None,
             fragments: None,
             light_size: plan.shadow.map(|s| s.size),
+            light_volume: setup.light_volume.map(|l| l.grid.dims),
+            light_built: plan.builds_light(),
             buffers: Vec::new(),
         }
     }

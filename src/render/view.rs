@@ -14,6 +14,7 @@ use super::stats::FrameStats;
 use crate::error::{Error, Result};
 use crate::gpu::encoder::{Recorded, Recorder};
 use crate::gpu::geometry::GpuGeometry;
+use crate::gpu::light_volume::LightVolume;
 use crate::gpu::targets::{self, EyeTarget, ShadowTargets};
 use crate::gpu::uniforms::DisplayUniforms;
 use crate::gpu::GpuContext;
@@ -53,7 +54,7 @@ impl PendingFrame {
 
 /// A light map bound as group 0's `incoming` texture.
 struct IncomingLight {
-    _texture: wgpu::Texture,
+    texture: wgpu::Texture,
     size: [u32; 2],
 }
 
@@ -70,6 +71,9 @@ pub struct View {
     /// The light entering the volume, texel for texel of the light buffers' used part (a slab
     /// of a distributed render: what the slabs nearer the light let through); None: all of it.
     incoming: Option<IncomingLight>,
+    /// The light-volume method's light, kept while only the camera moves, and group 0 for its
+    /// build (the stand-in in place of the volume being written).
+    light_volume: Option<(LightVolume, wgpu::BindGroup)>,
     timer: Option<GpuTimer>,
     /// Counts whole frames' fragments where set ([`View::set_fragment_counting`]).
     counting: bool,
@@ -117,7 +121,7 @@ impl View {
             "frame uniforms",
             std::mem::size_of::<crate::gpu::uniforms::FrameUniforms>(),
         );
-        let frame_group = frame_bind_group(shared, &frame_buffer, &shared.white);
+        let frame_group = frame_bind_group(shared, &frame_buffer, &shared.white, None);
         Ok(View {
             eye: EyeTarget::new(ctx, width, height),
             shadows: None,
@@ -126,6 +130,7 @@ impl View {
             frame_buffer,
             frame_group,
             incoming: None,
+            light_volume: None,
             timer: None,
             counting: false,
             counter: None,
@@ -280,6 +285,7 @@ impl View {
                 shared.ensure_gradient()?;
             }
             geometry.upload(&ctx);
+            self.prepare_light_volume(shared, &mut setup);
             self.prepare_targets(shared, &setup.plan);
             if let Some(t) = self
                 .shadows
@@ -336,6 +342,14 @@ impl View {
                 .filter(|c| count && c.capacity >= f.setup.plan.draw_count());
             let timer = self.timer.as_ref().filter(|_| whole);
             let (mut enc, recorded) = self.record(shared, f, start..end, timer, counter);
+            // The light volume holds this frame's light once its build is submitted.
+            if f.setup.plan.steps[start..end].contains(&Step::BuildLight) {
+                if let (Some((v, _)), Some(lp)) =
+                    (self.light_volume.as_mut(), &f.setup.light_volume)
+                {
+                    v.key = Some(lp.key);
+                }
+            }
             f.recorded.passes += recorded.passes;
             f.recorded.draws += recorded.draws;
             f.next = end;
@@ -383,6 +397,10 @@ impl View {
             ctx: &shared.ctx,
             pipelines: &mut shared.pipelines,
             frame_group: &self.frame_group,
+            light_build: self
+                .light_volume
+                .as_ref()
+                .map(|(v, group0)| (group0, &v.build_group, v.dims)),
             volume_group: &vol.group,
             no_light_group: &shared.no_light_group,
             vertices: &geometry.buffer,
@@ -402,21 +420,54 @@ impl View {
         .record(plan, steps, f.recorded.passes)
     }
 
+    /// The light volume `setup` reads, made where its grid's size changed, and its build
+    /// planned where what its light depends on changed (the plan then builds it first); the
+    /// view's light volume is let go where the frame reads none.
+    fn prepare_light_volume(&mut self, shared: &Shared, setup: &mut FrameSetup) {
+        let Some(lp) = setup.light_volume.as_mut() else {
+            if self.light_volume.take().is_some() {
+                self.frame_group = self.frame_bind_group(shared);
+            }
+            return;
+        };
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (lp.key, shared.light_inputs).hash(&mut h);
+        lp.key = h.finish();
+        if self
+            .light_volume
+            .as_ref()
+            .is_none_or(|(v, _)| v.dims != lp.grid.dims)
+        {
+            let layout = &shared.pipelines.light_volume.layout;
+            let v = LightVolume::new(&shared.ctx, layout, lp.grid.dims);
+            let build = frame_bind_group(shared, &self.frame_buffer, &shared.white, None);
+            self.light_volume = Some((v, build));
+            self.frame_group = self.frame_bind_group(shared);
+        }
+        let (v, _) = self.light_volume.as_ref().expect("made above");
+        if v.key != Some(lp.key) {
+            v.set_grid(&shared.ctx, &lp.grid, lp.steps);
+            setup.plan = setup.plan.clone().building_light();
+        }
+    }
+
+    /// Group 0 as the view stands: its incoming light and its light volume.
+    fn frame_bind_group(&self, shared: &Shared) -> wgpu::BindGroup {
+        let incoming = self.incoming.as_ref().map_or(&shared.white, |i| &i.texture);
+        let light = self.light_volume.as_ref().map(|(v, _)| &v.view);
+        frame_bind_group(shared, &self.frame_buffer, incoming, light)
+    }
+
     /// Sets the light entering this view's volume, texel for texel of the light buffers' used
     /// part (row 0 first), or back to full light: what the slabs nearer the light let through
     /// in a distributed render. Frames whose light buffer is another size are refused.
     pub fn set_incoming_light(&mut self, shared: &Shared, map: Option<(&[f32], [u32; 2])>) {
-        self.incoming = match map {
-            Some((values, size)) => {
-                let t = light_map_texture(&shared.ctx, values, size);
-                self.frame_group = frame_bind_group(shared, &self.frame_buffer, &t);
-                Some(IncomingLight { _texture: t, size })
-            }
-            None => {
-                self.frame_group = frame_bind_group(shared, &self.frame_buffer, &shared.white);
-                None
-            }
-        };
+        self.incoming = map.map(|(values, size)| IncomingLight {
+            texture: light_map_texture(&shared.ctx, values, size),
+            size,
+        });
+        self.frame_group = self.frame_bind_group(shared);
     }
 
     /// The light the last frame's slices let through, as f32 texels of the light buffers' used
@@ -513,6 +564,9 @@ impl View {
         ];
         if let (true, Some(t)) = (shadows, &self.shadows) {
             v.extend(t.bytes());
+        }
+        if let Some((l, _)) = &self.light_volume {
+            v.push(("light volume".to_string(), l.bytes()));
         }
         v
     }

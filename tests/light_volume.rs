@@ -1,0 +1,192 @@
+//! The light-volume method (issue 31): its light on a grid that follows the light, built on the
+//! GPU and kept while only the camera moves; its eye view-aligned slices reading it. Held to the
+//! ground truth beside half-angle at the same slices, through a cut and a layer, and shown to
+//! rebuild exactly when what its light depends on changes.
+
+mod common;
+
+use common::*;
+use image::RgbImage;
+use mspp::metrics::{max_diff, psnr};
+use mspp::model::cut::{ClipPlane, Cut};
+use mspp::model::layers::{Layer, LayerSpec};
+use mspp::model::scene::Camera;
+use mspp::reference::{render_layers, Fineness, Job};
+use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction, Volume};
+
+fn settings(method: Method) -> RenderSettings {
+    RenderSettings {
+        method,
+        slices: SliceCount::Fixed(256),
+        ..RenderSettings::default()
+    }
+}
+
+fn picture(
+    ctx: &mspp::gpu::GpuContext,
+    vol: &Volume,
+    tf: &TransferFunction,
+    layers: &[Layer],
+    scene: &Scene,
+    method: Method,
+) -> RgbImage {
+    let mut r = renderer(ctx, vol, tf, SIZE);
+    r.set_layers(layers.to_vec()).expect("layers");
+    let st = r.render(scene, &settings(method)).expect("render");
+    assert_recorded_as_planned(&st);
+    r.read_rgb8().expect("readback")
+}
+
+fn truth(vol: &Volume, tf: &TransferFunction, layers: &[Layer], scene: &Scene) -> RgbImage {
+    let scene = scene.check().unwrap();
+    render_layers(
+        vol,
+        tf,
+        layers,
+        &scene,
+        SIZE,
+        Fineness::default(),
+        &Job::default(),
+    )
+    .unwrap()
+    .to_rgb8()
+}
+
+/// Against the truth, hard shadows at least as close as half-angle's at the same eye samples
+/// (256 slices; the issue's bar), on the MRI head, the blobs, the blobs cut by a crop and an
+/// oblique plane (the light's march counts only its part inside the cut) and the MRI under a
+/// scalar layer of itself (one sum in the light).
+#[test]
+fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
+    let Some(ctx) = gpu() else { return };
+    let (mri, blobs) = (small_mri(), blobs());
+    let cut = Cut::new(
+        [0.0, 0.7, 0.0, 1.0, 0.1, 1.0],
+        &[ClipPlane::new([0.5, 0.5, 0.5], [1.0, 0.5, -0.3]).unwrap()],
+    )
+    .unwrap();
+    let mri_tf = TransferFunction::default_for(mri.modality);
+    let blobs_tf = TransferFunction::default_for(blobs.modality);
+    let layer = Layer::from_scalar(
+        &mri,
+        &LayerSpec::new("itself"),
+        mri.clone(),
+        TransferFunction::preset("wash").unwrap(),
+    )
+    .unwrap();
+    let cases: Vec<(&str, &Volume, &TransferFunction, Vec<Layer>, Scene)> = vec![
+        ("mri", &mri, &mri_tf, vec![], Scene::default()),
+        ("blobs", &blobs, &blobs_tf, vec![], Scene::default()),
+        (
+            "blobs cut",
+            &blobs,
+            &blobs_tf,
+            vec![],
+            Scene {
+                cut: cut.clone(),
+                ..Scene::default()
+            },
+        ),
+        ("mri + layer", &mri, &mri_tf, vec![layer], Scene::default()),
+    ];
+    for (what, vol, tf, layers, scene) in cases {
+        let t = truth(vol, tf, &layers, &scene);
+        let lv = picture(&ctx, vol, tf, &layers, &scene, Method::LightVolume);
+        let ha = picture(&ctx, vol, tf, &layers, &scene, Method::HalfAngle);
+        assert_shows_something(&lv);
+        let (p_lv, p_ha) = (psnr(&lv, &t), psnr(&ha, &t));
+        eprintln!("{what}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB");
+        assert!(p_lv >= SHADOW_MIN_PSNR, "{what}: {p_lv:.2} dB");
+        assert!(
+            p_lv >= p_ha - LIGHT_VOLUME_SLACK_DB,
+            "{what}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB"
+        );
+        // Shadows are drawn: the unshadowed picture is far from it.
+        let flat = Scene {
+            shadows: false,
+            ..scene.clone()
+        };
+        let unlit = picture(&ctx, vol, tf, &layers, &flat, Method::LightVolume);
+        assert!(max_diff(&unlit, &lv) > 20, "{what}: no shadow drawn");
+    }
+}
+
+/// The issue's bar is "at least as close as half-angle". Measured on lavapipe at 256 slices the
+/// light volume leads on every scene above by 4.9-7.6 dB (MRI 64.2 against 57.2, blobs 41.1
+/// against 35.9, cut blobs 50.1 against 43.7, MRI with a layer 64.2 against 56.6); the slack is a
+/// tenth of a dB, so a grid one texel a voxel (57.1 on the MRI) already fails.
+const LIGHT_VOLUME_SLACK_DB: f64 = 0.1;
+
+/// A frame whose camera alone moved reads the kept light (no build) and draws what a fresh
+/// renderer draws there, bit for bit; a new light, TF, cut or layer builds it again.
+#[test]
+fn the_light_is_kept_while_only_the_camera_moves() {
+    let Some(ctx) = gpu() else { return };
+    let vol = small_mri();
+    let tf = TransferFunction::default_for(vol.modality);
+    let s = settings(Method::LightVolume);
+    let mut r = renderer(&ctx, &vol, &tf, SIZE);
+    let scene = Scene::default();
+    let first = r.render(&scene, &s).unwrap();
+    assert!(first.light_built && first.light_volume.is_some());
+    assert!(first
+        .buffers
+        .iter()
+        .any(|(what, b)| what == "light volume" && *b > 0));
+    let moved = Scene {
+        camera: Camera {
+            azimuth: 75.0,
+            elevation: -10.0,
+            ..Camera::default()
+        },
+        ..scene.clone()
+    };
+    let again = r.render(&moved, &s).unwrap();
+    assert!(!again.light_built, "a camera-only frame rebuilt the light");
+    let kept = r.read_rgb8().unwrap();
+    let mut fresh = renderer(&ctx, &vol, &tf, SIZE);
+    assert!(fresh.render(&moved, &s).unwrap().light_built);
+    assert!(
+        kept == fresh.read_rgb8().unwrap(),
+        "the kept light differs from a fresh one"
+    );
+    // What the light depends on: each builds it again.
+    let mut lit = moved.clone();
+    lit.light.azimuth += 30.0;
+    assert!(r.render(&lit, &s).unwrap().light_built, "a new light");
+    assert!(!r.render(&lit, &s).unwrap().light_built);
+    r.set_transfer_function(&TransferFunction::preset("gray").unwrap());
+    assert!(r.render(&lit, &s).unwrap().light_built, "a new TF");
+    let mut cut = lit.clone();
+    cut.cut = Cut::new([0.0, 1.0, 0.0, 0.6, 0.0, 1.0], &[]).unwrap();
+    assert!(r.render(&cut, &s).unwrap().light_built, "a new cut");
+    // Shadows off: no light volume, and none kept.
+    let off = Scene {
+        shadows: false,
+        ..cut.clone()
+    };
+    let st = r.render(&off, &s).unwrap();
+    assert!(!st.light_built && st.light_volume.is_none());
+    assert!(!st.buffers.iter().any(|(what, _)| what == "light volume"));
+}
+
+/// What the method does not draw yet is one error line: soft shadows.
+#[test]
+fn soft_shadows_are_refused_in_one_line() {
+    let out = tmp_in("mspp-light-volume", "soft.png");
+    let (ok, _, err) = mspp(&[
+        "render",
+        "--size",
+        "32x24",
+        "--method",
+        "light-volume",
+        "--soft-shadows",
+        "0.1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    let line = error_line(&err);
+    assert!(line.contains("hard shadows only"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
