@@ -14,6 +14,12 @@ struct LightGrid {
     dims: vec4<u32>,
     // x: world length between nodes, y: march steps per node.
     step: vec4<f32>,
+    // Soft shadows: a narrow half's three-tap weight a (x rows, y columns), a wide half's
+    // recursive filter (B, a1, a2, a3; B = 0: narrow), and xy the positions past a line's end
+    // a wide filter runs on, z and w the rows' and the columns' line strides.
+    blur: vec4<f32>,
+    iir: array<vec4<f32>, 2>,
+    pad: vec4<u32>,
 };
 
 @group(2) @binding(0) var light_out: texture_storage_3d<r32float, write>;
@@ -127,5 +133,133 @@ fn build(@builtin(global_invocation_id) id: vec3<u32>) {
         // Each step from its own node (no drift from summing steps in f32).
         depth += step_depth(p0 + d * (f32(k - 1u) * len), d, len);
         textureStore(light_out, vec3<u32>(id.x, id.y, k), vec4<f32>(depth));
+    }
+}
+
+// Soft shadows (the scene model's I): the light marched a step at a time across the whole grid,
+// each step its blur across the light at one depth (a Gaussian of variance R^2 times the step,
+// along the grid's rows and then its columns) and then its attenuation, as the model's split
+// of dI/du = -sigma I + (R^2 / 2) laplacian_across(I). A dispatch per half (`soft_rows`,
+// `soft_cols`) a step, the step's index at its dynamic offset; the light at the current depth
+// lives in `state`, each half's lines in `rows` and `cols` (a line `pad` longer: past the grid
+// the light is 1, the model's I far from the box). Gaussians as soft shadows' blur runs them:
+// three taps (a, 1 - 2a, a) where narrow, else Young and van Vliet's recursive filter.
+
+// Mirrors `gpu::light_volume::StepIndex`.
+struct StepIndex {
+    k: vec4<u32>,
+};
+
+@group(2) @binding(2) var<uniform> step_at: StepIndex;
+@group(2) @binding(3) var<storage, read_write> state: array<f32>;
+@group(2) @binding(4) var<storage, read_write> rows: array<f32>;
+@group(2) @binding(5) var<storage, read_write> cols: array<f32>;
+
+// What line `line` of half `axis` takes at position i (1 past the grid's edges).
+fn soft_in(axis: u32, line: u32, i: i32) -> f32 {
+    let n = i32(grid.dims[axis]);
+    if i < 0 || i >= n {
+        return 1.0;
+    }
+    if axis == 0u {
+        return state[u32(i) + grid.dims.x * line];
+    }
+    return rows[line + u32(i) * grid.pad.z];
+}
+
+// Where position i of line `line` of half `axis` is kept.
+fn soft_at(axis: u32, line: u32, i: i32) -> u32 {
+    return select(line * grid.pad.z, line * grid.pad.w, axis == 1u) + u32(i);
+}
+
+fn soft_put(axis: u32, at: u32, v: f32) {
+    if axis == 0u {
+        rows[at] = v;
+    } else {
+        cols[at] = v;
+    }
+}
+
+fn soft_get(axis: u32, at: u32) -> f32 {
+    return select(rows[at], cols[at], axis == 1u);
+}
+
+// One line of one half's Gaussian.
+fn soft_line(axis: u32, line: u32) {
+    let n = i32(grid.dims[axis]);
+    let iir = grid.iir[axis];
+    if iir.x <= 0.0 {
+        let a = grid.blur[axis];
+        var before = soft_in(axis, line, -1);
+        var here = soft_in(axis, line, 0);
+        for (var i = 0; i < n; i++) {
+            let after = soft_in(axis, line, i + 1);
+            soft_put(axis, soft_at(axis, line, i), a * (before + after) + (1.0 - 2.0 * a) * here);
+            before = here;
+            here = after;
+        }
+        return;
+    }
+    let pad = i32(grid.pad[axis]);
+    var w1 = 1.0;
+    var w2 = 1.0;
+    var w3 = 1.0;
+    for (var i = 0; i < n + pad; i++) {
+        let w = iir.x * soft_in(axis, line, i) + iir.y * w1 + iir.z * w2 + iir.w * w3;
+        soft_put(axis, soft_at(axis, line, i), w);
+        w3 = w2;
+        w2 = w1;
+        w1 = w;
+    }
+    var y1 = 1.0;
+    var y2 = 1.0;
+    var y3 = 1.0;
+    for (var i = n + pad - 1; i >= 0; i--) {
+        let at = soft_at(axis, line, i);
+        let y = iir.x * soft_get(axis, at) + iir.y * y1 + iir.z * y2 + iir.w * y3;
+        soft_put(axis, at, y);
+        y3 = y2;
+        y2 = y1;
+        y1 = y;
+    }
+}
+
+// Node 0: full light.
+@compute @workgroup_size(64)
+fn soft_start(@builtin(global_invocation_id) id: vec3<u32>) {
+    let nu = grid.dims.x;
+    if id.x >= nu * grid.dims.y {
+        return;
+    }
+    state[id.x] = 1.0;
+    textureStore(light_out, vec3<u32>(id.x % nu, id.x / nu, 0u), vec4<f32>(0.0));
+}
+
+// Step k's blur along the rows (a row of the grid an invocation).
+@compute @workgroup_size(64)
+fn soft_rows(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < grid.dims.y {
+        soft_line(0u, id.x);
+    }
+}
+
+// Step k's blur along the columns (a column an invocation), then its attenuation: the light at
+// node k, kept in `state` for the next step and stored as its optical depth.
+@compute @workgroup_size(64)
+fn soft_cols(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= grid.dims.x {
+        return;
+    }
+    soft_line(1u, i);
+    let k = step_at.k.x;
+    let m = grid.world_from_texel;
+    let d = normalize(m[2].xyz);
+    let len = grid.step.x;
+    for (var j = 0u; j < grid.dims.y; j++) {
+        let p = (m * vec4<f32>(f32(i), f32(j), f32(k - 1u), 1.0)).xyz;
+        let light = max(cols[soft_at(1u, i, i32(j))], 0.0) * exp(-step_depth(p, d, len));
+        state[i + grid.dims.x * j] = light;
+        textureStore(light_out, vec3<u32>(i, j, k), vec4<f32>(-log(max(light, 1e-30))));
     }
 }

@@ -58,7 +58,7 @@ fn configs_are_the_cross_product_less_what_cannot_run() {
 fn csv_rows_round_trip_with_the_exact_header() {
     assert_eq!(
         CSV_HEADER,
-        "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db,fragments"
+        "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db,fragments,build_ms,light_bytes"
     );
     let row = BenchRow {
         estimator: ShadowEstimator::Midpoint,
@@ -78,6 +78,8 @@ fn csv_rows_round_trip_with_the_exact_header() {
         gpu_bytes: 123456,
         psnr_db: Some(33.25),
         fragments: Some(7_000_001),
+        build_ms: Some(12.5),
+        light_bytes: Some(4096),
     };
     let line = row.to_csv();
     assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
@@ -85,15 +87,19 @@ fn csv_rows_round_trip_with_the_exact_header() {
     let none = BenchRow {
         psnr_db: None,
         fragments: None,
+        build_ms: None,
+        light_bytes: None,
         ..row.clone()
     };
     assert!(
-        none.to_csv().ends_with(",,"),
-        "psnr_db is empty without --accuracy, fragments where nothing counts them"
+        none.to_csv().ends_with(",,,,"),
+        "psnr_db is empty without --accuracy, fragments where nothing counts them, the light \
+         volume's columns for the other methods"
     );
-    // A run from before fragment counting (14 fields) still reads.
+    // Runs from before fragment counting (14 fields) and before the light volume (15) read.
     let old = none.to_csv();
-    assert_eq!(BenchRow::from_csv(&old[..old.len() - 1]).unwrap(), none);
+    assert_eq!(BenchRow::from_csv(&old[..old.len() - 3]).unwrap(), none);
+    assert_eq!(BenchRow::from_csv(&old[..old.len() - 2]).unwrap(), none);
     assert_eq!(BenchRow::from_csv(&none.to_csv()).unwrap(), none);
     let dir = std::env::temp_dir().join(format!("mspp-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -285,6 +291,8 @@ fn tables_and_charts_come_out_of_rows() {
                 gpu_bytes: 1,
                 psnr_db: (method != "floor").then_some(20.0 + n as f64 / 16.0),
                 fragments: None,
+                build_ms: None,
+                light_bytes: None,
             });
         }
     }

@@ -106,7 +106,7 @@ impl App {
         egui::ComboBox::from_label("method")
             .selected_text(s.method.name())
             .show_ui(ui, |ui| {
-                for m in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
+                for m in Method::PICTURES {
                     ui.selectable_value(&mut s.method, m, m.name());
                 }
             });
@@ -146,7 +146,24 @@ impl App {
                     ui.selectable_value(&mut s.variant, MsppVariant::Paper, "paper");
                 });
         }
-        if s.method.draws_light() {
+        if s.method == Method::LightVolume {
+            ui.checkbox(&mut scene.shadows, "shadows");
+            let mut auto = s.light_volume_res.is_none();
+            ui.checkbox(&mut auto, "light volume: auto (two texels per voxel)");
+            if auto {
+                s.light_volume_res = None;
+            } else {
+                let mut r = s.light_volume_res.unwrap_or(256);
+                ui.add(
+                    egui::Slider::new(&mut r, 16..=1024)
+                        .logarithmic(true)
+                        .text("light volume texels"),
+                );
+                s.light_volume_res = Some(r);
+            }
+            ui.add(egui::Slider::new(&mut s.light_volume_steps, 1..=16).text("march steps"));
+            ui.label("the light is kept while only the camera moves; hard shadows only so far");
+        } else if s.method.draws_light() {
             ui.checkbox(&mut scene.shadows, "shadows");
             let mut mid = s.estimator == ShadowEstimator::Midpoint;
             ui.checkbox(&mut mid, "midpoint shadow estimator");
@@ -191,7 +208,7 @@ impl App {
             })
             .show_ui(ui, |ui| {
                 ui.selectable_value(&mut m.compare, Compare::Off, "off");
-                for x in [Method::ViewAligned, Method::HalfAngle, Method::Mspp] {
+                for x in Method::PICTURES {
                     ui.selectable_value(
                         &mut m.compare,
                         Compare::SideBySide(x),

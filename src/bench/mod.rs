@@ -17,7 +17,7 @@ use crate::render::Renderer;
 use crate::volume::Volume;
 
 /// The CSV header, exactly as issue 5 fixes it.
-pub const CSV_HEADER: &str = "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db,fragments";
+pub const CSV_HEADER: &str = "method,shadows,slices,spp,width,height,frames,median_ms,p10_ms,p90_ms,passes,draw_calls,gpu_bytes,psnr_db,fragments,build_ms,light_bytes";
 
 /// One configuration to time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,12 +80,16 @@ pub struct BenchRow {
     pub psnr_db: Option<f64>,
     /// Fragment shader invocations of one frame, where the adapter counts them.
     pub fragments: Option<u64>,
+    /// The light-volume method: the median frame that builds its light (`median_ms` is of the
+    /// frames that reuse it, a camera-only frame's), and the light's bytes.
+    pub build_ms: Option<f64>,
+    pub light_bytes: Option<u64>,
 }
 
 impl BenchRow {
     pub fn to_csv(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{},{},{},{},{}",
             self.method,
             if self.shadows { "on" } else { "off" },
             self.slices,
@@ -106,15 +110,17 @@ impl BenchRow {
                     "inf".into()
                 })
                 .unwrap_or_default(),
-            self.fragments.map(|n| n.to_string()).unwrap_or_default()
+            self.fragments.map(|n| n.to_string()).unwrap_or_default(),
+            self.build_ms.map(|t| format!("{t:.4}")).unwrap_or_default(),
+            self.light_bytes.map(|n| n.to_string()).unwrap_or_default()
         )
     }
 
     pub fn from_csv(line: &str) -> Result<Self> {
         let f: Vec<&str> = line.trim().split(',').collect();
         let bad = || Error::Parse(format!("bad bench CSV line: {line}"));
-        // Runs before fragment counting wrote 14 fields.
-        if f.len() != 14 && f.len() != 15 {
+        // Runs before fragment counting wrote 14 fields, before the light volume 15.
+        if !(14..=17).contains(&f.len()) || f.len() == 16 {
             return Err(bad());
         }
         let n = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
@@ -135,6 +141,14 @@ impl BenchRow {
             draw_calls: n(11)? as u32,
             gpu_bytes: n(12)? as u64,
             psnr_db: if f[13].is_empty() { None } else { Some(n(13)?) },
+            build_ms: match f.get(15) {
+                Some(v) if !v.is_empty() => Some(v.parse().map_err(|_| bad())?),
+                _ => None,
+            },
+            light_bytes: match f.get(16) {
+                Some(v) if !v.is_empty() => Some(v.parse().map_err(|_| bad())?),
+                _ => None,
+            },
             fragments: match f.get(14) {
                 Some(v) if !v.is_empty() => Some(v.parse().map_err(|_| bad())?),
                 _ => None,
@@ -453,6 +467,8 @@ pub fn run(
     let frames = opts.frames.max(1);
     let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(frames as usize); configs.len()];
     let mut stats: Vec<Option<crate::render::FrameStats>> = vec![None; configs.len()];
+    // The light volume's frames that build its light, timed apart from those that reuse it.
+    let mut builds: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let scene_for = |c: &BenchConfig| Scene {
         shadows: c.shadows,
         ..*scene
@@ -475,6 +491,16 @@ pub fn run(
                 let wall = t.elapsed().as_secs_f64() * 1e3;
                 times[i].push(st.gpu_ms.filter(|_| gpu_timer).unwrap_or(wall));
                 stats[i] = Some(st);
+            }
+            if c.method == Method::LightVolume && c.shadows {
+                for _ in 0..share {
+                    r.forget_light();
+                    let t = Instant::now();
+                    let st = r.render(&sc, &s)?;
+                    r.context().wait_idle()?;
+                    let wall = t.elapsed().as_secs_f64() * 1e3;
+                    builds[i].push(st.gpu_ms.filter(|_| gpu_timer).unwrap_or(wall));
+                }
             }
         }
     }
@@ -521,6 +547,11 @@ pub fn run(
             gpu_bytes: st.gpu_bytes(),
             psnr_db,
             fragments,
+            build_ms: (!builds[i].is_empty()).then(|| {
+                builds[i].sort_by(f64::total_cmp);
+                quantile(&builds[i], 0.5)
+            }),
+            light_bytes: st.light_volume.map(|d| 4 * d.iter().map(|&n| n as u64).product::<u64>()),
         });
     }
     r.set_fragment_counting(false);

@@ -3,6 +3,7 @@
 
 use crate::gpu::pipelines::{Axis, LightKey, Mask, Pipelines, Variant};
 use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
+use crate::gpu::light_volume::{Entry, LightVolume, GROUP, SOFT_GROUP};
 use crate::gpu::GpuContext;
 use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, SeedFrom, Step};
 use crate::slicer::SliceStack;
@@ -17,7 +18,7 @@ pub struct Recorder<'a> {
     pub frame_group: &'a wgpu::BindGroup,
     /// The light volume's build: its group 0 (the light volume a stand-in), its group 2 (the
     /// texture it writes, the grid) and its texels; where the view has one.
-    pub light_build: Option<(&'a wgpu::BindGroup, &'a wgpu::BindGroup, [u32; 3])>,
+    pub light_build: Option<(&'a wgpu::BindGroup, &'a LightVolume)>,
     /// Group 1: the shared volume, TF and samplers.
     pub volume_group: &'a wgpu::BindGroup,
     /// Group 2 where a pass reads no light buffers.
@@ -120,7 +121,8 @@ impl<'a> Recorder<'a> {
                 Step::Pass(p) => {
                     let index = passes_before + rec.passes;
                     let stamp = self.timestamps.and_then(|qs| {
-                        let first = (index == 0).then_some(0);
+                        // A light volume's build, always the first step, stamps the start.
+                        let first = (index == 0 && !plan.builds_light()).then_some(0);
                         let end = (index == last).then_some(1);
                         (first.is_some() || end.is_some()).then_some(
                             wgpu::RenderPassTimestampWrites {
@@ -508,26 +510,50 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    /// The light volume's build: a column of the grid an invocation (`light_volume.wgsl`).
+    /// The light volume's build (`light_volume.wgsl`): hard shadows a column of the grid an
+    /// invocation through every depth; soft shadows a dispatch per half of each step's blur.
     fn build_light(&mut self, enc: &mut wgpu::CommandEncoder) {
-        let (group0, group2, dims) = self
+        let (group0, v) = self
             .light_build
             .expect("a plan that builds a light volume has one");
-        let pipe = self
-            .pipelines
-            .light_volume
-            .get(self.ctx, self.variant)
-            .clone();
+        let (ctx, variant) = (self.ctx, self.variant);
+        let mut get = |e| self.pipelines.light_volume.get(ctx, variant, e).clone();
+        let (build, start, rows, cols) = (
+            get(Entry::Build),
+            get(Entry::SoftStart),
+            get(Entry::SoftRows),
+            get(Entry::SoftCols),
+        );
+        // The frame's time starts with its build (the first step, `FramePlan::building_light`).
+        let stamp = self
+            .timestamps
+            .map(|qs| wgpu::ComputePassTimestampWrites {
+                query_set: qs,
+                beginning_of_pass_write_index: Some(0),
+                end_of_pass_write_index: None,
+            });
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("light volume build"),
-            timestamp_writes: None,
+            timestamp_writes: stamp,
         });
-        pass.set_pipeline(&pipe);
         pass.set_bind_group(0, group0, &[]);
         pass.set_bind_group(1, self.volume_group, &[]);
-        pass.set_bind_group(2, group2, &[]);
-        let g = crate::gpu::light_volume::GROUP;
-        pass.dispatch_workgroups(dims[0].div_ceil(g), dims[1].div_ceil(g), 1);
+        pass.set_bind_group(2, &v.build_group, &[0]);
+        let [nu, nv, nw] = v.dims;
+        if v.soft.is_none() {
+            pass.set_pipeline(&build);
+            pass.dispatch_workgroups(nu.div_ceil(GROUP), nv.div_ceil(GROUP), 1);
+            return;
+        }
+        pass.set_pipeline(&start);
+        pass.dispatch_workgroups((nu * nv).div_ceil(SOFT_GROUP), 1, 1);
+        for k in 1..nw {
+            pass.set_bind_group(2, &v.build_group, &[k * v.step_stride]);
+            pass.set_pipeline(&rows);
+            pass.dispatch_workgroups(nv.div_ceil(SOFT_GROUP), 1, 1);
+            pass.set_pipeline(&cols);
+            pass.dispatch_workgroups(nu.div_ceil(SOFT_GROUP), 1, 1);
+        }
     }
 
     fn fold_pass(

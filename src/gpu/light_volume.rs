@@ -7,7 +7,7 @@ use std::collections::HashMap;
 
 use crate::gpu::pipelines::{module, uniform_entry, Variant};
 use crate::gpu::GpuContext;
-use crate::render::light_grid::LightGrid;
+use crate::render::frame::LightVolumePlan;
 
 /// The light's texel format: f32, filtered by the eye's sampler (the method asks for
 /// filterable f32, `DeviceCaps::float32_filterable`).
@@ -24,21 +24,68 @@ pub struct LightGridUniforms {
     pub dims: [u32; 4],
     /// x: world length between nodes, y: march steps per node.
     pub step: [f32; 4],
+    /// Soft shadows' blur a step (`render::frame::LightVolumeBlur`): three-tap weights (x rows,
+    /// y columns), recursive filters, and (xy) pads and (zw) the line buffers' strides.
+    pub blur: [f32; 4],
+    pub iir: [[f32; 4]; 2],
+    pub pad: [u32; 4],
 }
 const _: () = assert!(
-    std::mem::size_of::<LightGridUniforms>() == 96,
+    std::mem::size_of::<LightGridUniforms>() == 160,
     "LightGridUniforms mirrors struct LightGrid in light_volume.wgsl"
 );
 
+/// A step's index, one a dynamic offset apart. Mirrors `struct StepIndex`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct StepIndex {
+    pub k: [u32; 4],
+}
+const _: () = assert!(
+    std::mem::size_of::<StepIndex>() == 16,
+    "StepIndex mirrors struct StepIndex in light_volume.wgsl"
+);
+
 impl LightGridUniforms {
-    pub fn new(g: &LightGrid, steps: u32) -> Self {
+    pub fn new(p: &LightVolumePlan) -> Self {
+        let g = &p.grid;
+        let b = p.blur;
+        let stride = |a: usize| g.dims[a] + b.map_or(0, |b| b.pad[a]);
         LightGridUniforms {
             world_from_texel: g.world_from_texel.as_mat4().to_cols_array_2d(),
             dims: [g.dims[0], g.dims[1], g.dims[2], 0],
-            step: [g.spacing as f32, steps as f32, 0.0, 0.0],
+            step: [g.spacing as f32, p.steps as f32, 0.0, 0.0],
+            blur: b.map_or([0.0; 4], |b| [b.taps, b.taps, 0.0, 0.0]),
+            iir: b.map_or([[0.0; 4]; 2], |b| [b.iir, b.iir]),
+            pad: b.map_or([0; 4], |b| [b.pad[0], b.pad[1], stride(0), stride(1)]),
         }
     }
 }
+
+/// The build's entry points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Entry {
+    /// Hard shadows: a column an invocation, marched through every depth.
+    Build,
+    /// Soft shadows: node 0, then each step's blur along rows and along columns.
+    SoftStart,
+    SoftRows,
+    SoftCols,
+}
+
+impl Entry {
+    fn name(self) -> &'static str {
+        match self {
+            Entry::Build => "build",
+            Entry::SoftStart => "soft_start",
+            Entry::SoftRows => "soft_rows",
+            Entry::SoftCols => "soft_cols",
+        }
+    }
+}
+
+/// Invocations a workgroup of the soft build takes (light_volume.wgsl's `@workgroup_size(64)`).
+pub const SOFT_GROUP: u32 = 64;
 
 /// The build's layout and its pipelines, by specialisation.
 pub struct BuildPipelines {
@@ -46,7 +93,7 @@ pub struct BuildPipelines {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: HashMap<Variant, wgpu::ComputePipeline>,
+    pipelines: HashMap<(Variant, Entry), wgpu::ComputePipeline>,
 }
 
 impl BuildPipelines {
@@ -56,6 +103,16 @@ impl BuildPipelines {
         volume: &wgpu::BindGroupLayout,
     ) -> Self {
         let d = &ctx.device;
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
         let layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("light volume build bind group layout"),
             entries: &[
@@ -70,6 +127,19 @@ impl BuildPipelines {
                     count: None,
                 },
                 uniform_entry(1, wgpu::ShaderStages::COMPUTE),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: true,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(3),
+                storage(4),
+                storage(5),
             ],
         });
         let pipeline_layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -89,17 +159,17 @@ impl BuildPipelines {
         }
     }
 
-    /// The build for `variant` (its cut, layers and their kinds).
-    pub fn get(&mut self, ctx: &GpuContext, variant: Variant) -> &wgpu::ComputePipeline {
+    /// The build's `entry` for `variant` (its cut, layers and their kinds).
+    pub fn get(&mut self, ctx: &GpuContext, variant: Variant, entry: Entry) -> &wgpu::ComputePipeline {
         let (layout, module) = (&self.pipeline_layout, &self.module);
-        self.pipelines.entry(variant).or_insert_with(|| {
+        self.pipelines.entry((variant, entry)).or_insert_with(|| {
             let constants = variant.constants();
             ctx.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(&format!("light volume build {variant:?}")),
+                    label: Some(&format!("light volume {} {variant:?}", entry.name())),
                     layout: Some(layout),
                     module,
-                    entry_point: Some("build"),
+                    entry_point: Some(entry.name()),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
                         ..Default::default()
@@ -119,13 +189,26 @@ pub struct LightVolume {
     /// Group 2 of the build.
     pub build_group: wgpu::BindGroup,
     pub dims: [u32; 3],
+    /// The soft build's buffers (the light at one depth, two halves' lines, the steps'
+    /// indices) and their bytes; 4-byte stand-ins for hard shadows.
+    buffers: Vec<wgpu::Buffer>,
+    /// Bytes between two steps' indices (the device's uniform offset alignment).
+    pub step_stride: u32,
+    /// Whether it was made for soft shadows (its buffers hold a whole depth, and pads).
+    pub soft: Option<[u32; 2]>,
     /// What its light was built for (`render::frame::light_key`); None: never built.
     pub key: Option<u64>,
 }
 
 impl LightVolume {
-    /// A light volume of `dims` texels (unbuilt).
-    pub fn new(ctx: &GpuContext, layout: &wgpu::BindGroupLayout, dims: [u32; 3]) -> Self {
+    /// A light volume of `dims` texels (unbuilt); `soft`: its blur's pads (rows, columns), for
+    /// soft shadows.
+    pub fn new(
+        ctx: &GpuContext,
+        layout: &wgpu::BindGroupLayout,
+        dims: [u32; 3],
+        soft: Option<[u32; 2]>,
+    ) -> Self {
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("light volume"),
             size: wgpu::Extent3d {
@@ -154,12 +237,60 @@ impl LightVolume {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let step_stride = ctx.device.limits().min_uniform_buffer_offset_alignment.max(16);
+        let [nu, nv, nw] = dims.map(|d| d as u64);
+        let sizes = match soft {
+            Some([pu, pv]) => [
+                4 * nu * nv,
+                4 * nv * (nu + pu as u64),
+                4 * nu * (nv + pv as u64),
+                step_stride as u64 * nw,
+            ],
+            None => [4, 4, 4, 16],
+        };
+        let names = ["light volume depth", "light volume rows", "light volume columns"];
+        let mut buffers: Vec<wgpu::Buffer> = names
+            .iter()
+            .zip(sizes)
+            .map(|(name, size)| {
+                ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(name),
+                    size,
+                    usage: wgpu::BufferUsages::STORAGE,
+                    mapped_at_creation: false,
+                })
+            })
+            .collect();
+        // Each step's index at its own offset, written once.
+        let mut steps = vec![0u8; sizes[3] as usize];
+        if soft.is_some() {
+            for k in 0..dims[2] {
+                let at = (k * step_stride) as usize;
+                steps[at..at + 16].copy_from_slice(bytemuck::bytes_of(&StepIndex { k: [k, 0, 0, 0] }));
+            }
+        }
+        buffers.push({
+            use wgpu::util::DeviceExt;
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("light volume step indices"),
+                contents: &steps,
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        });
         let build_group = ctx.bind_group(
             "light volume build bind group",
             layout,
             &[
                 wgpu::BindingResource::TextureView(&storage),
                 uniforms.as_entire_binding(),
+                wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &buffers[3],
+                    offset: 0,
+                    size: std::num::NonZeroU64::new(16),
+                }),
+                buffers[0].as_entire_binding(),
+                buffers[1].as_entire_binding(),
+                buffers[2].as_entire_binding(),
             ],
         );
         LightVolume {
@@ -168,22 +299,26 @@ impl LightVolume {
             uniforms,
             build_group,
             dims,
+            buffers,
+            step_stride,
+            soft,
             key: None,
         }
     }
 
     /// The grid the next build writes.
-    pub fn set_grid(&self, ctx: &GpuContext, grid: &LightGrid, steps: u32) {
+    pub fn set_grid(&self, ctx: &GpuContext, plan: &LightVolumePlan) {
         ctx.queue.write_buffer(
             &self.uniforms,
             0,
-            bytemuck::bytes_of(&LightGridUniforms::new(grid, steps)),
+            bytemuck::bytes_of(&LightGridUniforms::new(plan)),
         );
     }
 
-    /// Bytes its texture takes.
+    /// Bytes it takes: its texture and the soft build's buffers.
     pub fn bytes(&self) -> u64 {
         4 * self.dims.iter().map(|&d| d as u64).product::<u64>()
+            + self.buffers.iter().map(|b| b.size()).sum::<u64>()
     }
 }
 

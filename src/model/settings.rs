@@ -133,6 +133,14 @@ pub enum Method {
 }
 
 impl Method {
+    /// The methods a person picks from in the viewer (the floor is the bench's alone).
+    pub const PICTURES: [Method; 4] = [
+        Method::ViewAligned,
+        Method::HalfAngle,
+        Method::Mspp,
+        Method::LightVolume,
+    ];
+
     /// The name stats, CSV rows and charts give the method drawn with `variant` (MSPP's paper
     /// variant has its own).
     pub fn label(self, variant: MsppVariant) -> &'static str {

@@ -110,7 +110,48 @@ pub struct FrameSetup {
 pub struct LightVolumePlan {
     pub grid: LightGrid,
     pub steps: u32,
+    /// Soft shadows: the blur across the light each step (None: hard shadows).
+    pub blur: Option<LightVolumeBlur>,
     pub key: u64,
+}
+
+/// Soft shadows' blur of a light volume a step along the light: a Gaussian of variance
+/// `R^2 h` world units (h the step), `R^2 / h` texels^2 across a grid of texels h apart, the
+/// same along both axes; three taps where narrow ([`NARROW_VARIANCE`]), else the recursive
+/// filter tuned to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightVolumeBlur {
+    /// Three taps' side weight a; 0 where the filter is recursive.
+    pub taps: f32,
+    /// The recursive filter (B, a1, a2, a3); B = 0 where narrow.
+    pub iir: [f32; 4],
+    /// Positions past a line's end the recursive filter runs on (rows, columns).
+    pub pad: [u32; 2],
+}
+
+impl LightVolumeBlur {
+    /// The blur a step of `spacing` world units takes at spread `r` (None at 0).
+    pub fn new(r: f64, spacing: f64) -> Option<Self> {
+        if r <= 0.0 {
+            return None;
+        }
+        let v = r * r / spacing;
+        Some(if v <= NARROW_VARIANCE {
+            LightVolumeBlur {
+                taps: (v / 2.0) as f32,
+                iir: [0.0; 4],
+                pad: [0; 2],
+            }
+        } else {
+            let (coeffs, sigma) = recursive_for(v);
+            let pad = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
+            LightVolumeBlur {
+                taps: 0.0,
+                iir: coeffs.map(|c| c as f32),
+                pad: [pad; 2],
+            }
+        })
+    }
 }
 
 impl FrameSetup {
@@ -226,13 +267,6 @@ fn refuse(req: &FrameRequest) -> Result<()> {
                     .into(),
             ));
         }
-        if req.scene.soft_shadows > 0.0 {
-            return Err(Error::Parse(
-                "the light-volume method draws hard shadows only so far: use --soft-shadows 0, \
-                 or --method mspp or half-angle for soft ones"
-                    .into(),
-            ));
-        }
         if !req.caps.float32_filterable {
             return Err(Error::Parse(
                 "the light-volume method filters its f32 light, which this device cannot: use \
@@ -320,16 +354,20 @@ pub fn decide(
             .iter()
             .map(Layer::min_voxel_size)
             .fold(vol.min_voxel_size(), f64::min);
+        // Soft shadows spread past the box's shadow: the grid reaches as far as the light
+        // buffers do (`soft_margin`), past which the light is 1.
         let grid = LightGrid::new(
             l,
             clip,
             LIGHT_VOLUME_TEXELS_PER_VOXEL.recip() * voxel,
             s.light_volume_res,
             req.caps.max_texture_3d,
+            soft_margin(req.scene.soft_shadows, clip, l),
         );
         LightVolumePlan {
             grid,
             steps: s.light_volume_steps,
+            blur: LightVolumeBlur::new(req.scene.soft_shadows, grid.spacing),
             key: 0,
         }
     });
@@ -444,6 +482,10 @@ fn light_key(p: &LightVolumePlan, u: &FrameUniforms, v: &Variant) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     p.grid.dims.hash(&mut h);
     p.steps.hash(&mut h);
+    if let Some(b) = p.blur {
+        let blur = [b.taps, b.iir[0], b.iir[1], b.iir[2], b.iir[3]];
+        (blur.map(f32::to_bits), b.pad).hash(&mut h);
+    }
     let floats = [
         &u.light_from_world.concat()[..],
         &u.light_dir[..3],

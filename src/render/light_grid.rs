@@ -26,13 +26,26 @@ impl LightGrid {
     /// The grid over the box `clip` (where every sample lies) for light toward `l`: texels
     /// `voxel` apart across and along the light or, given `res`, `res` texels along the longer
     /// side across; coarsened until it fits `max_dim` texels an axis and
-    /// [`MAX_LIGHT_VOLUME_BYTES`].
-    pub fn new(l: DVec3, clip: (DVec3, DVec3), voxel: f64, res: Option<u32>, max_dim: u32) -> Self {
+    /// [`MAX_LIGHT_VOLUME_BYTES`]. `margin`: world units it reaches past the box's shadow across
+    /// the light (soft shadows spread that far).
+    pub fn new(
+        l: DVec3,
+        clip: (DVec3, DVec3),
+        voxel: f64,
+        res: Option<u32>,
+        max_dim: u32,
+        margin: f64,
+    ) -> Self {
         let axes = axes(l);
         let corners =
             crate::model::scene::box_corners(clip.1 - clip.0).map(|c| c + 0.5 * (clip.0 + clip.1));
-        let lo = axes.map(|a| corners.iter().map(|c| c.dot(a)).fold(f64::MAX, f64::min));
-        let hi = axes.map(|a| corners.iter().map(|c| c.dot(a)).fold(f64::MIN, f64::max));
+        let grow = [margin, margin, 0.0];
+        let lo: [f64; 3] = std::array::from_fn(|a| {
+            corners.iter().map(|c| c.dot(axes[a])).fold(f64::MAX, f64::min) - grow[a]
+        });
+        let hi: [f64; 3] = std::array::from_fn(|a| {
+            corners.iter().map(|c| c.dot(axes[a])).fold(f64::MIN, f64::max) + grow[a]
+        });
         let extent: [f64; 3] = std::array::from_fn(|a| (hi[a] - lo[a]).max(0.0));
         let across = extent[0].max(extent[1]);
         let mut spacing = match res {
@@ -112,7 +125,7 @@ mod tests {
     fn nodes_are_texel_centres_and_node_zero_faces_the_light() {
         let l = DVec3::new(0.3, 0.8, -0.5).normalize();
         let clip = (DVec3::new(-0.4, -0.3, -0.2), DVec3::new(0.5, 0.3, 0.25));
-        let g = LightGrid::new(l, clip, 1.0 / 64.0, None, 4096);
+        let g = LightGrid::new(l, clip, 1.0 / 64.0, None, 4096, 0.0);
         for (i, j, k) in [(0, 0, 0), (3, 7, 2), (g.dims[0] - 1, 0, g.dims[2] - 1)] {
             let p = g
                 .world_from_texel
@@ -138,10 +151,10 @@ mod tests {
     #[test]
     fn a_grid_too_fine_is_coarsened_to_fit() {
         let clip = (DVec3::splat(-0.5), DVec3::splat(0.5));
-        let g = LightGrid::new(DVec3::Z, clip, 1e-4, None, 512);
+        let g = LightGrid::new(DVec3::Z, clip, 1e-4, None, 512, 0.0);
         assert!(g.dims.iter().all(|&d| d <= 512));
         assert!(g.bytes() <= MAX_LIGHT_VOLUME_BYTES);
-        let r = LightGrid::new(DVec3::Z, clip, 1.0 / 64.0, Some(33), 4096);
+        let r = LightGrid::new(DVec3::Z, clip, 1.0 / 64.0, Some(33), 4096, 0.0);
         assert_eq!(r.dims[0].max(r.dims[1]), 33);
     }
 }

@@ -78,6 +78,11 @@ impl Renderer {
         self.view.render(&mut self.shared, scene, settings)
     }
 
+    /// The next light-volume frame builds its light anew (the bench times builds).
+    pub fn forget_light(&mut self) {
+        self.view.forget_light()
+    }
+
     pub fn read_rgb8(&self) -> Result<image::RgbImage> {
         self.view.read_rgb8(&self.shared)
     }

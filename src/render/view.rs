@@ -397,10 +397,7 @@ impl View {
             ctx: &shared.ctx,
             pipelines: &mut shared.pipelines,
             frame_group: &self.frame_group,
-            light_build: self
-                .light_volume
-                .as_ref()
-                .map(|(v, group0)| (group0, &v.build_group, v.dims)),
+            light_build: self.light_volume.as_ref().map(|(v, group0)| (group0, v)),
             volume_group: &vol.group,
             no_light_group: &shared.no_light_group,
             vertices: &geometry.buffer,
@@ -434,21 +431,29 @@ impl View {
         let mut h = std::collections::hash_map::DefaultHasher::new();
         (lp.key, shared.light_inputs).hash(&mut h);
         lp.key = h.finish();
+        let soft = lp.blur.map(|b| b.pad);
         if self
             .light_volume
             .as_ref()
-            .is_none_or(|(v, _)| v.dims != lp.grid.dims)
+            .is_none_or(|(v, _)| v.dims != lp.grid.dims || v.soft != soft)
         {
             let layout = &shared.pipelines.light_volume.layout;
-            let v = LightVolume::new(&shared.ctx, layout, lp.grid.dims);
+            let v = LightVolume::new(&shared.ctx, layout, lp.grid.dims, soft);
             let build = frame_bind_group(shared, &self.frame_buffer, &shared.white, None);
             self.light_volume = Some((v, build));
             self.frame_group = self.frame_bind_group(shared);
         }
         let (v, _) = self.light_volume.as_ref().expect("made above");
         if v.key != Some(lp.key) {
-            v.set_grid(&shared.ctx, &lp.grid, lp.steps);
+            v.set_grid(&shared.ctx, lp);
             setup.plan = setup.plan.clone().building_light();
+        }
+    }
+
+    /// Forgets the kept light: the next light-volume frame builds it (the bench times builds).
+    pub fn forget_light(&mut self) {
+        if let Some((v, _)) = self.light_volume.as_mut() {
+            v.key = None;
         }
     }
 
