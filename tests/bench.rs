@@ -348,6 +348,8 @@ fn integrations_table_compares_fronts_at_equal_psnr() {
                 // Point: 20, 30, 40, 50 dB; pre-integrated 10 dB more at the same slices.
                 psnr_db: Some(db0 + 10.0 * k as f64),
                 fragments: Some(1000 * n as u64),
+                build_ms: None,
+                light_bytes: None,
             });
         }
     }

@@ -1,7 +1,8 @@
 //! The light-volume method (issue 31): its light on a grid that follows the light, built on the
 //! GPU and kept while only the camera moves; its eye view-aligned slices reading it. Held to the
 //! ground truth beside half-angle at the same slices, through a cut and a layer, and shown to
-//! rebuild exactly when what its light depends on changes.
+//! rebuild exactly when what its light depends on changes; soft shadows converge past
+//! half-angle's plateau.
 
 mod common;
 
@@ -170,23 +171,31 @@ fn the_light_is_kept_while_only_the_camera_moves() {
     assert!(!st.buffers.iter().any(|(what, _)| what == "light volume"));
 }
 
-/// What the method does not draw yet is one error line: soft shadows.
+/// Soft shadows: the light volume blurs across the light at one depth, so it keeps converging
+/// where half-angle's blur along a tilted slice plateaus (the issue's bar: above half-angle at
+/// every spread, and at R 0.2 past its plateau by a margin).
 #[test]
-fn soft_shadows_are_refused_in_one_line() {
-    let out = tmp_in("mspp-light-volume", "soft.png");
-    let (ok, _, err) = mspp(&[
-        "render",
-        "--size",
-        "32x24",
-        "--method",
-        "light-volume",
-        "--soft-shadows",
-        "0.1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(!ok);
-    let line = error_line(&err);
-    assert!(line.contains("hard shadows only"), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
+fn soft_shadows_are_closer_to_the_truth_than_half_angle() {
+    let Some(ctx) = gpu() else { return };
+    let vol = small_mri();
+    let tf = TransferFunction::default_for(vol.modality);
+    for r in [0.05, 0.2] {
+        let scene = Scene {
+            soft_shadows: r,
+            ..Scene::default()
+        };
+        let t = truth(&vol, &tf, &[], &scene);
+        let lv = picture(&ctx, &vol, &tf, &[], &scene, Method::LightVolume);
+        let ha = picture(&ctx, &vol, &tf, &[], &scene, Method::HalfAngle);
+        let (p_lv, p_ha) = (psnr(&lv, &t), psnr(&ha, &t));
+        eprintln!("R {r}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB");
+        assert!(p_lv >= SOFT_MIN_PSNR, "R {r}: {p_lv:.2} dB");
+        assert!(
+            p_lv > p_ha,
+            "R {r}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB"
+        );
+        // Hard shadows are another picture: the spread is drawn.
+        let hard = picture(&ctx, &vol, &tf, &[], &Scene::default(), Method::LightVolume);
+        assert!(max_diff(&hard, &lv) > 10, "R {r}: no spread drawn");
+    }
 }

@@ -608,6 +608,7 @@ fn soft_shadows_blur_between_slices_and_groups() {
                     continue;
                 }
                 Step::Copy { .. } => continue,
+                Step::BuildLight => panic!("{what}: a light volume's build in a sliced plan"),
             };
             match pass {
                 Pass::Seed {

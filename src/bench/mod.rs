@@ -551,7 +551,9 @@ pub fn run(
                 builds[i].sort_by(f64::total_cmp);
                 quantile(&builds[i], 0.5)
             }),
-            light_bytes: st.light_volume.map(|d| 4 * d.iter().map(|&n| n as u64).product::<u64>()),
+            light_bytes: st
+                .light_volume
+                .map(|d| 4 * d.iter().map(|&n| n as u64).product::<u64>()),
         });
     }
     r.set_fragment_counting(false);

@@ -1,9 +1,9 @@
 //! Records a frame plan: one render pass or copy per step, in order, counting what it records so
 //! tests can hold it against the plan.
 
+use crate::gpu::light_volume::{Entry, LightVolume, GROUP, SOFT_GROUP};
 use crate::gpu::pipelines::{Axis, LightKey, Mask, Pipelines, Variant};
 use crate::gpu::targets::{attachment, EyeTarget, ShadowTargets};
-use crate::gpu::light_volume::{Entry, LightVolume, GROUP, SOFT_GROUP};
 use crate::gpu::GpuContext;
 use crate::plan::{BlendOrder, FramePlan, LayerRef, Pass, Reads, SeedFrom, Step};
 use crate::slicer::SliceStack;
@@ -525,13 +525,11 @@ impl<'a> Recorder<'a> {
             get(Entry::SoftCols),
         );
         // The frame's time starts with its build (the first step, `FramePlan::building_light`).
-        let stamp = self
-            .timestamps
-            .map(|qs| wgpu::ComputePassTimestampWrites {
-                query_set: qs,
-                beginning_of_pass_write_index: Some(0),
-                end_of_pass_write_index: None,
-            });
+        let stamp = self.timestamps.map(|qs| wgpu::ComputePassTimestampWrites {
+            query_set: qs,
+            beginning_of_pass_write_index: Some(0),
+            end_of_pass_write_index: None,
+        });
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("light volume build"),
             timestamp_writes: stamp,

@@ -160,7 +160,12 @@ impl BuildPipelines {
     }
 
     /// The build's `entry` for `variant` (its cut, layers and their kinds).
-    pub fn get(&mut self, ctx: &GpuContext, variant: Variant, entry: Entry) -> &wgpu::ComputePipeline {
+    pub fn get(
+        &mut self,
+        ctx: &GpuContext,
+        variant: Variant,
+        entry: Entry,
+    ) -> &wgpu::ComputePipeline {
         let (layout, module) = (&self.pipeline_layout, &self.module);
         self.pipelines.entry((variant, entry)).or_insert_with(|| {
             let constants = variant.constants();
@@ -237,7 +242,11 @@ impl LightVolume {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let step_stride = ctx.device.limits().min_uniform_buffer_offset_alignment.max(16);
+        let step_stride = ctx
+            .device
+            .limits()
+            .min_uniform_buffer_offset_alignment
+            .max(16);
         let [nu, nv, nw] = dims.map(|d| d as u64);
         let sizes = match soft {
             Some([pu, pv]) => [
@@ -248,7 +257,11 @@ impl LightVolume {
             ],
             None => [4, 4, 4, 16],
         };
-        let names = ["light volume depth", "light volume rows", "light volume columns"];
+        let names = [
+            "light volume depth",
+            "light volume rows",
+            "light volume columns",
+        ];
         let mut buffers: Vec<wgpu::Buffer> = names
             .iter()
             .zip(sizes)
@@ -266,16 +279,18 @@ impl LightVolume {
         if soft.is_some() {
             for k in 0..dims[2] {
                 let at = (k * step_stride) as usize;
-                steps[at..at + 16].copy_from_slice(bytemuck::bytes_of(&StepIndex { k: [k, 0, 0, 0] }));
+                steps[at..at + 16]
+                    .copy_from_slice(bytemuck::bytes_of(&StepIndex { k: [k, 0, 0, 0] }));
             }
         }
         buffers.push({
             use wgpu::util::DeviceExt;
-            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("light volume step indices"),
-                contents: &steps,
-                usage: wgpu::BufferUsages::UNIFORM,
-            })
+            ctx.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("light volume step indices"),
+                    contents: &steps,
+                    usage: wgpu::BufferUsages::UNIFORM,
+                })
         });
         let build_group = ctx.bind_group(
             "light volume build bind group",

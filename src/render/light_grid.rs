@@ -41,10 +41,18 @@ impl LightGrid {
             crate::model::scene::box_corners(clip.1 - clip.0).map(|c| c + 0.5 * (clip.0 + clip.1));
         let grow = [margin, margin, 0.0];
         let lo: [f64; 3] = std::array::from_fn(|a| {
-            corners.iter().map(|c| c.dot(axes[a])).fold(f64::MAX, f64::min) - grow[a]
+            corners
+                .iter()
+                .map(|c| c.dot(axes[a]))
+                .fold(f64::MAX, f64::min)
+                - grow[a]
         });
         let hi: [f64; 3] = std::array::from_fn(|a| {
-            corners.iter().map(|c| c.dot(axes[a])).fold(f64::MIN, f64::max) + grow[a]
+            corners
+                .iter()
+                .map(|c| c.dot(axes[a]))
+                .fold(f64::MIN, f64::max)
+                + grow[a]
         });
         let extent: [f64; 3] = std::array::from_fn(|a| (hi[a] - lo[a]).max(0.0));
         let across = extent[0].max(extent[1]);
