@@ -4,7 +4,8 @@
 // step between two nodes integrates the extinction by its midpoint samples, over the part of the
 // step inside the kept region K for the base and the cut layers (cut exactly, as the model
 // says), over the whole step for an uncut layer. The camera is no input.
-// Rust prepends common.wgsl and LIGHT_VOLUME_GROUP (the workgroup's side).
+// Rust prepends common.wgsl, LIGHT_VOLUME_GROUP (the hard build's workgroup side) and
+// LIGHT_VOLUME_LINES (the soft build's lines a workgroup).
 
 // Mirrors `gpu::light_volume::LightGridUniforms`.
 struct LightGrid {
@@ -225,7 +226,7 @@ fn soft_line(axis: u32, line: u32) {
 }
 
 // Node 0: full light.
-@compute @workgroup_size(64)
+@compute @workgroup_size(LIGHT_VOLUME_LINES)
 fn soft_start(@builtin(global_invocation_id) id: vec3<u32>) {
     let nu = grid.dims.x;
     if id.x >= nu * grid.dims.y {
@@ -236,7 +237,7 @@ fn soft_start(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // Step k's blur along the rows (a row of the grid an invocation).
-@compute @workgroup_size(64)
+@compute @workgroup_size(LIGHT_VOLUME_LINES)
 fn soft_rows(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x < grid.dims.y {
         soft_line(0u, id.x);
@@ -245,7 +246,7 @@ fn soft_rows(@builtin(global_invocation_id) id: vec3<u32>) {
 
 // Step k's blur along the columns (a column an invocation), then its attenuation: the light at
 // node k, kept in `state` for the next step and stored as its optical depth.
-@compute @workgroup_size(64)
+@compute @workgroup_size(LIGHT_VOLUME_LINES)
 fn soft_cols(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
     if i >= grid.dims.x {

@@ -749,9 +749,19 @@ fn a_session_written_before_the_schema_opens_the_same() {
     assert_eq!((sc.ambient, sc.shading, sc.soft_shadows), (0.3, 0.3, 0.05));
     assert_eq!(sc.cut.crop, [0.1, 0.9, 0.0, 1.0, 0.0, 1.0]);
     assert_eq!(s.size, [64, 48]);
-    // Written back by this build: the same keys and values.
+    // Written back by this build: the same keys and values, and the settings added since at
+    // their defaults (the light volume's, issue 31).
     let old: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let new: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
+    let mut new: serde_json::Value = serde_json::from_str(&s.to_json()).unwrap();
+    let added = new["settings"].as_object_mut().unwrap();
+    assert_eq!(
+        added.remove("light_volume_res"),
+        Some(serde_json::Value::Null)
+    );
+    assert_eq!(
+        added.remove("light_volume_steps"),
+        Some(serde_json::json!(2))
+    );
     assert_eq!(old, new);
     // And the command line opens it (its volume is built in, so the content check runs).
     let out = tmp("old-session.png");

@@ -151,6 +151,25 @@ fn the_light_is_kept_while_only_the_camera_moves() {
         kept == fresh.read_rgb8().unwrap(),
         "the kept light differs from a fresh one"
     );
+    // A coarser grid asked for (the viewer's preview while dragging) is served by the finer
+    // light kept; a new light then builds the coarse one, which a still frame's finer ask
+    // replaces.
+    let coarse = RenderSettings {
+        light_volume_res: Some(24),
+        ..s
+    };
+    let preview = r.render(&moved, &coarse).unwrap();
+    assert!(!preview.light_built && preview.light_volume == first.light_volume);
+    assert!(
+        r.read_rgb8().unwrap() == kept,
+        "the preview reads the kept light"
+    );
+    let mut dragged = moved.clone();
+    dragged.light.elevation -= 20.0;
+    let preview = r.render(&dragged, &coarse).unwrap();
+    assert!(preview.light_built && preview.light_volume.unwrap()[0] <= 24);
+    let still = r.render(&dragged, &s).unwrap();
+    assert!(still.light_built && still.light_volume == fresh_dims(&ctx, &vol, &tf, &dragged, &s));
     // What the light depends on: each builds it again.
     let mut lit = moved.clone();
     lit.light.azimuth += 30.0;
@@ -169,6 +188,20 @@ fn the_light_is_kept_while_only_the_camera_moves() {
     let st = r.render(&off, &s).unwrap();
     assert!(!st.light_built && st.light_volume.is_none());
     assert!(!st.buffers.iter().any(|(what, _)| what == "light volume"));
+}
+
+/// A fresh renderer's light volume texels for `scene`.
+fn fresh_dims(
+    ctx: &mspp::gpu::GpuContext,
+    vol: &Volume,
+    tf: &TransferFunction,
+    scene: &Scene,
+    s: &RenderSettings,
+) -> Option<[u32; 3]> {
+    renderer(ctx, vol, tf, SIZE)
+        .render(scene, s)
+        .unwrap()
+        .light_volume
 }
 
 /// Soft shadows: the light volume blurs across the light at one depth, so it keeps converging

@@ -11,6 +11,10 @@ const ORBIT_PER_PIXEL: f64 = 0.4;
 /// While dragging, the light buffers' longest side (where it is left to the volume): the light
 /// passes then cost about what the half-size eye passes do.
 pub const PREVIEW_LIGHT: u32 = 128;
+/// While dragging, the light volume's texels across (where it is left to the volume): a light
+/// dragged rebuilds this coarser grid each frame, and a still frame the full one. A camera
+/// dragged keeps the full grid built when still (a kept light as fine serves a coarser ask).
+pub const PREVIEW_LIGHT_VOLUME: u32 = 96;
 
 /// What the second view shows.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +65,9 @@ impl Model {
         let mut s = self.settings;
         if let Some(p) = preview {
             s.light_res = Some(s.light_res.map_or(PREVIEW_LIGHT, |r| r.min(PREVIEW_LIGHT)));
+            s.light_volume_res = Some(
+                (s.light_volume_res).map_or(PREVIEW_LIGHT_VOLUME, |r| r.min(PREVIEW_LIGHT_VOLUME)),
+            );
             s.slices = match s.slices {
                 SliceCount::Fixed(n) => SliceCount::Fixed(n.min(p)),
                 SliceCount::Auto | SliceCount::Nyquist => SliceCount::Fixed(p),

@@ -176,8 +176,28 @@ fn by_series(
         .collect()
 }
 
+/// The light volume's frames that build its light, a line of their own beside those that reuse
+/// it: `f` of a row and its build time.
+fn built_series(
+    rows: &[BenchRow],
+    shadows: bool,
+    f: impl Fn(&BenchRow, f64) -> Option<(f64, f64)>,
+) -> Vec<Series> {
+    let built: Vec<BenchRow> = rows
+        .iter()
+        .filter(|r| r.build_ms.is_some())
+        .cloned()
+        .collect();
+    let mut s = by_series(&built, shadows, |r| f(r, r.build_ms?));
+    for x in &mut s {
+        x.name += " (light built)";
+    }
+    s
+}
+
 /// x = median frame time, y = PSNR against the ground truth, one line per method (and m)
-/// through its slice counts, with the Pareto front.
+/// through its slice counts, with the Pareto front (of the frames a camera drag draws: the light
+/// volume's reused light; its frames that build the light are a line beside).
 pub fn speed_vs_accuracy(
     rows: &[BenchRow],
     shadows: bool,
@@ -191,6 +211,10 @@ pub fn speed_vs_accuracy(
     });
     let all: Vec<(f64, f64)> = s.iter().flat_map(|s| s.points.iter().copied()).collect();
     let front = pareto_front(&all);
+    let mut s = s;
+    s.extend(built_series(rows, shadows, |r, ms| {
+        r.psnr_db.filter(|p| p.is_finite()).map(|p| (ms, p))
+    }));
     let title = format!(
         "speed vs accuracy, shadows {} ({device})",
         if shadows { "on" } else { "off" }
@@ -207,7 +231,10 @@ pub fn speed_vs_accuracy(
 
 /// Median frame time against slice count.
 pub fn time_vs_slices(rows: &[BenchRow], shadows: bool, path: &Path, device: &str) -> Result<()> {
-    let s = by_series(rows, shadows, |r| Some((r.slices as f64, r.median_ms)));
+    let mut s = by_series(rows, shadows, |r| Some((r.slices as f64, r.median_ms)));
+    s.extend(built_series(rows, shadows, |r, ms| {
+        Some((r.slices as f64, ms))
+    }));
     let title = format!(
         "frame time vs slices, shadows {} ({device})",
         if shadows { "on" } else { "off" }

@@ -485,8 +485,8 @@ const GRID_SOFT_SHADOWS: f64 = 0.1;
 /// (R = [`GRID_SOFT_SHADOWS`]) and both.
 fn grid(r: &mut Renderer, scene: &Scene, integrations: &[Integration], path: &Path) -> Result<()> {
     let (w, h) = r.size();
-    // The four methods' rows, again for each further integration (point sampling's wood grain
-    // against pre-integrated slabs at the same slice counts).
+    // The methods' rows (MSPP in both variants), again for each further integration (point
+    // sampling's wood grain against pre-integrated slabs at the same slice counts).
     let rows: Vec<(Method, MsppVariant, Integration)> = integrations
         .iter()
         .flat_map(|&i| {
@@ -495,6 +495,7 @@ fn grid(r: &mut Renderer, scene: &Scene, integrations: &[Integration], path: &Pa
                 (Method::HalfAngle, MsppVariant::Prefix, i),
                 (Method::Mspp, MsppVariant::Prefix, i),
                 (Method::Mspp, MsppVariant::Paper, i),
+                (Method::LightVolume, MsppVariant::Prefix, i),
             ]
         })
         .collect();

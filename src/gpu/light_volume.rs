@@ -5,16 +5,15 @@
 
 use std::collections::HashMap;
 
-use crate::gpu::pipelines::{module, uniform_entry, Variant};
+use crate::gpu::uniforms::Variant;
 use crate::gpu::GpuContext;
-use crate::render::frame::LightVolumePlan;
+use crate::plan::LightVolumePlan;
 
 /// The light's texel format: f32, filtered by the eye's sampler (the method asks for
 /// filterable f32, `DeviceCaps::float32_filterable`).
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
-/// The side of a build workgroup (columns of the grid across the light).
-pub const GROUP: u32 = 8;
+pub use crate::gpu::shaders::{LIGHT_VOLUME_GROUP as GROUP, LIGHT_VOLUME_LINES as SOFT_GROUP};
 
 /// The build's uniforms. Mirrors `struct LightGrid` in `shaders/light_volume.wgsl`.
 #[repr(C)]
@@ -24,7 +23,7 @@ pub struct LightGridUniforms {
     pub dims: [u32; 4],
     /// x: world length between nodes, y: march steps per node.
     pub step: [f32; 4],
-    /// Soft shadows' blur a step (`render::frame::LightVolumeBlur`): three-tap weights (x rows,
+    /// Soft shadows' blur a step (`plan::LightVolumeBlur`): three-tap weights (x rows,
     /// y columns), recursive filters, and (xy) pads and (zw) the line buffers' strides.
     pub blur: [f32; 4],
     pub iir: [[f32; 4]; 2],
@@ -84,9 +83,6 @@ impl Entry {
     }
 }
 
-/// Invocations a workgroup of the soft build takes (light_volume.wgsl's `@workgroup_size(64)`).
-pub const SOFT_GROUP: u32 = 64;
-
 /// The build's layout and its pipelines, by specialisation.
 pub struct BuildPipelines {
     /// Group 2 of the build: the light texture (storage) and the grid's uniforms.
@@ -126,7 +122,16 @@ impl BuildPipelines {
                     },
                     count: None,
                 },
-                uniform_entry(1, wgpu::ShaderStages::COMPUTE),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
                 wgpu::BindGroupLayoutEntry {
                     binding: 2,
                     visibility: wgpu::ShaderStages::COMPUTE,
@@ -150,11 +155,10 @@ impl BuildPipelines {
         BuildPipelines {
             layout,
             pipeline_layout,
-            module: module(
-                ctx,
-                "light_volume.wgsl",
-                crate::gpu::shaders::light_volume_source(),
-            ),
+            module: d.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("light_volume.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(crate::gpu::shaders::light_volume_source().into()),
+            }),
             pipelines: HashMap::new(),
         }
     }
@@ -201,8 +205,9 @@ pub struct LightVolume {
     pub step_stride: u32,
     /// Whether it was made for soft shadows (its buffers hold a whole depth, and pads).
     pub soft: Option<[u32; 2]>,
-    /// What its light was built for (`render::frame::light_key`); None: never built.
-    pub key: Option<u64>,
+    /// What its light was built for (its grid, and the key of what else it depends on); None:
+    /// not built yet.
+    pub built: Option<LightVolumePlan>,
 }
 
 impl LightVolume {
@@ -317,7 +322,7 @@ impl LightVolume {
             buffers,
             step_stride,
             soft,
-            key: None,
+            built: None,
         }
     }
 

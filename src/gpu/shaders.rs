@@ -65,12 +65,18 @@ pub fn blur_source() -> String {
     )
 }
 
-/// The light-volume method's build, with its workgroup's side written in.
+/// The side of a hard-shadowed light volume build's workgroup (columns of its grid).
+pub const LIGHT_VOLUME_GROUP: u32 = 8;
+/// Lines a workgroup of the soft build's blur takes (as `BLUR_LINES` for the light buffers').
+pub const LIGHT_VOLUME_LINES: u32 = 64;
+
+/// The light-volume method's build, with its workgroup sizes written in.
 pub fn light_volume_source() -> String {
     format!(
-        "{}\n// Generated: gpu::light_volume::GROUP.\nconst LIGHT_VOLUME_GROUP: u32 = {}u;\n{LIGHT_VOLUME}",
+        "{}\n// Generated: gpu::shaders::LIGHT_VOLUME_GROUP, LIGHT_VOLUME_LINES.\n\
+         const LIGHT_VOLUME_GROUP: u32 = {LIGHT_VOLUME_GROUP}u;\n\
+         const LIGHT_VOLUME_LINES: u32 = {LIGHT_VOLUME_LINES}u;\n{LIGHT_VOLUME}",
         common(),
-        crate::gpu::light_volume::GROUP
     )
 }
 

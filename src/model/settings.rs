@@ -528,7 +528,9 @@ mod tests {
         assert_eq!(Gradient::OnTheFly.name(), "fly");
         let e = "nope".parse::<Method>().unwrap_err().to_string();
         assert!(
-            e.contains("unknown method 'nope' (view-aligned, half-angle, mspp, floor)"),
+            e.contains(
+                "unknown method 'nope' (view-aligned, half-angle, mspp, floor, light-volume)"
+            ),
             "{e}"
         );
     }

@@ -7,26 +7,28 @@
 
 use glam::{DMat4, DVec3};
 
-use super::blur::{recursive_for, NARROW_VARIANCE};
 use super::boxes::{Boxes, SliceSource};
-use super::light_grid::LightGrid;
 use crate::error::{Error, Result};
 use crate::gpu::uniforms::{FrameUniforms, Variant};
 use crate::model::caps::DeviceCaps;
 use crate::model::cut::Region;
 use crate::model::layers::Layer;
-use crate::model::scene::{
-    half_angle_axis, light_projection_around, voxels_along, CheckedScene, LightProjection,
-};
+use crate::model::scene::{half_angle_axis, voxels_along, CheckedScene, LightProjection};
 use crate::model::settings::{
-    CheckedSettings, CutBy, EmptySpace, Gradient, Integration, Method, RenderSettings,
-    ShadowEstimator, SliceCount, MAX_SLICES,
+    CheckedSettings, CutBy, EmptySpace, Gradient, Integration, Method, ShadowEstimator, SliceCount,
+    MAX_SLICES,
 };
 use crate::model::transfer::{DREF, LUT_SIZE};
-use crate::plan::{self, BlendOrder, FramePlan, PlanInput};
+use crate::plan::{self, BlendOrder, FramePlan, LightVolumePlan, PlanInput};
+
+mod light;
 use crate::slicer::KeptStack;
 use crate::volume::slab::{self, Slab};
 use crate::volume::Volume;
+use light::{light_for, light_key, light_volume_for, slices_per_blur, soft_blur};
+pub use light::{
+    light_size, light_volume_blur, SoftBlur, LIGHT_VOLUME_TEXELS_PER_VOXEL, SOFT_MARGIN_SPREADS,
+};
 
 /// What a frame draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,58 +102,6 @@ pub struct FrameSetup {
     pub background: [f64; 3],
     /// The light-volume method's grid and what its light depends on in this frame's request.
     pub light_volume: Option<LightVolumePlan>,
-}
-
-/// A light volume a frame reads: its grid, its march steps, and a key of everything in the
-/// request its light depends on (the grid, the light, the cut, the layers' flags; never the
-/// camera). The view adds the volume's, TF's and layers' own count and builds where the key it
-/// kept differs.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LightVolumePlan {
-    pub grid: LightGrid,
-    pub steps: u32,
-    /// Soft shadows: the blur across the light each step (None: hard shadows).
-    pub blur: Option<LightVolumeBlur>,
-    pub key: u64,
-}
-
-/// Soft shadows' blur of a light volume a step along the light: a Gaussian of variance
-/// `R^2 h` world units (h the step), `R^2 / h` texels^2 across a grid of texels h apart, the
-/// same along both axes; three taps where narrow ([`NARROW_VARIANCE`]), else the recursive
-/// filter tuned to it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LightVolumeBlur {
-    /// Three taps' side weight a; 0 where the filter is recursive.
-    pub taps: f32,
-    /// The recursive filter (B, a1, a2, a3); B = 0 where narrow.
-    pub iir: [f32; 4],
-    /// Positions past a line's end the recursive filter runs on (rows, columns).
-    pub pad: [u32; 2],
-}
-
-impl LightVolumeBlur {
-    /// The blur a step of `spacing` world units takes at spread `r` (None at 0).
-    pub fn new(r: f64, spacing: f64) -> Option<Self> {
-        if r <= 0.0 {
-            return None;
-        }
-        let v = r * r / spacing;
-        Some(if v <= NARROW_VARIANCE {
-            LightVolumeBlur {
-                taps: (v / 2.0) as f32,
-                iir: [0.0; 4],
-                pad: [0; 2],
-            }
-        } else {
-            let (coeffs, sigma) = recursive_for(v);
-            let pad = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
-            LightVolumeBlur {
-                taps: 0.0,
-                iir: coeffs.map(|c| c as f32),
-                pad: [pad; 2],
-            }
-        })
-    }
 }
 
 impl FrameSetup {
@@ -300,20 +250,13 @@ pub fn decide(
     refuse(req)?;
     let reach = slab_reach(req, slicing.sweep, requested);
     let source = source_for(req, reach)?;
-    let (uncut, kept) = set_cut(req, boxes);
-    let region = boxes.region().clone();
-    let (cut_from, clip) = boxes.boxes(source);
-    // Nothing visible or kept: an empty clip box gives no slices and the frame is just cleared.
-    let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
-    let discard = s.cut_by == CutBy::Fragments && !region.planes.is_empty() && !uncut;
-    let polygons_cut_by = match discard {
-        true => Region {
-            planes: Vec::new(),
-            ..region.clone()
-        },
-        false => region.clone(),
-    };
-    stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
+    let Cuts {
+        uncut,
+        kept,
+        region,
+        clip,
+        discard,
+    } = cut_slices(req, (slicing, requested, source), boxes, stack);
     let (spacing, drawn) = (stack.stack.spacing, stack.stack.count);
     let l = req.scene.light.dir();
     // A light sample's segment, d / |s.l|, and the light's way between two soft-shadow blurs
@@ -348,29 +291,7 @@ pub fn decide(
     let clip_z = slab_clip(req, &light, light_px, slicing.sweep, lit)?;
     let seeded = seeded(req.incoming, light_px, lit)?;
     let lb = FrameUniforms::light_box(l, &region);
-    let light_volume = (s.method == Method::LightVolume && s.lit(req.scene.shadows)).then(|| {
-        let voxel = req
-            .layers
-            .iter()
-            .map(Layer::min_voxel_size)
-            .fold(vol.min_voxel_size(), f64::min);
-        // Soft shadows spread past the box's shadow: the grid reaches as far as the light
-        // buffers do (`soft_margin`), past which the light is 1.
-        let grid = LightGrid::new(
-            l,
-            clip,
-            LIGHT_VOLUME_TEXELS_PER_VOXEL.recip() * voxel,
-            s.light_volume_res,
-            req.caps.max_texture_3d,
-            soft_margin(req.scene.soft_shadows, clip, l),
-        );
-        LightVolumePlan {
-            grid,
-            steps: s.light_volume_steps,
-            blur: LightVolumeBlur::new(req.scene.soft_shadows, grid.spacing),
-            key: 0,
-        }
-    });
+    let light_volume = light_volume_for(req, clip);
     let (tex_scale, tex_offset) = texture_scale(vol, e);
     let uniforms = FrameUniforms {
         clip_from_world: mat(clip_from_world),
@@ -441,16 +362,11 @@ pub fn decide(
         gradient_texture: req.scene.shading > 0.0 && s.gradient == Gradient::Texture,
         layers: req.layers.len() as u32,
         uncut_layers: uncut,
-        layer_labels: req
-            .layers
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.is_labels())
-            .fold(0, |bits, (k, _)| bits | 1 << k),
+        layer_labels: label_bits(req.layers),
         light_volume: light_volume.is_some(),
     };
     let light_volume = light_volume.map(|p| LightVolumePlan {
-        key: light_key(&p, &uniforms, &variant),
+        key: light_key(&p, &uniforms, &variant, req.scene.soft_shadows),
         ..p
     });
     Ok(FrameSetup {
@@ -466,49 +382,60 @@ pub fn decide(
     })
 }
 
-/// The light volume's texels per voxel (the least voxel of the volume and its layers), across
-/// and along the light, where no `--light-volume-res` is given. Measured on lavapipe against the
-/// truth at 256 eye slices, 128x128, the halved MRI head: one texel a voxel 57.1 dB (half-angle
-/// 57.2), two 64.2, three 65.8; the blobs 41.1 at two (half-angle 35.9). Two keep the method
-/// ahead of half-angle at a quarter of three's memory per voxel cubed.
-pub const LIGHT_VOLUME_TEXELS_PER_VOXEL: f64 = 2.0;
+/// What the cut makes of a frame (`cut_slices`).
+struct Cuts {
+    /// A layer is left uncut (`set_cut`).
+    uncut: bool,
+    /// The scene's kept region, and the region the boxes were cut to.
+    kept: Region,
+    region: Region,
+    /// The box every sample lies in (empty where nothing is visible or kept).
+    clip: (DVec3, DVec3),
+    /// Fragments outside the planes are dropped (`CutBy::Fragments`).
+    discard: bool,
+}
 
-/// What a light volume's light depends on in a frame's request, hashed: its grid and steps,
-/// the light, the cut, the volume's texture map, dref and the build's specialisation (layers,
-/// their kinds, uncut ones). The camera's uniforms are left out: a frame whose camera alone
-/// moved has the same key.
-fn light_key(p: &LightVolumePlan, u: &FrameUniforms, v: &Variant) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    p.grid.dims.hash(&mut h);
-    p.steps.hash(&mut h);
-    if let Some(b) = p.blur {
-        let blur = [b.taps, b.iir[0], b.iir[1], b.iir[2], b.iir[3]];
-        (blur.map(f32::to_bits), b.pad).hash(&mut h);
+/// Cuts the frame's slices from `boxes` into `stack` (kept while its inputs stay): the
+/// visible boxes of `source` under the cut, the polygons cut by its planes unless fragments
+/// are.
+fn cut_slices(
+    req: &FrameRequest,
+    (slicing, requested, source): (&Slicing, u32, SliceSource),
+    boxes: &mut Boxes,
+    stack: &mut KeptStack,
+) -> Cuts {
+    let e = DVec3::from_array(req.volume.extent());
+    let (uncut, kept) = set_cut(req, boxes);
+    let region = boxes.region().clone();
+    let (cut_from, clip) = boxes.boxes(source);
+    // Nothing visible or kept: an empty clip box gives no slices and the frame is just cleared.
+    let clip = clip.unwrap_or((DVec3::ZERO, DVec3::ZERO));
+    let discard = req.settings.cut_by == CutBy::Fragments && !region.planes.is_empty() && !uncut;
+    // Fragments outside the planes are dropped where the polygons are whole.
+    let planes = if discard {
+        Vec::new()
+    } else {
+        region.planes.clone()
+    };
+    let polygons_cut_by = Region {
+        planes,
+        ..region.clone()
+    };
+    stack.update(e, cut_from, &polygons_cut_by, slicing.sweep, requested);
+    Cuts {
+        uncut,
+        kept,
+        region,
+        clip,
+        discard,
     }
-    let floats = [
-        &u.light_from_world.concat()[..],
-        &u.light_dir[..3],
-        &u.box_extent,
-        &u.crop_center,
-        &u.crop_half,
-        &u.planes.concat(),
-        &u.volume_scale,
-        &u.volume_offset,
-        &u.params[1..2],
-    ];
-    for f in floats.iter().flat_map(|s| s.iter()) {
-        f.to_bits().hash(&mut h);
-    }
-    (
-        v.cropped,
-        v.planes,
-        v.layers,
-        v.uncut_layers,
-        v.layer_labels,
-    )
-        .hash(&mut h);
-    h.finish()
+}
+
+/// Bit k: layer k is a label layer (the shaders' `LAYER_LABELS`).
+fn label_bits(layers: &[Layer]) -> u32 {
+    (layers.iter().enumerate())
+        .filter(|(_, l)| l.is_labels())
+        .fold(0, |bits, (k, _)| bits | 1 << k)
 }
 
 /// How far a slice's samples reach past it: 0 for point samples; a pre-integrated slab reaches
@@ -559,141 +486,6 @@ fn clip_voxels(vol: &Volume, clip: (DVec3, DVec3)) -> [f64; 3] {
     let frac = (clip.1 - clip.0) / e;
     let dims = vol.whole_dims();
     [0, 1, 2].map(|i| dims[i] as f64 * frac[i])
-}
-
-/// Spreads (standard deviations) the light buffer's margin reaches ([`soft_margin`]).
-pub const SOFT_MARGIN_SPREADS: f64 = 3.0;
-
-/// Soft shadows: how far the light buffer reaches past the box's shadow, `3 R sqrt(u_max)`
-/// world units for the light's longest path `u_max` through the box: three of the widest
-/// spread, past which a shadow edge keeps under 0.14% of its depth (erfc(3 / sqrt 2) / 2), under
-/// half an 8-bit level, so what diffused further and would come back is below what shows.
-/// Past one footprint's width the margin stops growing: a spread that wide leaves shadows so
-/// thin that the light there is 1 within what the buffer's texels resolve, and the buffer (and
-/// every blur over it) would otherwise grow as R squared.
-fn soft_margin(r: f64, clip: (DVec3, DVec3), l: DVec3) -> f64 {
-    match r > 0.0 {
-        true => (SOFT_MARGIN_SPREADS * r * sweep_extent(clip.1 - clip.0, l).sqrt())
-            .min((clip.1 - clip.0).max_element()),
-        false => 0.0,
-    }
-}
-
-/// The fewest texels across a soft-shadowed light buffer, however wide the spread.
-const MIN_SOFT_TEXELS: u32 = 16;
-
-/// Soft shadows' blur: whether there is one, and its uniforms.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SoftBlur {
-    /// Whether the light is blurred (soft shadows where the method draws light).
-    pub on: bool,
-    /// A narrow axis's side weight a of three taps `(a, 1 - 2a, a)` (`FrameUniforms::blur`).
-    pub taps: [f32; 2],
-    /// A wide axis's recursive filter `(B, a1, a2, a3)`; B = 0 where the axis is narrow.
-    pub iir: [[f32; 4]; 2],
-    /// Positions past each line's end the recursive filter runs on.
-    pub pad: [u32; 2],
-}
-
-/// The light buffer's projection around the kept box `clip` and its size in texels; 1x1 where
-/// nothing is lit. Soft shadows widen it past the box's shadow (as far as the light spreads)
-/// and, unless a resolution is asked for, coarsen its texels to about half the spread over the
-/// light's way between two blurs (`step` world units along it: a slice's for half-angle, a
-/// group's for MSPP): every shadow is blurred that much before the light reaches the next group
-/// of reads, so finer texels would hold what no blurred sample can see. What an MSPP group's
-/// own slices cast on each other is read unblurred, the split's error, which the coarser texels
-/// smooth rather than add to (measured: the MRI head at 128x128, R 0.2, 256 slices: m = 4 at
-/// 113 -> 52-67 ms for 48.1 -> 47.9 dB, m = 8 82 -> 44-50 ms for 47.6 -> 47.7 dB, m = 16 81 ->
-/// 36-44 ms for 45.8 -> 46.2 dB, two runs).
-fn light_for(
-    req: &FrameRequest,
-    clip: (DVec3, DVec3),
-    step: f64,
-    lit: bool,
-) -> (LightProjection, [u32; 2]) {
-    let s = req.settings;
-    let l = req.scene.light.dir();
-    let margin = match lit {
-        true => soft_margin(req.scene.soft_shadows, clip, l),
-        false => 0.0,
-    };
-    let light = light_projection_around(l, clip.0, clip.1, margin);
-    if !lit {
-        return (light, [1, 1]);
-    }
-    let bare = light_projection_around(l, clip.0, clip.1, 0.0);
-    let grow = [0, 1].map(|r| {
-        let w = 2.0 / bare.light_from_world.row(r).truncate().length();
-        (w + 2.0 * margin) / w
-    });
-    let mut px = light_size(
-        &bare,
-        clip_voxels(req.volume, clip),
-        s.light_res,
-        req.caps.max_texture_2d,
-        grow,
-    );
-    let texel = 0.5 * req.scene.soft_shadows * step.sqrt();
-    if s.light_res.is_none() && texel > 0.0 {
-        for (a, n) in px.iter_mut().enumerate() {
-            let across = 2.0 / light.light_from_world.row(a).truncate().length();
-            *n = (*n).min(((across / texel).ceil() as u32).max(MIN_SOFT_TEXELS));
-        }
-    }
-    (light, px)
-}
-
-/// Slices between two of soft shadows' blurs, which the light buffer's texels follow:
-/// half-angle blurs after each slice, MSPP after each group of m (the paper's variant too); the
-/// floor (a bench's bound on MSPP's time) takes MSPP's light buffer and no blur. None for
-/// view-aligned slicing, which draws no light.
-fn slices_per_blur(s: &RenderSettings) -> Option<f64> {
-    match (s.method.groups_slices(), s.method.draws_light()) {
-        (true, _) => Some(s.spp.max(1) as f64),
-        (false, true) => Some(1.0),
-        (false, false) => None,
-    }
-}
-
-/// Between consecutive slices the light moves `d / |s.l|` and spreads by a Gaussian of
-/// variance `R^2 d / |s.l|` across it: a blur after [`slices_per_blur`] slices, the light's
-/// `way` between blurs, has variance `R^2 way`. In texels of the light buffer along its x and y;
-/// each axis three taps of that variance or, past [`NARROW_VARIANCE`], a recursive filter tuned
-/// to it.
-fn soft_blur(
-    req: &FrameRequest,
-    light: &LightProjection,
-    light_px: [u32; 2],
-    way: f64,
-) -> SoftBlur {
-    let s = req.settings;
-    let r = req.scene.soft_shadows;
-    let none = SoftBlur {
-        on: false,
-        taps: [0.0; 2],
-        iir: [[0.0; 4]; 2],
-        pad: [0, 0],
-    };
-    // The floor takes MSPP's light buffer but no blur (it draws no extras).
-    if r <= 0.0 || !s.lit(req.scene.shadows) || !s.method.draws_extras() {
-        return none;
-    }
-    let variance = r * r * way;
-    let texel = [0, 1]
-        .map(|a| 2.0 / (light.light_from_world.row(a).truncate().length() * light_px[a] as f64));
-    let mut b = SoftBlur { on: true, ..none };
-    for (a, t) in texel.into_iter().enumerate() {
-        // The widest the buffers' slack lets a recursive filter run on.
-        let v = (variance / (t * t)).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));
-        if v <= NARROW_VARIANCE {
-            b.taps[a] = (v / 2.0) as f32;
-        } else {
-            let (coeffs, sigma) = recursive_for(v);
-            b.iir[a] = coeffs.map(|c| c as f32);
-            b.pad[a] = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
-        }
-    }
-    b
 }
 
 /// A voxel's size along each axis in world units (of the whole volume's grid), and the least.
@@ -777,30 +569,6 @@ fn seeded(incoming: Option<[u32; 2]>, light_px: [u32; 2], lit: bool) -> Result<b
         }
         _ => Ok(false),
     }
-}
-
-/// Light-buffer size: one texel per voxel the footprint spans as seen from the light (grown by
-/// `grow` per axis, for a margin around it), or that shape scaled so its longest side is `res`
-/// (checked to lie in `1..=max_texture_2d` by [`RenderSettings::check`]).
-pub fn light_size(
-    proj: &LightProjection,
-    voxels: [f64; 3],
-    res: Option<u32>,
-    max_texture_2d: u32,
-    grow: [f64; 2],
-) -> [u32; 2] {
-    let max = max_texture_2d;
-    let (w, h) = proj.voxels_across(voxels);
-    // The projection adds a rim; one texel more per side keeps a texel per voxel.
-    let (w, h) = ((w + 2.0) * grow[0], (h + 2.0) * grow[1]);
-    let scale = match res {
-        Some(r) => r as f64 / w.max(h),
-        None => 1.0,
-    };
-    [
-        ((w * scale).ceil() as u32).clamp(1, max),
-        ((h * scale).ceil() as u32).clamp(1, max),
-    ]
 }
 
 /// The box `[-e/2, e/2]`'s extent along the unit direction s (what N slices divide).

@@ -1,6 +1,5 @@
 //! Rendering a scene, stage by stage: frame setup decides a frame as data ([`frame`], from the
-//! boxes slices are cut from, [`boxes`], soft shadows' blur kernels, [`blur`], and the light
-//! volume's grid, [`light_grid`]); [`Shared`] GPU resources are built once and any number
+//! boxes slices are cut from, [`boxes`], and soft shadows' blur kernels, [`blur`]); [`Shared`] GPU resources are built once and any number
 //! of [`View`]s each hold one picture's targets, geometry and uniforms, record the plan and read
 //! it back ([`readback`]); [`auto`] finds where more slices stop paying; [`queries`] time and
 //! count frames. A [`Renderer`] is one shared set with one view: what the tests, the CLI and the
@@ -12,7 +11,6 @@ pub mod boxes;
 pub mod cache;
 pub mod frame;
 pub mod key;
-pub mod light_grid;
 pub mod queries;
 pub mod readback;
 mod renderer;

@@ -11,6 +11,8 @@ use super::queries::{FragmentCounter, GpuTimer};
 use super::readback::{self, LightMap};
 use super::shared::{frame_bind_group, light_map_texture, Shared};
 use super::stats::FrameStats;
+
+mod light;
 use crate::error::{Error, Result};
 use crate::gpu::encoder::{Recorded, Recorder};
 use crate::gpu::geometry::GpuGeometry;
@@ -347,7 +349,7 @@ impl View {
                 if let (Some((v, _)), Some(lp)) =
                     (self.light_volume.as_mut(), &f.setup.light_volume)
                 {
-                    v.key = Some(lp.key);
+                    v.built = Some(*lp);
                 }
             }
             f.recorded.passes += recorded.passes;
@@ -415,53 +417,6 @@ impl View {
             },
         }
         .record(plan, steps, f.recorded.passes)
-    }
-
-    /// The light volume `setup` reads, made where its grid's size changed, and its build
-    /// planned where what its light depends on changed (the plan then builds it first); the
-    /// view's light volume is let go where the frame reads none.
-    fn prepare_light_volume(&mut self, shared: &Shared, setup: &mut FrameSetup) {
-        let Some(lp) = setup.light_volume.as_mut() else {
-            if self.light_volume.take().is_some() {
-                self.frame_group = self.frame_bind_group(shared);
-            }
-            return;
-        };
-        use std::hash::{Hash, Hasher};
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        (lp.key, shared.light_inputs).hash(&mut h);
-        lp.key = h.finish();
-        let soft = lp.blur.map(|b| b.pad);
-        if self
-            .light_volume
-            .as_ref()
-            .is_none_or(|(v, _)| v.dims != lp.grid.dims || v.soft != soft)
-        {
-            let layout = &shared.pipelines.light_volume.layout;
-            let v = LightVolume::new(&shared.ctx, layout, lp.grid.dims, soft);
-            let build = frame_bind_group(shared, &self.frame_buffer, &shared.white, None);
-            self.light_volume = Some((v, build));
-            self.frame_group = self.frame_bind_group(shared);
-        }
-        let (v, _) = self.light_volume.as_ref().expect("made above");
-        if v.key != Some(lp.key) {
-            v.set_grid(&shared.ctx, lp);
-            setup.plan = setup.plan.clone().building_light();
-        }
-    }
-
-    /// Forgets the kept light: the next light-volume frame builds it (the bench times builds).
-    pub fn forget_light(&mut self) {
-        if let Some((v, _)) = self.light_volume.as_mut() {
-            v.key = None;
-        }
-    }
-
-    /// Group 0 as the view stands: its incoming light and its light volume.
-    fn frame_bind_group(&self, shared: &Shared) -> wgpu::BindGroup {
-        let incoming = self.incoming.as_ref().map_or(&shared.white, |i| &i.texture);
-        let light = self.light_volume.as_ref().map(|(v, _)| &v.view);
-        frame_bind_group(shared, &self.frame_buffer, incoming, light)
     }
 
     /// Sets the light entering this view's volume, texel for texel of the light buffers' used

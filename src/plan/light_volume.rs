@@ -1,8 +1,9 @@
-//! The light-volume method's grid, on the CPU (scene model, "How a light-volume method
-//! discretises it"): a box of texels that follows the light, around what the frame can see.
-//! Its axes are two across the light and one along it (the way light travels, `-l`); node k
-//! along it lies k steps behind the grid's face toward the light, where the light is 1. Frame
-//! setup decides it; the GPU builds and reads it (`gpu::light_volume`).
+//! The light-volume method's plan, on the CPU (scene model, "How a light-volume method
+//! discretises it"): its grid, a box of texels that follows the light around what the frame can
+//! see (two axes across the light and one along it, the way light travels, `-l`; node k along
+//! it lies k steps behind the grid's face toward the light, where the light is 1), its march
+//! and its blur a step. Frame setup decides it; the GPU builds and reads it
+//! (`gpu::light_volume`).
 
 use glam::{DMat4, DVec3, DVec4};
 
@@ -106,6 +107,32 @@ impl LightGrid {
     pub fn bytes(&self) -> u64 {
         4 * self.dims.iter().map(|&d| d as u64).product::<u64>()
     }
+}
+
+/// A light volume a frame reads: its grid, its march steps, its blur, and a key of everything
+/// else its light depends on (the light, the spread, the cut, the layers' flags, and once the
+/// view has added it the volume's, TF's and layers' count; never the camera or the grid).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightVolumePlan {
+    pub grid: LightGrid,
+    pub steps: u32,
+    /// Soft shadows: the blur across the light each step (None: hard shadows).
+    pub blur: Option<LightVolumeBlur>,
+    pub key: u64,
+}
+
+/// Soft shadows' blur of a light volume a step along the light: a Gaussian of variance
+/// `R^2 h` world units (h the step), `R^2 / h` texels^2 across a grid of texels h apart, the
+/// same along both axes; three taps where narrow, else a recursive filter tuned to it (frame
+/// setup picks, `render::frame`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightVolumeBlur {
+    /// Three taps' side weight a; 0 where the filter is recursive.
+    pub taps: f32,
+    /// The recursive filter (B, a1, a2, a3); B = 0 where narrow.
+    pub iir: [f32; 4],
+    /// Positions past a line's end the recursive filter runs on (rows, columns).
+    pub pad: [u32; 2],
 }
 
 /// Two unit axes across the light and the way it travels (`-l`), orthonormal.
