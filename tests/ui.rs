@@ -180,8 +180,10 @@ fn dragging_the_view_orbits_the_camera_with_a_preview_then_full_quality() {
     let st = h.state().app.stats().unwrap();
     let (lo, hi) = mspp::app::PREVIEW_SLICES_RANGE;
     assert!(
-        st.slices < full && st.slices >= lo.min(full) && st.slices <= hi,
-        "{} slices",
+        // At most the still frame's count: a preview is never finer (`auto` may settle on
+        // fewer slices than the preview's budget allows on a fast machine).
+        st.slices <= full && st.slices >= lo.min(full) && st.slices <= hi,
+        "{} slices (full {full}, range {lo}..={hi})",
         st.slices
     );
     h.drop_at(b);

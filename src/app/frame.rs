@@ -102,6 +102,9 @@ impl App {
         let size = key.size;
         let settings = key.model.frame_settings(key.preview);
         let scene = key.model.scene;
+        if key.preview.is_none() {
+            self.schedule.full_frame(stats.slices);
+        }
         self.schedule.shown(key);
         // The side panel, drawn before this, shows the new frame's stats on the next pass.
         ctx.request_repaint();

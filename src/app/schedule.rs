@@ -70,6 +70,9 @@ pub struct Schedule<F> {
     /// What a preview render should take.
     budget: Duration,
     interacting: bool,
+    /// Slices of the last full-quality frame: a preview draws no more (`auto` may settle on
+    /// fewer than the budget allows, and a preview is never finer than the still frame).
+    full_slices: Option<u32>,
 }
 
 impl<F> Schedule<F> {
@@ -81,7 +84,13 @@ impl<F> Schedule<F> {
             preview_slices: PREVIEW_SLICES,
             budget: preview_budget,
             interacting: false,
+            full_slices: None,
         }
+    }
+
+    /// A full-quality frame of `slices` was shown.
+    pub fn full_frame(&mut self, slices: u32) {
+        self.full_slices = Some(slices);
     }
 
     /// Whether anything is being dragged (the frames then preview).
@@ -104,7 +113,9 @@ impl<F> Schedule<F> {
         let scale = if self.interacting { PREVIEW_SCALE } else { 1.0 };
         RenderKey {
             model: model.clone(),
-            preview: self.interacting.then_some(self.preview_slices),
+            preview: self
+                .interacting
+                .then_some((self.preview_slices).min(self.full_slices.unwrap_or(u32::MAX))),
             size: full.map(|x| ((x as f64 * scale) as u32).max(1)),
             volume,
         }
