@@ -12,6 +12,7 @@ use mspp::metrics::{max_diff, psnr};
 use mspp::model::cut::{ClipPlane, Cut};
 use mspp::model::layers::{Layer, LayerSpec};
 use mspp::model::scene::Camera;
+use mspp::movie::{record, Frames, Orbit, Turntable};
 use mspp::reference::{render_layers, Fineness, Job};
 use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction, Volume};
 
@@ -188,6 +189,34 @@ fn the_light_is_kept_while_only_the_camera_moves() {
     let st = r.render(&off, &s).unwrap();
     assert!(!st.light_built && st.light_volume.is_none());
     assert!(!st.buffers.iter().any(|(what, _)| what == "light volume"));
+}
+
+/// A camera turntable builds the light once, a light turntable every frame (`mspp movie`).
+#[test]
+fn a_camera_turntable_builds_the_light_once() {
+    let Some(ctx) = gpu() else { return };
+    let vol = small_mri();
+    let tf = TransferFunction::default_for(vol.modality);
+    let dir = tmp_in("mspp-light-volume", "turntable");
+    for (orbit, builds) in [(Orbit::Camera, 1), (Orbit::Light, 4)] {
+        let mut r = renderer(&ctx, &vol, &tf, (48, 48));
+        let frames = Frames {
+            renderer: Some((&mut r, settings(Method::LightVolume))),
+            volume: &vol,
+            tf: &tf,
+            layers: &[],
+            size: (48, 48),
+        };
+        let t = Turntable {
+            orbit,
+            frames: 4,
+            degrees: 360.0,
+            fps: 10,
+        };
+        let written = record(frames, &Scene::default(), &t, &dir, &mut |_| true).unwrap();
+        assert_eq!(written, 4);
+        assert_eq!(r.light_builds(), builds, "{orbit:?}");
+    }
 }
 
 /// A fresh renderer's light volume texels for `scene`.

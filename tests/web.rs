@@ -273,7 +273,7 @@ fn the_browser_draws_what_the_desktop_draws() {
         ("slices", "128"),
         ("camera", "30,20,3"),
     ];
-    let scenes: [(&str, &[(&str, &str)]); 4] = [
+    let scenes: [(&str, &[(&str, &str)]); 5] = [
         (
             "view-aligned",
             &[("method", "view-aligned"), ("shadows", "off")],
@@ -286,6 +286,11 @@ fn the_browser_draws_what_the_desktop_draws() {
         (
             "mspp m 8",
             &[("method", "mspp"), ("spp", "8"), ("shadows", "on")],
+        ),
+        // Its light built by a compute pass into a 3D storage texture, read through a filter.
+        (
+            "light volume",
+            &[("method", "light-volume"), ("shadows", "on")],
         ),
     ];
     let mut web = Vec::new();

@@ -110,6 +110,11 @@ impl Renderer {
         self.view.shadow_target_rebuilds()
     }
 
+    /// Light volumes built (the light-volume method).
+    pub fn light_builds(&self) -> u64 {
+        self.view.light_builds()
+    }
+
     pub fn slice_stack(&self) -> &SliceStack {
         self.view.slice_stack()
     }

@@ -88,6 +88,8 @@ pub struct View {
     /// Early ray termination's mask (a depth texture at the eye buffer's size), once needed.
     mask: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
     shadow_rebuilds: u64,
+    /// Light volumes built (the light-volume method; a camera-only frame builds none).
+    light_builds: u64,
     /// A small view that probes how many slices a frame needs (`SliceCount::Auto`), and what it
     /// found for recent frames.
     probe: Option<Box<View>>,
@@ -145,6 +147,7 @@ impl View {
             display_group: None,
             mask: None,
             shadow_rebuilds: 0,
+            light_builds: 0,
             probe: None,
             converged: Converged::default(),
             frames: 0,
@@ -350,6 +353,7 @@ impl View {
                     (self.light_volume.as_mut(), &f.setup.light_volume)
                 {
                     v.built = Some(*lp);
+                    self.light_builds += 1;
                 }
             }
             f.recorded.passes += recorded.passes;
@@ -656,6 +660,11 @@ impl View {
     /// outgrew them).
     pub fn shadow_target_rebuilds(&self) -> u64 {
         self.shadow_rebuilds
+    }
+
+    /// Light volumes this view has built.
+    pub fn light_builds(&self) -> u64 {
+        self.light_builds
     }
 
     /// Slice polygons of the current stack (for wireframe debug views).
