@@ -48,7 +48,7 @@ for r in 0 0.2; do
     read -r res steps <<< "$g"
     f="$out/conv-$r-$res.png"
     "$bin" render --size 128x128 --slices 256 --method light-volume --soft-shadows "$r" \
-      --light-volume-res "$res" --light-volume-steps "$steps" --out "$f" --stats 2>"$f.log"
+      --light-volume-res "$res" --light-volume-steps "$steps" --out "$f" --stats >"$f.log" 2>&1
   done
   "$bin" render --size 128x128 --method reference --soft-shadows "$r" --out "$out/truth-$r.png" 2>/dev/null
 done
