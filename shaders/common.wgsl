@@ -53,6 +53,10 @@ struct Frame {
     blur: vec4<f32>,
     blur_iir: array<vec4<f32>, 2>,
     blur_line: vec4<u32>,
+    // The light volume's rays (`rays.wgsl`): clip -> world, and the box every sample lies in.
+    world_from_clip: mat4x4<f32>,
+    ray_lo: vec4<f32>,
+    ray_hi: vec4<f32>,
 };
 
 // What a pipeline is specialised for (pipeline-overridable constants, `gpu::pipelines::Variant`),
@@ -271,6 +275,38 @@ fn kept(p: vec3<f32>) -> bool {
         }
     }
     return true;
+}
+
+// Where the segment p + s d, s in [0, len], lies in the kept region K (the crop box, or the
+// volume's box without one, and the planes): [s0, s1], empty where s0 >= s1.
+fn kept_interval(p: vec3<f32>, d: vec3<f32>, len: f32) -> vec2<f32> {
+    var centre = vec3<f32>(0.0);
+    var half = 0.5 * frame.box_extent.xyz;
+    if CROPPED {
+        centre = frame.crop_center.xyz;
+        half = frame.crop_half.xyz;
+    }
+    let inv = 1.0 / select(d, vec3<f32>(1e-20), abs(d) < vec3<f32>(1e-20));
+    let a = (centre - half - p) * inv;
+    let b = (centre + half - p) * inv;
+    var s = vec2<f32>(max(0.0, max(max(min(a.x, b.x), min(a.y, b.y)), min(a.z, b.z))),
+                      min(len, min(min(max(a.x, b.x), max(a.y, b.y)), max(a.z, b.z))));
+    for (var i = 0u; i < PLANES; i++) {
+        let n = frame.planes[i];
+        // Kept where dot(n, p + s d) >= n.w.
+        let nd = dot(n.xyz, d);
+        let h = dot(n.xyz, p) - n.w;
+        if abs(nd) < 1e-20 {
+            if h < 0.0 {
+                s = vec2<f32>(1.0, 0.0);
+            }
+        } else if nd > 0.0 {
+            s.x = max(s.x, -h / nd);
+        } else {
+            s.y = min(s.y, -h / nd);
+        }
+    }
+    return s;
 }
 
 // Whether a fragment lies beyond a clip plane, where its polygon was not cut (DISCARD).

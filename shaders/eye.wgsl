@@ -127,14 +127,23 @@ fn fs_eye(f: SliceFragment) -> @location(0) vec4<f32> {
             t *= exp(-sigma * light_reach(lit, frame.light_dir.w).x);
         }
     }
+    return lit_sample(f.world, dir, vec3<f32>(rgb), vec2<f32>(sigma, alpha), t);
+}
+
+// An eye sample at p seen along dir, of colour rgb and (extinction, opacity) `sa`, reached by
+// light t: its premultiplied colour and opacity under the received light (ambient, shadow and
+// local shading; each layer's part by its own gradient). The slices' and the rays' eye alike.
+fn lit_sample(p: vec3<f32>, dir: vec3<f32>, rgb: vec3<f32>, sa: vec2<f32>, t: f32) -> vec4<f32> {
+    let sigma = sa.x;
+    let alpha = sa.y;
     let a = frame.params.x;
     if SHADING && LAYERS > 0u {
         // Each part shades by its own gradient: sum_l (rgb_l L_l + Hs_l) sigma_l / sigma.
-        return vec4<f32>(shaded_sum(f.world, dir, t, sigma) * alpha, alpha);
+        return vec4<f32>(shaded_sum(p, dir, t, sigma) * alpha, alpha);
     }
     if SHADING {
         // Local shading: the received light's diffuse factor and the white highlight.
-        let s = shade(f.world, dir);
+        let s = shade(p, dir);
         let light = a + (1.0 - a) * t * s.x;
         let highlight = (1.0 - a) * t * s.y;
         return vec4<f32>((rgb * light + vec3<f32>(highlight)) * alpha, alpha);

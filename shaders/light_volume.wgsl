@@ -26,38 +26,6 @@ struct LightGrid {
 @group(2) @binding(0) var light_out: texture_storage_3d<r32float, write>;
 @group(2) @binding(1) var<uniform> grid: LightGrid;
 
-// Where the segment p + s d, s in [0, len], lies in the kept region K (the crop box, or the
-// volume's box without one, and the planes): [s0, s1], empty where s0 >= s1.
-fn kept_interval(p: vec3<f32>, d: vec3<f32>, len: f32) -> vec2<f32> {
-    var centre = vec3<f32>(0.0);
-    var half = 0.5 * frame.box_extent.xyz;
-    if CROPPED {
-        centre = frame.crop_center.xyz;
-        half = frame.crop_half.xyz;
-    }
-    let inv = 1.0 / select(d, vec3<f32>(1e-20), abs(d) < vec3<f32>(1e-20));
-    let a = (centre - half - p) * inv;
-    let b = (centre + half - p) * inv;
-    var s = vec2<f32>(max(0.0, max(max(min(a.x, b.x), min(a.y, b.y)), min(a.z, b.z))),
-                      min(len, min(min(max(a.x, b.x), max(a.y, b.y)), max(a.z, b.z))));
-    for (var i = 0u; i < PLANES; i++) {
-        let n = frame.planes[i];
-        // Kept where dot(n, p + s d) >= n.w.
-        let nd = dot(n.xyz, d);
-        let h = dot(n.xyz, p) - n.w;
-        if abs(nd) < 1e-20 {
-            if h < 0.0 {
-                s = vec2<f32>(1.0, 0.0);
-            }
-        } else if nd > 0.0 {
-            s.x = max(s.x, -h / nd);
-        } else {
-            s.y = min(s.y, -h / nd);
-        }
-    }
-    return s;
-}
-
 // Layer k's extinction at p where `cut` says which layers count (those the cut applies to, or
 // the uncut ones).
 fn layer_sigma(k: u32, p: vec3<f32>, cut: bool) -> f32 {

@@ -1,5 +1,6 @@
 //! The light-volume method (issue 31): its light on a grid that follows the light, built on the
-//! GPU and kept while only the camera moves; its eye view-aligned slices reading it. Held to the
+//! GPU and kept while only the camera moves; its eyes, view-aligned slices or a ray a pixel,
+//! reading it. Held to the
 //! ground truth beside half-angle at the same slices, through a cut and a layer, and shown to
 //! rebuild exactly when what its light depends on changes; soft shadows converge past
 //! half-angle's plateau.
@@ -12,6 +13,7 @@ use mspp::metrics::{max_diff, psnr};
 use mspp::model::cut::{ClipPlane, Cut};
 use mspp::model::layers::{Layer, LayerSpec};
 use mspp::model::scene::Camera;
+use mspp::model::settings::LightVolumeEye;
 use mspp::movie::{record, Frames, Orbit, Turntable};
 use mspp::reference::{render_layers, Fineness, Job};
 use mspp::{Method, RenderSettings, Scene, SliceCount, TransferFunction, Volume};
@@ -24,6 +26,14 @@ fn settings(method: Method) -> RenderSettings {
     }
 }
 
+/// The light volume's ray-cast eye.
+fn rays() -> RenderSettings {
+    RenderSettings {
+        light_volume_eye: LightVolumeEye::Rays,
+        ..settings(Method::LightVolume)
+    }
+}
+
 fn picture(
     ctx: &mspp::gpu::GpuContext,
     vol: &Volume,
@@ -32,9 +42,20 @@ fn picture(
     scene: &Scene,
     method: Method,
 ) -> RgbImage {
+    picture_with(ctx, vol, tf, layers, scene, &settings(method))
+}
+
+fn picture_with(
+    ctx: &mspp::gpu::GpuContext,
+    vol: &Volume,
+    tf: &TransferFunction,
+    layers: &[Layer],
+    scene: &Scene,
+    s: &RenderSettings,
+) -> RgbImage {
     let mut r = renderer(ctx, vol, tf, SIZE);
     r.set_layers(layers.to_vec()).expect("layers");
-    let st = r.render(scene, &settings(method)).expect("render");
+    let st = r.render(scene, s).expect("render");
     assert_recorded_as_planned(&st);
     r.read_rgb8().expect("readback")
 }
@@ -95,14 +116,17 @@ fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
         let t = truth(vol, tf, &layers, &scene);
         let lv = picture(&ctx, vol, tf, &layers, &scene, Method::LightVolume);
         let ha = picture(&ctx, vol, tf, &layers, &scene, Method::HalfAngle);
+        let ray = picture_with(&ctx, vol, tf, &layers, &scene, &rays());
         assert_shows_something(&lv);
-        let (p_lv, p_ha) = (psnr(&lv, &t), psnr(&ha, &t));
-        eprintln!("{what}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB");
-        assert!(p_lv >= SHADOW_MIN_PSNR, "{what}: {p_lv:.2} dB");
-        assert!(
-            p_lv >= p_ha - LIGHT_VOLUME_SLACK_DB,
-            "{what}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB"
-        );
+        let (p_lv, p_ha, p_ray) = (psnr(&lv, &t), psnr(&ha, &t), psnr(&ray, &t));
+        eprintln!("{what}: light volume {p_lv:.2} dB (rays {p_ray:.2}), half-angle {p_ha:.2} dB");
+        for (eye, p) in [("slices", p_lv), ("rays", p_ray)] {
+            assert!(p >= SHADOW_MIN_PSNR, "{what}, {eye}: {p:.2} dB");
+            assert!(
+                p >= p_ha - LIGHT_VOLUME_SLACK_DB,
+                "{what}, {eye}: light volume {p:.2} dB, half-angle {p_ha:.2} dB"
+            );
+        }
         // Shadows are drawn: the unshadowed picture is far from it.
         let flat = Scene {
             shadows: false,
@@ -249,13 +273,13 @@ fn soft_shadows_are_closer_to_the_truth_than_half_angle() {
         let t = truth(&vol, &tf, &[], &scene);
         let lv = picture(&ctx, &vol, &tf, &[], &scene, Method::LightVolume);
         let ha = picture(&ctx, &vol, &tf, &[], &scene, Method::HalfAngle);
-        let (p_lv, p_ha) = (psnr(&lv, &t), psnr(&ha, &t));
-        eprintln!("R {r}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB");
-        assert!(p_lv >= SOFT_MIN_PSNR, "R {r}: {p_lv:.2} dB");
-        assert!(
-            p_lv > p_ha,
-            "R {r}: light volume {p_lv:.2} dB, half-angle {p_ha:.2} dB"
-        );
+        let ray = picture_with(&ctx, &vol, &tf, &[], &scene, &rays());
+        let (p_lv, p_ha, p_ray) = (psnr(&lv, &t), psnr(&ha, &t), psnr(&ray, &t));
+        eprintln!("R {r}: light volume {p_lv:.2} dB (rays {p_ray:.2}), half-angle {p_ha:.2} dB");
+        for (eye, p) in [("slices", p_lv), ("rays", p_ray)] {
+            assert!(p >= SOFT_MIN_PSNR, "R {r}, {eye}: {p:.2} dB");
+            assert!(p > p_ha, "R {r}, {eye}: {p:.2} dB, half-angle {p_ha:.2} dB");
+        }
         // Hard shadows are another picture: the spread is drawn.
         let hard = picture(&ctx, &vol, &tf, &[], &Scene::default(), Method::LightVolume);
         assert!(max_diff(&hard, &lv) > 10, "R {r}: no spread drawn");

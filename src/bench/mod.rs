@@ -10,7 +10,7 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::model::scene::Scene;
 use crate::model::settings::{
-    Integration, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
+    Integration, LightVolumeEye, Method, MsppVariant, RenderSettings, ShadowEstimator, SliceCount,
 };
 use crate::model::transfer::TransferFunction;
 use crate::render::Renderer;
@@ -30,12 +30,17 @@ pub struct BenchConfig {
     pub spp: u32,
     pub estimator: ShadowEstimator,
     pub integration: Integration,
+    /// The light-volume method's eye (slices elsewhere).
+    pub eye: LightVolumeEye,
 }
 
 impl BenchConfig {
-    /// The CSV's `method` column.
+    /// The CSV's `method` column (the light volume's rays: `light-volume-rays`).
     pub fn label(&self) -> &'static str {
-        self.method.label(self.variant)
+        match (self.method, self.eye) {
+            (Method::LightVolume, LightVolumeEye::Rays) => "light-volume-rays",
+            _ => self.method.label(self.variant),
+        }
     }
 
     /// The configuration's settings, the rest from the defaults.
@@ -53,6 +58,7 @@ impl BenchConfig {
             variant: self.variant,
             estimator: self.estimator,
             integration: self.integration,
+            light_volume_eye: self.eye,
             ..*base
         }
     }
@@ -325,6 +331,11 @@ pub fn configs(
                     Method::Floor => (&[MsppVariant::Prefix], spps),
                     _ => (&[MsppVariant::Prefix], &[1]),
                 };
+                // The light volume's two eyes, side by side (its rays take point samples).
+                let eyes: &[LightVolumeEye] = match method {
+                    Method::LightVolume => &[LightVolumeEye::Slices, LightVolumeEye::Rays],
+                    _ => &[LightVolumeEye::Slices],
+                };
                 let es: &[ShadowEstimator] =
                     if method == Method::Mspp && sh && !estimators.is_empty() {
                         estimators
@@ -335,15 +346,23 @@ pub fn configs(
                     for &spp in ms {
                         for &estimator in es {
                             for &integration in integrations {
-                                out.push(BenchConfig {
-                                    method,
-                                    variant,
-                                    shadows: sh,
-                                    slices: n,
-                                    spp,
-                                    estimator,
-                                    integration,
-                                });
+                                for &eye in eyes {
+                                    if eye == LightVolumeEye::Rays
+                                        && integration == Integration::Preintegrated
+                                    {
+                                        continue;
+                                    }
+                                    out.push(BenchConfig {
+                                        method,
+                                        variant,
+                                        shadows: sh,
+                                        slices: n,
+                                        spp,
+                                        estimator,
+                                        integration,
+                                        eye,
+                                    });
+                                }
                             }
                         }
                     }

@@ -228,6 +228,7 @@ impl<'a> Recorder<'a> {
                 reads,
                 clear,
             } => self.eye_pass(enc, stamp, &mut d, slices, *reads, *clear),
+            Pass::Rays => self.rays_pass(enc, stamp, &mut d),
             Pass::Light {
                 into,
                 reads,
@@ -295,6 +296,30 @@ impl<'a> Recorder<'a> {
         pass.set_pipeline(&pipe);
         self.bind(&mut pass, self.reads(reads));
         d.draw(&mut pass, self.stack.vertex_range(slices.start, slices.end));
+    }
+
+    /// The light volume's rays: a full-screen triangle over the eye buffer, written whole.
+    fn rays_pass(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        stamp: Option<wgpu::RenderPassTimestampWrites<'_>>,
+        d: &mut Draws,
+    ) {
+        let (ctx, eye) = (self.ctx, self.eye);
+        let pipe = self.pipelines.rays(ctx, eye.format, self.variant).clone();
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            timestamp_writes: stamp,
+            label: Some("rays pass"),
+            color_attachments: &[Some(attachment(
+                &eye.view,
+                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            ))],
+            ..Default::default()
+        });
+        confine(&mut pass, [eye.width, eye.height]);
+        pass.set_pipeline(&pipe);
+        self.bind(&mut pass, self.no_light_group);
+        d.draw(&mut pass, 0..3);
     }
 
     fn light_pass(

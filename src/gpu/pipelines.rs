@@ -129,6 +129,9 @@ pub struct Pipelines {
     display: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
     /// The light-volume method's builds.
     pub light_volume: crate::gpu::light_volume::BuildPipelines,
+    /// Its ray-cast eye, by eye format and specialisation.
+    rays_module: wgpu::ShaderModule,
+    rays: HashMap<(wgpu::TextureFormat, Variant), wgpu::RenderPipeline>,
 }
 
 pub(crate) fn tex_entry(
@@ -353,6 +356,8 @@ impl Pipelines {
                 crate::gpu::light_volume::BuildPipelines::new(ctx, &frame_layout, &volume_layout);
             Ok(Pipelines {
                 light_volume,
+                rays_module: module(ctx, "rays.wgsl", shaders::rays_source()),
+                rays: HashMap::new(),
                 eye_module: module(ctx, "eye.wgsl", shaders::eye_source()),
                 fold_module: module(ctx, "fold.wgsl", shaders::fold_source()),
                 blur_module: module(ctx, "blur.wgsl", shaders::blur_source()),
@@ -412,6 +417,36 @@ impl Pipelines {
                 multiview_mask: None,
                 cache: None,
             })
+    }
+
+    /// The light volume's ray-cast eye: a full-screen triangle writing the eye buffer whole.
+    pub fn rays(
+        &mut self,
+        ctx: &GpuContext,
+        format: wgpu::TextureFormat,
+        variant: Variant,
+    ) -> &wgpu::RenderPipeline {
+        let (layout, module) = (&self.slice_layout, &self.rays_module);
+        self.rays.entry((format, variant)).or_insert_with(|| {
+            let t = [Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })];
+            Self::pipeline(
+                ctx,
+                PipelineDesc {
+                    label: format!("rays pass {variant:?}"),
+                    layout,
+                    module,
+                    entry: ("vs_rays", "fs_rays"),
+                    targets: &t,
+                    vertices: false,
+                    mask: Mask::None,
+                    variant: Some(variant),
+                },
+            )
+        })
     }
 
     /// The eye pass; `fused`: in a render pass shared with the next group's light pass; `mask`:

@@ -16,6 +16,7 @@ pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
 pub const BLUR: &str = include_str!("../../shaders/blur.wgsl");
 pub const SLICE: &str = include_str!("../../shaders/slice.wgsl");
 pub const LIGHT_VOLUME: &str = include_str!("../../shaders/light_volume.wgsl");
+pub const RAYS: &str = include_str!("../../shaders/rays.wgsl");
 
 pub use crate::model::caps::MAX_LIGHT_ATTACHMENTS;
 
@@ -46,6 +47,15 @@ fn common() -> String {
 
 pub fn eye_source() -> String {
     format!("{}\n{EYE}", common())
+}
+
+/// The light volume's ray-cast eye: the eye pass's sample and light with a ray a pixel.
+pub fn rays_source() -> String {
+    format!(
+        "{}\n{EYE}\n// Generated: plan::TERMINATE_ALPHA.\nconst TERMINATE_ALPHA: f32 = {:?};\n{RAYS}",
+        common(),
+        crate::plan::TERMINATE_ALPHA
+    )
 }
 
 pub fn fold_source() -> String {
@@ -157,6 +167,7 @@ pub fn all_sources() -> Vec<(String, String)> {
         ("blur".to_string(), blur_source()),
         ("slice".to_string(), slice_source()),
         ("light_volume".to_string(), light_volume_source()),
+        ("rays".to_string(), rays_source()),
     ];
     for k in 1..=MAX_LIGHT_ATTACHMENTS {
         v.push((format!("light{k}"), light_source(k, false)));

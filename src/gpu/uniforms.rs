@@ -62,8 +62,16 @@ pub struct FrameUniforms {
     pub blur: [f32; 4],
     pub blur_iir: [[f32; 4]; 2],
     pub blur_line: [u32; 4],
+    /// The light volume's rays: clip -> world (a pixel's ray), and the box every sample lies
+    /// in (xyz low and high corners) that they start and end at.
+    pub world_from_clip: [[f32; 4]; 4],
+    pub ray_lo: [f32; 4],
+    pub ray_hi: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 2 * 64 + 28 * 16);
+const _: () = assert!(
+    std::mem::size_of::<FrameUniforms>() == 3 * 64 + 30 * 16,
+    "FrameUniforms mirrors struct Frame in common.wgsl"
+);
 
 /// The per-frame light-side constants of [`FrameUniforms`] for a light vector and kept region.
 pub struct LightBox {

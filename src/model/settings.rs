@@ -312,6 +312,17 @@ pub enum Integration {
     Preintegrated,
 }
 
+/// The light-volume method's eye: both sample the kept light; N slices and N samples across the
+/// box are equal work (the samples of a ray sit at the centres of equal segments of its part
+/// inside the visible box and the cut, segments about the slices' spacing long).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
+pub enum LightVolumeEye {
+    /// View-aligned slices, composited by blending (early termination, brick skipping).
+    Slices,
+    /// A ray a pixel, front to back in one full-screen pass, ending where it is opaque.
+    Rays,
+}
+
 /// How a frame keeps to the cut's clip planes. Both draw the same picture (an exact test either
 /// way; the crop box always cuts the geometry, a box cut of a box); `Fragments` is kept to
 /// measure what cutting the slice polygons saves (docs/results.md).
@@ -344,6 +355,7 @@ named_values! {
     Integration => "integration",
     CutBy => "cut mode",
     Gradient => "gradient",
+    LightVolumeEye => "light-volume eye",
 }
 
 /// What one frame is asked to draw. Each field is one setting, defined here once: its flag and
@@ -379,6 +391,9 @@ pub struct RenderSettings {
     /// Light-volume method: march steps per texel along the light (each its midpoint sample).
     #[arg(long, default_value_t = 2)]
     pub light_volume_steps: u32,
+    /// Light-volume method: its eye, slices (view-aligned, blended) or rays (a pass a pixel).
+    #[arg(long, default_value_t = LightVolumeEye::Slices)]
+    pub light_volume_eye: LightVolumeEye,
     /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
     #[arg(long, default_value_t = LightPrecision::Auto)]
     pub light_precision: LightPrecision,

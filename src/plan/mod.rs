@@ -16,7 +16,7 @@ pub use steps::{LayerRef, LightRef, Pass, Reads, SeedFrom, ShadowLayout, Step};
 
 use crate::error::Result;
 use crate::model::caps::{DeviceCaps, LightFormat};
-use crate::model::settings::{CheckedSettings, Method, MsppVariant};
+use crate::model::settings::{CheckedSettings, LightVolumeEye, Method, MsppVariant};
 
 /// Light textures are allocated this many texels past what a frame needs per axis (rounded up to
 /// a multiple), so an orbiting light's footprint changes do not reallocate them frame after frame.
@@ -175,6 +175,9 @@ impl FramePlan {
             match s.method {
                 // The light volume's eye: view-aligned slices reading the kept light
                 // (`FramePlan::building_light` adds its build where it is stale).
+                Method::LightVolume if s.light_volume_eye == LightVolumeEye::Rays => {
+                    vec![Step::Pass(Pass::Rays)]
+                }
                 Method::ViewAligned | Method::LightVolume => view_aligned::steps(n),
                 Method::HalfAngle => half_angle::steps(n, layout, blur),
                 Method::Mspp => mspp::steps(n, m, s.variant, layout, blur),
@@ -184,7 +187,10 @@ impl FramePlan {
         // A mask update covers the volume's footprint in the image: with none on screen there
         // is nothing to mask (and no draw to make).
         let [x0, y0, x1, y1] = i.footprint;
+        // Rays end where they are opaque themselves: no mask.
+        let rays = s.method == Method::LightVolume && s.light_volume_eye == LightVolumeEye::Rays;
         let terminate = s.terminate
+            && !rays
             && i.front_to_back
             && s.method.draws_extras()
             && n > TERMINATE_EVERY
@@ -261,7 +267,7 @@ impl FramePlan {
             .steps
             .iter()
             .filter_map(|s| match s {
-                Step::Pass(Pass::Eye { .. } | Pass::Terminate | Pass::Clear) => None,
+                Step::Pass(Pass::Eye { .. } | Pass::Terminate | Pass::Clear | Pass::Rays) => None,
                 Step::Pass(Pass::EyeAndLight {
                     light_into,
                     light_reads,
@@ -417,7 +423,7 @@ fn mark_first_eye_clear(steps: &mut [Step]) {
                 *clear = true;
                 return;
             }
-            Step::Pass(Pass::Clear) => return,
+            Step::Pass(Pass::Clear | Pass::Rays) => return,
             _ => {}
         }
     }

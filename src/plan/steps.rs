@@ -107,6 +107,9 @@ pub type Reads = Option<(usize, usize)>;
 pub enum Pass {
     /// Nothing to draw: the eye buffer is only cleared.
     Clear,
+    /// The light volume's ray-cast eye: one full-screen draw, a ray a pixel front to back,
+    /// writing the eye buffer whole (no blend, so it clears it).
+    Rays,
     /// Slices seen from the camera, shaded with the light they read; `clear`: the frame's first
     /// pass into the eye buffer clears it.
     Eye {
@@ -162,7 +165,7 @@ impl Pass {
         let n = |r: &Range<u32>| !r.is_empty() as u32;
         match self {
             Pass::Clear => 0,
-            Pass::Terminate => 1,
+            Pass::Terminate | Pass::Rays => 1,
             Pass::Eye { slices, .. } => n(slices),
             Pass::Light {
                 seed_draw, slices, ..

@@ -15,8 +15,8 @@ use crate::model::cut::Region;
 use crate::model::layers::Layer;
 use crate::model::scene::{half_angle_axis, voxels_along, CheckedScene, LightProjection};
 use crate::model::settings::{
-    CheckedSettings, CutBy, EmptySpace, Gradient, Integration, Method, ShadowEstimator, SliceCount,
-    MAX_SLICES,
+    CheckedSettings, CutBy, EmptySpace, Gradient, Integration, LightVolumeEye, Method,
+    ShadowEstimator, SliceCount, MAX_SLICES,
 };
 use crate::model::transfer::{DREF, LUT_SIZE};
 use crate::plan::{self, BlendOrder, FramePlan, LightVolumePlan, PlanInput};
@@ -225,6 +225,16 @@ fn refuse(req: &FrameRequest) -> Result<()> {
             ));
         }
     }
+    if s.method == Method::LightVolume
+        && s.light_volume_eye == LightVolumeEye::Rays
+        && s.integration == Integration::Preintegrated
+    {
+        return Err(Error::Parse(
+            "the light volume's rays take point samples: use --integration point, or \
+             --light-volume-eye slices"
+                .into(),
+        ));
+    }
     if !req.layers.is_empty() && vol.part.is_some() {
         return Err(Error::Distributed(
             "layers are not carried by distributed slabs yet: render them on one GPU".into(),
@@ -339,6 +349,9 @@ pub fn decide(
         voxel: voxel_size(vol, e),
         blur: [blur.taps[0], blur.taps[1], 0.0, 0.0],
         blur_iir: blur.iir,
+        world_from_clip: mat(clip_from_world.inverse()),
+        ray_lo: v4(clip.0, 0.0),
+        ray_hi: v4(clip.1, 0.0),
         blur_line: match plan.shadow {
             Some(sp) => {
                 let c = plan::light_canvas(sp.size, req.caps.max_texture_2d);
