@@ -45,6 +45,40 @@ fn plan(i: PlanInput) -> FramePlan {
     FramePlan::new(&LAVAPIPE, &i).unwrap()
 }
 
+/// The light volume has no light buffers and no light passes: its eye is one view-aligned pass
+/// (or one rays pass, which masks nothing), and its build, where planned, comes first.
+#[test]
+fn the_light_volume_plans_one_eye_pass_and_its_build_first() {
+    use mspp::model::settings::LightVolumeEye;
+    for eye in [LightVolumeEye::Slices, LightVolumeEye::Rays] {
+        let s = RenderSettings {
+            method: Method::LightVolume,
+            light_volume_eye: eye,
+            terminate: true,
+            ..RenderSettings::default()
+        };
+        let mut i = input_with(s, true, 256);
+        i.front_to_back = true;
+        let p = plan(i);
+        assert!(p.shadow.is_none() && !p.builds_light(), "{eye:?}");
+        let want = match eye {
+            LightVolumeEye::Slices => (p.pass_count() >= 1, p.terminate),
+            LightVolumeEye::Rays => (p.steps == [Step::Pass(Pass::Rays)], false),
+        };
+        assert!(want.0 && p.terminate == want.1, "{eye:?}: {:?}", p.steps);
+        let built = p.clone().building_light();
+        assert!(
+            built.builds_light() && built.steps[0] == Step::BuildLight,
+            "{eye:?}"
+        );
+        assert_eq!(
+            built.pass_count(),
+            p.pass_count(),
+            "a build is no render pass"
+        );
+    }
+}
+
 #[test]
 fn pass_and_draw_counts_follow_the_algorithms() {
     use Method::*;
@@ -210,6 +244,7 @@ fn no_pass_reads_what_it_writes_and_light_comes_before_its_eye_pass() {
                         assert!(a != *into && b != *into, "m={m}: {pass:?}");
                     }
                     Pass::Clear | Pass::Terminate | Pass::Seed { .. } => {}
+                    Pass::Rays => panic!("m={m}: the light volume's rays in an MSPP plan"),
                 }
             }
         }
