@@ -27,9 +27,11 @@ struct LightGrid {
 @group(2) @binding(1) var<uniform> grid: LightGrid;
 
 // Layer k's extinction at p where `cut` says which layers count (those the cut applies to, or
-// the uncut ones).
+// the uncut ones, where a layer is left uncut).
 fn layer_sigma(k: u32, p: vec3<f32>, cut: bool) -> f32 {
-    if (layers.info[k].z > 0.5) != cut {
+    // Only where a layer is left uncut under a cut (UNCUT_LAYERS) do the two kinds part: with
+    // no cut a layer marked uncut counts inside K, the whole box, as every other.
+    if UNCUT_LAYERS && (layers.info[k].z > 0.5) != cut {
         return 0.0;
     }
     let s = layer_sample(k, p);

@@ -762,6 +762,10 @@ fn a_session_written_before_the_schema_opens_the_same() {
         added.remove("light_volume_steps"),
         Some(serde_json::json!(2))
     );
+    assert_eq!(
+        added.remove("light_volume_eye"),
+        Some(serde_json::json!("slices"))
+    );
     assert_eq!(old, new);
     // And the command line opens it (its volume is built in, so the content check runs).
     let out = tmp("old-session.png");

@@ -143,6 +143,34 @@ fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
 /// tenth of a dB, so a grid one texel a voxel (57.1 on the MRI) already fails.
 const LIGHT_VOLUME_SLACK_DB: f64 = 0.1;
 
+/// A layer marked uncut (`cut=off`) where nothing is cut is one like any other: it casts its
+/// shadow in the light volume as in the eye (the same picture as the layer marked cut).
+#[test]
+fn an_uncut_layer_without_a_cut_casts_its_shadow() {
+    let Some(ctx) = gpu() else { return };
+    let vol = small_mri();
+    let tf = TransferFunction::default_for(vol.modality);
+    let layer = |cut: bool| {
+        let spec = LayerSpec {
+            cut,
+            ..LayerSpec::new("itself")
+        };
+        let wash = TransferFunction::preset("wash").unwrap();
+        Layer::from_scalar(&vol, &spec, vol.clone(), wash).unwrap()
+    };
+    let scene = Scene::default();
+    let cut = picture(&ctx, &vol, &tf, &[layer(true)], &scene, Method::LightVolume);
+    let uncut = picture(
+        &ctx,
+        &vol,
+        &tf,
+        &[layer(false)],
+        &scene,
+        Method::LightVolume,
+    );
+    assert_eq!(max_diff(&cut, &uncut), 0, "an uncut layer's shadow is lost");
+}
+
 /// A frame whose camera alone moved reads the kept light (no build) and draws what a fresh
 /// renderer draws there, bit for bit; a new light, TF, cut or layer builds it again.
 #[test]

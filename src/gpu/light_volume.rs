@@ -342,9 +342,13 @@ impl LightVolume {
     }
 }
 
-/// A 1x1x1 light volume of full light, bound where a view has none (and while one is built).
+/// A 1x1x1 light volume of full light (optical depth 0), bound where a view has none: f32
+/// where the device filters it, else f16 (group 0's binding is a filterable float whatever the
+/// method, so every view binds it).
 pub fn stand_in(ctx: &GpuContext) -> wgpu::Texture {
     use wgpu::util::DeviceExt;
+    let format = crate::gpu::volume_texture::filterable_float(&ctx.caps);
+    let zero = vec![0u8; format.block_copy_size(None).unwrap_or(4) as usize];
     ctx.device.create_texture_with_data(
         &ctx.queue,
         &wgpu::TextureDescriptor {
@@ -357,11 +361,11 @@ pub fn stand_in(ctx: &GpuContext) -> wgpu::Texture {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
-            format: FORMAT,
+            format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         },
         wgpu::util::TextureDataOrder::LayerMajor,
-        bytemuck::bytes_of(&0.0f32),
+        &zero,
     )
 }

@@ -115,6 +115,9 @@ impl LightGrid {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightVolumePlan {
     pub grid: LightGrid,
+    /// The box its grid covers (the frame's clip box: where every sample lies), low and high
+    /// corners; a kept light serves a frame whose box lies inside it.
+    pub covers: (DVec3, DVec3),
     pub steps: u32,
     /// Soft shadows: the blur across the light each step (None: hard shadows).
     pub blur: Option<LightVolumeBlur>,

@@ -188,13 +188,22 @@ impl Shared {
         // What empty-space skipping keeps depends on which layers are drawn, not how opaque:
         // an opacity slider's drag re-derives nothing from the voxels.
         let drawn = |ls: &[Layer]| ls.iter().map(|l| l.opacity() > 0.0).collect::<Vec<_>>();
-        let before = drawn(&self.layers);
+        // The light reads each layer's opacity and cut flag, not what only the slice views
+        // draw (iso levels).
+        let lit = |ls: &[Layer]| {
+            ls.iter()
+                .map(|l| (l.opacity(), l.spec.cut))
+                .collect::<Vec<_>>()
+        };
+        let (before, lit_before) = (drawn(&self.layers), lit(&self.layers));
         for (mine, new) in Arc::make_mut(&mut self.layers).iter_mut().zip(layers) {
             mine.spec = new.spec.clone();
         }
         self.layer_textures.set_uniforms(&self.ctx, &self.layers);
         self.generation += 1;
-        self.light_inputs += 1;
+        if lit(&self.layers) != lit_before {
+            self.light_inputs += 1;
+        }
         if drawn(&self.layers) != before {
             self.layers_visible();
         }

@@ -264,6 +264,7 @@ pub(super) fn light_volume_for(
     );
     Some(LightVolumePlan {
         grid,
+        covers: clip,
         steps: s.light_volume_steps,
         blur: light_volume_blur(req.scene.soft_shadows, grid.spacing),
         key: 0,

@@ -3,6 +3,7 @@
 
 use super::View;
 use crate::gpu::light_volume::LightVolume;
+use crate::plan::LightVolumePlan;
 use crate::render::frame::FrameSetup;
 use crate::render::shared::{frame_bind_group, Shared};
 
@@ -24,7 +25,14 @@ impl View {
         (lp.key, shared.light_inputs).hash(&mut h);
         lp.key = h.finish();
         let kept = self.light_volume.as_ref().and_then(|(v, _)| v.built);
-        if let Some(k) = kept.filter(|k| k.key == lp.key && k.grid.spacing <= lp.grid.spacing) {
+        // Its box may grow with the camera (a pre-integrated slab's reach): the kept grid must
+        // cover the one asked for.
+        let inside = |k: &LightVolumePlan| {
+            k.covers.0.cmple(lp.covers.0).all() && k.covers.1.cmpge(lp.covers.1).all()
+        };
+        let serves =
+            |k: &LightVolumePlan| k.key == lp.key && k.grid.spacing <= lp.grid.spacing && inside(k);
+        if let Some(k) = kept.filter(serves) {
             *lp = k;
             setup.uniforms.light_from_world = k.grid.tex_from_world.as_mat4().to_cols_array_2d();
             return;
