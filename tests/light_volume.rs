@@ -106,7 +106,7 @@ fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
             &blobs_tf,
             vec![],
             Scene {
-                cut: cut.clone(),
+                cut,
                 ..Scene::default()
             },
         ),
@@ -130,7 +130,7 @@ fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
         // Shadows are drawn: the unshadowed picture is far from it.
         let flat = Scene {
             shadows: false,
-            ..scene.clone()
+            ..scene
         };
         let unlit = picture(&ctx, vol, tf, &layers, &flat, Method::LightVolume);
         assert!(max_diff(&unlit, &lv) > 20, "{what}: no shadow drawn");
@@ -193,7 +193,7 @@ fn the_light_is_kept_while_only_the_camera_moves() {
             elevation: -10.0,
             ..Camera::default()
         },
-        ..scene.clone()
+        ..scene
     };
     let again = r.render(&moved, &s).unwrap();
     assert!(!again.light_built, "a camera-only frame rebuilt the light");
@@ -217,26 +217,26 @@ fn the_light_is_kept_while_only_the_camera_moves() {
         r.read_rgb8().unwrap() == kept,
         "the preview reads the kept light"
     );
-    let mut dragged = moved.clone();
+    let mut dragged = moved;
     dragged.light.elevation -= 20.0;
     let preview = r.render(&dragged, &coarse).unwrap();
     assert!(preview.light_built && preview.light_volume.unwrap()[0] <= 24);
     let still = r.render(&dragged, &s).unwrap();
     assert!(still.light_built && still.light_volume == fresh_dims(&ctx, &vol, &tf, &dragged, &s));
     // What the light depends on: each builds it again.
-    let mut lit = moved.clone();
+    let mut lit = moved;
     lit.light.azimuth += 30.0;
     assert!(r.render(&lit, &s).unwrap().light_built, "a new light");
     assert!(!r.render(&lit, &s).unwrap().light_built);
     r.set_transfer_function(&TransferFunction::preset("gray").unwrap());
     assert!(r.render(&lit, &s).unwrap().light_built, "a new TF");
-    let mut cut = lit.clone();
+    let mut cut = lit;
     cut.cut = Cut::new([0.0, 1.0, 0.0, 0.6, 0.0, 1.0], &[]).unwrap();
     assert!(r.render(&cut, &s).unwrap().light_built, "a new cut");
     // Shadows off: no light volume, and none kept.
     let off = Scene {
         shadows: false,
-        ..cut.clone()
+        ..cut
     };
     let st = r.render(&off, &s).unwrap();
     assert!(!st.light_built && st.light_volume.is_none());
