@@ -4,23 +4,8 @@
 // box, the cut then each sample's own test) split into equal segments about the slices' spacing
 // long (`frame.sweep.w`: N samples across the box are N view-aligned slices' work), a sample at
 // each centre with its own opacity, lit as the slices' samples are (`lit_sample`), composited
-// front to back until opaque. Rust prepends common.wgsl, eye.wgsl and TERMINATE_ALPHA.
-
-struct RayFragment {
-    @builtin(position) position: vec4<f32>,
-    @location(0) ndc: vec2<f32>,
-};
-
-// A triangle over the whole eye buffer, each fragment with its NDC position.
-@vertex
-fn vs_rays(@builtin(vertex_index) i: u32) -> RayFragment {
-    let x = f32((i << 1u) & 2u) * 2.0 - 1.0;
-    let y = f32(i & 2u) * 2.0 - 1.0;
-    var o: RayFragment;
-    o.position = vec4<f32>(x, y, 0.0, 1.0);
-    o.ndc = vec2<f32>(x, y);
-    return o;
-}
+// front to back until opaque. Rust prepends fullscreen.wgsl (its triangle over the eye buffer),
+// common.wgsl, eye.wgsl and TERMINATE_ALPHA.
 
 // Where the ray o + t d (d a unit vector) lies in the box [lo, hi] ahead of o: (t0, t1), empty
 // where t1 <= t0.
@@ -34,9 +19,11 @@ fn box_span(o: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f3
 }
 
 @fragment
-fn fs_rays(f: RayFragment) -> @location(0) vec4<f32> {
-    let near = frame.world_from_clip * vec4<f32>(f.ndc, 0.0, 1.0);
-    let far = frame.world_from_clip * vec4<f32>(f.ndc, 1.0, 1.0);
+fn fs_rays(f: FullscreenUv) -> @location(0) vec4<f32> {
+    // The pixel's NDC position (uv runs 0..1 down the eye buffer).
+    let ndc = vec2<f32>(f.uv.x * 2.0 - 1.0, 1.0 - f.uv.y * 2.0);
+    let near = frame.world_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+    let far = frame.world_from_clip * vec4<f32>(ndc, 1.0, 1.0);
     let o = frame.eye_pos.xyz;
     let d = normalize(far.xyz / far.w - near.xyz / near.w);
     var span = box_span(o, d, frame.ray_lo.xyz, frame.ray_hi.xyz);

@@ -92,21 +92,6 @@ fn layer_on_base(base: &Volume) -> Layer {
     label_layer(base, v)
 }
 
-fn gpu_picture(
-    ctx: &mspp::gpu::GpuContext,
-    vol: &Volume,
-    tf: &TransferFunction,
-    layers: &[Layer],
-    scene: &Scene,
-    s: &RenderSettings,
-) -> RgbImage {
-    let mut r = renderer(ctx, vol, tf, SIZE);
-    r.set_layers(layers.to_vec()).expect("layers");
-    let st = r.render(scene, s).expect("render");
-    assert_recorded_as_planned(&st);
-    r.read_rgb8().expect("readback")
-}
-
 fn truth(vol: &Volume, tf: &TransferFunction, layers: &[Layer], scene: &Scene) -> RgbImage {
     let fine = Fineness::default();
     render_layers(
@@ -165,7 +150,7 @@ fn a_label_layer_on_the_base_grid_matches_the_truth_in_every_method() {
         // The layer shows: the picture without it differs.
         let without = truth(&vol, &tf, &[], &scene);
         assert_changes(&want, &without, "the ball");
-        let half = gpu_picture(
+        let half = render_with_layers(
             &ctx,
             &vol,
             &tf,
@@ -173,7 +158,7 @@ fn a_label_layer_on_the_base_grid_matches_the_truth_in_every_method() {
             &scene,
             &settings(Method::HalfAngle),
         );
-        let mspp = gpu_picture(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
+        let mspp = render_with_layers(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
         let p = psnr(&mspp, &want);
         let bound = if shadows {
             SHADOW_MIN_PSNR
@@ -184,7 +169,7 @@ fn a_label_layer_on_the_base_grid_matches_the_truth_in_every_method() {
         let d = max_diff(&mspp, &half);
         assert!(d <= SAME_MODEL_MAX_DIFF, "MSPP vs half-angle: {d} levels");
         if !shadows {
-            let va = gpu_picture(
+            let va = render_with_layers(
                 &ctx,
                 &vol,
                 &tf,
@@ -227,8 +212,8 @@ fn a_layer_on_a_mirrored_shifted_grid_draws_as_the_same_layer_resampled_by_hand(
     );
     assert!(other.placement.by_patient);
     let scene = opened();
-    let by_hand = gpu_picture(&ctx, &vol, &tf, &[on_base], &scene, &settings(Method::Mspp));
-    let placed = gpu_picture(&ctx, &vol, &tf, &[other], &scene, &settings(Method::Mspp));
+    let by_hand = render_with_layers(&ctx, &vol, &tf, &[on_base], &scene, &settings(Method::Mspp));
+    let placed = render_with_layers(&ctx, &vol, &tf, &[other], &scene, &settings(Method::Mspp));
     let d = max_diff(&by_hand, &placed);
     assert!(d <= PERMUTED_MAX_DIFF, "{d} levels apart");
 }
@@ -245,7 +230,7 @@ fn labels_are_never_interpolated_as_numbers() {
         shadows: false,
         ..Scene::default()
     };
-    let img = gpu_picture(&ctx, &vol, &clear, &layers, &scene, &settings(Method::Mspp));
+    let img = render_with_layers(&ctx, &vol, &clear, &layers, &scene, &settings(Method::Mspp));
     assert_shows_something(&img);
     let want = truth(&vol, &clear, &layers, &scene);
     for (what, i) in [("GPU", &img), ("truth", &want)] {
@@ -269,7 +254,7 @@ fn labels_are_never_interpolated_as_numbers() {
     ])
     .unwrap();
     let wrong = Layer::from_scalar(&vol, &LayerSpec::new("numbers"), numbers, as_numbers).unwrap();
-    let img = gpu_picture(
+    let img = render_with_layers(
         &ctx,
         &vol,
         &clear,
@@ -293,7 +278,7 @@ fn empty_space_skipping_keeps_what_only_a_layer_shows() {
     let scene = Scene::default();
     let want = truth(&vol, &clear, &layers, &scene);
     assert_shows_something(&want);
-    let img = gpu_picture(&ctx, &vol, &clear, &layers, &scene, &settings(Method::Mspp));
+    let img = render_with_layers(&ctx, &vol, &clear, &layers, &scene, &settings(Method::Mspp));
     let p = psnr(&img, &want);
     assert!(
         p >= SHADOW_MIN_PSNR,
@@ -324,7 +309,7 @@ fn layers_shade_and_soften_shadows_as_the_truth() {
         ),
     ] {
         let want = truth(&vol, &tf, &layers, &scene);
-        let img = gpu_picture(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
+        let img = render_with_layers(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
         let p = psnr(&img, &want);
         assert!(
             p >= bound,
@@ -369,7 +354,7 @@ fn a_finer_scalar_layer_over_part_of_the_base_matches_the_truth() {
     let scene = opened();
     let want = truth(&vol, &tf, &layers, &scene);
     assert_changes(&want, &truth(&vol, &tf, &[], &scene), "the dose");
-    let img = gpu_picture(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
+    let img = render_with_layers(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
     let p = psnr(&img, &want);
     assert!(p >= SHADOW_MIN_PSNR, "{p:.1} dB");
 }
@@ -409,7 +394,7 @@ fn the_atlas_over_its_mri_and_a_dose_over_the_ct_match_the_truth() {
         let scene = opened();
         let want = truth(&vol, &tf, &layers, &scene);
         assert_changes(&want, &truth(&vol, &tf, &[], &scene), &spec);
-        let img = gpu_picture(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
+        let img = render_with_layers(&ctx, &vol, &tf, &layers, &scene, &settings(Method::Mspp));
         let p = psnr(&img, &want);
         assert!(p >= SHADOW_MIN_PSNR, "{spec}: {p:.1} dB");
     }
@@ -526,7 +511,7 @@ fn an_uncut_layer_stays_whole_where_the_cut_opens_the_base() {
     // The upper half of the ball, cut away with the head, is back.
     assert_changes(&want, &truth(&vol, &tf, &[cut], &scene), "cut=off");
     for method in [Method::HalfAngle, Method::Mspp] {
-        let img = gpu_picture(
+        let img = render_with_layers(
             &ctx,
             &vol,
             &tf,

@@ -42,22 +42,7 @@ fn picture(
     scene: &Scene,
     method: Method,
 ) -> RgbImage {
-    picture_with(ctx, vol, tf, layers, scene, &settings(method))
-}
-
-fn picture_with(
-    ctx: &mspp::gpu::GpuContext,
-    vol: &Volume,
-    tf: &TransferFunction,
-    layers: &[Layer],
-    scene: &Scene,
-    s: &RenderSettings,
-) -> RgbImage {
-    let mut r = renderer(ctx, vol, tf, SIZE);
-    r.set_layers(layers.to_vec()).expect("layers");
-    let st = r.render(scene, s).expect("render");
-    assert_recorded_as_planned(&st);
-    r.read_rgb8().expect("readback")
+    render_with_layers(ctx, vol, tf, layers, scene, &settings(method))
 }
 
 fn truth(vol: &Volume, tf: &TransferFunction, layers: &[Layer], scene: &Scene) -> RgbImage {
@@ -116,7 +101,7 @@ fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
         let t = truth(vol, tf, &layers, &scene);
         let lv = picture(&ctx, vol, tf, &layers, &scene, Method::LightVolume);
         let ha = picture(&ctx, vol, tf, &layers, &scene, Method::HalfAngle);
-        let ray = picture_with(&ctx, vol, tf, &layers, &scene, &rays());
+        let ray = render_with_layers(&ctx, vol, tf, &layers, &scene, &rays());
         assert_shows_something(&lv);
         let (p_lv, p_ha, p_ray) = (psnr(&lv, &t), psnr(&ha, &t), psnr(&ray, &t));
         eprintln!("{what}: light volume {p_lv:.2} dB (rays {p_ray:.2}), half-angle {p_ha:.2} dB");
@@ -301,7 +286,7 @@ fn soft_shadows_are_closer_to_the_truth_than_half_angle() {
         let t = truth(&vol, &tf, &[], &scene);
         let lv = picture(&ctx, &vol, &tf, &[], &scene, Method::LightVolume);
         let ha = picture(&ctx, &vol, &tf, &[], &scene, Method::HalfAngle);
-        let ray = picture_with(&ctx, &vol, &tf, &[], &scene, &rays());
+        let ray = render_with_layers(&ctx, &vol, &tf, &[], &scene, &rays());
         let (p_lv, p_ha, p_ray) = (psnr(&lv, &t), psnr(&ha, &t), psnr(&ray, &t));
         eprintln!("R {r}: light volume {p_lv:.2} dB (rays {p_ray:.2}), half-angle {p_ha:.2} dB");
         for (eye, p) in [("slices", p_lv), ("rays", p_ray)] {

@@ -439,7 +439,7 @@ impl Pipelines {
                     label: format!("rays pass {variant:?}"),
                     layout,
                     module,
-                    entry: ("vs_rays", "fs_rays"),
+                    entry: ("vs_fullscreen_uv", "fs_rays"),
                     targets: &t,
                     vertices: false,
                     mask: Mask::None,

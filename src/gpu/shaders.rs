@@ -52,7 +52,7 @@ pub fn eye_source() -> String {
 /// The light volume's ray-cast eye: the eye pass's sample and light with a ray a pixel.
 pub fn rays_source() -> String {
     format!(
-        "{}\n{EYE}\n// Generated: plan::TERMINATE_ALPHA.\nconst TERMINATE_ALPHA: f32 = {:?};\n{RAYS}",
+        "{FULLSCREEN}\n{}\n{EYE}\n// Generated: plan::TERMINATE_ALPHA.\nconst TERMINATE_ALPHA: f32 = {:?};\n{RAYS}",
         common(),
         crate::plan::TERMINATE_ALPHA
     )

@@ -134,6 +134,22 @@ pub fn render(
     (r.read_rgb8().expect("readback"), stats)
 }
 
+/// A picture of `vol` under `tf` with `layers` over it, drawn and checked as [`render`] does.
+pub fn render_with_layers(
+    ctx: &GpuContext,
+    vol: &Volume,
+    tf: &TransferFunction,
+    layers: &[mspp::model::layers::Layer],
+    scene: &Scene,
+    s: &RenderSettings,
+) -> RgbImage {
+    let mut r = renderer(ctx, vol, tf, SIZE);
+    r.set_layers(layers.to_vec()).expect("layers");
+    let st = r.render(scene, s).expect("render");
+    assert_recorded_as_planned(&st);
+    r.read_rgb8().expect("readback")
+}
+
 /// What the encoder recorded is what the frame's plan says.
 pub fn assert_recorded_as_planned(st: &mspp::FrameStats) {
     assert_eq!(
