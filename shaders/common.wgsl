@@ -123,6 +123,10 @@ override LAYER_LABELS: u32 = 0u;
 // a 1x1x1 stand-in unless a frame shades by it).
 @group(1) @binding(5) var gradient_tex: texture_3d<f32>;
 
+// The volume's visible bricks (`occupancy::Bricks`, BRICK^3 voxels each): 1 where the TF or a
+// layer can show something, 0 where nothing is visible (the rays step over them).
+@group(1) @binding(11) var visible_bricks: texture_3d<f32>;
+
 // Mirrors `gpu::uniforms::LayerUniforms`: the scene's layers (the first LAYERS entries).
 struct Layers {
     // World -> the layer's texture coordinates.

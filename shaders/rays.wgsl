@@ -4,8 +4,9 @@
 // box, the cut then each sample's own test) split into equal segments about the slices' spacing
 // long (`frame.sweep.w`: N samples across the box are N view-aligned slices' work), a sample at
 // each centre with its own opacity, lit as the slices' samples are (`lit_sample`), composited
-// front to back until opaque. Rust prepends fullscreen.wgsl (its triangle over the eye buffer),
-// common.wgsl, eye.wgsl and TERMINATE_ALPHA.
+// front to back until opaque, stepping over the bricks nothing in which shows. Rust prepends
+// fullscreen.wgsl (its triangle over the eye buffer), common.wgsl, eye.wgsl, TERMINATE_ALPHA and
+// BRICK.
 
 // Where the ray o + t d (d a unit vector) lies in the box [lo, hi] ahead of o: (t0, t1), empty
 // where t1 <= t0.
@@ -37,8 +38,27 @@ fn fs_rays(f: FullscreenUv) -> @location(0) vec4<f32> {
     let n = max(1u, u32(ceil((span.y - span.x) / frame.sweep.w)));
     let len = (span.y - span.x) / f32(n);
     var c = vec4<f32>(0.0);
-    for (var i = 0u; i < n; i++) {
+    // Empty-space skipping: a sample in a brick nothing in which can show steps to the first
+    // sample past it (the samples stay where they were: the same picture, fewer of them read).
+    let vdims = vec3<f32>(textureDimensions(volume_tex));
+    let bdims = vec3<i32>(textureDimensions(visible_bricks));
+    let brick = f32(BRICK) / vdims;
+    var i = 0u;
+    loop {
+        if i >= n {
+            break;
+        }
         let p = o + d * (span.x + (f32(i) + 0.5) * len);
+        let tex = p * frame.volume_scale.xyz + frame.volume_offset.xyz;
+        let b = clamp(vec3<i32>(floor(tex / brick)), vec3<i32>(0), bdims - 1);
+        if textureLoad(visible_bricks, b, 0).r < 0.5 {
+            let lo = (vec3<f32>(b) * brick - frame.volume_offset.xyz) / frame.volume_scale.xyz;
+            let hi = (vec3<f32>(b + 1) * brick - frame.volume_offset.xyz) / frame.volume_scale.xyz;
+            let exit = box_span(o, d, lo, hi).y;
+            i = max(i + 1u, u32(max(ceil((exit - span.x) / len - 0.5), 0.0)));
+            continue;
+        }
+        i += 1u;
         let tf = transfer(density(p));
         var m = vec4<f32>(tf.rgb, select(0.0, extinction(tf.a), tf.a > 0.0));
         if LAYERS > 0u {

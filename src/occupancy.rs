@@ -170,6 +170,15 @@ impl Bricks {
         }
     }
 
+    /// Which bricks are visible, a byte each (255 visible, 0 empty), x fastest over
+    /// [`Bricks::grid`]: the rays' empty-space skipping reads it as a texture.
+    pub fn visible_mask(&self) -> Vec<u8> {
+        self.visible
+            .iter()
+            .map(|&v| if v { 255 } else { 0 })
+            .collect()
+    }
+
     /// The smallest box holding every visible point (None: nothing is visible).
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         self.bounds

@@ -764,7 +764,7 @@ fn a_session_written_before_the_schema_opens_the_same() {
     );
     assert_eq!(
         added.remove("light_volume_eye"),
-        Some(serde_json::json!("slices"))
+        Some(serde_json::json!("rays"))
     );
     assert_eq!(old, new);
     // And the command line opens it (its volume is built in, so the content check runs).

@@ -26,10 +26,18 @@ fn settings(method: Method) -> RenderSettings {
     }
 }
 
-/// The light volume's ray-cast eye.
+/// The light volume's ray-cast eye (its default).
 fn rays() -> RenderSettings {
     RenderSettings {
         light_volume_eye: LightVolumeEye::Rays,
+        ..settings(Method::LightVolume)
+    }
+}
+
+/// The light volume's view-aligned slices.
+fn slices() -> RenderSettings {
+    RenderSettings {
+        light_volume_eye: LightVolumeEye::Slices,
         ..settings(Method::LightVolume)
     }
 }
@@ -99,7 +107,7 @@ fn hard_shadows_are_as_close_to_the_truth_as_half_angle() {
     ];
     for (what, vol, tf, layers, scene) in cases {
         let t = truth(vol, tf, &layers, &scene);
-        let lv = picture(&ctx, vol, tf, &layers, &scene, Method::LightVolume);
+        let lv = render_with_layers(&ctx, vol, tf, &layers, &scene, &slices());
         let ha = picture(&ctx, vol, tf, &layers, &scene, Method::HalfAngle);
         let ray = render_with_layers(&ctx, vol, tf, &layers, &scene, &rays());
         assert_shows_something(&lv);
@@ -284,7 +292,7 @@ fn soft_shadows_are_closer_to_the_truth_than_half_angle() {
             ..Scene::default()
         };
         let t = truth(&vol, &tf, &[], &scene);
-        let lv = picture(&ctx, &vol, &tf, &[], &scene, Method::LightVolume);
+        let lv = render_with_layers(&ctx, &vol, &tf, &[], &scene, &slices());
         let ha = picture(&ctx, &vol, &tf, &[], &scene, Method::HalfAngle);
         let ray = render_with_layers(&ctx, &vol, &tf, &[], &scene, &rays());
         let (p_lv, p_ha, p_ray) = (psnr(&lv, &t), psnr(&ha, &t), psnr(&ray, &t));

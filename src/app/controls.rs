@@ -16,7 +16,7 @@ const WEB_LEAVES_OUT: &str = "In the browser: the CPU ground truth, sessions, mo
 const SESSION_FILE: &str = "mspp-session.json";
 const MOVIE_FILE: &str = "turntable.gif";
 use crate::model::settings::{
-    Integration, LightPrecision, Method, MsppVariant, ShadowEstimator, SliceCount,
+    Integration, LightPrecision, LightVolumeEye, Method, MsppVariant, ShadowEstimator, SliceCount,
 };
 
 impl App {
@@ -162,6 +162,13 @@ impl App {
                 s.light_volume_res = Some(r);
             }
             ui.add(egui::Slider::new(&mut s.light_volume_steps, 1..=16).text("march steps"));
+            egui::ComboBox::from_label("light volume eye")
+                .selected_text(s.light_volume_eye.name())
+                .show_ui(ui, |ui| {
+                    for e in [LightVolumeEye::Rays, LightVolumeEye::Slices] {
+                        ui.selectable_value(&mut s.light_volume_eye, e, e.name());
+                    }
+                });
             ui.label("the light is kept while only the camera moves; hard shadows only so far");
         } else if s.method.draws_light() {
             ui.checkbox(&mut scene.shadows, "shadows");

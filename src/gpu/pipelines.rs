@@ -296,6 +296,8 @@ impl Pipelines {
                     10,
                     wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
                 ),
+                // The visible bricks, a texel each (the light volume's rays skip empty ones).
+                tex_entry(11, wgpu::TextureViewDimension::D3, true),
             ]
             .map(|e| wgpu::BindGroupLayoutEntry {
                 visibility: e.visibility | wgpu::ShaderStages::COMPUTE,

@@ -52,9 +52,11 @@ pub fn eye_source() -> String {
 /// The light volume's ray-cast eye: the eye pass's sample and light with a ray a pixel.
 pub fn rays_source() -> String {
     format!(
-        "{FULLSCREEN}\n{}\n{EYE}\n// Generated: plan::TERMINATE_ALPHA.\nconst TERMINATE_ALPHA: f32 = {:?};\n{RAYS}",
+        "{FULLSCREEN}\n{}\n{EYE}\n// Generated: plan::TERMINATE_ALPHA, volume::slab::BRICK.\n\
+         const TERMINATE_ALPHA: f32 = {:?};\nconst BRICK: u32 = {}u;\n{RAYS}",
         common(),
-        crate::plan::TERMINATE_ALPHA
+        crate::plan::TERMINATE_ALPHA,
+        crate::volume::slab::BRICK
     )
 }
 

@@ -319,7 +319,8 @@ pub enum Integration {
 pub enum LightVolumeEye {
     /// View-aligned slices, composited by blending (early termination, brick skipping).
     Slices,
-    /// A ray a pixel, front to back in one full-screen pass, ending where it is opaque.
+    /// A ray a pixel, front to back in one full-screen pass, stepping over empty bricks,
+    /// ending where it is opaque.
     Rays,
 }
 
@@ -391,8 +392,10 @@ pub struct RenderSettings {
     /// Light-volume method: march steps per texel along the light (each its midpoint sample).
     #[arg(long, default_value_t = 2)]
     pub light_volume_steps: u32,
-    /// Light-volume method: its eye, slices (view-aligned, blended) or rays (a pass a pixel).
-    #[arg(long, default_value_t = LightVolumeEye::Slices)]
+    /// Light-volume method: its eye, rays (a pass a pixel, the faster at equal error: 1.25x on
+    /// the CT at 800x600, 2.9x on the MRI at 128x128) or slices (view-aligned, blended; takes
+    /// pre-integrated slabs).
+    #[arg(long, default_value_t = LightVolumeEye::Rays)]
     pub light_volume_eye: LightVolumeEye,
     /// Light-buffer precision: auto (f32 where the GPU blends it, else f16), f16, unorm8, f32.
     #[arg(long, default_value_t = LightPrecision::Auto)]

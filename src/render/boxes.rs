@@ -91,6 +91,11 @@ impl Boxes {
     }
 
     /// The kept region the boxes are cut to.
+    /// The volume's bricks under the current TF and layers.
+    pub fn bricks(&self) -> &Bricks {
+        &self.bricks
+    }
+
     pub fn region(&self) -> &Region {
         &self.region
     }

@@ -227,6 +227,15 @@ fn refuse(req: &FrameRequest) -> Result<()> {
     }
     if s.method == Method::LightVolume
         && s.light_volume_eye == LightVolumeEye::Rays
+        && vol.part.is_some()
+    {
+        return Err(Error::Distributed(
+            "the light volume's rays are not carried by distributed slabs: use --method mspp"
+                .into(),
+        ));
+    }
+    if s.method == Method::LightVolume
+        && s.light_volume_eye == LightVolumeEye::Rays
         && s.integration == Integration::Preintegrated
     {
         return Err(Error::Parse(

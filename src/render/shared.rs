@@ -27,6 +27,8 @@ pub(super) struct VolumeResources {
     pub group: wgpu::BindGroup,
     /// What slices are cut from, for the current TF.
     pub boxes: Boxes,
+    /// Its visible bricks, a texel each (the rays skip the empty ones), kept with `boxes`.
+    pub occupancy: VolumeTexture,
 }
 
 /// GPU resources every view shares: built once, uploaded once.
@@ -133,16 +135,26 @@ impl Shared {
     /// Uploads a volume for every view (the CPU copy is shared, not cloned).
     pub fn set_volume(&mut self, vol: Arc<Volume>) -> Result<()> {
         let texture = VolumeTexture::new(&self.ctx, &vol)?;
-        let group = self.volume_group(&texture, &self.no_gradient);
+        let boxes = Boxes::new(&vol, &self.tf_cpu);
+        let b = boxes.bricks();
+        let occupancy = crate::gpu::volume_texture::texture_3d(
+            &self.ctx,
+            "visible bricks",
+            b.grid,
+            wgpu::TextureFormat::R8Unorm,
+            &b.visible_mask(),
+        )?;
+        let group = self.volume_group(&texture, &self.no_gradient, &occupancy);
         // Layers were placed on the volume before: a new one starts without them.
         self.layers = Arc::new(Vec::new());
         self.layer_textures = LayerTextures::none(&self.ctx)?;
         self.volume = Some(VolumeResources {
-            boxes: Boxes::new(&vol, &self.tf_cpu),
+            boxes,
             volume: vol,
             texture,
             gradient: None,
             group,
+            occupancy,
         });
         self.generation += 1;
         self.light_inputs += 1;
@@ -150,7 +162,12 @@ impl Shared {
     }
 
     /// Group 1 for a volume texture and its gradient.
-    fn volume_group(&self, texture: &VolumeTexture, gradient: &VolumeTexture) -> wgpu::BindGroup {
+    fn volume_group(
+        &self,
+        texture: &VolumeTexture,
+        gradient: &VolumeTexture,
+        occupancy: &VolumeTexture,
+    ) -> wgpu::BindGroup {
         self.ctx.bind_group(
             "volume bind group",
             &self.pipelines.volume_layout,
@@ -166,8 +183,31 @@ impl Shared {
                 wgpu::BindingResource::TextureView(&self.layer_textures.textures[2].view),
                 wgpu::BindingResource::TextureView(&self.layer_textures.tf_view),
                 self.layer_textures.uniforms.as_entire_binding(),
+                wgpu::BindingResource::TextureView(&occupancy.view),
             ],
         )
+    }
+
+    /// The visible bricks again on the GPU (after a new TF or new layers).
+    fn upload_occupancy(&self) {
+        if let Some(v) = self.volume.as_ref() {
+            let b = v.boxes.bricks();
+            let [x, y, z] = b.grid;
+            self.ctx.queue.write_texture(
+                v.occupancy.texture.as_image_copy(),
+                &b.visible_mask(),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(x),
+                    rows_per_image: Some(y),
+                },
+                wgpu::Extent3d {
+                    width: x,
+                    height: y,
+                    depth_or_array_layers: z,
+                },
+            );
+        }
     }
 
     /// Layers over the volume (placed on it, [`Layer::load`]): uploaded once; every view draws
@@ -218,7 +258,7 @@ impl Shared {
     fn rebind_volume(&mut self) {
         if let Some(v) = self.volume.as_ref() {
             let gradient = v.gradient.as_ref().unwrap_or(&self.no_gradient);
-            let group = self.volume_group(&v.texture, gradient);
+            let group = self.volume_group(&v.texture, gradient, &v.occupancy);
             self.volume.as_mut().expect("checked above").group = group;
         }
     }
@@ -230,6 +270,7 @@ impl Shared {
         if let Some(v) = self.volume.as_mut() {
             v.boxes.set_layers(&v.volume, &self.tf_cpu, &boxes);
         }
+        self.upload_occupancy();
     }
 
     /// Makes the volume's gradient texture where a frame shades by it (one upload, kept).
@@ -238,7 +279,7 @@ impl Shared {
             return Ok(());
         };
         let gradient = crate::gpu::volume_texture::gradient_texture(&self.ctx, &v.volume)?;
-        let group = self.volume_group(&v.texture, &gradient);
+        let group = self.volume_group(&v.texture, &gradient, &v.occupancy);
         let v = self.volume.as_mut().expect("checked above");
         v.gradient = Some(gradient);
         v.group = group;
@@ -259,6 +300,7 @@ impl Shared {
         if let Some(v) = self.volume.as_mut() {
             v.boxes.set_tf(&v.volume, tf);
         }
+        self.upload_occupancy();
     }
 
     pub fn transfer_function(&self) -> &TransferFunction {
