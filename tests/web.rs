@@ -143,6 +143,11 @@ fn console_n(
     count: usize,
     flags: &[&str],
 ) -> Result<Vec<String>, String> {
+    // One browser at a time: six headless Chromiums drawing on SwiftShader at once on two cores
+    // starved the drop test past its timeout once (a page waiting 180 s for its second frame);
+    // alone, each page takes seconds.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let profile = common::tmp_in("mspp-web", &format!("profile-{}", rand_suffix()));
     let mut child = Command::new(browser)
         .args([
