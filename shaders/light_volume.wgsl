@@ -38,35 +38,26 @@ fn layer_sigma(k: u32, p: vec3<f32>, cut: bool) -> f32 {
     return select(0.0, extinction(s.a), s.a > 0.0);
 }
 
-// The extinction of what the cut keeps at p (inside K): the base and the cut layers.
-fn kept_sigma(p: vec3<f32>) -> f32 {
-    let tf = transfer(density(p));
-    var sigma = select(0.0, extinction(tf.a), tf.a > 0.0);
+// The extinction at p of the layers the cut applies to (`cut`), or of those left uncut; each
+// written out with its constant index, as `scene_sum`'s.
+fn layers_sigma(p: vec3<f32>, cut: bool) -> f32 {
+    var sigma = 0.0;
     if LAYERS > 0u {
-        sigma += layer_sigma(0u, p, true);
+        sigma += layer_sigma(0u, p, cut);
     }
     if LAYERS > 1u {
-        sigma += layer_sigma(1u, p, true);
+        sigma += layer_sigma(1u, p, cut);
     }
     if LAYERS > 2u {
-        sigma += layer_sigma(2u, p, true);
+        sigma += layer_sigma(2u, p, cut);
     }
     return sigma;
 }
 
-// The extinction of the uncut layers at p (wherever they lie).
-fn uncut_sigma(p: vec3<f32>) -> f32 {
-    var sigma = 0.0;
-    if LAYERS > 0u {
-        sigma += layer_sigma(0u, p, false);
-    }
-    if LAYERS > 1u {
-        sigma += layer_sigma(1u, p, false);
-    }
-    if LAYERS > 2u {
-        sigma += layer_sigma(2u, p, false);
-    }
-    return sigma;
+// The extinction of what the cut keeps at p (inside K): the base and the cut layers.
+fn kept_sigma(p: vec3<f32>) -> f32 {
+    let tf = transfer(density(p));
+    return select(0.0, extinction(tf.a), tf.a > 0.0) + layers_sigma(p, true);
 }
 
 // The optical depth of the step from p along d, len long: midpoint samples of equal parts.
@@ -83,7 +74,7 @@ fn step_depth(p: vec3<f32>, d: vec3<f32>, len: f32) -> f32 {
     if UNCUT_LAYERS {
         let h = len / f32(n);
         for (var i = 0u; i < n; i++) {
-            depth += uncut_sigma(p + d * ((f32(i) + 0.5) * h)) * h;
+            depth += layers_sigma(p + d * ((f32(i) + 0.5) * h), false) * h;
         }
     }
     return depth;

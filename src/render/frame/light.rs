@@ -176,15 +176,21 @@ pub(super) fn soft_blur(
     for (a, t) in texel.into_iter().enumerate() {
         // The widest the buffers' slack lets a recursive filter run on.
         let v = (variance / (t * t)).min((plan::MAX_BLUR_PAD as f64 / 4.0).powi(2));
-        if v <= NARROW_VARIANCE {
-            b.taps[a] = (v / 2.0) as f32;
-        } else {
-            let (coeffs, sigma) = recursive_for(v);
-            b.iir[a] = coeffs.map(|c| c as f32);
-            b.pad[a] = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
-        }
+        (b.taps[a], b.iir[a], b.pad[a]) = gaussian(v);
     }
     b
+}
+
+/// A Gaussian of variance `v` texels^2 along a line, as the blurs run it: three taps' side
+/// weight a where narrow ([`NARROW_VARIANCE`]; the filter then 0), else the recursive filter
+/// tuned to it and the positions past the line's end it runs on (taps then 0).
+fn gaussian(v: f64) -> (f32, [f32; 4], u32) {
+    if v <= NARROW_VARIANCE {
+        return ((v / 2.0) as f32, [0.0; 4], 0);
+    }
+    let (coeffs, sigma) = recursive_for(v);
+    let pad = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
+    (0.0, coeffs.map(|c| c as f32), pad)
 }
 
 /// Light-buffer size: one texel per voxel the footprint spans as seen from the light (grown by
@@ -218,21 +224,11 @@ pub fn light_volume_blur(r: f64, spacing: f64) -> Option<LightVolumeBlur> {
     if r <= 0.0 {
         return None;
     }
-    let v = r * r / spacing;
-    Some(if v <= NARROW_VARIANCE {
-        LightVolumeBlur {
-            taps: (v / 2.0) as f32,
-            iir: [0.0; 4],
-            pad: [0; 2],
-        }
-    } else {
-        let (coeffs, sigma) = recursive_for(v);
-        let pad = ((4.0 * sigma).ceil() as u32).min(plan::MAX_BLUR_PAD);
-        LightVolumeBlur {
-            taps: 0.0,
-            iir: coeffs.map(|c| c as f32),
-            pad: [pad; 2],
-        }
+    let (taps, iir, pad) = gaussian(r * r / spacing);
+    Some(LightVolumeBlur {
+        taps,
+        iir,
+        pad: [pad; 2],
     })
 }
 
